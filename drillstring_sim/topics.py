@@ -1,0 +1,33 @@
+"""The topic table: names and types shared by the simulator, observer, recorder and tools."""
+
+from __future__ import annotations
+
+SURFACE_JOINT_STATES = "/drillstring/surface/joint_states"  # sensor_msgs/JointState ["top_drive"]
+MOTOR_POWER = "/drillstring/motor/power"  # sensor_msgs/BatteryState: voltage, current
+WEIGHT_ON_BIT = "/drillstring/surface/weight_on_bit"  # geometry_msgs/WrenchStamped force.z = WOB·g
+TRUTH_BIT = "/drillstring/truth/bit"  # sensor_msgs/JointState ["bit"], simulator ground truth
+ESTIMATE_BIT = "/drillstring/estimate/bit"  # sensor_msgs/JointState ["bit"]
+ESTIMATE_STATE = "/drillstring/estimate/state"  # sensor_msgs/JointState, full estimated state
+STICK_SLIP = "/drillstring/stick_slip"  # diagnostic_msgs/DiagnosticArray, events
+DIAGNOSTICS = "/diagnostics"
+CLOCK = "/clock"
+
+JOINT_STATE = "sensor_msgs/msg/JointState"
+BATTERY_STATE = "sensor_msgs/msg/BatteryState"
+WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
+DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
+
+SIMULATOR_TOPICS = {
+    SURFACE_JOINT_STATES: JOINT_STATE,
+    MOTOR_POWER: BATTERY_STATE,
+    WEIGHT_ON_BIT: WRENCH_STAMPED,
+    TRUTH_BIT: JOINT_STATE,
+}
+OBSERVER_TOPICS = {
+    ESTIMATE_BIT: JOINT_STATE,
+    ESTIMATE_STATE: JOINT_STATE,
+    STICK_SLIP: DIAGNOSTIC_ARRAY,
+}
+FRAME_ID = "drillstring"
+TOP_JOINT = "top_drive"
+BIT_JOINT = "bit"

@@ -1,0 +1,29 @@
+from glob import glob
+
+from setuptools import setup
+
+PACKAGE = "drillstring_monitor"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=["drillstring_sim", "drillstring_observer"],
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="drillstring_monitor developers",
+    maintainer_email="drillstring-monitor@example.com",
+    description="Stick-slip monitoring of drill strings: simulator, PI observer, detector, recorder, log analysis.",
+    license="Apache-2.0",
+    python_requires=">=3.11",
+    entry_points={
+        "console_scripts": [
+            "drillstring_sim = drillstring_sim.cli:main",
+            "drillstring_analyze = drillstring_observer.cli_analyze:main",
+        ],
+    },
+)
