@@ -1,0 +1,290 @@
+"""The PI unknown-input observer run on samples: streaming ``step`` and batch ``run``.
+
+Both faces share one definition of what happens to a sample:
+
+* a sample with NaN/Inf or an absurd value is skipped and counted (never reaches z);
+* a duplicate stamp, or one slightly out of order, is skipped and counted;
+* a gap longer than ``timeout`` (either direction: a dropout, a bag looping, a
+  restarted simulator) re-initialises the state from that sample;
+* otherwise z_k = F·z_{k−1} + G1·w_{k−1} + G0·w_k with the recursion for the interval.
+  Intervals within ``jitter`` (fraction) of the nominal period use the nominal
+  recursion; others use their own (cached per microsecond).
+
+Initialisation assumes steady rotation: Ω̂b = Ω̂t = measured speed, k·ϕ̂ from the
+torque balance at the top, T̂ob = k·ϕ̂ − Cb·Ω̂t.
+
+The batch path is the same recursion solved with ``scipy.signal.lfilter`` on the
+Schur (unitary, triangular) form of F: one first-order recursion per mode, back
+substituted, so a million samples cost milliseconds and match ``step`` to ~1e-12.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import schur
+from scipy.signal import lfilter
+
+from drillstring_sim.params import DrillStringParams
+
+from .design import DiscreteObserver, ObserverDesign, Variant
+
+SKIP_REASONS = ("nonfinite", "out_of_range", "duplicate", "out_of_order")
+RESET_REASONS = ("start", "gap", "time_jump_back")
+
+
+@dataclass(frozen=True)
+class SampleLimits:
+    """Plausibility limits of a measurement (SI): beyond them a sample is rejected."""
+
+    speed: float = 100.0  # rad/s
+    current: float = 10_000.0  # A
+    voltage: float = 5_000.0  # V
+    torque: float = 1e6  # N·m
+
+    def ok(self, variant: Variant, u: float, y: np.ndarray) -> bool:
+        if abs(y[0]) > self.speed:
+            return False
+        if variant is Variant.CURRENT:
+            return abs(y[1]) <= self.current and abs(u) <= self.voltage
+        return abs(u) <= self.torque
+
+    def ok_array(self, variant: Variant, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+        good = np.abs(y[:, 0]) <= self.speed
+        if variant is Variant.CURRENT:
+            return good & (np.abs(y[:, 1]) <= self.current) & (np.abs(u) <= self.voltage)
+        return good & (np.abs(u) <= self.torque)
+
+
+@dataclass
+class ObserverOptions:
+    sample_period: float | None = None  # s; None: learned from the first interval
+    timeout: float = 0.5  # s
+    jitter: float = 0.05  # fraction of the nominal period
+    limits: SampleLimits = field(default_factory=SampleLimits)
+
+
+def initial_state(design: ObserverDesign, params: DrillStringParams, u: float, y: np.ndarray) -> np.ndarray:
+    """Steady-rotation state consistent with one sample (u, y)."""
+    p = params
+    speed = float(y[0])
+    if design.system.input_name == "voltage":
+        current = float(y[1])
+        twist_torque = p.K * current - p.Ct * speed
+        return np.array([twist_torque / p.k, speed, speed, current, twist_torque - p.Cb * speed])
+    twist_torque = float(u) - p.Ct * speed
+    return np.array([twist_torque / p.k, speed, speed, twist_torque - p.Cb * speed])
+
+
+def _quantise_us(dt: float) -> float:
+    return round(dt * 1e6) * 1e-6
+
+
+class StreamingObserver:
+    """One sample in, one estimate out (the live node's face of the observer)."""
+
+    def __init__(self, design: ObserverDesign, params: DrillStringParams, options: ObserverOptions | None = None) -> None:
+        self.design = design
+        self.params = params
+        self.options = options or ObserverOptions()
+        self.variant = Variant.CURRENT if design.system.input_name == "voltage" else Variant.TORQUE
+        self.nominal = None if self.options.sample_period is None else _quantise_us(self.options.sample_period)
+        self.z: np.ndarray | None = None
+        self.w_prev: np.ndarray | None = None
+        self.t_prev: int | None = None
+        self.skipped: Counter[str] = Counter()
+        self.resets: Counter[str] = Counter()
+        self.accepted = 0
+        self._timeout_ns = int(self.options.timeout * 1e9)
+
+    def reset(self) -> None:
+        self.z = self.w_prev = self.t_prev = None
+
+    def period(self, dt: float) -> float:
+        if self.nominal is None:
+            self.nominal = _quantise_us(dt)
+        if abs(dt - self.nominal) <= self.options.jitter * self.nominal:
+            return self.nominal
+        return dt
+
+    def step(self, t_ns: int, u: float, y) -> np.ndarray | None:
+        """Process one sample (stamp ns, input, outputs); the estimate z or None if skipped."""
+        y = np.asarray(y, dtype=float)
+        if not (math.isfinite(u) and np.all(np.isfinite(y))):
+            self.skipped["nonfinite"] += 1
+            return None
+        if not self.options.limits.ok(self.variant, u, y):
+            self.skipped["out_of_range"] += 1
+            return None
+        w = np.concatenate(([u], y))
+        if self.t_prev is not None:
+            d_ns = t_ns - self.t_prev
+            if d_ns == 0:
+                self.skipped["duplicate"] += 1
+                return None
+            if d_ns < 0 and -d_ns <= self._timeout_ns:
+                self.skipped["out_of_order"] += 1
+                return None
+            if abs(d_ns) > self._timeout_ns:
+                self.resets["gap" if d_ns > 0 else "time_jump_back"] += 1
+                self.z = None
+        if self.z is None:
+            if self.t_prev is None:
+                self.resets["start"] += 1
+            self.z = initial_state(self.design, self.params, u, y)
+        else:
+            obs = self.design.discrete(self.period((t_ns - self.t_prev) * 1e-9))
+            self.z = obs.F @ self.z + obs.G1 @ self.w_prev + obs.G0 @ w
+        self.w_prev = w
+        self.t_prev = t_ns
+        self.accepted += 1
+        return self.z
+
+
+@dataclass
+class BatchResult:
+    """Estimates for every input sample (NaN rows where a sample was skipped)."""
+
+    z: np.ndarray  # (N, n)
+    accepted: np.ndarray  # (N,) bool
+    skipped: Counter
+    resets: Counter
+    state_names: tuple[str, ...]
+
+
+class _SchurCache:
+    def __init__(self) -> None:
+        self._cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    def get(self, obs: DiscreteObserver):
+        key = id(obs)
+        hit = self._cache.get(key)
+        if hit is None or hit[0] is not obs:
+            T, Q = schur(obs.F, output="complex")
+            hit = (obs, T, Q)
+            self._cache[key] = hit
+        return hit[1], hit[2]
+
+
+_SCHUR = _SchurCache()
+
+
+def _run_linear(obs: DiscreteObserver, z0: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """z_k for k = 1..N−1 of z_k = F z_{k−1} + G1 w_{k−1} + G0 w_k, z_0 = z0; w (N, nw)."""
+    T, Q = _SCHUR.get(obs)
+    n = T.shape[0]
+    drive = w[:-1] @ obs.G1.T
+    if np.any(obs.G0):
+        drive += w[1:] @ obs.G0.T
+    c = drive @ Q.conj()  # rows: Qᴴ·b_k
+    q0 = Q.conj().T @ z0
+    q = np.empty_like(c)
+    for j in range(n - 1, -1, -1):
+        x = c[:, j].copy()
+        for m in range(j + 1, n):
+            if T[j, m] != 0:
+                x[0] += T[j, m] * q0[m]
+                x[1:] += T[j, m] * q[:-1, m]
+        q[:, j], _ = lfilter([1.0], [1.0, -T[j, j]], x, zi=np.array([T[j, j] * q0[j]]))
+    return (q @ Q.T).real
+
+
+def classify(t_ns: np.ndarray, ok: np.ndarray, timeout: float) -> tuple[np.ndarray, np.ndarray, Counter, Counter]:
+    """Which samples are used and which start a new segment, exactly as ``step`` decides."""
+    n = t_ns.size
+    accepted = np.zeros(n, dtype=bool)
+    starts = np.zeros(n, dtype=bool)
+    skipped: Counter[str] = Counter()
+    resets: Counter[str] = Counter()
+    idx = np.flatnonzero(ok)
+    if idx.size == 0:
+        return accepted, starts, skipped, resets
+    tv = t_ns[idx]
+    tmo = int(timeout * 1e9)
+    d = np.diff(tv)
+    if np.all(d > 0):
+        accepted[idx] = True
+        starts[idx[0]] = True
+        gap = np.flatnonzero(d > tmo) + 1
+        starts[idx[gap]] = True
+        resets["start"] += 1
+        if gap.size:
+            resets["gap"] += int(gap.size)
+        return accepted, starts, skipped, resets
+    prev = None
+    for i, t in zip(idx.tolist(), tv.tolist()):
+        if prev is not None:
+            dd = t - prev
+            if dd == 0:
+                skipped["duplicate"] += 1
+                continue
+            if dd < 0 and -dd <= tmo:
+                skipped["out_of_order"] += 1
+                continue
+            if abs(dd) > tmo:
+                resets["gap" if dd > 0 else "time_jump_back"] += 1
+                starts[i] = True
+        else:
+            resets["start"] += 1
+            starts[i] = True
+        accepted[i] = True
+        prev = t
+    return accepted, starts, skipped, resets
+
+
+def run(
+    design: ObserverDesign,
+    params: DrillStringParams,
+    t_ns: np.ndarray,
+    u: np.ndarray,
+    y: np.ndarray,
+    options: ObserverOptions | None = None,
+) -> BatchResult:
+    """The observer over whole arrays: stamps (N,) int ns, input (N,), outputs (N, ny)."""
+    opts = options or ObserverOptions()
+    t_ns = np.asarray(t_ns, dtype=np.int64)
+    u = np.asarray(u, dtype=float)
+    y = np.asarray(y, dtype=float).reshape(t_ns.size, -1)
+    variant = Variant.CURRENT if design.system.input_name == "voltage" else Variant.TORQUE
+    finite = np.isfinite(u) & np.all(np.isfinite(y), axis=1)
+    with np.errstate(invalid="ignore"):
+        plausible = opts.limits.ok_array(variant, u, y)
+    ok = finite & plausible
+    accepted, starts, skipped, resets = classify(t_ns, ok, opts.timeout)
+    skipped["nonfinite"] += int(np.sum(~finite))
+    skipped["out_of_range"] += int(np.sum(finite & ~plausible))
+    skipped = +skipped
+    z = np.full((t_ns.size, design.system.n), np.nan)
+    idx = np.flatnonzero(accepted)
+    if idx.size == 0:
+        return BatchResult(z, accepted, skipped, resets, design.system.state_names)
+    w = np.column_stack([u[idx], y[idx]])
+    tv = t_ns[idx]
+    seg_start = np.flatnonzero(starts[idx])
+    seg_end = np.append(seg_start[1:], idx.size)
+    zz = np.empty((idx.size, design.system.n))
+    nominal = None if opts.sample_period is None else _quantise_us(opts.sample_period)
+    helper = StreamingObserver(design, params, ObserverOptions(sample_period=None, jitter=opts.jitter))
+    helper.nominal = nominal
+    for a, b in zip(seg_start.tolist(), seg_end.tolist()):
+        zz[a] = initial_state(design, params, w[a, 0], w[a, 1:])
+        if b - a < 2:
+            continue
+        dts = np.diff(tv[a:b]) * 1e-9
+        if helper.nominal is None:
+            helper.period(float(dts[0]))
+        nom = helper.nominal
+        used = np.where(np.abs(dts - nom) <= opts.jitter * nom, nom, dts)
+        keys = np.round(used * 1e6).astype(np.int64)
+        change = np.flatnonzero(np.diff(keys)) + 1
+        run_starts = np.concatenate(([0], change))
+        run_ends = np.append(change, keys.size)
+        for ra, rb in zip(run_starts.tolist(), run_ends.tolist()):
+            obs = design.discrete(float(used[ra]))
+            k0 = a + ra  # state index before the run
+            zz[k0 + 1 : a + rb + 1] = _run_linear(obs, zz[k0], w[k0 : a + rb + 1])
+    z[idx] = zz
+    return BatchResult(z, accepted, skipped, resets, design.system.state_names)
