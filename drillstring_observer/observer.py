@@ -25,7 +25,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import schur
+from scipy.linalg import matrix_balance, schur
 from scipy.signal import lfilter
 
 from drillstring_sim.params import DrillStringParams
@@ -156,31 +156,41 @@ class BatchResult:
 
 
 class _SchurCache:
-    def __init__(self) -> None:
-        self._cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    """Complex Schur form of the scaled F per discrete observer."""
 
-    def get(self, obs: DiscreteObserver):
+    def __init__(self) -> None:
+        self._cache: dict[int, tuple] = {}
+
+    def get(self, obs: DiscreteObserver, scale: np.ndarray):
         key = id(obs)
         hit = self._cache.get(key)
         if hit is None or hit[0] is not obs:
-            T, Q = schur(obs.F, output="complex")
-            hit = (obs, T, Q)
+            Fs = obs.F * (1.0 / scale)[:, None] * scale[None, :]
+            Fb, (sca, _) = matrix_balance(Fs, permute=False, separate=True)
+            T, Q = schur(Fb, output="complex")
+            hit = (obs, T, Q, scale * sca)
+            if len(self._cache) > 4096:
+                self._cache.clear()
             self._cache[key] = hit
-        return hit[1], hit[2]
+        return hit[1], hit[2], hit[3]
 
 
 _SCHUR = _SchurCache()
 
 
-def _run_linear(obs: DiscreteObserver, z0: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """z_k for k = 1..N−1 of z_k = F z_{k−1} + G1 w_{k−1} + G0 w_k, z_0 = z0; w (N, nw)."""
-    T, Q = _SCHUR.get(obs)
+def _run_linear(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """z_k for k = 1..N−1 of z_k = F z_{k−1} + G1 w_{k−1} + G0 w_k, z_0 = z0; w (N, nw).
+
+    Solved in scaled coordinates (z / scale) on the Schur form, mode by mode with lfilter.
+    """
+    T, Q, scale = _SCHUR.get(obs, scale)
     n = T.shape[0]
-    drive = w[:-1] @ obs.G1.T
+    inv = 1.0 / scale
+    drive = w[:-1] @ (obs.G1 * inv[:, None]).T
     if np.any(obs.G0):
-        drive += w[1:] @ obs.G0.T
+        drive += w[1:] @ (obs.G0 * inv[:, None]).T
     c = drive @ Q.conj()  # rows: Qᴴ·b_k
-    q0 = Q.conj().T @ z0
+    q0 = Q.conj().T @ (z0 * inv)
     q = np.empty_like(c)
     for j in range(n - 1, -1, -1):
         x = c[:, j].copy()
@@ -189,7 +199,7 @@ def _run_linear(obs: DiscreteObserver, z0: np.ndarray, w: np.ndarray) -> np.ndar
                 x[0] += T[j, m] * q0[m]
                 x[1:] += T[j, m] * q[:-1, m]
         q[:, j], _ = lfilter([1.0], [1.0, -T[j, j]], x, zi=np.array([T[j, j] * q0[j]]))
-    return (q @ Q.T).real
+    return (q @ Q.T).real * scale
 
 
 def classify(t_ns: np.ndarray, ok: np.ndarray, timeout: float) -> tuple[np.ndarray, np.ndarray, Counter, Counter]:
@@ -285,6 +295,6 @@ def run(
         for ra, rb in zip(run_starts.tolist(), run_ends.tolist()):
             obs = design.discrete(float(used[ra]))
             k0 = a + ra  # state index before the run
-            zz[k0 + 1 : a + rb + 1] = _run_linear(obs, zz[k0], w[k0 : a + rb + 1])
+            zz[k0 + 1 : a + rb + 1] = _run_linear(obs, design.system.state_scale, zz[k0], w[k0 : a + rb + 1])
     z[idx] = zz
     return BatchResult(z, accepted, skipped, resets, design.system.state_names)

@@ -1,0 +1,267 @@
+"""Reading logs: one reader over rosbags' AnyReader (ROS 1 .bag, ROS 2 .db3/.mcap, bag
+directories) and the field map that says where each signal is (file adapter).
+
+Signals are aligned on the surface speed's time base: linear interpolation for
+continuous signals, last-value hold for the motor voltage (a drive holds its command);
+a signal farther than ``max_gap`` from a base sample is missing (NaN) there.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from drillstring_sim import topics as T
+from drillstring_sim.config import check_keys, load_yaml
+from drillstring_sim.errors import BagError, ConfigError
+
+from .analysis import Signals
+
+SIGNALS = ("surface_speed", "surface_torque", "motor_current", "motor_voltage", "bit_speed")
+_TRUTH = ("bit_speed_true", "torque_on_bit_true")
+SIGNAL_KEYS = ("topic", "field", "scale", "offset", "null")
+_FIELD_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[\d+\])?(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])?)*$")
+
+
+@dataclass(frozen=True)
+class SignalSpec:
+    name: str
+    topic: str
+    field: str
+    scale: float = 1.0
+    offset: float = 0.0
+    null: tuple[float, ...] = ()
+
+    def path(self) -> list[str | int]:
+        parts: list[str | int] = []
+        for piece in self.field.split("."):
+            m = re.match(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$", piece)
+            assert m is not None
+            parts.append(m.group(1))
+            if m.group(2) is not None:
+                parts.append(int(m.group(2)))
+        return parts
+
+
+@dataclass(frozen=True)
+class FieldMap:
+    time: str  # header | log
+    signals: dict[str, SignalSpec]
+    strict: bool = True  # every mapped topic must be in the log
+
+
+def default_map() -> FieldMap:
+    """Our own topic table (what drillstring_sim and the recorder write)."""
+    s = {
+        "surface_speed": SignalSpec("surface_speed", T.SURFACE_JOINT_STATES, "velocity[0]"),
+        "surface_torque": SignalSpec("surface_torque", T.SURFACE_JOINT_STATES, "effort[0]"),
+        "motor_current": SignalSpec("motor_current", T.MOTOR_POWER, "current"),
+        "motor_voltage": SignalSpec("motor_voltage", T.MOTOR_POWER, "voltage"),
+        "bit_speed_true": SignalSpec("bit_speed_true", T.TRUTH_BIT, "velocity[0]"),
+        "torque_on_bit_true": SignalSpec("torque_on_bit_true", T.TRUTH_BIT, "effort[0]"),
+    }
+    return FieldMap("header", s, strict=False)
+
+
+def parse_map(data, where: str) -> FieldMap:
+    """A field map from its YAML content; every error names the signal and key."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: expected a mapping with 'time' and 'signals'")
+    check_keys(where, data, ("time", "signals"))
+    time_mode = data.get("time", "header")
+    if time_mode not in ("header", "log"):
+        raise ConfigError(f"{where}: time must be 'header' or 'log', got {time_mode!r}")
+    sigs = data.get("signals")
+    if not isinstance(sigs, dict) or not sigs:
+        raise ConfigError(f"{where}: signals: expected a mapping of signal name to {{topic, field}}")
+    check_keys(f"{where}: signals", sigs, SIGNALS)
+    out = {}
+    for name, spec in sigs.items():
+        w = f"{where}: signals.{name}"
+        if not isinstance(spec, dict):
+            raise ConfigError(f"{w}: expected {{topic: ..., field: ...}}, got {spec!r}")
+        check_keys(w, spec, SIGNAL_KEYS)
+        topic, field = spec.get("topic"), spec.get("field")
+        if not isinstance(topic, str) or not topic:
+            raise ConfigError(f"{w}: topic must be a non-empty string, got {topic!r}")
+        if not isinstance(field, str) or not _FIELD_RE.match(field):
+            raise ConfigError(f"{w}: field must be a dotted path like twist.angular.z or velocity[0], got {field!r}")
+        nums = {}
+        for key, default in (("scale", 1.0), ("offset", 0.0)):
+            v = spec.get(key, default)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ConfigError(f"{w}: {key} must be a finite number, got {v!r}")
+            nums[key] = float(v)
+        if nums["scale"] == 0.0:
+            raise ConfigError(f"{w}: scale 0 makes every value 0")
+        null = spec.get("null", ())
+        null = null if isinstance(null, list) else ([] if null is None or null == () else [null])
+        for v in null:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ConfigError(f"{w}: null must be a number or a list of numbers, got {v!r}")
+        if not topic.startswith("/"):
+            topic = "/" + topic
+        out[name] = SignalSpec(name, topic, field, nums["scale"], nums["offset"], tuple(float(v) for v in null))
+    if "surface_speed" not in out and "bit_speed" not in out:
+        raise ConfigError(f"{where}: signals needs surface_speed (or at least a measured bit_speed)")
+    return FieldMap(time_mode, out)
+
+
+def load_map(path: str | None) -> FieldMap:
+    if path is None:
+        return default_map()
+    return parse_map(load_yaml(path), str(path))
+
+
+def _extract(msg, path: list[str | int]):
+    v = msg
+    for p in path:
+        if isinstance(p, int):
+            v = v[p]
+        else:
+            v = getattr(v, p)
+    return v
+
+
+def open_reader(path: Path):
+    from rosbags.highlevel import AnyReader
+
+    from drillstring_sim.bagwriter import typestore
+
+    return AnyReader([path], default_typestore=typestore())
+
+
+def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float = 0.5) -> tuple[Signals, dict]:
+    """Read and align the mapped signals of a log; returns the signals and read stats."""
+    fmap = fmap or default_map()
+    p = Path(path)
+    if not p.exists():
+        raise BagError(f"{p}: no such file or directory")
+    raw: dict[str, tuple[list[int], list[float]]] = {n: ([], []) for n in fmap.signals}
+    stats = {"messages": 0, "skipped_messages": 0}
+    try:
+        reader = open_reader(p)
+        reader.open()
+    except BagError:
+        raise
+    except Exception as err:  # rosbags raises many types for unreadable input
+        raise BagError(f"{p}: not a readable bag: {str(err).splitlines()[0] if str(err) else type(err).__name__}") from None
+    try:
+        by_topic: dict[str, list[SignalSpec]] = {}
+        for spec in fmap.signals.values():
+            by_topic.setdefault(spec.topic, []).append(spec)
+        conns = [c for c in reader.connections if c.topic in by_topic]
+        present = {c.topic for c in conns}
+        for spec in fmap.signals.values():
+            required = fmap.strict or spec.name == "surface_speed"
+            if required and spec.topic not in present:
+                known = ", ".join(sorted(c.topic for c in reader.connections)) or "none"
+                raise BagError(f"{p}: signal {spec.name}: topic {spec.topic} is not in the log (topics: {known})")
+        paths = {n: s.path() for n, s in fmap.signals.items()}
+        checked: set[str] = set()
+        for conn, log_ns, data in reader.messages(connections=conns):
+            stats["messages"] += 1
+            try:
+                msg = reader.deserialize(data, conn.msgtype)
+            except Exception:
+                stats["skipped_messages"] += 1
+                continue
+            if fmap.time == "header":
+                hdr = getattr(msg, "header", None)
+                if hdr is None:
+                    raise BagError(f"{p}: topic {conn.topic} ({conn.msgtype}) has no header: use 'time: log' in the map")
+                t_ns = int(hdr.stamp.sec) * 1_000_000_000 + int(hdr.stamp.nanosec)
+            else:
+                t_ns = int(log_ns)
+            for spec in by_topic[conn.topic]:
+                try:
+                    v = _extract(msg, paths[spec.name])
+                except (AttributeError, IndexError, TypeError):
+                    if spec.name not in checked:
+                        fields = [f for f in getattr(msg, "__dataclass_fields__", {}) if f != "__msgtype__"]
+                        try:
+                            _extract(msg, paths[spec.name][:1])
+                            raise BagError(
+                                f"{p}: signal {spec.name}: field {spec.field} is empty or out of range in {conn.topic} at t={t_ns * 1e-9:.3f} s"
+                            ) from None
+                        except (AttributeError, TypeError):
+                            raise BagError(
+                                f"{p}: signal {spec.name}: topic {conn.topic} ({conn.msgtype}) has no field {spec.field} "
+                                f"(fields: {', '.join(fields)})"
+                            ) from None
+                        except (IndexError,):
+                            pass
+                    stats["skipped_messages"] += 1
+                    continue
+                if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+                    raise BagError(
+                        f"{p}: signal {spec.name}: field {spec.field} of {conn.topic} is {type(v).__name__}, not a number"
+                    )
+                checked.add(spec.name)
+                v = float(v)
+                if spec.null and any(v == nv for nv in spec.null):
+                    v = math.nan
+                raw[spec.name][0].append(t_ns)
+                raw[spec.name][1].append(v * spec.scale + spec.offset)
+    finally:
+        reader.close()
+    return _align(p, fmap, raw, max_gap), stats
+
+
+def _align(path: Path, fmap: FieldMap, raw, max_gap: float) -> Signals:
+    base_name = "surface_speed" if raw.get("surface_speed", ([], []))[0] else "bit_speed"
+    if not raw.get(base_name, ([], []))[0]:
+        raise BagError(f"{path}: no samples of {base_name} ({fmap.signals[base_name].topic} {fmap.signals[base_name].field})" if base_name in fmap.signals else f"{path}: no surface speed in the log")
+    tb = np.asarray(raw[base_name][0], dtype=np.int64)
+    out = {}
+    gap = int(max_gap * 1e9)
+    for name, (ts, vs) in raw.items():
+        if not ts:
+            out[name] = None
+            continue
+        t = np.asarray(ts, dtype=np.int64)
+        v = np.asarray(vs, dtype=float)
+        if t.size == tb.size and np.array_equal(t, tb):
+            out[name] = v
+            continue
+        order = np.argsort(t, kind="stable")
+        t, v = t[order], v[order]
+        out[name] = align(tb, t, v, "hold" if name == "motor_voltage" else "linear", gap)
+    sig = Signals(
+        t_ns=tb,
+        surface_speed=out.get("surface_speed") if out.get("surface_speed") is not None else np.full(tb.size, np.nan),
+        motor_current=out.get("motor_current"),
+        motor_voltage=out.get("motor_voltage"),
+        surface_torque=out.get("surface_torque"),
+        bit_speed_measured=out.get("bit_speed"),
+        bit_speed_true=out.get("bit_speed_true"),
+        torque_on_bit_true=out.get("torque_on_bit_true"),
+    )
+    return sig
+
+
+def align(tb: np.ndarray, t: np.ndarray, v: np.ndarray, method: str, max_gap_ns: int) -> np.ndarray:
+    """Values of (t, v) (t sorted) at the base times tb; NaN where the signal has no
+    sample within the gap limit: max(max_gap, 2.5 × its median interval)."""
+    good = np.isfinite(v)
+    t, v = t[good], v[good]
+    if t.size == 0:
+        return np.full(tb.size, np.nan)
+    limit = max(max_gap_ns, int(2.5 * np.median(np.diff(t)))) if t.size > 1 else max_gap_ns
+    i = np.searchsorted(t, tb, side="right")  # t[i-1] <= tb < t[i]
+    has_prev = i > 0
+    prev = np.where(has_prev, t[np.maximum(i - 1, 0)], 0)
+    if method == "hold":
+        out = np.where(has_prev, v[np.maximum(i - 1, 0)], np.nan)
+        ok = has_prev & (tb - prev <= limit)
+        return np.where(ok, out, np.nan)
+    has_next = i < t.size
+    nxt = np.where(has_next, t[np.minimum(i, t.size - 1)], 0)
+    out = np.interp(tb.astype(float), t.astype(float), v)
+    exact = has_prev & (prev == tb)
+    ok = exact | (has_prev & has_next & (nxt - prev <= limit))
+    return np.where(ok, out, np.nan)
