@@ -57,6 +57,11 @@ def _mapping(where: str, value: Any) -> dict:
 
 
 def _number(where: str, value: Any) -> float:
+    if isinstance(value, str):  # YAML 1.1 reads 1e9 (no dot, no sign) as a string
+        try:
+            value = float(value.strip())
+        except ValueError:
+            raise ConfigError(f"{where}: expected a finite number, got {value!r}") from None
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ConfigError(f"{where}: expected a finite number, got {value!r}")
     return float(value)
@@ -135,7 +140,10 @@ def load_scenario(name_or_path: str) -> Scenario:
     if "noise" in data:
         noise = _mapping(f"{where}: noise", data["noise"] or {})
         check_keys(f"{where}: noise", noise, NOISE_KEYS)
-        kw["noise"] = SensorNoise(**{k: _number(f"{where}: noise.{k}", v) for k, v in noise.items()})
+        try:
+            kw["noise"] = SensorNoise(**{k: _number(f"{where}: noise.{k}", v) for k, v in noise.items()})
+        except ParameterError as err:
+            raise ConfigError(f"{where}: {err}") from None
     if "wob_perturbation" in data:
         items = data["wob_perturbation"] or []
         if not isinstance(items, list):

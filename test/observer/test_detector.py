@@ -1,0 +1,85 @@
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from conftest import stamps, trajectory, true_stick_phases  # noqa: E402
+
+from drillstring_observer.design import design_observer  # noqa: E402
+from drillstring_observer.detector import DetectorConfig, StreamingDetector, detect  # noqa: E402
+from drillstring_observer.observer import run  # noqa: E402
+from drillstring_sim.errors import ParameterError  # noqa: E402
+
+
+def estimated(traj):
+    p = traj.scenario.parameters
+    d = design_observer(p, "kalman")
+    return run(d, p, stamps(traj), traj.truth.voltage, np.column_stack([traj.surface_speed, traj.motor_current])).z[:, 2]
+
+
+def overlap(a, b):
+    return a[0] < b[1] and a[1] > b[0]
+
+
+@pytest.mark.parametrize("scenario", ["voltage-step", "perturbed-wob", "damping"])
+def test_stick_phases_match_the_truth(scenario):
+    traj = trajectory(scenario, rate=100.0, noise=True)
+    res = detect(stamps(traj), estimated(traj), traj.surface_speed)
+    truth = true_stick_phases(traj)
+    det = [p for p in res.phases if p[0] >= 5.0]
+    assert len(truth) > 5
+    matched = [t for t in truth if any(overlap(t, d) for d in res.phases)]
+    assert len(matched) / len(truth) >= 0.95
+    false = [d for d in det if not any(overlap(t, d) for t in true_stick_phases(traj, after=0.0))]
+    assert len(false) <= 0.05 * len(det)
+    for t in matched:
+        onset = min((d[0] - t[0] for d in res.phases if overlap(t, d)), key=abs)
+        assert onset <= 0.5
+
+
+def test_voltage_step_severity_drops_and_wob_step_clears():
+    traj = trajectory("voltage-step", rate=100.0, noise=True)
+    ev = detect(stamps(traj), estimated(traj), traj.surface_speed).events
+    assert any(e.severity == "severe" for e in ev if e.time < 20.0)
+    assert ev[-1].time > 20.0 and ev[-1].severity == "mild"  # 200 V: shorter sticks, lower SSI
+    traj = trajectory("wob-step", rate=100.0, noise=True)
+    res = detect(stamps(traj), estimated(traj), traj.surface_speed)
+    assert res.events[-1].kind == "clear" and res.events[-1].time > 20.0
+    assert not [p for p in res.phases if p[0] > res.events[-1].time]
+    assert not [p for p in res.phases if p[0] > 30.0]
+
+
+def test_streaming_and_batch_detector_agree():
+    traj = trajectory("perturbed-wob", rate=100.0, noise=True)
+    t, b = stamps(traj), estimated(traj)
+    t = t.copy()
+    t[2000:] += 1_000_000_000  # a gap that resets the detector
+    batch = detect(t, b, traj.surface_speed)
+    sd = StreamingDetector()
+    for ti, bi, si in zip(t, b, traj.surface_speed):
+        sd.step(int(ti), float(bi), float(si))
+    sd.finish()
+    assert sd.phases == batch.phases and sd.cycles == batch.cycles
+    assert sd.events == batch.events and sd.stats == batch.stats
+
+
+def test_cycles_have_the_limit_cycle_period():
+    traj = trajectory("voltage-step", rate=100.0)
+    res = detect(stamps(traj), traj.truth.bit_speed, traj.surface_speed)
+    early = [c.period for c in res.cycles if 6.0 < c.start < 18.0]
+    assert 3.0 < np.mean(early) < 4.5 and max(c.max_bit_speed for c in res.cycles) > 8.0
+
+
+def test_no_stick_slip_without_rotation():
+    t = np.arange(0, 60_000_000_000, 10_000_000, dtype=np.int64)
+    res = detect(t, np.zeros(t.size), np.zeros(t.size))
+    assert res.events == [] and all(s.severity == "none" for s in res.stats)
+
+
+def test_bad_config():
+    with pytest.raises(ParameterError, match="enter_fraction must be < exit_fraction"):
+        DetectorConfig(enter_fraction=0.3, exit_fraction=0.2)

@@ -1,0 +1,134 @@
+"""Accuracy targets of the issue, and the two faces agreeing."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from conftest import stamps, trajectory  # noqa: E402
+
+from drillstring_observer.design import design_observer  # noqa: E402
+from drillstring_observer.observer import ObserverOptions, StreamingObserver, run  # noqa: E402
+
+P = trajectory().scenario.parameters
+
+
+def observe(traj, design="kalman", poles="paper", variant="current", options=None):
+    d = design_observer(P, design, poles, variant)
+    if variant == "current":
+        u, y = traj.truth.voltage, np.column_stack([traj.surface_speed, traj.motor_current])
+    else:
+        u, y = traj.motor_torque, traj.surface_speed[:, None]
+    return d, run(d, P, stamps(traj), u, y, options), u, y
+
+
+def rms_errors(traj, res, after=5.0):
+    m = traj.t > after
+    eb = res.z[m, 2] - traj.truth.bit_speed[m]
+    et = res.z[m, -1] - traj.truth.tob[m]
+    return float(np.sqrt(np.mean(eb**2))), float(np.sqrt(np.mean(et**2)))
+
+
+def test_poles_paper_noise_free_1khz():
+    traj = trajectory(rate=1000.0)
+    bit, tob = rms_errors(traj, observe(traj, "poles")[1])
+    assert bit < 0.1 and tob < 300.0
+
+
+def test_kalman_with_noise_100hz_and_poles_far_worse():
+    traj = trajectory(rate=100.0, noise=True)
+    bit, tob = rms_errors(traj, observe(traj, "kalman")[1])
+    assert bit < 0.3 and tob < 400.0
+    pbit, ptob = rms_errors(traj, observe(traj, "poles")[1])
+    assert pbit > 30 * bit and ptob > 30 * tob  # the paper's gains amplify the noise
+
+
+def test_kalman_with_noise_10hz():
+    traj = trajectory(rate=10.0, noise=True)
+    bit, tob = rms_errors(traj, observe(traj, "kalman")[1])
+    assert bit < 0.4 and tob < 450.0
+
+
+def test_torque_variant_converges():
+    traj = trajectory(rate=100.0)
+    bit, tob = rms_errors(traj, observe(traj, "kalman", variant="torque")[1])
+    assert bit < 0.8 and tob < 600.0
+
+
+def assert_same(a, b, rel=1e-9):
+    a, b = np.asarray(a), np.asarray(b)
+    assert np.array_equal(np.isnan(a), np.isnan(b))
+    scale = np.nanmax(np.abs(b), axis=0)
+    assert np.all(np.nanmax(np.abs(a - b), axis=0) <= rel * scale)
+
+
+@pytest.mark.parametrize("design", ["kalman", "poles"])
+@pytest.mark.parametrize("variant", ["current", "torque"])
+def test_streaming_equals_batch(design, variant):
+    traj = trajectory(rate=100.0, noise=True, duration=30.0)
+    d, res, u, y = observe(traj, design, variant=variant)
+    so = StreamingObserver(d, P)
+    zs = np.array([so.step(int(t), float(uu), yy) for t, uu, yy in zip(stamps(traj), u, y)])
+    assert_same(zs, res.z)
+
+
+def test_streaming_equals_batch_on_messy_input():
+    traj = trajectory(rate=100.0, noise=True, duration=30.0)
+    t = stamps(traj).copy()
+    rng = np.random.default_rng(3)
+    t += rng.integers(-200_000, 200_000, t.size)  # ±0.2 ms jitter
+    t[1000:] += 2_000_000_000  # a 2 s dropout: re-initialise
+    t[1500:1510] -= 3_000  # slightly out of order... (still increasing: only jitter)
+    t[2000] = t[1999]  # duplicate
+    t[2100] = t[2099] - 5_000_000  # out of order
+    t[2500:] += 3_000_000  # an irregular interval (30 % longer than nominal) once
+    u = traj.truth.voltage.copy()
+    y = np.column_stack([traj.surface_speed, traj.motor_current])
+    y[300, 0] = np.nan
+    y[301, 1] = np.inf
+    u[302] = np.nan
+    d = design_observer(P, "kalman")
+    res = run(d, P, t, u, y)
+    so = StreamingObserver(d, P)
+    zs = np.array([z if (z := so.step(int(a), float(b), c)) is None else z.copy() for a, b, c in zip(t, u, y)], dtype=object)
+    stream = np.array([np.full(5, np.nan) if z is None else z for z in zs])
+    assert_same(stream, res.z)
+    assert res.skipped == so.skipped and res.resets == so.resets
+    assert res.skipped["nonfinite"] == 3 and res.skipped["duplicate"] == 1 and res.skipped["out_of_order"] == 1
+    assert res.resets["gap"] == 1
+    assert np.all(np.isfinite(res.z[res.accepted]))
+
+
+def test_time_jump_back_resets_and_reconverges():
+    traj = trajectory(rate=100.0, noise=True)
+    t = stamps(traj).copy()
+    t[3000:] -= 25_000_000_000  # the log loops back 25 s
+    d = design_observer(P, "kalman")
+    res = run(d, P, t, traj.truth.voltage, np.column_stack([traj.surface_speed, traj.motor_current]))
+    assert res.resets["time_jump_back"] == 1
+    after = slice(3000 + 200, None)  # 2 s after the jump
+    err = res.z[after, 2] - traj.truth.bit_speed[after]
+    assert np.sqrt(np.mean(err**2)) < 0.4
+
+
+def test_absurd_values_are_skipped():
+    d = design_observer(P, "kalman")
+    so = StreamingObserver(d, P, ObserverOptions())
+    assert so.step(0, 125.0, [2.9, 130.0]) is not None
+    assert so.step(10_000_000, 125.0, [500.0, 130.0]) is None
+    assert so.step(20_000_000, 125.0, [2.9, 2e4]) is None
+    assert so.skipped["out_of_range"] == 2
+
+
+def test_batch_handles_a_million_samples_quickly_enough_to_be_vectorised():
+    n = 1_000_000
+    t = np.arange(n, dtype=np.int64) * 1_000_000
+    rng = np.random.default_rng(0)
+    y = np.column_stack([2.9 + 0.01 * rng.standard_normal(n), 130 + 0.1 * rng.standard_normal(n)])
+    d = design_observer(P, "kalman")
+    res = run(d, P, t, np.full(n, 125.0), y)
+    assert np.all(np.isfinite(res.z))
