@@ -24,6 +24,7 @@ setup(
         "console_scripts": [
             "drillstring_sim = drillstring_sim.cli:main",
             "drillstring_analyze = drillstring_observer.cli_analyze:main",
+            "drillstring_observer = drillstring_observer.node:main",
         ],
     },
 )

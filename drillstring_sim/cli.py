@@ -22,6 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--step", type=float, default=1e-3, help="internal event-search step, s (default 0.001)")
     ap.add_argument("--output", default=None, help="bag directory to write (offline mode)")
     ap.add_argument("--force", action="store_true", help="overwrite an existing output")
+    ap.add_argument("--real-time-factor", type=float, default=1.0, help="live node pacing: 2 = twice as fast, 0 = as fast as possible")
     return ap
 
 

@@ -242,6 +242,28 @@ class HybridSimulator:
             g0 = np.array([p.Dv if armed else -p.Dv])
         return beta[act], g0
 
+    def current(self) -> Samples:
+        """The state now, as one sample."""
+        p = self.params
+        xi = self.xi
+        wob = self.wob_now()
+        if self.mode is Mode.STICK:
+            tob = p.k * xi[PHI]
+        else:
+            tob = float(self.mode) * (p.cutting_torque + p.dynamic_friction_torque(wob))
+        return Samples(
+            t=np.array([self.t]),
+            twist=np.array([xi[PHI]]),
+            top_speed=np.array([xi[WT]]),
+            bit_speed=np.array([xi[WB]]),
+            current=np.array([xi[CUR]]),
+            top_angle=np.array([self.top_angle]),
+            voltage=np.array([self.voltage]),
+            wob=np.array([wob]),
+            tob=np.array([tob]),
+            stuck=np.array([self.mode is Mode.STICK]),
+        )
+
     def wob_now(self, xi: np.ndarray | None = None) -> float:
         xi = self.xi if xi is None else xi
         return self.wob + float(self._wob_terms() @ xi)

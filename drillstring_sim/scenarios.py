@@ -186,7 +186,7 @@ def simulate(scenario: Scenario, rate: float = 100.0, step: float = 1e-3, durati
         scenario.wob_perturbation,
         step=step,
     )
-    parts = [_initial_sample(sim)]
+    parts = [sim.current()]
     for tc in [t for t in scenario.change_times() if t < ts[-1]] + [float(ts[-1])]:
         lo = int(np.searchsorted(ts, sim.t, side="right"))
         hi = int(np.searchsorted(ts, tc, side="right"))
@@ -199,20 +199,3 @@ def simulate(scenario: Scenario, rate: float = 100.0, step: float = 1e-3, durati
     rng = np.random.default_rng(scenario.seed)
     speed, current = add_noise(scenario.noise, rng, truth.top_speed, truth.current)
     return Trajectory(scenario, truth, speed, current, step)
-
-
-def _initial_sample(sim: HybridSimulator) -> Samples:
-    p = sim.params
-    xi = sim.xi
-    return Samples(
-        t=np.array([sim.t]),
-        twist=np.array([xi[0]]),
-        top_speed=np.array([xi[1]]),
-        bit_speed=np.array([xi[2]]),
-        current=np.array([xi[3]]),
-        top_angle=np.array([sim.top_angle]),
-        voltage=np.array([sim.voltage]),
-        wob=np.array([sim.wob_now()]),
-        tob=np.array([p.k * xi[0]]),
-        stuck=np.array([True]),
-    )
