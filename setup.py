@@ -25,6 +25,8 @@ setup(
             "drillstring_sim = drillstring_sim.cli:main",
             "drillstring_analyze = drillstring_observer.cli_analyze:main",
             "drillstring_observer = drillstring_observer.node:main",
+            "drillstring_record = drillstring_observer.recorder:main",
+            "drillstring_monitor = drillstring_observer.monitor:main",
         ],
     },
 )

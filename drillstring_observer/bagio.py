@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import re
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -141,6 +142,19 @@ def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float 
     p = Path(path)
     if not p.exists():
         raise BagError(f"{p}: no such file or directory")
+    from .bag_repair import needs_salvage, salvage_to
+
+    if needs_salvage(p):
+        with tempfile.TemporaryDirectory(prefix="drillstring_salvage_") as tmp:
+            fixed, report = salvage_to(p, Path(tmp))
+            sig, stats = _read(fixed, fmap, max_gap, label=p)
+        stats["salvaged"] = report.describe()
+        stats["skipped_chunks"] = report.skipped_chunks
+        return sig, stats
+    return _read(p, fmap, max_gap, label=p)
+
+
+def _read(p: Path, fmap: FieldMap, max_gap: float, label: Path) -> tuple[Signals, dict]:
     raw: dict[str, tuple[list[int], list[float]]] = {n: ([], []) for n in fmap.signals}
     stats = {"messages": 0, "skipped_messages": 0}
     try:
@@ -149,7 +163,7 @@ def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float 
     except BagError:
         raise
     except Exception as err:  # rosbags raises many types for unreadable input
-        raise BagError(f"{p}: not a readable bag: {str(err).splitlines()[0] if str(err) else type(err).__name__}") from None
+        raise BagError(f"{label}: not a readable bag: {str(err).splitlines()[0] if str(err) else type(err).__name__}") from None
     try:
         by_topic: dict[str, list[SignalSpec]] = {}
         for spec in fmap.signals.values():
@@ -160,7 +174,7 @@ def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float 
             required = fmap.strict or spec.name == "surface_speed"
             if required and spec.topic not in present:
                 known = ", ".join(sorted(c.topic for c in reader.connections)) or "none"
-                raise BagError(f"{p}: signal {spec.name}: topic {spec.topic} is not in the log (topics: {known})")
+                raise BagError(f"{label}: signal {spec.name}: topic {spec.topic} is not in the log (topics: {known})")
         paths = {n: s.path() for n, s in fmap.signals.items()}
         checked: set[str] = set()
         for conn, log_ns, data in reader.messages(connections=conns):
@@ -173,7 +187,7 @@ def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float 
             if fmap.time == "header":
                 hdr = getattr(msg, "header", None)
                 if hdr is None:
-                    raise BagError(f"{p}: topic {conn.topic} ({conn.msgtype}) has no header: use 'time: log' in the map")
+                    raise BagError(f"{label}: topic {conn.topic} ({conn.msgtype}) has no header: use 'time: log' in the map")
                 t_ns = int(hdr.stamp.sec) * 1_000_000_000 + int(hdr.stamp.nanosec)
             else:
                 t_ns = int(log_ns)
@@ -186,11 +200,11 @@ def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float 
                         try:
                             _extract(msg, paths[spec.name][:1])
                             raise BagError(
-                                f"{p}: signal {spec.name}: field {spec.field} is empty or out of range in {conn.topic} at t={t_ns * 1e-9:.3f} s"
+                                f"{label}: signal {spec.name}: field {spec.field} is empty or out of range in {conn.topic} at t={t_ns * 1e-9:.3f} s"
                             ) from None
                         except (AttributeError, TypeError):
                             raise BagError(
-                                f"{p}: signal {spec.name}: topic {conn.topic} ({conn.msgtype}) has no field {spec.field} "
+                                f"{label}: signal {spec.name}: topic {conn.topic} ({conn.msgtype}) has no field {spec.field} "
                                 f"(fields: {', '.join(fields)})"
                             ) from None
                         except (IndexError,):
@@ -199,7 +213,7 @@ def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float 
                     continue
                 if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
                     raise BagError(
-                        f"{p}: signal {spec.name}: field {spec.field} of {conn.topic} is {type(v).__name__}, not a number"
+                        f"{label}: signal {spec.name}: field {spec.field} of {conn.topic} is {type(v).__name__}, not a number"
                     )
                 checked.add(spec.name)
                 v = float(v)
@@ -209,7 +223,7 @@ def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float 
                 raw[spec.name][1].append(v * spec.scale + spec.offset)
     finally:
         reader.close()
-    return _align(p, fmap, raw, max_gap), stats
+    return _align(label, fmap, raw, max_gap), stats
 
 
 def _align(path: Path, fmap: FieldMap, raw, max_gap: float) -> Signals:

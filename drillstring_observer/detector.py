@@ -3,13 +3,15 @@
 Definitions (SI units, times in s):
 
 * **Stick phase**: the bit speed falls below ``enter`` and stays below ``exit``
-  (hysteresis) for at least ``min_stick``. ``enter = max(floor, enter_fraction·Ω̄t)``
+  (hysteresis) for at least ``min_stick``; it ends when the speed stays above
+  ``exit`` for ``min_slip`` (shorter excursions are estimation noise: merged). ``enter = max(floor, enter_fraction·Ω̄t)``
   and ``exit = max(2·floor, exit_fraction·Ω̄t)`` with Ω̄t the mean surface speed of
   the last window, so the threshold follows the driller's speed.
 * **Cycle**: from one stick start to the next: period, min/max bit speed.
 * **Window statistics** every ``block`` seconds over the last ``window`` seconds:
   SSI = (max Ωb − min Ωb)/(2·mean Ωb), stick fraction (share of samples stuck),
-  dominant period (median interval between upward crossings of the window mean).
+  dominant period (median interval between upward crossings of the window mean bit
+  speed, with a hysteresis band of ±``crossing_band``·Ω̄t so sensor noise is not counted).
 * **Severity**: ``severe`` when SSI >= ``severe_ssi`` (1: the bit stops) and the bit is
   stuck at least ``severe_stick_fraction`` (40 %) of the window; ``mild`` when
   SSI >= ``mild_ssi`` (0.5): torsional oscillation, or short stops; else ``none``.
@@ -47,13 +49,14 @@ class DetectorConfig:
     exit_fraction: float = 0.15
     floor: float = 0.05
     min_stick: float = 0.2
+    min_slip: float = 0.25  # s above `exit` that ends a stick phase (shorter: noise, merged)
     mild_ssi: float = 0.5
     severe_ssi: float = 1.0
     severe_stick_fraction: float = 0.4
     release: float = 0.85  # a class is left only below release × its entry thresholds
     dwell: float = 3.0  # s a new class must last before it is reported
     min_surface_speed: float = 0.3
-    crossing_band: float = 0.1  # fraction of the window mean bit speed
+    crossing_band: float = 0.25  # fraction of the window mean surface speed
     timeout: float = 0.5
 
     def __post_init__(self) -> None:
@@ -192,7 +195,7 @@ class _Window:
         self.enter = max(cfg.floor, cfg.enter_fraction * smean)
         self.exit = max(2.0 * cfg.floor, cfg.exit_fraction * smean)
         self.level = bmean
-        self.band = cfg.crossing_band * max(bmean, cfg.floor)
+        self.band = cfg.crossing_band * max(smean, cfg.floor)
         return st
 
 
@@ -225,7 +228,10 @@ class StreamingDetector:
         self._bvals: list[float] = []
         self._svals: list[float] = []
         self._bstuck = 0
-        self.stuck = False
+        self.stuck = False  # raw hysteresis state
+        self.in_phase = False
+        self.releasing = False
+        self.release_t = math.nan
         self.high = False
         self.cand_start = math.nan
         self.cand_acc = [math.inf, -math.inf]
@@ -260,10 +266,9 @@ class StreamingDetector:
         """Close the open block and an open stick phase (end of a log, or a reset)."""
         self._close_block()
         self.block_index = None
-        if self.stuck and self.confirmed and self.t_prev is not None:
-            self.phases.append((self.cand_start, self.t_prev * 1e-9))
+        if self.in_phase and self.t_prev is not None:
+            self._finalize(self.release_t if self.releasing else self.t_prev * 1e-9)
         self.stuck = False
-        self.confirmed = False
 
     def step(self, t_ns: int, bit_speed: float, surface_speed: float) -> None:
         if not (math.isfinite(bit_speed) and math.isfinite(surface_speed)):
@@ -284,20 +289,28 @@ class StreamingDetector:
             self._close_block()
             self.block_index = kb
         w = self.win
+        cfg = self.cfg
         enabled = not math.isnan(w.enter)
+        if self.releasing and t - self.release_t >= cfg.min_slip - 1e-12:
+            self._finalize(self.release_t)
         # stick hysteresis
         if not enabled or (self.stuck and bit_speed > w.exit):
-            if self.stuck:
-                self._end_candidate(t)
+            if self.stuck and self.in_phase:
+                self.releasing = True
+                self.release_t = t
             self.stuck = False
         elif not self.stuck and bit_speed < w.enter:
             self.stuck = True
-            self.cand_start = t
-            self.confirmed = False
-            self.cand_acc = [math.inf, -math.inf]
-        if self.stuck and not self.confirmed and t - self.cand_start >= self.cfg.min_stick - 1e-12:
+            if self.releasing:
+                self.releasing = False  # a noise excursion: the same phase goes on
+            else:
+                self.in_phase = True
+                self.cand_start = t
+                self.confirmed = False
+                self.cand_acc = [math.inf, -math.inf]
+        if self.stuck and not self.confirmed and t - self.cand_start >= cfg.min_stick - 1e-12:
             self._confirm()
-        acc = self.cand_acc if self.stuck and not self.confirmed else self.cycle_acc
+        acc = self.cand_acc if self.in_phase and not self.confirmed else self.cycle_acc
         acc[0] = min(acc[0], bit_speed)
         acc[1] = max(acc[1], bit_speed)
         # upward crossings of the window mean
@@ -320,12 +333,15 @@ class StreamingDetector:
         self.cycle_start = self.cand_start
         self.cycle_acc = self.cand_acc
 
-    def _end_candidate(self, t: float) -> None:
+    def _finalize(self, end: float) -> None:
+        """The phase is over (ended at ``end``): keep it if confirmed, else it was a dip."""
         if self.confirmed:
-            self.phases.append((self.cand_start, t))
+            self.phases.append((self.cand_start, end))
         else:
             self.cycle_acc = [min(self.cycle_acc[0], self.cand_acc[0]), max(self.cycle_acc[1], self.cand_acc[1])]
         self.confirmed = False
+        self.in_phase = False
+        self.releasing = False
 
     def result(self, stuck: np.ndarray | None = None) -> DetectorResult:
         return DetectorResult(np.zeros(0, bool) if stuck is None else stuck, list(self.phases), list(self.cycles), list(self.events), list(self.stats))
@@ -411,20 +427,23 @@ def _detect_segment(out: StreamingDetector, t_ns: np.ndarray, b: np.ndarray, s: 
     high = _hysteresis(enabled & (b > lv + bd), ~enabled | (b < lv - bd))
     up = np.flatnonzero(high & ~np.concatenate(([False], high[:-1])))
     crossing_times = t[up]
-    # stick phases and cycles
+    # stick phases (raw hysteresis runs, merged across excursions shorter than min_slip)
     on = np.flatnonzero(stuck & ~np.concatenate(([False], stuck[:-1])))
     off = np.flatnonzero(~stuck & np.concatenate(([False], stuck[:-1])))
-    phases_idx = []
+    raw = []
     for i0 in on.tolist():
-        j = np.searchsorted(off, i0)
-        i1 = int(off[j]) if j < off.size else None
-        # confirmation: first sample with t - t_start >= min_stick while still stuck
+        j = int(np.searchsorted(off, i0))
+        raw.append((i0, int(off[j]) if j < off.size else None))
+    merged: list[list] = []  # [start index, exit index or None, last stuck sample index]
+    for i0, i1 in raw:
         last = (i1 - 1) if i1 is not None else t.size - 1
-        if t[last] - t[i0] >= cfg.min_stick - 1e-12:
-            phases_idx.append((i0, i1))
+        if merged and merged[-1][1] is not None and t[i0] - t[merged[-1][1]] < cfg.min_slip - 1e-12:
+            merged[-1][1], merged[-1][2] = i1, last
+        else:
+            merged.append([i0, i1, last])
+    phases_idx = [(i0, i1) for i0, i1, last in merged if t[last] - t[i0] >= cfg.min_stick - 1e-12]
     for i0, i1 in phases_idx:
-        if i1 is not None:
-            out.phases.append((float(t[i0]), float(t[i1])))
+        out.phases.append((float(t[i0]), float(t[i1]) if i1 is not None else float(t[-1])))
     for (i0, _), (j0, _) in zip(phases_idx[:-1], phases_idx[1:]):
         out.cycles.append(Cycle(float(t[i0]), float(t[j0] - t[i0]), float(b[i0:j0].min()), float(b[i0:j0].max())))
     # pass 2: the window logic with the stick counts
@@ -440,9 +459,6 @@ def _detect_segment(out: StreamingDetector, t_ns: np.ndarray, b: np.ndarray, s: 
         if st is not None:
             out.stats.append(st)
         out.events.extend(win.events[n_ev:])
-    # leave the streaming state as if the samples had been stepped (open phase at the end)
     out.win = _Window(cfg)
     out.block_index = None
-    if phases_idx and phases_idx[-1][1] is None:
-        out.phases.append((float(t[phases_idx[-1][0]]), float(t[-1])))
     return stuck

@@ -45,7 +45,8 @@ READ_ONLY = ("scenario", "publish_rate", "step", "seed")
 
 class SimulatorNode(Node):
     def __init__(self, scenario: str = "voltage-step", publish_rate: float = 100.0, step: float = 1e-3,
-                 duration: float = 0.0, real_time_factor: float = 1.0, exit_when_done: bool = False, **kwargs) -> None:
+                 duration: float = 0.0, real_time_factor: float = 1.0, exit_when_done: bool = False,
+                 paused: bool = False, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
         name = declare(self, "scenario", scenario, "preset name or scenario YAML (read at start)", read_only=True)
         try:
@@ -92,6 +93,7 @@ class SimulatorNode(Node):
         self._t0_wall = time.monotonic()
         self._k0 = 0
         self.finished = False
+        self.paused = paused
         self.exit_when_done = exit_when_done
         self.timer = self.create_timer(min(0.01, 1.0 / self.rate), self._tick, clock=self._wall)
         self.get_logger().info(
@@ -143,8 +145,13 @@ class SimulatorNode(Node):
         elapsed = (time.monotonic() - self._t0_wall) * self.rtf
         return self._k0 + int(elapsed * 1e9 // self.period_ns)
 
+    def resume(self) -> None:
+        """Start publishing (a node made with ``paused=True`` waits for its consumers)."""
+        self._t0_wall, self._k0 = time.monotonic(), self.k
+        self.paused = False
+
     def _tick(self) -> None:
-        if self.finished:
+        if self.finished or self.paused:
             return
         due = min(self._due(), self.k + 500)
         while self.k <= due:
