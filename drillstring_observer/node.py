@@ -24,7 +24,7 @@ from drillstring_sim.config import load_params
 from drillstring_sim.errors import ConfigError, DrillstringError
 from drillstring_sim.ros_util import RELIABLE, check_ranges, declare, sensor_qos, spin_main, stamp, stamp_ns
 
-from .design import KalmanTuning, design_observer
+from .design import KalmanTuning, design_observer, parse_poles
 from .detector import DetectorConfig, Event, StreamingDetector
 from .observer import ObserverOptions, StreamingObserver
 
@@ -109,6 +109,7 @@ class ObserverNode(Node):
         if v["variant"] not in ("current", "torque"):
             raise ConfigError(f"variant must be 'current' or 'torque', got {v['variant']!r}")
         params = load_params(v["params_file"] or None)
+        parse_poles(v["poles"], 5 if v["variant"] == "current" else 4)  # refuse a bad pole list even while unused
         tuning = KalmanTuning(**{n: float(v[n]) for n in KALMAN_PARAMS})
         design = design_observer(params, v["design"], v["poles"], v["variant"], tuning)
         det_cfg = DetectorConfig(**{n: float(v[n]) for n in DETECTOR_PARAMS}, timeout=float(v["sensor_timeout"]))

@@ -8,8 +8,7 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from conftest import env, tool  # noqa: E402
+from helpers import env, tool  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -6,8 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from conftest import stamps, trajectory, true_stick_phases  # noqa: E402
+from helpers import stamps, trajectory, true_stick_phases  # noqa: E402
 
 from drillstring_observer.design import design_observer  # noqa: E402
 from drillstring_observer.detector import DetectorConfig, StreamingDetector, detect  # noqa: E402

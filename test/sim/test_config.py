@@ -8,8 +8,7 @@ import pytest
 from drillstring_sim.config import load_params, load_scenario
 from drillstring_sim.errors import ConfigError
 
-sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1]))
-from conftest import env, tool  # noqa: E402
+from helpers import env, tool  # noqa: E402
 
 
 def write(tmp_path, text, name="s.yaml"):

@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from conftest import env, tool  # noqa: E402
+from helpers import env, tool  # noqa: E402
 
 TOPICS = {
     "/drillstring/surface/joint_states": "sensor_msgs/msg/JointState",

@@ -1,0 +1,118 @@
+"""Simulator and observer nodes on a real DDS graph, one executor, one Context per test."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+
+from ros_helpers import spin_until  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def graph(ctx, scenario="voltage-step", rtf=8.0, noise=True, **obs_kw):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+
+    from drillstring_observer.node import ObserverNode
+    from drillstring_sim.node import SimulatorNode
+
+    over = [Parameter("noise_surface_speed", value=0.01), Parameter("noise_motor_current", value=0.1)] if noise else []
+    sim = SimulatorNode(scenario, real_time_factor=rtf, paused=True, context=ctx, parameter_overrides=over)
+    obs = ObserverNode(context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True)], **obs_kw)
+    probe = __import__("rclpy").create_node("probe", context=ctx)
+    got = {"est": {}, "truth": {}, "events": [], "diag": []}
+
+    def key(m):
+        return m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+
+    probe.create_subscription(JointState, "/drillstring/estimate/bit", lambda m: got["est"].__setitem__(key(m), (m.velocity[0], m.effort[0])), 1000)
+    probe.create_subscription(JointState, "/drillstring/truth/bit", lambda m: got["truth"].__setitem__(key(m), (m.velocity[0], m.effort[0])), 1000)
+    probe.create_subscription(DiagnosticArray, "/drillstring/stick_slip", lambda m: got["events"].extend(m.status), 100)
+    probe.create_subscription(DiagnosticArray, "/diagnostics", lambda m: got["diag"].extend(m.status), 100)
+    ex = SingleThreadedExecutor(context=ctx)
+    for n in (sim, obs, probe):
+        ex.add_node(n)
+    assert spin_until(ex, lambda: probe.count_publishers("/drillstring/estimate/bit") and obs.count_publishers("/drillstring/motor/power")
+                      and sim.count_subscribers("/drillstring/surface/joint_states") >= 1, 10.0)
+    sim.resume()
+    return ex, sim, obs, probe, got
+
+
+def teardown(ex, *nodes):
+    ex.shutdown()
+    for n in nodes:
+        n.destroy_node()
+
+
+def test_estimate_converges_and_events_are_published(ctx):
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    ex, sim, obs, probe, got = graph(ctx)
+    try:
+        assert spin_until(ex, lambda: len(got["est"]) >= 2500, 60.0), len(got["est"])
+        common = sorted(k for k in set(got["est"]) & set(got["truth"]) if k > 5e9)
+        err = np.array([got["est"][k][0] - got["truth"][k][0] for k in common])
+        assert len(common) > 1500 and np.sqrt(np.mean(err**2)) < 0.3
+        assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.ERROR for s in got["events"]), 20.0)
+        st = next(s for s in got["events"] if s.level == DiagnosticStatus.ERROR)
+        assert isinstance(st.level, bytes) and st.level == DiagnosticStatus.ERROR
+        keys = {kv.key for kv in st.values}
+        assert {"ssi", "period_s", "stick_fraction", "min_bit_speed", "max_bit_speed", "start_time"} <= keys
+        assert spin_until(ex, lambda: any(s.name.endswith("observer") for s in got["diag"]), 5.0)
+        health = [s for s in got["diag"] if s.name.endswith("observer")][-1]
+        assert health.level == DiagnosticStatus.OK and {kv.key for kv in health.values} >= {"input_rate_hz", "last_sample_age_s", "samples_skipped", "design"}
+    finally:
+        teardown(ex, sim, obs, probe)
+
+
+def test_wob_drop_clears_stick_slip(ctx):
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    ex, sim, obs, probe, got = graph(ctx, "wob-step", rtf=12.0)
+    try:
+        assert spin_until(ex, lambda: any(dict((kv.key, kv.value) for kv in s.values).get("kind") == "clear" for s in got["events"]), 40.0)
+        clear = [s for s in got["events"] if dict((kv.key, kv.value) for kv in s.values)["kind"] == "clear"][-1]
+        assert clear.level == DiagnosticStatus.OK
+        assert float(dict((kv.key, kv.value) for kv in clear.values)["time"]) > 20.0
+    finally:
+        teardown(ex, sim, obs, probe)
+
+
+def test_runtime_parameters_refused_with_reason_and_node_keeps_running(ctx):
+    ex, sim, obs, probe, got = graph(ctx, rtf=4.0)
+    try:
+        assert spin_until(ex, lambda: len(got["est"]) > 50, 20.0)
+        bad = sim.set_parameters([Parameter("motor_voltage", value=5000.0)])[0]
+        assert not bad.successful and "motor_voltage" in bad.reason
+        assert not sim.set_parameters([Parameter("publish_rate", value=10.0)])[0].successful
+        ok = sim.set_parameters([Parameter("motor_voltage", value=200.0)])[0]
+        assert ok.successful and sim.sim.voltage == 200.0
+        assert not obs.set_parameters([Parameter("design", value="lqg")])[0].successful
+        assert obs.design.label == "kalman"
+        refused = obs.set_parameters([Parameter("poles", value="1,2")])[0]
+        assert not refused.successful and "need 5 poles" in refused.reason
+        res = obs.set_parameters_atomically([Parameter("design", value="poles"), Parameter("poles", value="paper-perturbed")])
+        assert res.successful and obs.design.label.startswith("poles(-10,-100")
+        n = len(got["est"])
+        assert spin_until(ex, lambda: len(got["est"]) > n + 50, 20.0)
+    finally:
+        teardown(ex, sim, obs, probe)
+
+
+def test_observer_reports_stale_input(ctx):
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    ex, sim, obs, probe, got = graph(ctx, rtf=4.0)
+    try:
+        assert spin_until(ex, lambda: len(got["est"]) > 50, 20.0)
+        sim.paused = True
+        got["diag"].clear()
+        assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.STALE for s in got["diag"] if s.name.endswith("observer")), 6.0)
+    finally:
+        teardown(ex, sim, obs, probe)
