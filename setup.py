@@ -26,6 +26,7 @@ setup(
             "drillstring_analyze = drillstring_observer.cli_analyze:main",
             "drillstring_observer = drillstring_observer.node:main",
             "drillstring_record = drillstring_observer.recorder:main",
+            "drillstring_replay = drillstring_observer.replay:main",
             "drillstring_monitor = drillstring_observer.monitor:main",
         ],
     },

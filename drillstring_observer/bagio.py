@@ -85,6 +85,8 @@ def parse_map(data, where: str) -> FieldMap:
         w = f"{where}: signals.{name}"
         if not isinstance(spec, dict):
             raise ConfigError(f"{w}: expected {{topic: ..., field: ...}}, got {spec!r}")
+        # YAML reads a bare `null:` key as None: that is the missing-value marker
+        spec = {("null" if k is None else k): v for k, v in spec.items()}
         check_keys(w, spec, SIGNAL_KEYS)
         topic, field = spec.get("topic"), spec.get("field")
         if not isinstance(topic, str) or not topic:
@@ -136,7 +138,7 @@ def open_reader(path: Path):
     return AnyReader([path], default_typestore=typestore())
 
 
-def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float = 0.5) -> tuple[Signals, dict]:
+def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float = 0.5, progress=None) -> tuple[Signals, dict]:
     """Read and align the mapped signals of a log; returns the signals and read stats."""
     fmap = fmap or default_map()
     p = Path(path)
@@ -147,14 +149,14 @@ def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float 
     if needs_salvage(p):
         with tempfile.TemporaryDirectory(prefix="drillstring_salvage_") as tmp:
             fixed, report = salvage_to(p, Path(tmp))
-            sig, stats = _read(fixed, fmap, max_gap, label=p)
+            sig, stats = _read(fixed, fmap, max_gap, label=p, progress=progress)
         stats["salvaged"] = report.describe()
         stats["skipped_chunks"] = report.skipped_chunks
         return sig, stats
-    return _read(p, fmap, max_gap, label=p)
+    return _read(p, fmap, max_gap, label=p, progress=progress)
 
 
-def _read(p: Path, fmap: FieldMap, max_gap: float, label: Path) -> tuple[Signals, dict]:
+def _read(p: Path, fmap: FieldMap, max_gap: float, label: Path, progress=None) -> tuple[Signals, dict]:
     raw: dict[str, tuple[list[int], list[float]]] = {n: ([], []) for n in fmap.signals}
     stats = {"messages": 0, "skipped_messages": 0}
     try:
@@ -177,8 +179,12 @@ def _read(p: Path, fmap: FieldMap, max_gap: float, label: Path) -> tuple[Signals
                 raise BagError(f"{label}: signal {spec.name}: topic {spec.topic} is not in the log (topics: {known})")
         paths = {n: s.path() for n, s in fmap.signals.items()}
         checked: set[str] = set()
+        total = sum(c.msgcount for c in conns)
+        step = max(total // 20, 1)
         for conn, log_ns, data in reader.messages(connections=conns):
             stats["messages"] += 1
+            if progress is not None and stats["messages"] % step == 0:
+                progress(stats["messages"], total)
             try:
                 msg = reader.deserialize(data, conn.msgtype)
             except Exception:
@@ -245,6 +251,7 @@ def _align(path: Path, fmap: FieldMap, raw, max_gap: float) -> Signals:
         order = np.argsort(t, kind="stable")
         t, v = t[order], v[order]
         out[name] = align(tb, t, v, "hold" if name == "motor_voltage" else "linear", gap)
+    _check_units(path, fmap, out)
     sig = Signals(
         t_ns=tb,
         surface_speed=out.get("surface_speed") if out.get("surface_speed") is not None else np.full(tb.size, np.nan),
@@ -256,6 +263,36 @@ def _align(path: Path, fmap: FieldMap, raw, max_gap: float) -> Signals:
         torque_on_bit_true=out.get("torque_on_bit_true"),
     )
     return sig
+
+
+_UNIT_LIMITS = {
+    # signal: (upper plausible median |value| in SI, hint)
+    "surface_speed": (60.0, "rad/s; rpm needs scale: 0.10471975512"),
+    "bit_speed": (60.0, "rad/s; rpm needs scale: 0.10471975512"),
+    "surface_torque": (2e5, "N·m; ft·lb needs scale: 1.3558179483, kN·m needs scale: 1000"),
+    "motor_current": (1e5, "A"),
+    "motor_voltage": (1e4, "V"),
+}
+
+
+def _check_units(path: Path, fmap: FieldMap, values: dict) -> None:
+    """Refuse values whose magnitude cannot be the SI unit (an unconverted rpm, say)."""
+    for name, (limit, hint) in _UNIT_LIMITS.items():
+        v = values.get(name)
+        if v is None or name not in fmap.signals or not np.isfinite(v).any():
+            continue
+        med = float(np.nanmedian(np.abs(v)))
+        spec = fmap.signals[name]
+        if med > limit:
+            raise BagError(f"{path}: signal {name} ({spec.topic} {spec.field}, scale {spec.scale:g}): median |value| {med:.4g} "
+                           f"is not plausible in {hint}")
+    tq = values.get("surface_torque")
+    if tq is not None and "surface_torque" in fmap.signals and np.isfinite(tq).any():
+        med = float(np.nanmedian(np.abs(tq)))
+        spec = fmap.signals["surface_torque"]
+        if 0 < med < 20.0:
+            raise BagError(f"{path}: signal surface_torque ({spec.topic} {spec.field}, scale {spec.scale:g}): median |value| {med:.3g} N·m "
+                           "is too small for a drill string (kN·m needs scale: 1000)")
 
 
 def align(tb: np.ndarray, t: np.ndarray, v: np.ndarray, method: str, max_gap_ns: int) -> np.ndarray:

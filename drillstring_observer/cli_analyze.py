@@ -12,7 +12,7 @@ from drillstring_sim.config import load_params
 from .analysis import analyze
 from .bagio import load_map, read_signals
 from .cli_common import add_observer_args, analysis_config, prepare_output, run_cli
-from .report import write_estimates_csv, write_events_csv, write_phases_csv, write_report_png, write_summary
+from .report import write_estimates_csv, write_events_csv, write_phases_csv, write_report_png, write_results_mcap, write_summary
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -31,15 +31,25 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _progress(done: int, total: int) -> None:
+    if total >= 200_000 and sys.stderr.isatty():
+        print(f"\r  reading {done}/{total} messages ({100 * done / total:.0f} %)", end="" if done < total else "\n", file=sys.stderr, flush=True)
+    elif total >= 200_000 and done == total:
+        print(f"  read {total} messages", file=sys.stderr)
+
+
 def print_events(res, out=sys.stdout) -> None:
     ev = res.detection.events
     if not ev:
         print("  no stick-slip events", file=out)
         return
+    t0 = float(res.signals.t[0]) if res.signals.t.size and res.signals.t[0] > 1e6 else 0.0
+    if t0:
+        print(f"  times from the log start ({t0:.3f} s since the epoch):", file=out)
     print(f"  {'time [s]':>9}  {'event':<6} {'severity':<8} {'SSI':>5} {'period [s]':>10} {'bit speed min..max [rad/s]':>27}", file=out)
     for e in ev:
         period = "-" if e.period != e.period else f"{e.period:.2f}"
-        print(f"  {e.time:9.1f}  {e.kind:<6} {e.severity:<8} {e.ssi:5.2f} {period:>10} {e.min_bit_speed:12.2f} .. {e.max_bit_speed:<6.2f}", file=out)
+        print(f"  {e.time - t0:9.1f}  {e.kind:<6} {e.severity:<8} {e.ssi:5.2f} {period:>10} {e.min_bit_speed:12.2f} .. {e.max_bit_speed:<6.2f}", file=out)
 
 
 def _main(argv) -> int:
@@ -48,12 +58,16 @@ def _main(argv) -> int:
     fmap = load_map(args.map)
     out = prepare_output(args.output, args.force)
     t0 = time.perf_counter()
-    sig, stats = read_signals(Path(args.log), fmap)
+    progress = None if args.quiet else _progress
+    sig, stats = read_signals(Path(args.log), fmap, progress=progress)
     t1 = time.perf_counter()
     res = analyze(sig, params, analysis_config(args))
     t2 = time.perf_counter()
     res.summary["source"] = {"log": str(args.log), "messages": stats["messages"], "skipped_messages": stats["skipped_messages"]}
     res.summary["timing_s"] = {"read": round(t1 - t0, 3), "analyze": round(t2 - t1, 3)}
+    if "salvaged" in stats:
+        res.summary["source"]["salvaged"] = stats["salvaged"]
+    n_results = write_results_mcap(res, out / "results.mcap")
     write_summary(res, out / "summary.json")
     write_events_csv(res, out / "events.csv")
     write_phases_csv(res, out / "stick_phases.csv")
@@ -72,7 +86,10 @@ def _main(argv) -> int:
             print(f"  estimation error vs truth (after {e['after_s']:g} s): bit speed {e['bit_speed_rms']:.3f} rad/s RMS, "
                   f"torque-on-bit {e['torque_on_bit_rms']:.0f} N·m RMS")
         print_events(res)
-        print(f"  results in {out}/ (summary.json, events.csv, stick_phases.csv{', estimates.csv' if args.csv else ''}"
+        if "salvaged" in stats:
+            print(f"  the log was cut short; read what was readable: {stats['salvaged']}")
+        print(f"  results in {out}/ (summary.json, events.csv, stick_phases.csv{', results.mcap' if n_results else ''}"
+              f"{', estimates.csv' if args.csv else ''}"
               f"{', report.png' if not args.no_figure else ''}) in {time.perf_counter() - t0:.2f} s")
     return 0
 

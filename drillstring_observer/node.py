@@ -26,10 +26,10 @@ from drillstring_sim.ros_util import RELIABLE, check_ranges, declare, sensor_qos
 
 from .design import KalmanTuning, design_observer, parse_poles
 from .detector import DetectorConfig, Event, StreamingDetector
+from .node_messages import event_message, event_values
 from .observer import ObserverOptions, StreamingObserver
 
 NODE_NAME = "drillstring_observer"
-LEVEL = {"none": DiagnosticStatus.OK, "mild": DiagnosticStatus.WARN, "severe": DiagnosticStatus.ERROR}
 KALMAN_PARAMS = ("speed_std", "current_std", "torque_std", "tob_walk")
 DETECTOR_PARAMS = ("enter_fraction", "exit_fraction", "min_stick", "window", "mild_ssi", "severe_ssi", "severe_stick_fraction", "dwell")
 LIMITS = {
@@ -241,22 +241,9 @@ class ObserverNode(Node):
 
 def event_status(e: Event) -> DiagnosticStatus:
     """One stick-slip event as a DiagnosticStatus: OK cleared, WARN mild, ERROR severe."""
-    level = DiagnosticStatus.OK if e.kind == "clear" else LEVEL[e.severity]
-    period = "nan" if math.isnan(e.period) else f"{e.period:.3f}"
-    msg = f"stick-slip {e.kind}: {e.severity} (SSI {e.ssi:.2f}, period {period} s, stuck {100 * e.stick_fraction:.0f} %)"
-    values = {
-        "kind": e.kind,
-        "severity": e.severity,
-        "ssi": f"{e.ssi:.4f}",
-        "period_s": period,
-        "stick_fraction": f"{e.stick_fraction:.4f}",
-        "min_bit_speed": f"{e.min_bit_speed:.4f}",
-        "max_bit_speed": f"{e.max_bit_speed:.4f}",
-        "start_time": f"{e.episode_start:.3f}",
-        "time": f"{e.time:.3f}",
-    }
-    return DiagnosticStatus(level=level, name=f"{NODE_NAME}: stick-slip", message=msg, hardware_id="drill_string",
-                            values=[KeyValue(key=k, value=v) for k, v in values.items()])
+    level, msg = event_message(e)
+    return DiagnosticStatus(level=(DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)[level], name=f"{NODE_NAME}: stick-slip", message=msg, hardware_id="drill_string",
+                            values=[KeyValue(key=k, value=v) for k, v in event_values(e).items()])
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,6 +18,11 @@ def _f(x: float) -> str:
     return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.6g}"
 
 
+def _t(x: float) -> str:
+    """A time in s: fixed decimals, so epoch stamps of field logs keep their milliseconds."""
+    return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3f}"
+
+
 def write_estimates_csv(res: AnalysisResult, path: Path) -> None:
     sig = res.signals
     cols = {"time_s": sig.t, "surface_speed": sig.surface_speed}
@@ -32,7 +37,7 @@ def write_estimates_csv(res: AnalysisResult, path: Path) -> None:
     data = np.column_stack(list(cols.values()))
     with open(path, "w", newline="") as fh:
         fh.write(",".join(cols) + "\n")
-        np.savetxt(fh, data, delimiter=",", fmt="%.9g")
+        np.savetxt(fh, data, delimiter=",", fmt=["%.6f"] + ["%.9g"] * (data.shape[1] - 1))
 
 
 def write_events_csv(res: AnalysisResult, path: Path) -> None:
@@ -40,7 +45,7 @@ def write_events_csv(res: AnalysisResult, path: Path) -> None:
         w = csv.writer(fh)
         w.writerow(["time_s", "kind", "severity", "ssi", "period_s", "min_bit_speed", "max_bit_speed"])
         for e in res.detection.events:
-            w.writerow([_f(e.time), e.kind, e.severity, _f(e.ssi), _f(e.period), _f(e.min_bit_speed), _f(e.max_bit_speed)])
+            w.writerow([_t(e.time), e.kind, e.severity, _f(e.ssi), _f(e.period), _f(e.min_bit_speed), _f(e.max_bit_speed)])
 
 
 def write_phases_csv(res: AnalysisResult, path: Path) -> None:
@@ -48,7 +53,7 @@ def write_phases_csv(res: AnalysisResult, path: Path) -> None:
         w = csv.writer(fh)
         w.writerow(["start_s", "end_s"])
         for a, b in res.detection.phases:
-            w.writerow([_f(a), _f(b)])
+            w.writerow([_t(a), _t(b)])
 
 
 def write_summary(res: AnalysisResult, path: Path) -> None:
@@ -101,3 +106,60 @@ def write_report_png(res: AnalysisResult, path: Path, title: str = "") -> None:
         raise BagError(f"{path}: cannot write: {err.strerror or err}") from None
     finally:
         plt.close(fig)
+
+
+def write_results_mcap(res: AnalysisResult, path: Path) -> int:
+    """The live observer's topics (estimate/bit, estimate/state, stick_slip) for the whole log,
+    stamped as the input, as an MCAP file (profile ros2) to open beside the log in Foxglove."""
+    from mcap.writer import CompressionType, Writer
+
+    from drillstring_sim import topics as T
+    from drillstring_sim.bagwriter import SENSOR_QOS_YAML, message_definition
+
+    from .cdr import encode_joint_states
+    from .node_messages import event_array_cdr
+
+    if res.z is None:
+        return 0
+    sig = res.signals
+    names = list(res.state_names)
+    ok = np.all(np.isfinite(res.z), axis=1)
+    t_ns = sig.t_ns[ok]
+    z = res.z[ok]
+    iw, ib, it = names.index("twist"), names.index("bit_speed"), names.index("torque_on_bit")
+    n = 0
+    try:
+        fh = open(path, "wb")  # noqa: SIM115
+    except OSError as err:
+        raise BagError(f"{path}: cannot write: {err.strerror or err}") from None
+    with fh:
+        w = Writer(fh, compression=CompressionType.ZSTD)
+        w.start(profile="ros2", library="drillstring_monitor analyze")
+        js = w.register_schema(T.JOINT_STATE, "ros2msg", message_definition(T.JOINT_STATE).encode())
+        da = w.register_schema(T.DIAGNOSTIC_ARRAY, "ros2msg", message_definition(T.DIAGNOSTIC_ARRAY).encode())
+        meta = {"offered_qos_profiles": SENSOR_QOS_YAML}
+        c_bit = w.register_channel(T.ESTIMATE_BIT, "cdr", js, meta)
+        c_state = w.register_channel(T.ESTIMATE_STATE, "cdr", js, meta)
+        c_ev = w.register_channel(T.STICK_SLIP, "cdr", da, meta)
+        nan = np.full(t_ns.size, np.nan)
+        top = np.full(t_ns.size, np.nan)
+        bit = encode_joint_states(t_ns, T.FRAME_ID, [T.BIT_JOINT], [top - z[:, iw]], [z[:, ib]], [z[:, it]])
+        state = encode_joint_states(t_ns, T.FRAME_ID, names, [z[:, j] for j in range(len(names))], None, None)
+        del nan
+        events = sorted(res.detection.events, key=lambda e: e.time)
+        ei = 0
+        for k in range(t_ns.size):
+            t = int(t_ns[k])
+            w.add_message(c_bit, t, bit[k], t)
+            w.add_message(c_state, t, state[k], t)
+            n += 2
+            while ei < len(events) and events[ei].time * 1e9 <= t:
+                w.add_message(c_ev, t, event_array_cdr(events[ei], t), t)
+                ei += 1
+                n += 1
+        for e in events[ei:]:
+            t = int(round(e.time * 1e9))
+            w.add_message(c_ev, t, event_array_cdr(e, t), t)
+            n += 1
+        w.finish()
+    return n

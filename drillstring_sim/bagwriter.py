@@ -75,6 +75,9 @@ def qos_yaml(profiles: list[QosProfile]) -> str:
     return yaml.safe_dump([p.as_dict() for p in profiles], default_flow_style=False).strip()
 
 
+SENSOR_QOS_YAML = qos_yaml([QosProfile()])
+
+
 @dataclass
 class _Topic:
     name: str

@@ -59,14 +59,17 @@ def test_sim_and_observer_processes(ctx, domain):
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(probe)
     try:
-        assert spin_until(ex, lambda: len(est) > 1500, 60.0), f"{len(est)} estimates"
+        def settled():
+            return sum(1 for k in truth if k > 5e9 and k in est) > 800
+
+        assert spin_until(ex, settled, 90.0), f"{len(est)} estimates, {len(truth)} truths"
         recent = [a for a in arrivals if a > arrivals[-1] - 2.0]
         assert len(recent) / 2.0 > 0.8 * 400  # 100 Hz of simulated time at 4x real time
         stamps = np.array(sorted(est))
         assert np.median(np.diff(stamps)) == 10_000_000
         common = [k for k in sorted(set(est) & set(truth)) if k > 5e9]
         err = np.array([est[k] - truth[k] for k in common])
-        assert len(common) > 500 and np.sqrt(np.mean(err**2)) < 0.3
+        assert len(common) > 800 and np.sqrt(np.mean(err**2)) < 0.3
     finally:
         ex.shutdown()
         probe.destroy_node()

@@ -1,0 +1,120 @@
+"""Field logs of rig shape (ROS 1 .bag and ROS 2 MCAP, Float64 in rpm and kN·m, -999.25
+for missing values, no header) through the map and the analyzer."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+from helpers import env, tool, trajectory  # noqa: E402
+
+from drillstring_observer.bagio import align, load_map, parse_map, read_signals  # noqa: E402
+from drillstring_observer.fieldlog import EPOCH_NS, FIELD_MAP, write_field_log  # noqa: E402
+from drillstring_sim.errors import BagError, ConfigError  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("field")
+    traj = trajectory("voltage-step", rate=100.0, noise=True)
+    (d / "map.yaml").write_text(FIELD_MAP)
+    return {
+        "ros1": write_field_log(d / "hf.bag", traj, rate=50.0, null_every=97),
+        "ros2": write_field_log(d / "hf_ros2", traj, rate=100.0, null_every=97),
+        "edr": write_field_log(d / "edr.bag", traj, rate=1.0),
+        "map": d / "map.yaml",
+        "traj": traj,
+    }
+
+
+@pytest.mark.parametrize("kind", ["ros1", "ros2"])
+def test_field_log_read_through_the_map(logs, kind):
+    sig, stats = read_signals(logs[kind], load_map(str(logs["map"])))
+    assert sig.motor_current is None and sig.surface_torque is not None
+    early = (sig.t > sig.t[0] + 8) & (sig.t < sig.t[0] + 20)
+    assert np.nanmedian(sig.surface_speed[early]) == pytest.approx(2.86, abs=0.05)  # rpm -> rad/s
+    assert np.isnan(sig.surface_speed).sum() > 0  # -999.25 became missing
+    later = early
+    assert np.nanmax(sig.surface_torque[later]) < 9000 and np.nanmin(sig.surface_torque[later]) > 3000  # kN·m -> N·m
+    assert sig.bit_speed_measured is not None and np.nanmax(sig.bit_speed_measured) > 5.0
+
+
+@pytest.mark.parametrize("kind", ["ros1", "ros2"])
+def test_analyze_field_log_with_torque_variant(logs, kind, tmp_path):
+    out = tmp_path / "res"
+    r = subprocess.run([*tool("drillstring_analyze"), str(logs[kind]), "--map", str(logs["map"]), "--output", str(out), "--csv"],
+                       capture_output=True, text=True, env=env())
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["observer"]["estimated"] and s["observer"]["variant"] == "torque"
+    assert s["observer"]["samples_skipped"]["nonfinite"] > 0
+    header = (out / "estimates.csv").read_text().splitlines()[0].split(",")
+    assert header == ["time_s", "surface_speed", "bit_speed_est", "torque_on_bit_est", "bit_speed_measured"]
+    data = np.genfromtxt(out / "estimates.csv", delimiter=",", skip_header=1)
+    traj = logs["traj"]
+    k = np.round((data[:, 0] - EPOCH_NS / 1e9) * 100).astype(int)  # index on the simulation's 100 Hz grid
+    assert np.allclose(traj.t[k], data[:, 0] - EPOCH_NS / 1e9, atol=1e-5)
+    m = np.isfinite(data[:, 2]) & (traj.t[k] > 5.0)
+    assert np.sqrt(np.mean((data[m, 2] - traj.truth.bit_speed[k][m]) ** 2)) < 1.2  # torque variant, 50-100 Hz, noisy
+    assert sum(s["stick_slip"]["episodes_by_severity"].values()) >= 1 and s["stick_slip"]["stick_phases"] >= 10
+
+
+def test_slow_edr_log_says_why_there_is_no_estimate(logs, tmp_path):
+    out = tmp_path / "res"
+    r = subprocess.run([*tool("drillstring_analyze"), str(logs["edr"]), "--map", str(logs["map"]), "--output", str(out)],
+                       capture_output=True, text=True, env=env())
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert not s["observer"]["estimated"] and "too slow to resolve stick-slip" in s["observer"]["reason"]
+    assert s["detector_input"] == "measured"
+    assert (out / "report.png").exists()
+
+
+@pytest.mark.parametrize(
+    "text,match",
+    [
+        ("signals: {surface_sped: {topic: /a, field: data}}", r"unknown key 'surface_sped' \(did you mean 'surface_speed'\?\)"),
+        ("signals: {surface_speed: {topic: /a}}", r"signals.surface_speed: field must be a dotted path"),
+        ("signals: {surface_speed: {topic: /a, field: 'x[', scale: 1}}", r"field must be a dotted path"),
+        ("signals: {surface_speed: {topic: /a, field: data, scale: 0}}", r"scale 0"),
+        ("time: wall\nsignals: {surface_speed: {topic: /a, field: data}}", r"time must be 'header' or 'log'"),
+        ("signals: {surface_speed: {topic: /a, field: data, null: abc}}", r"null must be a number"),
+    ],
+)
+def test_bad_maps(text, match):
+    import yaml
+
+    with pytest.raises(ConfigError, match=match):
+        parse_map(yaml.safe_load(text), "map.yaml")
+
+
+def test_map_errors_name_signal_topic_and_field(logs, tmp_path):
+    bad_topic = tmp_path / "m1.yaml"
+    bad_topic.write_text("time: log\nsignals: {surface_speed: {topic: /rig/nope, field: data}}\n")
+    with pytest.raises(BagError, match=r"signal surface_speed: topic /rig/nope is not in the log"):
+        read_signals(logs["ros1"], load_map(str(bad_topic)))
+    bad_field = tmp_path / "m2.yaml"
+    bad_field.write_text("time: log\nsignals: {surface_speed: {topic: /rig/topdrive/rpm, field: 'velocity[0]'}}\n")
+    with pytest.raises(BagError, match=r"signal surface_speed: topic /rig/topdrive/rpm \(std_msgs/msg/Float64\) has no field velocity\[0\]"):
+        read_signals(logs["ros1"], load_map(str(bad_field)))
+    no_header = tmp_path / "m3.yaml"
+    no_header.write_text("time: header\nsignals: {surface_speed: {topic: /rig/topdrive/rpm, field: data}}\n")
+    with pytest.raises(BagError, match="has no header: use 'time: log'"):
+        read_signals(logs["ros1"], load_map(str(no_header)))
+    rpm = tmp_path / "m4.yaml"
+    rpm.write_text("time: log\nsignals: {surface_speed: {topic: /rig/topdrive/rpm, field: data, scale: 10.0}}\n")
+    with pytest.raises(BagError, match=r"signal surface_speed \(/rig/topdrive/rpm data, scale 10\).*not plausible in rad/s"):
+        read_signals(logs["ros1"], load_map(str(rpm)))
+
+
+def test_alignment_interpolates_and_holds():
+    tb = np.array([0, 10, 20, 30, 40], dtype=np.int64) * 10**6
+    t = np.array([0, 20, 40], dtype=np.int64) * 10**6
+    v = np.array([0.0, 2.0, 4.0])
+    assert np.allclose(align(tb, t, v, "linear", 10**9), [0, 1, 2, 3, 4])
+    assert np.allclose(align(tb, t, v, "hold", 10**9), [0, 0, 2, 2, 4])
+    far = align(np.array([10**10]), t, v, "hold", 10**8)
+    assert np.isnan(far[0])
