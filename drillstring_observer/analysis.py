@@ -53,7 +53,7 @@ class AnalysisConfig:
     variant: str = "auto"  # auto: current when current+voltage exist, else torque
     tuning: KalmanTuning = field(default_factory=KalmanTuning)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
-    timeout: float = 0.5
+    timeout: float = 1.0
 
 
 @dataclass

@@ -57,7 +57,7 @@ class DetectorConfig:
     dwell: float = 3.0  # s a new class must last before it is reported
     min_surface_speed: float = 0.3
     crossing_band: float = 0.25  # fraction of the window mean surface speed
-    timeout: float = 0.5
+    timeout: float = 1.0
 
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():

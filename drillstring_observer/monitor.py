@@ -42,7 +42,7 @@ def demo(args) -> int:
     from .cli_common import prepare_output
     from .node import ObserverNode
     from .recorder import RecorderNode
-    from .report import write_estimates_csv, write_events_csv, write_phases_csv, write_report_png, write_summary
+    from .report import write_estimates_csv, write_events_csv, write_phases_csv, write_report_png, write_results_mcap, write_summary
 
     out = prepare_output(args.output, force=True)
     bag_dir = out / "demo_bag"
@@ -89,6 +89,7 @@ def demo(args) -> int:
     write_events_csv(res, analysis / "events.csv")
     write_phases_csv(res, analysis / "stick_phases.csv")
     write_estimates_csv(res, analysis / "estimates.csv")
+    write_results_mcap(res, analysis / "results.mcap")
     write_report_png(res, analysis / "report.png", title="demo: voltage-step (125 V -> 200 V at 20 s), WOB 15 t")
     s = res.summary
     print(f"live run took {t_live:.1f} s; the live observer raised {len(live_events)} stick-slip events; "
@@ -103,7 +104,7 @@ def demo(args) -> int:
         line = interval_summary(res, a, b)
         if line:
             print(f"  {label} ({a:g}-{b:g} s): {line}")
-    print(f"bag: {bag_dir}/   report: {analysis / 'report.png'}   (summary.json, events.csv, stick_phases.csv, estimates.csv)")
+    print(f"bag: {bag_dir}/   report: {analysis / 'report.png'}   (summary.json, events.csv, stick_phases.csv, estimates.csv, results.mcap)")
     return 0
 
 

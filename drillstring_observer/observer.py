@@ -62,7 +62,7 @@ class SampleLimits:
 @dataclass
 class ObserverOptions:
     sample_period: float | None = None  # s; None: learned from the first interval
-    timeout: float = 0.5  # s
+    timeout: float = 1.0  # s
     jitter: float = 0.05  # fraction of the nominal period
     limits: SampleLimits = field(default_factory=SampleLimits)
 

@@ -14,6 +14,7 @@ import signal
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from drillstring_sim import topics as T
@@ -60,31 +61,40 @@ class _Pacer:
             time.sleep(delay)
 
 
-def raw_messages(path: Path, start: float, duration: float, topics: list[str] | None):
-    """(connection, log time ns, raw bytes) in log-time order, within the window."""
+@contextmanager
+def opened(path: Path):
+    """An open rosbags reader on the log (a cut-short bag is salvaged into a temp dir)."""
     from .bag_repair import needs_salvage, salvage_to
     from .bagio import open_reader
 
-    tmp = None
-    if needs_salvage(path):
-        tmp = tempfile.TemporaryDirectory(prefix="drillstring_replay_")
-        path, _ = salvage_to(path, Path(tmp.name))
-    try:
-        reader = open_reader(path)
-        reader.open()
-    except Exception as err:  # rosbags raises many types for unreadable input
-        raise BagError(f"{path}: not a readable bag: {str(err).splitlines()[0] if str(err) else type(err).__name__}") from None
-    try:
+    with tempfile.TemporaryDirectory(prefix="drillstring_replay_") as tmp:
+        if needs_salvage(path):
+            path, _ = salvage_to(path, Path(tmp))
+        try:
+            reader = open_reader(path)
+            reader.open()
+        except Exception as err:  # rosbags raises many types for unreadable input
+            raise BagError(f"{path}: not a readable bag: {str(err).splitlines()[0] if str(err) else type(err).__name__}") from None
+        try:
+            yield reader
+        finally:
+            reader.close()
+
+
+def log_topics(path: Path, topics: list[str] | None) -> dict[str, str]:
+    """{topic: message type} of a log."""
+    with opened(path) as reader:
+        return {c.topic: c.msgtype for c in reader.connections if topics is None or c.topic in topics}
+
+
+def raw_messages(path: Path, start: float, duration: float, topics: list[str] | None):
+    """(connection, log time ns, raw bytes) in log-time order, within the window."""
+    with opened(path) as reader:
         conns = [c for c in reader.connections if topics is None or c.topic in topics]
-        t_first = reader.start_time
-        lo = t_first + int(start * 1e9)
+        lo = reader.start_time + int(start * 1e9)
         hi = lo + int(duration * 1e9) if duration > 0 else None
         for conn, t, raw in reader.messages(connections=conns, start=lo, stop=hi):
             yield conn, t, bytes(raw)
-    finally:
-        reader.close()
-        if tmp is not None:
-            tmp.cleanup()
 
 
 def mapped_messages(path: Path, fmap_path: str, start: float, duration: float):
@@ -140,6 +150,19 @@ def _main(argv) -> int:
     signal.signal(signal.SIGTERM, lambda *_: stop.__setitem__("now", True))
     sent = 0
     try:
+        # publishers first, so subscribers match before the first message is sent
+        if args.map:
+            from sensor_msgs.msg import BatteryState, JointState
+
+            for topic, cls in ((T.SURFACE_JOINT_STATES, JointState), (T.MOTOR_POWER, BatteryState), (T.TRUTH_BIT, JointState)):
+                pubs[topic] = node.create_publisher(cls, topic, qos)
+        else:
+            for topic, msgtype in log_topics(path, args.topics).items():
+                try:
+                    pubs[topic] = node.create_publisher(message_class(msgtype), topic, qos) if topic != T.CLOCK else None
+                except (ImportError, AttributeError, ValueError):
+                    node.get_logger().warning(f"{topic}: type {msgtype} is not available here: skipped")
+                    pubs[topic] = None
         time.sleep(args.delay)
         while not stop["now"]:
             pacer = _Pacer(args.rate)
@@ -156,16 +179,7 @@ def _main(argv) -> int:
                 else:
                     conn, t, payload = item
                     topic = conn.topic
-                    if topic not in pubs:
-                        try:
-                            cls = message_class(conn.msgtype)
-                        except (ImportError, AttributeError, ValueError):
-                            node.get_logger().warning(f"{topic}: type {conn.msgtype} is not available here: skipped")
-                            pubs[topic] = None
-                            continue
-                if topic not in pubs:
-                    pubs[topic] = node.create_publisher(cls, topic, qos) if topic != T.CLOCK else None
-                pub = pubs[topic]
+                pub = pubs.get(topic)
                 if pub is None:
                     continue
                 pacer.wait(t)

@@ -66,3 +66,27 @@ def test_not_a_bag(tmp_path):
     junk.write_bytes(b"hello world" * 10)
     r = subprocess.run([*tool("drillstring_analyze"), str(junk), "--output", str(tmp_path / "o")], capture_output=True, text=True, env=env())
     assert r.returncode == 2 and "junk.mcap" in r.stderr and "Traceback" not in r.stderr
+
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("name,expect", [("voltage-step", "severe"), ("wob-step", "clear"), ("perturbed-wob", "severe")])
+def test_sample_bags(name, expect, tmp_path):
+    out = tmp_path / "res"
+    r = subprocess.run([*tool("drillstring_analyze"), str(ROOT / "bags" / name), "--output", str(out), "--no-figure"],
+                       capture_output=True, text=True, env=env())
+    assert r.returncode == 0, r.stderr
+    with open(out / "events.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert any(r["severity"] == expect or r["kind"] == expect for r in rows)
+    assert (out / "results.mcap").stat().st_size > 0
+
+
+def test_sample_field_log_with_its_map(tmp_path):
+    out = tmp_path / "res"
+    r = subprocess.run([*tool("drillstring_analyze"), str(ROOT / "bags" / "field_hf.bag"), "--map", str(ROOT / "bags" / "field_map.yaml"),
+                        "--output", str(out)], capture_output=True, text=True, env=env())
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["observer"]["variant"] == "torque" and s["stick_slip"]["stick_phases"] > 5

@@ -1,0 +1,39 @@
+"""Regenerate the sample bags of bags/ (`make bags`): the paper's scenarios as the simulator
+writes them (100 Hz, sensor noise σ(Ωt) = 0.01 rad/s, σ(i) = 0.1 A) and one rig-style field
+log (ROS 1 .bag, Float64 in rpm and kN·m, -999.25 for missing values) with its map."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+
+from drillstring_observer.fieldlog import FIELD_MAP, write_field_log  # noqa: E402
+from drillstring_sim.bag_messages import write_trajectory  # noqa: E402
+from drillstring_sim.scenarios import SensorNoise, preset, simulate  # noqa: E402
+
+NOISE = SensorNoise(surface_speed=0.01, motor_current=0.1)
+
+
+def main() -> None:
+    for name in ("voltage-step", "wob-step", "damping", "perturbed-wob"):
+        out = HERE / name
+        shutil.rmtree(out, ignore_errors=True)
+        traj = simulate(dataclasses.replace(preset(name), noise=NOISE), rate=100.0)
+        write_trajectory(traj, out)
+        size = sum(f.stat().st_size for f in out.iterdir())
+        print(f"{out.name}/: {size / 1e6:.2f} MB")
+    traj = simulate(dataclasses.replace(preset("voltage-step"), noise=NOISE), rate=100.0)
+    field = HERE / "field_hf.bag"
+    field.unlink(missing_ok=True)
+    write_field_log(field, traj, rate=50.0, null_every=97)
+    (HERE / "field_map.yaml").write_text(FIELD_MAP)
+    print(f"{field.name}: {field.stat().st_size / 1e6:.2f} MB (+ field_map.yaml)")
+
+
+if __name__ == "__main__":
+    main()

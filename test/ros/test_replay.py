@@ -1,0 +1,79 @@
+"""Offline and live agree: a bag through drillstring_replay + the live observer node gives
+the estimates and events of drillstring_analyze on the same bag."""
+
+from __future__ import annotations
+
+import csv
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+
+from helpers import env, tool  # noqa: E402
+from ros_helpers import spin_until  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def exe(name):
+    p = Path(sys.executable).parent / name
+    return [str(p)] if p.exists() else tool(name)
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    d = tmp_path_factory.mktemp("replay")
+    scen = d / "noisy.yaml"
+    scen.write_text("duration: 40\nvoltage: [[0, 125], [20, 200]]\nnoise: {surface_speed: 0.01, motor_current: 0.1}\n")
+    subprocess.run([*exe("drillstring_sim"), "--scenario", str(scen), "--output", str(d / "bag")], check=True, env=env(), capture_output=True)
+    out = d / "analysis"
+    subprocess.run([*exe("drillstring_analyze"), str(d / "bag"), "--output", str(out), "--csv", "--no-figure"], check=True, env=env(), capture_output=True)
+    return d
+
+
+def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+
+    from drillstring_observer.node import ObserverNode
+
+    obs = ObserverNode(context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True), Parameter("reliable_input", value=True)])
+    import rclpy
+
+    probe = rclpy.create_node("probe", context=ctx)
+    est, events = {}, []
+    probe.create_subscription(JointState, "/drillstring/estimate/bit",
+                              lambda m: est.__setitem__(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, (m.velocity[0], m.effort[0])), 5000)
+    probe.create_subscription(DiagnosticArray, "/drillstring/stick_slip", lambda m: events.extend(m.status), 100)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(obs)
+    ex.add_node(probe)
+    e = env()
+    e["ROS_DOMAIN_ID"] = str(domain)
+    replay = subprocess.Popen([*exe("drillstring_replay"), str(bag / "bag"), "--rate", "4", "--delay", "2"], env=e,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        assert spin_until(ex, lambda: replay.poll() is not None and len(est) >= 4001, 60.0), (len(est), replay.poll())
+        spin_until(ex, lambda: False, 0.5)
+    finally:
+        if replay.poll() is None:
+            replay.send_signal(signal.SIGINT)
+        out, _ = replay.communicate(timeout=10)
+        ex.shutdown()
+        obs.destroy_node()
+        probe.destroy_node()
+    assert replay.returncode == 0, out
+    rows = list(csv.DictReader(open(bag / "analysis" / "estimates.csv")))
+    off = np.array([round(float(r["time_s"]) * 1e9) for r in rows])
+    offline = np.array([[float(r["bit_speed_est"]), float(r["torque_on_bit_est"])] for r in rows])
+    live = np.array([est[k] for k in off])
+    assert np.max(np.abs(live[:, 0] - offline[:, 0])) < 1e-6
+    assert np.max(np.abs(live[:, 1] - offline[:, 1])) < 1e-3
+    offline_events = [(r["kind"], r["severity"], r["time_s"]) for r in csv.DictReader(open(bag / "analysis" / "events.csv"))]
+    live_events = [(kv["kind"], kv["severity"], f"{float(kv['time']):.3f}") for kv in (dict((x.key, x.value) for x in s.values) for s in events)]
+    assert live_events == offline_events and len(live_events) >= 2
