@@ -156,9 +156,11 @@ def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float 
     return _read(p, fmap, max_gap, label=p, progress=progress)
 
 
+_CHUNK = 100_000  # messages of one topic decoded together
+
+
 def _read(p: Path, fmap: FieldMap, max_gap: float, label: Path, progress=None) -> tuple[Signals, dict]:
-    raw: dict[str, tuple[list[int], list[float]]] = {n: ([], []) for n in fmap.signals}
-    stats = {"messages": 0, "skipped_messages": 0}
+    stats = {"messages": 0, "skipped_messages": 0, "fast_decoded": 0}
     try:
         reader = open_reader(p)
         reader.open()
@@ -166,6 +168,7 @@ def _read(p: Path, fmap: FieldMap, max_gap: float, label: Path, progress=None) -
         raise
     except Exception as err:  # rosbags raises many types for unreadable input
         raise BagError(f"{label}: not a readable bag: {str(err).splitlines()[0] if str(err) else type(err).__name__}") from None
+    parts: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {n: [] for n in fmap.signals}
     try:
         by_topic: dict[str, list[SignalSpec]] = {}
         for spec in fmap.signals.values():
@@ -177,70 +180,149 @@ def _read(p: Path, fmap: FieldMap, max_gap: float, label: Path, progress=None) -
             if required and spec.topic not in present:
                 known = ", ".join(sorted(c.topic for c in reader.connections)) or "none"
                 raise BagError(f"{label}: signal {spec.name}: topic {spec.topic} is not in the log (topics: {known})")
-        paths = {n: s.path() for n, s in fmap.signals.items()}
-        checked: set[str] = set()
+        dec = _Decoder(reader, fmap, label, stats)
+        buckets: dict[int, tuple] = {c.id: (c, [], [], []) for c in conns}
         total = sum(c.msgcount for c in conns)
         step = max(total // 20, 1)
+        k = 0
         for conn, log_ns, data in reader.messages(connections=conns):
-            stats["messages"] += 1
-            if progress is not None and stats["messages"] % step == 0:
-                progress(stats["messages"], total)
-            try:
-                msg = reader.deserialize(data, conn.msgtype)
-            except Exception:
-                stats["skipped_messages"] += 1
-                continue
-            if fmap.time == "header":
-                hdr = getattr(msg, "header", None)
-                if hdr is None:
-                    raise BagError(f"{label}: topic {conn.topic} ({conn.msgtype}) has no header: use 'time: log' in the map")
-                t_ns = int(hdr.stamp.sec) * 1_000_000_000 + int(hdr.stamp.nanosec)
-            else:
-                t_ns = int(log_ns)
-            for spec in by_topic[conn.topic]:
-                try:
-                    v = _extract(msg, paths[spec.name])
-                except (AttributeError, IndexError, TypeError):
-                    if spec.name not in checked:
-                        fields = [f for f in getattr(msg, "__dataclass_fields__", {}) if f != "__msgtype__"]
-                        try:
-                            _extract(msg, paths[spec.name][:1])
-                            raise BagError(
-                                f"{label}: signal {spec.name}: field {spec.field} is empty or out of range in {conn.topic} at t={t_ns * 1e-9:.3f} s"
-                            ) from None
-                        except (AttributeError, TypeError):
-                            raise BagError(
-                                f"{label}: signal {spec.name}: topic {conn.topic} ({conn.msgtype}) has no field {spec.field} "
-                                f"(fields: {', '.join(fields)})"
-                            ) from None
-                        except (IndexError,):
-                            pass
-                    stats["skipped_messages"] += 1
-                    continue
-                if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
-                    raise BagError(
-                        f"{label}: signal {spec.name}: field {spec.field} of {conn.topic} is {type(v).__name__}, not a number"
-                    )
-                checked.add(spec.name)
-                v = float(v)
-                if spec.null and any(v == nv for nv in spec.null):
-                    v = math.nan
-                raw[spec.name][0].append(t_ns)
-                raw[spec.name][1].append(v * spec.scale + spec.offset)
+            b = buckets[conn.id]
+            b[1].append(data)
+            b[2].append(log_ns)
+            b[3].append(k)
+            k += 1
+            if len(b[1]) >= _CHUNK:
+                dec.decode(b, by_topic[conn.topic], parts)
+                buckets[conn.id] = (conn, [], [], [])
+            if progress is not None and k % step == 0:
+                progress(k, total)
+        for b in buckets.values():
+            if b[1]:
+                dec.decode(b, by_topic[b[0].topic], parts)
+        stats["messages"] = k
     finally:
         reader.close()
+    raw = {}
+    for name, chunks in parts.items():
+        if not chunks:
+            raw[name] = ([], [])
+            continue
+        idx = np.concatenate([c[0] for c in chunks])
+        order = np.argsort(idx, kind="stable")
+        raw[name] = (np.concatenate([c[1] for c in chunks])[order], np.concatenate([c[2] for c in chunks])[order])
     return _align(label, fmap, raw, max_gap), stats
 
 
+class _Decoder:
+    """Turns buckets of serialized messages of one topic into (index, time, value) arrays:
+    vectorised for CDR messages laid out alike, message by message otherwise."""
+
+    def __init__(self, reader, fmap: FieldMap, label: Path, stats: dict) -> None:
+        self.reader = reader
+        self.fmap = fmap
+        self.label = label
+        self.stats = stats
+        self.checked: set[str] = set()
+        self.layouts: dict[tuple[str, int], object] = {}
+
+    def decode(self, bucket, specs: list[SignalSpec], parts) -> None:
+        conn, datas, logs, idxs = bucket
+        logs = np.asarray(logs, dtype=np.int64)
+        idxs = np.asarray(idxs, dtype=np.int64)
+        slow = np.ones(len(datas), dtype=bool)
+        if self.reader.is2:
+            lengths = np.fromiter((len(d) for d in datas), dtype=np.int64, count=len(datas))
+            for length in np.unique(lengths):
+                rows = np.flatnonzero(lengths == length)
+                done = self._fast(conn, [datas[i] for i in rows], logs[rows], idxs[rows], specs, parts)
+                if done is not None:
+                    slow[rows[done]] = False
+        for i in np.flatnonzero(slow).tolist():
+            self._slow(conn, datas[i], int(logs[i]), int(idxs[i]), specs, parts)
+
+    def _fast(self, conn, datas, logs, idxs, specs, parts):
+        from drillstring_sim.cdr import Layout, extract
+
+        template = bytes(datas[0])
+        key = (conn.msgtype, len(template))
+        layout = self.layouts.get(key)
+        if layout is None:
+            try:
+                layout = Layout(self.reader.typestore, conn.msgtype, template)
+            except Exception:
+                layout = False
+            self.layouts[key] = layout
+        if layout is False:
+            return None
+        paths = {s.name: tuple(s.path()) for s in specs}
+        if self.fmap.time == "header":
+            paths["__sec"] = ("header", "stamp", "sec")
+            paths["__nsec"] = ("header", "stamp", "nanosec")
+        if any(pth not in layout.fields for pth in paths.values()):
+            return None  # the slow path explains what is wrong
+        vals, ok = extract([bytes(d) for d in datas], layout, template, paths)
+        if not ok.any():
+            return None
+        t = vals["__sec"].astype(np.int64) * 1_000_000_000 + vals["__nsec"].astype(np.int64) if self.fmap.time == "header" else logs
+        for spec in specs:
+            v = vals[spec.name][ok]
+            if spec.null:
+                v = np.where(np.isin(v, spec.null), np.nan, v)
+            parts[spec.name].append((idxs[ok], t[ok], v * spec.scale + spec.offset))
+            self.checked.add(spec.name)
+        self.stats["fast_decoded"] += int(ok.sum())
+        return np.flatnonzero(ok)
+
+    def _slow(self, conn, data, log_ns: int, index: int, specs, parts) -> None:
+        label = self.label
+        try:
+            msg = self.reader.deserialize(data, conn.msgtype)
+        except Exception:
+            self.stats["skipped_messages"] += 1
+            return
+        if self.fmap.time == "header":
+            hdr = getattr(msg, "header", None)
+            if hdr is None:
+                raise BagError(f"{label}: topic {conn.topic} ({conn.msgtype}) has no header: use 'time: log' in the map")
+            t_ns = int(hdr.stamp.sec) * 1_000_000_000 + int(hdr.stamp.nanosec)
+        else:
+            t_ns = log_ns
+        for spec in specs:
+            path = spec.path()
+            try:
+                v = _extract(msg, path)
+            except (AttributeError, IndexError, TypeError):
+                if spec.name not in self.checked:
+                    fields = [f for f in getattr(msg, "__dataclass_fields__", {}) if f != "__msgtype__"]
+                    try:
+                        _extract(msg, path[:1])
+                    except (AttributeError, TypeError):
+                        raise BagError(
+                            f"{label}: signal {spec.name}: topic {conn.topic} ({conn.msgtype}) has no field {spec.field} "
+                            f"(fields: {', '.join(fields)})"
+                        ) from None
+                    except IndexError:
+                        pass
+                self.stats["skipped_messages"] += 1
+                continue
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise BagError(f"{label}: signal {spec.name}: field {spec.field} of {conn.topic} is {type(v).__name__}, not a number")
+            self.checked.add(spec.name)
+            v = float(v)
+            if spec.null and any(v == nv for nv in spec.null):
+                v = math.nan
+            parts[spec.name].append((np.array([index]), np.array([t_ns], dtype=np.int64), np.array([v * spec.scale + spec.offset])))
+
+
 def _align(path: Path, fmap: FieldMap, raw, max_gap: float) -> Signals:
-    base_name = "surface_speed" if raw.get("surface_speed", ([], []))[0] else "bit_speed"
-    if not raw.get(base_name, ([], []))[0]:
+    base_name = "surface_speed" if len(raw.get("surface_speed", ([], []))[0]) else "bit_speed"
+    if not len(raw.get(base_name, ([], []))[0]):
         raise BagError(f"{path}: no samples of {base_name} ({fmap.signals[base_name].topic} {fmap.signals[base_name].field})" if base_name in fmap.signals else f"{path}: no surface speed in the log")
     tb = np.asarray(raw[base_name][0], dtype=np.int64)
     out = {}
     gap = int(max_gap * 1e9)
     for name, (ts, vs) in raw.items():
-        if not ts:
+        if not len(ts):
             out[name] = None
             continue
         t = np.asarray(ts, dtype=np.int64)

@@ -116,7 +116,7 @@ def write_results_mcap(res: AnalysisResult, path: Path) -> int:
     from drillstring_sim import topics as T
     from drillstring_sim.bagwriter import SENSOR_QOS_YAML, message_definition
 
-    from .cdr import encode_joint_states
+    from drillstring_sim.cdr import encode_joint_states
     from .node_messages import event_array_cdr
 
     if res.z is None:
