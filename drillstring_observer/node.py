@@ -119,7 +119,7 @@ class ObserverNode(Node):
     def _build(self, v: dict) -> None:
         params, design, det_cfg, opts = self._make(v)
         self.params, self.design, self.variant = params, design, v["variant"]
-        self.observer = StreamingObserver(design, params, opts)
+        self.observer = StreamingObserver(design, params, opts, warm=True)
         self.detector = StreamingDetector(det_cfg)
         self._n_events = 0
         self.sensor_timeout = float(v["sensor_timeout"])

@@ -83,15 +83,42 @@ def _quantise_us(dt: float) -> float:
     return round(dt * 1e6) * 1e-6
 
 
-class StreamingObserver:
-    """One sample in, one estimate out (the live node's face of the observer)."""
+_REL = math.log1p(1e-2)
 
-    def __init__(self, design: ObserverDesign, params: DrillStringParams, options: ObserverOptions | None = None) -> None:
+
+def off_nominal(dt: float) -> float:
+    """An irregular interval rounded to a 1 % grid: jittery stamps then need a few hundred
+    designs (cached), not one per microsecond (a Kalman design costs ~2 ms)."""
+    return _quantise_us(math.exp(round(math.log(dt) / _REL) * _REL))
+
+
+def prewarm(design: ObserverDesign, nominal: float, lo: float = 0.1, hi: float = 4.0) -> int:
+    """Compute the recursions of the off-nominal intervals in [lo, hi] × nominal ahead of
+    time, so a live node does not stall on a Kalman design in mid-stream."""
+    k0 = math.ceil(math.log(lo * nominal) / _REL)
+    k1 = math.floor(math.log(hi * nominal) / _REL)
+    for k in range(k0, k1 + 1):
+        design.discrete(_quantise_us(math.exp(k * _REL)))
+    design.discrete(nominal)
+    return k1 - k0 + 2
+
+
+class StreamingObserver:
+    """One sample in, one estimate out (the live node's face of the observer).
+
+    ``warm=True`` computes the off-nominal recursions once the nominal period is known
+    (~0.3 s, once), so later irregular intervals cost a dictionary look-up."""
+
+    def __init__(self, design: ObserverDesign, params: DrillStringParams, options: ObserverOptions | None = None,
+                 warm: bool = False) -> None:
         self.design = design
         self.params = params
         self.options = options or ObserverOptions()
         self.variant = Variant.CURRENT if design.system.input_name == "voltage" else Variant.TORQUE
         self.nominal = None if self.options.sample_period is None else _quantise_us(self.options.sample_period)
+        self.warm = warm
+        if warm and self.nominal is not None:
+            prewarm(design, self.nominal)
         self.z: np.ndarray | None = None
         self.w_prev: np.ndarray | None = None
         self.t_prev: int | None = None
@@ -106,9 +133,11 @@ class StreamingObserver:
     def period(self, dt: float) -> float:
         if self.nominal is None:
             self.nominal = _quantise_us(dt)
+            if self.warm:
+                prewarm(self.design, self.nominal)
         if abs(dt - self.nominal) <= self.options.jitter * self.nominal:
             return self.nominal
-        return dt
+        return off_nominal(dt)
 
     def step(self, t_ns: int, u: float, y) -> np.ndarray | None:
         """Process one sample (stamp ns, input, outputs); the estimate z or None if skipped."""
@@ -287,7 +316,11 @@ def run(
         if helper.nominal is None:
             helper.period(float(dts[0]))
         nom = helper.nominal
-        used = np.where(np.abs(dts - nom) <= opts.jitter * nom, nom, dts)
+        snap = np.abs(dts - nom) <= opts.jitter * nom
+        used = np.where(snap, nom, dts)
+        if not snap.all():
+            rel = np.exp(np.round(np.log(dts[~snap]) / _REL) * _REL)
+            used[~snap] = np.round(rel * 1e6) * 1e-6
         keys = np.round(used * 1e6).astype(np.int64)
         change = np.flatnonzero(np.diff(keys)) + 1
         run_starts = np.concatenate(([0], change))

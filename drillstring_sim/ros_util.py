@@ -68,10 +68,20 @@ def check_ranges(params, limits: dict[str, tuple[float, float]]) -> SetParameter
     return SetParametersResult(successful=True)
 
 
+def make_executor(multithreaded: bool = False, context=None):
+    """The executor of the entry points. (rclpy's experimental EventsExecutor was tried:
+    it lost two thirds of the input and its spin() ignored SIGINT.)"""
+    from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+
+    if multithreaded:
+        return MultiThreadedExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
+
+
 def spin_main(prog: str, make_nodes: Callable[[], list[Node]], args: list[str] | None, multithreaded: bool = False) -> int:
     """rclpy.init with the process arguments, spin, clean shutdown; startup errors exit 2."""
     import rclpy
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
 
     rclpy.init(args=args if args is not None else sys.argv)
     nodes: list[Node] = []
@@ -81,11 +91,14 @@ def spin_main(prog: str, make_nodes: Callable[[], list[Node]], args: list[str] |
         except DrillstringError as err:
             print(f"{prog}: error: {err}", file=sys.stderr)
             return 2
-        executor = MultiThreadedExecutor() if multithreaded else SingleThreadedExecutor()
+        executor = make_executor(multithreaded)
         for n in nodes:
             executor.add_node(n)
         try:
-            executor.spin()
+            # spin_once in a loop: the EventsExecutor's spin() does not return on SIGINT
+            ctx = nodes[0].context if nodes else None
+            while ctx is None or ctx.ok():
+                executor.spin_once(timeout_sec=0.2)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:

@@ -1,0 +1,473 @@
+"""Benchmarks against their peers, measured in the same run: `make bench` (about 15 min).
+
+Writes bench/RESULTS.md (machine, date, figures). `--quick` runs every benchmark with tiny
+sizes (the test suite does, as a smoke test); `--only NAME` runs one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime
+import json
+import os
+import platform
+import resource
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from drillstring_sim.model import rhs  # noqa: E402
+from drillstring_sim.params import DrillStringParams  # noqa: E402
+from drillstring_sim.scenarios import Scenario, preset, schedule_values, simulate  # noqa: E402
+
+BIN = Path(sys.executable).parent
+
+
+def timed(fn, repeat: int = 3):
+    """min and median wall seconds of fn() over `repeat` runs, and the last result."""
+    times, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), statistics.median(times), out
+
+
+def cycle_metrics(t, wb, t0):
+    m = t >= t0
+    t, wb = t[m], wb[m]
+    stuck = np.abs(wb) < 0.05
+    starts = t[1:][stuck[1:] & ~stuck[:-1]]
+    period = float(np.mean(np.diff(starts))) if starts.size > 2 else float("nan")
+    return float((wb.max() - wb.min()) / (2 * wb.mean())), period
+
+
+# ----------------------------------------------------------------------------- simulator
+def bench_simulator(quick: bool) -> dict:
+    from scipy.integrate import solve_ivp
+
+    peer_T = 20.0 if quick else 300.0
+    long_T = 60.0 if quick else 3600.0
+    params = DrillStringParams(Dv=0.02)  # a band wide enough for fixed 1 ms steps to stick
+    sc = dataclasses.replace(preset("voltage-step"), parameters=params)
+    v_of = lambda t: 125.0 if t < 20.0 else 200.0  # noqa: E731
+    ours_min, ours_med, traj = timed(lambda: simulate(sc, rate=100.0, step=1e-3, duration=peer_T))
+    long_min, long_med, _ = timed(lambda: simulate(sc, rate=100.0, step=1e-3, duration=long_T), repeat=1 if not quick else 2)
+    t_out = traj.t
+
+    def ivp():
+        return solve_ivp(lambda t, x: rhs(params, x, v_of(t), 15000.0), (0.0, peer_T), np.zeros(4), method="RK45",
+                         max_step=1e-3, t_eval=t_out, rtol=1e-6, atol=1e-9)
+
+    ivp_min, ivp_med, sol = timed(ivp, repeat=1)
+
+    def rk4():
+        h = 1e-3
+        n = int(round(peer_T / h))
+        x = np.zeros(4)
+        out = np.empty((n + 1, 4))
+        out[0] = x
+        for k in range(n):
+            t = k * h
+            v = v_of(t)
+            k1 = rhs(params, x, v, 15000.0)
+            k2 = rhs(params, x + 0.5 * h * k1, v, 15000.0)
+            k3 = rhs(params, x + 0.5 * h * k2, v, 15000.0)
+            k4 = rhs(params, x + h * k3, v, 15000.0)
+            x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+            out[k + 1] = x
+        return out[::10]
+
+    rk_min, rk_med, rk = timed(rk4, repeat=1)
+    t0 = 25.0 if peer_T > 30 else 10.0
+    m_ours = cycle_metrics(t_out, traj.truth.bit_speed, t0)
+    m_ivp = cycle_metrics(sol.t, sol.y[2], t0)
+    m_rk = cycle_metrics(t_out[: rk.shape[0]], rk[:, 2], t0)
+    return {
+        "peer_duration_s": peer_T,
+        "long_duration_s": long_T,
+        "ours_s": ours_min,
+        "ours_long_s": long_min,
+        "ivp_s": ivp_min,
+        "rk4_s": rk_min,
+        "rt_factor_long": long_T / long_min,
+        "speedup_vs_ivp": ivp_min / ours_min,
+        "speedup_vs_rk4": rk_min / ours_min,
+        "metrics": {"hybrid": m_ours, "solve_ivp": m_ivp, "rk4": m_rk},
+    }
+
+
+# ----------------------------------------------------------------------------- observer
+def bench_observer(quick: bool) -> dict:
+    from scipy.signal import dlsim
+
+    from drillstring_observer.design import design_observer
+    from drillstring_observer.observer import StreamingObserver, run
+
+    n = 200_000 if quick else 10_000_000
+    n_stream = 20_000 if quick else 1_000_000
+    p = DrillStringParams()
+    base = simulate(dataclasses.replace(preset("voltage-step"), noise=dataclasses.replace(preset("voltage-step").noise, surface_speed=0.01, motor_current=0.1)), rate=100.0)
+    reps = int(np.ceil(n / base.t.size))
+    t_ns = np.arange(n, dtype=np.int64) * 10_000_000
+    u = np.tile(base.truth.voltage, reps)[:n]
+    y = np.column_stack([np.tile(base.surface_speed, reps)[:n], np.tile(base.motor_current, reps)[:n]])
+    d = design_observer(p, "kalman")
+    d.discrete(0.01)
+    ours_min, ours_med, res = timed(lambda: run(d, p, t_ns, u, y), repeat=3)
+    obs = d.discrete(0.01)
+    w = np.column_stack([u, y])
+    z0 = res.z[0]
+    A, B = obs.F, obs.F @ obs.G0 + obs.G1
+    C, D = np.eye(A.shape[0]), obs.G0
+
+    def peer():
+        # dlsim with the same recursion written as x_{k+1} = A x_k + B w_k, z_k = x_k + G0 w_k
+        _, zz, _ = dlsim((A, B, C, D, 0.01), w, x0=z0 - obs.G0 @ w[0])
+        return zz
+
+    dl_min, _, zz = timed(peer, repeat=1)
+
+    def stream():
+        so = StreamingObserver(d, p)
+        out = np.empty((n_stream, A.shape[0]))
+        for k in range(n_stream):
+            out[k] = so.step(int(t_ns[k]), float(u[k]), y[k])
+        return out
+
+    st_min, _, zs = timed(stream, repeat=1)
+    scale = np.max(np.abs(res.z), axis=0)
+    return {
+        "samples": n,
+        "ours_s": ours_min,
+        "ours_rate": n / ours_min,
+        "dlsim_s": dl_min,
+        "dlsim_rate": n / dl_min,
+        "stream_samples": n_stream,
+        "stream_s": st_min,
+        "stream_rate": n_stream / st_min,
+        "max_rel_diff_dlsim": float(np.max(np.max(np.abs(zz - res.z), axis=0) / scale)),
+        "max_rel_diff_stream": float(np.max(np.max(np.abs(zs - res.z[:n_stream]), axis=0) / scale)),
+    }
+
+
+# ----------------------------------------------------------------------------- analyze
+def _log(path: Path, duration: float) -> Path:
+    if not path.exists():
+        subprocess.run([str(BIN / "drillstring_sim"), "--scenario", "voltage-step", "--duration", str(duration), "--output", str(path)],
+                       check=True, capture_output=True)
+    return path
+
+
+def _child(cmd: list[str]) -> tuple[float, float, str]:
+    """Wall seconds and peak RSS (MB) of a child process."""
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if r.returncode != 0:
+        raise RuntimeError(f"{cmd}: {r.stderr}")
+    return wall, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0, r.stdout
+
+
+PLAIN_LOOP = r'''
+import sys, time
+from pathlib import Path
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+t0 = time.perf_counter()
+wanted = {"/drillstring/surface/joint_states", "/drillstring/motor/power", "/drillstring/truth/bit"}
+out = {t: [] for t in wanted}
+with AnyReader([Path(sys.argv[1])], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+    conns = [c for c in r.connections if c.topic in wanted]
+    for c, t, raw in r.messages(connections=conns):
+        m = r.deserialize(raw, c.msgtype)
+        if c.topic == "/drillstring/motor/power":
+            out[c.topic].append((m.header.stamp.sec, m.header.stamp.nanosec, m.voltage, m.current))
+        else:
+            out[c.topic].append((m.header.stamp.sec, m.header.stamp.nanosec, m.velocity[0], m.effort[0]))
+print(sum(len(v) for v in out.values()), time.perf_counter() - t0)
+'''
+
+
+def bench_analyze(quick: bool, workdir: Path) -> dict:
+    dur = 120.0 if quick else 3600.0
+    log = _log(workdir / f"log_{int(dur)}s", dur)
+    runs = []
+    for i in range(1 if quick else 3):
+        out = workdir / f"analysis_{i}"
+        wall, rss, _ = _child([str(BIN / "drillstring_analyze"), str(log), "--output", str(out), "--force", "--no-figure", "--quiet"])
+        runs.append((wall, json.loads((out / "summary.json").read_text())["timing_s"]))
+    plain = []
+    for _ in range(1 if quick else 3):
+        wall, _, stdout = _child([sys.executable, "-c", PLAIN_LOOP, str(log)])
+        plain.append(wall)
+    best = min(runs, key=lambda r: r[0])
+    return {"duration_s": dur, "ours_s": best[0], "breakdown": best[1], "plain_loop_s": min(plain), "log": str(log)}
+
+
+def bench_memory(quick: bool, workdir: Path) -> dict:
+    out = {}
+    for label, dur in (("1 h", 120.0 if quick else 3600.0), ("24 h", 240.0 if quick else 86400.0)):
+        log = _log(workdir / f"log_{int(dur)}s", dur)
+        code = ("import resource, subprocess, sys, time; t0 = time.perf_counter(); "
+                "subprocess.run(sys.argv[1:], check=True, capture_output=True); "
+                "print(time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024)")
+        r = subprocess.run([sys.executable, "-c", code, str(BIN / "drillstring_analyze"), str(log), "--output", str(workdir / f"mem_{int(dur)}"),
+                            "--force", "--no-figure", "--quiet"], capture_output=True, text=True, check=True)
+        wall, rss = (float(x) for x in r.stdout.split())
+        summary = json.loads((workdir / f"mem_{int(dur)}" / "summary.json").read_text())
+        out[label] = {"duration_s": dur, "samples": summary["samples"], "wall_s": wall, "peak_rss_mb": rss,
+                      "bag_mb": sum(f.stat().st_size for f in log.iterdir()) / 1e6, "timing": summary["timing_s"]}
+    return out
+
+
+# ----------------------------------------------------------------------------- live
+LATENCY_PROBE = r'''
+import sys, time, numpy as np, rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState, BatteryState
+from std_msgs.msg import Header
+from builtin_interfaces.msg import Time
+rate, seconds, out_topic = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
+rclpy.init()
+node = rclpy.create_node("latency_probe")
+qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+pj = node.create_publisher(JointState, "/drillstring/surface/joint_states", qos)
+pp = node.create_publisher(BatteryState, "/drillstring/motor/power", qos)
+lat = []
+def cb(m):
+    now = time.time_ns()
+    lat.append((now - (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)) / 1e6)
+node.create_subscription(JointState, out_topic, cb, qos)
+end = time.monotonic() + 20
+while time.monotonic() < end and (node.count_subscribers("/drillstring/surface/joint_states") == 0 or node.count_publishers(out_topic) == 0):
+    rclpy.spin_once(node, timeout_sec=0.05)
+time.sleep(1.0)
+n = int(rate * seconds)
+t0 = time.perf_counter()
+for k in range(n):
+    ns = time.time_ns()
+    h = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="drillstring")
+    pj.publish(JointState(header=h, name=["top_drive"], position=[0.0], velocity=[2.9 + 0.01 * np.sin(k / 50)], effort=[5600.0]))
+    pp.publish(BatteryState(header=h, voltage=125.0, current=130.0))
+    while True:
+        rclpy.spin_once(node, timeout_sec=0)
+        if time.perf_counter() >= t0 + (k + 1) / rate:
+            break
+end = time.monotonic() + 2
+while time.monotonic() < end:
+    rclpy.spin_once(node, timeout_sec=0.01)
+lat = np.array(lat[int(rate):])  # the first second warms up
+print(len(lat), np.percentile(lat, 50), np.percentile(lat, 99), np.max(lat))
+'''
+
+ECHO = r'''
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+rclpy.init()
+node = rclpy.create_node("echo")
+qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+pub = node.create_publisher(JointState, "/echo/joint_states", qos)
+node.create_subscription(JointState, "/drillstring/surface/joint_states", pub.publish, qos)
+try:
+    rclpy.spin(node)
+except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+    pass
+'''
+
+
+def _ros_env(domain: int) -> dict:
+    e = dict(os.environ)
+    e["ROS_DOMAIN_ID"] = str(domain)
+    e["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    return e
+
+
+def bench_latency(quick: bool) -> dict:
+    seconds = 3.0 if quick else 20.0
+    out = {}
+    for i, rate in enumerate((100.0, 1000.0)):
+        row = {}
+        for j, (label, cmd, topic) in enumerate((
+            ("observer", [str(BIN / "drillstring_observer"), "--ros-args", "-p", "reliable_input:=true", "-p", "sample_period:=" + str(1 / rate)],
+             "/drillstring/estimate/bit"),
+            ("echo", [sys.executable, "-c", ECHO], "/echo/joint_states"),
+        )):
+            env = _ros_env(150 + 2 * i + j)
+            server = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            try:
+                r = subprocess.run([sys.executable, "-c", LATENCY_PROBE, str(rate), str(seconds), topic], env=env, capture_output=True, text=True, timeout=120)
+            finally:
+                server.send_signal(signal.SIGINT)
+                server.wait(timeout=10)
+            if len(r.stdout.split()) != 4:
+                raise RuntimeError(f"latency probe failed for {label} at {rate} Hz: {r.stdout} {r.stderr[-2000:]}")
+            n, p50, p99, mx = (float(x) for x in r.stdout.split())
+            row[label] = {"n": int(n), "p50_ms": p50, "p99_ms": p99, "max_ms": mx}
+        out[f"{int(rate)} Hz"] = row
+    return out
+
+
+RECORD_LOAD = r'''
+import sys, time, rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+from builtin_interfaces.msg import Time
+rate, seconds, ntopics = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
+rclpy.init()
+node = rclpy.create_node("load")
+qos = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
+pubs = [node.create_publisher(JointState, f"/drillstring/load/t{i}", qos) for i in range(ntopics)]
+end = time.monotonic() + 20
+while time.monotonic() < end and not all(p.get_subscription_count() for p in pubs):
+    time.sleep(0.05)
+time.sleep(0.5)
+n = int(rate * seconds)
+t0 = time.perf_counter()
+for k in range(n):
+    ns = k * int(1e9 / rate)
+    m = JointState(header=Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9)), name=["top_drive"], position=[float(k)], velocity=[0.0], effort=[0.0])
+    for p in pubs:
+        p.publish(m)
+    d = t0 + (k + 1) / rate - time.perf_counter()
+    if d > 0:
+        time.sleep(d)
+time.sleep(2.0)
+print(n)
+'''
+
+
+def _cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def bench_recorder(quick: bool, workdir: Path) -> dict:
+    seconds = 5.0 if quick else 60.0
+    env = _ros_env(160)
+    bag = workdir / "rec_bag"
+    rec = subprocess.Popen([str(BIN / "drillstring_record"), "--output", str(bag), "--force"], env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        t0 = time.perf_counter()
+        c0 = _cpu_seconds(rec.pid)
+        r = subprocess.run([sys.executable, "-c", RECORD_LOAD, "1000", str(seconds), "5"], env=env, capture_output=True, text=True, timeout=seconds + 60)
+        wall = time.perf_counter() - t0
+        cpu = _cpu_seconds(rec.pid) - c0
+    finally:
+        rec.send_signal(signal.SIGINT)
+        rec.wait(timeout=20)
+    published = int(r.stdout.strip())
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([bag]) as rd:
+        counts = {c.topic: c.msgcount for c in rd.connections if c.topic.startswith("/drillstring/load/")}
+    return {"seconds": seconds, "published_per_topic": published, "recorded": counts, "lost": sum(published - v for v in counts.values()),
+            "cpu_share": cpu / wall}
+
+
+# ----------------------------------------------------------------------------- report
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        cpu = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return f"{platform.node() or 'host'}: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}"
+
+
+def report(res: dict, quick: bool) -> str:
+    L = [f"# Benchmark results\n", f"{'QUICK SMOKE RUN (tiny sizes, not the figures)' if quick else 'Full run'}: "
+         f"{datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}.",
+         "Reproduce: `make bench` (or `python bench/run.py`). Every ratio is against a peer measured in the same run on the same data.\n"]
+    if "simulator" in res:
+        s = res["simulator"]
+        m = s["metrics"]
+        L += ["## Simulator (voltage-step, 1 ms step, 100 Hz output)\n",
+              "| implementation | simulated | wall (min of runs) | real-time factor | SSI | period |", "|---|---|---|---|---|---|",
+              f"| hybrid exact (ours) | {s['long_duration_s']:.0f} s | {s['ours_long_s']:.2f} s | {s['rt_factor_long']:.0f}x | | |",
+              f"| hybrid exact (ours) | {s['peer_duration_s']:.0f} s | {s['ours_s']:.3f} s | {s['peer_duration_s'] / s['ours_s']:.0f}x | {m['hybrid'][0]:.3f} | {m['hybrid'][1]:.2f} s |",
+              f"| solve_ivp RK45, max_step 1 ms | {s['peer_duration_s']:.0f} s | {s['ivp_s']:.1f} s | {s['peer_duration_s'] / s['ivp_s']:.1f}x | {m['solve_ivp'][0]:.3f} | {m['solve_ivp'][1]:.2f} s |",
+              f"| fixed-step RK4 loop, 1 ms | {s['peer_duration_s']:.0f} s | {s['rk4_s']:.1f} s | {s['peer_duration_s'] / s['rk4_s']:.1f}x | {m['rk4'][0]:.3f} | {m['rk4'][1]:.2f} s |",
+              "", f"Ours is **{s['speedup_vs_ivp']:.0f}x** faster than solve_ivp (target ≥ 20x) and {s['speedup_vs_rk4']:.0f}x faster than RK4 on the same "
+              f"{s['peer_duration_s']:.0f} s; {s['rt_factor_long']:.0f}x real time over {s['long_duration_s']:.0f} s (target ≥ 500x). The peers run on "
+              f"{s['peer_duration_s']:.0f} s, not 1 h: at their speed 1 h would take {3600 / s['peer_duration_s'] * s['ivp_s'] / 60:.0f} min (solve_ivp). "
+              "All three use Dv = 0.02 rad/s so a fixed 1 ms step can stick.\n"]
+    if "observer" in res:
+        o = res["observer"]
+        L += ["## Batch observer (kalman, 100 Hz samples)\n", "| implementation | samples | wall | samples/s | max difference vs ours |", "|---|---|---|---|---|",
+              f"| ours: Schur form + lfilter | {o['samples']:,} | {o['ours_s']:.2f} s | {o['ours_rate'] / 1e6:.1f} M/s | - |",
+              f"| scipy.signal.dlsim, same discrete system | {o['samples']:,} | {o['dlsim_s']:.1f} s | {o['dlsim_rate'] / 1e6:.2f} M/s | {o['max_rel_diff_dlsim']:.1e} |",
+              f"| streaming `step` loop | {o['stream_samples']:,} | {o['stream_s']:.1f} s | {o['stream_rate'] / 1e3:.0f} k/s | {o['max_rel_diff_stream']:.1e} |",
+              "", f"Differences are the largest over the run of |Δz| / max|z| per state (target ≤ 1e-9). Target ≥ 5 M samples/s: "
+              f"**{o['ours_rate'] / 1e6:.1f} M/s**, {o['ours_rate'] / o['dlsim_rate']:.0f}x dlsim.\n"]
+    if "analyze" in res:
+        a = res["analyze"]
+        b = a["breakdown"]
+        L += [f"## drillstring_analyze on a {a['duration_s'] / 3600:.3g} h log at 100 Hz (made by the simulator)\n",
+              "| what | wall |", "|---|---|",
+              f"| drillstring_analyze, whole process (min of runs) | **{a['ours_s']:.2f} s** (target ≤ 10 s) |",
+              f"| plain loop: rosbags AnyReader + deserialize of the same 3 topics (no analysis) | {a['plain_loop_s']:.2f} s |",
+              "", "Where the time goes (inside the run): " + ", ".join(f"{k} {v:.2f} s" for k, v in b.items()) + ".\n"]
+    if "memory" in res:
+        mm = res["memory"]
+        L += ["## Scale and memory\n", "| log | samples per signal | bag | wall | peak RSS |", "|---|---|---|---|---|"]
+        for k, v in mm.items():
+            L.append(f"| {k} ({v['duration_s']:.0f} s) | {v['samples']:,} | {v['bag_mb']:.0f} MB | {v['wall_s']:.1f} s | {v['peak_rss_mb']:.0f} MB |")
+        ks = list(mm)
+        if len(ks) == 2:
+            a, b = mm[ks[0]], mm[ks[1]]
+            L += ["", f"Time grows {b['wall_s'] / a['wall_s']:.1f}x for {b['samples'] / a['samples']:.1f}x the samples "
+                  f"({b['wall_s'] / b['samples'] * 1e6:.1f} vs {a['wall_s'] / a['samples'] * 1e6:.1f} µs per sample).\n"]
+    if "latency" in res:
+        L += ["## Live latency: measurement stamp → estimate received (separate processes, loopback DDS)\n",
+              "| input rate | observer p50 | observer p99 | echo p50 | echo p99 | p99 ratio |", "|---|---|---|---|---|---|"]
+        for k, v in res["latency"].items():
+            o, e = v["observer"], v["echo"]
+            L.append(f"| {k} | {o['p50_ms']:.3f} ms | {o['p99_ms']:.3f} ms | {e['p50_ms']:.3f} ms | {e['p99_ms']:.3f} ms | {o['p99_ms'] / e['p99_ms']:.1f}x |")
+        L.append("\nTargets: p99 ≤ 2 ms and ≤ 3x the echo. The echo node relays the joint state unchanged; the observer pairs it with the "
+                 "power message, runs the streaming observer and detector and publishes two messages.\n")
+    if "recorder" in res:
+        r = res["recorder"]
+        L += ["## Recorder: 5 topics × 1 kHz, reliable\n", f"{r['seconds']:.0f} s: {r['published_per_topic']:,} messages published per topic, "
+              f"lost {r['lost']} (target 0); recorder CPU {100 * r['cpu_share']:.0f} % of one core.\n"]
+    return "\n".join(L) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--only", action="append", default=None)
+    ap.add_argument("--output", default=str(ROOT / "bench" / "RESULTS.md"))
+    ap.add_argument("--workdir", default=None, help="where logs are made (kept between runs)")
+    args = ap.parse_args(argv)
+    work = Path(args.workdir or (tempfile.mkdtemp(prefix="drill_bench_") if args.quick else ROOT / "bench" / "out"))
+    work.mkdir(parents=True, exist_ok=True)
+    todo = args.only or ["simulator", "observer", "analyze", "latency", "recorder", "memory"]
+    res = {}
+    for name in todo:
+        t0 = time.perf_counter()
+        fn = globals()[f"bench_{name}"]
+        res[name] = fn(args.quick, work) if name in ("analyze", "memory", "recorder") else fn(args.quick)
+        print(f"{name}: done in {time.perf_counter() - t0:.0f} s: {json.dumps(res[name], default=str)[:400]}", flush=True)
+    text = report(res, args.quick)
+    Path(args.output).write_text(text)
+    (Path(args.output).with_suffix(".json")).write_text(json.dumps(res, indent=1, default=str))
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
