@@ -303,7 +303,7 @@ class ObserverDesign:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             try:
-                res = place_poles(Phis.T, (Cs @ Phis).T, zp, method="YT", maxiter=100)
+                res = place_poles(Phis.T, (Cs @ Phis).T, zp, method="YT", maxiter=5)
             except (ValueError, np.linalg.LinAlgError) as err:
                 raise ObserverDesignError(f"discrete pole placement failed at dt={dt}: {err}") from None
         L = S @ res.gain_matrix.T / self.system.output_scale[None, :]

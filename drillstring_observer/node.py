@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import math
 import time
+
+import numpy as np
 from collections import Counter, deque
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -193,7 +195,12 @@ class ObserverNode(Node):
 
     # ------------------------------------------------------------------ core
     def _process(self, t_ns: int, u: float, y: tuple, top_angle: float, speed: float) -> None:
-        z = self.observer.step(t_ns, u, y)
+        try:
+            z = self.observer.step(t_ns, u, y)
+        except (DrillstringError, ValueError, np.linalg.LinAlgError) as err:
+            self.skipped["design_error"] += 1
+            self.get_logger().error(f"sample at {t_ns * 1e-9:.3f} s not estimated: {err}", throttle_duration_sec=5.0)
+            return
         self._last_stamp = t_ns
         if z is None:
             return

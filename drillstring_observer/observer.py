@@ -30,6 +30,8 @@ from scipy.signal import lfilter
 
 from drillstring_sim.params import DrillStringParams
 
+from drillstring_sim.errors import ObserverDesignError
+
 from .design import DiscreteObserver, ObserverDesign, Variant
 
 SKIP_REASONS = ("nonfinite", "out_of_range", "duplicate", "out_of_order")
@@ -92,13 +94,20 @@ def off_nominal(dt: float) -> float:
     return _quantise_us(math.exp(round(math.log(dt) / _REL) * _REL))
 
 
-def prewarm(design: ObserverDesign, nominal: float, lo: float = 0.1, hi: float = 4.0) -> int:
+def prewarm(design: ObserverDesign, nominal: float, lo: float | None = None, hi: float | None = None) -> int:
     """Compute the recursions of the off-nominal intervals in [lo, hi] × nominal ahead of
-    time, so a live node does not stall on a Kalman design in mid-stream."""
+    time, so a live node does not stall on a design in mid-stream (Kalman: 0.1-4x, 0.25 s;
+    poles, whose placement is slower: 0.5-2x, 0.6 s)."""
+    kalman = design.design.value == "kalman"
+    lo = lo if lo is not None else (0.1 if kalman else 0.5)
+    hi = hi if hi is not None else (4.0 if kalman else 2.0)
     k0 = math.ceil(math.log(lo * nominal) / _REL)
     k1 = math.floor(math.log(hi * nominal) / _REL)
     for k in range(k0, k1 + 1):
-        design.discrete(_quantise_us(math.exp(k * _REL)))
+        try:
+            design.discrete(_quantise_us(math.exp(k * _REL)))
+        except ObserverDesignError:
+            pass  # designed (and reported) when such an interval really comes
     design.discrete(nominal)
     return k1 - k0 + 2
 
