@@ -271,6 +271,46 @@ lat = np.array(lat[int(rate):])  # the first second warms up
 print(len(lat), np.percentile(lat, 50), np.percentile(lat, 99), np.max(lat))
 '''
 
+SOAK_PROBE = r'''
+import sys, time, numpy as np, rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState, BatteryState
+from std_msgs.msg import Header
+from builtin_interfaces.msg import Time
+rate, seconds, out = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
+rclpy.init()
+node = rclpy.create_node("soak_probe")
+qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+pj = node.create_publisher(JointState, "/drillstring/surface/joint_states", qos)
+pp = node.create_publisher(BatteryState, "/drillstring/motor/power", qos)
+lat = []
+t_start = time.monotonic()
+def cb(m):
+    lat.append((time.monotonic() - t_start, (time.time_ns() - (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)) / 1e6))
+node.create_subscription(JointState, "/drillstring/estimate/bit", cb, qos)
+end = time.monotonic() + 30
+while time.monotonic() < end and (node.count_subscribers("/drillstring/surface/joint_states") == 0 or node.count_publishers("/drillstring/estimate/bit") == 0):
+    rclpy.spin_once(node, timeout_sec=0.05)
+time.sleep(1.0)
+n = int(rate * seconds)
+t_start = time.monotonic()
+t0 = time.perf_counter()
+for k in range(n):
+    ns = time.time_ns()
+    h = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="drillstring")
+    pj.publish(JointState(header=h, name=["top_drive"], position=[0.0], velocity=[2.9 + 0.01 * np.sin(k / 50)], effort=[5600.0]))
+    pp.publish(BatteryState(header=h, voltage=125.0, current=130.0))
+    while True:
+        rclpy.spin_once(node, timeout_sec=0)
+        if time.perf_counter() >= t0 + (k + 1) / rate:
+            break
+end = time.monotonic() + 5
+while time.monotonic() < end and len(lat) < n:
+    rclpy.spin_once(node, timeout_sec=0.01)
+np.save(out, np.array(lat))
+print(n, len(lat))
+'''
+
 ECHO = r'''
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -449,7 +489,7 @@ def report(res: dict, quick: bool) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--only", action="append", default=None)
+    ap.add_argument("--only", action="append", default=None, help="run only this benchmark (repeatable); the others are kept from RESULTS.json")
     ap.add_argument("--output", default=str(ROOT / "bench" / "RESULTS.md"))
     ap.add_argument("--workdir", default=None, help="where logs are made (kept between runs)")
     args = ap.parse_args(argv)
@@ -457,6 +497,9 @@ def main(argv=None) -> int:
     work.mkdir(parents=True, exist_ok=True)
     todo = args.only or ["simulator", "observer", "analyze", "latency", "recorder", "memory"]
     res = {}
+    previous = Path(args.output).with_suffix(".json")
+    if args.only and previous.exists() and not args.quick:
+        res = json.loads(previous.read_text())  # re-running some benchmarks keeps the others
     for name in todo:
         t0 = time.perf_counter()
         fn = globals()[f"bench_{name}"]

@@ -11,21 +11,18 @@ rebuilt ``metadata.yaml`` (like ``ros2 bag reindex``). File adapter, no ROS need
 from __future__ import annotations
 
 import os
-import struct
-import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
-from mcap.exceptions import McapError
 from mcap.records import Channel, Chunk, Footer, Message, Schema
+from mcap.records import Header as McapHeader
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
 from drillstring_sim.bagwriter import bag_metadata, write_metadata
 from drillstring_sim.errors import BagError
 
-_ERRORS = (McapError, struct.error, zlib.error, EOFError, ValueError, KeyError, OSError, MemoryError, UnicodeDecodeError, IndexError)
 
 
 @dataclass
@@ -73,13 +70,13 @@ def _records(path: Path, report: FileReport):
                 rec = next(it)
             except StopIteration:
                 return
-            except _ERRORS as err:
+            except Exception as err:  # noqa: BLE001 - a truncated or damaged record ends the readable part
                 report.stopped = type(err).__name__
                 return
             if isinstance(rec, Chunk):
                 try:
                     inner = list(breakup_chunk(rec, validate_crc=True))
-                except _ERRORS:
+                except Exception:  # noqa: BLE001 - untrusted bytes: zstd/lz4/CRC/struct errors alike
                     report.skipped_chunks += 1
                     continue
                 yield from inner
@@ -87,6 +84,31 @@ def _records(path: Path, report: FileReport):
                 if isinstance(rec, Footer):
                     report.complete = True
                 yield rec
+
+
+def check_bag_dir(path: Path) -> str | None:
+    """Refuse a bag directory whose metadata.yaml names files outside it; say (return a
+    note) when metadata.yaml is unusable so the .mcap files are read directly."""
+    if not path.is_dir():
+        return None
+    meta = path / "metadata.yaml"
+    if not meta.exists():
+        return None
+    try:
+        info = yaml.safe_load(meta.read_text(encoding="utf8"))["rosbag2_bagfile_information"]
+        files = list(info.get("relative_file_paths") or []) + [f["path"] for f in info.get("files") or []]
+        storage = info.get("storage_identifier")
+    except (yaml.YAMLError, OSError, UnicodeDecodeError, KeyError, TypeError, AttributeError) as err:
+        return f"metadata.yaml unusable ({type(err).__name__}): read the .mcap files directly"
+    root = path.resolve()
+    for f in files:
+        if not isinstance(f, str) or not (root / f).resolve().is_relative_to(root):
+            raise BagError(f"{path}/metadata.yaml: file {f!r} is outside the bag directory: refused")
+    if storage not in ("mcap", "sqlite3"):
+        return f"metadata.yaml names storage {storage!r}: read the .mcap files directly"
+    if storage == "mcap" and any(not (path / f).exists() for f in files):
+        return "metadata.yaml lists missing files: read the .mcap files present"
+    return None
 
 
 def salvage_file(src: Path, dst: Path, topics: dict) -> FileReport:
@@ -100,6 +122,8 @@ def salvage_file(src: Path, dst: Path, topics: dict) -> FileReport:
         w = Writer(out, compression=CompressionType.ZSTD)
         w.start(profile="ros2", library="drillstring_monitor repair")
         for rec in _records(src, report):
+            if isinstance(rec, McapHeader) and rec.profile != "ros2":
+                raise BagError(f"{src}: MCAP profile {rec.profile!r} is not ros2 (not a ROS 2 bag)")
             if isinstance(rec, Schema):
                 schemas[rec.id] = rec
             elif isinstance(rec, Channel):
@@ -173,6 +197,8 @@ def needs_salvage(path: Path) -> bool:
         if not (path / "metadata.yaml").exists():
             return any(path.glob("*.mcap"))
         files = sorted(path.glob("*.mcap"))
+        if not files:
+            return False
     elif path.suffix == ".mcap":
         files = [path]
     else:

@@ -144,16 +144,27 @@ def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float 
     p = Path(path)
     if not p.exists():
         raise BagError(f"{p}: no such file or directory")
-    from .bag_repair import needs_salvage, salvage_to
+    from .bag_repair import check_bag_dir, needs_salvage, salvage_to
 
-    if needs_salvage(p):
-        with tempfile.TemporaryDirectory(prefix="drillstring_salvage_") as tmp:
-            fixed, report = salvage_to(p, Path(tmp))
+    note = check_bag_dir(p)  # refuses paths outside the bag; says when metadata.yaml is unusable
+    if note is None and not needs_salvage(p):
+        try:
+            return _read(p, fmap, max_gap, label=p, progress=progress)
+        except _CorruptRead as err:
+            note = f"reading stopped ({err}): salvaged the readable chunks"
+    with tempfile.TemporaryDirectory(prefix="drillstring_salvage_") as tmp:
+        fixed, report = salvage_to(p, Path(tmp))
+        try:
             sig, stats = _read(fixed, fmap, max_gap, label=p, progress=progress)
-        stats["salvaged"] = report.describe()
-        stats["skipped_chunks"] = report.skipped_chunks
-        return sig, stats
-    return _read(p, fmap, max_gap, label=p, progress=progress)
+        except _CorruptRead as err:
+            raise BagError(f"{p}: unreadable even after salvage: {err}") from None
+    stats["salvaged"] = (note + "; " if note else "") + report.describe()
+    stats["skipped_chunks"] = report.skipped_chunks
+    return sig, stats
+
+
+class _CorruptRead(Exception):
+    """The bag reader failed in the middle of the data (damaged chunk, truncation)."""
 
 
 _CHUNK = 100_000  # messages of one topic decoded together
@@ -185,7 +196,14 @@ def _read(p: Path, fmap: FieldMap, max_gap: float, label: Path, progress=None) -
         total = sum(c.msgcount for c in conns)
         step = max(total // 20, 1)
         k = 0
-        for conn, log_ns, data in reader.messages(connections=conns):
+        messages = reader.messages(connections=conns)
+        while True:
+            try:
+                conn, log_ns, data = next(messages)
+            except StopIteration:
+                break
+            except Exception as err:  # rosbags: CRC mismatch, truncated record, bad compression...
+                raise _CorruptRead(str(err).splitlines()[0] if str(err) else type(err).__name__) from None
             b = buckets[conn.id]
             b[1].append(data)
             b[2].append(log_ns)

@@ -83,6 +83,9 @@ class ObserverNode(Node):
         self.published = 0
         self._rate_window: deque[float] = deque()
         self._last_rx: float | None = None
+        self._last_power: float | None = None
+        self._skips_reported: Counter[str] = Counter()
+        self._resets_reported: Counter[str] = Counter()
         self._last_stamp: int | None = None
         self._pending_top: deque = deque()
         self._pending_power: deque = deque()
@@ -168,6 +171,7 @@ class ObserverNode(Node):
         if self.variant == "torque":
             return
         self._received()
+        self._last_power = self._last_rx
         self._pair(self._pending_power, self._pending_top, (stamp_ns(msg.header.stamp), float(msg.voltage), float(msg.current)), top=False)
 
     def _pair(self, mine: deque, other: deque, item: tuple, top: bool) -> None:
@@ -204,6 +208,10 @@ class ObserverNode(Node):
         self._last_stamp = t_ns
         if z is None:
             return
+        if not np.all(np.isfinite(z)):  # cannot happen with finite input; never publish it
+            self.skipped["nonfinite_estimate"] += 1
+            self.observer.reset()
+            return
         names = self.design.system.state_names
         hdr = Header(stamp=stamp(t_ns), frame_id=T.FRAME_ID)
         wb, tob, twist = float(z[names.index("bit_speed")]), float(z[-1]), float(z[0])
@@ -217,30 +225,62 @@ class ObserverNode(Node):
             self.pub_events.publish(DiagnosticArray(header=hdr, status=[event_status(e) for e in new]))
 
     # ------------------------------------------------------------------ health
+    def _input_type_problems(self) -> list[str]:
+        """Publishers of another type on a configured input topic (they never connect)."""
+        problems = []
+        wanted = {self.get_parameter("joint_states_topic").value: "sensor_msgs/msg/JointState"}
+        if self.variant == "current":
+            wanted[self.get_parameter("power_topic").value] = "sensor_msgs/msg/BatteryState"
+        for topic, expect in wanted.items():
+            try:
+                infos = self.get_publishers_info_by_topic(topic)
+            except Exception:  # noqa: BLE001 - graph queries can fail during shutdown
+                continue
+            for info in infos:
+                if info.topic_type != expect:
+                    problems.append(f"{info.node_name or 'a node'} publishes {info.topic_type} on {topic} (expected {expect})")
+        return problems
+
     def _diagnostics(self) -> None:
         now = time.monotonic()
         age = math.inf if self._last_rx is None else now - self._last_rx
         skipped = self.observer.skipped + self.skipped
+        new_skips = skipped - self._skips_reported
+        self._skips_reported = Counter(skipped)
+        resets = Counter({k: v for k, v in self.observer.resets.items() if k != "start"})
+        new_resets = resets - self._resets_reported
+        self._resets_reported = resets
         level, msg = DiagnosticStatus.OK, "estimating"
-        if age > self.sensor_timeout:
+        wrong = self._input_type_problems()
+        power_age = math.inf if self._last_power is None else now - self._last_power
+        if wrong:
+            level, msg = DiagnosticStatus.ERROR, "wrong message type: " + "; ".join(wrong)
+        elif age > self.sensor_timeout:
             level, msg = DiagnosticStatus.STALE, f"no input for {age:.1f} s" if self._last_rx else "waiting for input"
-        elif sum(skipped.values()) > getattr(self, "_skipped_reported", 0):
-            worst = skipped.most_common(1)[0][0]
-            level, msg = DiagnosticStatus.WARN, f"samples rejected ({worst})"
-        self._skipped_reported = sum(skipped.values())
+        elif self.variant == "current" and power_age > self.sensor_timeout:
+            level, msg = DiagnosticStatus.WARN, (f"no motor power on {self.get_parameter('power_topic').value} for "
+                                                 f"{'ever' if power_age == math.inf else f'{power_age:.1f} s'}: joint states cannot be paired")
+        elif new_skips:
+            level = DiagnosticStatus.WARN
+            msg = "samples rejected in the last second: " + ", ".join(f"{n} {r}" for r, n in new_skips.most_common())
+        elif new_resets:
+            level = DiagnosticStatus.WARN
+            msg = "observer re-initialised: " + ", ".join(f"{r.replace('_', ' ')}" for r in new_resets)
         values = {
             "input_rate_hz": f"{len(self._rate_window):d}",
             "last_sample_age_s": "inf" if age == math.inf else f"{age:.3f}",
             "samples_estimated": str(self.published),
             "samples_skipped": str(sum(skipped.values())),
             "unpaired": str(self.unpaired),
-            "resets": str(sum(self.observer.resets.values()) - self.observer.resets.get("start", 0)),
+            "resets": str(sum(resets.values())),
             "design": self.design.label,
             "variant": self.variant,
             "stick_slip": self.detector.severity,
         }
         for reason, n in sorted(skipped.items()):
             values[f"skipped_{reason}"] = str(n)
+        for reason, n in sorted(resets.items()):
+            values[f"reset_{reason}"] = str(n)
         st = DiagnosticStatus(level=level, name=f"{NODE_NAME}: observer", message=msg, hardware_id="drill_string",
                               values=[KeyValue(key=k, value=v) for k, v in values.items()])
         self.pub_diag.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()), status=[st]))

@@ -3,7 +3,7 @@
 Both faces share one definition of what happens to a sample:
 
 * a sample with NaN/Inf or an absurd value is skipped and counted (never reaches z);
-* a duplicate stamp, or one slightly out of order, is skipped and counted;
+* a duplicate stamp (closer than 1 µs), or one slightly out of order, is skipped and counted;
 * a gap longer than ``timeout`` (either direction: a dropout, a bag looping, a
   restarted simulator) re-initialises the state from that sample;
 * otherwise z_k = F·z_{k−1} + G1·w_{k−1} + G0·w_k with the recursion for the interval.
@@ -35,6 +35,7 @@ from drillstring_sim.errors import ObserverDesignError
 from .design import DiscreteObserver, ObserverDesign, Variant
 
 SKIP_REASONS = ("nonfinite", "out_of_range", "duplicate", "out_of_order")
+MIN_INTERVAL_NS = 1000  # stamps closer than 1 µs are the same sample (duplicates)
 RESET_REASONS = ("start", "gap", "time_jump_back")
 
 
@@ -160,7 +161,7 @@ class StreamingObserver:
         w = np.concatenate(([u], y))
         if self.t_prev is not None:
             d_ns = t_ns - self.t_prev
-            if d_ns == 0:
+            if 0 <= d_ns < MIN_INTERVAL_NS:
                 self.skipped["duplicate"] += 1
                 return None
             if d_ns < 0 and -d_ns <= self._timeout_ns:
@@ -216,7 +217,78 @@ class _SchurCache:
 _SCHUR = _SchurCache()
 
 
+class _Modal:
+    """Eigen-decomposition of the scaled, balanced F with conjugate pairs kept once:
+    z_k = S·(Vr·q_r + 2·Re(Vc·q_c)), each mode a first-order recursion (lfilter)."""
+
+    def __init__(self, obs: DiscreteObserver, scale: np.ndarray) -> None:
+        Fs = obs.F * (1.0 / scale)[:, None] * scale[None, :]
+        Fb, (sca, _) = matrix_balance(Fs, permute=False, separate=True)
+        lam, V = np.linalg.eig(Fb)
+        self.ok = bool(np.linalg.cond(V) < 1e6)
+        keep = [i for i in range(lam.size) if lam[i].imag >= 0.0 or not np.any(np.isclose(lam, lam[i].conj(), rtol=0, atol=1e-12) & (np.arange(lam.size) != i))]
+        keep = [i for i in keep if not (lam[i].imag < 0)]
+        self.lam = lam[keep]
+        self.factor = np.where(np.abs(self.lam.imag) > 0, 2.0, 1.0)
+        Vi = np.linalg.inv(V)
+        full = scale * sca
+        inv = 1.0 / full
+        self.M1 = (Vi[keep] * inv[None, :]) @ obs.G1
+        self.M0 = (Vi[keep] * inv[None, :]) @ obs.G0
+        self.has0 = bool(np.any(obs.G0))
+        self.Vi = Vi[keep] * inv[None, :]
+        self.out = V[:, keep] * full[:, None] * self.factor[None, :]
+
+
+_MODAL: dict[int, tuple] = {}
+_BLOCK = 1 << 18
+
+
 def _run_linear(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """z_k for k = 1..N−1 of z_k = F z_{k−1} + G1 w_{k−1} + G0 w_k, z_0 = z0; w (N, nw).
+
+    Modal form (conjugate pairs once) in blocks that stay in cache; the Schur form when
+    F's eigenvectors are ill-conditioned."""
+    hit = _MODAL.get(id(obs))
+    if hit is None or hit[0] is not obs:
+        if len(_MODAL) > 4096:
+            _MODAL.clear()
+        hit = (obs, _Modal(obs, scale))
+        _MODAL[id(obs)] = hit
+    mod = hit[1]
+    if not mod.ok:
+        return _run_linear_schur(obs, scale, z0, w)
+    n = w.shape[0] - 1
+    out = np.empty((n, z0.size))
+    q0 = mod.Vi @ z0
+    real = np.abs(mod.lam.imag) == 0.0
+    M1r, M1i, M0r, M0i = mod.M1.real.T.copy(), mod.M1.imag.T.copy(), mod.M0.real.T.copy(), mod.M0.imag.T.copy()
+    Or, Oi = mod.out.real.T.copy(), mod.out.imag.T.copy()
+    for lo in range(0, n, _BLOCK):
+        hi = min(n, lo + _BLOCK)
+        w1 = w[lo:hi]
+        cr = w1 @ M1r
+        ci = w1 @ M1i
+        if mod.has0:
+            w0 = w[lo + 1 : hi + 1]
+            cr += w0 @ M0r
+            ci += w0 @ M0i
+        qr = np.empty_like(cr)
+        qi = np.empty_like(ci)
+        for j in range(mod.lam.size):
+            lam = mod.lam[j]
+            if real[j]:
+                qr[:, j], _ = lfilter([1.0], [1.0, -lam.real], cr[:, j], zi=np.array([lam.real * q0[j].real]))
+                qi[:, j] = 0.0
+            else:
+                qc, _ = lfilter([1.0], [1.0, -lam], cr[:, j] + 1j * ci[:, j], zi=np.array([lam * q0[j]]))
+                qr[:, j], qi[:, j] = qc.real, qc.imag
+        out[lo:hi] = qr @ Or - qi @ Oi
+        q0 = qr[-1] + 1j * qi[-1]
+    return out
+
+
+def _run_linear_schur(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, w: np.ndarray) -> np.ndarray:
     """z_k for k = 1..N−1 of z_k = F z_{k−1} + G1 w_{k−1} + G0 w_k, z_0 = z0; w (N, nw).
 
     Solved in scaled coordinates (z / scale) on the Schur form, mode by mode with lfilter.
@@ -253,7 +325,7 @@ def classify(t_ns: np.ndarray, ok: np.ndarray, timeout: float) -> tuple[np.ndarr
     tv = t_ns[idx]
     tmo = int(timeout * 1e9)
     d = np.diff(tv)
-    if np.all(d > 0):
+    if np.all(d >= MIN_INTERVAL_NS):
         accepted[idx] = True
         starts[idx[0]] = True
         gap = np.flatnonzero(d > tmo) + 1
@@ -266,7 +338,7 @@ def classify(t_ns: np.ndarray, ok: np.ndarray, timeout: float) -> tuple[np.ndarr
     for i, t in zip(idx.tolist(), tv.tolist()):
         if prev is not None:
             dd = t - prev
-            if dd == 0:
+            if 0 <= dd < MIN_INTERVAL_NS:
                 skipped["duplicate"] += 1
                 continue
             if dd < 0 and -dd <= tmo:
@@ -305,12 +377,14 @@ def run(
     skipped["nonfinite"] += int(np.sum(~finite))
     skipped["out_of_range"] += int(np.sum(finite & ~plausible))
     skipped = +skipped
-    z = np.full((t_ns.size, design.system.n), np.nan)
     idx = np.flatnonzero(accepted)
     if idx.size == 0:
-        return BatchResult(z, accepted, skipped, resets, design.system.state_names)
-    w = np.column_stack([u[idx], y[idx]])
-    tv = t_ns[idx]
+        return BatchResult(np.full((t_ns.size, design.system.n), np.nan), accepted, skipped, resets, design.system.state_names)
+    everything = idx.size == t_ns.size
+    w = np.empty((idx.size, 1 + y.shape[1]))
+    w[:, 0] = u if everything else u[idx]
+    w[:, 1:] = y if everything else y[idx]
+    tv = t_ns if everything else t_ns[idx]
     seg_start = np.flatnonzero(starts[idx])
     seg_end = np.append(seg_start[1:], idx.size)
     zz = np.empty((idx.size, design.system.n))
@@ -321,10 +395,14 @@ def run(
         zz[a] = initial_state(design, params, w[a, 0], w[a, 1:])
         if b - a < 2:
             continue
-        dts = np.diff(tv[a:b]) * 1e-9
+        d_ns = np.diff(tv[a:b])
         if helper.nominal is None:
-            helper.period(float(dts[0]))
+            helper.period(float(d_ns[0]) * 1e-9)
         nom = helper.nominal
+        if abs(d_ns[0] * 1e-9 - nom) <= opts.jitter * nom and np.all(d_ns == d_ns[0]):  # uniform: one run
+            zz[a + 1 : b] = _run_linear(design.discrete(nom), design.system.state_scale, zz[a], w[a:b])
+            continue
+        dts = d_ns * 1e-9
         snap = np.abs(dts - nom) <= opts.jitter * nom
         used = np.where(snap, nom, dts)
         if not snap.all():
@@ -338,5 +416,8 @@ def run(
             obs = design.discrete(float(used[ra]))
             k0 = a + ra  # state index before the run
             zz[k0 + 1 : a + rb + 1] = _run_linear(obs, design.system.state_scale, zz[k0], w[k0 : a + rb + 1])
+    if everything:
+        return BatchResult(zz, accepted, skipped, resets, design.system.state_names)
+    z = np.full((t_ns.size, design.system.n), np.nan)
     z[idx] = zz
     return BatchResult(z, accepted, skipped, resets, design.system.state_names)

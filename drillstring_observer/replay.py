@@ -64,12 +64,18 @@ class _Pacer:
 @contextmanager
 def opened(path: Path):
     """An open rosbags reader on the log (a cut-short bag is salvaged into a temp dir)."""
-    from .bag_repair import needs_salvage, salvage_to
+    from .bag_repair import check_bag_dir, needs_salvage, salvage_to
     from .bagio import open_reader
 
     with tempfile.TemporaryDirectory(prefix="drillstring_replay_") as tmp:
-        if needs_salvage(path):
-            path, _ = salvage_to(path, Path(tmp))
+        note = check_bag_dir(path)
+        if note is not None or needs_salvage(path):
+            orig = path
+            path, report = salvage_to(path, Path(tmp))
+            if report.messages == 0:
+                raise BagError(f"{orig}: no readable messages ({report.describe()})")
+            print(f"drillstring_replay: {(note + '; ') if note else ''}cut-short log, replaying what was readable: {report.describe()}",
+                  file=sys.stderr)
         try:
             reader = open_reader(path)
             reader.open()
@@ -93,7 +99,15 @@ def raw_messages(path: Path, start: float, duration: float, topics: list[str] | 
         conns = [c for c in reader.connections if topics is None or c.topic in topics]
         lo = reader.start_time + int(start * 1e9)
         hi = lo + int(duration * 1e9) if duration > 0 else None
-        for conn, t, raw in reader.messages(connections=conns, start=lo, stop=hi):
+        messages = reader.messages(connections=conns, start=lo, stop=hi)
+        while True:
+            try:
+                conn, t, raw = next(messages)
+            except StopIteration:
+                return
+            except Exception as err:  # rosbags: CRC mismatch, truncated record, ...
+                raise BagError(f"{path}: damaged after {t if 'conn' in dir() else 'the start'}: {str(err).splitlines()[0] if str(err) else type(err).__name__}"
+                               " (drillstring_record --repair makes it readable)") from None
             yield conn, t, bytes(raw)
 
 
@@ -190,6 +204,8 @@ def _main(argv) -> int:
                 sent += 1
             if not args.loop:
                 break
+        if sent == 0 and not stop["now"]:
+            raise BagError(f"{path}: no messages to replay" + (" in the chosen window" if args.start or args.duration else ""))
         print(f"drillstring_replay: {sent} messages replayed from {path}", file=sys.stderr)
         return 0
     except KeyboardInterrupt:

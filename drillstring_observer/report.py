@@ -34,10 +34,12 @@ def write_estimates_csv(res: AnalysisResult, path: Path) -> None:
         cols["torque_on_bit_true"] = sig.torque_on_bit_true if sig.torque_on_bit_true is not None else nan
     if sig.bit_speed_measured is not None:
         cols["bit_speed_measured"] = sig.bit_speed_measured
-    data = np.column_stack(list(cols.values()))
+    fmt = ["%.6f"] + ["%.9g"] * (len(cols) - 1)
     with open(path, "w", newline="") as fh:
         fh.write(",".join(cols) + "\n")
-        np.savetxt(fh, data, delimiter=",", fmt=["%.6f"] + ["%.9g"] * (data.shape[1] - 1))
+        for lo in range(0, sig.t.size, 100_000):  # in blocks: bounded memory on day-long logs
+            block = np.column_stack([np.asarray(c[lo : lo + 100_000], dtype=float) for c in cols.values()])
+            np.savetxt(fh, block, delimiter=",", fmt=fmt)
 
 
 def write_events_csv(res: AnalysisResult, path: Path) -> None:
@@ -141,22 +143,23 @@ def write_results_mcap(res: AnalysisResult, path: Path) -> int:
         c_bit = w.register_channel(T.ESTIMATE_BIT, "cdr", js, meta)
         c_state = w.register_channel(T.ESTIMATE_STATE, "cdr", js, meta)
         c_ev = w.register_channel(T.STICK_SLIP, "cdr", da, meta)
-        nan = np.full(t_ns.size, np.nan)
-        top = np.full(t_ns.size, np.nan)
-        bit = encode_joint_states(t_ns, T.FRAME_ID, [T.BIT_JOINT], [top - z[:, iw]], [z[:, ib]], [z[:, it]])
-        state = encode_joint_states(t_ns, T.FRAME_ID, names, [z[:, j] for j in range(len(names))], None, None)
-        del nan
         events = sorted(res.detection.events, key=lambda e: e.time)
         ei = 0
-        for k in range(t_ns.size):
-            t = int(t_ns[k])
-            w.add_message(c_bit, t, bit[k], t)
-            w.add_message(c_state, t, state[k], t)
-            n += 2
-            while ei < len(events) and events[ei].time * 1e9 <= t:
-                w.add_message(c_ev, t, event_array_cdr(events[ei], t), t)
-                ei += 1
-                n += 1
+        block = 100_000  # encode and write in blocks: no whole-log list of messages
+        for lo in range(0, t_ns.size, block):
+            hi = min(t_ns.size, lo + block)
+            tb, zb = t_ns[lo:hi], z[lo:hi]
+            bit = encode_joint_states(tb, T.FRAME_ID, [T.BIT_JOINT], [np.full(tb.size, np.nan) - zb[:, iw]], [zb[:, ib]], [zb[:, it]])
+            state = encode_joint_states(tb, T.FRAME_ID, names, [zb[:, j] for j in range(len(names))], None, None)
+            for k in range(tb.size):
+                t = int(tb[k])
+                w.add_message(c_bit, t, bit[k], t)
+                w.add_message(c_state, t, state[k], t)
+                n += 2
+                while ei < len(events) and events[ei].time * 1e9 <= t:
+                    w.add_message(c_ev, t, event_array_cdr(events[ei], t), t)
+                    ei += 1
+                    n += 1
         for e in events[ei:]:
             t = int(round(e.time * 1e9))
             w.add_message(c_ev, t, event_array_cdr(e, t), t)

@@ -67,14 +67,16 @@ def trajectory_messages(traj: Trajectory) -> Iterator[tuple[str, int, bytes]]:
 SENSOR_QOS = QosProfile(reliability="reliable", durability="volatile", depth=100)
 
 
-def write_trajectory(traj: Trajectory, directory, force: bool = False) -> BagWriter:
-    """Write a simulated run as a rosbag2 bag directory; log time = stamp."""
+def write_trajectory(traj, directory, force: bool = False) -> BagWriter:
+    """Write a simulated run (a Trajectory, or an iterable of chunks of one) as a rosbag2
+    bag directory; log time = stamp."""
     bag = BagWriter(directory, force=force, flush_period=None)
     try:
         for name, msgtype in T.SIMULATOR_TOPICS.items():
             bag.add_topic(name, msgtype, [SENSOR_QOS])
-        for topic, ns, data in trajectory_messages(traj):
-            bag.write(topic, data, ns, ns)
+        for piece in [traj] if isinstance(traj, Trajectory) else traj:
+            for topic, ns, data in trajectory_messages(piece):
+                bag.write(topic, data, ns, ns)
     finally:
         bag.close()
     return bag

@@ -29,7 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
 def run_offline(args: argparse.Namespace) -> int:
     from .bag_messages import write_trajectory
     from .config import load_scenario
-    from .scenarios import simulate
+    from .scenarios import simulate_chunks
 
     if not (args.rate > 0 and args.rate <= 100_000):
         raise DrillstringError(f"--rate must be in (0, 100000] Hz, got {args.rate!r}")
@@ -38,15 +38,27 @@ def run_offline(args: argparse.Namespace) -> int:
     if args.duration is not None and not args.duration > 0:
         raise DrillstringError(f"--duration must be > 0 s, got {args.duration!r}")
     scenario = load_scenario(args.scenario)
+    timing = {"sim": 0.0, "end": 0.0}
+
+    def chunks():
+        it = simulate_chunks(scenario, rate=args.rate, step=args.step, duration=args.duration, chunk=600.0)
+        while True:
+            t0 = time.perf_counter()
+            try:
+                piece = next(it)
+            except StopIteration:
+                return
+            timing["sim"] += time.perf_counter() - t0
+            timing["end"] = float(piece.t[-1])
+            yield piece
+
     t0 = time.perf_counter()
-    traj = simulate(scenario, rate=args.rate, step=args.step, duration=args.duration)
-    t1 = time.perf_counter()
-    bag = write_trajectory(traj, args.output, force=args.force)
-    t2 = time.perf_counter()
-    dur = float(traj.t[-1])
+    bag = write_trajectory(chunks(), args.output, force=args.force)
+    total = time.perf_counter() - t0
+    dur = timing["end"]
     print(
-        f"{scenario.name}: {dur:.1f} s simulated in {t1 - t0:.2f} s ({dur / max(t1 - t0, 1e-9):.0f}x real time), "
-        f"{sum(t.count for t in bag.topics.values())} messages written to {args.output} in {t2 - t1:.2f} s"
+        f"{scenario.name}: {dur:.1f} s simulated in {timing['sim']:.2f} s ({dur / max(timing['sim'], 1e-9):.0f}x real time), "
+        f"{sum(t.count for t in bag.topics.values())} messages written to {args.output} in {total - timing['sim']:.2f} s"
     )
     return 0
 

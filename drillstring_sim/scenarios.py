@@ -165,15 +165,35 @@ def sample_times(duration: float, rate: float) -> np.ndarray:
     return np.arange(n, dtype=np.int64) * period_ns
 
 
-def add_noise(noise: SensorNoise, rng: np.random.Generator, speed: np.ndarray, current: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Measured copies of Ωt and i with the scenario's white noise (truth untouched)."""
-    speed_m = speed + (rng.normal(0.0, noise.surface_speed, speed.shape) if noise.surface_speed > 0 else 0.0)
-    current_m = current + (rng.normal(0.0, noise.motor_current, current.shape) if noise.motor_current > 0 else 0.0)
+def add_noise(noise: SensorNoise, rngs: tuple[np.random.Generator, np.random.Generator], speed: np.ndarray,
+              current: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Measured copies of Ωt and i with the scenario's white noise (truth untouched).
+
+    One random stream per sensor, so a run made in chunks has the noise of a run made whole."""
+    speed_m = speed + (rngs[0].normal(0.0, noise.surface_speed, speed.shape) if noise.surface_speed > 0 else 0.0)
+    current_m = current + (rngs[1].normal(0.0, noise.motor_current, current.shape) if noise.motor_current > 0 else 0.0)
     return speed_m, current_m
+
+
+def noise_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    a, b = np.random.SeedSequence(seed).spawn(2)
+    return np.random.default_rng(a), np.random.default_rng(b)
 
 
 def simulate(scenario: Scenario, rate: float = 100.0, step: float = 1e-3, duration: float | None = None) -> Trajectory:
     """Simulate a scenario from rest; samples at k/rate including t = 0."""
+    chunks = list(simulate_chunks(scenario, rate, step, duration, chunk=math.inf))
+    if len(chunks) == 1:
+        return chunks[0]
+    truth = Samples.concat([c.truth for c in chunks])
+    return Trajectory(scenario, truth, np.concatenate([c.surface_speed for c in chunks]),
+                      np.concatenate([c.motor_current for c in chunks]), step)
+
+
+def simulate_chunks(scenario: Scenario, rate: float = 100.0, step: float = 1e-3, duration: float | None = None,
+                    chunk: float = 600.0):
+    """The same run as ``simulate``, yielded in pieces of ``chunk`` simulated seconds
+    (a day-long log does not have to fit in memory at once)."""
     duration = scenario.duration if duration is None else float(duration)
     if not (math.isfinite(duration) and duration > 0):
         raise ParameterError(f"duration must be > 0 s, got {duration!r}")
@@ -186,16 +206,22 @@ def simulate(scenario: Scenario, rate: float = 100.0, step: float = 1e-3, durati
         scenario.wob_perturbation,
         step=step,
     )
-    parts = [sim.current()]
-    for tc in [t for t in scenario.change_times() if t < ts[-1]] + [float(ts[-1])]:
-        lo = int(np.searchsorted(ts, sim.t, side="right"))
-        hi = int(np.searchsorted(ts, tc, side="right"))
-        parts.append(sim.advance(tc, ts[lo:hi]))
-        sim.set_voltage(value_at(scenario.voltage, tc))
-        sim.set_wob(value_at(scenario.weight_on_bit, tc))
-    truth = Samples.concat(parts)
-    # the schedule applies from its change time on: a sample exactly at a change shows the new input
-    truth.voltage = schedule_values(scenario.voltage, ts)
-    rng = np.random.default_rng(scenario.seed)
-    speed, current = add_noise(scenario.noise, rng, truth.top_speed, truth.current)
-    return Trajectory(scenario, truth, speed, current, step)
+    rngs = noise_streams(scenario.seed)
+    stops = [t for t in scenario.change_times() if t < ts[-1]]
+    pending = [sim.current()]
+    pos = 1
+    edges = list(np.arange(chunk, ts[-1], chunk)) if math.isfinite(chunk) else []
+    for edge in edges + [float(ts[-1])]:
+        for tc in [t for t in stops if sim.t < t <= edge] + [edge]:
+            hi = int(np.searchsorted(ts, tc, side="right"))
+            pending.append(sim.advance(tc, ts[pos:hi]))
+            pos = hi
+            if tc in stops:
+                sim.set_voltage(value_at(scenario.voltage, tc))
+                sim.set_wob(value_at(scenario.weight_on_bit, tc))
+        truth = Samples.concat(pending)
+        pending = []
+        # the schedule applies from its change time on: a sample exactly at a change shows the new input
+        truth.voltage = schedule_values(scenario.voltage, truth.t)
+        speed, current = add_noise(scenario.noise, rngs, truth.top_speed, truth.current)
+        yield Trajectory(scenario, truth, speed, current, step)

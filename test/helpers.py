@@ -52,7 +52,9 @@ def tool(name: str) -> list[str]:
     exe = Path(sys.executable).parent / name
     if exe.exists():
         return [str(exe)]
-    module = {"drillstring_sim": "drillstring_sim.cli", "drillstring_analyze": "drillstring_observer.cli_analyze"}[name]
+    module = {"drillstring_sim": "drillstring_sim.cli", "drillstring_analyze": "drillstring_observer.cli_analyze",
+              "drillstring_replay": "drillstring_observer.replay", "drillstring_record": "drillstring_observer.recorder",
+              "drillstring_observer": "drillstring_observer.node", "drillstring_monitor": "drillstring_observer.monitor"}[name]
     return [sys.executable, "-m", module]
 
 
