@@ -150,6 +150,7 @@ def bench_observer(quick: bool) -> dict:
     return {
         "samples": n,
         "ours_s": ours_min,
+        "ours_median_s": ours_med,
         "ours_rate": n / ours_min,
         "dlsim_s": dl_min,
         "dlsim_rate": n / dl_min,
@@ -448,11 +449,12 @@ def report(res: dict, quick: bool) -> str:
     if "observer" in res:
         o = res["observer"]
         L += ["## Batch observer (kalman, 100 Hz samples)\n", "| implementation | samples | wall | samples/s | max difference vs ours |", "|---|---|---|---|---|",
-              f"| ours: Schur form + lfilter | {o['samples']:,} | {o['ours_s']:.2f} s | {o['ours_rate'] / 1e6:.1f} M/s | - |",
+              f"| ours: modal form + lfilter (min of 3; median {o.get('ours_median_s', o['ours_s']):.2f} s) | {o['samples']:,} | {o['ours_s']:.2f} s | {o['ours_rate'] / 1e6:.1f} M/s | - |",
               f"| scipy.signal.dlsim, same discrete system | {o['samples']:,} | {o['dlsim_s']:.1f} s | {o['dlsim_rate'] / 1e6:.2f} M/s | {o['max_rel_diff_dlsim']:.1e} |",
               f"| streaming `step` loop | {o['stream_samples']:,} | {o['stream_s']:.1f} s | {o['stream_rate'] / 1e3:.0f} k/s | {o['max_rel_diff_stream']:.1e} |",
               "", f"Differences are the largest over the run of |Δz| / max|z| per state (target ≤ 1e-9). Target ≥ 5 M samples/s: "
-              f"**{o['ours_rate'] / 1e6:.1f} M/s**, {o['ours_rate'] / o['dlsim_rate']:.0f}x dlsim.\n"]
+              f"**{o['ours_rate'] / 1e6:.1f} M/s**, {o['ours_rate'] / o['dlsim_rate']:.0f}x dlsim. The first of the 3 runs in a fresh process is the slowest: on this VM, "
+              "first-touching the 400 MB output costs up to ~1 s (page faults), which the later runs reuse.\n"]
     if "analyze" in res:
         a = res["analyze"]
         b = a["breakdown"]

@@ -14,8 +14,11 @@ Initialisation assumes steady rotation: Ω̂b = Ω̂t = measured speed, k·ϕ̂ 
 torque balance at the top, T̂ob = k·ϕ̂ − Cb·Ω̂t.
 
 The batch path is the same recursion solved with ``scipy.signal.lfilter`` on the
-Schur (unitary, triangular) form of F: one first-order recursion per mode, back
-substituted, so a million samples cost milliseconds and match ``step`` to ~1e-12.
+modal form of F (eigenvectors of the scaled, balanced F; one first-order complex
+recursion per conjugate pair), in cache-sized blocks, without full-length temporaries
+beyond the output: ~7 M samples/s on one core, equal to ``step`` to ~1e-13. When the
+eigenvectors are ill-conditioned (cond > 1e6) it falls back to the Schur (unitary,
+triangular) form, back substituted mode by mode.
 """
 
 from __future__ import annotations
@@ -244,11 +247,14 @@ _MODAL: dict[int, tuple] = {}
 _BLOCK = 1 << 18
 
 
-def _run_linear(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """z_k for k = 1..N−1 of z_k = F z_{k−1} + G1 w_{k−1} + G0 w_k, z_0 = z0; w (N, nw).
+def _run_linear(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, u: np.ndarray, y: np.ndarray,
+                out: np.ndarray | None = None) -> np.ndarray:
+    """z_k for k = 1..N−1 of z_k = F z_{k−1} + G1 w_{k−1} + G0 w_k, z_0 = z0, w_k = (u_k, y_k);
+    u (N,), y (N, ny); written into ``out`` (N−1, nz) when given.
 
-    Modal form (conjugate pairs once) in blocks that stay in cache; the Schur form when
-    F's eigenvectors are ill-conditioned."""
+    Modal form (conjugate pairs once) in blocks that stay in cache: per block one complex
+    product for the modal drive, one first-order ``lfilter`` per mode, one product back;
+    the Schur form when F's eigenvectors are ill-conditioned."""
     hit = _MODAL.get(id(obs))
     if hit is None or hit[0] is not obs:
         if len(_MODAL) > 4096:
@@ -256,35 +262,29 @@ def _run_linear(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, w: np.
         hit = (obs, _Modal(obs, scale))
         _MODAL[id(obs)] = hit
     mod = hit[1]
+    n = u.shape[0] - 1
+    if out is None:
+        out = np.empty((n, z0.size))
     if not mod.ok:
-        return _run_linear_schur(obs, scale, z0, w)
-    n = w.shape[0] - 1
-    out = np.empty((n, z0.size))
+        out[:] = _run_linear_schur(obs, scale, z0, np.column_stack([u, y]))
+        return out
     q0 = mod.Vi @ z0
-    real = np.abs(mod.lam.imag) == 0.0
-    M1r, M1i, M0r, M0i = mod.M1.real.T.copy(), mod.M1.imag.T.copy(), mod.M0.real.T.copy(), mod.M0.imag.T.copy()
-    Or, Oi = mod.out.real.T.copy(), mod.out.imag.T.copy()
+    M1u, M1y = mod.M1[:, 0].copy(), mod.M1[:, 1:].copy()  # (m,), (m, ny)
+    M0u, M0y = mod.M0[:, 0].copy(), mod.M0[:, 1:].copy()
+    outT = mod.out.T.copy()  # (m, nz) complex, conjugate factor included
+    lam = mod.lam
     for lo in range(0, n, _BLOCK):
         hi = min(n, lo + _BLOCK)
-        w1 = w[lo:hi]
-        cr = w1 @ M1r
-        ci = w1 @ M1i
+        c = M1y @ y[lo:hi].T  # (m, block) complex, rows contiguous
+        c += M1u[:, None] * u[lo:hi][None, :]
         if mod.has0:
-            w0 = w[lo + 1 : hi + 1]
-            cr += w0 @ M0r
-            ci += w0 @ M0i
-        qr = np.empty_like(cr)
-        qi = np.empty_like(ci)
-        for j in range(mod.lam.size):
-            lam = mod.lam[j]
-            if real[j]:
-                qr[:, j], _ = lfilter([1.0], [1.0, -lam.real], cr[:, j], zi=np.array([lam.real * q0[j].real]))
-                qi[:, j] = 0.0
-            else:
-                qc, _ = lfilter([1.0], [1.0, -lam], cr[:, j] + 1j * ci[:, j], zi=np.array([lam * q0[j]]))
-                qr[:, j], qi[:, j] = qc.real, qc.imag
-        out[lo:hi] = qr @ Or - qi @ Oi
-        q0 = qr[-1] + 1j * qi[-1]
+            c += M0y @ y[lo + 1 : hi + 1].T
+            c += M0u[:, None] * u[lo + 1 : hi + 1][None, :]
+        q = np.empty_like(c)
+        for j in range(lam.size):
+            q[j], _ = lfilter([1.0], [1.0, -lam[j]], c[j], zi=np.array([lam[j] * q0[j]]))
+        out[lo:hi] = (q.T @ outT).real
+        q0 = q[:, -1].copy()
     return out
 
 
@@ -312,6 +312,24 @@ def _run_linear_schur(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, 
     return (q @ Q.T).real * scale
 
 
+_CHUNK = 1 << 20
+
+
+def _steps(tv: np.ndarray) -> tuple[int, int]:
+    """(smallest, largest) interval of the stamps, in chunks (no full-length diff array)."""
+    lo_min, hi_max = np.iinfo(np.int64).max, np.iinfo(np.int64).min
+    for lo in range(0, tv.size - 1, _CHUNK):
+        d = np.diff(tv[lo : lo + _CHUNK + 1])
+        lo_min, hi_max = min(lo_min, int(d.min())), max(hi_max, int(d.max()))
+    return lo_min, hi_max
+
+
+def _gaps(tv: np.ndarray, tmo: int) -> np.ndarray:
+    """Indices i where tv[i+1] − tv[i] > tmo."""
+    parts = [np.flatnonzero(np.diff(tv[lo : lo + _CHUNK + 1]) > tmo) + lo for lo in range(0, tv.size - 1, _CHUNK)]
+    return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
+
+
 def classify(t_ns: np.ndarray, ok: np.ndarray, timeout: float) -> tuple[np.ndarray, np.ndarray, Counter, Counter]:
     """Which samples are used and which start a new segment, exactly as ``step`` decides."""
     n = t_ns.size
@@ -322,13 +340,13 @@ def classify(t_ns: np.ndarray, ok: np.ndarray, timeout: float) -> tuple[np.ndarr
     idx = np.flatnonzero(ok)
     if idx.size == 0:
         return accepted, starts, skipped, resets
-    tv = t_ns[idx]
+    tv = t_ns if idx.size == n else t_ns[idx]
     tmo = int(timeout * 1e9)
-    d = np.diff(tv)
-    if np.all(d >= MIN_INTERVAL_NS):
+    steps = _steps(tv)
+    if steps[0] >= MIN_INTERVAL_NS:
         accepted[idx] = True
         starts[idx[0]] = True
-        gap = np.flatnonzero(d > tmo) + 1
+        gap = _gaps(tv, tmo) + 1 if steps[1] > tmo else np.zeros(0, dtype=np.int64)
         starts[idx[gap]] = True
         resets["start"] += 1
         if gap.size:
@@ -381,9 +399,8 @@ def run(
     if idx.size == 0:
         return BatchResult(np.full((t_ns.size, design.system.n), np.nan), accepted, skipped, resets, design.system.state_names)
     everything = idx.size == t_ns.size
-    w = np.empty((idx.size, 1 + y.shape[1]))
-    w[:, 0] = u if everything else u[idx]
-    w[:, 1:] = y if everything else y[idx]
+    uu = u if everything else u[idx]
+    yy = y if everything else y[idx]
     tv = t_ns if everything else t_ns[idx]
     seg_start = np.flatnonzero(starts[idx])
     seg_end = np.append(seg_start[1:], idx.size)
@@ -391,17 +408,19 @@ def run(
     nominal = None if opts.sample_period is None else _quantise_us(opts.sample_period)
     helper = StreamingObserver(design, params, ObserverOptions(sample_period=None, jitter=opts.jitter))
     helper.nominal = nominal
+    scale = design.system.state_scale
     for a, b in zip(seg_start.tolist(), seg_end.tolist()):
-        zz[a] = initial_state(design, params, w[a, 0], w[a, 1:])
+        zz[a] = initial_state(design, params, uu[a], yy[a])
         if b - a < 2:
             continue
-        d_ns = np.diff(tv[a:b])
         if helper.nominal is None:
-            helper.period(float(d_ns[0]) * 1e-9)
+            helper.period(float(tv[a + 1] - tv[a]) * 1e-9)
         nom = helper.nominal
-        if abs(d_ns[0] * 1e-9 - nom) <= opts.jitter * nom and np.all(d_ns == d_ns[0]):  # uniform: one run
-            zz[a + 1 : b] = _run_linear(design.discrete(nom), design.system.state_scale, zz[a], w[a:b])
+        first = int(tv[a + 1] - tv[a])
+        if abs(first * 1e-9 - nom) <= opts.jitter * nom and _steps(tv[a:b]) == (first, first):  # uniform: one run
+            _run_linear(design.discrete(nom), scale, zz[a], uu[a:b], yy[a:b], out=zz[a + 1 : b])
             continue
+        d_ns = np.diff(tv[a:b])
         dts = d_ns * 1e-9
         snap = np.abs(dts - nom) <= opts.jitter * nom
         used = np.where(snap, nom, dts)
@@ -415,7 +434,7 @@ def run(
         for ra, rb in zip(run_starts.tolist(), run_ends.tolist()):
             obs = design.discrete(float(used[ra]))
             k0 = a + ra  # state index before the run
-            zz[k0 + 1 : a + rb + 1] = _run_linear(obs, design.system.state_scale, zz[k0], w[k0 : a + rb + 1])
+            _run_linear(obs, scale, zz[k0], uu[k0 : a + rb + 1], yy[k0 : a + rb + 1], out=zz[k0 + 1 : a + rb + 1])
     if everything:
         return BatchResult(zz, accepted, skipped, resets, design.system.state_names)
     z = np.full((t_ns.size, design.system.n), np.nan)
