@@ -261,10 +261,12 @@ for k in range(n):
     h = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="drillstring")
     pj.publish(JointState(header=h, name=["top_drive"], position=[0.0], velocity=[2.9 + 0.01 * np.sin(k / 50)], effort=[5600.0]))
     pp.publish(BatteryState(header=h, voltage=125.0, current=130.0))
-    while True:
-        rclpy.spin_once(node, timeout_sec=0)
-        if time.perf_counter() >= t0 + (k + 1) / rate:
+    deadline = t0 + (k + 1) / rate
+    while True:  # take replies until the next sample is due, sleeping in rcl_wait (no busy loop:
+        left = deadline - time.perf_counter()  # on 2 cores it would starve the node under test)
+        if left <= 0:
             break
+        rclpy.spin_once(node, timeout_sec=left)
 end = time.monotonic() + 2
 while time.monotonic() < end:
     rclpy.spin_once(node, timeout_sec=0.01)
@@ -301,10 +303,12 @@ for k in range(n):
     h = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="drillstring")
     pj.publish(JointState(header=h, name=["top_drive"], position=[0.0], velocity=[2.9 + 0.01 * np.sin(k / 50)], effort=[5600.0]))
     pp.publish(BatteryState(header=h, voltage=125.0, current=130.0))
-    while True:
-        rclpy.spin_once(node, timeout_sec=0)
-        if time.perf_counter() >= t0 + (k + 1) / rate:
+    deadline = t0 + (k + 1) / rate
+    while True:  # sleep in rcl_wait until the next sample is due (no busy loop)
+        left = deadline - time.perf_counter()
+        if left <= 0:
             break
+        rclpy.spin_once(node, timeout_sec=left)
 end = time.monotonic() + 5
 while time.monotonic() < end and len(lat) < n:
     rclpy.spin_once(node, timeout_sec=0.01)

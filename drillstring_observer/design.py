@@ -354,7 +354,22 @@ def design_observer(
     except ValueError:
         raise ObserverDesignError(f"variant must be 'current' or 'torque', got {variant!r}") from None
     system = augmented_system(params, variant)
+    pl = parse_poles(poles, system.n) if design is Design.POLES else None
+    tuning = None if design is Design.POLES else (tuning or KalmanTuning())
+    key = (params, design, pl, variant, tuning)
+    hit = _MEMO.get(key)
+    if hit is not None:
+        return hit
     if design is Design.POLES:
-        pl = parse_poles(poles, system.n)
-        return ObserverDesign(system, design, pl, place_observer_poles(system, pl))
-    return ObserverDesign(system, design, tuning=tuning or KalmanTuning())
+        made = ObserverDesign(system, design, pl, place_observer_poles(system, pl))
+    else:
+        made = ObserverDesign(system, design, tuning=tuning)
+    if len(_MEMO) >= 32:
+        _MEMO.clear()
+    _MEMO[key] = made
+    return made
+
+
+# Designs are immutable (their discretisations are a cache): one per distinct set-up and
+# process, so a node re-created or reconfigured back does not redo its designs.
+_MEMO: dict[tuple, ObserverDesign] = {}

@@ -216,7 +216,8 @@ class ObserverNode(Node):
         hdr = Header(stamp=stamp(t_ns), frame_id=T.FRAME_ID)
         wb, tob, twist = float(z[names.index("bit_speed")]), float(z[-1]), float(z[0])
         self.pub_bit.publish(JointState(header=hdr, name=[T.BIT_JOINT], position=[top_angle - twist], velocity=[wb], effort=[tob]))
-        self.pub_state.publish(JointState(header=hdr, name=list(names), position=[float(v) for v in z]))
+        if self.pub_state.get_subscription_count():  # the full state is for debugging: skip it unheard
+            self.pub_state.publish(JointState(header=hdr, name=list(names), position=[float(v) for v in z]))
         self.published += 1
         self.detector.step(t_ns, wb, speed)
         new = self.detector.events[self._n_events:]

@@ -24,6 +24,7 @@ triangular) form, back substituted mode by mode.
 from __future__ import annotations
 
 import math
+import threading
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -89,31 +90,62 @@ def _quantise_us(dt: float) -> float:
     return round(dt * 1e6) * 1e-6
 
 
-_REL = math.log1p(1e-2)
+_FINE = math.log1p(1e-2)  # 1 % grid for intervals within [1/4, 4] × nominal
+_COARSE = math.log1p(5e-2)  # 5 % grid beyond (bursts and stalls), down to 1 µs and up to the timeout
+_NEAR = 4.0
 
 
-def off_nominal(dt: float) -> float:
-    """An irregular interval rounded to a 1 % grid: jittery stamps then need a few hundred
-    designs (cached), not one per microsecond (a Kalman design costs ~2 ms)."""
-    return _quantise_us(math.exp(round(math.log(dt) / _REL) * _REL))
+def off_nominal(dt: float, nominal: float) -> float:
+    """An irregular interval rounded to a grid (1 % near the nominal period, 5 % far from
+    it), then to the microsecond: jittery or bursty stamps need a few hundred designs
+    (cached, computed ahead by ``prewarm``), not one per microsecond (a Kalman design
+    costs ~1.5 ms, a pole placement up to ~14 ms)."""
+    step = _FINE if nominal / _NEAR <= dt <= nominal * _NEAR else _COARSE
+    return _quantise_us(math.exp(round(math.log(dt) / step) * step))
 
 
-def prewarm(design: ObserverDesign, nominal: float, lo: float | None = None, hi: float | None = None) -> int:
-    """Compute the recursions of the off-nominal intervals in [lo, hi] × nominal ahead of
-    time, so a live node does not stall on a design in mid-stream (Kalman: 0.1-4x, 0.25 s;
-    poles, whose placement is slower: 0.5-2x, 0.6 s)."""
-    kalman = design.design.value == "kalman"
-    lo = lo if lo is not None else (0.1 if kalman else 0.5)
-    hi = hi if hi is not None else (4.0 if kalman else 2.0)
-    k0 = math.ceil(math.log(lo * nominal) / _REL)
-    k1 = math.floor(math.log(hi * nominal) / _REL)
-    for k in range(k0, k1 + 1):
+def off_nominal_array(dts: np.ndarray, nominal: float) -> np.ndarray:
+    """``off_nominal`` over an array (the batch path): the same scalar function on each
+    distinct interval, so batch and streaming round identically (numpy's vector log/exp
+    may differ from ``math`` in the last bit)."""
+    values, inverse = np.unique(dts, return_inverse=True)
+    return np.array([off_nominal(v, nominal) for v in values.tolist()])[inverse]
+
+
+def _grid(step: float, lo: float, hi: float) -> list[float]:
+    return [_quantise_us(math.exp(k * step)) for k in range(math.ceil(math.log(lo) / step), math.floor(math.log(hi) / step) + 1)]
+
+
+def off_nominal_periods(nominal: float, timeout: float) -> tuple[list[float], list[float]]:
+    """Every period ``off_nominal`` can return for intervals in [1 µs, timeout]: (near, far)."""
+    near = _grid(_FINE, nominal / _NEAR, nominal * _NEAR)
+    far = _grid(_COARSE, 1e-6, nominal / _NEAR) + _grid(_COARSE, nominal * _NEAR, max(timeout, nominal * _NEAR))
+    return sorted({p for p in near if p > 0}), sorted({p for p in far if p > 0})
+
+
+def _design_all(design: ObserverDesign, periods: list[float]) -> None:
+    for dt in periods:
         try:
-            design.discrete(_quantise_us(math.exp(k * _REL)))
+            design.discrete(dt)
         except ObserverDesignError:
             pass  # designed (and reported) when such an interval really comes
-    design.discrete(nominal)
-    return k1 - k0 + 2
+
+
+def prewarm(design: ObserverDesign, nominal: float, timeout: float = 1.0, background: bool = True) -> int:
+    """Compute the recursion of every off-nominal interval ahead of time, so a live node
+    does not stall on a design in mid-stream: those within 1/2-2x nominal (jitter) now,
+    the rest (bursts down to 1 µs, stalls up to the timeout) in a background thread when
+    ``background``; a sample whose design is not ready yet computes it itself, with the
+    same result. Kalman: ~0.2 s now + 0.5 s behind; poles: ~2 s + 4 s. Returns the count."""
+    near, far = off_nominal_periods(nominal, timeout)
+    now = [nominal] + [p for p in near if nominal / 2 <= p <= nominal * 2]
+    later = [p for p in near if not nominal / 2 <= p <= nominal * 2] + far
+    _design_all(design, now)
+    if background:
+        threading.Thread(target=_design_all, args=(design, later), name="observer-prewarm", daemon=True).start()
+    else:
+        _design_all(design, later)
+    return len(now) + len(later)
 
 
 class StreamingObserver:
@@ -131,7 +163,7 @@ class StreamingObserver:
         self.nominal = None if self.options.sample_period is None else _quantise_us(self.options.sample_period)
         self.warm = warm
         if warm and self.nominal is not None:
-            prewarm(design, self.nominal)
+            prewarm(design, self.nominal, self.options.timeout)
         self.z: np.ndarray | None = None
         self.w_prev: np.ndarray | None = None
         self.t_prev: int | None = None
@@ -147,10 +179,10 @@ class StreamingObserver:
         if self.nominal is None:
             self.nominal = _quantise_us(dt)
             if self.warm:
-                prewarm(self.design, self.nominal)
+                prewarm(self.design, self.nominal, self.options.timeout)
         if abs(dt - self.nominal) <= self.options.jitter * self.nominal:
             return self.nominal
-        return off_nominal(dt)
+        return off_nominal(dt, self.nominal)
 
     def step(self, t_ns: int, u: float, y) -> np.ndarray | None:
         """Process one sample (stamp ns, input, outputs); the estimate z or None if skipped."""
@@ -425,8 +457,7 @@ def run(
         snap = np.abs(dts - nom) <= opts.jitter * nom
         used = np.where(snap, nom, dts)
         if not snap.all():
-            rel = np.exp(np.round(np.log(dts[~snap]) / _REL) * _REL)
-            used[~snap] = np.round(rel * 1e6) * 1e-6
+            used[~snap] = off_nominal_array(dts[~snap], nom)
         keys = np.round(used * 1e6).astype(np.int64)
         change = np.flatnonzero(np.diff(keys)) + 1
         run_starts = np.concatenate(([0], change))

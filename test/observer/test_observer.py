@@ -131,3 +131,22 @@ def test_batch_handles_a_million_samples_quickly_enough_to_be_vectorised():
     d = design_observer(P, "kalman")
     res = run(d, P, t, np.full(n, 125.0), y)
     assert np.all(np.isfinite(res.z))
+
+
+@pytest.mark.parametrize("design", ["kalman", "poles"])
+def test_modal_and_schur_solutions_agree(design):
+    """The batch fast path (modal) and its fallback for ill-conditioned eigenvectors
+    (Schur) solve the same recursion: compared with each other and with `step`."""
+    from drillstring_observer.observer import _run_linear, _run_linear_schur
+
+    traj = trajectory(rate=100.0, noise=True, duration=20.0)
+    d = design_observer(P, design)
+    obs = d.discrete(0.01)
+    u = traj.truth.voltage
+    y = np.column_stack([traj.surface_speed, traj.motor_current])
+    so = StreamingObserver(d, P)
+    zs = np.array([so.step(int(t), float(a), b).copy() for t, a, b in zip(stamps(traj), u, y)])
+    modal = _run_linear(obs, d.system.state_scale, zs[0], u, y)
+    schur = _run_linear_schur(obs, d.system.state_scale, zs[0], np.column_stack([u, y]))
+    assert_same(modal, zs[1:])
+    assert_same(schur, zs[1:])
