@@ -174,17 +174,23 @@ class BagWriter:
     def _close_file(self) -> None:
         if self._writer is None:
             return
+        path = self.files[-1].path
+        stream = self._stream
+        assert stream is not None
         try:
             self._writer.add_metadata("rosbag2", {"serialized_metadata": self._metadata_text(self.files[-1:])})
             self._writer.finish()
-            assert self._stream is not None
-            self._stream.flush()
-            os.fsync(self._stream.fileno())
+            stream.flush()
+            os.fsync(stream.fileno())
+        except OSError as err:  # disk full, file too large: the flushed chunks stay readable (--repair)
+            raise BagError(f"{path}: finishing the file failed: {err.strerror or err}") from err
         finally:
-            assert self._stream is not None
-            self._stream.close()
             self._writer = None
             self._stream = None
+            try:
+                stream.close()
+            except OSError:
+                pass  # the same failure, already reported
 
     # ------------------------------------------------------------------ API
     def add_topic(self, name: str, msgtype: str, qos: list[QosProfile] | None = None, type_hash: str = "") -> None:

@@ -20,35 +20,74 @@ from test_recorder import blast, publisher, read_rosbags, recorder_proc, tool_cm
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 
+def _sub_gids(node, topic: str) -> set[bytes]:
+    return {bytes(i.endpoint_gid) for i in node.get_subscriptions_info_by_topic(topic)}
+
+
 def test_recorder_sigkill_20_times(ctx, domain, tmp_path):
     rng = np.random.default_rng(5)
-    node, pubs, JS = publisher(ctx, ["/drillstring/load/a"])
+    # history depth 1000 like our own nodes: with 20000 and SIGKILLed (never acking, still
+    # matched until their lease ends) readers, Fast DDS stops delivering to new readers for
+    # seconds (seen with a plain rclpy subscriber too)
+    node, pubs, JS = publisher(ctx, ["/drillstring/load/a"], depth=1000)
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.executors import SingleThreadedExecutor
+
+    diag: list = []
+    current = [""]
+
+    def on_diag(m):  # the current recorder's (a killed one's last status can arrive late)
+        for st in m.status:
+            if st.name.endswith("bag") and st.hardware_id == current[0] and any(
+                    kv.key == "count /drillstring/load/a" and int(kv.value) > 0 for kv in st.values):
+                diag.append(st)
+
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
     try:
+        known: set[bytes] = set()
         for i in range(20):
             bag = tmp_path / f"bag{i}"
+            current[0] = str(bag)
+            known |= _sub_gids(node, "/drillstring/load/a")  # a SIGKILLed recorder stays in the graph until its lease ends
             proc = recorder_proc(bag, domain)
-            assert wait_matched(pubs), i
-            time.sleep(0.3)
+            end = time.monotonic() + 20
+            while not (_sub_gids(node, "/drillstring/load/a") - known) and time.monotonic() < end:
+                time.sleep(0.05)
+            assert wait_matched(pubs) and _sub_gids(node, "/drillstring/load/a") - known, i
+            # warm-up samples (position -1) until the recorder says it receives the topic: after a
+            # SIGKILL, DDS can take a moment to deliver to the new reader (not the recorder's loss)
+            diag.clear()
+            end = time.monotonic() + 20
+            while not diag and time.monotonic() < end:
+                pubs[0].publish(JS(name=["top_drive"], position=[-1.0], velocity=[0.0], effort=[0.0]))
+                ex.spin_once(timeout_sec=0.01)
+            assert diag, i
             seconds = float(rng.uniform(1.0, 3.0))
             n = blast(pubs, JS, 500.0, seconds)
             os.kill(proc.pid, signal.SIGKILL)
             proc.wait(timeout=5)
-            end = time.monotonic() + 5
-            while pubs[0].get_subscription_count() and time.monotonic() < end:
-                time.sleep(0.05)
             if i % 2:
                 r = subprocess.run([*tool_cmd("drillstring_record"), "--repair", str(bag)], capture_output=True, text=True, env=env())
                 assert r.returncode == 0, r.stderr
-                values = [m.position[0] for _, m in read_rosbags(bag)["/drillstring/load/a"]]
+                got = read_rosbags(bag)
+                assert "/drillstring/load/a" in got, (i, seconds, r.stdout, r.stderr, {k: len(v) for k, v in got.items()},
+                                                      sorted((p.name, p.stat().st_size) for p in bag.iterdir()))
+                values = [m.position[0] for _, m in got["/drillstring/load/a"] if m.position[0] >= 0]
             else:
                 from drillstring_observer.bagio import FieldMap, SignalSpec, read_signals
 
-                fmap = FieldMap("header", {"surface_speed": SignalSpec("surface_speed", "/drillstring/load/a", "position[0]")})
+                # the counter read as a surface speed: scaled into a plausible rad/s range
+                fmap = FieldMap("header", {"surface_speed": SignalSpec("surface_speed", "/drillstring/load/a", "position[0]", scale=1e-3)})
                 sig, stats = read_signals(bag, fmap)
-                values = sig.surface_speed.tolist()
+                counts = sig.surface_speed[sig.surface_speed >= 0] * 1e3
+                assert np.all(np.abs(counts - np.round(counts)) < 1e-9), i
+                values = np.round(counts).tolist()
             assert values == [float(k) for k in range(len(values))], i  # a clean prefix, nothing corrupt
             assert len(values) >= n - 500 * 1.5, (i, len(values), n)  # lost at most ~the last second
     finally:
+        ex.shutdown()
         node.destroy_node()
 
 
@@ -94,10 +133,12 @@ def test_observer_killed_and_restarted(ctx, domain):
         obs.wait(5)
         killed_at = max(truth)
         obs = _start(obs_cmd, domain)
-        assert spin_until(ex, lambda: any(k > killed_at + 7e9 for k in est), 60.0)
-        restart = min(k for k in est if k > killed_at)
+        # the new process's first estimate (an estimate of the old one can still be in flight)
+        assert spin_until(ex, lambda: any(k > killed_at + 5e8 for k in est), 60.0)
+        restart = min(k for k in est if k > killed_at + 5e8)
+        assert spin_until(ex, lambda: any(k > restart + 6.5e9 for k in est), 60.0)
         rms, n = _rms_after(est, truth, restart)
-        assert n > 200 and rms < 0.4
+        assert n > 200 and rms < 0.4, (n, rms)
     finally:
         ex.shutdown()
         probe.destroy_node()
@@ -141,7 +182,7 @@ def test_disk_full_while_recording(ctx, domain, tmp_path):
     e = env()
     e["ROS_DOMAIN_ID"] = str(domain)
     e["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    limit = 300_000
+    limit = 40_000  # bytes: zstd packs ~8000 counter messages into ~60 kB
 
     def limited():
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)

@@ -55,13 +55,13 @@ def read_mcap(bag: Path) -> dict[str, list]:
     return out
 
 
-def publisher(ctx, topics: list[str]):
+def publisher(ctx, topics: list[str], depth: int = 20000):
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
 
     node = rclpy.create_node("load", context=ctx)
-    qos = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
+    qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
     pubs = [node.create_publisher(JointState, t, qos) for t in topics]
     return node, pubs, JointState
 
