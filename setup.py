@@ -22,12 +22,12 @@ setup(
     python_requires=">=3.11",
     entry_points={
         "console_scripts": [
-            "drillstring_sim = drillstring_sim.cli:main",
-            "drillstring_analyze = drillstring_observer.cli_analyze:main",
-            "drillstring_observer = drillstring_observer.node:main",
-            "drillstring_record = drillstring_observer.recorder:main",
-            "drillstring_replay = drillstring_observer.replay:main",
-            "drillstring_monitor = drillstring_observer.monitor:main",
+            "drillstring_sim = drillstring_sim.entry:simulator",
+            "drillstring_analyze = drillstring_sim.entry:analyze",
+            "drillstring_observer = drillstring_sim.entry:observer",
+            "drillstring_record = drillstring_sim.entry:record",
+            "drillstring_replay = drillstring_sim.entry:replay",
+            "drillstring_monitor = drillstring_sim.entry:monitor",
         ],
     },
 )

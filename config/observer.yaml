@@ -24,3 +24,4 @@
     severe_ssi: 1.0
     severe_stick_fraction: 0.4
     dwell: 3.0                # s
+    settle: 2.0               # s after a start or reset not used by the detector (observer converging)

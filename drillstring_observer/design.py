@@ -21,6 +21,7 @@ Both give the recursion  ẑ_k = F·ẑ_{k−1} + G1·w_{k−1} + G0·w_k  with 
 from __future__ import annotations
 
 import math
+import threading
 import warnings
 from dataclasses import dataclass, field
 from enum import Enum
@@ -300,7 +301,7 @@ class ObserverDesign:
         """
         S, Phi, Gam, Phis, Cs = self._scaled_discrete(dt)
         zp = np.exp(np.array(self.poles) * dt)
-        with warnings.catch_warnings():
+        with _WARNINGS_LOCK, warnings.catch_warnings():  # catch_warnings is process-wide: one thread at a time
             warnings.simplefilter("ignore", UserWarning)
             try:
                 res = place_poles(Phis.T, (Cs @ Phis).T, zp, method="YT", maxiter=5)
@@ -335,6 +336,9 @@ class ObserverDesign:
         Ls = P @ Cs.T @ np.linalg.inv(Cs @ P @ Cs.T + Rs)
         L = S @ Ls / sys_.output_scale[None, :]
         return self._filter_form(L, Phi, Gam, dt)
+
+
+_WARNINGS_LOCK = threading.Lock()
 
 
 def design_observer(

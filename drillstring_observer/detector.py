@@ -19,6 +19,9 @@ Definitions (SI units, times in s):
   (0.85), and a new class is reported once it has lasted ``dwell`` (3 s), so a value
   hovering at a threshold does not chatter. No classification
   while the top drive turns slower than ``min_surface_speed`` (not drilling).
+* **Settling**: the first ``settle`` seconds after the stream starts or resumes after a gap
+  are not used: the observer starts from an assumed steady rotation and needs about a second
+  to converge, and its transient would count as stick-slip.
 * **Events**: ``start`` (none → mild/severe), ``change`` (mild ↔ severe), ``clear`` (→ none),
   stamped at the end of the block where the window statistics changed class.
 
@@ -57,6 +60,7 @@ class DetectorConfig:
     dwell: float = 3.0  # s a new class must last before it is reported
     min_surface_speed: float = 0.3
     crossing_band: float = 0.25  # fraction of the window mean surface speed
+    settle: float = 2.0  # s after the start of a stream (or a reset) whose samples are not used
     timeout: float = 1.0
 
     def __post_init__(self) -> None:
@@ -215,6 +219,7 @@ class StreamingDetector:
         self.cfg = cfg or DetectorConfig()
         self._block_ns = int(round(self.cfg.block * 1e9))
         self._timeout_ns = int(round(self.cfg.timeout * 1e9))
+        self._settle_ns = int(round(self.cfg.settle * 1e9))
         self.phases: list[tuple[float, float]] = []
         self.cycles: list[Cycle] = []
         self.events: list[Event] = []
@@ -224,6 +229,7 @@ class StreamingDetector:
     def _new_window(self) -> None:
         self.win = _Window(self.cfg)
         self.t_prev: int | None = None
+        self.seg_start: int | None = None
         self.block_index: int | None = None
         self._bvals: list[float] = []
         self._svals: list[float] = []
@@ -283,6 +289,10 @@ class StreamingDetector:
                 self._new_window()
                 self.phases, self.cycles, self.events, self.stats = keep
         self.t_prev = t_ns
+        if self.seg_start is None:
+            self.seg_start = t_ns
+        if t_ns - self.seg_start < self._settle_ns:
+            return
         t = t_ns * 1e-9
         kb = t_ns // self._block_ns
         if kb != self.block_index:
@@ -390,8 +400,11 @@ def detect(t_ns: np.ndarray, bit_speed: np.ndarray, surface_speed: np.ndarray, c
             keep[j] = True
             prev = t
         seg = np.array(cuts + [idx.size])
+    settle_ns = int(round(cfg.settle * 1e9))
     for a, e in zip(seg[:-1].tolist(), seg[1:].tolist()):
         sel = idx[a:e][keep[a:e]]
+        if sel.size:
+            sel = sel[t_ns[sel] - t_ns[sel[0]] >= settle_ns]
         if sel.size:
             stuck_all[sel] = _detect_segment(out, t_ns[sel], b[sel], s[sel], cfg)
     return out.result(stuck_all)

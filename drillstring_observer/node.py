@@ -33,7 +33,7 @@ from .observer import ObserverOptions, StreamingObserver
 
 NODE_NAME = "drillstring_observer"
 KALMAN_PARAMS = ("speed_std", "current_std", "torque_std", "tob_walk")
-DETECTOR_PARAMS = ("enter_fraction", "exit_fraction", "min_stick", "window", "mild_ssi", "severe_ssi", "severe_stick_fraction", "dwell")
+DETECTOR_PARAMS = ("enter_fraction", "exit_fraction", "min_stick", "window", "mild_ssi", "severe_ssi", "severe_stick_fraction", "dwell", "settle")
 LIMITS = {
     "pair_tolerance": (0.0, 1.0),
     "sensor_timeout": (0.01, 3600.0),
@@ -50,6 +50,7 @@ LIMITS = {
     "severe_ssi": (0.0, 100.0),
     "severe_stick_fraction": (0.0, 1.0),
     "dwell": (0.0, 600.0),
+    "settle": (0.0, 600.0),
 }
 STATE_DOC = "position[] holds, in order: twist ϕ [rad], top speed Ωt [rad/s], bit speed Ωb [rad/s], current i [A] (current variant only), torque-on-bit Tob [N·m]"
 

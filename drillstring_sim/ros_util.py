@@ -79,11 +79,14 @@ def make_executor(multithreaded: bool = False, context=None):
 
 
 def spin_main(prog: str, make_nodes: Callable[[], list[Node]], args: list[str] | None, multithreaded: bool = False) -> int:
-    """rclpy.init with the process arguments, spin, clean shutdown; startup errors exit 2."""
+    """rclpy.init with the process arguments, spin, clean shutdown; startup errors exit 2.
+
+    SIGINT/SIGTERM at any moment (even while the nodes are being made) is a clean exit 0."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
     rclpy.init(args=args if args is not None else sys.argv)
+    ctx = rclpy.get_default_context()
     nodes: list[Node] = []
     try:
         try:
@@ -91,13 +94,18 @@ def spin_main(prog: str, make_nodes: Callable[[], list[Node]], args: list[str] |
         except DrillstringError as err:
             print(f"{prog}: error: {err}", file=sys.stderr)
             return 2
+        except (KeyboardInterrupt, ExternalShutdownException):
+            return 0
+        except Exception:  # noqa: BLE001 - a signal shut the context down under the constructor
+            if not ctx.ok():
+                return 0
+            raise
         executor = make_executor(multithreaded)
-        for n in nodes:
-            executor.add_node(n)
         try:
+            for n in nodes:
+                executor.add_node(n)
             # spin_once in a loop: the EventsExecutor's spin() does not return on SIGINT
-            ctx = nodes[0].context if nodes else None
-            while ctx is None or ctx.ok():
+            while ctx.ok():
                 executor.spin_once(timeout_sec=0.2)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass

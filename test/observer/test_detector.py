@@ -66,6 +66,27 @@ def test_streaming_and_batch_detector_agree():
     assert sd.events == batch.events and sd.stats == batch.stats
 
 
+@pytest.mark.parametrize("settle", [0.0, 2.0, 5.0])
+def test_settle_is_the_same_in_both_faces_and_skips_the_start(settle):
+    """No sample of the first `settle` seconds of a stream, or after a gap, is used."""
+    traj = trajectory("voltage-step", rate=100.0, noise=True)
+    t, b = stamps(traj).copy(), estimated(traj)
+    t[3000:] += 2_000_000_000  # a gap: the detector restarts and settles again
+    t[3100:] += 2_000_000_000  # another, inside the second settling time
+    cfg = DetectorConfig(settle=settle)
+    batch = detect(t, b, traj.surface_speed, cfg)
+    sd = StreamingDetector(cfg)
+    for ti, bi, si in zip(t, b, traj.surface_speed):
+        sd.step(int(ti), float(bi), float(si))
+    sd.finish()
+    assert sd.phases == batch.phases and sd.cycles == batch.cycles
+    assert sd.events == batch.events and sd.stats == batch.stats
+    starts = [t[0], t[3000], t[3100]]
+    for a, z in batch.phases:
+        assert not any(s0 * 1e-9 <= a < s0 * 1e-9 + settle for s0 in starts), (a, settle)
+    assert batch.events and batch.events[0].time >= t[0] * 1e-9 + settle
+
+
 def test_cycles_have_the_limit_cycle_period():
     traj = trajectory("voltage-step", rate=100.0)
     res = detect(stamps(traj), traj.truth.bit_speed, traj.surface_speed)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -59,22 +60,27 @@ def test_sim_and_observer_processes(ctx, domain):
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(probe)
     try:
+        def since():  # after the first 5 s and 2 s after the observer's first estimate (on a
+            # loaded machine the observer process can start while the simulation is mid stick-slip)
+            return max(5e9, min(est) + 2e9) if est else math.inf
+
         def settled():
-            return sum(1 for k in truth if k > 5e9 and k in est) > 800
+            t0 = since()
+            return sum(1 for k in truth if k > t0 and k in est) > 800
 
         assert spin_until(ex, settled, 90.0), f"{len(est)} estimates, {len(truth)} truths"
         recent = [a for a in arrivals if a > arrivals[-1] - 2.0]
         assert len(recent) / 2.0 > 0.6 * 400  # 100 Hz of simulated time at 4x real time (a loaded 2-core CI can slow the simulator itself)
         stamps = np.array(sorted(est))
         assert np.median(np.diff(stamps)) == 10_000_000
-        common = [k for k in sorted(set(est) & set(truth)) if k > 5e9]
+        common = [k for k in sorted(set(est) & set(truth)) if k > since()]
         err = np.array([est[k] - truth[k] for k in common])
         assert len(common) > 800 and np.sqrt(np.mean(err**2)) < 0.3
     finally:
         ex.shutdown()
         probe.destroy_node()
         codes = [stop(obs), stop(sim)]
-    assert codes == [0, 0]
+    assert codes == [0, 0], [p.stdout.read()[-3000:] for p in (obs, sim)]
 
 
 def test_bad_start_parameter_exits_2(domain):
