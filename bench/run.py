@@ -233,28 +233,31 @@ def bench_memory(quick: bool, workdir: Path) -> dict:
 
 
 # ----------------------------------------------------------------------------- live
-LATENCY_PROBE = r'''
+FEED_PROBE = r'''
+# Feeds the observer's inputs at RATE Hz for SECONDS (stamp = wall clock at publish), takes
+# what comes back on OUT_TOPIC and saves (s since the first sample, latency ms) rows to OUT.
 import sys, time, numpy as np, rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState, BatteryState
 from std_msgs.msg import Header
 from builtin_interfaces.msg import Time
-rate, seconds, out_topic = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
+rate, seconds, out_topic, out = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3], sys.argv[4]
 rclpy.init()
-node = rclpy.create_node("latency_probe")
-qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+node = rclpy.create_node("feed_probe")
+qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
 pj = node.create_publisher(JointState, "/drillstring/surface/joint_states", qos)
 pp = node.create_publisher(BatteryState, "/drillstring/motor/power", qos)
 lat = []
+t_start = time.monotonic()
 def cb(m):
-    now = time.time_ns()
-    lat.append((now - (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)) / 1e6)
+    lat.append((time.monotonic() - t_start, (time.time_ns() - (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)) / 1e6))
 node.create_subscription(JointState, out_topic, cb, qos)
-end = time.monotonic() + 20
+end = time.monotonic() + 30
 while time.monotonic() < end and (node.count_subscribers("/drillstring/surface/joint_states") == 0 or node.count_publishers(out_topic) == 0):
     rclpy.spin_once(node, timeout_sec=0.05)
 time.sleep(1.0)
 n = int(rate * seconds)
+t_start = time.monotonic()
 t0 = time.perf_counter()
 for k in range(n):
     ns = time.time_ns()
@@ -267,52 +270,10 @@ for k in range(n):
         if left <= 0:
             break
         rclpy.spin_once(node, timeout_sec=left)
-end = time.monotonic() + 2
-while time.monotonic() < end:
-    rclpy.spin_once(node, timeout_sec=0.01)
-lat = np.array(lat[int(rate):])  # the first second warms up
-print(len(lat), np.percentile(lat, 50), np.percentile(lat, 99), np.max(lat))
-'''
-
-SOAK_PROBE = r'''
-import sys, time, numpy as np, rclpy
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState, BatteryState
-from std_msgs.msg import Header
-from builtin_interfaces.msg import Time
-rate, seconds, out = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
-rclpy.init()
-node = rclpy.create_node("soak_probe")
-qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
-pj = node.create_publisher(JointState, "/drillstring/surface/joint_states", qos)
-pp = node.create_publisher(BatteryState, "/drillstring/motor/power", qos)
-lat = []
-t_start = time.monotonic()
-def cb(m):
-    lat.append((time.monotonic() - t_start, (time.time_ns() - (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)) / 1e6))
-node.create_subscription(JointState, "/drillstring/estimate/bit", cb, qos)
-end = time.monotonic() + 30
-while time.monotonic() < end and (node.count_subscribers("/drillstring/surface/joint_states") == 0 or node.count_publishers("/drillstring/estimate/bit") == 0):
-    rclpy.spin_once(node, timeout_sec=0.05)
-time.sleep(1.0)
-n = int(rate * seconds)
-t_start = time.monotonic()
-t0 = time.perf_counter()
-for k in range(n):
-    ns = time.time_ns()
-    h = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="drillstring")
-    pj.publish(JointState(header=h, name=["top_drive"], position=[0.0], velocity=[2.9 + 0.01 * np.sin(k / 50)], effort=[5600.0]))
-    pp.publish(BatteryState(header=h, voltage=125.0, current=130.0))
-    deadline = t0 + (k + 1) / rate
-    while True:  # sleep in rcl_wait until the next sample is due (no busy loop)
-        left = deadline - time.perf_counter()
-        if left <= 0:
-            break
-        rclpy.spin_once(node, timeout_sec=left)
 end = time.monotonic() + 5
 while time.monotonic() < end and len(lat) < n:
     rclpy.spin_once(node, timeout_sec=0.01)
-np.save(out, np.array(lat))
+np.save(out, np.array(lat).reshape(-1, 2))
 print(n, len(lat))
 '''
 
@@ -351,15 +312,18 @@ def bench_latency(quick: bool) -> dict:
         )):
             env = _ros_env(150 + 2 * i + j)
             server = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            try:
-                r = subprocess.run([sys.executable, "-c", LATENCY_PROBE, str(rate), str(seconds), topic], env=env, capture_output=True, text=True, timeout=120)
-            finally:
-                server.send_signal(signal.SIGINT)
-                server.wait(timeout=10)
-            if len(r.stdout.split()) != 4:
-                raise RuntimeError(f"latency probe failed for {label} at {rate} Hz: {r.stdout} {r.stderr[-2000:]}")
-            n, p50, p99, mx = (float(x) for x in r.stdout.split())
-            row[label] = {"n": int(n), "p50_ms": p50, "p99_ms": p99, "max_ms": mx}
+            with tempfile.TemporaryDirectory() as tmp:
+                try:
+                    r = subprocess.run([sys.executable, "-c", FEED_PROBE, str(rate), str(seconds), topic, f"{tmp}/lat.npy"], env=env,
+                                       capture_output=True, text=True, timeout=120)
+                finally:
+                    server.send_signal(signal.SIGINT)
+                    server.wait(timeout=10)
+                if r.returncode != 0 or len(r.stdout.split()) != 2:
+                    raise RuntimeError(f"latency probe failed for {label} at {rate} Hz: {r.stdout} {r.stderr[-2000:]}")
+                lat = np.load(f"{tmp}/lat.npy")[:, 1][int(rate):]  # the first second warms up
+            row[label] = {"n": int(lat.size), "p50_ms": float(np.percentile(lat, 50)), "p99_ms": float(np.percentile(lat, 99)),
+                          "max_ms": float(np.max(lat))}
         out[f"{int(rate)} Hz"] = row
     return out
 

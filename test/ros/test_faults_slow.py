@@ -228,7 +228,7 @@ def test_soak_observer_1khz(ctx, domain, tmp_path):
     e = env()
     e["ROS_DOMAIN_ID"] = str(domain)
     e["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    probe = subprocess.Popen([sys.executable, "-c", bench.SOAK_PROBE, "1000", str(SOAK_SECONDS), str(tmp_path / "lat.npy")], env=e,
+    probe = subprocess.Popen([sys.executable, "-c", bench.FEED_PROBE, "1000", str(SOAK_SECONDS), "/drillstring/estimate/bit", str(tmp_path / "lat.npy")], env=e,
                              stdout=subprocess.PIPE, text=True)
     rss = []
     t0 = time.monotonic()
