@@ -118,3 +118,38 @@ def test_alignment_interpolates_and_holds():
     assert np.allclose(align(tb, t, v, "hold", 10**9), [0, 0, 2, 2, 4])
     far = align(np.array([10**10]), t, v, "hold", 10**8)
     assert np.isnan(far[0])
+
+
+def test_topic_over_two_connections_is_read_in_log_order(tmp_path, monkeypatch):
+    """One topic from two publishers (two connections in the bag), messages interleaved, more
+    than one decode bucket each: the signal comes out in log order, every sample once."""
+    import drillstring_observer.bagio as bagio
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    monkeypatch.setattr(bagio, "_CHUNK", 7)  # several buckets per connection
+    store = get_typestore(Stores.ROS2_JAZZY)
+    Float64 = store.types["std_msgs/msg/Float64"]
+    path = tmp_path / "two"
+    n = 200
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+    def qos(reliability):
+        z = QosTime(0, 0)
+        return [Qos(QosHistory.KEEP_LAST, 10, reliability, QosDurability.VOLATILE, z, z, QosLiveliness.AUTOMATIC, z, False)]
+
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:  # a reliable and a best-effort publisher
+        a = w.add_connection("/rig/rpm", "std_msgs/msg/Float64", typestore=store, offered_qos_profiles=qos(QosReliability.RELIABLE))
+        b = w.add_connection("/rig/rpm", "std_msgs/msg/Float64", typestore=store, offered_qos_profiles=qos(QosReliability.BEST_EFFORT))
+        rng = np.random.default_rng(1)
+        for k in range(n):
+            conn = a if rng.random() < 0.5 else b
+            w.write(conn, EPOCH_NS + k * 10_000_000, bytes(store.serialize_cdr(Float64(data=float(k) * 1e-3), "std_msgs/msg/Float64")))
+    fmap = parse_map({"time": "log", "signals": {"surface_speed": {"topic": "/rig/rpm", "field": "data"}}}, "map.yaml")
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([path]) as r:
+        assert len([c for c in r.connections if c.topic == "/rig/rpm"]) == 2
+    sig, _ = read_signals(path, fmap)
+    assert np.array_equal(np.round(sig.surface_speed * 1e3), np.arange(n))
+    assert np.all(np.diff(sig.t_ns) == 10_000_000)
