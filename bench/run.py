@@ -206,7 +206,7 @@ def bench_analyze(quick: bool, workdir: Path) -> dict:
     runs = []
     for i in range(1 if quick else 3):
         out = workdir / f"analysis_{i}"
-        wall, rss, _ = _child([str(BIN / "drillstring_analyze"), str(log), "--output", str(out), "--force", "--no-figure", "--quiet"])
+        wall, rss, _ = _child([str(BIN / "drillstring_analyze"), str(log), "--output", str(out), "--force", "--quiet"])
         runs.append((wall, json.loads((out / "summary.json").read_text())["timing_s"]))
     plain = []
     for _ in range(1 if quick else 3):
@@ -224,7 +224,7 @@ def bench_memory(quick: bool, workdir: Path) -> dict:
                 "subprocess.run(sys.argv[1:], check=True, capture_output=True); "
                 "print(time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024)")
         r = subprocess.run([sys.executable, "-c", code, str(BIN / "drillstring_analyze"), str(log), "--output", str(workdir / f"mem_{int(dur)}"),
-                            "--force", "--no-figure", "--quiet"], capture_output=True, text=True, check=True)
+                            "--force", "--quiet"], capture_output=True, text=True, check=True)
         wall, rss = (float(x) for x in r.stdout.split())
         summary = json.loads((workdir / f"mem_{int(dur)}" / "summary.json").read_text())
         out[label] = {"duration_s": dur, "samples": summary["samples"], "wall_s": wall, "peak_rss_mb": rss,
@@ -430,7 +430,10 @@ def report(res: dict, quick: bool) -> str:
               "| what | wall |", "|---|---|",
               f"| drillstring_analyze, whole process (min of runs) | **{a['ours_s']:.2f} s** (target ≤ 10 s) |",
               f"| plain loop: rosbags AnyReader + deserialize of the same 3 topics (no analysis) | {a['plain_loop_s']:.2f} s |",
-              "", "Where the time goes (inside the run): " + ", ".join(f"{k} {v:.2f} s" for k, v in b.items()) + ".\n"]
+              "", "Where the time goes: " + ", ".join(f"{k} {v:.2f} s" for k, v in b.items())
+              + f"; process start-up and imports (the rest) {a['ours_s'] - sum(v for k, v in b.items() if k not in ('observe', 'detect')):.2f} s. "
+              "`read` is reading, decoding and aligning the bag; `analyze` = observe + detect + summary; `write` is results.mcap, "
+              "events.csv and stick_phases.csv; `figure` is report.png.\n"]
     if "memory" in res:
         mm = res["memory"]
         L += ["## Scale and memory\n", "| log | samples per signal | bag | wall | peak RSS |", "|---|---|---|---|---|"]

@@ -7,6 +7,7 @@ used by ``drillstring_analyze`` and the tests.
 from __future__ import annotations
 
 import math
+import time
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -102,13 +103,16 @@ def analyze(sig: Signals, params: DrillStringParams, cfg: AnalysisConfig | None 
     z = None
     design = None
     obs_info: dict = {"estimated": False}
+    timing: dict[str, float] = {}
     if not reasons:
         design = design_observer(params, Design(cfg.design), cfg.poles, Variant(variant), cfg.tuning)
         if variant == "current":
             u, y = sig.motor_voltage, np.column_stack([sig.surface_speed, sig.motor_current])
         else:
             u, y = sig.surface_torque, sig.surface_speed[:, None]
+        t_obs = time.perf_counter()
         res = run(design, params, sig.t_ns, u, y, ObserverOptions(sample_period=period, timeout=cfg.timeout))
+        timing["observe"] = round(time.perf_counter() - t_obs, 3)
         z = res.z
         obs_info = {
             "estimated": True,
@@ -127,11 +131,14 @@ def analyze(sig: Signals, params: DrillStringParams, cfg: AnalysisConfig | None 
         source, bit = "estimate", z[:, names.index("bit_speed")]
     else:
         source, bit = "none", None
+    t_det = time.perf_counter()
     if bit is not None:
         detection = detect(sig.t_ns, bit, sig.surface_speed, cfg.detector)
     else:
         detection = detect(sig.t_ns[:0], np.zeros(0), np.zeros(0), cfg.detector)
+    timing["detect"] = round(time.perf_counter() - t_det, 3)
     summary = _summary(sig, period, obs_info, detection, source, z, names, cfg)
+    summary["timing_s"] = timing
     return AnalysisResult(sig, design, variant if z is not None else None, z, detection, source, summary, names)
 
 

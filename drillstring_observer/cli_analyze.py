@@ -64,17 +64,20 @@ def _main(argv) -> int:
     res = analyze(sig, params, analysis_config(args))
     t2 = time.perf_counter()
     res.summary["source"] = {"log": str(args.log), "messages": stats["messages"], "skipped_messages": stats["skipped_messages"]}
-    res.summary["timing_s"] = {"read": round(t1 - t0, 3), "analyze": round(t2 - t1, 3)}
+    res.summary["timing_s"] = {"read": round(t1 - t0, 3), **res.summary.get("timing_s", {}), "analyze": round(t2 - t1, 3)}
     if "salvaged" in stats:
         res.summary["source"]["salvaged"] = stats["salvaged"]
     n_results = write_results_mcap(res, out / "results.mcap")
-    write_summary(res, out / "summary.json")
     write_events_csv(res, out / "events.csv")
     write_phases_csv(res, out / "stick_phases.csv")
     if args.csv:
         write_estimates_csv(res, out / "estimates.csv")
+    t3 = time.perf_counter()
     if not args.no_figure:
         write_report_png(res, out / "report.png", title=f"{Path(args.log).name}")
+    t4 = time.perf_counter()
+    res.summary["timing_s"].update({"write": round(t3 - t2, 3), "figure": round(t4 - t3, 3)})
+    write_summary(res, out / "summary.json")
     if not args.quiet:
         s = res.summary
         obs = s["observer"]

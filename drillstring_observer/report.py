@@ -62,6 +62,35 @@ def write_summary(res: AnalysisResult, path: Path) -> None:
     path.write_text(json.dumps(res.summary, indent=2, allow_nan=False) + "\n")
 
 
+PLOT_BUCKETS = 2000  # a long log is drawn as its min/max envelope over this many time buckets
+
+
+def envelope(t: np.ndarray, y: np.ndarray, buckets: int = PLOT_BUCKETS) -> tuple[np.ndarray, np.ndarray]:
+    """(t, y) reduced to the min and max of each of ``buckets`` equal runs of samples: at a
+    figure's resolution the same picture (every stop and every peak stays), at a fraction of
+    the memory; short series are returned as they are."""
+    if t.size <= 10 * buckets:
+        return t, y
+    edges = np.unique(np.linspace(0, t.size, buckets + 1).astype(np.int64))[:-1]
+    mid = edges + np.diff(np.append(edges, t.size)) // 2
+    lo, hi = np.fmin.reduceat(y, edges), np.fmax.reduceat(y, edges)
+    return np.column_stack([t[edges], t[mid]]).ravel(), np.column_stack([lo, hi]).ravel()
+
+
+def _spans(phases: list[tuple[float, float]], duration: float, buckets: int = PLOT_BUCKETS) -> list[tuple[float, float]]:
+    """Stick phases to shade, those closer than a bucket merged (24 h holds ~20 000 phases)."""
+    if len(phases) <= buckets:
+        return phases
+    gap = duration / buckets
+    out = [list(phases[0])]
+    for a, b in phases[1:]:
+        if a - out[-1][1] < gap:
+            out[-1][1] = b
+        else:
+            out.append([a, b])
+    return [tuple(p) for p in out]
+
+
 def write_report_png(res: AnalysisResult, path: Path, title: str = "") -> None:
     import matplotlib
 
@@ -70,19 +99,24 @@ def write_report_png(res: AnalysisResult, path: Path, title: str = "") -> None:
 
     sig = res.signals
     t = sig.t
+
+    def plot(ax, y, **kw):
+        ax.plot(*envelope(t, y), **kw)
+
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(12, 7), sharex=True)
-    ax1.plot(t, sig.surface_speed, color="0.3", lw=1.0, label="surface speed Ωt")
+    plot(ax1, sig.surface_speed, color="0.3", lw=1.0, label="surface speed Ωt")
     if sig.bit_speed_true is not None:
-        ax1.plot(t, sig.bit_speed_true, color="tab:green", lw=1.2, label="bit speed (true)")
+        plot(ax1, sig.bit_speed_true, color="tab:green", lw=1.2, label="bit speed (true)")
     if sig.bit_speed_measured is not None:
-        ax1.plot(t, sig.bit_speed_measured, color="tab:purple", lw=1.0, label="bit speed (measured)")
+        plot(ax1, sig.bit_speed_measured, color="tab:purple", lw=1.0, label="bit speed (measured)")
     if res.z is not None:
-        ax1.plot(t, res.bit_speed_est, color="tab:blue", lw=1.0, ls="--", label=f"bit speed (estimate, {res.summary['observer'].get('design', '')})")
-        ax2.plot(t, res.torque_on_bit_est / 1e3, color="tab:blue", lw=1.0, ls="--", label="torque-on-bit (estimate)")
+        plot(ax1, res.bit_speed_est, color="tab:blue", lw=1.0, ls="--", label=f"bit speed (estimate, {res.summary['observer'].get('design', '')})")
+        plot(ax2, res.torque_on_bit_est / 1e3, color="tab:blue", lw=1.0, ls="--", label="torque-on-bit (estimate)")
     if sig.torque_on_bit_true is not None:
-        ax2.plot(t, sig.torque_on_bit_true / 1e3, color="tab:green", lw=1.2, label="torque-on-bit (true)")
+        plot(ax2, sig.torque_on_bit_true / 1e3, color="tab:green", lw=1.2, label="torque-on-bit (true)")
+    duration = float(t[-1] - t[0]) if t.size else 0.0
     for ax in (ax1, ax2):
-        for a, b in res.detection.phases:
+        for a, b in _spans(res.detection.phases, duration):
             ax.axvspan(a, b, color="tab:red", alpha=0.12, lw=0)
     colors = {"severe": "tab:red", "mild": "tab:orange", "none": "tab:green"}
     for e in res.detection.events:
