@@ -398,8 +398,10 @@ def machine() -> str:
 
 
 def report(res: dict, quick: bool) -> str:
-    L = [f"# Benchmark results\n", f"{'QUICK SMOKE RUN (tiny sizes, not the figures)' if quick else 'Full run'}: "
-         f"{datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}.",
+    stamps = res.get("measured_at", {})
+    when = ", ".join(f"{k} {stamps.get(k, 'in an earlier run')}" for k in res if k != "measured_at")
+    L = [f"# Benchmark results\n", f"{'QUICK SMOKE RUN (tiny sizes, not the figures)' if quick else 'Written'}: "
+         f"{datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}. Measured: {when}.",
          "Reproduce: `make bench` (or `python bench/run.py`). Every ratio is against a peer measured in the same run on the same data.\n"]
     if "simulator" in res:
         s = res["simulator"]
@@ -477,6 +479,7 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         fn = globals()[f"bench_{name}"]
         res[name] = fn(args.quick, work) if name in ("analyze", "memory", "recorder") else fn(args.quick)
+        res.setdefault("measured_at", {})[name] = datetime.datetime.now().isoformat(timespec="seconds")
         print(f"{name}: done in {time.perf_counter() - t0:.0f} s: {json.dumps(res[name], default=str)[:400]}", flush=True)
     text = report(res, args.quick)
     Path(args.output).write_text(text)

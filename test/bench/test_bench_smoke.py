@@ -21,7 +21,8 @@ def test_quick_bench_runs_every_benchmark(tmp_path):
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     res = json.loads(out.with_suffix(".json").read_text())
-    assert set(res) == {"simulator", "observer", "analyze", "latency", "recorder", "memory"}
+    assert set(res) == {"simulator", "observer", "analyze", "latency", "recorder", "memory", "measured_at"}
+    assert set(res["measured_at"]) == set(res) - {"measured_at"}
     sim = res["simulator"]["metrics"]
     assert abs(sim["hybrid"][0] - sim["solve_ivp"][0]) < 0.1 * sim["hybrid"][0]  # the peers compute the same stick-slip
     obs = res["observer"]
