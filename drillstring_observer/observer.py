@@ -229,27 +229,27 @@ class BatchResult:
     state_names: tuple[str, ...]
 
 
-class _SchurCache:
-    """Complex Schur form of the scaled F per discrete observer."""
-
-    def __init__(self) -> None:
-        self._cache: dict[int, tuple] = {}
-
-    def get(self, obs: DiscreteObserver, scale: np.ndarray):
-        key = id(obs)
-        hit = self._cache.get(key)
-        if hit is None or hit[0] is not obs:
-            Fs = obs.F * (1.0 / scale)[:, None] * scale[None, :]
-            Fb, (sca, _) = matrix_balance(Fs, permute=False, separate=True)
-            T, Q = schur(Fb, output="complex")
-            hit = (obs, T, Q, scale * sca)
-            if len(self._cache) > 4096:
-                self._cache.clear()
-            self._cache[key] = hit
-        return hit[1], hit[2], hit[3]
+def _per_observer(cache: dict[int, tuple], obs: DiscreteObserver, make):
+    """``make(obs)`` computed once per discrete observer (keyed by identity; designs keep
+    their observers, so an id is not reused while its entry is live)."""
+    hit = cache.get(id(obs))
+    if hit is None or hit[0] is not obs:
+        if len(cache) > 4096:
+            cache.clear()
+        hit = (obs, make(obs))
+        cache[id(obs)] = hit
+    return hit[1]
 
 
-_SCHUR = _SchurCache()
+def _schur_form(obs: DiscreteObserver, scale: np.ndarray):
+    """Complex Schur form of the scaled, balanced F: (T, Q, full scale)."""
+    Fs = obs.F * (1.0 / scale)[:, None] * scale[None, :]
+    Fb, (sca, _) = matrix_balance(Fs, permute=False, separate=True)
+    T, Q = schur(Fb, output="complex")
+    return T, Q, scale * sca
+
+
+_SCHUR: dict[int, tuple] = {}
 
 
 class _Modal:
@@ -259,20 +259,17 @@ class _Modal:
     def __init__(self, obs: DiscreteObserver, scale: np.ndarray) -> None:
         Fs = obs.F * (1.0 / scale)[:, None] * scale[None, :]
         Fb, (sca, _) = matrix_balance(Fs, permute=False, separate=True)
-        lam, V = np.linalg.eig(Fb)
+        lam, V = np.linalg.eig(Fb)  # F is real: complex eigenvalues come in exact conjugate pairs
         self.ok = bool(np.linalg.cond(V) < 1e6)
-        keep = [i for i in range(lam.size) if lam[i].imag >= 0.0 or not np.any(np.isclose(lam, lam[i].conj(), rtol=0, atol=1e-12) & (np.arange(lam.size) != i))]
-        keep = [i for i in keep if not (lam[i].imag < 0)]
+        keep = np.flatnonzero(lam.imag >= 0.0)  # each pair once (its partner is the conjugate)
         self.lam = lam[keep]
-        self.factor = np.where(np.abs(self.lam.imag) > 0, 2.0, 1.0)
-        Vi = np.linalg.inv(V)
+        factor = np.where(self.lam.imag > 0, 2.0, 1.0)
         full = scale * sca
-        inv = 1.0 / full
-        self.M1 = (Vi[keep] * inv[None, :]) @ obs.G1
-        self.M0 = (Vi[keep] * inv[None, :]) @ obs.G0
+        self.Vi = np.linalg.inv(V)[keep] / full[None, :]
+        self.M1 = self.Vi @ obs.G1
+        self.M0 = self.Vi @ obs.G0
         self.has0 = bool(np.any(obs.G0))
-        self.Vi = Vi[keep] * inv[None, :]
-        self.out = V[:, keep] * full[:, None] * self.factor[None, :]
+        self.out = V[:, keep] * full[:, None] * factor[None, :]
 
 
 _MODAL: dict[int, tuple] = {}
@@ -287,13 +284,7 @@ def _run_linear(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, u: np.
     Modal form (conjugate pairs once) in blocks that stay in cache: per block one complex
     product for the modal drive, one first-order ``lfilter`` per mode, one product back;
     the Schur form when F's eigenvectors are ill-conditioned."""
-    hit = _MODAL.get(id(obs))
-    if hit is None or hit[0] is not obs:
-        if len(_MODAL) > 4096:
-            _MODAL.clear()
-        hit = (obs, _Modal(obs, scale))
-        _MODAL[id(obs)] = hit
-    mod = hit[1]
+    mod = _per_observer(_MODAL, obs, lambda o: _Modal(o, scale))
     n = u.shape[0] - 1
     if out is None:
         out = np.empty((n, z0.size))
@@ -325,7 +316,7 @@ def _run_linear_schur(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, 
 
     Solved in scaled coordinates (z / scale) on the Schur form, mode by mode with lfilter.
     """
-    T, Q, scale = _SCHUR.get(obs, scale)
+    T, Q, scale = _per_observer(_SCHUR, obs, lambda o: _schur_form(o, scale))
     n = T.shape[0]
     inv = 1.0 / scale
     drive = w[:-1] @ (obs.G1 * inv[:, None]).T

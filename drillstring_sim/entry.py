@@ -11,6 +11,7 @@ from __future__ import annotations
 import importlib
 import signal
 import sys
+from functools import partial
 
 NODE, TOOL = 0, 130  # exit code of an interrupt: a node stopping is a normal end
 
@@ -30,25 +31,10 @@ def _launch(target: str, interrupted: int) -> int:
         return interrupted
 
 
-def simulator() -> int:
-    return _launch("drillstring_sim.cli:main", NODE)
-
-
-def analyze() -> int:
-    return _launch("drillstring_observer.cli_analyze:main", TOOL)
-
-
-def observer() -> int:
-    return _launch("drillstring_observer.node:main", NODE)
-
-
-def record() -> int:
-    return _launch("drillstring_observer.recorder:main", NODE)
-
-
-def replay() -> int:
-    return _launch("drillstring_observer.replay:main", NODE)
-
-
-def monitor() -> int:
-    return _launch("drillstring_observer.monitor:main", NODE)
+# the names setup.py's console_scripts point at
+simulator = partial(_launch, "drillstring_sim.cli:main", NODE)
+analyze = partial(_launch, "drillstring_observer.cli_analyze:main", TOOL)
+observer = partial(_launch, "drillstring_observer.node:main", NODE)
+record = partial(_launch, "drillstring_observer.recorder:main", NODE)
+replay = partial(_launch, "drillstring_observer.replay:main", NODE)
+monitor = partial(_launch, "drillstring_observer.monitor:main", NODE)
