@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import re
 import tempfile
+from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -139,39 +140,78 @@ def open_reader(path: Path):
 
 
 def read_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float = 0.5, progress=None) -> tuple[Signals, dict]:
-    """Read and align the mapped signals of a log; returns the signals and read stats."""
+    """Read and align the mapped signals of a whole log; returns the signals and read stats.
+
+    The chunks of ``with_chunks`` concatenated: the same values a streaming consumer sees."""
+    def collect(chunks, stats):
+        return concat_signals(list(chunks))
+
+    return with_chunks(path, collect, fmap, max_gap, progress)
+
+
+def with_chunks(path: str | Path, consume, fmap: FieldMap | None = None, max_gap: float = 0.5, progress=None,
+                chunk: int | None = None):
+    """``consume(chunks, stats)`` over the log's aligned signals, chunk by chunk (bounded
+    memory at any log length); returns (what consume returned, stats).
+
+    A log whose reading fails in the middle (a damaged chunk, a file cut short) is salvaged
+    to a temporary copy and ``consume`` is run again from the start on it, so what it
+    writes is always for one consistent read; ``stats["salvaged"]`` says what was kept."""
     fmap = fmap or default_map()
     p = Path(path)
     if not p.exists():
         raise BagError(f"{p}: no such file or directory")
     from .bag_repair import check_bag_dir, needs_salvage, salvage_to
 
+    size = chunk or OUT_CHUNK
     note = check_bag_dir(p)  # refuses paths outside the bag; says when metadata.yaml is unusable
     if note is None and not needs_salvage(p):
+        stats: dict = {}
         try:
-            return _read(p, fmap, max_gap, label=p, progress=progress)
+            return consume(_iter_chunks(p, fmap, max_gap, p, stats, progress, size), stats), stats
         except _CorruptRead as err:
             note = f"reading stopped ({err}): salvaged the readable chunks"
     with tempfile.TemporaryDirectory(prefix="drillstring_salvage_") as tmp:
         fixed, report = salvage_to(p, Path(tmp))
+        stats = {}
         try:
-            sig, stats = _read(fixed, fmap, max_gap, label=p, progress=progress)
+            out = consume(_iter_chunks(fixed, fmap, max_gap, p, stats, progress, size), stats)
         except _CorruptRead as err:
             raise BagError(f"{p}: unreadable even after salvage: {err}") from None
     stats["salvaged"] = (note + "; " if note else "") + report.describe()
     stats["skipped_chunks"] = report.skipped_chunks
-    return sig, stats
+    return out, stats
+
+
+def concat_signals(chunks: list[Signals]) -> Signals:
+    first = chunks[0]
+    out = {}
+    for name in ("t_ns", *SIGNAL_FIELDS):
+        parts = [getattr(c, name) for c in chunks]
+        out[name] = None if parts[0] is None else np.concatenate(parts)
+    return Signals(**out)
+
+
+SIGNAL_FIELDS = ("surface_speed", "motor_current", "motor_voltage", "surface_torque", "bit_speed_measured",
+                 "bit_speed_true", "torque_on_bit_true")
+_FIELD_OF = {"surface_speed": "surface_speed", "motor_current": "motor_current", "motor_voltage": "motor_voltage",
+             "surface_torque": "surface_torque", "bit_speed": "bit_speed_measured", "bit_speed_true": "bit_speed_true",
+             "torque_on_bit_true": "torque_on_bit_true"}
 
 
 class _CorruptRead(Exception):
     """The bag reader failed in the middle of the data (damaged chunk, truncation)."""
 
 
-_CHUNK = 100_000  # messages of one topic decoded together
+_CHUNK = 100_000  # messages of one connection decoded together at most
+_BATCH = 1 << 18  # messages read between two decodes (all connections)
+OUT_CHUNK = 1 << 18  # base samples per aligned chunk
+_BACKLOG = 4  # chunks of base samples held while waiting for a lagging signal, at most
 
 
-def _read(p: Path, fmap: FieldMap, max_gap: float, label: Path, progress=None) -> tuple[Signals, dict]:
-    stats = {"messages": 0, "skipped_messages": 0, "fast_decoded": 0}
+def _iter_chunks(p: Path, fmap: FieldMap, max_gap: float, label: Path, stats: dict, progress, size: int):
+    """Aligned Signals chunks of ``size`` base samples, in log order (a generator)."""
+    stats.update({"messages": 0, "skipped_messages": 0, "fast_decoded": 0, "late_samples": 0})
     try:
         reader = open_reader(p)
         reader.open()
@@ -179,7 +219,6 @@ def _read(p: Path, fmap: FieldMap, max_gap: float, label: Path, progress=None) -
         raise
     except Exception as err:  # rosbags raises many types for unreadable input
         raise BagError(f"{label}: not a readable bag: {str(err).splitlines()[0] if str(err) else type(err).__name__}") from None
-    parts: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {n: [] for n in fmap.signals}
     try:
         by_topic: dict[str, list[SignalSpec]] = {}
         for spec in fmap.signals.values():
@@ -191,11 +230,22 @@ def _read(p: Path, fmap: FieldMap, max_gap: float, label: Path, progress=None) -
             if required and spec.topic not in present:
                 known = ", ".join(sorted(c.topic for c in reader.connections)) or "none"
                 raise BagError(f"{label}: signal {spec.name}: topic {spec.topic} is not in the log (topics: {known})")
+        counts: dict[str, int] = {}
+        for c in conns:
+            counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
+        has = {n for n, s in fmap.signals.items() if counts.get(s.topic, 0) > 0}
+        base = "surface_speed" if "surface_speed" in has or "bit_speed" not in has else "bit_speed"
+        if base not in has:
+            spec = fmap.signals.get(base)
+            raise BagError(f"{label}: no samples of {base} ({spec.topic} {spec.field})" if spec else f"{label}: no surface speed in the log")
+        stats["base_messages"] = counts[fmap.signals[base].topic]
+        al = _Aligner(label, fmap, base, has, int(max_gap * 1e9), size, stats)
         dec = _Decoder(reader, fmap, label, stats)
         buckets: dict[int, tuple] = {c.id: (c, [], [], []) for c in conns}
         total = sum(c.msgcount for c in conns)
         step = max(total // 20, 1)
         k = 0
+        held = 0
         messages = reader.messages(connections=conns)
         while True:
             try:
@@ -209,26 +259,143 @@ def _read(p: Path, fmap: FieldMap, max_gap: float, label: Path, progress=None) -
             b[2].append(log_ns)
             b[3].append(k)
             k += 1
-            if len(b[1]) >= _CHUNK:
-                dec.decode(b, by_topic[conn.topic], parts)
-                buckets[conn.id] = (conn, [], [], [])
+            held += 1
+            if held >= _BATCH or len(b[1]) >= _CHUNK:
+                yield from al.add(_decode_all(dec, buckets, by_topic))
+                held = 0
             if progress is not None and k % step == 0:
                 progress(k, total)
-        for b in buckets.values():
-            if b[1]:
-                dec.decode(b, by_topic[b[0].topic], parts)
         stats["messages"] = k
+        yield from al.add(_decode_all(dec, buckets, by_topic), final=True)
     finally:
         reader.close()
-    raw = {}
+
+
+def _decode_all(dec, buckets: dict, by_topic: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Decode every held message; per signal (times, values) in log order."""
+    parts: dict[str, list] = defaultdict(list)
+    for cid, b in list(buckets.items()):
+        if b[1]:
+            dec.decode(b, by_topic[b[0].topic], parts)
+            buckets[cid] = (b[0], [], [], [])
+    out = {}
     for name, chunks in parts.items():
-        if not chunks:
-            raw[name] = ([], [])
-            continue
         idx = np.concatenate([c[0] for c in chunks])
         order = np.argsort(idx, kind="stable")
-        raw[name] = (np.concatenate([c[1] for c in chunks])[order], np.concatenate([c[2] for c in chunks])[order])
-    return _align(label, fmap, raw, max_gap), stats
+        out[name] = (np.concatenate([c[1] for c in chunks])[order], np.concatenate([c[2] for c in chunks])[order])
+    return out
+
+
+class _Track:
+    """One signal other than the base, kept sorted by time from just before the base
+    samples still to be aligned: its finite samples, and its gap limit."""
+
+    def __init__(self, name: str, max_gap_ns: int) -> None:
+        self.name = name
+        self.method = "hold" if name == "motor_voltage" else "linear"
+        self.max_gap = max_gap_ns
+        self.limit: int | None = None
+        self.t = np.zeros(0, dtype=np.int64)
+        self.v = np.zeros(0)
+        self.done = 0  # base time up to which values were handed out
+
+    def add(self, t: np.ndarray, v: np.ndarray) -> int:
+        good = np.isfinite(v)
+        t, v = t[good], v[good]
+        if not t.size:
+            return 0
+        late = int(np.sum(t < self.done)) if self.done else 0
+        t = np.concatenate([self.t, t])
+        v = np.concatenate([self.v, v])
+        if t.size > 1 and np.any(np.diff(t) < 0):
+            order = np.argsort(t, kind="stable")
+            t, v = t[order], v[order]
+        self.t, self.v = t, v
+        if self.limit is None and t.size > 1:
+            # 2.5 x the median interval of the first samples (a rig's logger rate does not drift)
+            self.limit = max(self.max_gap, int(2.5 * np.median(np.diff(t[:100_001]))))
+        return late
+
+    @property
+    def horizon(self) -> int:
+        """Base times below this have their next sample here already."""
+        return int(self.t[-1]) if self.t.size else np.iinfo(np.int64).min
+
+    def values(self, tb: np.ndarray) -> np.ndarray:
+        out = _align_sorted(tb, self.t, self.v, self.method, self.max_gap if self.limit is None else self.limit)
+        if tb.size:
+            self.done = max(self.done, int(tb.max()))
+            keep_from = max(int(np.searchsorted(self.t, self.done - 2 * (self.limit or self.max_gap), side="left")) - 1, 0)
+            if keep_from > 0:
+                self.t, self.v = self.t[keep_from:], self.v[keep_from:]
+        return out
+
+
+class _Aligner:
+    """Aligns the other signals on the base signal's samples as the log is read and hands
+    out chunks: a base sample is aligned once every other signal has a sample after it
+    (or the log has ended), or when more than ``_BACKLOG`` chunks wait (a lagging signal
+    is then missing there, as it would be beyond its gap limit)."""
+
+    def __init__(self, label, fmap: FieldMap, base: str, has: set[str], max_gap_ns: int, size: int, stats: dict) -> None:
+        self.label = label
+        self.fmap = fmap
+        self.base = base
+        self.size = size
+        self.stats = stats
+        self.tracks = {n: _Track(n, max_gap_ns) for n in sorted(has) if n != base}
+        self.t = np.zeros(0, dtype=np.int64)
+        self.v = np.zeros(0)
+        # values decoded from the base's own messages (same topic, same stamps): taken as they are
+        self.direct: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.unchecked = set(has)
+        self.seen_base = False
+
+    def add(self, batch: dict, final: bool = False):
+        tb, vb = batch.pop(self.base, (np.zeros(0, dtype=np.int64), np.zeros(0)))
+        self.seen_base |= tb.size > 0
+        if final and not self.seen_base:
+            spec = self.fmap.signals[self.base]
+            raise BagError(f"{self.label}: no samples of {self.base} ({spec.topic} {spec.field})")
+        for name, tr in self.tracks.items():
+            t, v = batch.get(name, (np.zeros(0, dtype=np.int64), np.zeros(0)))
+            same = t.size == tb.size and tb.size > 0 and np.array_equal(t, tb)
+            dv, dm = self.direct.get(name, (np.zeros(0), np.zeros(0, dtype=bool)))
+            self.direct[name] = (np.concatenate([dv, v if same else np.full(tb.size, np.nan)]),
+                                 np.concatenate([dm, np.full(tb.size, same)]))
+            self.stats["late_samples"] += tr.add(t, v)
+        self.t = np.concatenate([self.t, tb])
+        self.v = np.concatenate([self.v, vb])
+        while self.t.size:
+            if final:
+                n = min(self.t.size, self.size)
+            else:
+                horizon = min((tr.horizon for name, tr in self.tracks.items() if not self.direct[name][1][: self.size].all()),
+                              default=np.iinfo(np.int64).max)
+                ready = self.t[: self.size] < horizon
+                n = self.size if ready.all() and self.t.size >= self.size else 0
+                if n == 0 and self.t.size > _BACKLOG * self.size:
+                    n = self.size
+                if n == 0:
+                    return
+            yield self._emit(n)
+
+    def _emit(self, n: int) -> Signals:
+        tb, vb = self.t[:n], self.v[:n]
+        self.t, self.v = self.t[n:], self.v[n:]
+        out = {self.base: vb}
+        for name, tr in self.tracks.items():
+            dv, dm = self.direct[name]
+            self.direct[name] = (dv[n:], dm[n:])
+            dv, dm = dv[:n], dm[:n]
+            out[name] = dv if dm.all() else np.where(dm, dv, tr.values(tb))
+        if self.unchecked:
+            _check_units(self.label, self.fmap, {k: v for k, v in out.items() if k in self.unchecked})
+            self.unchecked -= {k for k, v in out.items() if np.isfinite(v).any()}
+        fields = {_FIELD_OF[k]: v for k, v in out.items()}
+        if self.base != "surface_speed":
+            fields["surface_speed"] = np.full(n, np.nan)
+        return Signals(t_ns=tb, **fields)
 
 
 class _Decoder:
@@ -332,39 +499,6 @@ class _Decoder:
             parts[spec.name].append((np.array([index]), np.array([t_ns], dtype=np.int64), np.array([v * spec.scale + spec.offset])))
 
 
-def _align(path: Path, fmap: FieldMap, raw, max_gap: float) -> Signals:
-    base_name = "surface_speed" if len(raw.get("surface_speed", ([], []))[0]) else "bit_speed"
-    if not len(raw.get(base_name, ([], []))[0]):
-        raise BagError(f"{path}: no samples of {base_name} ({fmap.signals[base_name].topic} {fmap.signals[base_name].field})" if base_name in fmap.signals else f"{path}: no surface speed in the log")
-    tb = np.asarray(raw[base_name][0], dtype=np.int64)
-    out = {}
-    gap = int(max_gap * 1e9)
-    for name, (ts, vs) in raw.items():
-        if not len(ts):
-            out[name] = None
-            continue
-        t = np.asarray(ts, dtype=np.int64)
-        v = np.asarray(vs, dtype=float)
-        if t.size == tb.size and np.array_equal(t, tb):
-            out[name] = v
-            continue
-        order = np.argsort(t, kind="stable")
-        t, v = t[order], v[order]
-        out[name] = align(tb, t, v, "hold" if name == "motor_voltage" else "linear", gap)
-    _check_units(path, fmap, out)
-    sig = Signals(
-        t_ns=tb,
-        surface_speed=out.get("surface_speed") if out.get("surface_speed") is not None else np.full(tb.size, np.nan),
-        motor_current=out.get("motor_current"),
-        motor_voltage=out.get("motor_voltage"),
-        surface_torque=out.get("surface_torque"),
-        bit_speed_measured=out.get("bit_speed"),
-        bit_speed_true=out.get("bit_speed_true"),
-        torque_on_bit_true=out.get("torque_on_bit_true"),
-    )
-    return sig
-
-
 _UNIT_LIMITS = {
     # signal: (upper plausible median |value| in SI, hint)
     "surface_speed": (60.0, "rad/s; rpm needs scale: 0.10471975512"),
@@ -403,6 +537,13 @@ def align(tb: np.ndarray, t: np.ndarray, v: np.ndarray, method: str, max_gap_ns:
     if t.size == 0:
         return np.full(tb.size, np.nan)
     limit = max(max_gap_ns, int(2.5 * np.median(np.diff(t)))) if t.size > 1 else max_gap_ns
+    return _align_sorted(tb, t, v, method, limit)
+
+
+def _align_sorted(tb: np.ndarray, t: np.ndarray, v: np.ndarray, method: str, limit: int) -> np.ndarray:
+    """``align`` on finite, sorted samples with a given gap limit (ns)."""
+    if t.size == 0:
+        return np.full(tb.size, np.nan)
     i = np.searchsorted(t, tb, side="right")  # t[i-1] <= tb < t[i]
     has_prev = i > 0
     prev = np.where(has_prev, t[np.maximum(i - 1, 0)], 0)

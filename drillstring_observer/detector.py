@@ -32,6 +32,7 @@ two faces agree exactly.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from bisect import bisect_right
 from collections import deque
@@ -357,12 +358,13 @@ class StreamingDetector:
         return DetectorResult(np.zeros(0, bool) if stuck is None else stuck, list(self.phases), list(self.cycles), list(self.events), list(self.stats))
 
 
-def _hysteresis(enter_mask: np.ndarray, exit_mask: np.ndarray) -> np.ndarray:
-    """State per sample: True after an enter sample, until an exit sample (exit wins)."""
+def _hysteresis(enter_mask: np.ndarray, exit_mask: np.ndarray, init: bool = False) -> np.ndarray:
+    """State per sample: True after an enter sample, until an exit sample (exit wins);
+    ``init`` before the first of either."""
     mark = np.where(exit_mask, -1, np.where(enter_mask, 1, 0))
     idx = np.where(mark != 0, np.arange(mark.size), -1)
-    last = np.maximum.accumulate(idx)
-    out = np.zeros(mark.size, dtype=bool)
+    last = np.maximum.accumulate(idx) if idx.size else idx
+    out = np.full(mark.size, init, dtype=bool)
     ok = last >= 0
     out[ok] = mark[last[ok]] == 1
     return out
@@ -370,108 +372,263 @@ def _hysteresis(enter_mask: np.ndarray, exit_mask: np.ndarray) -> np.ndarray:
 
 def detect(t_ns: np.ndarray, bit_speed: np.ndarray, surface_speed: np.ndarray, cfg: DetectorConfig | None = None) -> DetectorResult:
     """Batch detector over arrays (NaN samples ignored); same results as streaming."""
-    cfg = cfg or DetectorConfig()
-    t_ns = np.asarray(t_ns, dtype=np.int64)
-    b = np.asarray(bit_speed, dtype=float)
-    s = np.asarray(surface_speed, dtype=float)
-    good = np.isfinite(b) & np.isfinite(s)
-    stuck_all = np.zeros(t_ns.size, dtype=bool)
-    out = StreamingDetector(cfg)  # holds the accumulated results
-    idx = np.flatnonzero(good)
-    if idx.size == 0:
-        return out.result(stuck_all)
-    tv = t_ns[idx]
-    d = np.diff(tv)
-    tmo = int(round(cfg.timeout * 1e9))
-    if np.all(d > 0):
-        keep = np.ones(idx.size, dtype=bool)
-        seg = np.concatenate(([0], np.flatnonzero(d > tmo) + 1, [idx.size]))
-    else:  # rare: out-of-order stamps, decide sample by sample like step()
-        keep = np.zeros(idx.size, dtype=bool)
-        cuts = [0]
-        prev = None
-        for j, t in enumerate(tv.tolist()):
-            if prev is not None:
-                dd = t - prev
-                if dd <= 0 and -dd <= tmo:
-                    continue
-                if abs(dd) > tmo:
-                    cuts.append(j)
-            keep[j] = True
-            prev = t
-        seg = np.array(cuts + [idx.size])
-    settle_ns = int(round(cfg.settle * 1e9))
-    for a, e in zip(seg[:-1].tolist(), seg[1:].tolist()):
-        sel = idx[a:e][keep[a:e]]
-        if sel.size:
-            sel = sel[t_ns[sel] - t_ns[sel[0]] >= settle_ns]
-        if sel.size:
-            stuck_all[sel] = _detect_segment(out, t_ns[sel], b[sel], s[sel], cfg)
-    return out.result(stuck_all)
+    det = BatchDetector(cfg)
+    stuck = det.feed(t_ns, bit_speed, surface_speed)
+    return det.finish(stuck)
 
 
-def _detect_segment(out: StreamingDetector, t_ns: np.ndarray, b: np.ndarray, s: np.ndarray, cfg: DetectorConfig) -> np.ndarray:
-    out.finish()
-    out._new_window()
-    win = out.win
-    t = t_ns * 1e-9
-    kb = t_ns // int(round(cfg.block * 1e9))
-    starts = np.concatenate(([0], np.flatnonzero(np.diff(kb)) + 1))
-    ends = np.append(starts[1:], kb.size)
-    sabs = np.abs(s)
-    bmax = np.maximum.reduceat(b, starts)
-    bmin = np.minimum.reduceat(b, starts)
-    # pass 1: thresholds per block depend only on the window's speeds (not on sticking)
-    probe = _Window(cfg)
-    enter = np.empty(starts.size)
-    exit_ = np.empty(starts.size)
-    level = np.empty(starts.size)
-    band = np.empty(starts.size)
-    bsums = [math.fsum(b[i:j].tolist()) for i, j in zip(starts.tolist(), ends.tolist())]
-    ssums = [math.fsum(sabs[i:j].tolist()) for i, j in zip(starts.tolist(), ends.tolist())]
-    for k in range(starts.size):
-        enter[k], exit_[k], level[k], band[k] = probe.enter, probe.exit, probe.level, probe.band
-        probe.push(_Block(int(kb[starts[k]]), int(ends[k] - starts[k]), 0, float(bmax[k]), float(bmin[k]), bsums[k], ssums[k]))
-    rep = np.repeat(np.arange(starts.size), ends - starts)
-    en, ex = enter[rep], exit_[rep]
-    enabled = ~np.isnan(en)
-    stuck = _hysteresis(enabled & (b < en), ~enabled | (b > ex))
-    lv, bd = level[rep], band[rep]
-    high = _hysteresis(enabled & (b > lv + bd), ~enabled | (b < lv - bd))
-    up = np.flatnonzero(high & ~np.concatenate(([False], high[:-1])))
-    crossing_times = t[up]
-    # stick phases (raw hysteresis runs, merged across excursions shorter than min_slip)
-    on = np.flatnonzero(stuck & ~np.concatenate(([False], stuck[:-1])))
-    off = np.flatnonzero(~stuck & np.concatenate(([False], stuck[:-1])))
-    raw = []
-    for i0 in on.tolist():
-        j = int(np.searchsorted(off, i0))
-        raw.append((i0, int(off[j]) if j < off.size else None))
-    merged: list[list] = []  # [start index, exit index or None, last stuck sample index]
-    for i0, i1 in raw:
-        last = (i1 - 1) if i1 is not None else t.size - 1
-        if merged and merged[-1][1] is not None and t[i0] - t[merged[-1][1]] < cfg.min_slip - 1e-12:
-            merged[-1][1], merged[-1][2] = i1, last
-        else:
-            merged.append([i0, i1, last])
-    phases_idx = [(i0, i1) for i0, i1, last in merged if t[last] - t[i0] >= cfg.min_stick - 1e-12]
-    for i0, i1 in phases_idx:
-        out.phases.append((float(t[i0]), float(t[i1]) if i1 is not None else float(t[-1])))
-    for (i0, _), (j0, _) in zip(phases_idx[:-1], phases_idx[1:]):
-        out.cycles.append(Cycle(float(t[i0]), float(t[j0] - t[i0]), float(b[i0:j0].min()), float(b[i0:j0].max())))
-    # pass 2: the window logic with the stick counts
-    stuck_counts = np.add.reduceat(stuck.astype(np.int64), starts)
-    ci = 0
-    for k in range(starts.size):
-        # crossings that happened in samples up to the end of this block
-        n_cross = int(np.searchsorted(up, int(ends[k]), side="left"))
-        win.crossings.extend(crossing_times[ci:n_cross].tolist())
-        ci = n_cross
+def _merge(acc: tuple[float, float], lo: float, hi: float) -> tuple[float, float]:
+    return (min(acc[0], lo), max(acc[1], hi))
+
+
+class BatchDetector:
+    """The detector over arrays fed in chunks (a long log): numpy per sample, Python per
+    block and per stick edge, with every state of ``StreamingDetector`` carried from one
+    chunk to the next, so any chunking gives the streaming results exactly.
+
+    ``feed`` returns the per-sample stick state of its samples; ``finish`` closes the
+    last block and an open stick phase and returns everything found."""
+
+    def __init__(self, cfg: DetectorConfig | None = None) -> None:
+        self.cfg = cfg = cfg or DetectorConfig()
+        self._block_ns = int(round(cfg.block * 1e9))
+        self._tmo = int(round(cfg.timeout * 1e9))
+        self._settle_ns = int(round(cfg.settle * 1e9))
+        self.phases: list[tuple[float, float]] = []
+        self.cycles: list[Cycle] = []
+        self.events: list[Event] = []
+        self.stats: list[WindowStats] = []
+        self.t_prev: int | None = None
+        self._new_segment()
+
+    def _new_segment(self) -> None:
+        cfg = self.cfg
+        self.probe = _Window(cfg)  # pass 1: thresholds (they do not depend on sticking)
+        self.win = _Window(cfg)  # pass 2: the window statistics, severity and events
+        self.seg_start: int | None = None
+        self.t_last: int | None = None  # last sample used
+        # the open (last) block: its samples so far
+        self.block_index: int | None = None
+        self.pb_b: list[np.ndarray] = []
+        self.pb_s: list[np.ndarray] = []
+        self.pb_stuck = 0
+        self.pb_cross: list[float] = []
+        self.stuck = False
+        self.high = False
+        self.in_phase = False
+        self.confirmed = False
+        self.releasing = False
+        self.release_t = math.nan
+        self.cand_start = math.nan
+        self.cand_acc = (math.inf, -math.inf)
+        self.cycle_start = math.nan
+        self.cycle_acc = (math.inf, -math.inf)
+
+    # -- segments and blocks --------------------------------------------------------
+    def _end_segment(self) -> None:
+        self._close_block()
+        if self.in_phase and self.t_last is not None:
+            self._finalize(self.release_t if self.releasing else self.t_last * 1e-9)
+        self._new_segment()
+
+    def _close_block(self) -> None:
+        if self.block_index is None:
+            return
+        b = np.concatenate(self.pb_b)
+        s = np.concatenate(self.pb_s)
+        blk = _Block(self.block_index, int(b.size), self.pb_stuck, float(b.max()), float(b.min()),
+                     math.fsum(b.tolist()), math.fsum(s.tolist()))
+        self._push(blk, self.pb_cross)
+        self.probe.push(dataclasses.replace(blk, stuck=0))
+        self.block_index = None
+        self.pb_b, self.pb_s, self.pb_stuck, self.pb_cross = [], [], 0, []
+
+    def _push(self, blk: _Block, crossings: list[float]) -> None:
+        win = self.win
+        win.crossings.extend(crossings)
         n_ev = len(win.events)
-        st = win.push(_Block(int(kb[starts[k]]), int(ends[k] - starts[k]), int(stuck_counts[k]), float(bmax[k]), float(bmin[k]), bsums[k], ssums[k]))
+        st = win.push(blk)
         if st is not None:
-            out.stats.append(st)
-        out.events.extend(win.events[n_ev:])
-    out.win = _Window(cfg)
-    out.block_index = None
-    return stuck
+            self.stats.append(st)
+        self.events.extend(win.events[n_ev:])
+
+    # -- the stick-phase state machine (as StreamingDetector, per run of samples) -----
+    def _confirm(self) -> None:
+        self.confirmed = True
+        if not math.isnan(self.cycle_start):
+            self.cycles.append(Cycle(self.cycle_start, self.cand_start - self.cycle_start, *self.cycle_acc))
+        self.cycle_start = self.cand_start
+        self.cycle_acc = self.cand_acc
+
+    def _finalize(self, end: float) -> None:
+        if self.confirmed:
+            self.phases.append((self.cand_start, end))
+        else:
+            self.cycle_acc = _merge(self.cycle_acc, *self.cand_acc)
+        self.confirmed = False
+        self.in_phase = False
+        self.releasing = False
+
+    def _accumulate(self, lo: float, hi: float) -> None:
+        if self.in_phase and not self.confirmed:
+            self.cand_acc = _merge(self.cand_acc, lo, hi)
+        else:
+            self.cycle_acc = _merge(self.cycle_acc, lo, hi)
+
+    def _runs(self, t: np.ndarray, b: np.ndarray, stuck: np.ndarray) -> None:
+        """Walk the runs of equal stick state: what ``step`` does at each edge."""
+        cfg = self.cfg
+        prev = np.concatenate(([self.stuck], stuck[:-1]))
+        bounds = np.concatenate(([0], np.flatnonzero(stuck != prev)))
+        bounds = np.unique(bounds)
+        ends = np.append(bounds[1:], stuck.size)
+        lows = np.minimum.reduceat(b, bounds)
+        highs = np.maximum.reduceat(b, bounds)
+        for i0, i1, lo, hi in zip(bounds.tolist(), ends.tolist(), lows.tolist(), highs.tolist()):
+            st = bool(stuck[i0])
+            edge = st != (self.stuck if i0 == 0 else not st)
+            t0, tl = float(t[i0]), float(t[i1 - 1])
+            if st:
+                if edge:
+                    if self.releasing and t0 - self.release_t >= cfg.min_slip - 1e-12:
+                        self._finalize(self.release_t)
+                    if self.releasing:
+                        self.releasing = False  # a noise excursion: the same phase goes on
+                    else:
+                        self.in_phase = True
+                        self.cand_start = t0
+                        self.confirmed = False
+                        self.cand_acc = (math.inf, -math.inf)
+                self._accumulate(lo, hi)
+                if not self.confirmed and tl - self.cand_start >= cfg.min_stick - 1e-12:
+                    self._confirm()
+            else:
+                if edge and self.in_phase:
+                    self.releasing = True
+                    self.release_t = t0
+                self._accumulate(lo, hi)
+                if self.releasing and tl - self.release_t >= cfg.min_slip - 1e-12:
+                    self._finalize(self.release_t)
+        self.stuck = bool(stuck[-1])
+
+    # -- feeding --------------------------------------------------------------------
+    def feed(self, t_ns: np.ndarray, bit_speed: np.ndarray, surface_speed: np.ndarray) -> np.ndarray:
+        """The next samples (NaN ignored); their stick state (False where not used)."""
+        t_ns = np.asarray(t_ns, dtype=np.int64)
+        b = np.asarray(bit_speed, dtype=float)
+        s = np.asarray(surface_speed, dtype=float)
+        stuck_all = np.zeros(t_ns.size, dtype=bool)
+        idx = np.flatnonzero(np.isfinite(b) & np.isfinite(s))
+        if idx.size == 0:
+            return stuck_all
+        tv = t_ns[idx]
+        tmo = self._tmo
+        first = tv[0] - self.t_prev if self.t_prev is not None else 1
+        d = np.diff(tv)
+        if first > 0 and np.all(d > 0):
+            keep = np.ones(idx.size, dtype=bool)
+            cuts = np.flatnonzero(d > tmo) + 1
+            if self.t_prev is not None and first > tmo:
+                cuts = np.concatenate(([0], cuts))
+        else:  # rare: out-of-order stamps, decide sample by sample like step()
+            keep = np.zeros(idx.size, dtype=bool)
+            cl = []
+            prev = self.t_prev
+            for j, t in enumerate(tv.tolist()):
+                if prev is not None:
+                    dd = t - prev
+                    if dd <= 0 and -dd <= tmo:
+                        continue
+                    if abs(dd) > tmo:
+                        cl.append(j)
+                keep[j] = True
+                prev = t
+            cuts = np.array(cl, dtype=np.int64)
+        bounds = np.concatenate(([0], cuts, [idx.size]))
+        for k, (a, e) in enumerate(zip(bounds[:-1].tolist(), bounds[1:].tolist())):
+            if k > 0:  # a gap (or a jump back) before this part: a new stream
+                self._end_segment()
+            if a == e:
+                continue
+            sel = idx[a:e][keep[a:e]]
+            if not sel.size:
+                continue
+            if self.seg_start is None:
+                self.seg_start = int(t_ns[sel[0]])
+            self.t_prev = int(t_ns[sel[-1]])
+            sel = sel[t_ns[sel] - self.seg_start >= self._settle_ns]
+            if sel.size:
+                stuck_all[sel] = self._process(t_ns[sel], b[sel], s[sel])
+        return stuck_all
+
+    def _process(self, t_ns: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Samples of one segment, in time order, after its settling time."""
+        cfg = self.cfg
+        t = t_ns * 1e-9
+        kb = t_ns // self._block_ns
+        if self.block_index is not None and kb[0] != self.block_index:
+            self._close_block()
+        starts = np.concatenate(([0], np.flatnonzero(np.diff(kb)) + 1))
+        ends = np.append(starts[1:], kb.size)
+        nblk = starts.size
+        sabs = np.abs(s)
+        cont = self.block_index is not None  # the first block goes on from the last chunk
+        # block aggregates (the first one with the carried samples of its block)
+        bmax = np.maximum.reduceat(b, starts)
+        bmin = np.minimum.reduceat(b, starts)
+        counts = ends - starts
+        bsums = [math.fsum(b[i:j].tolist()) for i, j in zip(starts.tolist(), ends.tolist())]
+        ssums = [math.fsum(sabs[i:j].tolist()) for i, j in zip(starts.tolist(), ends.tolist())]
+        if cont:
+            pb = np.concatenate(self.pb_b + [b[: ends[0]]])
+            ps = np.concatenate(self.pb_s + [sabs[: ends[0]]])
+            bmax[0], bmin[0], counts[0] = pb.max(), pb.min(), pb.size
+            bsums[0], ssums[0] = math.fsum(pb.tolist()), math.fsum(ps.tolist())
+        # pass 1: the thresholds of each block come from the blocks before it
+        thr = np.empty((nblk, 4))
+        probe = self.probe
+        for k in range(nblk):
+            thr[k] = (probe.enter, probe.exit, probe.level, probe.band)
+            if k < nblk - 1:
+                probe.push(_Block(int(kb[starts[k]]), int(counts[k]), 0, float(bmax[k]), float(bmin[k]), bsums[k], ssums[k]))
+        rep = np.repeat(np.arange(nblk), ends - starts)
+        en, ex, lv, bd = (thr[rep, j] for j in range(4))
+        enabled = ~np.isnan(en)
+        stuck = _hysteresis(enabled & (b < en), ~enabled | (b > ex), self.stuck)
+        high = _hysteresis(enabled & (b > lv + bd), ~enabled | (b < lv - bd), self.high)
+        up = np.flatnonzero(high & ~np.concatenate(([self.high], high[:-1])))
+        self.high = bool(high[-1])
+        self._runs(t, b, stuck)
+        # pass 2: the window logic with the stick counts and crossings, block by block
+        stuck_counts = np.add.reduceat(stuck.astype(np.int64), starts)
+        cross_t = t[up].tolist()
+        cross_blk = np.searchsorted(ends, up, side="right").tolist()
+        ci = 0
+        for k in range(nblk):
+            cr = []
+            while ci < len(cross_t) and cross_blk[ci] == k:
+                cr.append(cross_t[ci])
+                ci += 1
+            n_stuck = int(stuck_counts[k]) + (self.pb_stuck if (k == 0 and cont) else 0)
+            if k == 0 and cont:
+                cr = self.pb_cross + cr
+            if k < nblk - 1:
+                self._push(_Block(int(kb[starts[k]]), int(counts[k]), n_stuck, float(bmax[k]), float(bmin[k]), bsums[k], ssums[k]), cr)
+            else:  # the last block stays open for the next chunk
+                lo = int(starts[k])
+                if k == 0 and cont:
+                    self.pb_b.append(b[lo:])
+                    self.pb_s.append(sabs[lo:])
+                else:
+                    self.pb_b, self.pb_s = [b[lo:]], [sabs[lo:]]
+                self.block_index = int(kb[lo])
+                self.pb_stuck = n_stuck
+                self.pb_cross = cr
+        self.t_last = int(t_ns[-1])
+        return stuck
+
+    def finish(self, stuck: np.ndarray | None = None) -> DetectorResult:
+        """Close the last block and an open stick phase; everything found."""
+        self._end_segment()
+        return DetectorResult(np.zeros(0, bool) if stuck is None else stuck, list(self.phases), list(self.cycles),
+                              list(self.events), list(self.stats))

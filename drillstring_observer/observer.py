@@ -396,6 +396,101 @@ def classify(t_ns: np.ndarray, ok: np.ndarray, timeout: float) -> tuple[np.ndarr
     return accepted, starts, skipped, resets
 
 
+class BatchObserver:
+    """The batch observer over a log fed in chunks: the state, the nominal period and the
+    counts carry from one chunk to the next, so any chunking gives the same estimates as
+    one whole-array ``run`` (and as ``StreamingObserver.step``)."""
+
+    def __init__(self, design: ObserverDesign, params: DrillStringParams, options: ObserverOptions | None = None) -> None:
+        self.design = design
+        self.params = params
+        self.opts = options or ObserverOptions()
+        self.variant = Variant.CURRENT if design.system.input_name == "voltage" else Variant.TORQUE
+        self.helper = StreamingObserver(design, params, ObserverOptions(sample_period=None, jitter=self.opts.jitter))
+        self.helper.nominal = None if self.opts.sample_period is None else _quantise_us(self.opts.sample_period)
+        self.prev: tuple[int, float, np.ndarray, np.ndarray] | None = None  # last accepted (t, u, y, z)
+        self.skipped: Counter[str] = Counter()
+        self.resets: Counter[str] = Counter()
+        self.accepted = 0
+
+    def feed(self, t_ns: np.ndarray, u: np.ndarray, y: np.ndarray) -> BatchResult:
+        """Estimates for the next samples: stamps (N,) int ns, input (N,), outputs (N, ny)."""
+        design, params, opts = self.design, self.params, self.opts
+        t_ns = np.asarray(t_ns, dtype=np.int64)
+        u = np.asarray(u, dtype=float)
+        y = np.asarray(y, dtype=float).reshape(t_ns.size, -1)
+        n_new = t_ns.size
+        finite = np.isfinite(u) & np.all(np.isfinite(y), axis=1)
+        with np.errstate(invalid="ignore"):
+            plausible = opts.limits.ok_array(self.variant, u, y)
+        ok = finite & plausible
+        self.skipped["nonfinite"] += int(np.sum(~finite))
+        self.skipped["out_of_range"] += int(np.sum(finite & ~plausible))
+        prev = self.prev
+        if prev is not None:  # the last accepted sample leads the chunk: the recursion goes on from it
+            t_ns = np.concatenate(([prev[0]], t_ns))
+            u = np.concatenate(([prev[1]], u))
+            y = np.concatenate((prev[2][None, :], y))
+            ok = np.concatenate(([True], ok))
+        accepted, starts, skipped, resets = classify(t_ns, ok, opts.timeout)
+        if prev is not None:
+            resets["start"] -= 1
+            starts[0] = False
+        self.skipped.update(skipped)
+        self.resets.update(resets)
+        idx = np.flatnonzero(accepted)
+        names = design.system.state_names
+        lead = 0 if prev is None else 1
+        z = np.full((n_new, design.system.n), np.nan)
+        acc_new = accepted[lead:]
+        self.accepted += int(acc_new.sum())
+        if idx.size == lead:
+            return BatchResult(z, acc_new, +self.skipped, +self.resets, names)
+        everything = idx.size == t_ns.size
+        uu = u if everything else u[idx]
+        yy = y if everything else y[idx]
+        tv = t_ns if everything else t_ns[idx]
+        seg_start = np.flatnonzero(starts[idx])
+        if prev is not None and (seg_start.size == 0 or seg_start[0] != 0):
+            seg_start = np.concatenate(([0], seg_start))
+        seg_end = np.append(seg_start[1:], idx.size)
+        zz = np.empty((idx.size, design.system.n))
+        helper = self.helper
+        scale = design.system.state_scale
+        for a, b in zip(seg_start.tolist(), seg_end.tolist()):
+            zz[a] = prev[3] if (a == 0 and prev is not None) else initial_state(design, params, uu[a], yy[a])
+            if b - a < 2:
+                continue
+            if helper.nominal is None:
+                helper.period(float(tv[a + 1] - tv[a]) * 1e-9)
+            nom = helper.nominal
+            first = int(tv[a + 1] - tv[a])
+            if abs(first * 1e-9 - nom) <= opts.jitter * nom and _steps(tv[a:b]) == (first, first):  # uniform: one run
+                _run_linear(design.discrete(nom), scale, zz[a], uu[a:b], yy[a:b], out=zz[a + 1 : b])
+                continue
+            d_ns = np.diff(tv[a:b])
+            dts = d_ns * 1e-9
+            snap = np.abs(dts - nom) <= opts.jitter * nom
+            used = np.where(snap, nom, dts)
+            if not snap.all():
+                used[~snap] = off_nominal_array(dts[~snap], nom)
+            keys = np.round(used * 1e6).astype(np.int64)
+            change = np.flatnonzero(np.diff(keys)) + 1
+            run_starts = np.concatenate(([0], change))
+            run_ends = np.append(change, keys.size)
+            for ra, rb in zip(run_starts.tolist(), run_ends.tolist()):
+                obs = design.discrete(float(used[ra]))
+                k0 = a + ra  # state index before the run
+                _run_linear(obs, scale, zz[k0], uu[k0 : a + rb + 1], yy[k0 : a + rb + 1], out=zz[k0 + 1 : a + rb + 1])
+        last = idx[-1]
+        self.prev = (int(t_ns[last]), float(u[last]), y[last].copy(), zz[-1].copy())
+        if everything and lead == 0:
+            z = zz
+        else:
+            z[idx[lead:] - lead] = zz[lead:]
+        return BatchResult(z, acc_new, +self.skipped, +self.resets, names)
+
+
 def run(
     design: ObserverDesign,
     params: DrillStringParams,
@@ -405,60 +500,4 @@ def run(
     options: ObserverOptions | None = None,
 ) -> BatchResult:
     """The observer over whole arrays: stamps (N,) int ns, input (N,), outputs (N, ny)."""
-    opts = options or ObserverOptions()
-    t_ns = np.asarray(t_ns, dtype=np.int64)
-    u = np.asarray(u, dtype=float)
-    y = np.asarray(y, dtype=float).reshape(t_ns.size, -1)
-    variant = Variant.CURRENT if design.system.input_name == "voltage" else Variant.TORQUE
-    finite = np.isfinite(u) & np.all(np.isfinite(y), axis=1)
-    with np.errstate(invalid="ignore"):
-        plausible = opts.limits.ok_array(variant, u, y)
-    ok = finite & plausible
-    accepted, starts, skipped, resets = classify(t_ns, ok, opts.timeout)
-    skipped["nonfinite"] += int(np.sum(~finite))
-    skipped["out_of_range"] += int(np.sum(finite & ~plausible))
-    skipped = +skipped
-    idx = np.flatnonzero(accepted)
-    if idx.size == 0:
-        return BatchResult(np.full((t_ns.size, design.system.n), np.nan), accepted, skipped, resets, design.system.state_names)
-    everything = idx.size == t_ns.size
-    uu = u if everything else u[idx]
-    yy = y if everything else y[idx]
-    tv = t_ns if everything else t_ns[idx]
-    seg_start = np.flatnonzero(starts[idx])
-    seg_end = np.append(seg_start[1:], idx.size)
-    zz = np.empty((idx.size, design.system.n))
-    nominal = None if opts.sample_period is None else _quantise_us(opts.sample_period)
-    helper = StreamingObserver(design, params, ObserverOptions(sample_period=None, jitter=opts.jitter))
-    helper.nominal = nominal
-    scale = design.system.state_scale
-    for a, b in zip(seg_start.tolist(), seg_end.tolist()):
-        zz[a] = initial_state(design, params, uu[a], yy[a])
-        if b - a < 2:
-            continue
-        if helper.nominal is None:
-            helper.period(float(tv[a + 1] - tv[a]) * 1e-9)
-        nom = helper.nominal
-        first = int(tv[a + 1] - tv[a])
-        if abs(first * 1e-9 - nom) <= opts.jitter * nom and _steps(tv[a:b]) == (first, first):  # uniform: one run
-            _run_linear(design.discrete(nom), scale, zz[a], uu[a:b], yy[a:b], out=zz[a + 1 : b])
-            continue
-        d_ns = np.diff(tv[a:b])
-        dts = d_ns * 1e-9
-        snap = np.abs(dts - nom) <= opts.jitter * nom
-        used = np.where(snap, nom, dts)
-        if not snap.all():
-            used[~snap] = off_nominal_array(dts[~snap], nom)
-        keys = np.round(used * 1e6).astype(np.int64)
-        change = np.flatnonzero(np.diff(keys)) + 1
-        run_starts = np.concatenate(([0], change))
-        run_ends = np.append(change, keys.size)
-        for ra, rb in zip(run_starts.tolist(), run_ends.tolist()):
-            obs = design.discrete(float(used[ra]))
-            k0 = a + ra  # state index before the run
-            _run_linear(obs, scale, zz[k0], uu[k0 : a + rb + 1], yy[k0 : a + rb + 1], out=zz[k0 + 1 : a + rb + 1])
-    if everything:
-        return BatchResult(zz, accepted, skipped, resets, design.system.state_names)
-    z = np.full((t_ns.size, design.system.n), np.nan)
-    z[idx] = zz
-    return BatchResult(z, accepted, skipped, resets, design.system.state_names)
+    return BatchObserver(design, params, options).feed(t_ns, u, y)

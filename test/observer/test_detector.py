@@ -9,7 +9,7 @@ import pytest
 from helpers import stamps, trajectory, true_stick_phases  # noqa: E402
 
 from drillstring_observer.design import design_observer  # noqa: E402
-from drillstring_observer.detector import DetectorConfig, StreamingDetector, detect  # noqa: E402
+from drillstring_observer.detector import BatchDetector, DetectorConfig, StreamingDetector, detect  # noqa: E402
 from drillstring_observer.observer import run  # noqa: E402
 from drillstring_sim.errors import ParameterError  # noqa: E402
 
@@ -64,6 +64,39 @@ def test_streaming_and_batch_detector_agree():
     sd.finish()
     assert sd.phases == batch.phases and sd.cycles == batch.cycles
     assert sd.events == batch.events and sd.stats == batch.stats
+
+
+@pytest.mark.parametrize("sizes", [[1], [3, 50, 1], [997], [12_345]])
+def test_chunked_batch_detector_equals_streaming(sizes):
+    """A long log goes through the detector in chunks: any cut (in a block, in a stick
+    phase, on a gap or a jump back) gives what the streaming detector gives."""
+    traj = trajectory("perturbed-wob", rate=100.0, noise=True)
+    t, b = stamps(traj).copy(), estimated(traj).copy()
+    t[2000:] += 1_500_000_000  # a gap
+    t[5000] = t[4999]  # a duplicate stamp
+    t[5100] = t[5099] - 3_000_000  # out of order
+    t[9000:] -= 30_000_000_000  # the log loops back
+    b[7000:7040] = np.nan
+    sd = StreamingDetector()
+    for ti, bi, si in zip(t, b, traj.surface_speed):
+        sd.step(int(ti), float(bi), float(si))
+    sd.finish()
+    n = t.size if sizes != [1] else 3000
+    bd, lo, k, stuck = BatchDetector(), 0, 0, []
+    while lo < n:
+        hi = min(n, lo + sizes[k % len(sizes)])
+        stuck.append(bd.feed(t[lo:hi], b[lo:hi], traj.surface_speed[lo:hi]))
+        lo, k = hi, k + 1
+    res = bd.finish(np.concatenate(stuck))
+    if n < t.size:
+        sd = StreamingDetector()
+        for ti, bi, si in zip(t[:n], b[:n], traj.surface_speed[:n]):
+            sd.step(int(ti), float(bi), float(si))
+        sd.finish()
+    assert res.phases == sd.phases and res.cycles == sd.cycles
+    assert res.events == sd.events and res.stats == sd.stats
+    whole = detect(t[:n], b[:n], traj.surface_speed[:n])
+    assert np.array_equal(res.stuck, whole.stuck) and len(res.phases) > (3 if n < t.size else 10)
 
 
 @pytest.mark.parametrize("settle", [0.0, 2.0, 5.0])

@@ -11,7 +11,7 @@ import pytest
 from helpers import stamps, trajectory  # noqa: E402
 
 from drillstring_observer.design import design_observer  # noqa: E402
-from drillstring_observer.observer import ObserverOptions, StreamingObserver, run  # noqa: E402
+from drillstring_observer.observer import BatchObserver, ObserverOptions, StreamingObserver, run  # noqa: E402
 
 P = trajectory().scenario.parameters
 
@@ -100,6 +100,40 @@ def test_streaming_equals_batch_on_messy_input():
     assert res.skipped["nonfinite"] == 3 and res.skipped["duplicate"] == 1 and res.skipped["out_of_order"] == 1
     assert res.resets["gap"] == 1
     assert np.all(np.isfinite(res.z[res.accepted]))
+
+
+def messy_input():
+    traj = trajectory(rate=100.0, noise=True, duration=30.0)
+    t = stamps(traj).copy()
+    t[1000:] += 2_000_000_000  # a dropout
+    t[2000] = t[1999]  # duplicate
+    t[2100] = t[2099] - 5_000_000  # out of order
+    t[2500:] += 3_000_000  # an irregular interval
+    t[2800:] -= 20_000_000_000  # the log loops back
+    u = traj.truth.voltage.copy()
+    y = np.column_stack([traj.surface_speed, traj.motor_current])
+    y[300:340, 0] = np.nan
+    return t, u, y
+
+
+@pytest.mark.parametrize("sizes", [[1], [7, 1, 250], [999], [1000, 1, 1], [2999, 1]])
+def test_chunked_batch_equals_whole(sizes):
+    """The analysis feeds a long log in chunks: any cut gives the whole-array estimates,
+    whatever falls on the cut (a gap, a duplicate, a skipped sample, a jump back)."""
+    t, u, y = messy_input()
+    d = design_observer(P, "kalman")
+    whole = run(d, P, t, u, y)
+    bo = BatchObserver(d, P)
+    parts, lo, k = [], 0, 0
+    while lo < t.size:
+        hi = min(t.size, lo + sizes[k % len(sizes)])
+        parts.append(bo.feed(t[lo:hi], u[lo:hi], y[lo:hi]))
+        lo, k = hi, k + 1
+    z = np.concatenate([r.z for r in parts])
+    assert_same(z, whole.z, rel=1e-12)
+    assert parts[-1].skipped == whole.skipped and parts[-1].resets == whole.resets
+    assert np.array_equal(np.concatenate([r.accepted for r in parts]), whole.accepted)
+    assert whole.resets["gap"] == 1 and whole.resets["time_jump_back"] == 1 and whole.skipped["duplicate"] == 1
 
 
 def test_time_jump_back_resets_and_reconverges():
