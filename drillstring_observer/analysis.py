@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import time
+from array import array
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -16,8 +17,8 @@ import numpy as np
 from drillstring_sim.params import DrillStringParams
 
 from .design import Design, KalmanTuning, ObserverDesign, Variant, design_observer
-from .detector import SEVERITIES, DetectorConfig, DetectorResult, detect
-from .observer import ObserverOptions, run
+from .detector import SEVERITIES, BatchDetector, DetectorConfig, DetectorResult
+from .observer import BatchObserver, ObserverOptions
 
 # a log sampled slower than this cannot resolve a stick-slip cycle (periods of seconds)
 MAX_OBSERVER_PERIOD = 0.2  # s (5 Hz)
@@ -59,7 +60,7 @@ class AnalysisConfig:
 
 @dataclass
 class AnalysisResult:
-    signals: Signals
+    signals: Signals | None  # None from Analyzer.finish (the samples went out chunk by chunk)
     design: ObserverDesign | None
     variant: str | None
     z: np.ndarray | None  # (N, n) estimates, NaN where a sample was skipped
@@ -87,107 +88,200 @@ def choose_variant(sig: Signals, wanted: str) -> str | None:
     return "current" if has_current else ("torque" if has_torque else None)
 
 
-def analyze(sig: Signals, params: DrillStringParams, cfg: AnalysisConfig | None = None) -> AnalysisResult:
-    cfg = cfg or AnalysisConfig()
-    period = sig.median_period()
-    reasons = []
-    variant = choose_variant(sig, cfg.variant)
-    if variant is None:
-        need = {"current": "motor current and voltage", "torque": "surface torque"}.get(cfg.variant, "motor current and voltage, or surface torque")
-        reasons.append(f"the log has no {need}")
-    if not (period <= MAX_OBSERVER_PERIOD):
-        reasons.append(
-            f"the log is sampled every {period:.3g} s, too slow to resolve stick-slip "
-            f"(periods of a few seconds need at least {1 / MAX_OBSERVER_PERIOD:g} Hz)"
-        )
-    z = None
-    design = None
-    obs_info: dict = {"estimated": False}
-    timing: dict[str, float] = {}
-    if not reasons:
-        design = design_observer(params, Design(cfg.design), cfg.poles, Variant(variant), cfg.tuning)
-        if variant == "current":
-            u, y = sig.motor_voltage, np.column_stack([sig.surface_speed, sig.motor_current])
+CHUNK = 1 << 17  # samples per chunk of a whole-array analysis (as the log reader hands them out)
+
+
+@dataclass
+class Part:
+    """One chunk through the analysis: its signals, estimates and per-sample stick state."""
+
+    signals: Signals
+    z: np.ndarray | None
+    stuck: np.ndarray
+
+
+class Analyzer:
+    """The whole-log analysis fed chunk by chunk: memory bounded by the chunk, not the log.
+
+    The first chunk fixes what the log allows (the observer variant from the signals it
+    has, the nominal sample period from its median interval); every later chunk goes on
+    from the carried observer and detector states, so the results do not depend on the
+    chunking. ``finish`` gives the detection and the summary."""
+
+    def __init__(self, params: DrillStringParams, cfg: AnalysisConfig | None = None) -> None:
+        self.params = params
+        self.cfg = cfg or AnalysisConfig()
+        self.started = False
+        self.timing = {"observe": 0.0, "detect": 0.0}
+
+    def _start(self, sig: Signals) -> None:
+        cfg = self.cfg
+        self.started = True
+        self.period = period = sig.median_period()
+        reasons = []
+        variant = choose_variant(sig, cfg.variant)
+        if variant is None:
+            need = {"current": "motor current and voltage", "torque": "surface torque"}.get(cfg.variant, "motor current and voltage, or surface torque")
+            reasons.append(f"the log has no {need}")
+        if not (period <= MAX_OBSERVER_PERIOD):
+            reasons.append(
+                f"the log is sampled every {period:.3g} s, too slow to resolve stick-slip "
+                f"(periods of a few seconds need at least {1 / MAX_OBSERVER_PERIOD:g} Hz)"
+            )
+        self.design = self.observer = None
+        self.variant = None
+        self.reason = "; ".join(reasons)
+        if not reasons:
+            self.design = design_observer(self.params, Design(cfg.design), cfg.poles, Variant(variant), cfg.tuning)
+            self.observer = BatchObserver(self.design, self.params, ObserverOptions(sample_period=period, timeout=cfg.timeout))
+            self.variant = variant
+        self.names = self.design.system.state_names if self.design else ()
+        if sig.bit_speed_measured is not None and (self.observer is None or cfg.variant == "measured"):
+            self.source = "measured"
+        elif self.observer is not None:
+            self.source = "estimate"
         else:
-            u, y = sig.surface_torque, sig.surface_speed[:, None]
-        t_obs = time.perf_counter()
-        res = run(design, params, sig.t_ns, u, y, ObserverOptions(sample_period=period, timeout=cfg.timeout))
-        timing["observe"] = round(time.perf_counter() - t_obs, 3)
-        z = res.z
-        obs_info = {
-            "estimated": True,
-            "design": design.label,
-            "variant": variant,
-            "samples_used": int(res.accepted.sum()),
-            "samples_skipped": dict(res.skipped),
-            "resets": dict(res.resets),
+            self.source = "none"
+        self.detector = BatchDetector(cfg.detector)
+        self.t_first = int(sig.t_ns[0]) if sig.t_ns.size else 0
+        self.t_last = self.t_first
+        self.samples = 0
+        self.truth = sig.bit_speed_true is not None and self.observer is not None
+        self.err = [0.0, 0, 0.0, 0]  # squared bit-speed error sum, count; torque-on-bit sum, count
+        # window statistics (one per block, 172 800 a day) folded in as they come
+        self.sev_time: Counter[str] = Counter()
+        self.ssi = array("d")
+
+    def _drain(self) -> None:
+        stats = self.detector.stats
+        for st in stats:
+            self.sev_time[st.severity] += self.cfg.detector.block
+        self.ssi.extend(st.ssi for st in stats)
+        stats.clear()
+
+    @property
+    def estimated(self) -> bool:
+        return self.observer is not None
+
+    def feed(self, sig: Signals) -> Part:
+        if not self.started:
+            self._start(sig)
+        z = None
+        if self.observer is not None:
+            if self.variant == "current":
+                u, y = sig.motor_voltage, np.column_stack([sig.surface_speed, sig.motor_current])
+            else:
+                u, y = sig.surface_torque, sig.surface_speed[:, None]
+            t0 = time.perf_counter()
+            z = self.observer.feed(sig.t_ns, u, y).z
+            self.timing["observe"] += time.perf_counter() - t0
+        if self.source == "measured":
+            bit = sig.bit_speed_measured
+        elif self.source == "estimate":
+            bit = z[:, self.names.index("bit_speed")]
+        else:
+            bit = None
+        t0 = time.perf_counter()
+        stuck = self.detector.feed(sig.t_ns, bit, sig.surface_speed) if bit is not None else np.zeros(sig.t_ns.size, bool)
+        self._drain()
+        self.timing["detect"] += time.perf_counter() - t0
+        if sig.t_ns.size:
+            self.samples += int(sig.t_ns.size)
+            self.t_last = int(sig.t_ns[-1])
+            if self.truth:
+                m = sig.t >= self.t_first * 1e-9 + ERROR_SETTLE
+                for k, (name, true) in enumerate((("bit_speed", sig.bit_speed_true), ("torque_on_bit", sig.torque_on_bit_true))):
+                    if true is None:
+                        continue
+                    e = z[m, self.names.index(name)] - true[m]
+                    e = e[np.isfinite(e)]
+                    self.err[2 * k] += float(np.dot(e, e))
+                    self.err[2 * k + 1] += int(e.size)
+        return Part(sig, z, stuck)
+
+    def finish(self) -> AnalysisResult:
+        """The detection (its window statistics folded into the summary) and the summary; no
+        per-sample arrays: those went out with the parts."""
+        t0 = time.perf_counter()
+        detection = self.detector.finish()
+        self._drain()
+        self.timing["detect"] += time.perf_counter() - t0
+        if self.observer is not None:
+            ob = self.observer
+            obs_info = {
+                "estimated": True,
+                "design": self.design.label,
+                "variant": self.variant,
+                "samples_used": int(ob.accepted),
+                "samples_skipped": dict(+ob.skipped),
+                "resets": dict(+ob.resets),
+            }
+        else:
+            obs_info = {"estimated": False, "reason": self.reason}
+        summary = self._summary(obs_info, detection)
+        summary["timing_s"] = {k: round(v, 3) for k, v in self.timing.items()}
+        return AnalysisResult(None, self.design, self.variant, None, detection, self.source, summary, self.names)
+
+    def _summary(self, obs_info: dict, det: DetectorResult) -> dict:
+        cfg, period = self.cfg, self.period
+        sev_time = self.sev_time
+        episodes = Counter(e.severity for e in det.events if e.kind in ("start", "change"))
+        ssi = np.frombuffer(self.ssi, dtype=float) if len(self.ssi) else np.zeros(0)
+        stick_durations = [b - a for a, b in det.phases]
+        summary = {
+            "duration_s": (self.t_last - self.t_first) * 1e-9,
+            "samples": self.samples,
+            "sample_rate_hz": _clean(1.0 / period) if period and period > 0 else None,
+            "observer": obs_info,
+            "detector_input": self.source,
+            "stick_slip": {
+                "time_by_severity_s": {s: float(sev_time.get(s, 0.0)) for s in SEVERITIES},
+                "episodes_by_severity": {s: int(episodes.get(s, 0)) for s in SEVERITIES[1:]},
+                "events": len(det.events),
+                "stick_phases": len(det.phases),
+                "stick_time_s": float(sum(stick_durations)),
+                "mean_stick_duration_s": _clean(float(np.mean(stick_durations))) if stick_durations else None,
+                "mean_period_s": _clean(float(np.mean([c.period for c in det.cycles]))) if det.cycles else None,
+            },
+            "ssi": {
+                "mean": _clean(float(np.mean(ssi))) if ssi.size else None,
+                "max": _clean(float(np.max(ssi))) if ssi.size else None,
+                "p95": _clean(float(np.percentile(ssi, 95))) if ssi.size else None,
+            },
         }
-    else:
-        obs_info["reason"] = "; ".join(reasons)
-    names = design.system.state_names if design else ()
-    if sig.bit_speed_measured is not None and (z is None or cfg.variant == "measured"):
-        source, bit = "measured", sig.bit_speed_measured
-    elif z is not None:
-        source, bit = "estimate", z[:, names.index("bit_speed")]
-    else:
-        source, bit = "none", None
-    t_det = time.perf_counter()
-    if bit is not None:
-        detection = detect(sig.t_ns, bit, sig.surface_speed, cfg.detector)
-    else:
-        detection = detect(sig.t_ns[:0], np.zeros(0), np.zeros(0), cfg.detector)
-    timing["detect"] = round(time.perf_counter() - t_det, 3)
-    summary = _summary(sig, period, obs_info, detection, source, z, names, cfg)
-    summary["timing_s"] = timing
-    return AnalysisResult(sig, design, variant if z is not None else None, z, detection, source, summary, names)
+        if self.truth:
+            e = self.err
+            summary["estimation_error"] = {
+                "after_s": ERROR_SETTLE,
+                "bit_speed_rms": _clean(math.sqrt(e[0] / e[1])) if e[1] else None,
+                "torque_on_bit_rms": _clean(math.sqrt(e[2] / e[3])) if e[3] else None,
+            }
+        return summary
 
 
-def _rms(x: np.ndarray) -> float:
-    x = x[np.isfinite(x)]
-    return float(np.sqrt(np.mean(x**2))) if x.size else math.nan
+def chunks_of(sig: Signals, size: int = CHUNK):
+    """Consecutive slices of whole-array signals (views, no copies)."""
+    n = sig.t_ns.size
+    for lo in range(0, max(n, 1), size):
+        yield Signals(**{k: (None if v is None else v[lo : lo + size]) for k, v in vars(sig).items()})
+
+
+def analyze(sig: Signals, params: DrillStringParams, cfg: AnalysisConfig | None = None) -> AnalysisResult:
+    """The analysis of whole arrays (tests, the demo): the chunked ``Analyzer`` over slices
+    of ``sig``, with the per-sample estimates and stick states gathered."""
+    an = Analyzer(params, cfg)
+    zs, stucks = [], []
+    for part in map(an.feed, chunks_of(sig)):
+        zs.append(part.z)
+        stucks.append(part.stuck)
+    res = an.finish()
+    res.signals = sig
+    res.z = np.concatenate(zs) if an.estimated else None
+    res.detection.stuck = np.concatenate(stucks)
+    return res
 
 
 def _clean(v):
     if isinstance(v, float) and not math.isfinite(v):
         return None
     return v
-
-
-def _summary(sig, period, obs_info, det: DetectorResult, source, z, names, cfg) -> dict:
-    t = sig.t
-    duration = float(t[-1] - t[0]) if t.size else 0.0
-    sev_time = Counter()
-    for st in det.stats:
-        sev_time[st.severity] += cfg.detector.block
-    episodes = Counter(e.severity for e in det.events if e.kind in ("start", "change"))
-    ssi = np.array([s.ssi for s in det.stats if s.severity != "none" or True])
-    stick_durations = [b - a for a, b in det.phases]
-    summary = {
-        "duration_s": duration,
-        "samples": int(t.size),
-        "sample_rate_hz": _clean(1.0 / period) if period and period > 0 else None,
-        "observer": obs_info,
-        "detector_input": source,
-        "stick_slip": {
-            "time_by_severity_s": {s: float(sev_time.get(s, 0.0)) for s in SEVERITIES},
-            "episodes_by_severity": {s: int(episodes.get(s, 0)) for s in SEVERITIES[1:]},
-            "events": len(det.events),
-            "stick_phases": len(det.phases),
-            "stick_time_s": float(sum(stick_durations)),
-            "mean_stick_duration_s": _clean(float(np.mean(stick_durations))) if stick_durations else None,
-            "mean_period_s": _clean(float(np.mean([c.period for c in det.cycles]))) if det.cycles else None,
-        },
-        "ssi": {
-            "mean": _clean(float(np.mean(ssi))) if ssi.size else None,
-            "max": _clean(float(np.max(ssi))) if ssi.size else None,
-            "p95": _clean(float(np.percentile(ssi, 95))) if ssi.size else None,
-        },
-    }
-    if z is not None and sig.bit_speed_true is not None:
-        m = t >= t[0] + ERROR_SETTLE
-        summary["estimation_error"] = {
-            "after_s": ERROR_SETTLE,
-            "bit_speed_rms": _clean(_rms(z[m, names.index("bit_speed")] - sig.bit_speed_true[m])),
-            "torque_on_bit_rms": _clean(_rms(z[m, names.index("torque_on_bit")] - sig.torque_on_bit_true[m])),
-        }
-    return summary

@@ -204,8 +204,8 @@ class _CorruptRead(Exception):
 
 
 _CHUNK = 100_000  # messages of one connection decoded together at most
-_BATCH = 1 << 18  # messages read between two decodes (all connections)
-OUT_CHUNK = 1 << 18  # base samples per aligned chunk
+_BATCH = 1 << 16  # messages read between two decodes (all connections)
+OUT_CHUNK = 1 << 17  # base samples per aligned chunk
 _BACKLOG = 4  # chunks of base samples held while waiting for a lagging signal, at most
 
 
@@ -323,12 +323,16 @@ class _Track:
 
     def values(self, tb: np.ndarray) -> np.ndarray:
         out = _align_sorted(tb, self.t, self.v, self.method, self.max_gap if self.limit is None else self.limit)
+        self.advance(tb)
+        return out
+
+    def advance(self, tb: np.ndarray) -> None:
+        """The base samples up to tb are aligned: drop what no later one can need."""
         if tb.size:
             self.done = max(self.done, int(tb.max()))
             keep_from = max(int(np.searchsorted(self.t, self.done - 2 * (self.limit or self.max_gap), side="left")) - 1, 0)
             if keep_from > 0:
                 self.t, self.v = self.t[keep_from:], self.v[keep_from:]
-        return out
 
 
 class _Aligner:
@@ -388,7 +392,11 @@ class _Aligner:
             dv, dm = self.direct[name]
             self.direct[name] = (dv[n:], dm[n:])
             dv, dm = dv[:n], dm[:n]
-            out[name] = dv if dm.all() else np.where(dm, dv, tr.values(tb))
+            if dm.all():
+                out[name] = dv
+                tr.advance(tb)
+            else:
+                out[name] = np.where(dm, dv, tr.values(tb))
         if self.unchecked:
             _check_units(self.label, self.fmap, {k: v for k, v in out.items() if k in self.unchecked})
             self.unchecked -= {k for k, v in out.items() if np.isfinite(v).any()}

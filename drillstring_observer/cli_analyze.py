@@ -9,10 +9,10 @@ from pathlib import Path
 
 from drillstring_sim.config import load_params
 
-from .analysis import analyze
-from .bagio import load_map, read_signals
+from .analysis import Analyzer
+from .bagio import load_map, with_chunks
 from .cli_common import add_observer_args, analysis_config, prepare_output, run_cli
-from .report import write_estimates_csv, write_events_csv, write_phases_csv, write_report_png, write_results_mcap, write_summary
+from .report import EstimatesCsv, Plot, ResultsMcap, draw_report, write_events_csv, write_phases_csv, write_summary
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -38,18 +38,72 @@ def _progress(done: int, total: int) -> None:
         print(f"  read {total} messages", file=sys.stderr)
 
 
-def print_events(res, out=sys.stdout) -> None:
+def print_events(res, out=sys.stdout, t0: float = 0.0) -> None:
+    """The events table; times from the log start when the log is stamped in epoch time."""
     ev = res.detection.events
     if not ev:
         print("  no stick-slip events", file=out)
         return
-    t0 = float(res.signals.t[0]) if res.signals.t.size and res.signals.t[0] > 1e6 else 0.0
-    if t0:
+    if t0 > 1e6:
         print(f"  times from the log start ({t0:.3f} s since the epoch):", file=out)
+    else:
+        t0 = 0.0
     print(f"  {'time [s]':>9}  {'event':<6} {'severity':<8} {'SSI':>5} {'period [s]':>10} {'bit speed min..max [rad/s]':>27}", file=out)
     for e in ev:
         period = "-" if e.period != e.period else f"{e.period:.2f}"
         print(f"  {e.time - t0:9.1f}  {e.kind:<6} {e.severity:<8} {e.ssi:5.2f} {period:>10} {e.min_bit_speed:12.2f} .. {e.max_bit_speed:<6.2f}", file=out)
+
+
+def run_analysis(log: Path, out: Path, params, cfg, fmap, csv: bool, figure: bool, progress=None, chunk: int | None = None):
+    """The log through the analysis chunk by chunk, every output written as it goes:
+    memory bounded by the chunk at any log length. Returns (result, read stats, t0 of the log)."""
+
+    def consume(chunks, stats):
+        an = Analyzer(params, cfg)
+        timing = {"read": 0.0, "write": 0.0}
+        mc = est = plot = None
+        t_start = None
+        it = iter(chunks)
+        while True:
+            t0 = time.perf_counter()
+            sig = next(it, None)
+            timing["read"] += time.perf_counter() - t0
+            if sig is None:
+                break
+            part = an.feed(sig)
+            t0 = time.perf_counter()
+            if t_start is None:
+                t_start = float(sig.t[0]) if sig.t_ns.size else 0.0
+                mc = ResultsMcap(out / "results.mcap", an.names) if an.estimated else None
+                est = EstimatesCsv(out / "estimates.csv") if csv else None
+                plot = Plot(stats.get("base_messages", sig.t_ns.size)) if figure else None
+            if mc is not None:
+                mc.add(part, an.detector.events)
+            if est is not None:
+                est.add(part, an.names)
+            if plot is not None:
+                plot.add(part, an.names)
+            timing["write"] += time.perf_counter() - t0
+        res = an.finish()
+        t0 = time.perf_counter()
+        n_results = mc.close(res.detection.events) if mc is not None else 0
+        if est is not None:
+            est.close()
+        write_events_csv(res, out / "events.csv")
+        write_phases_csv(res, out / "stick_phases.csv")
+        timing["write"] += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        if plot is not None:
+            draw_report(plot, res, out / "report.png", title=f"{log.name}")
+        timing["figure"] = time.perf_counter() - t0
+        # the analysis' own observe/detect time was spent inside the read/write loop
+        res.summary["timing_s"] = {"read": round(timing["read"], 3), **res.summary["timing_s"],
+                                   "write": round(timing["write"], 3), "figure": round(timing["figure"], 3)}
+        res.summary["outputs"] = {"results_mcap_messages": n_results}
+        return res, t_start or 0.0
+
+    (res, t_start), stats = with_chunks(log, consume, fmap, progress=progress, chunk=chunk)
+    return res, stats, t_start
 
 
 def _main(argv) -> int:
@@ -59,24 +113,14 @@ def _main(argv) -> int:
     out = prepare_output(args.output, args.force)
     t0 = time.perf_counter()
     progress = None if args.quiet else _progress
-    sig, stats = read_signals(Path(args.log), fmap, progress=progress)
-    t1 = time.perf_counter()
-    res = analyze(sig, params, analysis_config(args))
-    t2 = time.perf_counter()
+    res, stats, t_start = run_analysis(Path(args.log), out, params, analysis_config(args), fmap, args.csv, not args.no_figure, progress)
+    n_results = res.summary.pop("outputs")["results_mcap_messages"]
     res.summary["source"] = {"log": str(args.log), "messages": stats["messages"], "skipped_messages": stats["skipped_messages"]}
-    res.summary["timing_s"] = {"read": round(t1 - t0, 3), **res.summary.get("timing_s", {}), "analyze": round(t2 - t1, 3)}
+    if stats.get("late_samples"):
+        res.summary["source"]["late_samples"] = stats["late_samples"]
     if "salvaged" in stats:
         res.summary["source"]["salvaged"] = stats["salvaged"]
-    n_results = write_results_mcap(res, out / "results.mcap")
-    write_events_csv(res, out / "events.csv")
-    write_phases_csv(res, out / "stick_phases.csv")
-    if args.csv:
-        write_estimates_csv(res, out / "estimates.csv")
-    t3 = time.perf_counter()
-    if not args.no_figure:
-        write_report_png(res, out / "report.png", title=f"{Path(args.log).name}")
-    t4 = time.perf_counter()
-    res.summary["timing_s"].update({"write": round(t3 - t2, 3), "figure": round(t4 - t3, 3)})
+    res.summary["timing_s"]["total"] = round(time.perf_counter() - t0, 3)
     write_summary(res, out / "summary.json")
     if not args.quiet:
         s = res.summary
@@ -88,7 +132,7 @@ def _main(argv) -> int:
             e = s["estimation_error"]
             print(f"  estimation error vs truth (after {e['after_s']:g} s): bit speed {e['bit_speed_rms']:.3f} rad/s RMS, "
                   f"torque-on-bit {e['torque_on_bit_rms']:.0f} N·m RMS")
-        print_events(res)
+        print_events(res, t0=t_start)
         if "salvaged" in stats:
             print(f"  the log was cut short; read what was readable: {stats['salvaged']}")
         print(f"  results in {out}/ (summary.json, events.csv, stick_phases.csv{', results.mcap' if n_results else ''}"

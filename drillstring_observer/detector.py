@@ -140,7 +140,6 @@ class _Window:
         self.pending: tuple[str, float] | None = None
         self.episode_start = math.nan
         self.events: list[Event] = []
-        self.stats: list[WindowStats] = []
         # thresholds for the samples of the next block
         self.enter = math.nan
         self.exit = math.nan
@@ -196,7 +195,6 @@ class _Window:
             self.events.append(Event(t_end, kind, sev, ssi, period, stuck, bmin, bmax, self.episode_start))
             self.severity = sev
         st = WindowStats(t_end, ssi, stuck, period, bmin, bmax, bmean, smean, self.severity)
-        self.stats.append(st)
         self.enter = max(cfg.floor, cfg.enter_fraction * smean)
         self.exit = max(2.0 * cfg.floor, cfg.exit_fraction * smean)
         self.level = bmean

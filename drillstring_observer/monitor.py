@@ -95,7 +95,7 @@ def demo(args) -> int:
     print(f"live run took {t_live:.1f} s; the live observer raised {len(live_events)} stick-slip events; "
           f"recorded {stats['messages']} messages")
     print(f"offline analysis of the bag ({s['duration_s']:.0f} s at {s['sample_rate_hz']:.0f} Hz, observer {s['observer']['design']}):")
-    print_events(res)
+    print_events(res, t0=float(res.signals.t[0]) if res.signals.t_ns.size else 0.0)
     err = s.get("estimation_error")
     if err:
         print(f"  estimate vs simulator truth after 5 s: bit speed {err['bit_speed_rms']:.2f} rad/s RMS, "

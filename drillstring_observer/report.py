@@ -11,7 +11,7 @@ import numpy as np
 
 from drillstring_sim.errors import BagError
 
-from .analysis import AnalysisResult
+from .analysis import AnalysisResult, Part
 
 
 def _f(x: float) -> str:
@@ -23,23 +23,61 @@ def _t(x: float) -> str:
     return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3f}"
 
 
-def write_estimates_csv(res: AnalysisResult, path: Path) -> None:
-    sig = res.signals
-    cols = {"time_s": sig.t, "surface_speed": sig.surface_speed}
-    nan = np.full(sig.t.size, np.nan)
-    cols["bit_speed_est"] = res.bit_speed_est if res.z is not None else nan
-    cols["torque_on_bit_est"] = res.torque_on_bit_est if res.z is not None else nan
-    if sig.bit_speed_true is not None:
-        cols["bit_speed_true"] = sig.bit_speed_true
-        cols["torque_on_bit_true"] = sig.torque_on_bit_true if sig.torque_on_bit_true is not None else nan
-    if sig.bit_speed_measured is not None:
-        cols["bit_speed_measured"] = sig.bit_speed_measured
-    fmt = ["%.6f"] + ["%.9g"] * (len(cols) - 1)
-    with open(path, "w", newline="") as fh:
-        fh.write(",".join(cols) + "\n")
-        for lo in range(0, sig.t.size, 100_000):  # in blocks: bounded memory on day-long logs
+class EstimatesCsv:
+    """estimates.csv, every sample, written chunk by chunk."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.fh = None
+        self.cols: list[str] = []
+
+    def add(self, part: Part, names: tuple[str, ...]) -> None:
+        sig = part.signals
+        nan = np.full(sig.t_ns.size, np.nan)
+        cols = {"time_s": sig.t, "surface_speed": sig.surface_speed}
+        cols["bit_speed_est"] = part.z[:, names.index("bit_speed")] if part.z is not None else nan
+        cols["torque_on_bit_est"] = part.z[:, names.index("torque_on_bit")] if part.z is not None else nan
+        if sig.bit_speed_true is not None:
+            cols["bit_speed_true"] = sig.bit_speed_true
+            cols["torque_on_bit_true"] = sig.torque_on_bit_true if sig.torque_on_bit_true is not None else nan
+        if sig.bit_speed_measured is not None:
+            cols["bit_speed_measured"] = sig.bit_speed_measured
+        if self.fh is None:
+            self.fh = _open(self.path, "w")
+            self.cols = list(cols)
+            self.fh.write(",".join(cols) + "\n")
+        fmt = ["%.6f"] + ["%.9g"] * (len(cols) - 1)
+        for lo in range(0, sig.t_ns.size, 100_000):
             block = np.column_stack([np.asarray(c[lo : lo + 100_000], dtype=float) for c in cols.values()])
-            np.savetxt(fh, block, delimiter=",", fmt=fmt)
+            np.savetxt(self.fh, block, delimiter=",", fmt=fmt)
+
+    def close(self) -> None:
+        if self.fh is not None:
+            self.fh.close()
+
+
+def _open(path: Path, mode: str):
+    try:
+        return open(path, mode, newline="" if "b" not in mode else None)  # noqa: SIM115
+    except OSError as err:
+        raise BagError(f"{path}: cannot write: {err.strerror or err}") from None
+
+
+def _parts(res: AnalysisResult):
+    from .analysis import Part, chunks_of
+
+    lo = 0
+    for sig in chunks_of(res.signals):
+        n = sig.t_ns.size
+        yield Part(sig, None if res.z is None else res.z[lo : lo + n], res.detection.stuck[lo : lo + n])
+        lo += n
+
+
+def write_estimates_csv(res: AnalysisResult, path: Path) -> None:
+    w = EstimatesCsv(path)
+    for part in _parts(res):
+        w.add(part, res.state_names)
+    w.close()
 
 
 def write_events_csv(res: AnalysisResult, path: Path) -> None:
@@ -65,16 +103,80 @@ def write_summary(res: AnalysisResult, path: Path) -> None:
 PLOT_BUCKETS = 2000  # a long log is drawn as its min/max envelope over this many time buckets
 
 
+class Envelope:
+    """A series reduced, as it comes, to the min and max of equal runs of samples (sized for
+    ``buckets`` runs over ``total`` samples): at a figure's resolution the same picture
+    (every stop and every peak stays), at a fraction of the memory; a short series is kept
+    as it is."""
+
+    def __init__(self, total: int, buckets: int = PLOT_BUCKETS) -> None:
+        self.width = 1 if total <= 10 * buckets else -(-total // buckets)
+        self.t: list[np.ndarray] = []
+        self.y: list[np.ndarray] = []
+        self.carry = (np.zeros(0), np.zeros(0))
+
+    def add(self, t: np.ndarray, y: np.ndarray) -> None:
+        if self.width == 1:
+            self.t.append(np.asarray(t, dtype=float))
+            self.y.append(np.asarray(y, dtype=float))
+            return
+        t = np.concatenate([self.carry[0], t])
+        y = np.concatenate([self.carry[1], y])
+        full = t.size // self.width * self.width
+        if full:
+            self._reduce(t[:full], y[:full])
+        self.carry = (t[full:], y[full:])
+
+    def _reduce(self, t: np.ndarray, y: np.ndarray) -> None:
+        edges = np.arange(0, t.size, self.width)
+        mid = edges + np.diff(np.append(edges, t.size)) // 2
+        self.t.append(np.column_stack([t[edges], t[mid]]).ravel())
+        self.y.append(np.column_stack([np.fmin.reduceat(y, edges), np.fmax.reduceat(y, edges)]).ravel())
+
+    def result(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.carry[0].size:
+            self._reduce(*self.carry)
+            self.carry = (np.zeros(0), np.zeros(0))
+        if not self.t:
+            return np.zeros(0), np.zeros(0)
+        return np.concatenate(self.t), np.concatenate(self.y)
+
+
 def envelope(t: np.ndarray, y: np.ndarray, buckets: int = PLOT_BUCKETS) -> tuple[np.ndarray, np.ndarray]:
-    """(t, y) reduced to the min and max of each of ``buckets`` equal runs of samples: at a
-    figure's resolution the same picture (every stop and every peak stays), at a fraction of
-    the memory; short series are returned as they are."""
-    if t.size <= 10 * buckets:
-        return t, y
-    edges = np.unique(np.linspace(0, t.size, buckets + 1).astype(np.int64))[:-1]
-    mid = edges + np.diff(np.append(edges, t.size)) // 2
-    lo, hi = np.fmin.reduceat(y, edges), np.fmax.reduceat(y, edges)
-    return np.column_stack([t[edges], t[mid]]).ravel(), np.column_stack([lo, hi]).ravel()
+    """``Envelope`` of a whole series."""
+    env = Envelope(t.size, buckets)
+    env.add(t, y)
+    return env.result()
+
+
+class Plot:
+    """The report figure's curves, gathered chunk by chunk as envelopes."""
+
+    def __init__(self, total: int) -> None:
+        self.total = total
+        self.series: dict[str, Envelope] = {}
+        self.t0: float | None = None
+        self.t1 = 0.0
+
+    def _add(self, name: str, t: np.ndarray, y: np.ndarray | None, scale: float = 1.0) -> None:
+        if y is None:
+            return
+        env = self.series.setdefault(name, Envelope(self.total))
+        env.add(t, y * scale if scale != 1.0 else y)
+
+    def add(self, part: Part, names: tuple[str, ...]) -> None:
+        sig = part.signals
+        t = sig.t
+        if t.size:
+            self.t0 = float(t[0]) if self.t0 is None else self.t0
+            self.t1 = float(t[-1])
+        self._add("surface", t, sig.surface_speed)
+        self._add("bit_true", t, sig.bit_speed_true)
+        self._add("bit_measured", t, sig.bit_speed_measured)
+        self._add("tob_true", t, sig.torque_on_bit_true, 1e-3)
+        if part.z is not None:
+            self._add("bit_est", t, part.z[:, names.index("bit_speed")])
+            self._add("tob_est", t, part.z[:, names.index("torque_on_bit")], 1e-3)
 
 
 def _spans(phases: list[tuple[float, float]], duration: float, buckets: int = PLOT_BUCKETS) -> list[tuple[float, float]]:
@@ -92,32 +194,35 @@ def _spans(phases: list[tuple[float, float]], duration: float, buckets: int = PL
 
 
 def write_report_png(res: AnalysisResult, path: Path, title: str = "") -> None:
+    """The figure of a whole-array result."""
+    plot = Plot(res.signals.t_ns.size)
+    for part in _parts(res):
+        plot.add(part, res.state_names)
+    draw_report(plot, res, path, title)
+
+
+def draw_report(plot: Plot, res: AnalysisResult, path: Path, title: str = "") -> None:
+    """report.png: speeds and torque-on-bit (envelopes), stick phases shaded, events marked."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    sig = res.signals
-    t = sig.t
-
-    def plot(ax, y, **kw):
-        ax.plot(*envelope(t, y), **kw)
+    def curve(ax, name, **kw):
+        if name in plot.series:
+            ax.plot(*plot.series[name].result(), **kw)
 
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(12, 7), sharex=True)
-    plot(ax1, sig.surface_speed, color="0.3", lw=1.0, label="surface speed Ωt")
-    if sig.bit_speed_true is not None:
-        plot(ax1, sig.bit_speed_true, color="tab:green", lw=1.2, label="bit speed (true)")
-    if sig.bit_speed_measured is not None:
-        plot(ax1, sig.bit_speed_measured, color="tab:purple", lw=1.0, label="bit speed (measured)")
-    if res.z is not None:
-        plot(ax1, res.bit_speed_est, color="tab:blue", lw=1.0, ls="--", label=f"bit speed (estimate, {res.summary['observer'].get('design', '')})")
-        plot(ax2, res.torque_on_bit_est / 1e3, color="tab:blue", lw=1.0, ls="--", label="torque-on-bit (estimate)")
-    if sig.torque_on_bit_true is not None:
-        plot(ax2, sig.torque_on_bit_true / 1e3, color="tab:green", lw=1.2, label="torque-on-bit (true)")
-    duration = float(t[-1] - t[0]) if t.size else 0.0
-    for ax in (ax1, ax2):
-        for a, b in _spans(res.detection.phases, duration):
-            ax.axvspan(a, b, color="tab:red", alpha=0.12, lw=0)
+    curve(ax1, "surface", color="0.3", lw=1.0, label="surface speed Ωt")
+    curve(ax1, "bit_true", color="tab:green", lw=1.2, label="bit speed (true)")
+    curve(ax1, "bit_measured", color="tab:purple", lw=1.0, label="bit speed (measured)")
+    curve(ax1, "bit_est", color="tab:blue", lw=1.0, ls="--", label=f"bit speed (estimate, {res.summary['observer'].get('design', '')})")
+    curve(ax2, "tob_est", color="tab:blue", lw=1.0, ls="--", label="torque-on-bit (estimate)")
+    curve(ax2, "tob_true", color="tab:green", lw=1.2, label="torque-on-bit (true)")
+    duration = plot.t1 - plot.t0 if plot.t0 is not None else 0.0
+    spans = [(a, b - a) for a, b in _spans(res.detection.phases, duration)]
+    for ax in (ax1, ax2):  # one collection per axis (an axvspan each costs ~1 ms)
+        ax.broken_barh(spans, (0, 1), transform=ax.get_xaxis_transform(), color="tab:red", alpha=0.12, lw=0)
     colors = {"severe": "tab:red", "mild": "tab:orange", "none": "tab:green"}
     for e in res.detection.events:
         ax1.axvline(e.time, color=colors[e.severity], lw=1.5, ls=":")
@@ -144,59 +249,85 @@ def write_report_png(res: AnalysisResult, path: Path, title: str = "") -> None:
         plt.close(fig)
 
 
-def write_results_mcap(res: AnalysisResult, path: Path) -> int:
-    """The live observer's topics (estimate/bit, estimate/state, stick_slip) for the whole log,
-    stamped as the input, as an MCAP file (profile ros2) to open beside the log in Foxglove."""
-    from mcap.writer import CompressionType, Writer
+class ResultsMcap:
+    """results.mcap: the live observer's topics (estimate/bit, estimate/state, stick_slip)
+    for the whole log, stamped as the input (profile ros2, to open beside the log in
+    Foxglove), written chunk by chunk; an event goes in after the first sample at or
+    past its time."""
 
-    from drillstring_sim import topics as T
-    from drillstring_sim.bagwriter import SENSOR_QOS_YAML, message_definition
+    def __init__(self, path: Path, names: tuple[str, ...]) -> None:
+        from mcap.writer import CompressionType, Writer
 
-    from drillstring_sim.cdr import encode_joint_states
-    from .node_messages import event_array_cdr
+        from drillstring_sim import topics as T
+        from drillstring_sim.bagwriter import SENSOR_QOS_YAML, message_definition
 
-    if res.z is None:
-        return 0
-    sig = res.signals
-    names = list(res.state_names)
-    ok = np.all(np.isfinite(res.z), axis=1)
-    t_ns = sig.t_ns[ok]
-    z = res.z[ok]
-    iw, ib, it = names.index("twist"), names.index("bit_speed"), names.index("torque_on_bit")
-    n = 0
-    try:
-        fh = open(path, "wb")  # noqa: SIM115
-    except OSError as err:
-        raise BagError(f"{path}: cannot write: {err.strerror or err}") from None
-    with fh:
-        w = Writer(fh, compression=CompressionType.ZSTD)
+        self.path = path
+        self.names = list(names)
+        self.fh = _open(path, "wb")
+        self.w = w = Writer(self.fh, compression=CompressionType.ZSTD)
         w.start(profile="ros2", library="drillstring_monitor analyze")
         js = w.register_schema(T.JOINT_STATE, "ros2msg", message_definition(T.JOINT_STATE).encode())
         da = w.register_schema(T.DIAGNOSTIC_ARRAY, "ros2msg", message_definition(T.DIAGNOSTIC_ARRAY).encode())
         meta = {"offered_qos_profiles": SENSOR_QOS_YAML}
-        c_bit = w.register_channel(T.ESTIMATE_BIT, "cdr", js, meta)
-        c_state = w.register_channel(T.ESTIMATE_STATE, "cdr", js, meta)
-        c_ev = w.register_channel(T.STICK_SLIP, "cdr", da, meta)
-        events = sorted(res.detection.events, key=lambda e: e.time)
-        ei = 0
-        block = 100_000  # encode and write in blocks: no whole-log list of messages
+        self.c_bit = w.register_channel(T.ESTIMATE_BIT, "cdr", js, meta)
+        self.c_state = w.register_channel(T.ESTIMATE_STATE, "cdr", js, meta)
+        self.c_ev = w.register_channel(T.STICK_SLIP, "cdr", da, meta)
+        self.n = 0
+        self.ei = 0  # events written
+
+    def add(self, part: Part, events: list) -> None:
+        from drillstring_sim import topics as T
+        from drillstring_sim.cdr import encode_joint_states
+
+        from .node_messages import event_array_cdr
+
+        ok = np.all(np.isfinite(part.z), axis=1)
+        t_ns, z = part.signals.t_ns[ok], part.z[ok]
+        names, w = self.names, self.w
+        iw, ib, it = names.index("twist"), names.index("bit_speed"), names.index("torque_on_bit")
+        block = 100_000  # encode and write in blocks: no list of messages
         for lo in range(0, t_ns.size, block):
-            hi = min(t_ns.size, lo + block)
-            tb, zb = t_ns[lo:hi], z[lo:hi]
+            tb, zb = t_ns[lo : lo + block], z[lo : lo + block]
             bit = encode_joint_states(tb, T.FRAME_ID, [T.BIT_JOINT], [np.full(tb.size, np.nan) - zb[:, iw]], [zb[:, ib]], [zb[:, it]])
             state = encode_joint_states(tb, T.FRAME_ID, names, [zb[:, j] for j in range(len(names))], None, None)
-            for k in range(tb.size):
-                t = int(tb[k])
-                w.add_message(c_bit, t, bit[k], t)
-                w.add_message(c_state, t, state[k], t)
-                n += 2
-                while ei < len(events) and events[ei].time * 1e9 <= t:
-                    w.add_message(c_ev, t, event_array_cdr(events[ei], t), t)
-                    ei += 1
-                    n += 1
-        for e in events[ei:]:
+            # events due in this block: after the first sample at or past their time
+            due = []
+            while self.ei < len(events) and events[self.ei].time * 1e9 <= tb[-1]:
+                due.append(events[self.ei])
+                self.ei += 1
+            at = np.searchsorted(tb, [e.time * 1e9 for e in due], side="left").tolist()
+            j = 0
+            add = w.add_message
+            c_bit, c_state = self.c_bit, self.c_state
+            for k, t in enumerate(tb.tolist()):
+                add(c_bit, t, bit[k], t)
+                add(c_state, t, state[k], t)
+                while j < len(due) and at[j] <= k:
+                    add(self.c_ev, t, event_array_cdr(due[j], t), t)
+                    j += 1
+            self.n += 2 * tb.size + len(due)
+
+    def close(self, events: list) -> int:
+        from .node_messages import event_array_cdr
+
+        for e in events[self.ei :]:
             t = int(round(e.time * 1e9))
-            w.add_message(c_ev, t, event_array_cdr(e, t), t)
-            n += 1
-        w.finish()
-    return n
+            self.w.add_message(self.c_ev, t, event_array_cdr(e, t), t)
+            self.n += 1
+        self.ei = len(events)
+        try:
+            self.w.finish()
+            self.fh.close()
+        except OSError as err:
+            raise BagError(f"{self.path}: cannot write: {err.strerror or err}") from None
+        return self.n
+
+
+def write_results_mcap(res: AnalysisResult, path: Path) -> int:
+    """results.mcap of a whole-array result (0 and no file when there is no estimate)."""
+    if res.z is None:
+        return 0
+    w = ResultsMcap(path, res.state_names)
+    for part in _parts(res):
+        w.add(part, res.detection.events)
+    return w.close(res.detection.events)

@@ -20,7 +20,7 @@ CORE = [
     "drillstring_observer/detector.py",
     "drillstring_observer/analysis.py",
 ]
-ALLOWED = {"numpy", "scipy", "math", "dataclasses", "enum", "typing", "collections", "bisect", "warnings", "__future__", "threading", "time"}
+ALLOWED = {"numpy", "scipy", "math", "dataclasses", "enum", "typing", "collections", "bisect", "warnings", "__future__", "threading", "time", "array"}
 
 
 @pytest.mark.parametrize("path", CORE)

@@ -90,3 +90,44 @@ def test_sample_field_log_with_its_map(tmp_path):
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["observer"]["variant"] == "torque" and s["stick_slip"]["stick_phases"] > 5
+
+
+def test_chunked_analysis_does_not_depend_on_the_chunk(bag, tmp_path):
+    """drillstring_analyze streams the log in chunks (bounded memory on day-long logs): cut
+    into 1 000-sample chunks (a cut every 10 s, inside blocks and stick phases) it writes
+    what one chunk writes, and what the whole-array analysis of the same signals gives."""
+    import numpy as np
+    from mcap.reader import make_reader
+
+    from drillstring_observer.analysis import AnalysisConfig, analyze
+    from drillstring_observer.bagio import default_map, read_signals
+    from drillstring_observer.cli_analyze import run_analysis
+    from drillstring_sim.params import DrillStringParams
+
+    P = DrillStringParams()
+    outs = {}
+    for size in (1000, 1 << 17):
+        out = tmp_path / f"c{size}"
+        out.mkdir()
+        res, stats, _ = run_analysis(bag, out, P, AnalysisConfig(), default_map(), csv=True, figure=False, chunk=size)
+        outs[size] = (out, res)
+    (a, ra), (b, rb) = outs[1000], outs[1 << 17]
+    for f in ("events.csv", "stick_phases.csv"):
+        assert (a / f).read_text() == (b / f).read_text()
+    sa, sb = (dict(r.summary) for r in (ra, rb))
+    for s in (sa, sb):
+        s.pop("timing_s")
+    assert sa["stick_slip"] == sb["stick_slip"] and sa["observer"] == sb["observer"] and sa["samples"] == sb["samples"]
+    assert sa["ssi"] == pytest.approx(sb["ssi"], rel=1e-12)
+    ea, eb = (np.genfromtxt(d / "estimates.csv", delimiter=",", skip_header=1) for d in (a, b))
+    assert ea.shape == eb.shape and np.allclose(ea, eb, rtol=1e-7, atol=1e-7, equal_nan=True)  # 9 digits printed
+
+    def messages(d):
+        with open(d / "results.mcap", "rb") as fh:
+            return [(c.topic, m.log_time) for _, c, m in make_reader(fh).iter_messages(log_time_order=False)]
+
+    ma, mb = messages(a), messages(b)
+    assert ma == mb and sum(t == "/drillstring/stick_slip" for t, _ in ma) == len(ra.detection.events) > 0
+    whole = analyze(read_signals(bag)[0], P)
+    assert [e.time for e in whole.detection.events] == [e.time for e in rb.detection.events]
+    assert whole.detection.phases == rb.detection.phases
