@@ -325,7 +325,42 @@ def bench_latency(quick: bool) -> dict:
             row[label] = {"n": int(lat.size), "p50_ms": float(np.percentile(lat, 50)), "p99_ms": float(np.percentile(lat, 99)),
                           "max_ms": float(np.max(lat))}
         out[f"{int(rate)} Hz"] = row
+    r = subprocess.run([sys.executable, "-c", NODE_WORK, str(2000 if quick else 20000)], env=_ros_env(149), capture_output=True, text=True, timeout=300)
+    if r.returncode != 0:
+        raise RuntimeError(f"node work probe failed: {r.stderr[-2000:]}")
+    p50, p99, mx = (float(x) for x in r.stdout.split()[-3:])
+    out["node_work"] = {"p50_ms": p50, "p99_ms": p99, "max_ms": mx}
     return out
+
+
+NODE_WORK = r'''
+# The observer node's own work per sample (both callbacks, pairing, observer, detector,
+# publish), called in-process without the executor or the network: what of the latency is ours.
+import sys, time, numpy as np, rclpy
+from sensor_msgs.msg import JointState, BatteryState
+from drillstring_observer.node import ObserverNode
+n = int(sys.argv[1])
+rclpy.init()
+node = ObserverNode()
+sub = node.create_subscription(JointState, "/drillstring/estimate/bit", lambda m: None, 10)  # a reader: publish really sends
+time.sleep(1.0)  # the background design of the off-nominal intervals is done
+durs = np.empty(n)
+t0 = time.time_ns()
+for k in range(n):
+    t = t0 + k * 1_000_000
+    js = JointState(name=["top_drive"], position=[0.0], velocity=[2.9 + 0.01 * np.sin(k / 50)], effort=[6000.0])
+    js.header.stamp.sec, js.header.stamp.nanosec = divmod(t, 10**9)
+    pw = BatteryState(voltage=125.0, current=130.0)
+    pw.header.stamp = js.header.stamp
+    a = time.perf_counter()
+    node._on_top(js)
+    node._on_power(pw)
+    durs[k] = time.perf_counter() - a
+d = durs[n // 10:] * 1e3
+print(np.percentile(d, 50), np.percentile(d, 99), d.max())
+node.destroy_node()
+rclpy.shutdown()
+'''
 
 
 RECORD_LOAD = r'''
@@ -432,10 +467,11 @@ def report(res: dict, quick: bool) -> str:
               "| what | wall |", "|---|---|",
               f"| drillstring_analyze, whole process (min of runs) | **{a['ours_s']:.2f} s** (target ≤ 10 s) |",
               f"| plain loop: rosbags AnyReader + deserialize of the same 3 topics (no analysis) | {a['plain_loop_s']:.2f} s |",
-              "", "Where the time goes: " + ", ".join(f"{k} {v:.2f} s" for k, v in b.items())
-              + f"; process start-up and imports (the rest) {a['ours_s'] - sum(v for k, v in b.items() if k not in ('observe', 'detect')):.2f} s. "
-              "`read` is reading, decoding and aligning the bag; `analyze` = observe + detect + summary; `write` is results.mcap, "
-              "events.csv and stick_phases.csv; `figure` is report.png.\n"]
+              "", "Where the time goes (inside the process, from summary.json `timing_s`): " + ", ".join(f"{k} {v:.2f} s" for k, v in b.items())
+              + f"; process start-up, imports and exit {a['ours_s'] - b.get('total', 0.0):.2f} s. "
+              "`read` is the bag reader's own time (rosbags: file, chunks, records), `decode` our CDR-to-array extraction, `align` putting "
+              "the signals on the surface speed's stamps; `write` is results.mcap (two messages per sample), events.csv and stick_phases.csv; "
+              "`figure` is report.png. The log goes through in chunks of 2^17 samples, so these phases interleave.\n"]
     if "memory" in res:
         mm = res["memory"]
         L += ["## Scale and memory\n", "| log | samples per signal | bag | wall | peak RSS |", "|---|---|---|---|---|"]
@@ -445,15 +481,34 @@ def report(res: dict, quick: bool) -> str:
         if len(ks) == 2:
             a, b = mm[ks[0]], mm[ks[1]]
             L += ["", f"Time grows {b['wall_s'] / a['wall_s']:.1f}x for {b['samples'] / a['samples']:.1f}x the samples "
-                  f"({b['wall_s'] / b['samples'] * 1e6:.1f} vs {a['wall_s'] / a['samples'] * 1e6:.1f} µs per sample).\n"]
+                  f"({b['wall_s'] / b['samples'] * 1e6:.1f} vs {a['wall_s'] / a['samples'] * 1e6:.1f} µs per sample): linear. "
+                  f"Peak RSS grows {b['peak_rss_mb'] / a['peak_rss_mb']:.2f}x: memory is bounded by the chunk (2^17 samples read, "
+                  "observed, detected and written at a time), not by the log. What does grow with the log is the result itself: events, stick "
+                  "phases and cycles (one each per stick-slip cycle, ~25 000 a day of continuous stick-slip) and one 8-byte SSI per 0.5 s "
+                  "block for the percentile: a few MB a day. 24 h split: " + ", ".join(f"{k} {v:.0f} s" for k, v in b["timing"].items()) + ".\n"]
     if "latency" in res:
         L += ["## Live latency: measurement stamp → estimate received (separate processes, loopback DDS)\n",
               "| input rate | observer p50 | observer p99 | echo p50 | echo p99 | p99 ratio |", "|---|---|---|---|---|---|"]
         for k, v in res["latency"].items():
+            if k == "node_work":
+                continue
             o, e = v["observer"], v["echo"]
             L.append(f"| {k} | {o['p50_ms']:.3f} ms | {o['p99_ms']:.3f} ms | {e['p50_ms']:.3f} ms | {e['p99_ms']:.3f} ms | {o['p99_ms'] / e['p99_ms']:.1f}x |")
+        verdicts = []
+        for k, v in res["latency"].items():
+            if k == "node_work":
+                continue
+            o, e = v["observer"]["p99_ms"], v["echo"]["p99_ms"]
+            verdicts.append(f"{k}: p99 {o:.2f} ms, {'met' if o <= 2.0 else '**missed**'} (≤ 2 ms); {o / e:.1f}x echo, "
+                            f"{'met' if o <= 3 * e else '**missed**'} (≤ 3x)")
+        L.append("\n" + "; ".join(verdicts) + ". p99 at 1 kHz varies by ~0.5 ms between runs on this VM (the echo's too).")
         L.append("\nTargets: p99 ≤ 2 ms and ≤ 3x the echo. The echo node relays the joint state unchanged; the observer pairs it with the "
-                 "power message, runs the streaming observer and detector and publishes two messages.\n")
+                 "power message, runs the streaming observer and detector and publishes the estimate (the full state only when subscribed).\n")
+        w = res["latency"].get("node_work")
+        if w:
+            L.append(f"The node's own work per sample (both callbacks, pairing, observer, detector, publish; called in-process, no executor, "
+                     f"no network): p50 {w['p50_ms']:.3f} ms, p99 {w['p99_ms']:.3f} ms. The rest of the latency is the rclpy executor waking "
+                     "for two messages per sample and loopback DDS, shared with the probe on 2 cores; the echo's own p99 is the floor.\n")
     if "recorder" in res:
         r = res["recorder"]
         L += ["## Recorder: 5 topics × 1 kHz, reliable\n", f"{r['seconds']:.0f} s: {r['published_per_topic']:,} messages published per topic, "

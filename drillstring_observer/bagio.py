@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import re
 import tempfile
+import time
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
@@ -211,7 +212,7 @@ _BACKLOG = 4  # chunks of base samples held while waiting for a lagging signal, 
 
 def _iter_chunks(p: Path, fmap: FieldMap, max_gap: float, label: Path, stats: dict, progress, size: int):
     """Aligned Signals chunks of ``size`` base samples, in log order (a generator)."""
-    stats.update({"messages": 0, "skipped_messages": 0, "fast_decoded": 0, "late_samples": 0})
+    stats.update({"messages": 0, "skipped_messages": 0, "fast_decoded": 0, "late_samples": 0, "decode_s": 0.0, "align_s": 0.0})
     try:
         reader = open_reader(p)
         reader.open()
@@ -273,6 +274,7 @@ def _iter_chunks(p: Path, fmap: FieldMap, max_gap: float, label: Path, stats: di
 
 def _decode_all(dec, buckets: dict, by_topic: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Decode every held message; per signal (times, values) in log order."""
+    t0 = time.perf_counter()
     parts: dict[str, list] = defaultdict(list)
     for cid, b in list(buckets.items()):
         if b[1]:
@@ -283,6 +285,7 @@ def _decode_all(dec, buckets: dict, by_topic: dict) -> dict[str, tuple[np.ndarra
         idx = np.concatenate([c[0] for c in chunks])
         order = np.argsort(idx, kind="stable")
         out[name] = (np.concatenate([c[1] for c in chunks])[order], np.concatenate([c[2] for c in chunks])[order])
+    dec.stats["decode_s"] += time.perf_counter() - t0
     return out
 
 
@@ -385,6 +388,12 @@ class _Aligner:
             yield self._emit(n)
 
     def _emit(self, n: int) -> Signals:
+        t0 = time.perf_counter()
+        sig = self._align(n)
+        self.stats["align_s"] += time.perf_counter() - t0
+        return sig
+
+    def _align(self, n: int) -> Signals:
         tb, vb = self.t[:n], self.v[:n]
         self.t, self.v = self.t[n:], self.v[n:]
         out = {self.base: vb}

@@ -97,7 +97,10 @@ def run_analysis(log: Path, out: Path, params, cfg, fmap, csv: bool, figure: boo
             draw_report(plot, res, out / "report.png", title=f"{log.name}")
         timing["figure"] = time.perf_counter() - t0
         # the analysis' own observe/detect time was spent inside the read/write loop
-        res.summary["timing_s"] = {"read": round(timing["read"], 3), **res.summary["timing_s"],
+        # read = the bag reader's own time (rosbags: file, chunks, records) + decode (CDR to arrays) + align
+        dec, ali = stats.get("decode_s", 0.0), stats.get("align_s", 0.0)
+        res.summary["timing_s"] = {"read": round(timing["read"] - dec - ali, 3), "decode": round(dec, 3), "align": round(ali, 3),
+                                   **res.summary["timing_s"],
                                    "write": round(timing["write"], 3), "figure": round(timing["figure"], 3)}
         res.summary["outputs"] = {"results_mcap_messages": n_results}
         return res, t_start or 0.0
