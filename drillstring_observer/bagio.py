@@ -357,6 +357,7 @@ class _Aligner:
         self.direct: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.unchecked = set(has)
         self.seen_base = False
+        self.last_base = np.iinfo(np.int64).min
 
     def add(self, batch: dict, final: bool = False):
         tb, vb = batch.pop(self.base, (np.zeros(0, dtype=np.int64), np.zeros(0)))
@@ -373,6 +374,14 @@ class _Aligner:
             self.stats["late_samples"] += tr.add(t, v)
         self.t = np.concatenate([self.t, tb])
         self.v = np.concatenate([self.v, vb])
+        if tb.size:
+            self.last_base = max(self.last_base, int(tb.max()))
+        # a signal much denser than the base (or going on after it): hand out what is ready
+        # early, and keep only what base samples still to come can need
+        big = any(tr.t.size > _BACKLOG * self.size for tr in self.tracks.values())
+        if big and not self.t.size:
+            for tr in self.tracks.values():
+                tr.advance(np.array([self.last_base]))
         while self.t.size:
             if final:
                 n = min(self.t.size, self.size)
@@ -380,10 +389,14 @@ class _Aligner:
                 horizon = min((tr.horizon for name, tr in self.tracks.items() if not self.direct[name][1][: self.size].all()),
                               default=np.iinfo(np.int64).max)
                 ready = self.t[: self.size] < horizon
-                n = self.size if ready.all() and self.t.size >= self.size else 0
-                if n == 0 and self.t.size > _BACKLOG * self.size:
+                k = ready.size if ready.all() else int(np.argmax(~ready))  # ready prefix
+                if k == self.size:
+                    n = k
+                elif big and k:
+                    n, big = k, False
+                elif self.t.size > _BACKLOG * self.size:
                     n = self.size
-                if n == 0:
+                else:
                     return
             yield self._emit(n)
 

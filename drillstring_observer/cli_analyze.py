@@ -137,7 +137,7 @@ def _main(argv) -> int:
                   f"torque-on-bit {e['torque_on_bit_rms']:.0f} N·m RMS")
         print_events(res, t0=t_start)
         if "salvaged" in stats:
-            print(f"  the log was cut short; read what was readable: {stats['salvaged']}")
+            print(f"  the log was damaged or cut short; read what was readable: {stats['salvaged']}")
         print(f"  results in {out}/ (summary.json, events.csv, stick_phases.csv{', results.mcap' if n_results else ''}"
               f"{', estimates.csv' if args.csv else ''}"
               f"{', report.png' if not args.no_figure else ''}) in {time.perf_counter() - t0:.2f} s")

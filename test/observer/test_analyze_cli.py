@@ -131,3 +131,37 @@ def test_chunked_analysis_does_not_depend_on_the_chunk(bag, tmp_path):
     whole = analyze(read_signals(bag)[0], P)
     assert [e.time for e in whole.detection.events] == [e.time for e in rb.detection.events]
     assert whole.detection.phases == rb.detection.phases
+
+
+def test_memory_does_not_grow_with_the_log(tmp_path, monkeypatch):
+    """Bounded memory, the cheap way: with 1 000-sample chunks decoded 3 000 messages at a
+    time, a 5x longer log (30 chunks instead of 6) peaks at about the same traced allocation
+    (numpy included); a whole-log analysis would peak 5x higher."""
+    import tracemalloc
+
+    import drillstring_observer.bagio as bagio
+
+    monkeypatch.setattr(bagio, "_BATCH", 3000)
+
+    from drillstring_observer.analysis import AnalysisConfig
+    from drillstring_observer.bagio import default_map
+    from drillstring_observer.cli_analyze import run_analysis
+    from drillstring_sim.params import DrillStringParams
+
+    logs = {}
+    for dur in (60, 300):
+        logs[dur] = tmp_path / f"log{dur}"
+        subprocess.run([*tool("drillstring_sim"), "--scenario", "voltage-step", "--duration", str(dur), "--output", str(logs[dur])],
+                       check=True, capture_output=True, env=env())
+    peaks = {}
+    for dur in (0, 60, 300):  # 0: a warm-up (imports, designs, caches), not traced
+        out = tmp_path / f"out{dur}"
+        out.mkdir()
+        if dur:
+            tracemalloc.start()
+        res, _, _ = run_analysis(logs[dur or 60], out, DrillStringParams(), AnalysisConfig(), default_map(), csv=True, figure=True, chunk=1000)
+        if dur:
+            peaks[dur] = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+        assert res.summary["samples"] == (dur or 60) * 100 + 1
+    assert peaks[300] < 1.4 * peaks[60], peaks  # measured 7.2 vs 8.5 MB; the results (phases, indexes) grow a little

@@ -153,3 +153,40 @@ def test_topic_over_two_connections_is_read_in_log_order(tmp_path, monkeypatch):
     sig, _ = read_signals(path, fmap)
     assert np.array_equal(np.round(sig.surface_speed * 1e3), np.arange(n))
     assert np.all(np.diff(sig.t_ns) == 10_000_000)
+
+
+@pytest.mark.parametrize("chunk", [5, 64, 10_000])
+def test_streamed_alignment_equals_whole_log_alignment(tmp_path, monkeypatch, chunk):
+    """The reader aligns as it goes, in chunks: a 1 Hz base beside a 100 Hz signal that
+    drops out for 30 s and one that stops early, each read with small decode batches and
+    small chunks, equals aligning the whole arrays at once."""
+    import drillstring_observer.bagio as bagio
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    monkeypatch.setattr(bagio, "_BATCH", 300)
+    store = get_typestore(Stores.ROS2_JAZZY)
+    Float64 = store.types["std_msgs/msg/Float64"]
+    ser = lambda v: bytes(store.serialize_cdr(Float64(data=v), "std_msgs/msg/Float64"))  # noqa: E731
+    path = tmp_path / "mixed"
+    base_t = EPOCH_NS + np.arange(0, 600) * 1_000_000_000 + 3_000_000
+    dense_t = EPOCH_NS + np.arange(0, 60_000) * 10_000_000
+    dense_t = dense_t[(dense_t < EPOCH_NS + 200 * 10**9) | (dense_t > EPOCH_NS + 230 * 10**9)]
+    early_t = EPOCH_NS + np.arange(0, 3000) * 100_000_000  # 10 Hz, stops at 300 s
+    events = sorted([(int(t), "/a", 3 + 1e-3 * k) for k, t in enumerate(base_t)] + [(int(t), "/b", 100 + 1e-3 * k) for k, t in enumerate(dense_t)]
+                    + [(int(t), "/c", 5000 + 2e-3 * k) for k, t in enumerate(early_t)])
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        conns = {tp: w.add_connection(tp, "std_msgs/msg/Float64", typestore=store) for tp in ("/a", "/b", "/c")}
+        for t, tp, v in events:
+            w.write(conns[tp], t, ser(v))
+    fmap = parse_map({"time": "log", "signals": {"surface_speed": {"topic": "/a", "field": "data"},
+                                                 "motor_current": {"topic": "/b", "field": "data"},
+                                                 "surface_torque": {"topic": "/c", "field": "data"}}}, "map.yaml")
+    sig, _ = bagio.with_chunks(path, lambda chunks, stats: bagio.concat_signals(list(chunks)), fmap, chunk=chunk)
+    assert np.array_equal(sig.t_ns, base_t)
+    vb = 100 + 1e-3 * np.arange(dense_t.size)
+    vc = 5000 + 2e-3 * np.arange(early_t.size)
+    assert np.array_equal(sig.motor_current, align(base_t, dense_t, vb, "linear", 500_000_000), equal_nan=True)
+    assert np.array_equal(sig.surface_torque, align(base_t, early_t, vc, "linear", 500_000_000), equal_nan=True)
+    assert np.isnan(sig.motor_current[201:230]).all() and np.isfinite(sig.motor_current[:200]).all()
+    assert np.isnan(sig.surface_torque[300:]).all()
