@@ -184,6 +184,41 @@ def with_chunks(path: str | Path, consume, fmap: FieldMap | None = None, max_gap
     return out, stats
 
 
+def iter_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float = 0.5, chunk: int | None = None):
+    """The aligned signals chunk by chunk, as a generator (a replay that publishes as it
+    reads). A log whose reading fails part-way is salvaged to a temporary copy and read on
+    from the last sample handed out (what was handed out is not handed out again)."""
+    fmap = fmap or default_map()
+    p = Path(path)
+    if not p.exists():
+        raise BagError(f"{p}: no such file or directory")
+    from .bag_repair import check_bag_dir, needs_salvage, salvage_to
+
+    size = chunk or OUT_CHUNK
+    last = None
+    if check_bag_dir(p) is None and not needs_salvage(p):
+        try:
+            for sig in _iter_chunks(p, fmap, max_gap, p, {}, None, size):
+                last = int(sig.t_ns[-1])
+                yield sig
+            return
+        except _CorruptRead:
+            pass
+    with tempfile.TemporaryDirectory(prefix="drillstring_salvage_") as tmp:
+        fixed, _ = salvage_to(p, Path(tmp))
+        try:
+            for sig in _iter_chunks(fixed, fmap, max_gap, p, {}, None, size):
+                if last is not None:
+                    keep = sig.t_ns > last
+                    if not keep.any():
+                        continue
+                    if not keep.all():
+                        sig = Signals(**{k: (None if v is None else v[keep]) for k, v in vars(sig).items()})
+                yield sig
+        except _CorruptRead as err:
+            raise BagError(f"{p}: unreadable even after salvage: {err}") from None
+
+
 def concat_signals(chunks: list[Signals]) -> Signals:
     first = chunks[0]
     out = {}

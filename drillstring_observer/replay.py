@@ -118,29 +118,29 @@ def mapped_messages(path: Path, fmap_path: str, start: float, duration: float):
     from sensor_msgs.msg import BatteryState, JointState
     from std_msgs.msg import Header
 
-    from .bagio import load_map, read_signals
+    from .bagio import iter_signals, load_map
 
-    sig, _ = read_signals(path, load_map(fmap_path))
-    t = sig.t_ns
-    lo = t[0] + int(start * 1e9)
-    hi = lo + int(duration * 1e9) if duration > 0 else None
     nan = math.nan
-    for k in range(t.size):
-        if t[k] < lo or (hi is not None and t[k] >= hi):
-            continue
-        st = Time(sec=int(t[k] // 1_000_000_000), nanosec=int(t[k] % 1_000_000_000))
-        hdr = Header(stamp=st, frame_id=T.FRAME_ID)
-        torque = float(sig.surface_torque[k]) if sig.surface_torque is not None else nan
-        speed = float(sig.surface_speed[k])
-        yield T.SURFACE_JOINT_STATES, JointState, int(t[k]), JointState(header=hdr, name=[T.TOP_JOINT], position=[nan], velocity=[speed], effort=[torque])
-        if sig.motor_current is not None and sig.motor_voltage is not None:
-            yield T.MOTOR_POWER, BatteryState, int(t[k]), BatteryState(
-                header=hdr, voltage=float(sig.motor_voltage[k]), current=float(sig.motor_current[k]), temperature=nan, charge=nan,
-                capacity=nan, design_capacity=nan, percentage=nan, present=True)
-        if sig.bit_speed_true is not None and np.isfinite(sig.bit_speed_true[k]):
-            tob = float(sig.torque_on_bit_true[k]) if sig.torque_on_bit_true is not None else nan
-            yield T.TRUTH_BIT, JointState, int(t[k]), JointState(header=Header(stamp=st, frame_id=T.FRAME_ID + "_truth"), name=[T.BIT_JOINT],
-                                                               position=[nan], velocity=[float(sig.bit_speed_true[k])], effort=[tob])
+    lo = hi = None
+    for sig in iter_signals(path, load_map(fmap_path)):  # chunk by chunk: memory bounded on day-long logs
+        t = sig.t_ns
+        if lo is None:
+            lo = int(t[0]) + int(start * 1e9)
+            hi = lo + int(duration * 1e9) if duration > 0 else None
+        for k in np.flatnonzero((t >= lo) & ((t < hi) if hi is not None else True)).tolist():
+            st = Time(sec=int(t[k] // 1_000_000_000), nanosec=int(t[k] % 1_000_000_000))
+            hdr = Header(stamp=st, frame_id=T.FRAME_ID)
+            torque = float(sig.surface_torque[k]) if sig.surface_torque is not None else nan
+            speed = float(sig.surface_speed[k])
+            yield T.SURFACE_JOINT_STATES, JointState, int(t[k]), JointState(header=hdr, name=[T.TOP_JOINT], position=[nan], velocity=[speed], effort=[torque])
+            if sig.motor_current is not None and sig.motor_voltage is not None:
+                yield T.MOTOR_POWER, BatteryState, int(t[k]), BatteryState(
+                    header=hdr, voltage=float(sig.motor_voltage[k]), current=float(sig.motor_current[k]), temperature=nan, charge=nan,
+                    capacity=nan, design_capacity=nan, percentage=nan, present=True)
+            if sig.bit_speed_true is not None and np.isfinite(sig.bit_speed_true[k]):
+                tob = float(sig.torque_on_bit_true[k]) if sig.torque_on_bit_true is not None else nan
+                yield T.TRUTH_BIT, JointState, int(t[k]), JointState(header=Header(stamp=st, frame_id=T.FRAME_ID + "_truth"), name=[T.BIT_JOINT],
+                                                                   position=[nan], velocity=[float(sig.bit_speed_true[k])], effort=[tob])
 
 
 def _main(argv) -> int:

@@ -4,6 +4,7 @@ for missing values, no header) through the map and the analyzer."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import subprocess
 
 import numpy as np
@@ -190,3 +191,20 @@ def test_streamed_alignment_equals_whole_log_alignment(tmp_path, monkeypatch, ch
     assert np.array_equal(sig.surface_torque, align(base_t, early_t, vc, "linear", 500_000_000), equal_nan=True)
     assert np.isnan(sig.motor_current[201:230]).all() and np.isfinite(sig.motor_current[:200]).all()
     assert np.isnan(sig.surface_torque[300:]).all()
+
+
+def test_replay_with_a_map_streams_the_mapped_signals(monkeypatch):
+    """drillstring_replay --map publishes our topics from a field log chunk by chunk: every
+    sample of the window once, in order, with the values the analysis reads."""
+    import drillstring_observer.bagio as bagio
+    from drillstring_observer.replay import mapped_messages
+
+    root = Path(__file__).resolve().parents[2] / "bags"
+    sig, _ = read_signals(root / "field_hf.bag", load_map(str(root / "field_map.yaml")))
+    monkeypatch.setattr(bagio, "OUT_CHUNK", 250)  # 12 chunks
+    msgs = list(mapped_messages(root / "field_hf.bag", str(root / "field_map.yaml"), start=10.0, duration=30.0))
+    tops = [(t, m) for topic, _, t, m in msgs if topic == "/drillstring/surface/joint_states"]
+    window = (sig.t_ns >= sig.t_ns[0] + 10 * 10**9) & (sig.t_ns < sig.t_ns[0] + 40 * 10**9)
+    assert [t for t, _ in tops] == sig.t_ns[window].tolist()
+    assert np.array_equal([m.velocity[0] for _, m in tops], sig.surface_speed[window], equal_nan=True)
+    assert np.array_equal([m.effort[0] for _, m in tops], sig.surface_torque[window], equal_nan=True)
