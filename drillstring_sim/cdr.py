@@ -50,6 +50,14 @@ def joint_state_layout(frame_id: str, names: list[str], counts: tuple[int, int, 
 def encode_joint_states(t_ns: np.ndarray, frame_id: str, names: list[str], position, velocity, effort) -> list[bytes]:
     """CDR bytes of N JointState messages; each of position/velocity/effort is None or a
     list of len(names) arrays of shape (N,)."""
+    raw = encode_joint_states_array(t_ns, frame_id, names, position, velocity, effort)
+    size = raw.shape[1]
+    flat = raw.tobytes()
+    return [flat[i * size : (i + 1) * size] for i in range(raw.shape[0])]
+
+
+def encode_joint_states_array(t_ns: np.ndarray, frame_id: str, names: list[str], position, velocity, effort) -> np.ndarray:
+    """``encode_joint_states`` as an (N, message size) uint8 array (all N share one layout)."""
     t_ns = np.asarray(t_ns, dtype=np.int64)
     n = t_ns.size
     cols = [position, velocity, effort]
@@ -67,8 +75,7 @@ def encode_joint_states(t_ns: np.ndarray, frame_id: str, names: list[str], posit
             continue
         vals = np.column_stack([np.asarray(v, dtype="<f8") for v in c])
         raw[:, off : off + 8 * len(names)] = vals.view(np.uint8).reshape(n, -1)
-    flat = raw.tobytes()
-    return [flat[i * size : (i + 1) * size] for i in range(n)]
+    return raw
 
 
 # ---------------------------------------------------------------------------------------

@@ -135,13 +135,16 @@ def test_chunked_analysis_does_not_depend_on_the_chunk(bag, tmp_path):
 
 def test_memory_does_not_grow_with_the_log(tmp_path, monkeypatch):
     """Bounded memory, the cheap way: with 1 000-sample chunks decoded 3 000 messages at a
-    time, a 5x longer log (30 chunks instead of 6) peaks at about the same traced allocation
+    time and 64 kB results.mcap chunks, a 5x longer log (30 chunks instead of 6) peaks at about the same traced allocation
     (numpy included); a whole-log analysis would peak 5x higher."""
     import tracemalloc
 
     import drillstring_observer.bagio as bagio
 
+    import drillstring_observer.report as report
+
     monkeypatch.setattr(bagio, "_BATCH", 3000)
+    monkeypatch.setattr(report, "RESULTS_CHUNK", 64 * 1024)
 
     from drillstring_observer.analysis import AnalysisConfig
     from drillstring_observer.bagio import default_map

@@ -28,3 +28,66 @@ def test_spans_merge_only_below_a_bucket():
     merged = _spans(many, 80_000.0)
     assert len(merged) < len(many) and merged[0][0] == 0.0 and merged[-1][1] == many[-1][1]
     assert all(a < b for a, b in merged)
+
+
+def test_block_writer_writes_what_the_mcap_library_writes(tmp_path):
+    """results.mcap is packed a block at a time: the same messages as mcap's own Writer,
+    readable by mcap's seeking and streaming readers (CRCs checked) and by rosbags, over
+    several chunks, with single messages between blocks."""
+    from pathlib import Path
+
+    from mcap.reader import make_reader
+    from mcap.stream_reader import StreamReader
+    from mcap.writer import CompressionType, Writer
+    from rosbags.highlevel import AnyReader
+
+    from drillstring_observer.mcap_blocks import BlockWriter
+    from drillstring_sim.bagwriter import message_definition
+    from drillstring_sim.cdr import encode_joint_states_array
+
+    rng = np.random.default_rng(5)
+    t = 1_797_000_000 * 10**9 + np.arange(30_000, dtype=np.int64) * 10_000_000
+    a = encode_joint_states_array(t, "drill", ["bit"], [rng.standard_normal(t.size)], [rng.standard_normal(t.size)], None)
+    b = encode_joint_states_array(t, "drill", ["x", "y"], [rng.standard_normal(t.size), rng.standard_normal(t.size)], None, None)
+    schema = message_definition("sensor_msgs/msg/JointState").encode()
+    cuts = [0, 7, 12_000, 30_000]
+
+    ours = tmp_path / "ours.mcap"
+    with open(ours, "wb") as fh:
+        w = BlockWriter(fh, "ros2", "test", chunk_size=256 * 1024)
+        sid = w.register_schema("sensor_msgs/msg/JointState", "ros2msg", schema)
+        ca, cb = w.register_channel("/a", "cdr", sid), w.register_channel("/b", "cdr", sid)
+        for lo, hi in zip(cuts[:-1], cuts[1:]):
+            w.add_block(t[lo:hi], [(ca, a[lo:hi]), (cb, b[lo:hi])])
+            w.add_message(cb, int(t[hi - 1]), bytes(b[0]))
+        w.finish()
+    ref = tmp_path / "ref.mcap"
+    with open(ref, "wb") as fh:
+        w = Writer(fh, compression=CompressionType.ZSTD, chunk_size=256 * 1024)
+        w.start(profile="ros2", library="test")
+        sid = w.register_schema("sensor_msgs/msg/JointState", "ros2msg", schema)
+        ca, cb = w.register_channel("/a", "cdr", sid), w.register_channel("/b", "cdr", sid)
+        for lo, hi in zip(cuts[:-1], cuts[1:]):
+            for k in range(lo, hi):
+                w.add_message(ca, int(t[k]), bytes(a[k]), int(t[k]))
+                w.add_message(cb, int(t[k]), bytes(b[k]), int(t[k]))
+            w.add_message(cb, int(t[hi - 1]), bytes(b[0]), int(t[hi - 1]))
+        w.finish()
+
+    def read(p, order):
+        with open(p, "rb") as fh:
+            r = make_reader(fh)
+            msgs = [(c.topic, m.log_time, m.publish_time, m.data) for _, c, m in r.iter_messages(log_time_order=order)]
+            return msgs, r.get_summary().statistics
+
+    for order in (False, True):
+        (mo, so), (mr, sr) = read(ours, order), read(ref, order)
+        assert mo == mr and len(mo) == 2 * t.size + 3
+    assert (so.message_count, dict(so.channel_message_counts)) == (sr.message_count, dict(sr.channel_message_counts))
+    assert so.chunk_count > 5 and (so.message_start_time, so.message_end_time) == (sr.message_start_time, sr.message_end_time)
+    with open(ours, "rb") as fh:
+        assert sum(1 for _ in StreamReader(fh, validate_crcs=True).records) > 0
+    with AnyReader([Path(ours)]) as r:
+        assert {c.topic: c.msgcount for c in r.connections} == {"/a": t.size, "/b": t.size + 3}
+        m = next(r.deserialize(raw, c.msgtype) for c, _, raw in r.messages())
+        assert m.name == ["bit"] and m.header.frame_id == "drill"
