@@ -211,7 +211,60 @@ class DetectorResult:
     stats: list[WindowStats]
 
 
-class StreamingDetector:
+class _StickPhases:
+    """The stick-phase bookkeeping both faces share: a candidate phase is confirmed once
+    stuck for ``min_stick`` (closing the cycle that started at the last confirmed phase),
+    finalized when the bit has slipped for ``min_slip``; bit-speed extremes go to the
+    candidate until it is confirmed, else to the current cycle."""
+
+    phases: list
+    cycles: list
+
+    def _confirm(self) -> None:
+        self.confirmed = True
+        if not math.isnan(self.cycle_start):
+            self.cycles.append(Cycle(self.cycle_start, self.cand_start - self.cycle_start, *self.cycle_acc))
+        self.cycle_start = self.cand_start
+        self.cycle_acc = self.cand_acc
+
+    def _finalize(self, end: float) -> None:
+        """The phase is over (ended at ``end``): keep it if confirmed, else it was a dip."""
+        if self.confirmed:
+            self.phases.append((self.cand_start, end))
+        else:
+            self.cycle_acc = _merge(self.cycle_acc, *self.cand_acc)
+        self.confirmed = False
+        self.in_phase = False
+        self.releasing = False
+
+    def _stick_on(self, t: float) -> None:
+        """The bit speed fell below ``enter`` at t."""
+        if self.releasing:
+            self.releasing = False  # a noise excursion: the same phase goes on
+        else:
+            self.in_phase = True
+            self.cand_start = t
+            self.confirmed = False
+            self.cand_acc = (math.inf, -math.inf)
+
+    def _stick_off(self, t: float) -> None:
+        """The bit speed rose above ``exit`` at t (or detection was disabled)."""
+        if self.in_phase:
+            self.releasing = True
+            self.release_t = t
+
+    def _accumulate(self, lo: float, hi: float) -> None:
+        if self.in_phase and not self.confirmed:
+            self.cand_acc = _merge(self.cand_acc, lo, hi)
+        else:
+            self.cycle_acc = _merge(self.cycle_acc, lo, hi)
+
+
+def _merge(acc: tuple[float, float], lo: float, hi: float) -> tuple[float, float]:
+    return (min(acc[0], lo), max(acc[1], hi))
+
+
+class StreamingDetector(_StickPhases):
     """One sample at a time: ``step(t, bit_speed, surface_speed)``; new events in ``events``."""
 
     def __init__(self, cfg: DetectorConfig | None = None) -> None:
@@ -239,9 +292,9 @@ class StreamingDetector:
         self.release_t = math.nan
         self.high = False
         self.cand_start = math.nan
-        self.cand_acc = [math.inf, -math.inf]
+        self.cand_acc = (math.inf, -math.inf)
         self.cycle_start = math.nan
-        self.cycle_acc = [math.inf, -math.inf]
+        self.cycle_acc = (math.inf, -math.inf)
         self.confirmed = False
 
     @property
@@ -304,24 +357,15 @@ class StreamingDetector:
             self._finalize(self.release_t)
         # stick hysteresis
         if not enabled or (self.stuck and bit_speed > w.exit):
-            if self.stuck and self.in_phase:
-                self.releasing = True
-                self.release_t = t
+            if self.stuck:
+                self._stick_off(t)
             self.stuck = False
         elif not self.stuck and bit_speed < w.enter:
             self.stuck = True
-            if self.releasing:
-                self.releasing = False  # a noise excursion: the same phase goes on
-            else:
-                self.in_phase = True
-                self.cand_start = t
-                self.confirmed = False
-                self.cand_acc = [math.inf, -math.inf]
+            self._stick_on(t)
         if self.stuck and not self.confirmed and t - self.cand_start >= cfg.min_stick - 1e-12:
             self._confirm()
-        acc = self.cand_acc if self.in_phase and not self.confirmed else self.cycle_acc
-        acc[0] = min(acc[0], bit_speed)
-        acc[1] = max(acc[1], bit_speed)
+        self._accumulate(bit_speed, bit_speed)
         # upward crossings of the window mean
         if enabled:
             if not self.high and bit_speed > w.level + w.band:
@@ -334,23 +378,6 @@ class StreamingDetector:
         self._bvals.append(bit_speed)
         self._svals.append(abs(surface_speed))
         self._bstuck += self.stuck
-
-    def _confirm(self) -> None:
-        self.confirmed = True
-        if not math.isnan(self.cycle_start):
-            self.cycles.append(Cycle(self.cycle_start, self.cand_start - self.cycle_start, *self.cycle_acc))
-        self.cycle_start = self.cand_start
-        self.cycle_acc = self.cand_acc
-
-    def _finalize(self, end: float) -> None:
-        """The phase is over (ended at ``end``): keep it if confirmed, else it was a dip."""
-        if self.confirmed:
-            self.phases.append((self.cand_start, end))
-        else:
-            self.cycle_acc = [min(self.cycle_acc[0], self.cand_acc[0]), max(self.cycle_acc[1], self.cand_acc[1])]
-        self.confirmed = False
-        self.in_phase = False
-        self.releasing = False
 
     def result(self, stuck: np.ndarray | None = None) -> DetectorResult:
         return DetectorResult(np.zeros(0, bool) if stuck is None else stuck, list(self.phases), list(self.cycles), list(self.events), list(self.stats))
@@ -375,11 +402,7 @@ def detect(t_ns: np.ndarray, bit_speed: np.ndarray, surface_speed: np.ndarray, c
     return det.finish(stuck)
 
 
-def _merge(acc: tuple[float, float], lo: float, hi: float) -> tuple[float, float]:
-    return (min(acc[0], lo), max(acc[1], hi))
-
-
-class BatchDetector:
+class BatchDetector(_StickPhases):
     """The detector over arrays fed in chunks (a long log): numpy per sample, Python per
     block and per stick edge, with every state of ``StreamingDetector`` carried from one
     chunk to the next, so any chunking gives the streaming results exactly.
@@ -451,28 +474,6 @@ class BatchDetector:
         self.events.extend(win.events[n_ev:])
 
     # -- the stick-phase state machine (as StreamingDetector, per run of samples) -----
-    def _confirm(self) -> None:
-        self.confirmed = True
-        if not math.isnan(self.cycle_start):
-            self.cycles.append(Cycle(self.cycle_start, self.cand_start - self.cycle_start, *self.cycle_acc))
-        self.cycle_start = self.cand_start
-        self.cycle_acc = self.cand_acc
-
-    def _finalize(self, end: float) -> None:
-        if self.confirmed:
-            self.phases.append((self.cand_start, end))
-        else:
-            self.cycle_acc = _merge(self.cycle_acc, *self.cand_acc)
-        self.confirmed = False
-        self.in_phase = False
-        self.releasing = False
-
-    def _accumulate(self, lo: float, hi: float) -> None:
-        if self.in_phase and not self.confirmed:
-            self.cand_acc = _merge(self.cand_acc, lo, hi)
-        else:
-            self.cycle_acc = _merge(self.cycle_acc, lo, hi)
-
     def _runs(self, t: np.ndarray, b: np.ndarray, stuck: np.ndarray) -> None:
         """Walk the runs of equal stick state: what ``step`` does at each edge."""
         cfg = self.cfg
@@ -490,20 +491,13 @@ class BatchDetector:
                 if edge:
                     if self.releasing and t0 - self.release_t >= cfg.min_slip - 1e-12:
                         self._finalize(self.release_t)
-                    if self.releasing:
-                        self.releasing = False  # a noise excursion: the same phase goes on
-                    else:
-                        self.in_phase = True
-                        self.cand_start = t0
-                        self.confirmed = False
-                        self.cand_acc = (math.inf, -math.inf)
+                    self._stick_on(t0)
                 self._accumulate(lo, hi)
                 if not self.confirmed and tl - self.cand_start >= cfg.min_stick - 1e-12:
                     self._confirm()
             else:
-                if edge and self.in_phase:
-                    self.releasing = True
-                    self.release_t = t0
+                if edge:
+                    self._stick_off(t0)
                 self._accumulate(lo, hi)
                 if self.releasing and tl - self.release_t >= cfg.min_slip - 1e-12:
                     self._finalize(self.release_t)
