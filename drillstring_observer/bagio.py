@@ -282,6 +282,31 @@ def _iter_chunks(p: Path, fmap: FieldMap, max_gap: float, label: Path, stats: di
         step = max(total // 20, 1)
         k = 0
         held = 0
+        from . import mcap_read
+
+        fast = mcap_read.plan(reader, conns)
+        if fast is not None:  # an indexed MCAP bag: whole chunks at a time, rosbags' order
+            try:
+                for per_channel, count in mcap_read.chunks(fast):
+                    for conn, pos, datas, times in per_channel.values():
+                        b = buckets[conn.id]
+                        b[1].extend(datas)
+                        b[2].extend(times.tolist())
+                        b[3].extend((pos + k).tolist())
+                    k += count
+                    held += count
+                    if held >= _BATCH:
+                        yield from al.add(_decode_all(dec, buckets, by_topic))
+                        held = 0
+                    if progress is not None and k // step != (k - count) // step:
+                        progress(k, total)
+            except mcap_read.CorruptChunk as err:
+                raise _CorruptRead(str(err)) from None
+            stats["messages"] = k
+            stats["reader"] = "chunks"
+            yield from al.add(_decode_all(dec, buckets, by_topic), final=True)
+            return
+        stats["reader"] = "rosbags"
         messages = reader.messages(connections=conns)
         while True:
             try:

@@ -208,3 +208,35 @@ def test_replay_with_a_map_streams_the_mapped_signals(monkeypatch):
     assert [t for t, _ in tops] == sig.t_ns[window].tolist()
     assert np.array_equal([m.velocity[0] for _, m in tops], sig.surface_speed[window], equal_nan=True)
     assert np.array_equal([m.effort[0] for _, m in tops], sig.surface_torque[window], equal_nan=True)
+
+
+@pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
+def test_chunk_reader_reads_what_rosbags_reads(tmp_path, monkeypatch, compression):
+    """Indexed MCAP bags are read a chunk at a time (mcap_read), not message by message
+    through rosbags: over a bag split into 6 files of small chunks, with log times out of
+    order inside chunks, the signals are those rosbags' reader gives."""
+    from rosbags.highlevel import AnyReader
+
+    import drillstring_observer.mcap_read as mcap_read
+    from drillstring_sim.bagwriter import BagWriter
+
+    src = Path(__file__).resolve().parents[2] / "bags" / "voltage-step"
+    out = tmp_path / "split"
+    w = BagWriter(out, max_bag_duration=10.0, flush_period=None, chunk_size=8 * 1024, compression=compression)
+    with AnyReader([src]) as r:
+        for c in r.connections:
+            w.add_topic(c.topic, c.msgtype)
+        rows = [(c.topic, t, bytes(raw)) for c, t, raw in r.messages()]
+    rng = np.random.default_rng(2)
+    jitter = rng.integers(0, 6_000_000, len(rows))  # log (receive) times not in order
+    for (topic, t, raw), j in zip(rows, jitter):
+        w.write(topic, raw, int(t) + int(j))
+    w.close()
+    assert len(list(out.glob("*.mcap"))) >= 6
+    fast, fs = read_signals(out)
+    monkeypatch.setattr(mcap_read, "plan", lambda *a: None)
+    slow, ss = read_signals(out)
+    assert fs["reader"] == "chunks" and ss["reader"] == "rosbags" and fs["messages"] == ss["messages"] == 3 * fast.t_ns.size
+    for f in ("t_ns", "surface_speed", "motor_current", "motor_voltage", "surface_torque", "bit_speed_true", "torque_on_bit_true"):
+        a, b = getattr(fast, f), getattr(slow, f)
+        assert (a is None and b is None) or np.array_equal(a, b, equal_nan=True), f

@@ -1,0 +1,175 @@
+"""Reading the messages of an indexed ROS 2 MCAP bag a chunk at a time (file adapter).
+
+rosbags' reader costs ~3 µs of Python per message (a record stream per message, a heap
+merge across chunks); a day-long 100 Hz log holds 26 million. This reader takes the
+chunk indexes from the file's summary (the ``mcap`` library), decompresses each chunk,
+checks its CRC, walks its records once and hands out, per chunk, the messages of the
+wanted channels as lists. The order is rosbags' order: chunks in file order, messages in
+a chunk sorted by log time (stable), files in the bag's order.
+
+It reads only what it can read exactly like rosbags: ``plan`` returns None (and rosbags
+reads the bag) for anything else: not MCAP, no summary or chunk index, chunks that
+overlap in time, a channel that maps to no single rosbags connection.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+_REC = struct.Struct("<BQ")  # opcode, record length
+_MSG = struct.Struct("<HIQ")  # channel id, sequence, log time
+_CHUNK_HEAD = struct.Struct("<QQQI")  # start, end, uncompressed size, crc
+
+
+MAX_GROUP = 64  # chunks overlapping in time that are merged in memory, at most
+
+
+class CorruptChunk(Exception):
+    pass
+
+
+def plan(reader, conns) -> list[tuple[Path, list, dict]] | None:
+    """[(file, chunk indexes in file order, {channel id: connection})] for the wanted
+    connections of an AnyReader over a ROS 2 bag, or None when rosbags must read it."""
+    from mcap.reader import make_reader
+
+    if not reader.is2 or len(reader.readers) != 1:
+        return None
+    storage = getattr(reader.readers[0], "storage", None)  # a bag directory, or one .mcap file
+    parts = getattr(storage, "storages", None) or ([storage] if storage is not None else [])
+    files = [Path(p) for p in (getattr(s, "path", None) for s in parts) if p is not None]
+    if not files or len(files) != len(parts) or any(p.suffix != ".mcap" or not p.is_file() for p in files):
+        return None
+    wanted = {(c.topic, c.msgtype): c for c in conns}
+    if len(wanted) != len(conns):
+        return None  # one topic and type on two connections (QoS): let rosbags tell them apart
+    known = {(c.topic, c.msgtype) for c in reader.connections}
+    out = []
+    for p in files:
+        try:
+            with open(p, "rb") as fh:
+                summary = make_reader(fh).get_summary()
+        except Exception:  # noqa: BLE001 - unreadable summary: rosbags decides what it is
+            return None
+        if summary is None or not summary.chunk_indexes:
+            return None
+        chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+        groups: list[list] = []  # runs of chunks overlapping in time: merged like rosbags' heap
+        end = None
+        for c in chunks:
+            if groups and c.message_start_time < end:
+                groups[-1].append(c)
+                end = max(end, c.message_end_time)
+            else:
+                groups.append([c])
+                end = c.message_end_time
+        if max(len(g) for g in groups) > MAX_GROUP:
+            return None  # disorder across many chunks: rosbags' merge (memory of the whole run)
+        channels = {}
+        for cid, ch in summary.channels.items():
+            schema = summary.schemas.get(ch.schema_id)
+            key = (ch.topic, schema.name if schema else "")
+            if key not in known or ch.message_encoding != "cdr":
+                if ch.topic in {c.topic for c in conns}:
+                    return None
+                continue
+            if key in wanted:
+                channels[cid] = wanted[key]
+        out.append((p, groups, channels))
+    return out
+
+
+def _decompress(data: bytes, compression: str, size: int) -> bytes:
+    if compression == "zstd":
+        import zstandard
+
+        return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
+    if compression == "lz4":
+        import lz4.frame
+
+        return lz4.frame.decompress(data)
+    if compression == "":
+        return data
+    raise CorruptChunk(f"unsupported chunk compression {compression!r}")
+
+
+def chunks(files: list[tuple[Path, list, dict]]):
+    """Per group of chunks: ({channel id: (connection, positions in the group, [data], log
+    ns)}, the group's message count over those channels), in rosbags' order."""
+    for path, groups, channels in files:
+        if not channels:
+            continue
+        with open(path, "rb") as fh:
+            for group in groups:
+                yield _messages([_read_chunk(fh, ci) for ci in group], channels)
+
+
+def _read_chunk(fh, ci) -> bytes:
+    fh.seek(ci.chunk_start_offset)
+    head = fh.read(9 + _CHUNK_HEAD.size + 4)
+    if len(head) < 9 + _CHUNK_HEAD.size + 4 or head[0] != 0x06:
+        raise CorruptChunk("chunk record not where the index says")
+    _, _, size, crc = _CHUNK_HEAD.unpack_from(head, 9)
+    n_comp = struct.unpack_from("<I", head, 9 + _CHUNK_HEAD.size)[0]
+    fh.seek(n_comp, 1)
+    n_rec = struct.unpack("<Q", fh.read(8))[0]
+    data = fh.read(n_rec)
+    if len(data) != n_rec:
+        raise CorruptChunk("chunk cut short")
+    try:
+        raw = _decompress(data, ci.compression, size)
+    except CorruptChunk:
+        raise
+    except Exception as err:  # noqa: BLE001 - zstd/lz4 errors on damaged data
+        raise CorruptChunk(f"chunk does not decompress: {err}") from None
+    if len(raw) != size or (crc and zlib.crc32(raw) != crc):
+        raise CorruptChunk("Chunk checksum mismatch.")
+    return raw
+
+
+def _records(raw: bytes, channels: dict) -> tuple[list, list, list, list]:
+    """(channel ids, log times, data starts, data ends) of the wanted messages of a chunk."""
+    cids, times, starts, ends = [], [], [], []
+    pos, n = 0, len(raw)
+    rec, msg = _REC.unpack_from, _MSG.unpack_from
+    while pos < n:
+        op, length = rec(raw, pos)
+        if op == 0x05:
+            cid, _, log_ns = msg(raw, pos + 9)
+            if cid in channels:
+                cids.append(cid)
+                times.append(log_ns)
+                starts.append(pos + 31)
+                ends.append(pos + 9 + length)
+        pos += 9 + length
+    if pos != n:
+        raise CorruptChunk("chunk records overrun the chunk")
+    return cids, times, starts, ends
+
+
+def _messages(raws: list[bytes], channels: dict) -> tuple[dict, int]:
+    cols = [[], [], [], [], [], []]  # channel, time, start, end, chunk, position in the chunk's time order
+    for j, raw in enumerate(raws):
+        cids, times, starts, ends = _records(raw, channels)
+        t = np.array(times, dtype=np.int64)
+        rank = np.arange(t.size)
+        if np.any(np.diff(t) < 0):  # rosbags sorts a chunk's messages by log time (stable)
+            rank = np.empty(t.size, dtype=np.int64)
+            rank[np.argsort(t, kind="stable")] = np.arange(t.size)
+        for col, v in zip(cols, (cids, t, starts, ends, np.full(t.size, j), rank)):
+            col.append(np.asarray(v, dtype=np.int64))
+    cid, t, st, en, ch, rank = (np.concatenate(c) for c in cols)
+    if not t.size:
+        return {}, 0
+    if len(raws) > 1 or np.any(np.diff(t) < 0):  # merge by (time, chunk, order in chunk), as rosbags' heap does
+        order = np.lexsort((rank, ch, t))
+        cid, t, st, en, ch = cid[order], t[order], st[order], en[order], ch[order]
+    out: dict = {}
+    for c in np.unique(cid).tolist():
+        rows = np.flatnonzero(cid == c)
+        out[c] = (channels[c], rows, [raws[k][a:b] for k, a, b in zip(ch[rows].tolist(), st[rows].tolist(), en[rows].tolist())], t[rows])
+    return out, int(t.size)
