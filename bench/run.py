@@ -469,7 +469,7 @@ def report(res: dict, quick: bool) -> str:
               f"| plain loop: rosbags AnyReader + deserialize of the same 3 topics (no analysis) | {a['plain_loop_s']:.2f} s |",
               "", "Where the time goes (inside the process, from summary.json `timing_s`): " + ", ".join(f"{k} {v:.2f} s" for k, v in b.items())
               + f"; process start-up, imports and exit {a['ours_s'] - b.get('total', 0.0):.2f} s. "
-              "`read` is the bag reader's own time (rosbags: file, chunks, records), `decode` our CDR-to-array extraction, `align` putting "
+              "`read` is reading the bag (indexed MCAP: chunks read, CRC-checked, decompressed and walked; rosbags for other logs), `decode` our CDR-to-array extraction, `align` putting "
               "the signals on the surface speed's stamps; `write` is results.mcap (two messages per sample), events.csv and stick_phases.csv; "
               "`figure` is report.png. The log goes through in chunks of 2^17 samples, so these phases interleave.\n"]
     if "memory" in res:
@@ -480,8 +480,12 @@ def report(res: dict, quick: bool) -> str:
         ks = list(mm)
         if len(ks) == 2:
             a, b = mm[ks[0]], mm[ks[1]]
-            L += ["", f"Time grows {b['wall_s'] / a['wall_s']:.1f}x for {b['samples'] / a['samples']:.1f}x the samples "
-                  f"({b['wall_s'] / b['samples'] * 1e6:.1f} vs {a['wall_s'] / a['samples'] * 1e6:.1f} µs per sample): linear. "
+            def per_sample(v):  # µs per sample of the work that scales: the process minus start-up and figure
+                return (v["timing"]["total"] - v["timing"].get("figure", 0.0)) / v["samples"] * 1e6
+
+            L += ["", f"Time grows {b['wall_s'] / a['wall_s']:.1f}x for {b['samples'] / a['samples']:.1f}x the samples: linear in the "
+                  f"samples ({per_sample(b):.2f} vs {per_sample(a):.2f} µs per sample without start-up and figure) plus a fixed "
+                  f"{a['wall_s'] - a['timing']['total'] + a['timing'].get('figure', 0.0):.1f} s (process start-up and exit, report.png). "
                   f"Peak RSS grows {b['peak_rss_mb'] / a['peak_rss_mb']:.2f}x: memory is bounded by the chunk (2^17 samples read, "
                   "observed, detected and written at a time), not by the log. What does grow with the log is the result itself: events, stick "
                   "phases and cycles (one each per stick-slip cycle, ~25 000 a day of continuous stick-slip) and one 8-byte SSI per 0.5 s "
