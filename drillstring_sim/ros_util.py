@@ -81,11 +81,23 @@ def make_executor(multithreaded: bool = False, context=None):
 def spin_main(prog: str, make_nodes: Callable[[], list[Node]], args: list[str] | None, multithreaded: bool = False) -> int:
     """rclpy.init with the process arguments, spin, clean shutdown; startup errors exit 2.
 
-    SIGINT/SIGTERM at any moment (even while the nodes are being made) is a clean exit 0."""
+    SIGINT/SIGTERM at any moment (even while the nodes are being made) is a clean exit 0.
+    The signals are handled here, in the main thread, not by rclpy's signal thread: a
+    signal only sets a flag that the spin loop reads between two waits (≤ 0.2 s), so the
+    shutdown (close the nodes' files, destroy them, shut the context down) always runs in
+    one order, never concurrently with a callback."""
+    import signal
+
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args if args is not None else sys.argv)
+    def interrupt(signum, frame):  # while the nodes are being made: abandon the construction
+        raise KeyboardInterrupt
+
+    stop = {"now": False}
+    previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     ctx = rclpy.get_default_context()
     nodes: list[Node] = []
     try:
@@ -96,16 +108,13 @@ def spin_main(prog: str, make_nodes: Callable[[], list[Node]], args: list[str] |
             return 2
         except (KeyboardInterrupt, ExternalShutdownException):
             return 0
-        except Exception:  # noqa: BLE001 - a signal shut the context down under the constructor
-            if not ctx.ok():
-                return 0
-            raise
+        for s in previous:  # from here on a signal asks the loop to stop
+            signal.signal(s, lambda signum, frame: stop.__setitem__("now", True))
         executor = make_executor(multithreaded)
         try:
             for n in nodes:
                 executor.add_node(n)
-            # spin_once in a loop: the EventsExecutor's spin() does not return on SIGINT
-            while ctx.ok():
+            while ctx.ok() and not stop["now"]:
                 executor.spin_once(timeout_sec=0.2)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
@@ -119,3 +128,5 @@ def spin_main(prog: str, make_nodes: Callable[[], list[Node]], args: list[str] |
                 close()
             n.destroy_node()
         rclpy.try_shutdown()
+        for s, h in previous.items():
+            signal.signal(s, h)

@@ -161,11 +161,13 @@ def test_simulator_restart_resets_the_observer(ctx, domain):
         assert spin_until(ex, lambda: len(est) > 2000, 60.0)
         sim.send_signal(signal.SIGINT)
         sim.wait(10)
+        old_end = max(est)
         est.clear()
         truth.clear()
         sim = _start(sim_cmd, domain)  # starts again at t = 0: the stamps jump back
-        assert spin_until(ex, lambda: any(k > 12e9 for k in est), 60.0)
-        assert obs.observer.resets["time_jump_back"] >= 1
+        # (an estimate of the old run can still be in flight: wait for the new run's own)
+        assert spin_until(ex, lambda: any(12e9 < k < old_end - 1e9 for k in est), 60.0)
+        assert obs.observer.resets["time_jump_back"] >= 1, (dict(obs.observer.resets), sorted(est)[:3], len(est))
         rms, n = _rms_after(est, truth, 5e9, 2.0, 12.0)
         assert n > 500 and rms < 0.4
     finally:

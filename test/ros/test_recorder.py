@@ -149,7 +149,7 @@ def test_no_loss_at_1khz_reliable_and_clean_sigint(ctx, domain, tmp_path):
         proc.send_signal(signal.SIGINT)
         code = proc.wait(timeout=10)
         node.destroy_node()
-    assert code == 0
+    assert code == 0, proc.stdout.read()[-4000:]
     got = read_rosbags(tmp_path / "bag")
     for t in topics:
         assert len(got[t]) == n, (t, len(got[t]), n)
