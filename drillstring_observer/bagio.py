@@ -282,12 +282,12 @@ def _iter_chunks(p: Path, fmap: FieldMap, max_gap: float, label: Path, stats: di
         step = max(total // 20, 1)
         k = 0
         held = 0
-        from . import mcap_read
+        from . import bag_chunks
 
-        fast = mcap_read.plan(reader, conns)
+        fast = bag_chunks.plan(reader, conns)
         if fast is not None:  # an indexed MCAP bag: whole chunks at a time, rosbags' order
             try:
-                for per_channel, count in mcap_read.chunks(fast):
+                for per_channel, count in bag_chunks.chunks(fast):
                     for conn, pos, datas, times in per_channel.values():
                         b = buckets[conn.id]
                         b[1].extend(datas)
@@ -300,7 +300,7 @@ def _iter_chunks(p: Path, fmap: FieldMap, max_gap: float, label: Path, stats: di
                         held = 0
                     if progress is not None and k // step != (k - count) // step:
                         progress(k, total)
-            except mcap_read.CorruptChunk as err:
+            except bag_chunks.CorruptChunk as err:
                 raise _CorruptRead(str(err)) from None
             stats["messages"] = k
             stats["reader"] = "chunks"

@@ -262,7 +262,7 @@ class ResultsMcap:
         from drillstring_sim import topics as T
         from drillstring_sim.bagwriter import SENSOR_QOS_YAML, message_definition
 
-        from .mcap_blocks import BlockWriter
+        from .report_mcap import BlockWriter
 
         self.path = path
         self.names = list(names)

@@ -212,12 +212,12 @@ def test_replay_with_a_map_streams_the_mapped_signals(monkeypatch):
 
 @pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
 def test_chunk_reader_reads_what_rosbags_reads(tmp_path, monkeypatch, compression):
-    """Indexed MCAP bags are read a chunk at a time (mcap_read), not message by message
+    """Indexed MCAP bags are read a chunk at a time (bag_chunks), not message by message
     through rosbags: over a bag split into 6 files of small chunks, with log times out of
     order inside chunks, the signals are those rosbags' reader gives."""
     from rosbags.highlevel import AnyReader
 
-    import drillstring_observer.mcap_read as mcap_read
+    import drillstring_observer.bag_chunks as bag_chunks
     from drillstring_sim.bagwriter import BagWriter
 
     src = Path(__file__).resolve().parents[2] / "bags" / "voltage-step"
@@ -234,7 +234,7 @@ def test_chunk_reader_reads_what_rosbags_reads(tmp_path, monkeypatch, compressio
     w.close()
     assert len(list(out.glob("*.mcap"))) >= 6
     fast, fs = read_signals(out)
-    monkeypatch.setattr(mcap_read, "plan", lambda *a: None)
+    monkeypatch.setattr(bag_chunks, "plan", lambda *a: None)
     slow, ss = read_signals(out)
     assert fs["reader"] == "chunks" and ss["reader"] == "rosbags" and fs["messages"] == ss["messages"] == 3 * fast.t_ns.size
     for f in ("t_ns", "surface_speed", "motor_current", "motor_voltage", "surface_torque", "bit_speed_true", "torque_on_bit_true"):

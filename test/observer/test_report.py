@@ -41,7 +41,7 @@ def test_block_writer_writes_what_the_mcap_library_writes(tmp_path):
     from mcap.writer import CompressionType, Writer
     from rosbags.highlevel import AnyReader
 
-    from drillstring_observer.mcap_blocks import BlockWriter
+    from drillstring_observer.report_mcap import BlockWriter
     from drillstring_sim.bagwriter import message_definition
     from drillstring_sim.cdr import encode_joint_states_array
 
