@@ -103,9 +103,18 @@ def chunks(files: list[tuple[Path, list, dict]]):
     for path, groups, channels in files:
         if not channels:
             continue
-        with open(path, "rb") as fh:
+        try:
+            fh = open(path, "rb")  # noqa: SIM115
+        except OSError as err:
+            raise CorruptChunk(f"{path.name}: {err.strerror or err}") from None
+        with fh:
             for group in groups:
-                yield _messages([_read_chunk(fh, ci) for ci in group], channels)
+                try:
+                    raws = [_read_chunk(fh, ci) for ci in group]
+                    msgs = _messages(raws, channels)
+                except (OSError, struct.error) as err:  # an I/O error, a record cut short
+                    raise CorruptChunk(f"{path.name}: {err}") from None
+                yield msgs
 
 
 def _read_chunk(fh, ci) -> bytes:
