@@ -64,26 +64,34 @@ def run_analysis(log: Path, out: Path, params, cfg, fmap, csv: bool, figure: boo
         mc = est = plot = None
         t_start = None
         it = iter(chunks)
-        while True:
-            t0 = time.perf_counter()
-            sig = next(it, None)
-            timing["read"] += time.perf_counter() - t0
-            if sig is None:
-                break
-            part = an.feed(sig)
-            t0 = time.perf_counter()
-            if t_start is None:
-                t_start = float(sig.t[0]) if sig.t_ns.size else 0.0
-                mc = ResultsMcap(out / "results.mcap", an.names) if an.estimated else None
-                est = EstimatesCsv(out / "estimates.csv") if csv else None
-                plot = Plot(stats.get("base_messages", sig.t_ns.size)) if figure else None
-            if mc is not None:
-                mc.add(part, an.detector.events)
-            if est is not None:
-                est.add(part, an.names)
-            if plot is not None:
-                plot.add(part, an.names)
-            timing["write"] += time.perf_counter() - t0
+        try:
+            while True:
+                t0 = time.perf_counter()
+                sig = next(it, None)
+                timing["read"] += time.perf_counter() - t0
+                if sig is None:
+                    break
+                part = an.feed(sig)
+                t0 = time.perf_counter()
+                if t_start is None:
+                    t_start = float(sig.t[0]) if sig.t_ns.size else 0.0
+                    mc = ResultsMcap(out / "results.mcap", an.names) if an.estimated else None
+                    est = EstimatesCsv(out / "estimates.csv") if csv else None
+                    plot = Plot(stats.get("base_messages", sig.t_ns.size)) if figure else None
+                if mc is not None:
+                    mc.add(part, an.detector.events)
+                if est is not None:
+                    est.add(part, an.names)
+                if plot is not None:
+                    plot.add(part, an.names)
+                timing["write"] += time.perf_counter() - t0
+        except BaseException:
+            # a read that fails part-way is run again on a salvaged copy: let go of the files
+            # now, so nothing of this pass is flushed into the next one's
+            for w in (mc, est):
+                if w is not None and w.fh is not None:
+                    w.fh.close()
+            raise
         res = an.finish()
         t0 = time.perf_counter()
         n_results = mc.close(res.detection.events) if mc is not None else 0
