@@ -505,7 +505,7 @@ def report(res: dict, quick: bool) -> str:
             o, e = v["observer"]["p99_ms"], v["echo"]["p99_ms"]
             verdicts.append(f"{k}: p99 {o:.2f} ms, {'met' if o <= 2.0 else '**missed**'} (≤ 2 ms); {o / e:.1f}x echo, "
                             f"{'met' if o <= 3 * e else '**missed**'} (≤ 3x)")
-        L.append("\n" + "; ".join(verdicts) + ". p99 at 1 kHz varies by ~0.5 ms between runs on this VM (the echo's too).")
+        L.append("\n" + "; ".join(verdicts) + ". The 1 kHz p99 varies between runs on this VM, the echo's too: one run is not the verdict (the README gives the spread of a day's runs).")
         L.append("\nTargets: p99 ≤ 2 ms and ≤ 3x the echo. The echo node relays the joint state unchanged; the observer pairs it with the "
                  "power message, runs the streaming observer and detector and publishes the estimate (the full state only when subscribed).\n")
         w = res["latency"].get("node_work")
