@@ -42,6 +42,10 @@ class Signals:
     def t(self) -> np.ndarray:
         return self.t_ns * 1e-9
 
+    def select(self, rows) -> "Signals":
+        """The same signals at some samples (a slice gives views, a mask copies)."""
+        return Signals(**{k: (None if v is None else v[rows]) for k, v in vars(self).items()})
+
     def median_period(self) -> float:
         if self.t_ns.size < 2:
             return math.nan
@@ -263,7 +267,7 @@ def chunks_of(sig: Signals, size: int = CHUNK):
     """Consecutive slices of whole-array signals (views, no copies)."""
     n = sig.t_ns.size
     for lo in range(0, max(n, 1), size):
-        yield Signals(**{k: (None if v is None else v[lo : lo + size]) for k, v in vars(sig).items()})
+        yield sig.select(slice(lo, lo + size))
 
 
 def analyze(sig: Signals, params: DrillStringParams, cfg: AnalysisConfig | None = None) -> AnalysisResult:

@@ -158,13 +158,9 @@ def with_chunks(path: str | Path, consume, fmap: FieldMap | None = None, max_gap
     A log whose reading fails in the middle (a damaged chunk, a file cut short) is salvaged
     to a temporary copy and ``consume`` is run again from the start on it, so what it
     writes is always for one consistent read; ``stats["salvaged"]`` says what was kept."""
-    fmap = fmap or default_map()
-    p = Path(path)
-    if not p.exists():
-        raise BagError(f"{p}: no such file or directory")
+    fmap, p, size = _source(path, fmap, chunk)
     from .bag_repair import check_bag_dir, needs_salvage, salvage_to
 
-    size = chunk or OUT_CHUNK
     note = check_bag_dir(p)  # refuses paths outside the bag; says when metadata.yaml is unusable
     if note is None and not needs_salvage(p):
         stats: dict = {}
@@ -188,13 +184,9 @@ def iter_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float 
     """The aligned signals chunk by chunk, as a generator (a replay that publishes as it
     reads). A log whose reading fails part-way is salvaged to a temporary copy and read on
     from the last sample handed out (what was handed out is not handed out again)."""
-    fmap = fmap or default_map()
-    p = Path(path)
-    if not p.exists():
-        raise BagError(f"{p}: no such file or directory")
+    fmap, p, size = _source(path, fmap, chunk)
     from .bag_repair import check_bag_dir, needs_salvage, salvage_to
 
-    size = chunk or OUT_CHUNK
     last = None
     if check_bag_dir(p) is None and not needs_salvage(p):
         try:
@@ -213,14 +205,20 @@ def iter_signals(path: str | Path, fmap: FieldMap | None = None, max_gap: float 
                     if not keep.any():
                         continue
                     if not keep.all():
-                        sig = Signals(**{k: (None if v is None else v[keep]) for k, v in vars(sig).items()})
+                        sig = sig.select(keep)
                 yield sig
         except _CorruptRead as err:
             raise BagError(f"{p}: unreadable even after salvage: {err}") from None
 
 
+def _source(path, fmap: FieldMap | None, chunk: int | None) -> tuple[FieldMap, Path, int]:
+    p = Path(path)
+    if not p.exists():
+        raise BagError(f"{p}: no such file or directory")
+    return fmap or default_map(), p, chunk or OUT_CHUNK
+
+
 def concat_signals(chunks: list[Signals]) -> Signals:
-    first = chunks[0]
     out = {}
     for name in ("t_ns", *SIGNAL_FIELDS):
         parts = [getattr(c, name) for c in chunks]

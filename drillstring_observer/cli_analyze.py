@@ -89,8 +89,8 @@ def run_analysis(log: Path, out: Path, params, cfg, fmap, csv: bool, figure: boo
             # a read that fails part-way is run again on a salvaged copy: let go of the files
             # now, so nothing of this pass is flushed into the next one's
             for w in (mc, est):
-                if w is not None and w.fh is not None:
-                    w.fh.close()
+                if w is not None:
+                    w.abort()
             raise
         res = an.finish()
         t0 = time.perf_counter()

@@ -55,6 +55,8 @@ class EstimatesCsv:
         if self.fh is not None:
             self.fh.close()
 
+    abort = close  # a pass abandoned part-way: let go of the file
+
 
 def _open(path: Path, mode: str):
     try:
@@ -326,6 +328,10 @@ class ResultsMcap:
         except OSError as err:
             raise BagError(f"{self.path}: cannot write: {err.strerror or err}") from None
         return self.n
+
+    def abort(self) -> None:
+        """A pass abandoned part-way: let go of the file without finishing it."""
+        self.fh.close()
 
 
 def write_results_mcap(res: AnalysisResult, path: Path) -> int:
