@@ -29,8 +29,8 @@ import math
 from enum import IntEnum
 
 import numpy as np
-from scipy.optimize import brentq
 
+from drillstring_sim.core.flow import Flow, first_event
 from drillstring_sim.core.model import linear_model
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.samples import Harmonic, Samples
@@ -38,50 +38,12 @@ from drillstring_sim.core.samples import Harmonic, Samples
 # layout of the full hybrid state ξ
 PHI, WT, WB, CUR = 0, 1, 2, 3
 N_BASE = 4
-_BLOCK = 2048
 
 
 class Mode(IntEnum):
     STICK = 0
     SLIP_FORWARD = 1
     SLIP_BACKWARD = -1
-
-
-class _Flow:
-    """Closed-form solution of ξ' = M·ξ + β (β constant) on the active states."""
-
-    def __init__(self, M: np.ndarray, G: np.ndarray, wt_row: int) -> None:
-        self.M = M
-        lam, V = np.linalg.eig(M)
-        self.lam = lam
-        self.V = V
-        self.Vinv = np.linalg.inv(V)
-        self.Minv = np.linalg.inv(M)
-        if np.linalg.cond(V) > 1e10 or np.any(np.abs(lam) < 1e-12):
-            raise ValueError("mode matrix is not safely diagonalisable")
-        self.G = G  # switching functions g = G·ξ + g0, rows
-        self.GV = G @ V
-        self.wt_row = wt_row
-
-    def anchor(self, xi0: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        xeq = -self.Minv @ beta
-        return xeq, self.Vinv @ (xi0 - xeq)
-
-    def states(self, taus: np.ndarray, xeq: np.ndarray, c: np.ndarray) -> np.ndarray:
-        """ξ at the times τ (N,) after the anchor: (N, n)."""
-        ex = np.exp(np.multiply.outer(taus, self.lam))
-        return xeq + ((ex * c) @ self.V.T).real
-
-    def top_angle_increment(self, taus: np.ndarray, xeq: np.ndarray, c: np.ndarray) -> np.ndarray:
-        """∫₀^τ Ωt ds at the times τ (N,)."""
-        ex = np.expm1(np.multiply.outer(taus, self.lam)) / self.lam
-        return xeq[self.wt_row] * taus + ((ex * c) @ self.V[self.wt_row]).real
-
-    def switching(self, taus: np.ndarray, geq: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Switching functions and their time derivatives at τ: two (m, N) arrays."""
-        ex = np.exp(np.multiply.outer(self.lam, taus))
-        gc = self.GV * c
-        return geq[:, None] + (gc @ ex).real, ((gc * self.lam) @ ex).real
 
 
 class HybridSimulator:
@@ -118,7 +80,8 @@ class HybridSimulator:
         self.armed = False
         self.events = 0
         self.dissipated_reset = 0.0  # J, kinetic energy removed by band resets
-        self._flows: dict[tuple[Mode, bool], _Flow] = {}
+        self._flows: dict[tuple[Mode, bool], Flow] = {}
+        self._act: dict[bool, np.ndarray] = {}
         self.params = params
         self.voltage = float(voltage)
         self.wob = float(wob_kg)
@@ -165,10 +128,14 @@ class HybridSimulator:
         return M
 
     def _active(self, mode: Mode) -> np.ndarray:
-        idx = np.arange(self.xi.size)
-        return idx[idx != WB] if mode is Mode.STICK else idx
+        stick = mode is Mode.STICK
+        act = self._act.get(stick)
+        if act is None:
+            idx = np.arange(self.xi.size)
+            act = self._act[stick] = idx[idx != WB] if stick else idx
+        return act
 
-    def _flow(self, mode: Mode, armed: bool) -> _Flow:
+    def _flow(self, mode: Mode, armed: bool) -> Flow:
         key = (mode, armed)
         flow = self._flows.get(key)
         if flow is None:
@@ -187,7 +154,7 @@ class HybridSimulator:
                 r = np.zeros(self.xi.size)
                 r[WB] = -float(mode) if armed else float(mode)
                 G = r[act][None, :]
-            flow = _Flow(M, G, int(np.flatnonzero(act == WT)[0]))
+            flow = Flow(M, G, int(np.flatnonzero(act == WT)[0]))
             self._flows[key] = flow
         return flow
 
@@ -270,7 +237,7 @@ class HybridSimulator:
             xeq, c = flow.anchor(self.xi[act], beta)
             geq = flow.G @ xeq + g0
             span = t_stop - self.t
-            tau = self._first_event(flow, geq, c, span)
+            tau = first_event(flow, geq, c, span, self.step)
             hit = tau is not None
             if not hit:
                 tau = span
@@ -279,8 +246,8 @@ class HybridSimulator:
             if end > pos:
                 parts.append(self._samples(ts[pos:end], flow, act, xeq, c))
                 pos = end
-            state = flow.states(np.array([tau]), xeq, c)[0]
-            self.top_angle += float(flow.top_angle_increment(np.array([tau]), xeq, c)[0])
+            state, inc = flow.end_state(tau, xeq, c)
+            self.top_angle += inc
             self.xi[act] = state
             if self.mode is Mode.STICK:
                 self.xi[WB] = 0.0
@@ -292,58 +259,7 @@ class HybridSimulator:
                     raise RuntimeError("switching does not terminate (Zeno behaviour)")
         return Samples.concat(parts)
 
-    def _first_event(self, flow: _Flow, geq: np.ndarray, c: np.ndarray, span: float) -> float | None:
-        h = self.step
-        start = 0.0
-        g_prev, dg_prev = flow.switching(np.array([0.0]), geq, c)
-        g_prev, dg_prev = g_prev[:, 0], dg_prev[:, 0]
-        while start < span:
-            left = max(1, math.ceil((span - start) / h - 1e-9))
-            n = min(_BLOCK, left)
-            taus = start + h * np.arange(1, n + 1)
-            if n == left or taus[-1] >= span:
-                taus = np.append(taus[taus < span], span)
-            g, dg = flow.switching(taus, geq, c)
-            gg = np.concatenate([g_prev[:, None], g], axis=1)
-            dd = np.concatenate([dg_prev[:, None], dg], axis=1)
-            tt = np.concatenate([[start], taus])
-            best = None
-            for row in range(gg.shape[0]):
-                a, b = gg[row, :-1], gg[row, 1:]
-                cross = (a < 0.0) & (b >= 0.0)
-                graze = (a < 0.0) & (b < 0.0) & (dd[row, :-1] > 0.0) & (dd[row, 1:] < 0.0)
-                for j in np.flatnonzero(cross | graze):
-                    if best is not None and tt[j] >= best:
-                        break
-                    root = self._refine(flow, geq, c, row, tt[j], tt[j + 1], bool(cross[j]))
-                    if root is not None:
-                        best = root if best is None else min(best, root)
-                        break
-            if best is not None:
-                return best
-            start = float(taus[-1])
-            g_prev, dg_prev = g[:, -1], dg[:, -1]
-        return None
-
-    @staticmethod
-    def _refine(flow: _Flow, geq: np.ndarray, c: np.ndarray, row: int, ta: float, tb: float, crossing: bool) -> float | None:
-        def g(tau: float) -> float:
-            return float(flow.switching(np.array([tau]), geq, c)[0][row, 0])
-
-        if not crossing:
-
-            def dg(tau: float) -> float:
-                return float(flow.switching(np.array([tau]), geq, c)[1][row, 0])
-
-            peak = brentq(dg, ta, tb, xtol=1e-13)
-            if g(peak) < 0.0:
-                return None
-            tb = peak
-        if g(tb) == 0.0:
-            return tb
-        return brentq(g, ta, tb, xtol=1e-13, rtol=4 * np.finfo(float).eps)
-
-    def _samples(self, times: np.ndarray, flow: _Flow, act: np.ndarray, xeq: np.ndarray, c: np.ndarray) -> Samples:
+    def _samples(self, times: np.ndarray, flow: Flow, act: np.ndarray, xeq: np.ndarray, c: np.ndarray) -> Samples:
         p = self.params
         taus = times - self.t
         st = flow.states(taus, xeq, c)

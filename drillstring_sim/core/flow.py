@@ -1,0 +1,173 @@
+"""The closed-form flow of one mode of the hybrid model, and the search for its first event.
+
+ξ' = M·ξ + β with M, β constant has ξ(τ) = ξeq + V·(e^{λτ} ∘ c) (eigen-decomposition of M).
+The switching functions g = G·ξ + g0 are sums of the same exponentials, scanned on a grid of
+the internal step h and refined with Brent's method on the exact solution.
+
+Speed without changing the results beyond rounding:
+
+* on the grid τ = s + h·j, e^{λτ} = e^{λs}·e^{λh·j}: one table of e^{λh·j} per mode and step,
+  so a block of 2048 grid points costs one small complex matrix product and no exponentials;
+* the roots are refined on scalar (``cmath``) forms of the same functions;
+* once a bound proves that no switching function can reach 0 again (all modes decay and the
+  remaining swing is smaller than the distance of the equilibrium from 0), the scan stops.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+BLOCK = 2048  # grid points per scanned block
+
+
+class Flow:
+    """Closed-form solution of ξ' = M·ξ + β (β constant) on the active states."""
+
+    def __init__(self, M: np.ndarray, G: np.ndarray, wt_row: int) -> None:
+        self.M = M
+        lam, V = np.linalg.eig(M)
+        self.lam = lam
+        self.V = V
+        self.Vinv = np.linalg.inv(V)
+        self.Minv = np.linalg.inv(M)
+        if np.linalg.cond(V) > 1e10 or np.any(np.abs(lam) < 1e-12):
+            raise ValueError("mode matrix is not safely diagonalisable")
+        self.G = G  # switching functions g = G·ξ + g0, rows
+        self.GV = G @ V
+        self.wt_row = wt_row
+        self.decays = not bool(np.any(lam.real > 0.0))
+        self._grids: dict[float, np.ndarray] = {}
+
+    def anchor(self, xi0: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        xeq = -self.Minv @ beta
+        return xeq, self.Vinv @ (xi0 - xeq)
+
+    def states(self, taus: np.ndarray, xeq: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """ξ at the times τ (N,) after the anchor: (N, n)."""
+        ex = np.exp(np.multiply.outer(taus, self.lam))
+        return xeq + ((ex * c) @ self.V.T).real
+
+    def top_angle_increment(self, taus: np.ndarray, xeq: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """∫₀^τ Ωt ds at the times τ (N,)."""
+        ex = np.expm1(np.multiply.outer(taus, self.lam)) / self.lam
+        return xeq[self.wt_row] * taus + ((ex * c) @ self.V[self.wt_row]).real
+
+    def end_state(self, tau: float, xeq: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, float]:
+        """ξ at τ and ∫₀^τ Ωt ds: ``states`` and ``top_angle_increment`` at one time."""
+        lt = self.lam * tau
+        state = xeq + ((np.exp(lt) * c) @ self.V.T).real
+        inc = xeq[self.wt_row] * tau + ((np.expm1(lt) / self.lam * c) @ self.V[self.wt_row]).real
+        return state, float(inc)
+
+    def switching(self, taus: np.ndarray, geq: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Switching functions and their time derivatives at τ: two (m, N) arrays."""
+        ex = np.exp(np.multiply.outer(self.lam, taus))
+        gc = self.GV * c
+        return geq[:, None] + (gc @ ex).real, ((gc * self.lam) @ ex).real
+
+    def grid_switching(self, start: float, h: float, n: int, geq: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``switching`` at τ = start + h·j, j = 0..n (n <= BLOCK): two (m, n + 1) arrays."""
+        table = self._grids.get(h)
+        if table is None:
+            table = self._grids[h] = np.exp(np.multiply.outer(self.lam, h * np.arange(BLOCK + 1)))
+        gc = self.GV * (c * np.exp(self.lam * start))
+        m = gc.shape[0]
+        both = (np.concatenate([gc, gc * self.lam]) @ table[:, : n + 1]).real
+        return geq[:, None] + both[:m], both[m:]
+
+    def scalar_switching(self, row: int, geq: np.ndarray, c: np.ndarray):
+        """Switching function ``row`` and its derivative as scalar functions of τ."""
+        g0 = float(geq[row])
+        terms = [(complex(a), complex(lam)) for a, lam in zip(self.GV[row] * c, self.lam)]
+        dterms = [(a * lam, lam) for a, lam in terms]
+        exp = cmath.exp
+
+        def g(tau: float) -> float:
+            return g0 + sum([(a * exp(lam * tau)).real for a, lam in terms])
+
+        def dg(tau: float) -> float:
+            return sum([(a * exp(lam * tau)).real for a, lam in dterms])
+
+        return g, dg
+
+    def never_switches_after(self, tau: float, geq: np.ndarray, c: np.ndarray) -> bool:
+        """True if every switching function stays < 0 at all times >= τ (a bound, not samples).
+
+        With no Re λ > 0, |Σ a·e^{λs}| <= Σ |a|·e^{Re λ·τ} for s >= τ, so g(s) < 0 for all
+        s >= τ once geq + that bound < 0 (with a margin far above rounding)."""
+        if not self.decays:
+            return False
+        bound = geq + (np.abs(self.GV * c) * np.exp(self.lam.real * tau)).sum(axis=1)
+        return bool(np.all(bound < -1e-9 * (np.abs(geq) + 1.0)))
+
+
+def first_event(flow: Flow, geq: np.ndarray, c: np.ndarray, span: float, h: float) -> float | None:
+    """The first τ in (0, span] at which a switching function reaches 0 (crossing or graze)."""
+    start = 0.0
+    while start < span:
+        if start > 0.0 and flow.never_switches_after(start, geq, c):
+            return None  # proven: no switching function reaches 0 in the rest of the span
+        left = max(1, math.ceil((span - start) / h - 1e-9))
+        n = min(BLOCK, left)
+        taus = start + h * np.arange(n + 1)
+        taus[0] = start
+        if n == left or taus[-1] >= span:
+            taus = np.append(taus[taus < span], span)
+            g, dg = flow.grid_switching(start, h, taus.size - 2, geq, c)
+            ge, dge = flow.switching(taus[-1:], geq, c)
+            g, dg = np.concatenate([g, ge], axis=1), np.concatenate([dg, dge], axis=1)
+        else:
+            g, dg = flow.grid_switching(start, h, n, geq, c)
+        best = _scan(flow, geq, c, taus, g, dg)
+        if best is not None:
+            return best
+        start = float(taus[-1])
+    return None
+
+
+def _scan(flow: Flow, geq: np.ndarray, c: np.ndarray, tt: np.ndarray, gg: np.ndarray, dd: np.ndarray) -> float | None:
+    """Earliest root in the grid intervals of one block: crossings and grazes of each switching function."""
+    a, b = gg[:, :-1], gg[:, 1:]
+    neg = a < 0.0
+    cross = neg & (b >= 0.0)
+    graze = neg & (b < 0.0) & (dd[:, :-1] > 0.0) & (dd[:, 1:] < 0.0)
+    flagged = cross | graze
+    if not flagged.any():
+        return None
+    best = None
+    for row in np.flatnonzero(flagged.any(axis=1)):
+        g, dg = flow.scalar_switching(int(row), geq, c)
+        for j in np.flatnonzero(flagged[row]):
+            if best is not None and tt[j] >= best:
+                break
+            root = _refine(g, dg, float(tt[j]), float(tt[j + 1]), bool(cross[row, j]))
+            if root is not None:
+                best = root if best is None else min(best, root)
+                break
+    return best
+
+
+def _refine(g, dg, ta: float, tb: float, crossing: bool) -> float | None:
+    """The root of g in [ta, tb] (a crossing), or the first 0 before a graze's peak if g reaches 0.
+
+    The grid values and these scalar functions agree to rounding; where they disagree on a sign,
+    g (or dg) is within rounding of 0 at that end, which is then taken as the root (or the peak)."""
+    if not crossing:
+        if dg(ta) <= 0.0:
+            peak = ta
+        elif dg(tb) >= 0.0:
+            peak = tb
+        else:
+            peak = brentq(dg, ta, tb, xtol=1e-13)
+        if g(peak) < 0.0:
+            return None
+        tb = peak
+    if g(tb) <= 0.0:
+        return tb
+    if g(ta) >= 0.0:
+        return ta
+    return brentq(g, ta, tb, xtol=1e-13, rtol=4 * np.finfo(float).eps)
