@@ -22,6 +22,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 BLOCK = 2048  # grid points per scanned block
+FIRST_BLOCK = 128
 
 
 class Flow:
@@ -72,11 +73,13 @@ class Flow:
     def grid_switching(self, start: float, h: float, n: int, geq: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``switching`` at τ = start + h·j, j = 0..n (n <= BLOCK): two (m, n + 1) arrays."""
         table = self._grids.get(h)
-        if table is None:
-            table = self._grids[h] = np.exp(np.multiply.outer(self.lam, h * np.arange(BLOCK + 1)))
+        if table is None:  # [Re; Im] of e^{λh·j}, so Re(w·e^{λτ}) = [Re w, −Im w]·table is a real product
+            ex = np.exp(np.multiply.outer(self.lam, h * np.arange(BLOCK + 1)))
+            table = self._grids[h] = np.ascontiguousarray(np.concatenate([ex.real, ex.imag]))
         gc = self.GV * (c * np.exp(self.lam * start))
+        w = np.concatenate([gc, gc * self.lam])
         m = gc.shape[0]
-        both = (np.concatenate([gc, gc * self.lam]) @ table[:, : n + 1]).real
+        both = np.concatenate([w.real, -w.imag], axis=1) @ table[:, : n + 1]
         return geq[:, None] + both[:m], both[m:]
 
     def scalar_switching(self, row: int, geq: np.ndarray, c: np.ndarray):
@@ -108,11 +111,13 @@ class Flow:
 def first_event(flow: Flow, geq: np.ndarray, c: np.ndarray, span: float, h: float) -> float | None:
     """The first τ in (0, span] at which a switching function reaches 0 (crossing or graze)."""
     start = 0.0
+    size = FIRST_BLOCK
     while start < span:
         if start > 0.0 and flow.never_switches_after(start, geq, c):
             return None  # proven: no switching function reaches 0 in the rest of the span
         left = max(1, math.ceil((span - start) / h - 1e-9))
-        n = min(BLOCK, left)
+        n = min(size, left)
+        size = BLOCK  # a short first block: many modes end within a few steps (a bit speed leaving the band)
         taus = start + h * np.arange(n + 1)
         taus[0] = start
         if n == left or taus[-1] >= span:
@@ -131,11 +136,10 @@ def first_event(flow: Flow, geq: np.ndarray, c: np.ndarray, span: float, h: floa
 
 def _scan(flow: Flow, geq: np.ndarray, c: np.ndarray, tt: np.ndarray, gg: np.ndarray, dd: np.ndarray) -> float | None:
     """Earliest root in the grid intervals of one block: crossings and grazes of each switching function."""
-    a, b = gg[:, :-1], gg[:, 1:]
-    neg = a < 0.0
-    cross = neg & (b >= 0.0)
-    graze = neg & (b < 0.0) & (dd[:, :-1] > 0.0) & (dd[:, 1:] < 0.0)
-    flagged = cross | graze
+    neg = gg < 0.0
+    a, b = neg[:, :-1], neg[:, 1:]
+    cross = a & ~b  # g < 0 then >= 0
+    flagged = cross | (a & b & (dd[:, :-1] > 0.0) & (dd[:, 1:] < 0.0))  # or a graze: g' from > 0 to < 0, g < 0 at both
     if not flagged.any():
         return None
     best = None

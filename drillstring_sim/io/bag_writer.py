@@ -16,11 +16,13 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import yaml
 from mcap.writer import CompressionType, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from drillstring_sim.errors import BagError
+from drillstring_sim.io.mcap_blocks import BlockWriter
 
 _TYPESTORE = None
 
@@ -96,7 +98,10 @@ class BagWriter:
 
     ``max_bag_size`` (bytes) and ``max_bag_duration`` (s) split into ``NAME_0.mcap``,
     ``NAME_1.mcap``, ...; 0 disables. ``flush_period`` (s, wall clock) bounds the data
-    a kill can lose; None flushes by chunk size only (offline writers).
+    a kill can lose; None flushes by chunk size only (offline writers). ``blocks=True`` writes
+    through ``mcap_blocks.BlockWriter`` (zstd only), for which ``write_block`` packs a whole block
+    of fixed-size messages with numpy (offline writers: the simulator, imports); the file is the
+    same valid rosbag2 MCAP, the messages the same bytes.
     """
 
     def __init__(
@@ -109,7 +114,10 @@ class BagWriter:
         flush_period: float | None = 1.0,
         chunk_size: int = 1024 * 1024,
         compression: str = "zstd",
+        blocks: bool = False,
     ) -> None:
+        if blocks and compression != "zstd":
+            raise BagError(f"{directory}: block writing compresses with zstd only, got compression {compression!r}")
         self.dir = Path(directory)
         if self.dir.exists():
             if not force:
@@ -126,10 +134,11 @@ class BagWriter:
         self.max_bag_duration_ns = int(max_bag_duration * 1e9)
         self.flush_period = flush_period
         self.chunk_size = chunk_size
+        self.blocks = bool(blocks)
         self.compression = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
         self.topics: dict[str, _Topic] = {}
         self.files: list[_File] = []
-        self._writer: Writer | None = None
+        self._writer: Writer | BlockWriter | None = None
         self._stream: io.BufferedWriter | None = None
         self._schemas: dict[str, int] = {}
         self._last_flush = time.monotonic()
@@ -143,8 +152,11 @@ class BagWriter:
             self._stream = open(path, "wb")  # noqa: SIM115 - closed in _close_file
         except OSError as err:
             raise BagError(f"{path}: cannot write: {err.strerror or err}") from err
-        self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=self.compression)
-        self._writer.start(profile="ros2", library="drillstring_monitor")
+        if self.blocks:
+            self._writer = BlockWriter(self._stream, profile="ros2", library="drillstring_monitor", chunk_size=self.chunk_size)
+        else:
+            self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=self.compression)
+            self._writer.start(profile="ros2", library="drillstring_monitor")
         self._schemas = {}
         self.files.append(_File(path))
         for topic in self.topics.values():
@@ -200,6 +212,25 @@ class BagWriter:
         t = self.topics.get(topic)
         if t is None:
             raise BagError(f"topic {topic!r} was not added to the bag")
+        f = self._file_for(log_time)
+        assert self._writer is not None
+        pub = int(log_time if publish_time is None else publish_time)
+        try:
+            if self.blocks:
+                self._writer.add_message(f.channels[topic], int(log_time), bytes(data), pub)
+            else:
+                self._writer.add_message(channel_id=f.channels[topic], log_time=int(log_time), data=bytes(data), publish_time=pub)
+        except OSError as err:
+            raise BagError(f"{f.path}: write failed: {err.strerror or err}") from err
+        t.count += 1
+        f.count += 1
+        f.start = min(f.start, log_time)
+        f.end = max(f.end, log_time)
+        if self.flush_period is not None and time.monotonic() - self._last_flush >= self.flush_period:
+            self.flush()
+
+    def _file_for(self, log_time: int) -> _File:
+        """The open file, after a split if the next message at ``log_time`` starts a new one."""
         f = self.files[-1]
         if f.count and (
             (self.max_bag_duration_ns and log_time - f.start >= self.max_bag_duration_ns)
@@ -208,20 +239,46 @@ class BagWriter:
             self._close_file()
             self._open_file()
             f = self.files[-1]
-        assert self._writer is not None
+        return f
+
+    def write_block(self, log_times, payloads: dict[str, np.ndarray], publish_times=None) -> None:
+        """N samples at once: for each sample (log times (N,) ns, increasing), one message per topic
+        in the dict's order; each payload an (N, L) uint8 array of serialized (CDR) messages of one
+        size. Files split between samples as ``write`` splits; other writers take the messages one by one."""
+        log_times = np.asarray(log_times, dtype=np.int64)
+        pub = log_times if publish_times is None else np.asarray(publish_times, dtype=np.int64)
+        for topic in payloads:
+            if topic not in self.topics:
+                raise BagError(f"topic {topic!r} was not added to the bag")
+        if not self.blocks:
+            for k in range(log_times.size):
+                for topic, p in payloads.items():
+                    self.write(topic, p[k].tobytes(), int(log_times[k]), int(pub[k]))
+            return
+        per_sample = sum(p.shape[1] for p in payloads.values()) + len(payloads) * 33  # + the Message record's head
+        piece = max(1, self.chunk_size // max(1, per_sample))
+        lo = 0
+        while lo < log_times.size:
+            f = self._file_for(int(log_times[lo]))
+            hi = min(log_times.size, lo + piece)
+            if self.max_bag_duration_ns:
+                start = f.start if f.count else int(log_times[lo])
+                hi = lo + max(1, int(np.searchsorted(log_times[lo:hi], start + self.max_bag_duration_ns)))
+            self._write_piece(f, log_times[lo:hi], {t: p[lo:hi] for t, p in payloads.items()}, pub[lo:hi])
+            lo = hi
+
+    def _write_piece(self, f: _File, log_times: np.ndarray, payloads: dict[str, np.ndarray], pub: np.ndarray) -> None:
+        assert isinstance(self._writer, BlockWriter)
         try:
-            self._writer.add_message(
-                channel_id=f.channels[topic],
-                log_time=int(log_time),
-                data=bytes(data),
-                publish_time=int(log_time if publish_time is None else publish_time),
-            )
+            self._writer.add_block(log_times, [(f.channels[t], p) for t, p in payloads.items()], pub)
         except OSError as err:
             raise BagError(f"{f.path}: write failed: {err.strerror or err}") from err
-        t.count += 1
-        f.count += 1
-        f.start = min(f.start, log_time)
-        f.end = max(f.end, log_time)
+        n = int(log_times.size)
+        for t in payloads:
+            self.topics[t].count += n
+        f.count += n * len(payloads)
+        f.start = min(f.start, int(log_times.min()))
+        f.end = max(f.end, int(log_times.max()))
         if self.flush_period is not None and time.monotonic() - self._last_flush >= self.flush_period:
             self.flush()
 

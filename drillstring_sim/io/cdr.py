@@ -157,6 +157,14 @@ def extract(raws: list[bytes], layout: Layout, template: bytes, paths: dict[str,
 
 def encode_like(template: bytes, layout: Layout, columns: dict[tuple, np.ndarray]) -> list[bytes]:
     """N messages laid out like ``template`` with the given field columns (path -> (N,) values)."""
+    arr = encode_like_array(template, layout, columns)
+    size = arr.shape[1]
+    flat = arr.tobytes()
+    return [flat[i * size : (i + 1) * size] for i in range(arr.shape[0])]
+
+
+def encode_like_array(template: bytes, layout: Layout, columns: dict[tuple, np.ndarray]) -> np.ndarray:
+    """``encode_like`` as an (N, message size) uint8 array."""
     n = len(next(iter(columns.values())))
     size = len(template)
     arr = np.empty((n, size), dtype=np.uint8)
@@ -165,5 +173,4 @@ def encode_like(template: bytes, layout: Layout, columns: dict[tuple, np.ndarray
         off, dtype = layout.fields[path]
         col = np.asarray(values).astype(dtype)
         arr[:, off : off + col.itemsize] = col.view(np.uint8).reshape(n, col.itemsize)
-    flat = arr.tobytes()
-    return [flat[i * size : (i + 1) * size] for i in range(n)]
+    return arr

@@ -22,7 +22,7 @@ import numpy as np
 import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Schema, Statistics, SummaryOffset
+from mcap.records import Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema, Statistics, SummaryOffset
 
 MAGIC = b"\x89MCAP0\r\n"
 _MSG_HEAD = 1 + 8 + 2 + 4 + 8 + 8  # opcode, record length, channel id, sequence, log time, publish time
@@ -45,6 +45,7 @@ class BlockWriter:
         self.stats = Statistics(message_count=0, schema_count=0, channel_count=0, attachment_count=0, metadata_count=0,
                                 chunk_count=0, message_start_time=0, message_end_time=0, channel_message_counts=defaultdict(int))
         self.chunk_indexes: list[ChunkIndex] = []
+        self.metadata_indexes: list[MetadataIndex] = []
         self._zstd = zstandard.ZstdCompressor()
         self._reset_chunk()
 
@@ -92,10 +93,26 @@ class BlockWriter:
         st.message_count += int(times.size)
         st.channel_message_counts[channel] += int(times.size)
 
-    def add_block(self, log_times: np.ndarray, payloads: list[tuple[int, np.ndarray]]) -> None:
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        """A Metadata record in the data section between chunks, indexed in the summary (as mcap's Writer)."""
+        self._finish_chunk()
+        offset = self.fh.tell()
+        rb = RecordBuilder()
+        Metadata(name=name, metadata=data).write(rb)
+        raw = rb.end()
+        self._write(raw)
+        self.metadata_indexes.append(MetadataIndex(offset=offset, length=len(raw), name=name))
+        self.stats.metadata_count += 1
+
+    def flush(self) -> None:
+        """Close the open chunk and write it out (the caller flushes the file)."""
+        self._finish_chunk()
+
+    def add_block(self, log_times: np.ndarray, payloads: list[tuple[int, np.ndarray]], publish_times: np.ndarray | None = None) -> None:
         """N samples: for each, one message per (channel, payload row), in this order;
-        payloads (N, L) uint8 each. Log time = publish time = the sample's stamp."""
+        payloads (N, L) uint8 each. Publish time = log time (the sample's stamp) unless given."""
         log_times = np.asarray(log_times, dtype=np.int64)
+        pub_times = log_times if publish_times is None else np.asarray(publish_times, dtype=np.int64)
         n = log_times.size
         if n == 0:
             return
@@ -111,6 +128,7 @@ class BlockWriter:
             m = hi - lo
             rec = np.empty(m, dtype=dt)
             t = log_times[lo:hi].astype("<u8")
+            tp = pub_times[lo:hi].astype("<u8")
             offsets = self.size + np.arange(m, dtype=np.int64) * per_sample
             inner = 0
             for j, (ch, p) in enumerate(payloads):
@@ -119,7 +137,7 @@ class BlockWriter:
                 rec[f"ch{j}"] = ch
                 rec[f"seq{j}"] = 0
                 rec[f"log{j}"] = t
-                rec[f"pub{j}"] = t
+                rec[f"pub{j}"] = tp
                 rec[f"data{j}"] = p[lo:hi]
                 self._account(ch, log_times[lo:hi], offsets + inner)
                 inner += _MSG_HEAD + p.shape[1]
@@ -128,8 +146,9 @@ class BlockWriter:
             if self.size >= self.chunk_size:
                 self._finish_chunk()
 
-    def add_message(self, channel: int, log_time: int, data: bytes) -> None:
-        rec = struct.pack("<BQHIQQ", Opcode.MESSAGE, _MSG_HEAD - 9 + len(data), channel, 0, log_time, log_time) + data
+    def add_message(self, channel: int, log_time: int, data: bytes, publish_time: int | None = None) -> None:
+        pub = log_time if publish_time is None else publish_time
+        rec = struct.pack("<BQHIQQ", Opcode.MESSAGE, _MSG_HEAD - 9 + len(data), channel, 0, log_time, pub) + data
         self._account(channel, np.array([log_time]), np.array([self.size]))
         self.pieces.append(rec)
         self.size += len(rec)
@@ -170,7 +189,7 @@ class BlockWriter:
         rb = RecordBuilder()
         groups = []
         for opcode, records in ((Opcode.SCHEMA, self.schemas), (Opcode.CHANNEL, self.channels), (Opcode.STATISTICS, [self.stats]),
-                                (Opcode.CHUNK_INDEX, self.chunk_indexes)):
+                                (Opcode.CHUNK_INDEX, self.chunk_indexes), (Opcode.METADATA_INDEX, self.metadata_indexes)):
             g0 = rb.count
             for r in records:
                 r.write(rb)

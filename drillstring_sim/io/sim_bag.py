@@ -18,11 +18,21 @@ def _types():
 
 
 def trajectory_messages(traj: Trajectory) -> Iterator[tuple[str, int, bytes]]:
-    """(topic, stamp ns, CDR bytes) for every sample, in time order, 4 topics per sample.
+    """(topic, stamp ns, CDR bytes) for every sample, in time order, 4 topics per sample."""
+    stamps, payloads = trajectory_payloads(traj)
+    order = list(payloads)
+    for k in range(stamps.size):
+        ns = int(stamps[k])
+        for topic in order:
+            yield topic, ns, payloads[topic][k].tobytes()
+
+
+def trajectory_payloads(traj: Trajectory) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The stamps (N,) ns and, per topic in publishing order, the (N, L) uint8 CDR messages.
 
     One message per topic is built with rosbags' serializer; the rest are that template
     with the numbers filled in by numpy (same bytes, ~50x faster for hour-long logs)."""
-    from drillstring_sim.io.cdr import Layout, encode_like
+    from drillstring_sim.io.cdr import Layout, encode_like_array
 
     ts, ty = _types()
     Time, Header = ty["builtin_interfaces/msg/Time"], ty["std_msgs/msg/Header"]
@@ -56,27 +66,25 @@ def trajectory_messages(traj: Trajectory) -> Iterator[tuple[str, int, bytes]]:
     for topic, msg in templates.items():
         msgtype = T.SIMULATOR_TOPICS[topic]
         template = bytes(ts.serialize_cdr(msg, msgtype))
-        encoded[topic] = encode_like(template, Layout(ts, msgtype, template), {**stamp_cols, **columns[topic]})
-    order = list(templates)
-    for k in range(stamps.size):
-        ns = int(stamps[k])
-        for topic in order:
-            yield topic, ns, encoded[topic][k]
+        encoded[topic] = encode_like_array(template, Layout(ts, msgtype, template), {**stamp_cols, **columns[topic]})
+    return stamps, encoded
 
 
 SENSOR_QOS = QosProfile(reliability="reliable", durability="volatile", depth=100)
 
 
-def write_trajectory(traj, directory, force: bool = False) -> BagWriter:
+def write_trajectory(traj, directory, force: bool = False, blocks: bool = True) -> BagWriter:
     """Write a simulated run (a Trajectory, or an iterable of chunks of one) as a rosbag2
-    bag directory; log time = stamp."""
-    bag = BagWriter(directory, force=force, flush_period=None)
+    bag directory; log time = publish time = stamp. ``blocks`` packs each chunk's messages with
+    numpy (``BagWriter.write_block``); False writes them one by one through mcap's Writer
+    (the same messages, for comparison)."""
+    bag = BagWriter(directory, force=force, flush_period=None, blocks=blocks)
     try:
         for name, msgtype in T.SIMULATOR_TOPICS.items():
             bag.add_topic(name, msgtype, [SENSOR_QOS])
         for piece in [traj] if isinstance(traj, Trajectory) else traj:
-            for topic, ns, data in trajectory_messages(piece):
-                bag.write(topic, data, ns, ns)
+            stamps, payloads = trajectory_payloads(piece)
+            bag.write_block(stamps, payloads)
     finally:
         bag.close()
     return bag
