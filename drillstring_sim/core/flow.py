@@ -8,7 +8,9 @@ Speed without changing the results beyond rounding:
 
 * on the grid τ = s + h·j, e^{λτ} = e^{λs}·e^{λh·j}: one table of e^{λh·j} per mode and step,
   so a block of 2048 grid points costs one small complex matrix product and no exponentials;
-* the roots are refined on scalar (``cmath``) forms of the same functions;
+* the roots are refined on scalar (``cmath``) forms of the same functions, by ``brentq``: the
+  algorithm of scipy.optimize.brentq step for step (its C code in Python), which spares the
+  simulator the import of scipy.optimize (most of a short run's start-up);
 * once a bound proves that no switching function can reach 0 again (all modes decay and the
   remaining swing is smaller than the distance of the equilibrium from 0), the scan stops.
 """
@@ -19,10 +21,11 @@ import cmath
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 BLOCK = 2048  # grid points per scanned block
 FIRST_BLOCK = 128
+_EPS = 2.220446049250313e-16
+_RTOL = 4 * _EPS  # scipy's default rtol
 
 
 class Flow:
@@ -166,7 +169,7 @@ def _refine(g, dg, ta: float, tb: float, crossing: bool) -> float | None:
         elif dg(tb) >= 0.0:
             peak = tb
         else:
-            peak = brentq(dg, ta, tb, xtol=1e-13)
+            peak = brentq(dg, ta, tb, 1e-13, _RTOL)
         if g(peak) < 0.0:
             return None
         tb = peak
@@ -174,4 +177,46 @@ def _refine(g, dg, ta: float, tb: float, crossing: bool) -> float | None:
         return tb
     if g(ta) >= 0.0:
         return ta
-    return brentq(g, ta, tb, xtol=1e-13, rtol=4 * np.finfo(float).eps)
+    return brentq(g, ta, tb, 1e-13, 4 * _EPS)
+
+
+def brentq(f, xa: float, xb: float, xtol: float, rtol: float, maxiter: int = 100) -> float:
+    """A root of f in [xa, xb] (f(xa), f(xb) of opposite signs) by Brent's method: the iterates of
+    scipy.optimize.brentq (scipy/optimize/Zeros/brentq.c), so the same function gives the same root."""
+    xpre, xcur = xa, xb
+    xblk = fblk = spre = scur = 0.0
+    fpre, fcur = f(xpre), f(xcur)
+    if fpre == 0.0:
+        return xpre
+    if fcur == 0.0:
+        return xcur
+    if math.copysign(1.0, fpre) == math.copysign(1.0, fcur):
+        raise ValueError("f(a) and f(b) must have different signs")
+    for _ in range(maxiter):
+        if fpre != 0.0 and fcur != 0.0 and math.copysign(1.0, fpre) != math.copysign(1.0, fcur):
+            xblk, fblk = xpre, fpre
+            spre = scur = xcur - xpre
+        if abs(fblk) < abs(fcur):
+            xpre, xcur, xblk = xcur, xblk, xcur
+            fpre, fcur, fblk = fcur, fblk, fcur
+        delta = (xtol + rtol * abs(xcur)) / 2.0
+        sbis = (xblk - xcur) / 2.0
+        if fcur == 0.0 or abs(sbis) < delta:
+            return xcur
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:  # interpolate
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:  # extrapolate
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+                spre, scur = scur, stry  # good short step
+            else:
+                spre = scur = sbis  # bisect
+        else:
+            spre = scur = sbis  # bisect
+        xpre, fpre = xcur, fcur
+        xcur += scur if abs(scur) > delta else (delta if sbis > 0 else -delta)
+        fcur = f(xcur)
+    raise RuntimeError(f"Brent's method did not converge in {maxiter} iterations")
