@@ -23,7 +23,6 @@ import math
 import numpy as np
 
 BLOCK = 2048  # grid points per scanned block
-FIRST_BLOCK = 128
 _EPS = 2.220446049250313e-16
 _RTOL = 4 * _EPS  # scipy's default rtol
 
@@ -42,6 +41,7 @@ class Flow:
             raise ValueError("mode matrix is not safely diagonalisable")
         self.G = G  # switching functions g = G·ξ + g0, rows
         self.GV = G @ V
+        self._gv2 = np.ascontiguousarray(np.concatenate([self.GV, self.GV * lam]), dtype=complex)  # eig is real when λ are
         self.wt_row = wt_row
         self.decays = not bool(np.any(lam.real > 0.0))
         self._grids: dict[float, np.ndarray] = {}
@@ -76,13 +76,12 @@ class Flow:
     def grid_switching(self, start: float, h: float, n: int, geq: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``switching`` at τ = start + h·j, j = 0..n (n <= BLOCK): two (m, n + 1) arrays."""
         table = self._grids.get(h)
-        if table is None:  # [Re; Im] of e^{λh·j}, so Re(w·e^{λτ}) = [Re w, −Im w]·table is a real product
+        if table is None:  # rows Re, −Im of each e^{λh·j}: Re(w·e^{λh·j}) = (w as float pairs)·table, a real product
             ex = np.exp(np.multiply.outer(self.lam, h * np.arange(BLOCK + 1)))
-            table = self._grids[h] = np.ascontiguousarray(np.concatenate([ex.real, ex.imag]))
-        gc = self.GV * (c * np.exp(self.lam * start))
-        w = np.concatenate([gc, gc * self.lam])
-        m = gc.shape[0]
-        both = np.concatenate([w.real, -w.imag], axis=1) @ table[:, : n + 1]
+            table = self._grids[h] = np.stack([ex.real, -ex.imag], axis=1).reshape(2 * self.lam.size, BLOCK + 1)
+        w = self._gv2 * (c * np.exp(self.lam * start))  # rows: the switching functions, then their derivatives
+        both = w.view(np.float64) @ table[:, : n + 1]
+        m = self.G.shape[0]
         return geq[:, None] + both[:m], both[m:]
 
     def scalar_switching(self, row: int, geq: np.ndarray, c: np.ndarray):
@@ -114,13 +113,11 @@ class Flow:
 def first_event(flow: Flow, geq: np.ndarray, c: np.ndarray, span: float, h: float) -> float | None:
     """The first τ in (0, span] at which a switching function reaches 0 (crossing or graze)."""
     start = 0.0
-    size = FIRST_BLOCK
     while start < span:
         if start > 0.0 and flow.never_switches_after(start, geq, c):
             return None  # proven: no switching function reaches 0 in the rest of the span
         left = max(1, math.ceil((span - start) / h - 1e-9))
-        n = min(size, left)
-        size = BLOCK  # a short first block: many modes end within a few steps (a bit speed leaving the band)
+        n = min(BLOCK, left)
         taus = start + h * np.arange(n + 1)
         taus[0] = start
         if n == left or taus[-1] >= span:
@@ -140,9 +137,9 @@ def first_event(flow: Flow, geq: np.ndarray, c: np.ndarray, span: float, h: floa
 def _scan(flow: Flow, geq: np.ndarray, c: np.ndarray, tt: np.ndarray, gg: np.ndarray, dd: np.ndarray) -> float | None:
     """Earliest root in the grid intervals of one block: crossings and grazes of each switching function."""
     neg = gg < 0.0
-    a, b = neg[:, :-1], neg[:, 1:]
-    cross = a & ~b  # g < 0 then >= 0
-    flagged = cross | (a & b & (dd[:, :-1] > 0.0) & (dd[:, 1:] < 0.0))  # or a graze: g' from > 0 to < 0, g < 0 at both
+    cross = neg[:, :-1] & ~neg[:, 1:]  # g < 0 then >= 0
+    # or a graze: g < 0 at both ends, g' from > 0 to < 0
+    flagged = neg[:, :-1] & (~neg[:, 1:] | ((dd[:, :-1] > 0.0) & (dd[:, 1:] < 0.0)))
     if not flagged.any():
         return None
     best = None

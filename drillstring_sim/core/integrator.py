@@ -265,7 +265,7 @@ class HybridSimulator:
         st = flow.states(taus, xeq, c)
         full = np.zeros((times.size, self.xi.size))
         full[:, act] = st
-        wob = self.wob + full @ self._wob_terms()
+        wob = self.wob + full @ self._wob_terms() if self.harmonics else np.full(times.size, self.wob)
         if self.mode is Mode.STICK:
             tob = p.k * full[:, PHI]
         else:
