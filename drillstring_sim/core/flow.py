@@ -118,19 +118,21 @@ def first_event(flow: Flow, geq: np.ndarray, c: np.ndarray, span: float, h: floa
             return None  # proven: no switching function reaches 0 in the rest of the span
         left = max(1, math.ceil((span - start) / h - 1e-9))
         n = min(BLOCK, left)
-        taus = start + h * np.arange(n + 1)
-        taus[0] = start
-        if n == left or taus[-1] >= span:
+        if n == left or start + h * n >= span:  # the last block ends at span
+            taus = start + h * np.arange(n + 1)
             taus = np.append(taus[taus < span], span)
             g, dg = flow.grid_switching(start, h, taus.size - 2, geq, c)
             ge, dge = flow.switching(taus[-1:], geq, c)
             g, dg = np.concatenate([g, ge], axis=1), np.concatenate([dg, dge], axis=1)
+            end = span
         else:
+            taus = None  # the grid start + h·j, made only if a root is searched
             g, dg = flow.grid_switching(start, h, n, geq, c)
-        best = _scan(flow, geq, c, taus, g, dg)
+            end = start + h * n
+        best = _scan(flow, geq, c, (start, h) if taus is None else taus, g, dg)
         if best is not None:
             return best
-        start = float(taus[-1])
+        start = float(end)
     return None
 
 
@@ -142,6 +144,8 @@ def _scan(flow: Flow, geq: np.ndarray, c: np.ndarray, tt: np.ndarray, gg: np.nda
     flagged = neg[:, :-1] & (~neg[:, 1:] | ((dd[:, :-1] > 0.0) & (dd[:, 1:] < 0.0)))
     if not flagged.any():
         return None
+    if isinstance(tt, tuple):
+        tt = tt[0] + tt[1] * np.arange(gg.shape[1])  # the grid start + h·j, as the caller would make it
     best = None
     for row in np.flatnonzero(flagged.any(axis=1)):
         g, dg = flow.scalar_switching(int(row), geq, c)

@@ -82,6 +82,7 @@ class HybridSimulator:
         self.dissipated_reset = 0.0  # J, kinetic energy removed by band resets
         self._flows: dict[tuple[Mode, bool], Flow] = {}
         self._act: dict[bool, np.ndarray] = {}
+        self._eqs: dict[tuple, tuple[Flow, np.ndarray, np.ndarray, np.ndarray]] = {}
         self.params = params
         self.voltage = float(voltage)
         self.wob = float(wob_kg)
@@ -158,6 +159,19 @@ class HybridSimulator:
             self._flows[key] = flow
         return flow
 
+    def _equilibrium(self, mode: Mode, armed: bool) -> tuple[Flow, np.ndarray, np.ndarray, np.ndarray]:
+        """The mode's flow, active states, equilibrium and switching functions there (cached per inputs)."""
+        key = (mode, armed, self.voltage, self.wob)
+        eq = self._eqs.get(key)
+        if eq is None or eq[0] is not self._flows.get((mode, armed)):
+            if len(self._eqs) > 64:
+                self._eqs.clear()
+            flow = self._flow(mode, armed)
+            beta, g0 = self._beta_and_g0(mode, armed)
+            xeq = -flow.Minv @ beta
+            eq = self._eqs[key] = (flow, self._active(mode), xeq, flow.G @ xeq + g0)
+        return eq
+
     def _beta_and_g0(self, mode: Mode, armed: bool) -> tuple[np.ndarray, np.ndarray]:
         p = self.params
         act = self._active(mode)
@@ -231,11 +245,8 @@ class HybridSimulator:
         pos = 0
         guard = 0
         while self.t < t_stop:
-            flow = self._flow(self.mode, self.armed)
-            act = self._active(self.mode)
-            beta, g0 = self._beta_and_g0(self.mode, self.armed)
-            xeq, c = flow.anchor(self.xi[act], beta)
-            geq = flow.G @ xeq + g0
+            flow, act, xeq, geq = self._equilibrium(self.mode, self.armed)
+            c = flow.Vinv @ (self.xi[act] - xeq)  # as Flow.anchor
             span = t_stop - self.t
             tau = first_event(flow, geq, c, span, self.step)
             hit = tau is not None
