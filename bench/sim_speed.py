@@ -1,7 +1,7 @@
 """Speed of the exact hybrid simulator alone, and a sample-by-sample comparison of two trees.
 
     python bench/sim_speed.py time [--duration 3600] [--scenario voltage-step] [--repeat 3]
-    python bench/sim_speed.py dump OUT.npz [--duration 600]      # every preset's truth samples
+    python bench/sim_speed.py dump OUT.npz [--duration 600] [--scenarios NAME ...]  # every preset's truth samples
     python bench/sim_speed.py compare OLD.npz NEW.npz            # max |difference| per field
 
 Run with PYTHONPATH set to the tree to measure (``PYTHONPATH=/path/to/tree python bench/sim_speed.py ...``),
@@ -38,7 +38,7 @@ def cmd_time(args: argparse.Namespace) -> int:
 
 def cmd_dump(args: argparse.Namespace) -> int:
     out = {}
-    for name in sorted(presets()):
+    for name in args.scenarios or sorted(presets()):
         tr = simulate(preset(name), rate=args.rate, step=args.step, duration=args.duration)
         for f in FIELDS:
             out[f"{name}/{f}"] = getattr(tr.truth, f)
@@ -74,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     sub.choices["time"].add_argument("--scenario", default="voltage-step")
     sub.choices["time"].add_argument("--repeat", type=int, default=3)
     sub.choices["dump"].add_argument("out")
+    sub.choices["dump"].add_argument("--scenarios", nargs="*", default=None, help="presets (default all)")
     p = sub.add_parser("compare")
     p.add_argument("old")
     p.add_argument("new")
