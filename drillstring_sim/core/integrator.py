@@ -10,6 +10,8 @@ The integrator therefore never takes a numerical step through a discontinuity:
 * locates the crossing to ~1e-12 s with Brent's method on the exact solution,
 * switches mode and restarts the closed-form solution from the switching state.
 
+The closed-form flow and the event search live in ``flow.py`` (with what makes them fast).
+
 The internal step only sets the event-search resolution; results do not depend on it
 (tested from 0.1 ms to 5 ms). Outputs are evaluated exactly at any requested times,
 so the output rate is independent of the internal step.
