@@ -13,13 +13,16 @@ from drillstring_observer.io.log_reader import load_map
 from drillstring_observer.io.out_units import UNIT_SYSTEMS, OutputUnits
 from drillstring_observer.io.output_dir import staged_output
 from drillstring_observer.io.pipeline import analyze_log
+from drillstring_sim.cli.parser import tool_parser
 from drillstring_sim.io.config import load_params
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
-        prog="drillstring_analyze",
-        description="Estimate bit speed and torque-on-bit from a log's surface signals and report stick-slip.",
+    ap = tool_parser(
+        "drillstring_analyze",
+        "Estimate bit speed and torque-on-bit from a log's surface signals and report stick-slip.",
+        ["drillstring_analyze bags/voltage-step --output out/voltage-step --csv",
+         "drillstring_analyze bags/rig_export.csv --map config/map_csv.yaml --units field --output out/rig"],
     )
     ap.add_argument("log", help="bag directory, .mcap, .db3, ROS 1 .bag, or a rig export: CSV, WITSML 1.4.1.1 (file or folder), LAS 2.0")
     ap.add_argument("--output", required=True, help="directory for the results")
@@ -27,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--csv", action="store_true", help="also write estimates.csv (every sample)")
     ap.add_argument("--no-figure", action="store_true", help="skip report.png")
     ap.add_argument("--force", action="store_true", help="replace an earlier result in the output directory, whole")
-    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--quiet", action="store_true", help="no console report (the files are written all the same)")
     ap.add_argument("--units", choices=UNIT_SYSTEMS, default="si",
                     help="units of the console, CSVs and figure: si (rad/s, N·m, kg) or field (rpm, kN·m, t, UTC time of day); "
                          "summary.json stays SI (default: si)")

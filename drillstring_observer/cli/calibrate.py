@@ -9,14 +9,15 @@ from pathlib import Path
 import numpy as np
 
 from drillstring_observer.cli.common import add_observer_args, analysis_config
+from drillstring_sim.cli.parser import tool_parser
 from drillstring_sim.cli.run import run_cli
 from drillstring_sim.errors import ConfigError
 
-EXAMPLE = "example: drillstring_calibrate run1 --output rig7.yaml   (then: drillstring_analyze run2 --params rig7.yaml ...)"
+EXAMPLE = "drillstring_calibrate run1 --output rig7.yaml   (then: drillstring_analyze run2 --params rig7.yaml ...)"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="drillstring_calibrate", description=__doc__.split("\n\n")[0], epilog=EXAMPLE)
+    ap = tool_parser("drillstring_calibrate", __doc__.split("\n\n")[0], EXAMPLE)
     ap.add_argument("log", help="a log with weight on bit, and surface signals (or a measured bit speed and torque-on-bit)")
     ap.add_argument("--output", required=True, help="the fitted parameters YAML to write (calibration.png beside it)")
     ap.add_argument("--map", default=None, help="field map YAML (weight_on_bit, and bit_speed/torque_on_bit when measured)")

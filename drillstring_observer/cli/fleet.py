@@ -22,6 +22,7 @@ from drillstring_observer.io.fleet_inputs import find_logs
 from drillstring_observer.io.fleet_table import OK, write_tables
 from drillstring_observer.io.fleet_task import Settings
 from drillstring_observer.io.log_reader import load_map
+from drillstring_sim.cli.parser import tool_parser
 from drillstring_sim.errors import ConfigError
 from drillstring_sim.io.config import load_params
 
@@ -37,9 +38,11 @@ def _workers(text: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
-        prog="drillstring_fleet",
-        description="Analyse many logs on a Dask cluster (each as drillstring_analyze would) into one table of stick-slip per rig.",
+    ap = tool_parser(
+        "drillstring_fleet",
+        "Analyse many logs on a Dask cluster (each as drillstring_analyze would) into one table of stick-slip per rig.",
+        ["drillstring_fleet logs/ --output out/fleet --workers 2 --no-figure",
+         "drillstring_fleet logs.txt --scheduler tcp://host:8786 --output out/fleet"],
     )
     ap.add_argument("logs", nargs="+", metavar="LOGS",
                     help="logs (bag directories, .mcap, .db3, ROS 1 .bag), folders searched for logs, globs, or text files listing them")

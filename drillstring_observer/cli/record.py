@@ -7,6 +7,7 @@ import argparse
 import sys
 import time
 
+from drillstring_sim.cli.parser import tool_parser
 from drillstring_sim.cli.run import run_cli
 from drillstring_sim.errors import ConfigError, DrillstringError
 from drillstring_sim.ros.process import spin_main, split_ros_args
@@ -15,16 +16,19 @@ PROG = "drillstring_record"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog=PROG, description="Record drillstring topics to a rosbag2 (MCAP) bag "
-                                 "directory, or repair one cut short. ROS arguments after --ros-args.")
-    ap.add_argument("--output", "-o", help="bag directory to create")
+    ap = tool_parser(PROG, "Record drillstring topics to a rosbag2 (MCAP) bag directory, or repair one cut short. "
+                     "ROS arguments after --ros-args. Needs --output DIR (record) or --repair DIR.",
+                     ["drillstring_record --output bags/run1 --ros-args -p use_sim_time:=true",
+                      "drillstring_record --repair bags/run1"])
+    what = ap.add_mutually_exclusive_group(required=True)
+    what.add_argument("--output", "-o", help="bag directory to create (record)")
+    what.add_argument("--repair", metavar="DIR", default=None, help="turn a cut-short bag directory back into a complete bag "
+                    "(originals kept as *.mcap.orig); a healthy bag is left as it is")
     ap.add_argument("--topics", nargs="+", default=None, help="topics to record (default: /drillstring/* and /diagnostics)")
     ap.add_argument("--regex", default=None, help="record topics matching this regular expression")
     ap.add_argument("--max-bag-size", type=int, default=0, help="split files at this size in bytes (0: never)")
     ap.add_argument("--max-bag-duration", type=float, default=0.0, help="split files after this many seconds (0: never)")
     ap.add_argument("--force", action="store_true", help="overwrite an existing bag directory")
-    ap.add_argument("--repair", metavar="DIR", default=None, help="turn a cut-short bag directory back into a complete bag "
-                    "(originals kept as *.mcap.orig); a healthy bag is left as it is")
     return ap
 
 

@@ -10,6 +10,7 @@ import math
 import sys
 from pathlib import Path
 
+from drillstring_sim.cli.parser import tool_parser
 from drillstring_sim.cli.run import run_cli
 from drillstring_sim.errors import BagError, ConfigError
 from drillstring_sim.ros.process import split_ros_args
@@ -18,7 +19,8 @@ PROG = "drillstring_replay"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    ap = tool_parser(PROG, __doc__.split("\n\n")[0],
+                     ["drillstring_replay bags/voltage-step --rate 2", "drillstring_replay bags/rig_export.csv --map bags/rig_export_csv.yaml --loop"])
     ap.add_argument("log", help="bag directory, .mcap, .db3, ROS 1 .bag, or with --map a CSV, WITSML or LAS export")
     ap.add_argument("--rate", type=float, default=1.0, help="log seconds per wall second (default 1; 0 = as fast as possible)")
     ap.add_argument("--loop", action="store_true", help="start over at the end")

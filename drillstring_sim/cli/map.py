@@ -10,10 +10,11 @@ from concurrent.futures import ProcessPoolExecutor
 from functools import partial
 from pathlib import Path
 
+from drillstring_sim.cli.parser import tool_parser
 from drillstring_sim.cli.run import run_cli
 from drillstring_sim.errors import ConfigError
 
-EXAMPLE = "example: drillstring_map --voltage 100:260:30 --wob 5000:20000:20 --output out/map"
+EXAMPLE = "drillstring_map --voltage 100:260:30 --wob 5000:20000:20 --output out/map"
 
 
 def _range(text: str) -> tuple[float, float, int]:
@@ -28,7 +29,7 @@ def _range(text: str) -> tuple[float, float, int]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="drillstring_map", description=__doc__.split("\n\n")[0], epilog=EXAMPLE)
+    ap = tool_parser("drillstring_map", __doc__.split("\n\n")[0], EXAMPLE)
     g = ap.add_mutually_exclusive_group(required=True)
     g.add_argument("--voltage", type=_range, metavar="LO:HI:N", help="DC drive voltages [V]")
     g.add_argument("--surface-speed", type=_range, metavar="LO:HI:N", help="surface speeds [rad/s] (the voltage of steady rotation at each WOB)")

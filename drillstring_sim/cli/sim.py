@@ -6,19 +6,22 @@ import argparse
 import sys
 import time
 
+from drillstring_sim.cli.parser import scenario_help, tool_parser
 from drillstring_sim.cli.run import run_cli
 from drillstring_sim.errors import DrillstringError
 from drillstring_sim.ros.process import spin_main, split_ros_args
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
-        prog="drillstring_sim",
-        description="Simulate the drill string of the paper (eq. 11) with exact stick-slip. "
+    ap = tool_parser(
+        "drillstring_sim",
+        "Simulate the drill string of the paper (eq. 11) with exact stick-slip. "
         "With --output DIR: write a rosbag2 (MCAP) bag as fast as possible, no ROS graph. "
         "Without: run the live simulator node (ROS arguments after --ros-args).",
+        ["drillstring_sim --scenario wob-step --duration 60 --output bags/wob-step",
+         "drillstring_sim --scenario voltage-step --ros-args -p publish_rate:=200"],
     )
-    ap.add_argument("--scenario", default="voltage-step", help="preset name or scenario YAML (default voltage-step)")
+    ap.add_argument("--scenario", default="voltage-step", help=scenario_help())
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
     ap.add_argument("--rate", type=float, default=100.0, help="output sample rate, Hz (default 100)")
     ap.add_argument("--step", type=float, default=1e-3, help="internal event-search step, s (default 0.001)")
