@@ -54,11 +54,32 @@ def _check_params_files(argv: list[str]) -> None:
 def make_executor(multithreaded: bool = False, context=None):
     """The executor of the entry points. (rclpy's experimental EventsExecutor was tried:
     it lost two thirds of the input and its spin() ignored SIGINT.)"""
-    from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor
 
     if multithreaded:
-        return MultiThreadedExecutor(context=context)
+        return _draining_executor(context)
     return SingleThreadedExecutor(context=context)
+
+
+def _draining_executor(context):
+    """A MultiThreadedExecutor whose ``shutdown`` first lets the callbacks already handed to its
+    thread pool finish. rclpy's (Jazzy) does not wait for them (its wait is skipped once the flag
+    is set) and destroys its guard condition at once; the nodes are destroyed next, so a callback
+    still queued in the pool failed with "cannot use Destroyable because destruction was
+    requested", and the dropped task printed "The following exception was never retrieved"
+    at exit (``drillstring_monitor run`` on SIGINT, 3 of 3 runs)."""
+    from rclpy.executors import MultiThreadedExecutor
+
+    class DrainingExecutor(MultiThreadedExecutor):
+        def shutdown(self, timeout_sec: float | None = None) -> bool:
+            self._executor.shutdown(wait=True)  # rclpy's ThreadPoolExecutor: no new work after the spin loop
+            done = super().shutdown(timeout_sec)
+            for task in self._futures:  # a callback's own error is raised, not dropped
+                if task.done():
+                    task.result()
+            return done
+
+    return DrainingExecutor(context=context)
 
 
 def spin_main(prog: str, make_nodes: Callable[[], list], args: list[str] | None, multithreaded: bool = False) -> int:
