@@ -4,33 +4,54 @@
 ``drillstring_monitor demo``  simulator, observer and recorder on the voltage-step
 scenario, accelerated with /clock; then the recorded bag is analysed offline and the
 stick-slip events printed.
+``drillstring_monitor status`` the graph's drillstring topics, rates, latest event, health
+``drillstring_monitor set NODE PARAM VALUE``  a node's parameter, through its service
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
 
 from drillstring_observer.io.console import plural
+from drillstring_sim.cli.parser import scenario_help, sub_parser, tool_parser
 from drillstring_sim.cli.run import run_cli
+from drillstring_sim.errors import ConfigError
 from drillstring_sim.ros.process import split_ros_args
 
 PROG = "drillstring_monitor"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    d = sub.add_parser("demo", help="simulate, observe and record voltage-step, then analyse the bag")
-    d.add_argument("--output", default="out", help="output directory (default out/)")
-    d.add_argument("--scenario", default="voltage-step")
+    ap = tool_parser(PROG, "Several nodes in one process, the demo, and a look at (or a change to) the running graph. "
+                     "ROS arguments after --ros-args.",
+                     ["drillstring_monitor demo --output out", "drillstring_monitor status",
+                      "drillstring_monitor set drillstring_simulator motor_voltage 250"])
+    sub = ap.add_subparsers(dest="cmd", required=True, metavar="{demo,run,status,set}", help="what to do")
+    d = sub_parser(sub, "demo", "simulate, observe and record a scenario, then analyse the bag",
+                   "drillstring_monitor demo --output out --duration 30")
+    d.add_argument("--output", default="out", help="output directory, written without asking: its demo_bag/ and analysis/ are overwritten (default out/)")
+    d.add_argument("--scenario", default="voltage-step", help=scenario_help())
     d.add_argument("--duration", type=float, default=60.0, help="simulated seconds (default 60)")
     d.add_argument("--real-time-factor", type=float, default=6.0, help="simulated s per wall s (default 6)")
-    r = sub.add_parser("run", help="simulator and observer live in one process")
-    r.add_argument("--scenario", default="voltage-step")
-    r.add_argument("--real-time-factor", type=float, default=1.0)
+    r = sub_parser(sub, "run", "simulator and observer live in one process, until Ctrl-C",
+                   "drillstring_monitor run --scenario wob-step --ros-args -p use_sim_time:=true")
+    r.add_argument("--scenario", default="voltage-step", help=scenario_help())
+    r.add_argument("--real-time-factor", type=float, default=1.0, help="simulated s per wall s (default 1)")
+    s = sub_parser(sub, "status", "the graph's drillstring topics and rates, the latest stick-slip event and status, "
+                   "the nodes' health from /diagnostics", "ROS_DOMAIN_ID=7 drillstring_monitor status --window 3")
+    s.add_argument("--window", type=float, default=2.0, help="seconds over which the rates are measured (default 2)")
+    s.add_argument("--discovery", type=float, default=8.0, help="seconds to wait for the first drillstring topic (default 8)")
+    p = sub_parser(sub, "set", "set a node's parameter (rcl_interfaces SetParameters), the value read as YAML",
+                   ["drillstring_monitor set drillstring_simulator motor_voltage 250",
+                    "drillstring_monitor set drillstring_observer mild_ssi 0.4"])
+    p.add_argument("node", help="node name, e.g. drillstring_observer or /ns/drillstring_simulator")
+    p.add_argument("param", help="parameter name, e.g. motor_voltage")
+    p.add_argument("value", help="new value as YAML: 250 (int), 250.0 (float), true (bool), kalman (string)")
+    p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the node and its reply (default 5)")
     return ap
 
 
@@ -126,11 +147,29 @@ def interval_summary(res, a: float, b: float) -> str:
     return f"{v}SSI {ssi:.2f}, bit stuck {100 * stuck:.0f} % of the time, stick-slip period {period}"
 
 
+def inspect(args: argparse.Namespace, rclpy_args: list[str]) -> int:
+    """``status`` and ``set``: a short-lived node that looks at (or changes) the running graph."""
+    for name in ("window", "discovery", "timeout"):
+        v = getattr(args, name, None)
+        if v is not None and not (math.isfinite(v) and 0 < v <= 600):
+            raise ConfigError(f"--{name} must be in (0, 600] s, got {v!r}")
+    if args.cmd == "status":
+        from drillstring_observer.ros.graph_status import status
+
+        return status(args.window, args.discovery, rclpy_args)
+    from drillstring_observer.ros.param_set import set_parameter
+
+    print(set_parameter(args.node, args.param, args.value, rclpy_args, args.timeout))
+    return 0
+
+
 def _main(argv: list[str]) -> int:
     own, rclpy_args = split_ros_args(PROG, argv)
     args = build_parser().parse_args(own)
     if args.cmd == "demo":
         return demo(args, rclpy_args)
+    if args.cmd in ("status", "set"):
+        return inspect(args, rclpy_args)
     from drillstring_observer.ros.monitor import run
 
     return run(args.scenario, args.real_time_factor, rclpy_args)
