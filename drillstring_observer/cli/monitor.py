@@ -56,11 +56,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def recording_line(published: dict[str, int], recorded: dict[str, int]) -> str:
-    """What the recorder kept of what was published, topic by topic: all of it, or exactly what was lost."""
+    """What the recorder kept of what was published, topic by topic: all of it, or exactly what
+    was lost (and then what was kept of every topic)."""
+    kept = ", ".join(f"{recorded.get(t, 0)} of {n} on {t}" for t, n in published.items())
     lost = {t: n - recorded.get(t, 0) for t, n in published.items() if recorded.get(t, 0) < n}
     if not lost:
-        return f"every sample kept: {', '.join(f'{recorded.get(t, 0)} of {n} on {t}' for t, n in published.items())}"
-    return "LOST: " + ", ".join(f"{k} of {published[t]} on {t}" for t, k in lost.items()) + " (the recording is incomplete)"
+        return f"every sample kept: {kept}"
+    return ("LOST: " + ", ".join(f"{k} of {published[t]} on {t}" for t, k in lost.items())
+            + f" (the recording is incomplete); kept: {kept}")
 
 
 def demo(args: argparse.Namespace, rclpy_args: list[str]) -> int:

@@ -38,7 +38,7 @@ def _epilog(examples: str | list[str]) -> str:
 
 def tool_parser(prog: str, description: str, examples: str | list[str], **kw) -> argparse.ArgumentParser:
     """An ``ArgumentParser`` with ``--version`` and an ``example:`` epilog (one or more command lines)."""
-    ap = argparse.ArgumentParser(prog=prog, description=description, epilog=_epilog(examples),
+    ap = argparse.ArgumentParser(prog=prog, description=description.replace("``", ""), epilog=_epilog(examples),
                                  formatter_class=_Formatter, **kw)
     add_version(ap, prog)
     return ap
