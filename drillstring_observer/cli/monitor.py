@@ -68,16 +68,19 @@ def recording_line(published: dict[str, int], recorded: dict[str, int]) -> str:
 
 def demo(args: argparse.Namespace, rclpy_args: list[str]) -> int:
     from drillstring_observer.io.console import prepare_output
-    from drillstring_observer.ros.monitor import record_demo
+    from drillstring_observer.ros.monitor import CAP_S, STALL_S, record_demo
 
     out = prepare_output(args.output, force=True)
     bag_dir = out / "demo_bag"
     t_start = time.monotonic()
-    live_events, published, recorded = record_demo(bag_dir, args.scenario, args.duration, args.real_time_factor, rclpy_args)
+    live_events, published, recorded, simulated = record_demo(bag_dir, args.scenario, args.duration, args.real_time_factor, rclpy_args)
     t_live = time.monotonic() - t_start
     res, _ = analyse_bag(bag_dir, out / "analysis")
     print(f"live run took {t_live:.1f} s; the live observer raised {plural(len(live_events), 'stick-slip event')}; "
           f"recorded {sum(recorded.values())} messages")
+    if simulated < args.duration:
+        print(f"  CUT SHORT: {simulated:.2f} s of {args.duration:g} s simulated (the simulator made no progress for "
+              f"{STALL_S:g} s, or {CAP_S:g} s passed: the machine is too loaded); the bag and the analysis cover only that")
     print("  " + recording_line(published, recorded))
     print_demo_results(res, out / "analysis", bag_dir)
     print(advice_line(args.scenario))

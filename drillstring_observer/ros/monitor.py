@@ -29,11 +29,16 @@ def _spin_until(executor, done, timeout: float) -> bool:
     return False
 
 
-def record_demo(bag_dir: Path, scenario: str, duration: float, real_time_factor: float, rclpy_args: list[str]) -> tuple[list, dict, dict]:
+STALL_S, CAP_S = 30.0, 900.0  # the demo gives up when no sample is simulated for 30 s, or after 15 min
+
+
+def record_demo(bag_dir: Path, scenario: str, duration: float, real_time_factor: float, rclpy_args: list[str]) -> tuple[list, dict, dict, float]:
     """Simulate ``duration`` s of ``scenario`` live, observe and record it into ``bag_dir``;
     the stick-slip events the live observer raised, what was published ({topic: messages}: the
-    simulator's samples on each of its topics, the observer's estimates) and what the recorder
-    wrote ({topic: messages})."""
+    simulator's samples on each of its topics, the observer's estimates), what the recorder
+    wrote ({topic: messages}) and the seconds simulated (``duration`` unless the run was cut short:
+    on a saturated machine the simulator slows down rather than outrun its subscribers, and the
+    demo waits for it as long as it makes progress)."""
     import rclpy
 
     from drillstring_observer.ros.observer_node import ObserverNode
@@ -55,12 +60,13 @@ def record_demo(bag_dir: Path, scenario: str, duration: float, real_time_factor:
         _wait_for_recorder(ex, rec)
         print(f"demo: {sim.scenario.name} scenario, {duration:g} s simulated at {real_time_factor:g}x real time "
               f"(simulator -> observer -> recorder on ROS domain {ctx.get_domain_id()}) ...", flush=True)
-        _simulate(ex, sim, obs, rec, duration / max(real_time_factor, 0.1) * 3 + 30)
+        finished = _simulate(ex, sim, obs, rec)
         live_events = list(obs.detector.events)
         published = {**{t: sim.k for t in T.SIMULATOR_TOPICS}, T.ESTIMATE_BIT: obs.published}
+        simulated = duration if finished else max(sim.k - 1, 0) * sim.period_ns / 1e9
         rec.close()
         ex.shutdown()
-        return live_events, published, dict(rec.counts)
+        return live_events, published, dict(rec.counts), simulated
     finally:
         for n in nodes:
             if hasattr(n, "close"):
@@ -79,15 +85,25 @@ def _wait_for_recorder(ex, rec) -> None:
         raise DrillstringError(f"the recorder did not see {', '.join(sorted(missing))} within 20 s (DDS discovery)")
 
 
-def _simulate(ex, sim, obs, rec, timeout: float) -> None:
-    """Run the simulation to its end, then let the observer and the recorder catch up with everything published."""
+def _simulate(ex, sim, obs, rec) -> bool:
+    """Run the simulation to its end (while it makes progress: at most ``STALL_S`` without a new
+    sample, ``CAP_S`` in all), then let the observer and the recorder catch up with everything
+    published. Whether the simulation reached its end."""
     from drillstring_sim.io import topics as T
 
+    progress = {"k": -1, "at": time.monotonic()}
+
+    def done_or_stalled() -> bool:
+        if sim.k != progress["k"]:
+            progress.update(k=sim.k, at=time.monotonic())
+        return sim.finished or time.monotonic() - progress["at"] > STALL_S
+
     sim.resume()
-    _spin_until(ex, lambda: sim.finished, timeout)
+    _spin_until(ex, done_or_stalled, CAP_S)
     last = T.TRUTH_BIT
     _spin_until(ex, lambda: rec.counts.get(last, 0) >= sim.k and rec.counts.get(T.ESTIMATE_BIT, 0) >= obs.published >= sim.k - 5, 60.0)
     _spin_until(ex, lambda: False, 0.3)
+    return bool(sim.finished)
 
 
 def run(scenario: str, real_time_factor: float, rclpy_args: list[str]) -> int:

@@ -20,6 +20,7 @@ from ros_helpers import next_domain
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 HOG = "import time\nend = time.monotonic() + 600\nwhile time.monotonic() < end:\n    pass\n"
+DURATION = 20.0  # s simulated
 KEPT = re.compile(r"(\d+) of (\d+) on (/\S+?)(?:,|$| \()")
 
 
@@ -62,7 +63,7 @@ def test_demo_under_cpu_hog_and_localhost(tmp_path):
     hogs = [subprocess.Popen([sys.executable, "-c", HOG]) for _ in range(os.cpu_count() or 2)]
     t0 = time.monotonic()
     try:
-        r = subprocess.run([*tool("drillstring_monitor"), "demo", "--output", str(tmp_path / "out"), "--duration", "30"],
+        r = subprocess.run([*tool("drillstring_monitor"), "demo", "--output", str(tmp_path / "out"), "--duration", str(DURATION)],
                            env=e, capture_output=True, text=True, timeout=600)
     finally:
         for h in hogs:
@@ -74,8 +75,11 @@ def test_demo_under_cpu_hog_and_localhost(tmp_path):
     found = bag_counts(tmp_path / "out" / "demo_bag")
     print(f"demo under {len(hogs)} hogs: {took:.0f} s, {'complete' if complete else 'LOST'}: {kept}; bag: {dict(found)}")
     assert kept and set(kept) <= set(found) | {t for t, (k, _) in kept.items() if k == 0}
-    for topic, (k, n) in kept.items():
+    for topic, (k, _n) in kept.items():
         assert found[topic] == k, f"{topic}: the demo says {k} kept, the bag holds {found[topic]}"
-        assert complete == (k == n) or not complete
     if complete:
         assert all(k == n for k, n in kept.values())
+    # and the simulation itself: all of it, or the demo says how much
+    cut = re.search(r"CUT SHORT: ([\d.]+) s of ([\d.]+) s simulated", r.stdout)
+    simulated = float(cut.group(1)) if cut else DURATION
+    assert kept["/drillstring/surface/joint_states"][1] == round(simulated * 100) + 1, r.stdout
