@@ -124,7 +124,7 @@ def print_demo_results(res, analysis: Path, bag_dir: Path) -> None:
     print(f"offline analysis of the bag ({s['duration_s']:.0f} s at {s['sample_rate_hz']:.0f} Hz, observer {s['observer']['design']}):")
     print_events(res, t0=float(res.signals.t[0]) if res.signals.t_ns.size else 0.0)
     err = s.get("estimation_error")
-    if err:
+    if err and err.get("bit_speed_rms") is not None and err.get("torque_on_bit_rms") is not None:  # None: no estimate after 5 s
         print(f"  estimate vs simulator truth after 5 s: bit speed {err['bit_speed_rms']:.2f} rad/s RMS, "
               f"torque-on-bit {err['torque_on_bit_rms']:.0f} N·m RMS")
     for label, a, b in (("first voltage", 8.0, 20.0), ("second voltage", 40.0, s["duration_s"])):

@@ -29,7 +29,7 @@ def _spin_until(executor, done, timeout: float) -> bool:
     return False
 
 
-STALL_S, CAP_S = 30.0, 900.0  # the demo gives up when no sample is simulated for 30 s, or after 15 min
+STALL_S, CAP_S = 60.0, 900.0  # the demo gives up when no sample is simulated for 60 s, or after 15 min
 
 
 def record_demo(bag_dir: Path, scenario: str, duration: float, real_time_factor: float, rclpy_args: list[str]) -> tuple[list, dict, dict, float]:

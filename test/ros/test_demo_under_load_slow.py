@@ -70,6 +70,7 @@ def test_demo_under_cpu_hog_and_localhost(tmp_path):
             h.kill()
             h.wait()
     took = time.monotonic() - t0
+    print(r.stdout)
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr[-3000:]
     complete, kept = parse_recording(r.stdout)
     found = bag_counts(tmp_path / "out" / "demo_bag")
