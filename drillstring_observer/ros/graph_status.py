@@ -8,6 +8,7 @@ and the health every drillstring node reports on /diagnostics (the observer's fi
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from dataclasses import dataclass, field
@@ -126,11 +127,11 @@ def _values(status, keys: tuple[str, ...] | None = None) -> str:
 def report(domain: int, seen: dict[str, Seen], window: float) -> list[str]:
     """The lines ``status`` prints."""
     lines = [f"drillstring topics on ROS domain {domain} (rates over {window:g} s):"]
-    width = max(len(t) for t in seen)
+    width, twidth = max(len(t) for t in seen), max(len(s.type_name) for s in seen.values())
     for name, s in seen.items():
         pubs = f"{s.publishers} publisher{'s' if s.publishers != 1 else ''}"
         rate = "latched" if name in LATCHED_TOPICS else f"{s.count / window:.1f} msg/s"
-        lines.append(f"  {name:<{width}}  {s.type_name:<32} {pubs:<13} {rate}")
+        lines.append(f"  {name:<{width}}  {s.type_name:<{twidth}}  {pubs:<13} {rate}")
     missing = [t for t in (*T.SIMULATOR_TOPICS, *T.OBSERVER_TOPICS) if t not in seen]
     if missing:
         lines.append(f"  not on the graph: {', '.join(missing)}")
@@ -154,8 +155,12 @@ def _status_line(s: Seen | None) -> str:
         return "stick-slip status: none published yet"
     vals = dict(zip(s.last.name, s.last.position, strict=False))
     sev = {0: "none", 1: "mild", 2: "severe"}.get(int(vals.get("severity_level", 0)), "?")
-    return (f"stick-slip status: {sev}, SSI {vals.get('ssi', float('nan')):.2f}, stuck {100 * vals.get('stuck_share', 0.0):.0f} %, "
-            f"period {vals.get('period_s', float('nan')):.2f} s")
+    parts = [sev]
+    for key, fmt in (("ssi", "SSI {:.2f}"), ("stuck_share", "stuck {:.0%}"), ("period_s", "period {:.2f} s")):
+        v = vals.get(key, float("nan"))
+        if math.isfinite(v):  # NaN while unknown: left out, never "nan"
+            parts.append(fmt.format(v).replace("%", " %"))
+    return "stick-slip status: " + ", ".join(parts)
 
 
 def _health_lines(s: Seen | None) -> list[str]:
