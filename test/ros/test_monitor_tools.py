@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import re
 import signal
 import subprocess
 import time
@@ -70,7 +71,7 @@ def test_status_set_and_a_quiet_sigint(running, domain):
         assert float(rates[topic].split()[-2]) > 0, rates[topic]  # "... 1 publisher   98.5 msg/s"
     assert rates[T.STICK_SLIP].endswith("latched")
     # the event was published before this process existed: transient-local brings it
-    assert any(ln.startswith("latest stick-slip event: ") and "stick-slip start" in ln for ln in lines), st.stdout
+    assert any(re.match(r"latest stick-slip event: (OK|WARN|ERROR) stick-slip (start|change|clear): ", ln) for ln in lines), st.stdout
     assert any(ln.startswith("stick-slip status: ") and "SSI" in ln for ln in lines), st.stdout
     assert any("drillstring_observer: observer:" in ln and "input_rate_hz" in ln for ln in lines), st.stdout
 
