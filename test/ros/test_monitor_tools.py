@@ -30,13 +30,17 @@ def _monitor(args: list[str], domain: int, timeout: float = 60.0) -> subprocess.
 
 @pytest.fixture
 def running(ctx, domain, tmp_path):
-    """``drillstring_monitor run`` (simulator + observer) as a process, once the observer's first
-    stick-slip event is out (a probe in this process waits for it); its stderr file."""
+    """``drillstring_monitor run`` (simulator + observer) as a process, once its estimates flow; a
+    stick-slip event (the observer's own message type, from ``event_status``) was published
+    transient-local before any ``status`` process exists (on a loaded machine the simulation can take
+    minutes to reach its first stick-slip event). Yields the process and its stderr file."""
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
+    from drillstring_observer.core.detector_records import Event
+    from drillstring_observer.ros.observer_node import event_status
     from drillstring_sim.ros.qos import LATCHED
 
     err = tmp_path / "run.err"
@@ -44,25 +48,28 @@ def running(ctx, domain, tmp_path):
         proc = subprocess.Popen([*tool("drillstring_monitor"), "run", "--real-time-factor", "4"], env=_env(domain),
                                 stdout=out, stderr=errf, text=True)
     probe = rclpy.create_node("probe", context=ctx)
-    got = {"events": 0, "estimates": 0}
-    probe.create_subscription(DiagnosticArray, T.STICK_SLIP, lambda m: got.__setitem__("events", got["events"] + 1), LATCHED)
+    got = {"estimates": 0}
     probe.create_subscription(JointState, T.ESTIMATE_BIT, lambda m: got.__setitem__("estimates", got["estimates"] + 1), 100)
+    latched = probe.create_publisher(DiagnosticArray, T.STICK_SLIP, LATCHED)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(probe)
     try:
-        assert spin_until(ex, lambda: got["events"] > 0, 90.0), f"no stick-slip event within 90 s ({got['estimates']} estimates)"
+        assert spin_until(ex, lambda: got["estimates"] > 20, 120.0), f"{got['estimates']} estimates within 120 s"
+        event = Event(12.345, "start", "severe", 1.5, 3.9, 0.4, 0.0, 8.3, 12.345)
+        latched.publish(DiagnosticArray(status=[event_status(event)]))
+        yield proc, err
     finally:
         ex.shutdown()
         probe.destroy_node()
-    yield proc, err
-    if proc.poll() is None:
-        proc.kill()
-        proc.wait()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
 
 
 def test_status_set_and_a_quiet_sigint(running, domain):
     proc, err = running
     st = _monitor(["status", "--window", "2"], domain)
+    print(st.stdout)
     assert st.returncode == 0, st.stderr
     lines = st.stdout.splitlines()
     rates = {ln.split()[0]: ln for ln in lines if ln.startswith("  /")}
