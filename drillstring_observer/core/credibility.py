@@ -1,0 +1,232 @@
+"""Is the estimate credible? The observer's innovations judged against its noise model.
+
+The innovation of a sample is what the observer did not predict: ν_k = y_k − Cz·ẑ_k|k−1,
+with the prediction ẑ_k|k−1 = Φ·ẑ_k−1 + (Γ1 − Γ2)·u_k−1 + Γ2·u_k of the exact
+discretisation (every design's filter form corrects exactly this prediction).
+
+The reference is the design's noise model (``KalmanTuning``: measurement noise R, process
+noise Qd): under it, no linear estimator predicts the outputs better than the steady-state
+Kalman filter, whose innovations have the covariance S = Cz·Pp·Czᵀ + R. An estimate whose
+innovations are far above S is fitting the measurements worse than the noise model allows:
+the gains amplify noise (the paper's ``poles`` on noisy sensors), or the log does not fit
+the rig's parameters. The test is the time-averaged normalised innovation squared
+(NIS, Bar-Shalom): q = mean(νᵀ·S⁻¹·ν) / ny, with E[q] = 1 under the model. The estimate is
+judged not credible when q exceeds the χ² quantile of the false-alarm probability
+``FALSE_ALARM``, χ²₁₋α(ν)/ν with ν = ny·N_eff degrees of freedom; N_eff is the number of
+independent samples the NIS sequence is worth (its autocorrelation summed up to the first
+non-positive lag, Geyer's initial positive sequence), so correlated innovations do not
+make the test stricter than it is. Nothing here is tuned to a scenario.
+
+Only samples whose interval is the nominal period (the observer's own snapping rule) and
+that lie ``SETTLE`` s after a (re)start of the observer are judged: the start's
+steady-rotation guess is not an innovation of the noise model.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import chi2
+
+from drillstring_observer.core.design import ObserverDesign
+from drillstring_observer.core.discretise import scaled_discrete
+from drillstring_observer.core.gains import kalman_model, kalman_steady
+
+FALSE_ALARM = 1e-3  # probability of calling a consistent estimate not credible
+SETTLE = 5.0  # s after a (re)start before innovations are judged (as the estimation error)
+MAX_LAG = 500  # autocorrelation lags looked at for N_eff
+MIN_SAMPLES = 50  # fewer innovations than this are not judged
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """The prediction step and the innovation covariance of the noise model for one period
+    ``dt`` [s]: Φ (n × n), Γ1, Γ2 (n × 1), Cz (ny × n), S (ny × ny, SI)."""
+
+    dt: float
+    Phi: np.ndarray
+    Gam1: np.ndarray
+    Gam2: np.ndarray
+    C: np.ndarray
+    S: np.ndarray
+    output_names: tuple[str, ...]
+
+    @property
+    def std(self) -> np.ndarray:
+        """The innovation std of each output the model predicts (rad/s, A)."""
+        return np.sqrt(np.diag(self.S))
+
+
+def noise_model(design: ObserverDesign, dt: float) -> NoiseModel:
+    """The noise model of ``design`` (its Kalman tuning, whatever its gain) over ``dt`` s."""
+    _, Phi, (G1, G2), _, _ = scaled_discrete(design.system, dt)
+    _, _, _, Pp, _ = kalman_steady(design, dt)
+    R = kalman_model(design, dt)[3]  # the measurement noise the Kalman design assumes
+    C = design.system.Cz
+    S = C @ Pp @ C.T + R
+    return NoiseModel(dt, Phi, G1[:, 0], G2[:, 0], C, 0.5 * (S + S.T), design.system.output_names)
+
+
+@dataclass(frozen=True)
+class Credibility:
+    """The verdict: ``credible`` (None: not judged, too few innovations), why, and the figures."""
+
+    credible: bool | None
+    reason: str
+    samples: int
+    effective_samples: float
+    nis: float  # q, 1 under the noise model
+    nis_bound: float  # the χ² bound q is held to
+    innovation_rms: dict[str, float]
+    model_std: dict[str, float]
+
+    def values(self) -> dict:
+        """The figures for summary.json (``estimate_credible``, ``credibility_reason``, ``innovations``)."""
+        return {"estimate_credible": self.credible, "credibility_reason": self.reason,
+                "innovations": {"samples": self.samples, "effective_samples": round(self.effective_samples, 1), "nis": self.nis,
+                                "nis_bound": self.nis_bound, "false_alarm": FALSE_ALARM,
+                                "rms": self.innovation_rms, "model_std": self.model_std}}
+
+
+def _tau(rho: np.ndarray) -> float:
+    """1 + 2·Σρ_k over the lags up to the first that is not positive."""
+    stop = np.flatnonzero(~(rho > 0))
+    return max(1.0, 1.0 + 2.0 * float(rho[: stop[0] if stop.size else rho.size].sum()))
+
+
+class NisStats:
+    """Running statistics of a NIS sequence (bounded memory at any log length): count, sums
+    of q and q², the lagged products Σ q_i·q_i+k for k = 1..``MAX_LAG`` (the last
+    ``MAX_LAG`` values carried from one call to the next) and the squared innovations."""
+
+    def __init__(self, ny: int) -> None:
+        self.n, self.s1, self.s2 = 0, 0.0, 0.0
+        self.lag = np.zeros(MAX_LAG)
+        self.tail = np.zeros(0)
+        self.sq = np.zeros(ny)
+
+    def add(self, nis: np.ndarray, sq: np.ndarray) -> None:
+        x = np.concatenate((self.tail, nis))
+        new = nis.size
+        for k in range(1, min(MAX_LAG, x.size - 1) + 1):
+            lo = max(k, x.size - new)  # the later element of each pair is a new value
+            self.lag[k - 1] += float(x[lo:] @ x[lo - k : x.size - k])
+        self.tail = x[-MAX_LAG:]
+        self.n += new
+        self.s1 += float(nis.sum())
+        self.s2 += float(nis @ nis)
+        self.sq += sq.sum(axis=0)
+
+    def effective_samples(self) -> float:
+        """N / (1 + 2·Σρ_k): how many independent samples the sequence is worth."""
+        n = self.n
+        if n < 3:
+            return float(n)
+        mean = self.s1 / n
+        var = self.s2 / n - mean * mean
+        if not var > 0:
+            return float(n)
+        m = min(MAX_LAG, n - 1)
+        rho = (self.lag[:m] / (n - np.arange(1, m + 1)) - mean * mean) / var
+        return n / _tau(rho)
+
+
+def effective_samples(q: np.ndarray) -> float:
+    """``NisStats.effective_samples`` of a whole sequence (for a window)."""
+    st = NisStats(1)
+    st.add(np.asarray(q, float), np.zeros((len(q), 1)))
+    return st.effective_samples()
+
+
+def judge(st: NisStats, model: NoiseModel) -> Credibility:
+    """The verdict on the NIS statistics ``st`` under ``model``."""
+    names = model.output_names
+    std = {k: float(v) for k, v in zip(names, model.std)}
+    m = st.n
+    if m < MIN_SAMPLES:
+        return Credibility(None, f"not judged: {m} innovations (need {MIN_SAMPLES})", m, float(m), math.nan, math.nan,
+                           {k: math.nan for k in names}, std)
+    rms = {k: float(v) for k, v in zip(names, np.sqrt(st.sq / m))}
+    n_eff = st.effective_samples()
+    dof = len(names) * n_eff
+    q = st.s1 / m
+    bound = float(chi2.ppf(1.0 - FALSE_ALARM, dof) / dof)
+    worst = max(names, key=lambda k: rms[k] / std[k])
+    fig = (f"innovation RMS of the {worst.replace('_', ' ')} {rms[worst]:.3g} is {rms[worst] / std[worst]:.1f}x "
+           f"the noise model's {std[worst]:.3g}")
+    if q > bound:
+        why = (f"estimate not credible: {fig}; mean NIS {q:.3g} > {bound:.3g} "
+               f"(chi-square bound at false alarm {FALSE_ALARM:g}, {n_eff:.0f} effective samples)")
+        return Credibility(False, why, m, n_eff, q, bound, rms, std)
+    return Credibility(True, f"innovations consistent with the noise model: {fig}; mean NIS {q:.3g} <= {bound:.3g}",
+                       m, n_eff, q, bound, rms, std)
+
+
+class InnovationMonitor:
+    """The innovations of an observer's filtered estimates, fed in order (chunks of a log,
+    or one sample at a time live): ``feed`` takes stamps (N,) int ns, inputs (N,), outputs
+    (N, ny) and the filtered estimates (N, n) (NaN rows: skipped), carrying the last sample
+    from one call to the next. ``window`` [s]: judge only the newest innovations (live);
+    None: the whole log (running statistics, bounded memory)."""
+
+    def __init__(self, design: ObserverDesign, nominal: float, timeout: float = 1.0, jitter: float = 0.05,
+                 window: float | None = None) -> None:
+        self.model = noise_model(design, nominal)
+        self.Sinv = np.linalg.inv(self.model.S)
+        self.ny = self.model.C.shape[0]
+        self.nominal_ns, self.jitter_ns = nominal * 1e9, jitter * nominal * 1e9
+        self.timeout_ns = timeout * 1e9
+        self.prev: tuple[int, float, np.ndarray] | None = None  # last usable (t, u, z)
+        self.seg_start: int | None = None
+        keep = None if window is None else max(MIN_SAMPLES, int(round(window / nominal)))
+        self.recent: deque[tuple[float, np.ndarray]] | None = None if keep is None else deque(maxlen=keep)
+        self.stats = NisStats(self.ny)
+
+    def feed(self, t_ns, u, y, z) -> int:
+        """Take the next samples; the number of innovations judged among them."""
+        t_ns = np.atleast_1d(np.asarray(t_ns, dtype=np.int64))
+        u = np.asarray(u, dtype=float).reshape(-1)
+        y = np.asarray(y, dtype=float).reshape(t_ns.size, -1)
+        z = np.asarray(z, dtype=float).reshape(t_ns.size, -1)
+        ok = np.flatnonzero(np.all(np.isfinite(z), axis=1))
+        if ok.size == 0:
+            return 0
+        t, uu, yy, zz = t_ns[ok], u[ok], y[ok], z[ok]
+        if self.prev is not None:
+            t = np.concatenate(([self.prev[0]], t))
+            uu = np.concatenate(([self.prev[1]], uu))
+            zz = np.vstack([self.prev[2][None, :], zz])
+            yy = np.vstack([np.full((1, yy.shape[1]), np.nan), yy])
+        self.prev = (int(t[-1]), float(uu[-1]), zz[-1].copy())
+        dt = np.diff(t).astype(float)
+        starts = np.flatnonzero(np.abs(dt) > self.timeout_ns) + 1  # the observer restarts there
+        first = t[0] if self.seg_start is None else self.seg_start
+        seg_t = np.concatenate(([first], t[starts]))
+        mark = np.zeros(t.size, np.int64)
+        mark[starts] = 1
+        since = t - seg_t[np.cumsum(mark)]
+        self.seg_start = int(seg_t[-1])
+        k = np.flatnonzero((np.abs(dt - self.nominal_ns) <= self.jitter_ns) & (since[1:] >= SETTLE * 1e9))
+        if k.size == 0:
+            return 0
+        mdl = self.model
+        zp = zz[k] @ mdl.Phi.T + np.outer(uu[k], mdl.Gam1 - mdl.Gam2) + np.outer(uu[k + 1], mdl.Gam2)
+        e = yy[k + 1] - zp @ mdl.C.T
+        nis = np.einsum("ij,jk,ik->i", e, self.Sinv, e) / self.ny
+        if self.recent is None:
+            self.stats.add(nis, e * e)
+        else:
+            self.recent.extend(zip(nis.tolist(), e * e))
+        return int(k.size)
+
+    def judge(self) -> Credibility:
+        """The verdict on the innovations (the whole log, or the newest ``window`` s)."""
+        if self.recent is None:
+            return judge(self.stats, self.model)
+        st = NisStats(self.ny)
+        if self.recent:
+            st.add(np.array([q for q, _ in self.recent]), np.array([s for _, s in self.recent]))
+        return judge(st, self.model)
