@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from drillstring_observer.cli.common import add_detector_args, add_observer_args, analysis_config, run_cli
-from drillstring_observer.io.console import estimation_line, headline, print_events
+from drillstring_observer.io.console import credibility_warning, estimation_line, headline, print_events
 from drillstring_observer.io.log_reader import load_map
 from drillstring_observer.io.out_units import UNIT_SYSTEMS, OutputUnits
 from drillstring_observer.io.output_dir import staged_output
@@ -56,6 +56,9 @@ def _main(argv) -> int:
                                                      not args.no_figure, progress, units=units)
     if not args.quiet:
         _report(args, res, stats, t_start, units, t0, n_results)
+    warning = credibility_warning(res.summary)
+    if warning:  # the outputs are written and the exit code stays 0, but not silently
+        print(warning, file=sys.stderr)
     return 0
 
 

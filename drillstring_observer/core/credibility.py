@@ -31,9 +31,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
+from drillstring_observer.core.batch_observer import BatchObserver
 from drillstring_observer.core.design import ObserverDesign
 from drillstring_observer.core.discretise import scaled_discrete
 from drillstring_observer.core.gains import kalman_model, kalman_steady
+from drillstring_observer.core.observer import ObserverOptions, _quantise_us
 
 FALSE_ALARM = 1e-3  # probability of calling a consistent estimate not credible
 SETTLE = 5.0  # s after a (re)start before innovations are judged (as the estimation error)
@@ -230,3 +232,40 @@ class InnovationMonitor:
         if self.recent:
             st.add(np.array([q for q, _ in self.recent]), np.array([s for _, s in self.recent]))
         return judge(st, self.model)
+
+
+class LogCredibility:
+    """The credibility of an ``Analyzer``'s estimate, fed its parts in order. It judges the
+    causal filter of the design (what the live node runs): a filter's estimates are the
+    part's own; behind a smoother, whose estimates are not predictions, the same filter runs
+    again on the part's samples (~7 M samples/s)."""
+
+    def __init__(self, analyzer) -> None:
+        self.an = analyzer
+        self.monitor: InnovationMonitor | None = None
+        self.filter: BatchObserver | None = None
+
+    def feed(self, part) -> None:
+        an = self.an
+        if not an.estimated or part is None or not part.signals.t_ns.size:
+            return
+        sig = part.signals
+        if an.variant == "current":
+            u, y = sig.motor_voltage, np.column_stack([sig.surface_speed, sig.motor_current])
+        else:
+            u, y = sig.surface_torque, sig.surface_speed[:, None]
+        if self.monitor is None:
+            opts = ObserverOptions(sample_period=an.period, timeout=an.cfg.timeout)
+            self.monitor = InnovationMonitor(an.design, _quantise_us(an.period), opts.timeout, opts.jitter)
+            if an.smoother is not None:
+                self.filter = BatchObserver(an.design, an.params, opts)
+        z = part.z if self.filter is None else self.filter.feed(sig.t_ns, u, y).z
+        self.monitor.feed(sig.t_ns, u, y, z)
+
+    def summary(self) -> dict:
+        """``estimate_credible`` (True, False, or None when not judged) and ``credibility``
+        (the reason and the innovation figures) for summary.json; {} without an estimate."""
+        if self.monitor is None:
+            return {}
+        v = self.monitor.judge().values()
+        return {"estimate_credible": v["estimate_credible"], "credibility": {"reason": v["credibility_reason"], **v["innovations"]}}

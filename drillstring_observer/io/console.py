@@ -91,6 +91,16 @@ def estimation_line(s: dict, units: OutputUnits = SI) -> str | None:
     return f"  estimation error vs truth (after {e['after_s']:g} s): bit speed {bit} RMS, torque-on-bit {tob} RMS"
 
 
+def credibility_warning(s: dict) -> str | None:
+    """The WARNING line of an estimate its innovations show is not credible (None otherwise)."""
+    if s.get("estimate_credible") is not False:
+        return None
+    design = s["observer"]["design"]
+    return (f"WARNING: {s['credibility']['reason']}; the bit-speed estimate of observer {design} and the stick-slip "
+            "figures from it are not to be trusted (a design that amplifies the sensor noise, or a log that does not fit "
+            "the rig parameters)")
+
+
 def prepare_output(path: str, force: bool) -> Path:
     out = Path(path)
     if out.exists() and not out.is_dir():

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 from drillstring_observer.core.analysis import ESTIMATOR_LABELS, AnalysisResult, Analyzer
+from drillstring_observer.core.credibility import LogCredibility
 from drillstring_observer.io.estimates_csv import EstimatesCsv
 from drillstring_observer.io.events_csv import write_events_csv, write_phases_csv
 from drillstring_observer.io.figure import draw_report
@@ -51,8 +52,9 @@ class _Outputs:
         return n_results
 
 
-def _consume(chunks, stats: dict, an: Analyzer, out: Path, csv: bool, figure: bool, timing: dict, units: OutputUnits = SI):
-    """Feed the chunks through the analyzer and the writers; (outputs, log start [s])."""
+def _consume(chunks, stats: dict, an: Analyzer, out: Path, csv: bool, figure: bool, timing: dict, units: OutputUnits = SI,
+             cred: LogCredibility | None = None):
+    """Feed the chunks through the analyzer, the credibility judge and the writers; (outputs, log start [s])."""
     outputs, t_start = None, None
     it = iter(chunks)
     try:
@@ -62,10 +64,14 @@ def _consume(chunks, stats: dict, an: Analyzer, out: Path, csv: bool, figure: bo
             timing["read"] += time.perf_counter() - t0
             if sig is None:
                 part = an.flush()  # a smoother's last samples
+                if cred is not None:
+                    cred.feed(part)
                 if outputs is not None and part is not None and part.signals.t_ns.size:
                     outputs.add(part, an)
                 return outputs, t_start or 0.0
             part = an.feed(sig)
+            if cred is not None:
+                cred.feed(part)
             t0 = time.perf_counter()
             if outputs is None:
                 t_start = float(sig.t[0]) if sig.t_ns.size else 0.0
@@ -79,6 +85,13 @@ def _consume(chunks, stats: dict, an: Analyzer, out: Path, csv: bool, figure: bo
         if outputs is not None:
             outputs.abort()
         raise
+
+
+def with_credibility(summary: dict, verdict: dict) -> dict:
+    """The summary with the credibility verdict (``estimate_credible``, ``credibility``) after ``observer``."""
+    items = list(summary.items())
+    at = [k for k, _ in items].index("observer") + 1 if "observer" in summary else len(items)
+    return dict(items[:at] + list(verdict.items()) + items[at:])
 
 
 def _title(name: str, res: AnalysisResult) -> str:
@@ -95,8 +108,10 @@ def run_analysis(log: Path, out: Path, params, cfg, fmap, csv: bool, figure: boo
     def consume(chunks, stats):
         an = Analyzer(params, cfg)
         timing = {"read": 0.0, "write": 0.0}
-        outputs, t_start = _consume(chunks, stats, an, out, csv, figure, timing, units)
+        cred = LogCredibility(an)
+        outputs, t_start = _consume(chunks, stats, an, out, csv, figure, timing, units, cred)
         res = an.finish()
+        res.summary = with_credibility(res.summary, cred.summary())
         t0 = time.perf_counter()
         n_results = outputs.close(res) if outputs is not None else 0
         write_events_csv(res, out / "events.csv", units)
