@@ -224,6 +224,27 @@ class InnovationMonitor:
             self.recent.extend(zip(nis.tolist(), e * e))
         return int(k.size)
 
+    def step(self, t_ns: int, u: float, y, z: np.ndarray) -> bool:
+        """One accepted sample of a streaming observer (stamp ns, input, outputs, its
+        filtered estimate): whether its innovation was judged."""
+        prev = self.prev
+        self.prev = (int(t_ns), float(u), np.array(z, dtype=float))
+        if prev is None or abs(t_ns - prev[0]) > self.timeout_ns:
+            self.seg_start = int(t_ns)  # the observer (re)starts from this sample
+            return False
+        if abs(t_ns - prev[0] - self.nominal_ns) > self.jitter_ns or t_ns - self.seg_start < SETTLE * 1e9:
+            return False
+        mdl = self.model
+        zp = mdl.Phi @ prev[2] + (mdl.Gam1 - mdl.Gam2) * prev[1] + mdl.Gam2 * float(u)
+        e = np.asarray(y, dtype=float) - mdl.C @ zp
+        sq = e * e
+        q = float(e @ self.Sinv @ e) / self.ny
+        if self.recent is None:
+            self.stats.add(np.array([q]), sq[None, :])
+        else:
+            self.recent.append((q, sq))
+        return True
+
     def judge(self) -> Credibility:
         """The verdict on the innovations (the whole log, or the newest ``window`` s)."""
         if self.recent is None:

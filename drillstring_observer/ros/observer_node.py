@@ -27,6 +27,7 @@ from drillstring_observer.core.detector import SEVERITIES, DetectorConfig, Event
 from drillstring_observer.core.observer import ObserverOptions, StreamingObserver
 from drillstring_observer.io.event_messages import event_message, event_values
 from drillstring_observer.ros.advisor import Advisor
+from drillstring_observer.ros.observer_health import ObserverHealth, observer_status
 from drillstring_observer.ros.observer_params import DETECTOR_PARAMS, KALMAN_PARAMS, NODE_NAME, OBSERVER_PARAMS
 from drillstring_sim.errors import ConfigError, DrillstringError
 from drillstring_sim.io import topics as T
@@ -43,16 +44,14 @@ class ObserverNode(Node):
                  variant: str = PARAMS.default("variant"), params_file: str = PARAMS.default("params_file"), **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
         PARAMS.declare(self, {"design": design, "poles": poles, "variant": variant, "params_file": params_file})
+        self.health = ObserverHealth()
         self._build(self._values({}))
         self.skipped: Counter[str] = Counter()
         self.unpaired = 0
         self.received = 0
         self.published = 0
-        self._rate_window: deque[float] = deque()
         self._last_rx: float | None = None
         self._last_power: float | None = None
-        self._skips_reported: Counter[str] = Counter()
-        self._resets_reported: Counter[str] = Counter()
         self._last_stamp: int | None = None
         self._pending_top: deque = deque()
         self._pending_power: deque = deque()
@@ -101,6 +100,7 @@ class ObserverNode(Node):
         self._n_events = 0
         self.sensor_timeout = float(v["sensor_timeout"])
         self.pair_tolerance_ns = int(self.get_parameter("pair_tolerance").value * 1e9)
+        self.health.new_estimator()
 
     def _validate(self, params) -> SetParametersResult:
         res = PARAMS.validate(params)
@@ -121,11 +121,12 @@ class ObserverNode(Node):
 
     # ------------------------------------------------------------------ input
     def _on_top(self, msg: JointState) -> None:
-        self._received()
+        t = M.stamp_ns(msg.header.stamp)
+        self._received("surface", t)
         try:
-            t = M.stamp_ns(msg.header.stamp)
             idx = list(msg.name).index(T.TOP_JOINT) if msg.name else 0
             speed = float(msg.velocity[idx])
+            self.health.saw_joint_state(msg, idx, self._last_rx)
             torque = float(msg.effort[idx]) if self.variant == "torque" else math.nan
             top_angle = float(msg.position[idx]) if len(msg.position) > idx else math.nan
         except ValueError:
@@ -149,7 +150,7 @@ class ObserverNode(Node):
     def _on_power(self, msg: BatteryState) -> None:
         if self.variant == "torque":
             return
-        self._received()
+        self._received("power", M.stamp_ns(msg.header.stamp))
         self._last_power = self._last_rx
         self._voltage = float(msg.voltage)
         self._pair(self._pending_power, self._pending_top, (M.stamp_ns(msg.header.stamp), float(msg.voltage), float(msg.current)), top=False)
@@ -169,13 +170,11 @@ class ObserverNode(Node):
             mine.popleft()
             self.unpaired += 1
 
-    def _received(self) -> None:
+    def _received(self, topic: str, stamp_ns: int) -> None:
         now = time.monotonic()
-        self.received += 1
+        self.received += 1  # messages, both topics
         self._last_rx = now
-        self._rate_window.append(now)
-        while self._rate_window and self._rate_window[0] < now - 1.0:
-            self._rate_window.popleft()
+        self.health.rates.add(topic, now, stamp_ns)
 
     # ------------------------------------------------------------------ core
     def _process(self, t_ns: int, u: float, y: tuple, top_angle: float, speed: float) -> None:
@@ -192,6 +191,7 @@ class ObserverNode(Node):
             self.skipped["nonfinite_estimate"] += 1
             self.observer.reset()
             return
+        self.health.innovation(self.observer, t_ns, u, y, z)
         names = self.design.system.state_names
         hdr = M.header(t_ns)
         wb, tob, twist = float(z[names.index("bit_speed")]), float(z[-1]), float(z[0])
@@ -232,64 +232,9 @@ class ObserverNode(Node):
         self.pub_status.publish(JointState(header=M.header(t_ns), name=list(T.STATUS_FIELDS), position=[*map(float, values), level, *extra]))
 
     # ------------------------------------------------------------------ health
-    def _input_type_problems(self) -> list[str]:
-        """Publishers of another type on a configured input topic (they never connect)."""
-        problems = []
-        wanted = {self.get_parameter("joint_states_topic").value: "sensor_msgs/msg/JointState"}
-        if self.variant == "current":
-            wanted[self.get_parameter("power_topic").value] = "sensor_msgs/msg/BatteryState"
-        for topic, expect in wanted.items():
-            try:
-                infos = self.get_publishers_info_by_topic(topic)
-            except Exception:
-                continue
-            for info in infos:
-                if info.topic_type != expect:
-                    problems.append(f"{info.node_name or 'a node'} publishes {info.topic_type} on {topic} (expected {expect})")
-        return problems
-
     def _diagnostics(self) -> None:
-        now = time.monotonic()
-        age = math.inf if self._last_rx is None else now - self._last_rx
-        skipped = self.observer.skipped + self.skipped
-        new_skips = skipped - self._skips_reported
-        self._skips_reported = Counter(skipped)
-        resets = Counter({k: v for k, v in self.observer.resets.items() if k != "start"})
-        new_resets = resets - self._resets_reported
-        self._resets_reported = resets
-        level, msg = DiagnosticStatus.OK, "estimating"
-        wrong = self._input_type_problems()
-        power_age = math.inf if self._last_power is None else now - self._last_power
-        if wrong:
-            level, msg = DiagnosticStatus.ERROR, "wrong message type: " + "; ".join(wrong)
-        elif age > self.sensor_timeout:
-            level, msg = DiagnosticStatus.STALE, f"no input for {age:.1f} s" if self._last_rx else "waiting for input"
-        elif self.variant == "current" and power_age > self.sensor_timeout:
-            level, msg = DiagnosticStatus.WARN, (f"no motor power on {self.get_parameter('power_topic').value} for "
-                                                 f"{'ever' if power_age == math.inf else f'{power_age:.1f} s'}: joint states cannot be paired")
-        elif new_skips:
-            level = DiagnosticStatus.WARN
-            msg = "samples rejected in the last second: " + ", ".join(f"{n} {r}" for r, n in new_skips.most_common())
-        elif new_resets:
-            level = DiagnosticStatus.WARN
-            msg = "observer re-initialised: " + ", ".join(f"{r.replace('_', ' ')}" for r in new_resets)
-        values = {
-            "input_rate_hz": f"{len(self._rate_window):d}",
-            "last_sample_age_s": "inf" if age == math.inf else f"{age:.3f}",
-            "samples_estimated": str(self.published),
-            "samples_skipped": str(sum(skipped.values())),
-            "unpaired": str(self.unpaired),
-            "resets": str(sum(resets.values())),
-            "design": self.design.label,
-            "variant": self.variant,
-            "stick_slip": self.detector.severity,
-        }
-        for reason, n in sorted(skipped.items()):
-            values[f"skipped_{reason}"] = str(n)
-        for reason, n in sorted(resets.items()):
-            values[f"reset_{reason}"] = str(n)
-        st = DiagnosticStatus(level=level, name=f"{NODE_NAME}: observer", message=msg, hardware_id="drill_string",
-                              values=[KeyValue(key=k, value=v) for k, v in values.items()])
+        """The node's health on /diagnostics (``observer_health``)."""
+        st = observer_status(self, self.health, f"{NODE_NAME}: observer")
         self.pub_diag.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()), status=[st]))
 
 
