@@ -18,8 +18,10 @@ non-positive lag, Geyer's initial positive sequence), so correlated innovations 
 make the test stricter than it is. Nothing here is tuned to a scenario.
 
 Only samples whose interval is the nominal period (the observer's own snapping rule) and
-that lie ``SETTLE`` s after a (re)start of the observer are judged: the start's
-steady-rotation guess is not an innovation of the noise model.
+that lie ``settle_time`` after a (re)start of the observer are judged: the start's
+steady-rotation guess is not an innovation of the noise model, and it has decayed by
+``SETTLE_DECAY`` once the filter's slowest error mode has (ln 1000 time constants of the
+spectral radius of F: ~1.2 s for the current variant's Kalman filter at 100 Hz).
 """
 
 from __future__ import annotations
@@ -38,7 +40,8 @@ from drillstring_observer.core.gains import kalman_model, kalman_steady
 from drillstring_observer.core.observer import ObserverOptions, _quantise_us
 
 FALSE_ALARM = 1e-3  # probability of calling a consistent estimate not credible
-SETTLE = 5.0  # s after a (re)start before innovations are judged (as the estimation error)
+SETTLE_DECAY = 1e-3  # the start's error left when innovations are judged
+MAX_SETTLE = 60.0  # s: a filter slower than this is judged from this long after its start
 MAX_LAG = 500  # autocorrelation lags looked at for N_eff
 MIN_SAMPLES = 50  # fewer innovations than this are not judged
 
@@ -70,6 +73,15 @@ def noise_model(design: ObserverDesign, dt: float) -> NoiseModel:
     C = design.system.Cz
     S = C @ Pp @ C.T + R
     return NoiseModel(dt, Phi, G1[:, 0], G2[:, 0], C, 0.5 * (S + S.T), design.system.output_names)
+
+
+def settle_time(design: ObserverDesign, dt: float) -> float:
+    """How long after a start the filter's slowest error mode takes to decay by
+    ``SETTLE_DECAY`` [s] (at most ``MAX_SETTLE``)."""
+    rho = float(np.max(np.abs(np.linalg.eigvals(design.discrete(dt).F))))
+    if not rho < 1.0:
+        return MAX_SETTLE
+    return min(MAX_SETTLE, math.log(SETTLE_DECAY) / math.log(rho) * dt) if rho > 0 else dt
 
 
 @dataclass(frozen=True)
@@ -113,9 +125,14 @@ class NisStats:
     def add(self, nis: np.ndarray, sq: np.ndarray) -> None:
         x = np.concatenate((self.tail, nis))
         new = nis.size
-        for k in range(1, min(MAX_LAG, x.size - 1) + 1):
-            lo = max(k, x.size - new)  # the later element of each pair is a new value
-            self.lag[k - 1] += float(x[lo:] @ x[lo - k : x.size - k])
+        m = min(MAX_LAG, x.size - 1)
+        if self.tail.size == 0 and m > 0:  # every pair is new: all lags at once
+            f = np.fft.rfft(x, 2 * x.size)
+            self.lag[:m] += np.fft.irfft(f * np.conj(f))[1 : m + 1]
+        else:
+            for k in range(1, m + 1):
+                lo = max(k, x.size - new)  # the later element of each pair is a new value
+                self.lag[k - 1] += float(x[lo:] @ x[lo - k : x.size - k])
         self.tail = x[-MAX_LAG:]
         self.n += new
         self.s1 += float(nis.sum())
@@ -177,6 +194,7 @@ class InnovationMonitor:
     def __init__(self, design: ObserverDesign, nominal: float, timeout: float = 1.0, jitter: float = 0.05,
                  window: float | None = None) -> None:
         self.model = noise_model(design, nominal)
+        self.settle = settle_time(design, nominal)
         self.Sinv = np.linalg.inv(self.model.S)
         self.ny = self.model.C.shape[0]
         self.nominal_ns, self.jitter_ns = nominal * 1e9, jitter * nominal * 1e9
@@ -186,6 +204,7 @@ class InnovationMonitor:
         keep = None if window is None else max(MIN_SAMPLES, int(round(window / nominal)))
         self.recent: deque[tuple[float, np.ndarray]] | None = None if keep is None else deque(maxlen=keep)
         self.stats = NisStats(self.ny)
+        self.pending: deque[tuple] = deque(maxlen=None if keep is None else keep + 1)  # ``step``'s samples, not yet judged
 
     def feed(self, t_ns, u, y, z) -> int:
         """Take the next samples; the number of innovations judged among them."""
@@ -211,7 +230,7 @@ class InnovationMonitor:
         mark[starts] = 1
         since = t - seg_t[np.cumsum(mark)]
         self.seg_start = int(seg_t[-1])
-        k = np.flatnonzero((np.abs(dt - self.nominal_ns) <= self.jitter_ns) & (since[1:] >= SETTLE * 1e9))
+        k = np.flatnonzero((np.abs(dt - self.nominal_ns) <= self.jitter_ns) & (since[1:] >= self.settle * 1e9))
         if k.size == 0:
             return 0
         mdl = self.model
@@ -224,29 +243,24 @@ class InnovationMonitor:
             self.recent.extend(zip(nis.tolist(), e * e))
         return int(k.size)
 
-    def step(self, t_ns: int, u: float, y, z: np.ndarray) -> bool:
+    def step(self, t_ns: int, u: float, y, z: np.ndarray) -> None:
         """One accepted sample of a streaming observer (stamp ns, input, outputs, its
-        filtered estimate): whether its innovation was judged."""
-        prev = self.prev
-        self.prev = (int(t_ns), float(u), np.array(z, dtype=float))
-        if prev is None or abs(t_ns - prev[0]) > self.timeout_ns:
-            self.seg_start = int(t_ns)  # the observer (re)starts from this sample
-            return False
-        if abs(t_ns - prev[0] - self.nominal_ns) > self.jitter_ns or t_ns - self.seg_start < SETTLE * 1e9:
-            return False
-        mdl = self.model
-        zp = mdl.Phi @ prev[2] + (mdl.Gam1 - mdl.Gam2) * prev[1] + mdl.Gam2 * float(u)
-        e = np.asarray(y, dtype=float) - mdl.C @ zp
-        sq = e * e
-        q = float(e @ self.Sinv @ e) / self.ny
-        if self.recent is None:
-            self.stats.add(np.array([q]), sq[None, :])
-        else:
-            self.recent.append((q, sq))
-        return True
+        filtered estimate, kept by reference: the observer makes a new array each step);
+        judged with the others, vectorised, at the next ``judge`` (a live node's per-sample
+        cost is one append)."""
+        self.pending.append((t_ns, u, y, z))
+
+    def _take_pending(self) -> None:
+        if not self.pending:
+            return
+        rows = list(self.pending)
+        self.pending.clear()
+        self.feed(np.array([r[0] for r in rows], dtype=np.int64), np.array([r[1] for r in rows], dtype=float),
+                  np.array([r[2] for r in rows], dtype=float), np.array([r[3] for r in rows], dtype=float))
 
     def judge(self) -> Credibility:
         """The verdict on the innovations (the whole log, or the newest ``window`` s)."""
+        self._take_pending()
         if self.recent is None:
             return judge(self.stats, self.model)
         st = NisStats(self.ny)

@@ -11,7 +11,7 @@ import pytest
 from helpers import env, stamps, tool, trajectory
 
 from drillstring_observer.core.batch_observer import run
-from drillstring_observer.core.credibility import SETTLE, InnovationMonitor, NisStats, noise_model
+from drillstring_observer.core.credibility import InnovationMonitor, NisStats, noise_model, settle_time
 from drillstring_observer.core.design import design_observer
 from drillstring_observer.core.observer import ObserverOptions
 
@@ -43,7 +43,8 @@ def linear_log(scale: float, n: int = 8000, seed: int = 3):
 def test_consistent_filter_passes_with_mean_nis_near_one():
     d, t, u, y, z = linear_log(1.0)
     mon = InnovationMonitor(d, DT)
-    assert mon.feed(t, u, y, z) == t.size - round(SETTLE / DT)  # the samples from 5 s on
+    assert 0.5 < mon.settle == settle_time(d, DT) < 3.0
+    assert mon.feed(t, u, y, z) == np.count_nonzero(t >= mon.settle * 1e9)  # judged once the start has decayed
     c = mon.judge()
     assert c.credible is True and 0.9 < c.nis < 1.1 and c.nis < c.nis_bound, c.reason
 

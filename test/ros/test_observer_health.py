@@ -142,7 +142,7 @@ def test_live_credibility_of_a_noisy_stream(ctx, design, level, credible):
     t = stamps(traj)
     f = Feed(ctx, design=design, sample_period=0.01)  # its designs made before the stream, not in its first callback
     try:
-        for k in range(900):  # 9 s of samples: judged from 5 s after the start
+        for k in range(400):  # 4 s of samples: judged from ~1.2 s after the start (the filter's settling)
             f.send(int(t[k]), float(traj.surface_speed[k]), float(traj.motor_current[k]), float(traj.truth.voltage[k]))
             if k % 100 == 99:
                 f.drain(30.0)
@@ -152,7 +152,7 @@ def test_live_credibility_of_a_noisy_stream(ctx, design, level, credible):
         st = next(s for s in f.diag if f.values(s).get("estimate_credible") in ("yes", "no"))
         v = f.values(st)
         assert st.level == getattr(DiagnosticStatus, level) and v["estimate_credible"] == credible, (st.level, st.message)
-        assert int(v["innovation_samples"]) >= 350 and float(v["innovation_model_std_current"]) > 0
+        assert int(v["innovation_samples"]) >= 200 and float(v["innovation_model_std_current"]) > 0
         assert (float(v["innovation_nis"]) > float(v["innovation_nis_bound"])) is (credible == "no")
         if credible == "no":
             assert st.message.startswith("estimate not credible: innovation RMS of the current") and "poles(" in st.message
