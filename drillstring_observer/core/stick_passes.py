@@ -1,0 +1,187 @@
+"""Vectorised passes of the stick/slip-aware smoother (``stick_smoother``): a time-varying
+Kalman filter and RTS pass over a mode sequence, with no per-sample Python.
+
+**Covariances, per run of one mode.** Within a run of mode m the model is linear and
+time-invariant (Φ, Q_m, H_m, R_m), so the Riccati difference equation of the predicted
+covariance has the closed-form solution around its steady state P̄_m (DARE):
+
+    P⁻_a+j = P̄_m + Δ_j,   Δ_j = F̄ʲ·Δ_0·(I + W_j·Δ_0)⁻¹·F̄ʲᵀ,
+    F̄ = Φ − K̄·H,   K̄ = Φ·P̄·Hᵀ·S̄⁻¹,   S̄ = H·P̄·Hᵀ + R,   W_j = Σ_{i<j} F̄ⁱᵀ·Hᵀ·S̄⁻¹·H·F̄ⁱ,
+
+with Δ_0 = Φ·P_a−1·Φᵀ + Q_m + bump − P̄_m at the run's first sample a (the bump: the Tob
+variance added at each stick entry and breakaway). F̄ʲ and W_j are tabulated once per mode
+up to the j where F̄ʲ < 1e-13 (Δ_j = 0 after it); only the filtered covariance at the end
+of each run is chained run by run (a few per stick-slip cycle), every sample's P⁻, S, K and
+filtered P are then computed at once (batched linear algebra).
+
+**States.** The filter x_k = (I − K_k·H_k)·(Φ·x_k−1 + g_k) + K_k·z_k (g_k = Γa·u_k−1 + Γb·u_k,
+pseudo-measurements of value 0) and the RTS pass x̂s_k = A_k·x̂s_k+1 + (x_k − A_k·x⁻_k+1),
+A_k = P_k·Φᵀ·(P⁻_k+1)⁻¹, are affine recursions x_k = F_k·x_k−1 + b_k with time-varying F_k:
+solved by a blocked scan (``affine_scan``): within blocks of ~√N samples the partial
+products and sums for all blocks at once, then the block starts chained, then every state
+from its block's start; 2·√N + √N small batched steps instead of N.
+"""
+
+from __future__ import annotations
+
+import math
+from weakref import WeakKeyDictionary
+
+import numpy as np
+from scipy.linalg import solve_discrete_are
+
+TABLE_TOL = 1e-13
+TABLE_MAX = 20000
+
+
+def affine_scan(F: np.ndarray, b: np.ndarray, x0: np.ndarray) -> np.ndarray:
+    """x_k = F_k·x_k−1 + b_k for k = 0..N−1 from x_−1 = x0: F (N, n, n), b (N, n); (N, n)."""
+    N, n = b.shape
+    if N == 0:
+        return b.copy()
+    B = max(1, int(math.ceil(math.sqrt(N))))
+    nb = -(-N // B)
+    pad = nb * B - N
+    Fp = np.concatenate((F, np.broadcast_to(np.eye(n), (pad, n, n)))).reshape(nb, B, n, n)
+    bp = np.concatenate((b, np.zeros((pad, n)))).reshape(nb, B, n)
+    c = np.empty((nb, B, n))
+    Pi = np.empty((nb, B, n, n))
+    c[:, 0], Pi[:, 0] = bp[:, 0], Fp[:, 0]
+    for j in range(1, B):
+        c[:, j] = np.einsum("bij,bj->bi", Fp[:, j], c[:, j - 1]) + bp[:, j]
+        Pi[:, j] = Fp[:, j] @ Pi[:, j - 1]
+    starts = np.empty((nb, n))
+    s = np.asarray(x0, float)
+    for i in range(nb):
+        starts[i] = s
+        s = Pi[i, -1] @ s + c[i, -1]
+    x = np.einsum("bjik,bk->bji", Pi, starts) + c
+    return x.reshape(nb * B, n)[:N]
+
+
+class ModeRiccati:
+    """The steady state and the closed-form transient tables of one mode (Φ, Q, H, R)."""
+
+    def __init__(self, Phi: np.ndarray, Q: np.ndarray, H: np.ndarray, R: np.ndarray) -> None:
+        n = Phi.shape[0]
+        self.Pbar = solve_discrete_are(Phi.T, H.T, Q, R)
+        self.Pbar = 0.5 * (self.Pbar + self.Pbar.T)
+        S = H @ self.Pbar @ H.T + R
+        Kbar = Phi @ self.Pbar @ H.T @ np.linalg.inv(S)
+        Fb = Phi - Kbar @ H
+        G = H.T @ np.linalg.solve(S, H)
+        Fp, W = [np.eye(n)], [np.zeros((n, n))]
+        while len(Fp) < TABLE_MAX and np.max(np.abs(Fp[-1])) > TABLE_TOL:
+            W.append(W[-1] + Fp[-1].T @ G @ Fp[-1])
+            Fp.append(Fb @ Fp[-1])
+        self.Fp, self.W = np.array(Fp), np.array(W)
+        self.L = len(Fp)  # Δ_j = 0 from j = L on
+
+    def delta(self, j: np.ndarray, D0: np.ndarray) -> np.ndarray:
+        """Δ_j for samples j (K,) of runs with Δ_0 = D0 (K, n, n)."""
+        jj = np.minimum(j, self.L - 1)
+        Fp, W = self.Fp[jj], self.W[jj]
+        n = D0.shape[-1]
+        X = np.swapaxes(np.linalg.solve(np.swapaxes(np.eye(n) + W @ D0, 1, 2), np.swapaxes(D0, 1, 2)), 1, 2)
+        out = Fp @ X @ np.swapaxes(Fp, 1, 2)
+        out[j >= self.L] = 0.0
+        return out
+
+
+_RIC: WeakKeyDictionary = WeakKeyDictionary()
+
+
+def riccatis(M) -> tuple[ModeRiccati, ModeRiccati]:
+    """The (slide, stuck) mode tables of a ``StickModel``, cached on it."""
+    hit = _RIC.get(M)
+    if hit is None:
+        hit = _RIC[M] = (ModeRiccati(M.Phi, M.Q[0], M.C, M.R), ModeRiccati(M.Phi, M.Q[1], M.Hall, M.Rall))
+    return hit
+
+
+def _filtered(P: np.ndarray, H: np.ndarray, R: np.ndarray):
+    """Batched update of predicted covariances P (K, n, n): (filtered P, gain K, S)."""
+    PHt = P @ H.T
+    S = H @ PHt + R
+    K = np.swapaxes(np.linalg.solve(S, np.swapaxes(PHt, 1, 2)), 1, 2)
+    Pf = P - K @ np.swapaxes(PHt, 1, 2)
+    return 0.5 * (Pf + np.swapaxes(Pf, 1, 2)), K, S
+
+
+def covariances(M, P0: np.ndarray, modes: np.ndarray):
+    """Predicted P⁻ and filtered P (N, n, n) and gains per sample of the mode sequence
+    ``modes`` (N,) bool; sample 0 is the start (P = P0, no update). Gains: K (N, n, ny+2)
+    (stuck samples use all columns, sliding ones the first ny), S of the real measurements."""
+    N, n, ny = modes.size, M.n, M.ny
+    ric = riccatis(M)
+    edge = np.flatnonzero(modes[1:] != modes[:-1]) + 1
+    a = np.concatenate(([1], edge))
+    b = np.append(edge, N)
+    a, b = a[a < b], b[a < b]
+    D0 = np.empty((a.size, n, n))
+    P = P0
+    for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
+        m = int(modes[x])
+        R_ = ric[m]
+        Pm = M.Phi @ P @ M.Phi.T + M.Q[m] + (M.bump if x > 1 or modes[0] != modes[1] else 0.0)
+        D0[r] = Pm - R_.Pbar
+        j = y - 1 - x
+        Pl = R_.Pbar + R_.delta(np.array([j]), D0[r : r + 1])[0]
+        H, Rr = (M.Hall, M.Rall) if m else (M.C, M.R)
+        P = _filtered(Pl[None], H, Rr)[0][0]
+    run = np.repeat(np.arange(a.size), b - a)
+    j = np.arange(1, N) - np.repeat(a, b - a)
+    Pp = np.empty((N, n, n))
+    Pp[0] = P0
+    for m in (0, 1):
+        sel = np.flatnonzero(modes[1:] == m)
+        if sel.size:
+            Pp[sel + 1] = ric[m].Pbar + ric[m].delta(j[sel], D0[run[sel]])
+    Pf = np.empty_like(Pp)
+    Pf[0] = P0
+    K = np.zeros((N, n, ny + 2))
+    Sy = np.empty((N, ny, ny))
+    stuck = modes.copy()
+    stuck[0] = False
+    for m, H, R in ((False, M.C, M.R), (True, M.Hall, M.Rall)):
+        sel = np.flatnonzero(stuck == m)
+        sel = sel[sel > 0]
+        if sel.size:
+            Pf[sel], Kk, S = _filtered(Pp[sel], H, R)
+            K[sel, :, : Kk.shape[2]] = Kk
+            Sy[sel] = S[:, :ny, :ny]
+    Sy[0] = np.eye(ny)
+    return Pp, Pf, K, Sy, stuck
+
+
+def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarray, modes: np.ndarray):
+    """The time-varying filter over a segment (scaled states): (x filtered, P filtered,
+    x predicted, P predicted, loglik of the real measurements); sample 0 = (x0, Pf0)."""
+    N, n, ny = modes.size, M.n, M.ny
+    Pp, Pf, K, Sy, stuck = covariances(M, Pf0, modes)
+    H = np.where(stuck[:, None, None], M.Hall[None], np.vstack([M.C, np.zeros((2, n))])[None])
+    IKH = np.eye(n) - K @ H  # (N, n, n)
+    g = np.zeros((N, n))
+    g[1:] = M.Ga * u[:-1, None] + M.Gb * u[1:, None]
+    F = IKH @ M.Phi
+    bvec = np.einsum("kij,kj->ki", IKH, g) + np.einsum("kij,kj->ki", K[:, :, :ny], y)
+    xf = np.empty((N, n))
+    xf[0] = x0
+    xf[1:] = affine_scan(F[1:], bvec[1:], x0)
+    xp = np.empty_like(xf)
+    xp[0] = x0
+    xp[1:] = xf[:-1] @ M.Phi.T + g[1:]
+    nu = y[1:] - xp[1:] @ M.C.T
+    sol = np.linalg.solve(Sy[1:], nu[..., None])[..., 0]
+    ll = -0.5 * float(np.sum(np.einsum("km,km->k", nu, sol)) + np.sum(np.linalg.slogdet(Sy[1:])[1]))
+    return xf, Pf, xp, Pp, ll
+
+
+def rts_states(M, xf: np.ndarray, Pf: np.ndarray, xp: np.ndarray, Pp: np.ndarray) -> np.ndarray:
+    """The time-varying RTS pass (N, n) from the filter's states and covariances."""
+    A = np.swapaxes(np.linalg.solve(Pp[1:], M.Phi @ Pf[:-1]), 1, 2)  # Aᵀ = P⁻⁻¹·Φ·P
+    bvec = xf[:-1] - np.einsum("kij,kj->ki", A, xp[1:])
+    xs = np.empty_like(xf)
+    xs[-1] = xf[-1]
+    xs[:-1] = affine_scan(A[::-1], bvec[::-1], xf[-1])[::-1]
+    return xs
