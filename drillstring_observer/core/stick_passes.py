@@ -70,12 +70,23 @@ class ModeRiccati:
         Kbar = Phi @ self.Pbar @ H.T @ np.linalg.inv(S)
         Fb = Phi - Kbar @ H
         G = H.T @ np.linalg.solve(S, H)
+        rho = float(np.max(np.abs(np.linalg.eigvals(Fb))))
+        L = TABLE_MAX if rho >= 1.0 else int(min(TABLE_MAX, max(2, math.log(TABLE_TOL) / math.log(max(rho, 1e-300)) + 2)))
+        B = max(2, int(math.ceil(math.sqrt(L))))
         Fp, W = [np.eye(n)], [np.zeros((n, n))]
-        while len(Fp) < TABLE_MAX and np.max(np.abs(Fp[-1])) > TABLE_TOL:
+        for _ in range(B - 1):  # j < B by the recursion, then j = i·B + r from the blocks
             W.append(W[-1] + Fp[-1].T @ G @ Fp[-1])
             Fp.append(Fb @ Fp[-1])
-        self.Fp, self.W = np.array(Fp), np.array(W)
-        self.L = len(Fp)  # Δ_j = 0 from j = L on
+        Fp, W = np.array(Fp), np.array(W)
+        FB, WB = Fb @ Fp[-1], W[-1] + Fp[-1].T @ G @ Fp[-1]  # Fb^B, W_B
+        Fi, Wi = [np.eye(n)], [np.zeros((n, n))]
+        for _ in range(-(-L // B) - 1):
+            Wi.append(Wi[-1] + Fi[-1].T @ WB @ Fi[-1])
+            Fi.append(FB @ Fi[-1])
+        Fi, Wi = np.array(Fi), np.array(Wi)  # Fb^(iB), W_iB
+        self.Fp = (Fp[None] @ Fi[:, None]).reshape(-1, n, n)  # Fb^r · Fb^(iB)
+        self.W = (Wi[:, None] + np.swapaxes(Fi, 1, 2)[:, None] @ W[None] @ Fi[:, None]).reshape(-1, n, n)
+        self.L = len(self.Fp)  # Δ_j = 0 from j = L on
 
     def delta(self, j: np.ndarray, D0: np.ndarray) -> np.ndarray:
         """Δ_j for samples j (K,) of runs with Δ_0 = D0 (K, n, n)."""

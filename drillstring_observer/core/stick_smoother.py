@@ -44,6 +44,7 @@ import numpy as np
 from drillstring_observer.core.design import ObserverDesign
 from drillstring_observer.core.discretise import _van_loan
 from drillstring_observer.core.gains import kalman_model
+from drillstring_observer.core.stick_passes import _filtered, filter_states, rts_states
 from drillstring_sim.core.params import DrillStringParams
 
 
@@ -123,70 +124,36 @@ class StickModel:
         self.Rall[self.ny :, self.ny :] = self.Rp
 
 
-def _update(x, P, z, H, R):
-    """Batched Kalman update: x (B, n), P (B, n, n), z (B, m), H (m, n), R (m, m)."""
-    S = H @ P @ H.T + R
-    PHt = P @ H.T
-    K = np.linalg.solve(S, np.swapaxes(PHt, 1, 2))  # (B, m, n) = Kᵀ
-    nu = z - x @ H.T
-    x = x + np.einsum("bmn,bm->bn", K, nu)
-    P = P - np.swapaxes(K, 1, 2) @ np.swapaxes(PHt, 1, 2)
-    return x, 0.5 * (P + np.swapaxes(P, 1, 2)), nu, S
-
-
-def _loglik(nu, S):
-    sol = np.linalg.solve(S, nu[..., None])[..., 0]
-    return -0.5 * (np.einsum("bm,bm->b", nu, sol) + np.linalg.slogdet(S)[1])
-
-
-def filter_pass(M: StickModel, x0, P0, u, y, modes, bumps, store=True):
-    """The time-varying filter over samples 1..N−1 from (x0, P0) at sample 0, batched over
-    B candidate mode sequences: x0 (B, n), P0 (B, n, n), u (N,), y (N, ny) scaled states,
-    modes/bumps (B, N) bool; u (B, N) and y (B, N, ny) per candidate. Returns (filtered x, P, predicted x, P when ``store``; loglik (B,))."""
-    B, N = modes.shape
-    x, P = x0.copy(), P0.copy()
-    ll = np.zeros(B)
-    out = (np.empty((N, B, M.n)), np.empty((N, B, M.n, M.n)), np.empty((N, B, M.n)), np.empty((N, B, M.n, M.n))) if store else None
-    if store:
-        out[0][0], out[1][0], out[2][0], out[3][0] = x, P, x, P
-    Q0, Q1 = M.Q
-    for k in range(1, N):
-        x = x @ M.Phi.T + (M.Ga * u[:, k - 1, None] + M.Gb * u[:, k, None])
+def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
+    """The covariance schedule of candidate mode patterns (C, W) from P0 (n × n): gains
+    K (C, W, n, ny+2), H (C, W, ny+2, n), S⁻¹ of the real measurements and its log det."""
+    Cn, W = modes.shape
+    n, ny = M.n, M.ny
+    Hs = np.vstack([M.C, np.zeros((2, n))])
+    P = np.repeat(P0[None], Cn, axis=0)
+    K = np.zeros((Cn, W, n, ny + 2))
+    H = np.zeros((Cn, W, ny + 2, n))
+    Si = np.zeros((Cn, W, ny, ny))
+    ld = np.zeros((Cn, W))
+    for k in range(1, W):
         m = modes[:, k]
-        Q = np.where(m[:, None, None], Q1, Q0) + bumps[:, k, None, None] * M.bump
-        P = M.Phi @ P @ M.Phi.T + Q
-        if store:
-            out[2][k], out[3][k] = x, P
-        x, P, nu, S = _update(x, P, y[:, k], M.C, M.R)
-        ll += _loglik(nu, S)
-        if m.any():
-            xs, Ps, _, _ = _update(x[m], P[m], np.zeros((int(m.sum()), 2)), M.Hp, M.Rp)
-            x[m], P[m] = xs, Ps
-        if store:
-            out[0][k], out[1][k] = x, P
-    return out, ll
+        bump = (modes[:, k] != modes[:, k - 1])[:, None, None] * M.bump
+        P = M.Phi @ P @ M.Phi.T + np.where(m[:, None, None], M.Q[1], M.Q[0]) + bump
+        Pa, Ka, Sa = _filtered(P, M.Hall, M.Rall)
+        Pb, Kb, Sb = _filtered(P, M.C, M.R)
+        Si[:, k] = np.linalg.inv(Sb)
+        ld[:, k] = np.linalg.slogdet(Sb)[1]
+        K[:, k] = np.where(m[:, None, None], Ka, np.concatenate((Kb, np.zeros((Cn, n, 2))), axis=2))
+        H[:, k] = np.where(m[:, None, None], M.Hall, Hs)
+        P = np.where(m[:, None, None], Pa, Pb)
+    return K, H, Si, ld
 
 
-def rts_pass(M: StickModel, xf, Pf, xp, Pp):
-    """The time-varying RTS backward pass (B = 1): smoothed states (N, n), scaled."""
-    xf, Pf, xp, Pp = xf[:, 0], Pf[:, 0], xp[:, 0], Pp[:, 0]
-    A = np.swapaxes(np.linalg.solve(Pp[1:], M.Phi @ Pf[:-1]), 1, 2)  # Aᵀ = Pp⁻¹·Φ·Pf
-    xs = np.empty_like(xf)
-    xs[-1] = xf[-1]
-    for k in range(xf.shape[0] - 2, -1, -1):
-        xs[k] = xf[k] + A[k] @ (xs[k + 1] - xp[k + 1])
-    return xs
-
-
-def _bumps(st: np.ndarray) -> np.ndarray:
-    """The samples with a Tob variance bump: each stick entry and each breakaway, (B, N)."""
-    b = np.zeros_like(st)
-    b[:, 1:] = st[:, 1:] != st[:, :-1]
-    return b
-
-
-def _refine(M: StickModel, st: np.ndarray, out, u, y, D: int) -> np.ndarray:
-    """Each edge of ``st`` moved by −D..D samples to the most likely position (all at once)."""
+def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int) -> np.ndarray:
+    """Each edge of ``st`` moved by −D..D samples to the position where the real measurements
+    of a window of 4D+2 samples around it are most likely. Per edge type (entry, breakaway),
+    one covariance schedule per shift from the edges' mean filtered P at the window start;
+    the states of all edges and shifts at once (scaled states xf, Pf of the current pass)."""
     N = st.size
     edges = np.flatnonzero(st[1:] != st[:-1]) + 1
     W = 4 * D + 2
@@ -194,49 +161,59 @@ def _refine(M: StickModel, st: np.ndarray, out, u, y, D: int) -> np.ndarray:
     if edges.size == 0 or D < 1:
         return st
     shifts = np.arange(-D, D + 1)
-    E, C = edges.size, shifts.size
-    w0 = edges - 2 * D - 1
-    rows = w0[:, None] + np.arange(W)[None, :]  # (E, W)
-    base = st[rows]  # (E, W)
-    modes = np.repeat(base[:, None, :], C, axis=1)  # (E, C, W)
-    entering = st[edges]  # True: a stick entry (stuck from the edge on)
-    pos = np.arange(W)[None, None, :]
-    edge_at = (2 * D + 1 + shifts)[None, :, None]
-    near = np.abs(pos - (2 * D + 1)) <= D
-    moved = np.where(pos >= edge_at, entering[:, None, None], ~entering[:, None, None])
-    modes = np.where(near, moved, modes).reshape(E * C, W)
-    bumps = _bumps(modes)
-    x0 = np.repeat(out[0][w0, 0], C, axis=0)
-    P0 = np.repeat(out[1][w0, 0], C, axis=0)
-    _, ll = filter_pass(M, x0, P0, np.repeat(u[rows], C, axis=0), np.repeat(y[rows], C, axis=0), modes, bumps, store=False)
-    best = shifts[np.argmax(ll.reshape(E, C), axis=1)]
+    after = np.arange(W)[None, :] >= (2 * D + 1 + shifts)[:, None]  # (C, W): from the edge on
     new = st.copy()
-    for e, d, ent in zip(edges.tolist(), best.tolist(), entering.tolist()):
-        lo, hi = (e, e + d) if d > 0 else (e + d, e)
-        new[lo:hi] = (not ent) if d > 0 else ent
+    for ent in (True, False):
+        e = edges[st[edges] == ent]
+        if e.size == 0:
+            continue
+        w0 = e - 2 * D - 1
+        rows = w0[:, None] + np.arange(W)[None, :]  # (E, W)
+        K, H, Si, ld = _template(M, Pf[w0].mean(axis=0), after if ent else ~after)
+        x = np.repeat(xf[w0][:, None, :], shifts.size, axis=1)  # (E, C, n)
+        ll = np.zeros(x.shape[:2])
+        for k in range(1, W):
+            g = M.Ga * u[rows[:, k - 1], None] + M.Gb * u[rows[:, k], None]  # (E, n)
+            xp = x @ M.Phi.T + g[:, None, :]
+            nu = y[rows[:, k]][:, None, :] - xp @ M.C.T  # (E, C, ny)
+            ll -= 0.5 * np.einsum("eci,cij,ecj->ec", nu, Si[:, k], nu)
+            z = np.zeros(xp.shape[:2] + (M.ny + 2,))
+            z[..., : M.ny] = y[rows[:, k]][:, None, :]
+            inn = z - np.einsum("cmn,ecn->ecm", H[:, k], xp)
+            x = xp + np.einsum("cnm,ecm->ecn", K[:, k], inn)
+        best = shifts[np.argmax(ll - 0.5 * ld.sum(axis=1)[None, :], axis=1)]
+        for edge, d in zip(e.tolist(), best.tolist()):
+            lo, hi = (edge, edge + d) if d > 0 else (edge + d, edge)
+            new[lo:hi] = (not ent) if d > 0 else ent
     return new
 
 
+def stick_model(design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin) -> StickModel:
+    """The model of a uniform segment, scaled to its mean surface speed and mean |T̂ob|."""
+    it = design.system.state_names.index("torque_on_bit")
+    return StickModel(design, params, h, cfg, float(np.mean(np.abs(y[:, 0]))), float(np.mean(np.abs(xs_lin[:, it]))))
+
+
 def stick_smooth_segment(design: ObserverDesign, params: DrillStringParams, h: float, u: np.ndarray, y: np.ndarray,
-                         xs_lin: np.ndarray, P0: np.ndarray, cfg: StickConfig) -> np.ndarray:
+                         xs_lin: np.ndarray, P0: np.ndarray, cfg: StickConfig, model: StickModel | None = None) -> np.ndarray:
     """The stick/slip-aware estimate (N, n) of a uniform segment (interval h [s]) from its
     inputs u (N,), outputs y (N, ny), the linear smoother's states xs_lin (N, n) and the
-    filtered covariance P0 (n × n, SI) at its first sample; xs_lin itself without stick-slip."""
-    names = design.system.state_names
-    ib, it = names.index("bit_speed"), names.index("torque_on_bit")
+    filtered covariance P0 (n × n, SI) at its first sample; xs_lin itself without stick-slip.
+    ``model``: a ``StickModel`` for h to reuse (its covariance tables are cached on it)."""
+    ib = design.system.state_names.index("bit_speed")
     st, period = stuck_mask(xs_lin[:, ib], y[:, 0], h, cfg)
     if not np.isfinite(period) or not st.any():
         return xs_lin
     s = design.system.state_scale
-    M = StickModel(design, params, h, cfg, float(np.mean(np.abs(y[:, 0]))), float(np.mean(np.abs(xs_lin[:, it]))))
-    x0, P0 = (xs_lin[0] / s)[None], (P0 / np.outer(s, s))[None]
+    M = model or stick_model(design, params, h, cfg, u, y, xs_lin)
+    x0, P0 = xs_lin[0] / s, P0 / np.outer(s, s)
     D = int(round(cfg.shift_fraction * period / h))
     for it_ in range(cfg.refinements + 1):
-        out, _ = filter_pass(M, x0, P0, u[None], y[None], st[None], _bumps(st[None]))
+        xf, Pf, xp, Pp, _ = filter_states(M, x0, u, y, P0, st)
         if it_ == cfg.refinements:
             break
-        st = _refine(M, st, out, u, y, D)
-    return rts_pass(M, *out) * s
+        st = _refine(M, st, xf, Pf, u, y, D)
+    return rts_states(M, xf, Pf, xp, Pp) * s
 
 
 class StickAwareSmoother:
@@ -253,6 +230,7 @@ class StickAwareSmoother:
         self.queue: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (t, u, y) fed, not yet out of rts
         self.buf = None  # (t, u, y, z_lin) out of rts, not yet out of this pass
         self.lead = 0  # rows at the head of buf already handed out
+        self.model: StickModel | None = None
 
     @property
     def last_reason(self) -> np.ndarray | None:
@@ -296,4 +274,10 @@ class StickAwareSmoother:
         d = np.diff(t) * 1e-9
         if not (np.all(np.isfinite(z)) and np.all(np.abs(d - nom) <= self.rts.opts.jitter * nom)) or t.size < 10:
             return z
-        return stick_smooth_segment(self.rts.design, self.params, nom, u, y, z, steady(self.rts.design, nom)[4], self.cfg)
+        d = self.rts.design
+        if self.model is None:  # scaled to the first window; its covariance tables serve every window
+            ib = d.system.state_names.index("bit_speed")
+            if not np.isfinite(stuck_mask(z[:, ib], y[:, 0], nom, self.cfg)[1]):
+                return z
+            self.model = stick_model(d, self.params, nom, self.cfg, u, y, z)
+        return stick_smooth_segment(d, self.params, nom, u, y, z, steady(d, nom)[4], self.cfg, self.model)

@@ -1,0 +1,67 @@
+"""Per-sample reference of the stick/slip-aware passes (the straightforward loops the
+vectorised ``core/stick_passes.py`` must equal)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _update(x, P, z, H, R):
+    """Batched Kalman update: x (B, n), P (B, n, n), z (B, m), H (m, n), R (m, m)."""
+    S = H @ P @ H.T + R
+    PHt = P @ H.T
+    K = np.linalg.solve(S, np.swapaxes(PHt, 1, 2))  # (B, m, n) = Kᵀ
+    nu = z - x @ H.T
+    x = x + np.einsum("bmn,bm->bn", K, nu)
+    P = P - np.swapaxes(K, 1, 2) @ np.swapaxes(PHt, 1, 2)
+    return x, 0.5 * (P + np.swapaxes(P, 1, 2)), nu, S
+
+
+def _loglik(nu, S):
+    sol = np.linalg.solve(S, nu[..., None])[..., 0]
+    return -0.5 * (np.einsum("bm,bm->b", nu, sol) + np.linalg.slogdet(S)[1])
+
+
+def filter_pass(M: StickModel, x0, P0, u, y, modes, bumps, store=True):
+    """The time-varying filter over samples 1..N−1 from (x0, P0) at sample 0, batched over
+    B candidate mode sequences: x0 (B, n), P0 (B, n, n), u (N,), y (N, ny) scaled states,
+    modes/bumps (B, N) bool; u (B, N) and y (B, N, ny) per candidate. Returns (filtered x, P, predicted x, P when ``store``; loglik (B,))."""
+    B, N = modes.shape
+    x, P = x0.copy(), P0.copy()
+    ll = np.zeros(B)
+    out = (np.empty((N, B, M.n)), np.empty((N, B, M.n, M.n)), np.empty((N, B, M.n)), np.empty((N, B, M.n, M.n))) if store else None
+    if store:
+        out[0][0], out[1][0], out[2][0], out[3][0] = x, P, x, P
+    Q0, Q1 = M.Q
+    for k in range(1, N):
+        x = x @ M.Phi.T + (M.Ga * u[:, k - 1, None] + M.Gb * u[:, k, None])
+        m = modes[:, k]
+        Q = np.where(m[:, None, None], Q1, Q0) + bumps[:, k, None, None] * M.bump
+        P = M.Phi @ P @ M.Phi.T + Q
+        if store:
+            out[2][k], out[3][k] = x, P
+        x, P, nu, S = _update(x, P, y[:, k], M.C, M.R)
+        ll += _loglik(nu, S)
+        if m.any():
+            xs, Ps, _, _ = _update(x[m], P[m], np.zeros((int(m.sum()), 2)), M.Hp, M.Rp)
+            x[m], P[m] = xs, Ps
+        if store:
+            out[0][k], out[1][k] = x, P
+    return out, ll
+
+
+def rts_pass(M: StickModel, xf, Pf, xp, Pp):
+    """The time-varying RTS backward pass (B = 1): smoothed states (N, n), scaled."""
+    xf, Pf, xp, Pp = xf[:, 0], Pf[:, 0], xp[:, 0], Pp[:, 0]
+    A = np.swapaxes(np.linalg.solve(Pp[1:], M.Phi @ Pf[:-1]), 1, 2)  # Aᵀ = Pp⁻¹·Φ·Pf
+    xs = np.empty_like(xf)
+    xs[-1] = xf[-1]
+    for k in range(xf.shape[0] - 2, -1, -1):
+        xs[k] = xf[k] + A[k] @ (xs[k + 1] - xp[k + 1])
+    return xs
+
+def bumps(st: np.ndarray) -> np.ndarray:
+    """The samples with a Tob variance bump: each stick entry and each breakaway, (B, N)."""
+    b = np.zeros_like(st)
+    b[:, 1:] = st[:, 1:] != st[:, :-1]
+    return b
