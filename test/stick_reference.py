@@ -22,7 +22,7 @@ def _loglik(nu, S):
     return -0.5 * (np.einsum("bm,bm->b", nu, sol) + np.linalg.slogdet(S)[1])
 
 
-def filter_pass(M: StickModel, x0, P0, u, y, modes, bumps, store=True):
+def filter_pass(M, x0, P0, u, y, modes, bumps, store=True):
     """The time-varying filter over samples 1..N−1 from (x0, P0) at sample 0, batched over
     B candidate mode sequences: x0 (B, n), P0 (B, n, n), u (N,), y (N, ny) scaled states,
     modes/bumps (B, N) bool; u (B, N) and y (B, N, ny) per candidate. Returns (filtered x, P, predicted x, P when ``store``; loglik (B,))."""
@@ -50,7 +50,7 @@ def filter_pass(M: StickModel, x0, P0, u, y, modes, bumps, store=True):
     return out, ll
 
 
-def rts_pass(M: StickModel, xf, Pf, xp, Pp):
+def rts_pass(M, xf, Pf, xp, Pp):
     """The time-varying RTS backward pass (B = 1): smoothed states (N, n), scaled."""
     xf, Pf, xp, Pp = xf[:, 0], Pf[:, 0], xp[:, 0], Pp[:, 0]
     A = np.swapaxes(np.linalg.solve(Pp[1:], M.Phi @ Pf[:-1]), 1, 2)  # Aᵀ = Pp⁻¹·Φ·Pf

@@ -34,6 +34,11 @@ TABLE_TOL = 1e-13
 TABLE_MAX = 20000
 
 
+def _mv(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Batched matrix-vector products A (..., n, m) · x (..., m) -> (..., n)."""
+    return (A @ x[..., None])[..., 0]
+
+
 def affine_scan(F: np.ndarray, b: np.ndarray, x0: np.ndarray) -> np.ndarray:
     """x_k = F_k·x_k−1 + b_k for k = 0..N−1 from x_−1 = x0: F (N, n, n), b (N, n); (N, n)."""
     N, n = b.shape
@@ -48,14 +53,14 @@ def affine_scan(F: np.ndarray, b: np.ndarray, x0: np.ndarray) -> np.ndarray:
     Pi = np.empty((nb, B, n, n))
     c[:, 0], Pi[:, 0] = bp[:, 0], Fp[:, 0]
     for j in range(1, B):
-        c[:, j] = np.einsum("bij,bj->bi", Fp[:, j], c[:, j - 1]) + bp[:, j]
+        c[:, j] = _mv(Fp[:, j], c[:, j - 1]) + bp[:, j]
         Pi[:, j] = Fp[:, j] @ Pi[:, j - 1]
     starts = np.empty((nb, n))
     s = np.asarray(x0, float)
     for i in range(nb):
         starts[i] = s
         s = Pi[i, -1] @ s + c[i, -1]
-    x = np.einsum("bjik,bk->bji", Pi, starts) + c
+    x = _mv(Pi, starts[:, None, :]) + c
     return x.reshape(nb * B, n)[:N]
 
 
@@ -175,7 +180,7 @@ def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarr
     g = np.zeros((N, n))
     g[1:] = M.Ga * u[:-1, None] + M.Gb * u[1:, None]
     F = IKH @ M.Phi
-    bvec = np.einsum("kij,kj->ki", IKH, g) + np.einsum("kij,kj->ki", K[:, :, :ny], y)
+    bvec = _mv(IKH, g) + _mv(K[:, :, :ny], y)
     xf = np.empty((N, n))
     xf[0] = x0
     xf[1:] = affine_scan(F[1:], bvec[1:], x0)
@@ -191,7 +196,7 @@ def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarr
 def rts_states(M, xf: np.ndarray, Pf: np.ndarray, xp: np.ndarray, Pp: np.ndarray) -> np.ndarray:
     """The time-varying RTS pass (N, n) from the filter's states and covariances."""
     A = np.swapaxes(np.linalg.solve(Pp[1:], M.Phi @ Pf[:-1]), 1, 2)  # Aᵀ = P⁻⁻¹·Φ·P
-    bvec = xf[:-1] - np.einsum("kij,kj->ki", A, xp[1:])
+    bvec = xf[:-1] - _mv(A, xp[1:])
     xs = np.empty_like(xf)
     xs[-1] = xf[-1]
     xs[:-1] = affine_scan(A[::-1], bvec[::-1], xf[-1])[::-1]

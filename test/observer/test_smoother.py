@@ -116,3 +116,69 @@ def test_stick_aware_at_least_as_good_as_rts():
         es = np.sqrt(np.mean((zs[m, col] - true[m]) ** 2))
         ek = np.sqrt(np.mean((zk[m, col] - true[m]) ** 2))
         assert ek <= es
+
+
+def _stick_case(variant, rate, name="voltage-step"):
+    from drillstring_observer.core.stick_smoother import StickConfig, stick_model, stuck_mask
+
+    traj = trajectory(name, rate=rate, noise=True, duration=30.0)
+    p = traj.scenario.parameters
+    d = design_observer(p, "kalman", "paper", variant)
+    u, y = signals(traj, variant)
+    zs = smooth(d, stamps(traj), u, y, rate)
+    cfg = StickConfig()
+    st, period = stuck_mask(zs[:, 2], y[:, 0], 1 / rate, cfg)
+    assert np.isfinite(period) and np.count_nonzero(np.diff(st.astype(int)) == 1) >= 4
+    M = stick_model(d, p, 1 / rate, cfg, u, y, zs)
+    s = d.system.state_scale
+    return M, zs[0] / s, steady(d, 1 / rate)[4] / np.outer(s, s), u, y, st
+
+
+@pytest.mark.parametrize("variant,rate", [("current", 100.0), ("torque", 100.0), ("current", 10.0), ("torque", 10.0)])
+def test_vectorised_stick_passes_equal_per_sample_loops(variant, rate):
+    """The closed-form covariances per run and the blocked affine scans give the per-sample
+    time-varying Kalman filter and RTS pass (bumps, pseudo-measurements, likelihood) to 1e-9."""
+    import stick_reference as ref
+
+    from drillstring_observer.core.stick_passes import filter_states, rts_states
+
+    M, x0, P0, u, y, st = _stick_case(variant, rate)
+    out, ll = ref.filter_pass(M, x0[None], P0[None], u[None], y[None], st[None], ref.bumps(st[None]))
+    xr = ref.rts_pass(M, *out)
+    xf, Pf, xp, Pp, ll2 = filter_states(M, x0, u, y, P0, st)
+    xs = rts_states(M, xf, Pf, xp, Pp)
+    scale = np.max(np.abs(xr), axis=0)
+    assert np.max(np.abs(xf - out[0][:, 0]) / scale) < 1e-9
+    assert np.max(np.abs(Pp - out[3][:, 0])) < 1e-9 * np.max(np.abs(out[3][:, 0]))
+    assert np.max(np.abs(xs - xr) / scale) < 1e-9
+    assert ll2 == pytest.approx(ll[0], rel=1e-9)
+
+
+@pytest.mark.parametrize("n,N", [(4, 1), (4, 37), (5, 1000)])
+def test_affine_scan_equals_the_recursion(n, N):
+    from drillstring_observer.core.stick_passes import affine_scan
+
+    rng = np.random.default_rng(n + N)
+    F = rng.normal(size=(N, n, n)) * (0.9 / np.sqrt(n))
+    b = rng.normal(size=(N, n))
+    x = rng.normal(size=n)
+    x0 = x.copy()
+    want = np.empty((N, n))
+    for k in range(N):
+        x = F[k] @ x + b[k]
+        want[k] = x
+    assert np.max(np.abs(affine_scan(F, b, x0) - want)) < 1e-10 * max(1.0, np.max(np.abs(want)))
+
+
+def test_refined_edges_are_closer_to_the_true_stops():
+    """Moving each edge to its most likely position brings the stuck mask closer to the
+    simulator's own stuck state than the threshold on the linear smoother's bit speed."""
+    from drillstring_observer.core.stick_passes import filter_states
+    from drillstring_observer.core.stick_smoother import StickConfig, _refine
+
+    M, x0, P0, u, y, st = _stick_case("current", 100.0)
+    xf, Pf, _, _, _ = filter_states(M, x0, u, y, P0, st)
+    new = _refine(M, st, xf, Pf, u, y, int(round(StickConfig().shift_fraction * 3.4 / 0.01)))
+    true = trajectory("voltage-step", rate=100.0, noise=True, duration=30.0).truth.bit_speed < 1e-3
+    m = slice(500, None)
+    assert np.count_nonzero(new[m] != true[m]) < np.count_nonzero(st[m] != true[m])
