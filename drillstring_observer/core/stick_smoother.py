@@ -23,16 +23,28 @@ jumps. On a segment of uniform interval h (state x = (ϕ, Ωt, Ωb[, i], Tob), S
    update   K_k = P⁻_k·H_kᵀ·(H_k·P⁻_k·H_kᵀ + R_k)⁻¹,  x_k = x⁻_k + K_k·(z_k − H_k·x⁻_k),
             P_k = (I − K_k·H_k)·P⁻_k.
 3. **A time-varying RTS backward pass**: A_k = P_k·Φᵀ·(P⁻_k+1)⁻¹,
-   x̂s_k = x_k + A_k·(x̂s_k+1 − x⁻_k+1) (the gains of every sample solved at once).
+   x̂s_k = x_k + A_k·(x̂s_k+1 − x⁻_k+1).
 4. **Edge refinement**: each edge (stick entry, breakaway) is moved to the candidate within
-   ±``shift_fraction``·T̄ (step h) with the highest log-likelihood of the real measurements,
-   −½·Σ(νᵀS⁻¹ν + log det S) over a window around the edge, the filter restarted at the
-   window's start from the current pass (candidates of all edges run at once, batched);
-   then steps 2-3 again; the refinement is repeated ``refinements`` times.
+   ±D = ``shift_fraction``·T̄/h samples with the highest log-likelihood of the real
+   measurements, −½·Σ(νᵀS⁻¹ν + log det S) over the 4D+2 samples around it, the filter
+   restarted at the window's start from the current pass's state; then steps 2-3 again;
+   the refinement is repeated ``refinements`` times.
 
-The covariance recursion is run per sample, batched over candidates (numpy); the state
-recursions of the passes are per sample too. Segments with irregular intervals, or
-without stick-slip, keep the linear smoother's estimate. Parameters: ``StickConfig``.
+Vectorised (``stick_passes``): within a run of one mode the model is linear time-invariant,
+so the covariances of each run come from the closed-form solution of its Riccati equation
+around the mode's steady state (tables per mode, only the run ends chained), and the state
+recursions of steps 2-3 are blocked affine scans; the passes equal the per-sample recursions
+to ~1e-12 (``test/stick_reference.py``). In step 4 the covariance schedule of each shift is
+computed once per edge type from the edges' mean filtered covariance at the window start
+(the stick-slip cycle repeats, so the covariance there barely differs between cycles), and
+the states of all edges × shifts run at once (4D+1 steps). Segments with irregular
+intervals, NaNs or without stick-slip keep the linear smoother's estimate.
+
+Parameters (``StickConfig``, fractions scale them to the rig): ``speed_fraction`` 0.05,
+``min_fraction`` 0.04, ``slide_walk`` 0.3, ``stuck_walk`` 30, ``jump_fraction`` 0.3,
+``pseudo_fraction`` 1e-3, ``shift_fraction`` 0.06, ``refinements`` 1; tuned on voltage-step
+seed 1 at 100 Hz, current variant (``bench/smoother.py`` reports the other sets). Cost: see
+``bench/smoother.py`` (tens of seconds per hour of 100 Hz log; the issue's 3 s is not met).
 """
 
 from __future__ import annotations
@@ -250,17 +262,26 @@ class StickAwareSmoother:
         self.queue = [(t[k:], u[k:], y[k:])]
         new = (t[:k], u[:k], y[:k], z)
         self.buf = new if self.buf is None else tuple(np.concatenate(p) for p in zip(self.buf, new))
-        t = self.buf[0]
         nom = self.filter.helper.nominal
-        if t.size == 0 or nom is None or (not final and (t[-1] - t[0]) * 1e-9 < self.window + 2 * self.overlap):
-            return self._rest() if final else np.zeros((0, z.shape[1]))
-        zs = self._window(*self.buf, nom)
-        cut = t.size if final else int(np.searchsorted(t, t[-1] - int(self.overlap * 1e9)))
-        out = zs[self.lead : cut]
-        keep = int(np.searchsorted(t, t[cut - 1] - int(self.overlap * 1e9))) if not final else cut
-        self.lead = cut - keep
-        self.buf = tuple(a[keep:] for a in self.buf)
-        return out
+        span = int((self.window + 2 * self.overlap) * 1e9)
+        outs = [np.zeros((0, z.shape[1]))]
+        while True:  # one window of at most window + 2·overlap at a time: bounded memory
+            t = self.buf[0]
+            if t.size == 0 or nom is None or (not final and t[-1] - t[0] < span):
+                return np.concatenate([*outs, self._rest()] if final else outs)
+            last = final and t[-1] - t[0] <= span
+            end = t.size if last else int(np.searchsorted(t, t[0] + span, side="right"))
+            zs = self._window(*(a[:end] for a in self.buf), nom)
+            if last:
+                self.buf = tuple(a[end:] for a in self.buf)
+                outs.append(zs[self.lead :])
+                self.lead = 0
+                continue
+            cut = int(np.searchsorted(t[:end], t[end - 1] - int(self.overlap * 1e9)))
+            outs.append(zs[self.lead : cut])
+            keep = int(np.searchsorted(t, t[cut - 1] - int(self.overlap * 1e9)))
+            self.lead = cut - keep
+            self.buf = tuple(a[keep:] for a in self.buf)
 
     def _rest(self) -> np.ndarray:
         out = self.buf[3][self.lead :]
