@@ -32,14 +32,15 @@ def stamps(traj):
 
 
 def estimate(traj, variant, estimator="filter"):
-    """The bit speed estimate: the causal filter (the live node's) or the RTS smoother (analyze's default)."""
+    """The bit speed estimate: the causal filter (the live node's), the RTS smoother (analyze's
+    default, ``rts``) or the stick/slip-aware smoother (``smoother``)."""
     p = traj.scenario.parameters
     d = design_observer(p, "kalman", variant=variant)
     u, y = (traj.truth.voltage, np.column_stack([traj.surface_speed, traj.motor_current])) if variant == "current" else \
         (traj.motor_torque, traj.surface_speed[:, None])
     if estimator == "filter":
         return run(d, p, stamps(traj), u, y).z[:, 2]
-    sm = make_smoother("rts", d, p, ObserverOptions())
+    sm = make_smoother(estimator, d, p, ObserverOptions())
     z = np.concatenate([sm.feed(stamps(traj), u, y), sm.finish()])
     return z[:, 2]
 
@@ -122,6 +123,34 @@ def responses() -> None:
               f"{(leave.time - last_stop) / period:.1f} periods | {clear.time:.1f} s | {(clear.time - quiet) / period:.1f} periods |")
 
 
+def timeline(res) -> list[tuple[str, str]]:
+    """The severity timeline of a detection: its events' (kind, severity) in order."""
+    return [(e.kind, e.severity) for e in res.events]
+
+
+def torque_timelines() -> None:
+    """Torque variant at 100 Hz (issue 17): recall, false share and the severity timeline of
+    each smoother's estimate against the detection on the true bit speed."""
+    print("| preset | estimate | recall | false | timeline as on the true bit speed | events (estimate / true) |")
+    print("|---|---|---|---|---|---|")
+    for name in ("voltage-step", "wob-step", "damping", "perturbed-wob", "deep-well"):
+        traj = simulate(dataclasses.replace(preset(name), noise=NOISE), rate=100.0)
+        after = 30.0 if name == "deep-well" else 5.0
+        true = timeline(detect(stamps(traj), traj.truth.bit_speed, traj.surface_speed))
+        for estimator in ("rts", "smoother"):
+            bit = estimate(traj, "torque", estimator)
+            _, recall, false, _, _, _ = score(traj, bit, after)
+            got = timeline(detect(stamps(traj), bit, traj.surface_speed))
+            ev = "; ".join(f"{k} {s}" for k, s in got)
+            print(f"| {name} | {estimator} | {recall:.2f} | {100 * false:.0f} % | {'yes' if got == true else 'no'} | {ev} / "
+                  f"{'; '.join(f'{k} {s}' for k, s in true)} |", flush=True)
+
+
 if __name__ == "__main__":
-    main()
-    responses()
+    import sys
+
+    if "--torque" in sys.argv:
+        torque_timelines()
+    else:
+        main()
+        responses()

@@ -182,17 +182,18 @@ def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y,
         w0 = e - 2 * D - 1
         rows = w0[:, None] + np.arange(W)[None, :]  # (E, W)
         K, H, Si, ld = _template(M, Pf[w0].mean(axis=0), after if ent else ~after)
-        x = np.repeat(xf[w0][:, None, :], shifts.size, axis=1)  # (E, C, n)
+        x = np.repeat(xf[w0][None], shifts.size, axis=0)  # (C, E, n): one matrix product per shift
+        Kt, Ht = np.swapaxes(K, 2, 3), np.swapaxes(H, 2, 3)
         ll = np.zeros(x.shape[:2])
+        z = np.zeros((e.size, M.ny + 2))
         for k in range(1, W):
             g = M.Ga * u[rows[:, k - 1], None] + M.Gb * u[rows[:, k], None]  # (E, n)
-            xp = x @ M.Phi.T + g[:, None, :]
-            nu = y[rows[:, k]][:, None, :] - xp @ M.C.T  # (E, C, ny)
-            ll -= 0.5 * np.einsum("eci,cij,ecj->ec", nu, Si[:, k], nu)
-            z = np.zeros(xp.shape[:2] + (M.ny + 2,))
-            z[..., : M.ny] = y[rows[:, k]][:, None, :]
-            inn = z - np.einsum("cmn,ecn->ecm", H[:, k], xp)
-            x = xp + np.einsum("cnm,ecm->ecn", K[:, k], inn)
+            xp = x @ M.Phi.T + g
+            z[:, : M.ny] = y[rows[:, k]]
+            nu = z[:, : M.ny] - xp @ M.C.T  # (C, E, ny)
+            ll -= 0.5 * np.sum((nu @ Si[:, k]) * nu, axis=2)
+            x = xp + (z - xp @ Ht[:, k]) @ Kt[:, k]
+        ll = ll.T  # (E, C)
         best = shifts[np.argmax(ll - 0.5 * ld.sum(axis=1)[None, :], axis=1)]
         for edge, d in zip(e.tolist(), best.tolist()):
             lo, hi = (edge, edge + d) if d > 0 else (edge + d, edge)
