@@ -87,12 +87,19 @@ def _run_linear(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, u: np.
     M0u, M0y = mod.M0[:, 0].copy(), mod.M0[:, 1:].copy()
     outT = mod.out.T.copy()  # (m, nz) complex, conjugate factor included
     lam = mod.lam
+    # blocks of G1, G0 that are zero (the y part of G1 of a Kalman filter, of an RTS pass) are skipped
+    use = [bool(np.any(a)) for a in (M1y, M1u, M0y, M0u)]
+    use[2:] = [mod.has0 and f for f in use[2:]]
     for lo in range(0, n, _BLOCK):
         hi = min(n, lo + _BLOCK)
-        c = M1y @ y[lo:hi].T  # (m, block) complex, rows contiguous
-        c += M1u[:, None] * u[lo:hi][None, :]
-        if mod.has0:
+        c = np.zeros((lam.size, hi - lo), complex)  # (m, block), rows contiguous
+        if use[0]:
+            c += M1y @ y[lo:hi].T
+        if use[1]:
+            c += M1u[:, None] * u[lo:hi][None, :]
+        if use[2]:
             c += M0y @ y[lo + 1 : hi + 1].T
+        if use[3]:
             c += M0u[:, None] * u[lo + 1 : hi + 1][None, :]
         q = np.empty_like(c)
         for j in range(lam.size):
