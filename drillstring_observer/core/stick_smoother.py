@@ -291,15 +291,26 @@ class StickAwareSmoother:
         return out
 
     def _window(self, t, u, y, z, nom) -> np.ndarray:
+        """The pass over each stretch of the window with estimates at uniform intervals (the
+        linear estimate kept elsewhere: skipped samples, gaps, off-nominal intervals)."""
         from drillstring_observer.core.smoother import steady
 
-        d = np.diff(t) * 1e-9
-        if not (np.all(np.isfinite(z)) and np.all(np.abs(d - nom) <= self.rts.opts.jitter * nom)) or t.size < 10:
-            return z
+        ok = np.isfinite(z).all(axis=1) & np.isfinite(u) & np.isfinite(y).all(axis=1)
+        gap = np.abs(np.diff(t) * 1e-9 - nom) > self.rts.opts.jitter * nom
+        new = np.r_[True, gap | ~ok[:-1]]  # a stretch starts here (after a bad sample or interval)
+        stop = np.append(np.flatnonzero(~ok | new), t.size)
+        starts = np.flatnonzero(ok & new)
+        ends = stop[np.searchsorted(stop, starts, side="right")]
+        out = z.copy()
         d = self.rts.design
-        if self.model is None:  # scaled to the first window; its covariance tables serve every window
-            ib = d.system.state_names.index("bit_speed")
-            if not np.isfinite(stuck_mask(z[:, ib], y[:, 0], nom, self.cfg)[1]):
-                return z
-            self.model = stick_model(d, self.params, nom, self.cfg, u, y, z)
-        return stick_smooth_segment(d, self.params, nom, u, y, z, steady(d, nom)[4], self.cfg, self.model)
+        ib = d.system.state_names.index("bit_speed")
+        for a, b in zip(starts.tolist(), ends.tolist()):
+            if b - a < 10:
+                continue
+            sl = slice(a, b)
+            if self.model is None:  # scaled to the first stretch; its covariance tables serve every window
+                if not np.isfinite(stuck_mask(z[sl, ib], y[sl, 0], nom, self.cfg)[1]):
+                    continue
+                self.model = stick_model(d, self.params, nom, self.cfg, u[sl], y[sl], z[sl])
+            out[sl] = stick_smooth_segment(d, self.params, nom, u[sl], y[sl], z[sl], steady(d, nom)[4], self.cfg, self.model)
+        return out
