@@ -22,7 +22,7 @@ def _loglik(nu, S):
     return -0.5 * (np.einsum("bm,bm->b", nu, sol) + np.linalg.slogdet(S)[1])
 
 
-def filter_pass(M, x0, P0, u, y, modes, bumps, store=True):
+def filter_pass(M, x0, P0, u, y, modes, bumps, store=True, meas=None):
     """The time-varying filter over samples 1..N−1 from (x0, P0) at sample 0, batched over
     B candidate mode sequences: x0 (B, n), P0 (B, n, n), u (N,), y (N, ny) scaled states,
     modes/bumps (B, N) bool; u (B, N) and y (B, N, ny) per candidate. Returns (filtered x, P, predicted x, P when ``store``; loglik (B,))."""
@@ -40,8 +40,9 @@ def filter_pass(M, x0, P0, u, y, modes, bumps, store=True):
         P = M.Phi @ P @ M.Phi.T + Q
         if store:
             out[2][k], out[3][k] = x, P
-        x, P, nu, S = _update(x, P, y[:, k], M.C, M.R)
-        ll += _loglik(nu, S)
+        if meas is None or meas[k]:  # a sample without the real measurement: prediction only
+            x, P, nu, S = _update(x, P, y[:, k], M.C, M.R)
+            ll += _loglik(nu, S)
         if m.any():
             xs, Ps, _, _ = _update(x[m], P[m], np.zeros((int(m.sum()), 2)), M.Hp, M.Rp)
             x[m], P[m] = xs, Ps

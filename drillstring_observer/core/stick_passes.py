@@ -124,58 +124,75 @@ def _filtered(P: np.ndarray, H: np.ndarray, R: np.ndarray):
     return 0.5 * (Pf + np.swapaxes(Pf, 1, 2)), K, S
 
 
-def covariances(M, P0: np.ndarray, modes: np.ndarray):
+def _missing_run(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.ndarray:
+    """A run of samples without the real measurement, sample by sample (they are few: skipped
+    samples): prediction, and the pseudo-measurements when stuck. Returns the last filtered P."""
+    ny = M.ny
+    for k in range(x, y):
+        P = M.Phi @ P @ M.Phi.T + M.Q[int(modes[k])] + (M.bump if bump and k == x else 0.0)
+        Pp[k] = P
+        if modes[k]:
+            P, Kk, _ = _filtered(P[None], M.Hp, M.Rp)
+            P = P[0]
+            K[k, :, ny:] = Kk[0]
+        Pf[k], Sy[k] = P, np.eye(ny)
+    return P
+
+
+def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
     """Predicted P⁻ and filtered P (N, n, n) and gains per sample of the mode sequence
-    ``modes`` (N,) bool; sample 0 is the start (P = P0, no update). Gains: K (N, n, ny+2)
-    (stuck samples use all columns, sliding ones the first ny), S of the real measurements."""
+    ``modes`` (N,) bool; sample 0 is the start (P = P0, no update); ``meas`` (N,) bool: the
+    real measurement is there. Gains K (N, n, ny+2): the first ny columns for the real
+    measurements, the last two for the pseudo-measurements; S of the real measurements."""
     N, n, ny = modes.size, M.n, M.ny
     ric = riccatis(M)
-    edge = np.flatnonzero(modes[1:] != modes[:-1]) + 1
+    edge = np.flatnonzero((modes[1:] != modes[:-1]) | (meas[1:] != meas[:-1])) + 1
     a = np.concatenate(([1], edge))
     b = np.append(edge, N)
     a, b = a[a < b], b[a < b]
-    D0 = np.empty((a.size, n, n))
+    D0 = np.zeros((a.size, n, n))
+    Pp, Pf = np.empty((N, n, n)), np.empty((N, n, n))
+    Pp[0] = Pf[0] = P0
+    K = np.zeros((N, n, ny + 2))
+    Sy = np.empty((N, ny, ny))
+    Sy[0] = np.eye(ny)
     P = P0
     for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
         m = int(modes[x])
+        bump = bool(modes[x] != modes[x - 1])
+        if not meas[x]:
+            P = _missing_run(M, P, x, y, modes, bump, Pp, Pf, K, Sy)
+            continue
         R_ = ric[m]
-        Pm = M.Phi @ P @ M.Phi.T + M.Q[m] + (M.bump if x > 1 or modes[0] != modes[1] else 0.0)
-        D0[r] = Pm - R_.Pbar
-        j = y - 1 - x
-        Pl = R_.Pbar + R_.delta(np.array([j]), D0[r : r + 1])[0]
+        D0[r] = M.Phi @ P @ M.Phi.T + M.Q[m] + (M.bump if bump else 0.0) - R_.Pbar
+        Pl = R_.Pbar + R_.delta(np.array([y - 1 - x]), D0[r : r + 1])[0]
         H, Rr = (M.Hall, M.Rall) if m else (M.C, M.R)
         P = _filtered(Pl[None], H, Rr)[0][0]
     run = np.repeat(np.arange(a.size), b - a)
     j = np.arange(1, N) - np.repeat(a, b - a)
-    Pp = np.empty((N, n, n))
-    Pp[0] = P0
-    for m in (0, 1):
-        sel = np.flatnonzero(modes[1:] == m)
+    for m, H, R in ((False, M.C, M.R), (True, M.Hall, M.Rall)):
+        sel = np.flatnonzero((modes[1:] == m) & meas[1:])
         if sel.size:
             Pp[sel + 1] = ric[m].Pbar + ric[m].delta(j[sel], D0[run[sel]])
-    Pf = np.empty_like(Pp)
-    Pf[0] = P0
-    K = np.zeros((N, n, ny + 2))
-    Sy = np.empty((N, ny, ny))
-    stuck = modes.copy()
-    stuck[0] = False
-    for m, H, R in ((False, M.C, M.R), (True, M.Hall, M.Rall)):
-        sel = np.flatnonzero(stuck == m)
-        sel = sel[sel > 0]
-        if sel.size:
-            Pf[sel], Kk, S = _filtered(Pp[sel], H, R)
-            K[sel, :, : Kk.shape[2]] = Kk
-            Sy[sel] = S[:, :ny, :ny]
-    Sy[0] = np.eye(ny)
-    return Pp, Pf, K, Sy, stuck
+            Pf[sel + 1], Kk, S = _filtered(Pp[sel + 1], H, R)
+            K[sel + 1, :, : Kk.shape[2]] = Kk
+            Sy[sel + 1] = S[:, :ny, :ny]
+    return Pp, Pf, K, Sy
 
 
-def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarray, modes: np.ndarray):
+def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarray, modes: np.ndarray,
+                  meas: np.ndarray | None = None):
     """The time-varying filter over a segment (scaled states): (x filtered, P filtered,
-    x predicted, P predicted, loglik of the real measurements); sample 0 = (x0, Pf0)."""
+    x predicted, P predicted, loglik of the real measurements); sample 0 = (x0, Pf0);
+    ``meas`` (N,) bool: the samples with the real measurement (default all; y is not read
+    where it is False)."""
     N, n, ny = modes.size, M.n, M.ny
-    Pp, Pf, K, Sy, stuck = covariances(M, Pf0, modes)
-    H = np.where(stuck[:, None, None], M.Hall[None], np.vstack([M.C, np.zeros((2, n))])[None])
+    meas = np.ones(N, bool) if meas is None else np.asarray(meas, bool)
+    Pp, Pf, K, Sy = covariances(M, Pf0, modes, meas)
+    y = np.where(meas[:, None], y, 0.0)
+    H = np.zeros((N, ny + 2, n))
+    H[meas, :ny] = M.C
+    H[1:][modes[1:], ny:] = M.Hp
     IKH = np.eye(n) - K @ H  # (N, n, n)
     g = np.zeros((N, n))
     g[1:] = M.Ga * u[:-1, None] + M.Gb * u[1:, None]
@@ -187,9 +204,10 @@ def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarr
     xp = np.empty_like(xf)
     xp[0] = x0
     xp[1:] = xf[:-1] @ M.Phi.T + g[1:]
-    nu = y[1:] - xp[1:] @ M.C.T
-    sol = np.linalg.solve(Sy[1:], nu[..., None])[..., 0]
-    ll = -0.5 * float(np.sum(np.einsum("km,km->k", nu, sol)) + np.sum(np.linalg.slogdet(Sy[1:])[1]))
+    k = np.flatnonzero(meas[1:]) + 1
+    nu = y[k] - xp[k] @ M.C.T
+    sol = np.linalg.solve(Sy[k], nu[..., None])[..., 0]
+    ll = -0.5 * float(np.sum(np.einsum("km,km->k", nu, sol)) + np.sum(np.linalg.slogdet(Sy[k])[1]))
     return xf, Pf, xp, Pp, ll
 
 

@@ -161,15 +161,19 @@ def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
     return K, H, Si, ld
 
 
-def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int) -> np.ndarray:
+def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, meas=None) -> np.ndarray:
     """Each edge of ``st`` moved by −D..D samples to the position where the real measurements
     of a window of 4D+2 samples around it are most likely. Per edge type (entry, breakaway),
     one covariance schedule per shift from the edges' mean filtered P at the window start;
-    the states of all edges and shifts at once (scaled states xf, Pf of the current pass)."""
+    the states of all edges and shifts at once (scaled states xf, Pf of the current pass).
+    An edge with a sample without the real measurement in its window stays where it is."""
     N = st.size
     edges = np.flatnonzero(st[1:] != st[:-1]) + 1
     W = 4 * D + 2
     edges = edges[(edges - 2 * D - 1 >= 0) & (edges + 2 * D + 1 <= N)]
+    if meas is not None:
+        missing = np.concatenate(([0], np.cumsum(~meas)))
+        edges = edges[missing[edges + 2 * D + 1] == missing[edges - 2 * D - 1]]
     if edges.size == 0 or D < 1:
         return st
     shifts = np.arange(-D, D + 1)
@@ -207,25 +211,38 @@ def stick_model(design: ObserverDesign, params: DrillStringParams, h: float, cfg
     return StickModel(design, params, h, cfg, float(np.mean(np.abs(y[:, 0]))), float(np.mean(np.abs(xs_lin[:, it]))))
 
 
+def filled(a: np.ndarray) -> np.ndarray:
+    """``a`` (N,) or (N, m) with its non-finite entries linearly interpolated, per column."""
+    a = np.array(a, dtype=float)
+    for col in a.reshape(a.shape[0], -1).T if a.ndim > 1 else [a]:
+        bad = ~np.isfinite(col)
+        if bad.any() and not bad.all():
+            col[bad] = np.interp(np.flatnonzero(bad), np.flatnonzero(~bad), col[~bad])
+    return a
+
+
 def stick_smooth_segment(design: ObserverDesign, params: DrillStringParams, h: float, u: np.ndarray, y: np.ndarray,
-                         xs_lin: np.ndarray, P0: np.ndarray, cfg: StickConfig, model: StickModel | None = None) -> np.ndarray:
+                         xs_lin: np.ndarray, P0: np.ndarray, cfg: StickConfig, model: StickModel | None = None,
+                         meas: np.ndarray | None = None) -> np.ndarray:
     """The stick/slip-aware estimate (N, n) of a uniform segment (interval h [s]) from its
     inputs u (N,), outputs y (N, ny), the linear smoother's states xs_lin (N, n) and the
     filtered covariance P0 (n × n, SI) at its first sample; xs_lin itself without stick-slip.
-    ``model``: a ``StickModel`` for h to reuse (its covariance tables are cached on it)."""
+    ``model``: a ``StickModel`` for h to reuse (its covariance tables are cached on it);
+    ``meas`` (N,) bool: the samples with the real measurement (default all; the first must
+    have it; the bit speed of the others is interpolated for the stuck intervals)."""
     ib = design.system.state_names.index("bit_speed")
-    st, period = stuck_mask(xs_lin[:, ib], y[:, 0], h, cfg)
+    st, period = stuck_mask(filled(xs_lin[:, ib]), filled(y[:, 0]), h, cfg)
     if not np.isfinite(period) or not st.any():
         return xs_lin
     s = design.system.state_scale
-    M = model or stick_model(design, params, h, cfg, u, y, xs_lin)
+    M = model or stick_model(design, params, h, cfg, u, filled(y), filled(xs_lin))
     x0, P0 = xs_lin[0] / s, P0 / np.outer(s, s)
     D = int(round(cfg.shift_fraction * period / h))
     for it_ in range(cfg.refinements + 1):
-        xf, Pf, xp, Pp, _ = filter_states(M, x0, u, y, P0, st)
+        xf, Pf, xp, Pp, _ = filter_states(M, x0, u, y, P0, st, meas)
         if it_ == cfg.refinements:
             break
-        st = _refine(M, st, xf, Pf, u, y, D)
+        st = _refine(M, st, xf, Pf, u, y, D, meas)
     return rts_states(M, xf, Pf, xp, Pp) * s
 
 
@@ -295,22 +312,21 @@ class StickAwareSmoother:
         linear estimate kept elsewhere: skipped samples, gaps, off-nominal intervals)."""
         from drillstring_observer.core.smoother import steady
 
-        ok = np.isfinite(z).all(axis=1) & np.isfinite(u) & np.isfinite(y).all(axis=1)
-        gap = np.abs(np.diff(t) * 1e-9 - nom) > self.rts.opts.jitter * nom
-        new = np.r_[True, gap | ~ok[:-1]]  # a stretch starts here (after a bad sample or interval)
-        stop = np.append(np.flatnonzero(~ok | new), t.size)
-        starts = np.flatnonzero(ok & new)
-        ends = stop[np.searchsorted(stop, starts, side="right")]
+        ok = np.isfinite(z).all(axis=1) & np.isfinite(u) & np.isfinite(y).all(axis=1)  # estimated and measured
+        cuts = np.flatnonzero(np.abs(np.diff(t) * 1e-9 - nom) > self.rts.opts.jitter * nom) + 1
         out = z.copy()
         d = self.rts.design
         ib = d.system.state_names.index("bit_speed")
-        for a, b in zip(starts.tolist(), ends.tolist()):
-            if b - a < 10:
+        for a, b in zip(np.r_[0, cuts].tolist(), np.r_[cuts, t.size].tolist()):
+            good = np.flatnonzero(ok[a:b])
+            if good.size < 10:
                 continue
-            sl = slice(a, b)
+            sl = slice(a + int(good[0]), b)  # from its first estimated sample
+            uf = filled(u[sl])
             if self.model is None:  # scaled to the first stretch; its covariance tables serve every window
-                if not np.isfinite(stuck_mask(z[sl, ib], y[sl, 0], nom, self.cfg)[1]):
+                if not np.isfinite(stuck_mask(filled(z[sl, ib]), filled(y[sl, 0]), nom, self.cfg)[1]):
                     continue
-                self.model = stick_model(d, self.params, nom, self.cfg, u[sl], y[sl], z[sl])
-            out[sl] = stick_smooth_segment(d, self.params, nom, u[sl], y[sl], z[sl], steady(d, nom)[4], self.cfg, self.model)
+                self.model = stick_model(d, self.params, nom, self.cfg, uf, filled(y[sl]), filled(z[sl]))
+            zs = stick_smooth_segment(d, self.params, nom, uf, y[sl], z[sl], steady(d, nom)[4], self.cfg, self.model, ok[sl])
+            out[sl] = np.where(ok[sl, None], zs, z[sl])  # rows the filter skipped stay without an estimate
         return out

@@ -154,6 +154,29 @@ def test_vectorised_stick_passes_equal_per_sample_loops(variant, rate):
     assert ll2 == pytest.approx(ll[0], rel=1e-9)
 
 
+@pytest.mark.parametrize("variant", ["current", "torque"])
+def test_vectorised_stick_passes_with_skipped_samples(variant):
+    """Samples without the real measurement (isolated, a pair, in stuck and sliding runs):
+    prediction only (and the pseudo-measurements while stuck), as the per-sample loops."""
+    import stick_reference as ref
+
+    from drillstring_observer.core.stick_passes import filter_states, rts_states
+
+    M, x0, P0, u, y, st = _stick_case(variant, 100.0)
+    meas = np.ones(st.size, bool)
+    stuck_at, slide_at = np.flatnonzero(st[600:])[:40:13] + 600, np.flatnonzero(~st[600:])[:60:17] + 600
+    meas[np.r_[stuck_at, slide_at, slide_at + 1]] = False
+    y = y.copy()
+    y[~meas] = np.nan  # never read
+    out, ll = ref.filter_pass(M, x0[None], P0[None], u[None], np.nan_to_num(y)[None], st[None], ref.bumps(st[None]), meas=meas)
+    xr = ref.rts_pass(M, *out)
+    xf, Pf, xp, Pp, ll2 = filter_states(M, x0, u, y, P0, st, meas)
+    xs = rts_states(M, xf, Pf, xp, Pp)
+    scale = np.max(np.abs(xr), axis=0)
+    assert np.max(np.abs(xs - xr) / scale) < 1e-9
+    assert ll2 == pytest.approx(ll[0], rel=1e-9)
+
+
 @pytest.mark.parametrize("n,N", [(4, 1), (4, 37), (5, 1000)])
 def test_affine_scan_equals_the_recursion(n, N):
     from drillstring_observer.core.stick_passes import affine_scan
