@@ -210,8 +210,8 @@ def test_refined_edges_are_closer_to_the_true_stops():
 @pytest.mark.parametrize("chunk", [700, 100_000])
 def test_stick_aware_streamed_in_windows(chunk):
     """Fed in chunks, the stick/slip-aware pass runs window by window (20 s + 5 s lead-in and
-    look-ahead here): one row out per row in, in order, every one estimated, and the result
-    is as close to the truth as the pass over the whole log."""
+    look-ahead here): one row out per row in, in order, every one estimated but those the
+    filter skipped, and the result is as close to the truth as the pass over the whole log."""
     from drillstring_observer.core.smoother import RtsSmoother
     from drillstring_observer.core.stick_smoother import StickAwareSmoother, StickConfig, stick_smooth_segment
 
@@ -219,13 +219,17 @@ def test_stick_aware_streamed_in_windows(chunk):
     d = design_observer(P, "kalman", "paper", "current")
     u, y = signals(traj, "current")
     t_ns = stamps(traj)
+    y = y.copy()
+    y[[2345, 2346, 4000], 0] = np.nan  # skipped by the filter: no estimate there, the pass runs through
     sm = StickAwareSmoother(RtsSmoother(d, P, ObserverOptions(sample_period=0.01)), P, window=20.0, overlap=5.0)
     parts = [sm.feed(t_ns[a : a + chunk], u[a : a + chunk], y[a : a + chunk]) for a in range(0, t_ns.size, chunk)]
     z = np.concatenate([*parts, sm.finish()])
-    assert z.shape == (t_ns.size, d.system.n) and np.isfinite(z).all()
+    assert z.shape == (t_ns.size, d.system.n)
+    assert np.array_equal(np.flatnonzero(~np.isfinite(z).all(axis=1)), [2345, 2346, 4000])
     zs = smooth(d, t_ns, u, y, 100.0)
-    zw = stick_smooth_segment(d, P, 0.01, u, y, zs, steady(d, 0.01)[4], StickConfig())
-    m = traj.t > 5.0
+    ok = np.isfinite(zs).all(axis=1) & np.isfinite(y).all(axis=1)
+    zw = stick_smooth_segment(d, P, 0.01, u, y, zs, steady(d, 0.01)[4], StickConfig(), meas=ok)
+    m = (traj.t > 5.0) & ok
     for col, true in ((2, traj.truth.bit_speed), (-1, traj.truth.tob)):
         e_rts, e_win, e_whole = (np.sqrt(np.mean((a[m, col] - true[m]) ** 2)) for a in (zs, z, zw))
         assert e_win < e_rts and e_win < 1.15 * e_whole
