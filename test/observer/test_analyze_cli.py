@@ -184,3 +184,19 @@ def test_memory_does_not_grow_with_the_log(tmp_path, monkeypatch):
             tracemalloc.stop()
         assert res.summary["samples"] == (dur or 60) * 100 + 1
     assert peaks[300] < 1.4 * peaks[60], peaks  # measured 7.2 vs 8.5 MB; the results (phases, indexes) grow a little
+
+
+def test_stick_slip_aware_estimator(bag, tmp_path):
+    """--estimator smoother: summary.json names it and its estimate is closer to the truth
+    than the default RTS smoother's (the simulator's bag: current variant, 100 Hz)."""
+    err = {}
+    for est in ("rts", "smoother"):
+        out = tmp_path / est
+        r = subprocess.run([*tool("drillstring_analyze"), str(bag), "--output", str(out), "--no-figure", "--estimator", est],
+                           capture_output=True, text=True, env=env())
+        assert r.returncode == 0, r.stderr
+        s = json.loads((out / "summary.json").read_text())
+        assert s["observer"]["estimator"] == est
+        err[est] = s["estimation_error"]
+    assert err["smoother"]["bit_speed_rms"] < err["rts"]["bit_speed_rms"]
+    assert err["smoother"]["torque_on_bit_rms"] < 0.7 * err["rts"]["torque_on_bit_rms"]
