@@ -35,8 +35,9 @@ so the covariances of each run come from the closed-form solution of its Riccati
 around the mode's steady state (tables per mode, only the run ends chained), and the state
 recursions of steps 2-3 are blocked affine scans; the passes equal the per-sample recursions
 to ~1e-12 (``test/stick_reference.py``). In step 4 the covariance schedule of each shift is
-computed once per edge type from the edges' mean filtered covariance at the window start
-(the stick-slip cycle repeats, so the covariance there barely differs between cycles), and
+computed once per edge type from the edges' mean filtered covariance at the window start of
+the log's first window (the stick-slip cycle repeats, so the covariance there barely differs
+between cycles), and
 the states of all edges × shifts run at once (4D+1 steps). Segments with irregular
 intervals, NaNs or without stick-slip keep the linear smoother's estimate.
 
@@ -134,6 +135,7 @@ class StickModel:
         self.Rall = np.zeros((self.ny + 2, self.ny + 2))
         self.Rall[: self.ny, : self.ny] = R
         self.Rall[self.ny :, self.ny :] = self.Rp
+        self.templates: dict = {}  # covariance schedules of the edge refinement, by (edge type, D)
 
 
 def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
@@ -164,7 +166,8 @@ def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
 def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, meas=None) -> np.ndarray:
     """Each edge of ``st`` moved by −D..D samples to the position where the real measurements
     of a window of 4D+2 samples around it are most likely. Per edge type (entry, breakaway),
-    one covariance schedule per shift from the edges' mean filtered P at the window start;
+    one covariance schedule per shift from the edges' mean filtered P at the window start
+    (computed on the first window of a log and kept on the model for the others);
     the states of all edges and shifts at once (scaled states xf, Pf of the current pass).
     An edge with a sample without the real measurement in its window stays where it is."""
     N = st.size
@@ -185,7 +188,10 @@ def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y,
             continue
         w0 = e - 2 * D - 1
         rows = w0[:, None] + np.arange(W)[None, :]  # (E, W)
-        K, H, Si, ld = _template(M, Pf[w0].mean(axis=0), after if ent else ~after)
+        key = (ent, D)  # one schedule per log: the covariance at an edge's window start barely varies
+        if key not in M.templates:
+            M.templates[key] = _template(M, Pf[w0].mean(axis=0), after if ent else ~after)
+        K, H, Si, ld = M.templates[key]
         x = np.repeat(xf[w0][None], shifts.size, axis=0)  # (C, E, n): one matrix product per shift
         Kt, Ht = np.swapaxes(K, 2, 3), np.swapaxes(H, 2, 3)
         ll = np.zeros(x.shape[:2])
