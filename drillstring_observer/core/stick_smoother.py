@@ -45,7 +45,7 @@ Parameters (``StickConfig``, fractions scale them to the rig): ``speed_fraction`
 ``min_fraction`` 0.04, ``slide_walk`` 0.3, ``stuck_walk`` 30, ``jump_fraction`` 0.3,
 ``pseudo_fraction`` 1e-3, ``shift_fraction`` 0.06, ``refinements`` 1; tuned on voltage-step
 seed 1 at 100 Hz, current variant (``bench/smoother.py`` reports the other sets). Cost: see
-``bench/smoother.py`` (tens of seconds per hour of 100 Hz log; the issue's 3 s is not met).
+``bench/smoother.py`` (19-32 s per hour of 100 Hz log on a loaded machine; the issue's 3 s is not met).
 """
 
 from __future__ import annotations
