@@ -23,16 +23,29 @@ jumps. On a segment of uniform interval h (state x = (ϕ, Ωt, Ωb[, i], Tob), S
    update   K_k = P⁻_k·H_kᵀ·(H_k·P⁻_k·H_kᵀ + R_k)⁻¹,  x_k = x⁻_k + K_k·(z_k − H_k·x⁻_k),
             P_k = (I − K_k·H_k)·P⁻_k.
 3. **A time-varying RTS backward pass**: A_k = P_k·Φᵀ·(P⁻_k+1)⁻¹,
-   x̂s_k = x_k + A_k·(x̂s_k+1 − x⁻_k+1) (the gains of every sample solved at once).
+   x̂s_k = x_k + A_k·(x̂s_k+1 − x⁻_k+1).
 4. **Edge refinement**: each edge (stick entry, breakaway) is moved to the candidate within
-   ±``shift_fraction``·T̄ (step h) with the highest log-likelihood of the real measurements,
-   −½·Σ(νᵀS⁻¹ν + log det S) over a window around the edge, the filter restarted at the
-   window's start from the current pass (candidates of all edges run at once, batched);
-   then steps 2-3 again; the refinement is repeated ``refinements`` times.
+   ±D = ``shift_fraction``·T̄/h samples with the highest log-likelihood of the real
+   measurements, −½·Σ(νᵀS⁻¹ν + log det S) over the 4D+2 samples around it, the filter
+   restarted at the window's start from the current pass's state; then steps 2-3 again;
+   the refinement is repeated ``refinements`` times.
 
-The covariance recursion is run per sample, batched over candidates (numpy); the state
-recursions of the passes are per sample too. Segments with irregular intervals, or
-without stick-slip, keep the linear smoother's estimate. Parameters: ``StickConfig``.
+Vectorised (``stick_passes``): within a run of one mode the model is linear time-invariant,
+so the covariances of each run come from the closed-form solution of its Riccati equation
+around the mode's steady state (tables per mode, only the run ends chained), and the state
+recursions of steps 2-3 are blocked affine scans; the passes equal the per-sample recursions
+to ~1e-12 (``test/stick_reference.py``). In step 4 the covariance schedule of each shift is
+computed once per edge type from the edges' mean filtered covariance at the window start of
+the log's first window (the stick-slip cycle repeats, so the covariance there barely differs
+between cycles), and
+the states of all edges × shifts run at once (4D+1 steps). Segments with irregular
+intervals, NaNs or without stick-slip keep the linear smoother's estimate.
+
+Parameters (``StickConfig``, fractions scale them to the rig): ``speed_fraction`` 0.05,
+``min_fraction`` 0.04, ``slide_walk`` 0.3, ``stuck_walk`` 30, ``jump_fraction`` 0.3,
+``pseudo_fraction`` 1e-3, ``shift_fraction`` 0.06, ``refinements`` 1; tuned on voltage-step
+seed 1 at 100 Hz, current variant (``bench/smoother.py`` reports the other sets). Cost: see
+``bench/smoother.py`` (19-32 s per hour of 100 Hz log on a loaded machine; the issue's 3 s is not met).
 """
 
 from __future__ import annotations
@@ -44,6 +57,7 @@ import numpy as np
 from drillstring_observer.core.design import ObserverDesign
 from drillstring_observer.core.discretise import _van_loan
 from drillstring_observer.core.gains import kalman_model
+from drillstring_observer.core.stick_passes import _filtered, filter_states, rts_states
 from drillstring_sim.core.params import DrillStringParams
 
 
@@ -121,122 +135,121 @@ class StickModel:
         self.Rall = np.zeros((self.ny + 2, self.ny + 2))
         self.Rall[: self.ny, : self.ny] = R
         self.Rall[self.ny :, self.ny :] = self.Rp
+        self.templates: dict = {}  # covariance schedules of the edge refinement, by (edge type, D)
 
 
-def _update(x, P, z, H, R):
-    """Batched Kalman update: x (B, n), P (B, n, n), z (B, m), H (m, n), R (m, m)."""
-    S = H @ P @ H.T + R
-    PHt = P @ H.T
-    K = np.linalg.solve(S, np.swapaxes(PHt, 1, 2))  # (B, m, n) = Kᵀ
-    nu = z - x @ H.T
-    x = x + np.einsum("bmn,bm->bn", K, nu)
-    P = P - np.swapaxes(K, 1, 2) @ np.swapaxes(PHt, 1, 2)
-    return x, 0.5 * (P + np.swapaxes(P, 1, 2)), nu, S
-
-
-def _loglik(nu, S):
-    sol = np.linalg.solve(S, nu[..., None])[..., 0]
-    return -0.5 * (np.einsum("bm,bm->b", nu, sol) + np.linalg.slogdet(S)[1])
-
-
-def filter_pass(M: StickModel, x0, P0, u, y, modes, bumps, store=True):
-    """The time-varying filter over samples 1..N−1 from (x0, P0) at sample 0, batched over
-    B candidate mode sequences: x0 (B, n), P0 (B, n, n), u (N,), y (N, ny) scaled states,
-    modes/bumps (B, N) bool; u (B, N) and y (B, N, ny) per candidate. Returns (filtered x, P, predicted x, P when ``store``; loglik (B,))."""
-    B, N = modes.shape
-    x, P = x0.copy(), P0.copy()
-    ll = np.zeros(B)
-    out = (np.empty((N, B, M.n)), np.empty((N, B, M.n, M.n)), np.empty((N, B, M.n)), np.empty((N, B, M.n, M.n))) if store else None
-    if store:
-        out[0][0], out[1][0], out[2][0], out[3][0] = x, P, x, P
-    Q0, Q1 = M.Q
-    for k in range(1, N):
-        x = x @ M.Phi.T + (M.Ga * u[:, k - 1, None] + M.Gb * u[:, k, None])
+def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
+    """The covariance schedule of candidate mode patterns (C, W) from P0 (n × n): gains
+    K (C, W, n, ny+2), H (C, W, ny+2, n), S⁻¹ of the real measurements and its log det."""
+    Cn, W = modes.shape
+    n, ny = M.n, M.ny
+    Hs = np.vstack([M.C, np.zeros((2, n))])
+    P = np.repeat(P0[None], Cn, axis=0)
+    K = np.zeros((Cn, W, n, ny + 2))
+    H = np.zeros((Cn, W, ny + 2, n))
+    Si = np.zeros((Cn, W, ny, ny))
+    ld = np.zeros((Cn, W))
+    for k in range(1, W):
         m = modes[:, k]
-        Q = np.where(m[:, None, None], Q1, Q0) + bumps[:, k, None, None] * M.bump
-        P = M.Phi @ P @ M.Phi.T + Q
-        if store:
-            out[2][k], out[3][k] = x, P
-        x, P, nu, S = _update(x, P, y[:, k], M.C, M.R)
-        ll += _loglik(nu, S)
-        if m.any():
-            xs, Ps, _, _ = _update(x[m], P[m], np.zeros((int(m.sum()), 2)), M.Hp, M.Rp)
-            x[m], P[m] = xs, Ps
-        if store:
-            out[0][k], out[1][k] = x, P
-    return out, ll
+        bump = (modes[:, k] != modes[:, k - 1])[:, None, None] * M.bump
+        P = M.Phi @ P @ M.Phi.T + np.where(m[:, None, None], M.Q[1], M.Q[0]) + bump
+        Pa, Ka, Sa = _filtered(P, M.Hall, M.Rall)
+        Pb, Kb, Sb = _filtered(P, M.C, M.R)
+        Si[:, k] = np.linalg.inv(Sb)
+        ld[:, k] = np.linalg.slogdet(Sb)[1]
+        K[:, k] = np.where(m[:, None, None], Ka, np.concatenate((Kb, np.zeros((Cn, n, 2))), axis=2))
+        H[:, k] = np.where(m[:, None, None], M.Hall, Hs)
+        P = np.where(m[:, None, None], Pa, Pb)
+    return K, H, Si, ld
 
 
-def rts_pass(M: StickModel, xf, Pf, xp, Pp):
-    """The time-varying RTS backward pass (B = 1): smoothed states (N, n), scaled."""
-    xf, Pf, xp, Pp = xf[:, 0], Pf[:, 0], xp[:, 0], Pp[:, 0]
-    A = np.swapaxes(np.linalg.solve(Pp[1:], M.Phi @ Pf[:-1]), 1, 2)  # Aᵀ = Pp⁻¹·Φ·Pf
-    xs = np.empty_like(xf)
-    xs[-1] = xf[-1]
-    for k in range(xf.shape[0] - 2, -1, -1):
-        xs[k] = xf[k] + A[k] @ (xs[k + 1] - xp[k + 1])
-    return xs
-
-
-def _bumps(st: np.ndarray) -> np.ndarray:
-    """The samples with a Tob variance bump: each stick entry and each breakaway, (B, N)."""
-    b = np.zeros_like(st)
-    b[:, 1:] = st[:, 1:] != st[:, :-1]
-    return b
-
-
-def _refine(M: StickModel, st: np.ndarray, out, u, y, D: int) -> np.ndarray:
-    """Each edge of ``st`` moved by −D..D samples to the most likely position (all at once)."""
+def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, meas=None) -> np.ndarray:
+    """Each edge of ``st`` moved by −D..D samples to the position where the real measurements
+    of a window of 4D+2 samples around it are most likely. Per edge type (entry, breakaway),
+    one covariance schedule per shift from the edges' mean filtered P at the window start
+    (computed on the first window of a log and kept on the model for the others);
+    the states of all edges and shifts at once (scaled states xf, Pf of the current pass).
+    An edge with a sample without the real measurement in its window stays where it is."""
     N = st.size
     edges = np.flatnonzero(st[1:] != st[:-1]) + 1
     W = 4 * D + 2
     edges = edges[(edges - 2 * D - 1 >= 0) & (edges + 2 * D + 1 <= N)]
+    if meas is not None:
+        missing = np.concatenate(([0], np.cumsum(~meas)))
+        edges = edges[missing[edges + 2 * D + 1] == missing[edges - 2 * D - 1]]
     if edges.size == 0 or D < 1:
         return st
     shifts = np.arange(-D, D + 1)
-    E, C = edges.size, shifts.size
-    w0 = edges - 2 * D - 1
-    rows = w0[:, None] + np.arange(W)[None, :]  # (E, W)
-    base = st[rows]  # (E, W)
-    modes = np.repeat(base[:, None, :], C, axis=1)  # (E, C, W)
-    entering = st[edges]  # True: a stick entry (stuck from the edge on)
-    pos = np.arange(W)[None, None, :]
-    edge_at = (2 * D + 1 + shifts)[None, :, None]
-    near = np.abs(pos - (2 * D + 1)) <= D
-    moved = np.where(pos >= edge_at, entering[:, None, None], ~entering[:, None, None])
-    modes = np.where(near, moved, modes).reshape(E * C, W)
-    bumps = _bumps(modes)
-    x0 = np.repeat(out[0][w0, 0], C, axis=0)
-    P0 = np.repeat(out[1][w0, 0], C, axis=0)
-    _, ll = filter_pass(M, x0, P0, np.repeat(u[rows], C, axis=0), np.repeat(y[rows], C, axis=0), modes, bumps, store=False)
-    best = shifts[np.argmax(ll.reshape(E, C), axis=1)]
+    after = np.arange(W)[None, :] >= (2 * D + 1 + shifts)[:, None]  # (C, W): from the edge on
     new = st.copy()
-    for e, d, ent in zip(edges.tolist(), best.tolist(), entering.tolist()):
-        lo, hi = (e, e + d) if d > 0 else (e + d, e)
-        new[lo:hi] = (not ent) if d > 0 else ent
+    for ent in (True, False):
+        e = edges[st[edges] == ent]
+        if e.size == 0:
+            continue
+        w0 = e - 2 * D - 1
+        rows = w0[:, None] + np.arange(W)[None, :]  # (E, W)
+        key = (ent, D)  # one schedule per log: the covariance at an edge's window start barely varies
+        if key not in M.templates:
+            M.templates[key] = _template(M, Pf[w0].mean(axis=0), after if ent else ~after)
+        K, H, Si, ld = M.templates[key]
+        x = np.repeat(xf[w0][None], shifts.size, axis=0)  # (C, E, n): one matrix product per shift
+        Kt, Ht = np.swapaxes(K, 2, 3), np.swapaxes(H, 2, 3)
+        ll = np.zeros(x.shape[:2])
+        z = np.zeros((e.size, M.ny + 2))
+        for k in range(1, W):
+            g = M.Ga * u[rows[:, k - 1], None] + M.Gb * u[rows[:, k], None]  # (E, n)
+            xp = x @ M.Phi.T + g
+            z[:, : M.ny] = y[rows[:, k]]
+            nu = z[:, : M.ny] - xp @ M.C.T  # (C, E, ny)
+            ll -= 0.5 * np.sum((nu @ Si[:, k]) * nu, axis=2)
+            x = xp + (z - xp @ Ht[:, k]) @ Kt[:, k]
+        ll = ll.T  # (E, C)
+        best = shifts[np.argmax(ll - 0.5 * ld.sum(axis=1)[None, :], axis=1)]
+        for edge, d in zip(e.tolist(), best.tolist()):
+            lo, hi = (edge, edge + d) if d > 0 else (edge + d, edge)
+            new[lo:hi] = (not ent) if d > 0 else ent
     return new
 
 
+def stick_model(design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin) -> StickModel:
+    """The model of a uniform segment, scaled to its mean surface speed and mean |T̂ob|."""
+    it = design.system.state_names.index("torque_on_bit")
+    return StickModel(design, params, h, cfg, float(np.mean(np.abs(y[:, 0]))), float(np.mean(np.abs(xs_lin[:, it]))))
+
+
+def filled(a: np.ndarray) -> np.ndarray:
+    """``a`` (N,) or (N, m) with its non-finite entries linearly interpolated, per column."""
+    a = np.array(a, dtype=float)
+    for col in a.reshape(a.shape[0], -1).T if a.ndim > 1 else [a]:
+        bad = ~np.isfinite(col)
+        if bad.any() and not bad.all():
+            col[bad] = np.interp(np.flatnonzero(bad), np.flatnonzero(~bad), col[~bad])
+    return a
+
+
 def stick_smooth_segment(design: ObserverDesign, params: DrillStringParams, h: float, u: np.ndarray, y: np.ndarray,
-                         xs_lin: np.ndarray, P0: np.ndarray, cfg: StickConfig) -> np.ndarray:
+                         xs_lin: np.ndarray, P0: np.ndarray, cfg: StickConfig, model: StickModel | None = None,
+                         meas: np.ndarray | None = None) -> np.ndarray:
     """The stick/slip-aware estimate (N, n) of a uniform segment (interval h [s]) from its
     inputs u (N,), outputs y (N, ny), the linear smoother's states xs_lin (N, n) and the
-    filtered covariance P0 (n × n, SI) at its first sample; xs_lin itself without stick-slip."""
-    names = design.system.state_names
-    ib, it = names.index("bit_speed"), names.index("torque_on_bit")
-    st, period = stuck_mask(xs_lin[:, ib], y[:, 0], h, cfg)
+    filtered covariance P0 (n × n, SI) at its first sample; xs_lin itself without stick-slip.
+    ``model``: a ``StickModel`` for h to reuse (its covariance tables are cached on it);
+    ``meas`` (N,) bool: the samples with the real measurement (default all; the first must
+    have it; the bit speed of the others is interpolated for the stuck intervals)."""
+    ib = design.system.state_names.index("bit_speed")
+    st, period = stuck_mask(filled(xs_lin[:, ib]), filled(y[:, 0]), h, cfg)
     if not np.isfinite(period) or not st.any():
         return xs_lin
     s = design.system.state_scale
-    M = StickModel(design, params, h, cfg, float(np.mean(np.abs(y[:, 0]))), float(np.mean(np.abs(xs_lin[:, it]))))
-    x0, P0 = (xs_lin[0] / s)[None], (P0 / np.outer(s, s))[None]
+    M = model or stick_model(design, params, h, cfg, u, filled(y), filled(xs_lin))
+    x0, P0 = xs_lin[0] / s, P0 / np.outer(s, s)
     D = int(round(cfg.shift_fraction * period / h))
     for it_ in range(cfg.refinements + 1):
-        out, _ = filter_pass(M, x0, P0, u[None], y[None], st[None], _bumps(st[None]))
+        xf, Pf, xp, Pp, _ = filter_states(M, x0, u, y, P0, st, meas)
         if it_ == cfg.refinements:
             break
-        st = _refine(M, st, out, u, y, D)
-    return rts_pass(M, *out) * s
+        st = _refine(M, st, xf, Pf, u, y, D, meas)
+    return rts_states(M, xf, Pf, xp, Pp) * s
 
 
 class StickAwareSmoother:
@@ -253,6 +266,7 @@ class StickAwareSmoother:
         self.queue: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (t, u, y) fed, not yet out of rts
         self.buf = None  # (t, u, y, z_lin) out of rts, not yet out of this pass
         self.lead = 0  # rows at the head of buf already handed out
+        self.model: StickModel | None = None
 
     @property
     def last_reason(self) -> np.ndarray | None:
@@ -272,17 +286,26 @@ class StickAwareSmoother:
         self.queue = [(t[k:], u[k:], y[k:])]
         new = (t[:k], u[:k], y[:k], z)
         self.buf = new if self.buf is None else tuple(np.concatenate(p) for p in zip(self.buf, new))
-        t = self.buf[0]
         nom = self.filter.helper.nominal
-        if t.size == 0 or nom is None or (not final and (t[-1] - t[0]) * 1e-9 < self.window + 2 * self.overlap):
-            return self._rest() if final else np.zeros((0, z.shape[1]))
-        zs = self._window(*self.buf, nom)
-        cut = t.size if final else int(np.searchsorted(t, t[-1] - int(self.overlap * 1e9)))
-        out = zs[self.lead : cut]
-        keep = int(np.searchsorted(t, t[cut - 1] - int(self.overlap * 1e9))) if not final else cut
-        self.lead = cut - keep
-        self.buf = tuple(a[keep:] for a in self.buf)
-        return out
+        span = int((self.window + 2 * self.overlap) * 1e9)
+        outs = [np.zeros((0, z.shape[1]))]
+        while True:  # one window of at most window + 2·overlap at a time: bounded memory
+            t = self.buf[0]
+            if t.size == 0 or nom is None or (not final and t[-1] - t[0] < span):
+                return np.concatenate([*outs, self._rest()] if final else outs)
+            last = final and t[-1] - t[0] <= span
+            end = t.size if last else int(np.searchsorted(t, t[0] + span, side="right"))
+            zs = self._window(*(a[:end] for a in self.buf), nom)
+            if last:
+                self.buf = tuple(a[end:] for a in self.buf)
+                outs.append(zs[self.lead :])
+                self.lead = 0
+                continue
+            cut = int(np.searchsorted(t[:end], t[end - 1] - int(self.overlap * 1e9)))
+            outs.append(zs[self.lead : cut])
+            keep = int(np.searchsorted(t, t[cut - 1] - int(self.overlap * 1e9)))
+            self.lead = cut - keep
+            self.buf = tuple(a[keep:] for a in self.buf)
 
     def _rest(self) -> np.ndarray:
         out = self.buf[3][self.lead :]
@@ -291,9 +314,25 @@ class StickAwareSmoother:
         return out
 
     def _window(self, t, u, y, z, nom) -> np.ndarray:
+        """The pass over each stretch of the window with estimates at uniform intervals (the
+        linear estimate kept elsewhere: skipped samples, gaps, off-nominal intervals)."""
         from drillstring_observer.core.smoother import steady
 
-        d = np.diff(t) * 1e-9
-        if not (np.all(np.isfinite(z)) and np.all(np.abs(d - nom) <= self.rts.opts.jitter * nom)) or t.size < 10:
-            return z
-        return stick_smooth_segment(self.rts.design, self.params, nom, u, y, z, steady(self.rts.design, nom)[4], self.cfg)
+        ok = np.isfinite(z).all(axis=1) & np.isfinite(u) & np.isfinite(y).all(axis=1)  # estimated and measured
+        cuts = np.flatnonzero(np.abs(np.diff(t) * 1e-9 - nom) > self.rts.opts.jitter * nom) + 1
+        out = z.copy()
+        d = self.rts.design
+        ib = d.system.state_names.index("bit_speed")
+        for a, b in zip(np.r_[0, cuts].tolist(), np.r_[cuts, t.size].tolist()):
+            good = np.flatnonzero(ok[a:b])
+            if good.size < 10:
+                continue
+            sl = slice(a + int(good[0]), b)  # from its first estimated sample
+            uf = filled(u[sl])
+            if self.model is None:  # scaled to the first stretch; its covariance tables serve every window
+                if not np.isfinite(stuck_mask(filled(z[sl, ib]), filled(y[sl, 0]), nom, self.cfg)[1]):
+                    continue
+                self.model = stick_model(d, self.params, nom, self.cfg, uf, filled(y[sl]), filled(z[sl]))
+            zs = stick_smooth_segment(d, self.params, nom, uf, y[sl], z[sl], steady(d, nom)[4], self.cfg, self.model, ok[sl])
+            out[sl] = np.where(ok[sl, None], zs, z[sl])  # rows the filter skipped stay without an estimate
+        return out
