@@ -1,0 +1,162 @@
+"""The fixed-lag smoother: the live face of the RTS smoother (``smoother``). Kalman design only.
+
+For each filtered sample x̂_k|k of the streaming filter it waits until the newest sample is
+``lag`` seconds later, then runs the RTS backward pass of ``smoother`` over the window
+[k, newest] from x̂s_newest = x̂_newest|newest and hands out x̂s_k: the estimate for time
+t_k, published ``lag`` later. It is the fixed-interval smoother of the log cut at the newest
+sample, so it equals ``RtsSmoother`` over that window (to rounding), and tends to the full
+smoother as the lag grows (the end condition fades like ρ(A)^m after m samples).
+
+On a window whose intervals are all the nominal period the backward recursion of
+``smoother.backward_observer`` (x̂s_j = A·x̂s_j+1 + G0·w_j + G1·w_j+1, w = (u, x̂_j|j)) is
+linear and time-invariant, so it is unrolled once into one matrix C (n × (m+1)(1+n)):
+
+    x̂s_k = Σ_{j=0..m} C_j · w_k+j,   C_j = A^j·G0·[j<m] + A^(j−1)·G1·[j≥1] + A^m·[0 I]·[j=m]
+
+one product per sample (cost: O(n²·m), ~3 µs at m = 100). A window with an off-nominal
+interval (a dropped sample, a burst) runs ``smoother.smooth_segment`` over it instead. A
+sample that starts a new filter segment (a reset: gap, time jump) first flushes the held
+rows of the old one, smoothed over what there is of it.
+
+Memory: the samples of one lag (plus one: the predecessor of the next row out, whose
+interval the smoother's gain needs), at most ``max_rows`` (default 4·lag/period + 16: a
+burst of short intervals hands rows out earlier than the lag rather than grow).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drillstring_observer.core.design import ObserverDesign
+from drillstring_observer.core.observer import StreamingObserver
+from drillstring_observer.core.smoother import backward_observer, smooth_segment
+
+
+def unrolled(design: ObserverDesign, dt: float, m: int) -> np.ndarray:
+    """C (n × (m+1)(1+n)): x̂s_k = C · [w_k, …, w_k+m] (rows of w = (u, x̂|), flattened) for m
+    intervals of ``dt`` s after k, from the backward step of ``smoother.backward_observer``."""
+    obs = backward_observer(design, dt, dt)
+    A, G0, G1 = obs.F, obs.G0, obs.G1
+    n = A.shape[0]
+    end = np.hstack([np.zeros((n, 1)), np.eye(n)])  # w -> x̂|
+    blocks = []
+    power = np.eye(n)  # A^j
+    prev = None  # A^(j-1)
+    for j in range(m + 1):
+        c = np.zeros_like(G0)
+        if j < m:
+            c += power @ G0
+        if j >= 1:
+            c += prev @ G1
+        if j == m:
+            c += power @ end
+        blocks.append(c)
+        prev, power = power, power @ A
+    return np.hstack(blocks)
+
+
+class FixedLagSmoother:
+    """Filtered samples in (``push``), smoothed ones out ``lag`` seconds later, in order."""
+
+    def __init__(self, design: ObserverDesign, lag: float, max_rows: int | None = None) -> None:
+        if design.design != "kalman":
+            raise ValueError(f"the fixed-lag smoother needs the kalman design, got {design.design!r}")
+        if not (math.isfinite(lag) and lag >= 0.0):
+            raise ValueError(f"lag must be >= 0 s, got {lag!r}")
+        self.design = design
+        self.lag = lag
+        self.lag_ns = int(round(lag * 1e9))
+        self.max_rows = max_rows
+        self.nominal: float | None = None  # s: the first interval (as the filter learns it)
+        self._unrolled: dict[int, np.ndarray] = {}  # window rows -> C
+        self._alloc(64)
+        self.fast = self.slow = 0
+        self._resets, self._t_prev = 0, None  # of the observer that ``follow`` follows  # rows handed out by the unrolled product / by smooth_segment
+
+    def _alloc(self, cap: int) -> None:
+        n = self.design.system.n
+        self.t = np.zeros(cap, np.int64)
+        self.h = np.zeros(cap)  # interval ending at the row (s), NaN at a segment's first row
+        self.nom = np.zeros(cap, bool)  # that interval is nominal (or the row starts a segment)
+        self.w = np.zeros((cap, 1 + n))  # (u, x̂|)
+        self.head = self.next = self.end = 0  # kept rows [head, end); rows [next, end) not handed out yet
+
+    @property
+    def held(self) -> int:
+        """Rows waiting to be handed out."""
+        return self.end - self.next
+
+    def push(self, t_ns: int, u: float, z: np.ndarray, interval: float | None) -> list[tuple[int, np.ndarray]]:
+        """Add the filter's estimate z (n,) for stamp ``t_ns`` with input ``u``, reached over
+        ``interval`` s (the interval the filter used; None: z starts a new segment). Returns
+        the rows now due, [(stamp ns, smoothed state (n,))], oldest first."""
+        out = self.flush() if interval is None else []
+        if interval is not None and self.nominal is None:
+            self.nominal = interval
+            if self.max_rows is None:
+                self.max_rows = 4 * int(math.ceil(self.lag / interval)) + 16
+        self._append(t_ns, u, z, interval)
+        tol = 0 if self.nominal is None else int(self.nominal * 5e8)
+        due = self.next
+        limit = self.end - (self.max_rows or 1 << 30)
+        while due < self.end and (self.t[due] <= t_ns - self.lag_ns + tol or due < limit):
+            due += 1
+        if due > self.next:
+            out.extend(self._emit(due))
+        return out
+
+    def follow(self, observer: StreamingObserver, t_ns: int, u: float, z: np.ndarray) -> list[tuple[int, np.ndarray]]:
+        """``push`` the estimate z that ``observer.step`` just returned for (t_ns, u): the
+        interval it used, or a new segment when it re-initialised (any count in ``resets``)."""
+        resets = observer.resets.total()
+        interval = None
+        if resets == self._resets and self._t_prev is not None:
+            interval = observer.period((t_ns - self._t_prev) * 1e-9)
+        self._resets, self._t_prev = resets, t_ns
+        return self.push(t_ns, u, z, interval)
+
+    def flush(self) -> list[tuple[int, np.ndarray]]:
+        """Every held row, smoothed over the samples there are (a segment's or the stream's end)."""
+        out = self._emit(self.end) if self.end > self.next else []
+        self.head = self.next = self.end = 0
+        return out
+
+    def _append(self, t_ns: int, u: float, z: np.ndarray, interval: float | None) -> None:
+        if self.end == self.t.size:
+            keep = slice(self.head, self.end)
+            size = self.end - self.head
+            if size * 2 > self.t.size:
+                old = (self.t[keep].copy(), self.h[keep].copy(), self.nom[keep].copy(), self.w[keep].copy())
+                self._alloc(self.t.size * 2)
+                self.t[:size], self.h[:size], self.nom[:size], self.w[:size] = old
+            else:
+                self.t[:size], self.h[:size], self.nom[:size], self.w[:size] = self.t[keep], self.h[keep], self.nom[keep], self.w[keep]
+            self.next -= self.head
+            self.head, self.end = 0, size
+        i = self.end
+        self.t[i] = t_ns
+        self.h[i] = math.nan if interval is None else interval
+        self.nom[i] = interval is None or interval == self.nominal
+        self.w[i, 0] = u
+        self.w[i, 1:] = z
+        self.end += 1
+
+    def _emit(self, due: int) -> list[tuple[int, np.ndarray]]:
+        """Smoothed states of rows [next, due) over the window up to the newest row."""
+        a, b = self.next, self.end
+        if due == a + 1 and self.nominal is not None and self.nom[a:b].all():
+            c = self._unrolled.get(b - a)
+            if c is None:
+                c = self._unrolled[b - a] = unrolled(self.design, self.nominal, b - a - 1)
+            rows = [(int(self.t[a]), c @ self.w[a:b].ravel())]
+            self.fast += 1
+        else:
+            start = a - 1 if a > self.head and math.isfinite(self.h[a]) else a  # the predecessor sets the gain's Pf
+            xs = smooth_segment(self.design, self.h[start + 1 : b], self.w[start:b, 0], self.w[start:b, 1:])
+            rows = [(int(self.t[k]), xs[k - start]) for k in range(a, due)]
+            self.slow += len(rows)
+        self.next = due
+        self.head = due - 1
+        return rows
