@@ -30,7 +30,7 @@ import math
 import numpy as np
 
 from drillstring_observer.core.design import ObserverDesign
-from drillstring_observer.core.observer import StreamingObserver
+from drillstring_observer.core.observer import ObserverOptions, StreamingObserver
 from drillstring_observer.core.smoother import backward_observer, smooth_segment
 
 
@@ -79,9 +79,10 @@ class FixedLagSmoother:
         n = self.design.system.n
         self.t = np.zeros(cap, np.int64)
         self.h = np.zeros(cap)  # interval ending at the row (s), NaN at a segment's first row
-        self.nom = np.zeros(cap, bool)  # that interval is nominal (or the row starts a segment)
         self.w = np.zeros((cap, 1 + n))  # (u, x̂|)
+        self.flat = self.w.reshape(-1)  # the same rows, flattened: a window is one slice
         self.head = self.next = self.end = 0  # kept rows [head, end); rows [next, end) not handed out yet
+        self.irregular = -1  # the last row reached over an off-nominal interval (-1: none kept)
 
     @property
     def held(self) -> int:
@@ -121,24 +122,23 @@ class FixedLagSmoother:
         """Every held row, smoothed over the samples there are (a segment's or the stream's end)."""
         out = self._emit(self.end) if self.end > self.next else []
         self.head = self.next = self.end = 0
+        self.irregular = -1
         return out
 
     def _append(self, t_ns: int, u: float, z: np.ndarray, interval: float | None) -> None:
-        if self.end == self.t.size:
-            keep = slice(self.head, self.end)
-            size = self.end - self.head
+        if self.end == self.t.size:  # move the kept rows to the front (no overlap), or grow
+            head, nxt, size = self.head, self.next, self.end - self.head
+            old = (self.t[head:], self.h[head:], self.w[head:])
+            irregular = self.irregular - head if self.irregular >= head else -1
             if size * 2 > self.t.size:
-                old = (self.t[keep].copy(), self.h[keep].copy(), self.nom[keep].copy(), self.w[keep].copy())
                 self._alloc(self.t.size * 2)
-                self.t[:size], self.h[:size], self.nom[:size], self.w[:size] = old
-            else:
-                self.t[:size], self.h[:size], self.nom[:size], self.w[:size] = self.t[keep], self.h[keep], self.nom[keep], self.w[keep]
-            self.next -= self.head
-            self.head, self.end = 0, size
+            self.t[:size], self.h[:size], self.w[:size] = old
+            self.head, self.next, self.end, self.irregular = 0, nxt - head, size, irregular
         i = self.end
         self.t[i] = t_ns
         self.h[i] = math.nan if interval is None else interval
-        self.nom[i] = interval is None or interval == self.nominal
+        if interval is not None and interval != self.nominal:
+            self.irregular = i
         self.w[i, 0] = u
         self.w[i, 1:] = z
         self.end += 1
@@ -146,11 +146,12 @@ class FixedLagSmoother:
     def _emit(self, due: int) -> list[tuple[int, np.ndarray]]:
         """Smoothed states of rows [next, due) over the window up to the newest row."""
         a, b = self.next, self.end
-        if due == a + 1 and self.nominal is not None and self.nom[a:b].all():
+        if due == a + 1 and self.nominal is not None and self.irregular < a:
             c = self._unrolled.get(b - a)
             if c is None:
                 c = self._unrolled[b - a] = unrolled(self.design, self.nominal, b - a - 1)
-            rows = [(int(self.t[a]), c @ self.w[a:b].ravel())]
+            nw = self.w.shape[1]
+            rows = [(int(self.t[a]), c @ self.flat[a * nw : b * nw])]
             self.fast += 1
         else:
             start = a - 1 if a > self.head and math.isfinite(self.h[a]) else a  # the predecessor sets the gain's Pf
@@ -160,3 +161,27 @@ class FixedLagSmoother:
         self.next = due
         self.head = due - 1
         return rows
+
+
+def fixed_lag_run(design: ObserverDesign, params, t_ns: np.ndarray, u: np.ndarray, y: np.ndarray, lag: float,
+                  options: ObserverOptions | None = None) -> np.ndarray:
+    """The live node's two estimates over a log, sample by sample: the streaming filter and
+    this smoother behind it; the smoothed states (N, n) at their own stamps' rows (NaN where
+    the filter skipped a sample), the last ``lag`` seconds flushed at the end of the log."""
+    obs = StreamingObserver(design, params, options)
+    fl = FixedLagSmoother(design, lag)
+    row = {}
+    out = np.full((t_ns.size, design.system.n), np.nan)
+
+    def take(rows):
+        for t, xs in rows:
+            out[row.pop(t)] = xs
+
+    for k in range(t_ns.size):
+        t, uk = int(t_ns[k]), float(u[k])
+        z = obs.step(t, uk, y[k])
+        if z is not None:
+            row[t] = k
+            take(fl.follow(obs, t, uk, z))
+    take(fl.flush())
+    return out

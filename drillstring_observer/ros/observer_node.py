@@ -27,6 +27,7 @@ from drillstring_observer.core.detector import SEVERITIES, DetectorConfig, Event
 from drillstring_observer.core.observer import ObserverOptions, StreamingObserver
 from drillstring_observer.io.event_messages import event_message, event_values
 from drillstring_observer.ros.advisor import Advisor
+from drillstring_observer.ros.lagged_output import LaggedOutput, check_lag
 from drillstring_observer.ros.observer_params import DETECTOR_PARAMS, KALMAN_PARAMS, NODE_NAME, OBSERVER_PARAMS
 from drillstring_sim.errors import ConfigError, DrillstringError
 from drillstring_sim.io import topics as T
@@ -43,6 +44,7 @@ class ObserverNode(Node):
                  variant: str = PARAMS.default("variant"), params_file: str = PARAMS.default("params_file"), **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
         PARAMS.declare(self, {"design": design, "poles": poles, "variant": variant, "params_file": params_file})
+        self.pub_smoothed = self.create_publisher(JointState, T.ESTIMATE_BIT_SMOOTHED, RELIABLE)  # used when lag > 0
         self._build(self._values({}))
         self.skipped: Counter[str] = Counter()
         self.unpaired = 0
@@ -76,7 +78,7 @@ class ObserverNode(Node):
 
     # ------------------------------------------------------------------ configuration
     def _values(self, changes: dict) -> dict:
-        names = ("design", "poles", "variant", "params_file", "sensor_timeout", "sample_period", *KALMAN_PARAMS, *DETECTOR_PARAMS)
+        names = ("design", "poles", "variant", "params_file", "sensor_timeout", "sample_period", "lag", *KALMAN_PARAMS, *DETECTOR_PARAMS)
         vals = {n: self.get_parameter(n).value for n in names}
         vals.update(changes)
         return vals
@@ -87,6 +89,7 @@ class ObserverNode(Node):
             raise ConfigError(f"variant must be 'current' or 'torque', got {v['variant']!r}")
         params = load_params(v["params_file"] or None)
         parse_poles(v["poles"], 5 if v["variant"] == "current" else 4)  # refuse a bad pole list even while unused
+        check_lag(float(v["lag"]), v["design"])
         tuning = KalmanTuning(**{n: float(v[n]) for n in KALMAN_PARAMS})
         design = design_observer(params, v["design"], v["poles"], v["variant"], tuning)
         det_cfg = DetectorConfig(**{n: float(v[n]) for n in DETECTOR_PARAMS}, timeout=float(v["sensor_timeout"]))
@@ -97,6 +100,7 @@ class ObserverNode(Node):
         params, design, det_cfg, opts = self._make(v)
         self.params, self.design, self.variant = params, design, v["variant"]
         self.observer = StreamingObserver(design, params, opts, warm=True)
+        self.lagged = LaggedOutput(self.pub_smoothed, self.observer, float(v["lag"]), self.get_logger())
         self.detector = StreamingDetector(det_cfg)
         self._n_events = 0
         self.sensor_timeout = float(v["sensor_timeout"])
@@ -196,6 +200,7 @@ class ObserverNode(Node):
         hdr = M.header(t_ns)
         wb, tob, twist = float(z[names.index("bit_speed")]), float(z[-1]), float(z[0])
         self.pub_bit.publish(M.bit_joint_state(hdr, top_angle - twist, wb, tob))
+        self.lagged.push(t_ns, u, z, top_angle)
         if self.pub_state.get_subscription_count():  # the full state is for debugging: skip it unheard
             self.pub_state.publish(JointState(header=hdr, name=list(names), position=[float(v) for v in z]))
         self.published += 1

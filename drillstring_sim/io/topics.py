@@ -7,6 +7,9 @@ MOTOR_POWER = "/drillstring/motor/power"  # sensor_msgs/BatteryState: voltage, c
 WEIGHT_ON_BIT = "/drillstring/surface/weight_on_bit"  # geometry_msgs/WrenchStamped force.z = WOB·g
 TRUTH_BIT = "/drillstring/truth/bit"  # sensor_msgs/JointState ["bit"], simulator ground truth
 ESTIMATE_BIT = "/drillstring/estimate/bit"  # sensor_msgs/JointState ["bit"]
+# sensor_msgs/JointState ["bit"], the fixed-lag smoothed estimate (observer `lag` > 0 s): published `lag` s
+# late, stamped with the time it is an estimate for
+ESTIMATE_BIT_SMOOTHED = "/drillstring/estimate/bit_smoothed"
 ESTIMATE_STATE = "/drillstring/estimate/state"  # sensor_msgs/JointState, full estimated state
 STICK_SLIP = "/drillstring/stick_slip"  # diagnostic_msgs/DiagnosticArray, events
 # sensor_msgs/JointState, position[] = ssi, stuck_share, period_s, min_bit_speed, max_bit_speed,
@@ -28,6 +31,7 @@ SIMULATOR_TOPICS = {
 }
 OBSERVER_TOPICS = {
     ESTIMATE_BIT: JOINT_STATE,
+    ESTIMATE_BIT_SMOOTHED: JOINT_STATE,
     ESTIMATE_STATE: JOINT_STATE,
     STICK_SLIP: DIAGNOSTIC_ARRAY,
     STICK_SLIP_STATUS: JOINT_STATE,
