@@ -20,12 +20,12 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from smoother import SCENARIOS, inputs, rms, smooth  # noqa: E402  (bench/smoother.py: same scenarios, noise, RTS)
+from smoother import SCENARIOS, inputs, rms, smooth  # bench/smoother.py: the same scenarios, noise and RTS
 
-from drillstring_observer.core.design import design_observer  # noqa: E402
-from drillstring_observer.core.fixed_lag import FixedLagSmoother, fixed_lag_run  # noqa: E402
-from drillstring_observer.core.observer import ObserverOptions, StreamingObserver  # noqa: E402
-from drillstring_sim.core.scenarios import simulate  # noqa: E402
+from drillstring_observer.core.design import design_observer
+from drillstring_observer.core.fixed_lag import FixedLagSmoother, fixed_lag_run
+from drillstring_observer.core.observer import ObserverOptions, StreamingObserver
+from drillstring_sim.core.scenarios import simulate
 
 LAGS = (0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5)
 
