@@ -1,16 +1,18 @@
-"""The live fixed-lag smoother (issue 17): `python bench/fixed_lag.py [--quick]`.
+"""The live fixed-lag smoother (issue 17): `python bench/fixed_lag.py [--quick | --cost]`.
 
 Accuracy: RMS error after 5 s of bit speed [rad/s] and torque-on-bit [N·m] of the fixed-lag
 estimate (``core.fixed_lag``: the streaming filter sample by sample, the smoother behind it)
 for several lags, against the linear RTS smoother over the whole log, on the scenarios and
 noise of ``bench/smoother.py`` at 100 Hz (and 10 Hz unless --quick); the ratio is the worse of
 the two (speed, torque) ratios to the RTS smoother. Cost: µs per sample of the node's core
-work (``StreamingObserver.step``, plus ``FixedLagSmoother.follow`` for a lag), best of 3 runs
-over 60 s of 100 Hz samples.
+work (``StreamingObserver.step``, plus ``FixedLagSmoother.follow`` for a lag), CPU time of this
+process (``time.process_time``: less disturbed than wall time by other work on a shared machine),
+best of 5 runs over 60 s of 100 Hz samples; the smoother's share is the difference.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -54,7 +56,7 @@ def cost(rate: float = 100.0, lags=(0.0, 0.5, 1.0)) -> None:
     tr = simulate(sc, rate=rate)
     t_ns = np.round(tr.t * 1e9).astype(np.int64).tolist()
     p = sc.parameters
-    print(f"\n## Cost per sample ({rate:g} Hz, {len(t_ns)} samples, best of 3)\n")
+    print(f"\n## Cost per sample ({rate:g} Hz, {len(t_ns)} samples, CPU time, best of 5; load average {os.getloadavg()[0]:.1f})\n")
     print("| variant | " + " | ".join(f"lag {lag:g} s" for lag in lags) + " | held rows at 1 s |")
     print("|---|" + "---|" * len(lags) + "---|")
     for variant in ("current", "torque"):
@@ -64,21 +66,21 @@ def cost(rate: float = 100.0, lags=(0.0, 0.5, 1.0)) -> None:
         cells, held = [], 0
         for lag in lags:
             best = np.inf
-            for _ in range(3):
+            for _ in range(5):
                 obs = StreamingObserver(d, p, ObserverOptions(sample_period=1 / rate))
                 fl = FixedLagSmoother(d, lag) if lag else None
-                t0 = time.perf_counter()
+                t0 = time.process_time()
                 for k, t in enumerate(t_ns):
                     z = obs.step(t, u[k], y[k])
                     if fl is not None:
                         fl.follow(obs, t, u[k], z)
-                best = min(best, time.perf_counter() - t0)
+                best = min(best, time.process_time() - t0)
                 held = fl.held if fl is not None else held
             cells.append(f"{best / len(t_ns) * 1e6:.1f} µs")
         print(f"| {variant} | " + " | ".join(cells) + f" | {held} |", flush=True)
 
 
 if __name__ == "__main__":
-    quick = "--quick" in sys.argv
-    accuracy((100.0,) if quick else (100.0, 10.0))
+    if "--cost" not in sys.argv:
+        accuracy((100.0,) if "--quick" in sys.argv else (100.0, 10.0))
     cost()
