@@ -51,33 +51,39 @@ def accuracy(rates) -> None:
                 print(f"| {name} | {variant} {rate:g} Hz | {ref[0]:.3f}, {ref[1]:.0f} | " + " | ".join(cells) + " |", flush=True)
 
 
+def per_sample(d, p, rate, t_ns, u, y, lag, runs=5) -> tuple[float, FixedLagSmoother | None]:
+    """Best CPU seconds per sample of step (+ follow) over the log, and the last smoother."""
+    best, fl = np.inf, None
+    for _ in range(runs):
+        obs = StreamingObserver(d, p, ObserverOptions(sample_period=1 / rate))
+        fl = FixedLagSmoother(d, lag) if lag else None
+        t0 = time.process_time()
+        for k, t in enumerate(t_ns):
+            z = obs.step(t, u[k], y[k])
+            if fl is not None and z is not None:
+                fl.follow(obs, t, u[k], z)
+        best = min(best, time.process_time() - t0)
+    return best / len(t_ns), fl
+
+
 def cost(rate: float = 100.0, lags=(0.0, 0.5, 1.0)) -> None:
     sc = SCENARIOS["voltage-step"]
     tr = simulate(sc, rate=rate)
-    t_ns = np.round(tr.t * 1e9).astype(np.int64).tolist()
     p = sc.parameters
-    print(f"\n## Cost per sample ({rate:g} Hz, {len(t_ns)} samples, CPU time, best of 5; load average {os.getloadavg()[0]:.1f})\n")
-    print("| variant | " + " | ".join(f"lag {lag:g} s" for lag in lags) + " | held rows at 1 s |")
-    print("|---|" + "---|" * len(lags) + "---|")
+    print(f"\n## Cost per sample ({rate:g} Hz, {tr.t.size} samples, CPU time, best of 5; load average {os.getloadavg()[0]:.1f})\n")
+    print("| variant | stamps | " + " | ".join(f"lag {lag:g} s" for lag in lags) + " | rows held (lag 1 s) | rows by smooth_segment |")
+    print("|---|---|" + "---|" * len(lags) + "---|---|")
     for variant in ("current", "torque"):
         d = design_observer(p, "kalman", "paper", variant)
         u, y = inputs(tr, variant)
-        u = u.tolist()
-        cells, held = [], 0
-        for lag in lags:
-            best = np.inf
-            for _ in range(5):
-                obs = StreamingObserver(d, p, ObserverOptions(sample_period=1 / rate))
-                fl = FixedLagSmoother(d, lag) if lag else None
-                t0 = time.process_time()
-                for k, t in enumerate(t_ns):
-                    z = obs.step(t, u[k], y[k])
-                    if fl is not None:
-                        fl.follow(obs, t, u[k], z)
-                best = min(best, time.process_time() - t0)
-                held = fl.held if fl is not None else held
-            cells.append(f"{best / len(t_ns) * 1e6:.1f} µs")
-        print(f"| {variant} | " + " | ".join(cells) + f" | {held} |", flush=True)
+        for stamps, keep in (("regular", slice(None)), ("1 sample in 100 dropped", np.arange(tr.t.size) % 100 != 50)):
+            t_ns = np.round(tr.t[keep] * 1e9).astype(np.int64).tolist()
+            uk, yk = u[keep].tolist(), y[keep]
+            cells, fl = [], None
+            for lag in lags:
+                sec, fl = per_sample(d, p, rate, t_ns, uk, yk, lag)
+                cells.append(f"{sec * 1e6:.1f} µs")
+            print(f"| {variant} | {stamps} | " + " | ".join(cells) + f" | {fl.held} | {fl.slow / (fl.slow + fl.fast):.0%} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,8 @@ linear and time-invariant, so it is unrolled once into one matrix C (n × (m+1)(
 
     x̂s_k = Σ_{j=0..m} C_j · w_k+j,   C_j = A^j·G0·[j<m] + A^(j−1)·G1·[j≥1] + A^m·[0 I]·[j=m]
 
-one product per sample (cost: O(n²·m), ~3 µs at m = 100). A window with an off-nominal
+one product per sample: ``follow`` costs ~15 µs per sample at 0.5 or 1 s and 100 Hz, next to the filter's
+~27 µs (``bench/fixed_lag.py``; CPU time on a loaded 2-core VM). A window with an off-nominal
 interval (a dropped sample, a burst) runs ``smoother.smooth_segment`` over it instead. A
 sample that starts a new filter segment (a reset: gap, time jump) first flushes the held
 rows of the old one, smoothed over what there is of it.
