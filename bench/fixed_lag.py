@@ -71,7 +71,7 @@ def cost(rate: float = 100.0, lags=(0.0, 0.5, 1.0)) -> None:
     tr = simulate(sc, rate=rate)
     p = sc.parameters
     print(f"\n## Cost per sample ({rate:g} Hz, {tr.t.size} samples, CPU time, best of 5; load average {os.getloadavg()[0]:.1f})\n")
-    print("| variant | stamps | " + " | ".join(f"lag {lag:g} s" for lag in lags) + " | rows held (lag 1 s) | rows by smooth_segment |")
+    print("| variant | stamps | " + " | ".join(f"lag {lag:g} s" for lag in lags) + " | rows held (lag 1 s) | rows: one product / runs and steps / smooth_segment |")
     print("|---|---|" + "---|" * len(lags) + "---|---|")
     for variant in ("current", "torque"):
         d = design_observer(p, "kalman", "paper", variant)
@@ -83,7 +83,7 @@ def cost(rate: float = 100.0, lags=(0.0, 0.5, 1.0)) -> None:
             for lag in lags:
                 sec, fl = per_sample(d, p, rate, t_ns, uk, yk, lag)
                 cells.append(f"{sec * 1e6:.1f} µs")
-            print(f"| {variant} | {stamps} | " + " | ".join(cells) + f" | {fl.held} | {fl.slow / (fl.slow + fl.fast):.0%} |", flush=True)
+            print(f"| {variant} | {stamps} | " + " | ".join(cells) + f" | {fl.held} | {fl.fast} / {fl.mixed} / {fl.slow} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -14,8 +14,11 @@ linear and time-invariant, so it is unrolled once into one matrix C (n × (m+1)(
     x̂s_k = Σ_{j=0..m} C_j · w_k+j,   C_j = A^j·G0·[j<m] + A^(j−1)·G1·[j≥1] + A^m·[0 I]·[j=m]
 
 one product per sample: ``follow`` costs ~15 µs per sample at 0.5 or 1 s and 100 Hz, next to the filter's
-~27 µs (``bench/fixed_lag.py``; CPU time on a loaded 2-core VM). A window with an off-nominal
-interval (a dropped sample, a burst) runs ``smoother.smooth_segment`` over it instead. A
+~27 µs (``bench/fixed_lag.py``; CPU time on a loaded 2-core VM). In a window with off-nominal
+intervals (a dropped sample, a burst) each uniform run between them is one such product (C of
+the run's length, cached) from the run's end value, and the rows next to an off-nominal
+interval are one backward step each; several rows due at once go through
+``smoother.smooth_segment`` in one pass. A
 sample that starts a new filter segment (a reset: gap, time jump) first flushes the held
 rows of the old one, smoothed over what there is of it.
 
@@ -73,13 +76,14 @@ class FixedLagSmoother:
         self.nominal: float | None = None  # s: the first interval (as the filter learns it)
         self._unrolled: dict[int, np.ndarray] = {}  # window rows -> C
         self._alloc(64)
-        self.fast = self.slow = 0
+        self.fast = self.mixed = self.slow = 0  # rows handed out: one unrolled product / runs and steps / smooth_segment
         self._resets, self._t_prev = 0, None  # of the observer that ``follow`` follows  # rows handed out by the unrolled product / by smooth_segment
 
     def _alloc(self, cap: int) -> None:
         n = self.design.system.n
         self.t = np.zeros(cap, np.int64)
         self.h = np.zeros(cap)  # interval ending at the row (s), NaN at a segment's first row
+        self.off = np.zeros(cap, bool)  # that interval is off-nominal
         self.w = np.zeros((cap, 1 + n))  # (u, x̂|)
         self.flat = self.w.reshape(-1)  # the same rows, flattened: a window is one slice
         self.head = self.next = self.end = 0  # kept rows [head, end); rows [next, end) not handed out yet
@@ -129,16 +133,17 @@ class FixedLagSmoother:
     def _append(self, t_ns: int, u: float, z: np.ndarray, interval: float | None) -> None:
         if self.end == self.t.size:  # move the kept rows to the front (no overlap), or grow
             head, nxt, size = self.head, self.next, self.end - self.head
-            old = (self.t[head:], self.h[head:], self.w[head:])
+            old = (self.t[head:], self.h[head:], self.off[head:], self.w[head:])
             irregular = self.irregular - head if self.irregular >= head else -1
             if size * 2 > self.t.size:
                 self._alloc(self.t.size * 2)
-            self.t[:size], self.h[:size], self.w[:size] = old
+            self.t[:size], self.h[:size], self.off[:size], self.w[:size] = old
             self.head, self.next, self.end, self.irregular = 0, nxt - head, size, irregular
         i = self.end
         self.t[i] = t_ns
         self.h[i] = math.nan if interval is None else interval
-        if interval is not None and interval != self.nominal:
+        self.off[i] = interval is not None and interval != self.nominal
+        if self.off[i]:
             self.irregular = i
         self.w[i, 0] = u
         self.w[i, 1:] = z
@@ -147,14 +152,9 @@ class FixedLagSmoother:
     def _emit(self, due: int) -> list[tuple[int, np.ndarray]]:
         """Smoothed states of rows [next, due) over the window up to the newest row."""
         a, b = self.next, self.end
-        if due == a + 1 and self.nominal is not None and self.irregular < a:
-            c = self._unrolled.get(b - a)
-            if c is None:
-                c = self._unrolled[b - a] = unrolled(self.design, self.nominal, b - a - 1)
-            nw = self.w.shape[1]
-            rows = [(int(self.t[a]), c @ self.flat[a * nw : b * nw])]
-            self.fast += 1
-        else:
+        if due == a + 1 and self.nominal is not None:
+            rows = [(int(self.t[a]), self._window(a, b))]
+        else:  # several rows at once (a flush, a burst): one pass over the window
             start = a - 1 if a > self.head and math.isfinite(self.h[a]) else a  # the predecessor sets the gain's Pf
             xs = smooth_segment(self.design, self.h[start + 1 : b], self.w[start:b, 0], self.w[start:b, 1:])
             rows = [(int(self.t[k]), xs[k - start]) for k in range(a, due)]
@@ -163,6 +163,39 @@ class FixedLagSmoother:
         self.head = due - 1
         return rows
 
+    def _window(self, a: int, b: int) -> np.ndarray:
+        """x̂s of row a over rows [a, b): each uniform run by its unrolled matrix, the rows whose
+        intervals in or out are off-nominal by one backward step of ``backward_observer``."""
+        if self.irregular < a:
+            self.fast += 1
+            return self._run(a, b, None)
+        self.mixed += 1
+        off = np.flatnonzero(self.off[a:b]) + a  # rows reached over an off-nominal interval
+        j, x = b - 1, None  # x̂s_j (None: x̂_j|j, the end condition)
+        while j > a:
+            below = off[off <= j]
+            s = int(below[-1]) + 1 if below.size else a  # rows s..j: a uniform run
+            if s < j:
+                x, j = self._run(s, j + 1, x), s
+            if j > a:
+                kin = self.h[j - 1] if math.isfinite(self.h[j - 1]) else self.h[j]  # a segment's first row: as smooth_segment
+                obs = backward_observer(self.design, float(kin), float(self.h[j]))
+                end = self.w[j, 1:] if x is None else x
+                x = obs.F @ end + obs.G0 @ self.w[j - 1] + obs.G1 @ self.w[j]
+                j -= 1
+        return self.w[a, 1:].copy() if x is None else x
+
+    def _run(self, s: int, e: int, x: np.ndarray | None) -> np.ndarray:
+        """x̂s of row s from rows [s, e) over nominal intervals, x̂s_e−1 = x (None: x̂_e−1|e−1)."""
+        c = self._unrolled.get(e - s)
+        if c is None:
+            c = self._unrolled[e - s] = unrolled(self.design, self.nominal, e - s - 1)
+        nw = self.w.shape[1]
+        v = self.flat[s * nw : e * nw]
+        if x is not None:
+            v = v.copy()
+            v[nw * (e - s - 1) + 1 :] = x
+        return c @ v
 
 def fixed_lag_run(design: ObserverDesign, params, t_ns: np.ndarray, u: np.ndarray, y: np.ndarray, lag: float,
                   options: ObserverOptions | None = None) -> np.ndarray:

@@ -63,7 +63,7 @@ def test_fixed_lag_is_the_rts_smoother_of_the_log_cut_at_the_newest_sample(varia
     # uniform stretches: out exactly 0.5 s (50 samples) later; near a dropped sample or the gap sooner or later
     waits = np.array([(t_ns[k] - t_ns[r]) * 1e-9 for r, (_, k) in out.items() if k != 1200])  # 1200: after the gap
     assert np.median(waits) == pytest.approx(0.5, abs=1e-6) and np.all(waits <= 0.5 + 0.04)  # 40 ms: 3 samples dropped
-    assert fl.fast > 0.8 * len(out) and fl.slow > 0  # both paths taken
+    assert fl.fast > 0.6 * len(out) and fl.mixed > 0 and fl.slow > 0  # every path taken
     # the rows of the first segment still held at the gap came out when the gap was seen, smoothed to its end
     assert all(out[r][1] == 1200 for r in range(1151, 1200))
     assert 900 not in out  # the NaN row: skipped by the filter
@@ -74,6 +74,19 @@ def test_fixed_lag_is_the_rts_smoother_of_the_log_cut_at_the_newest_sample(varia
         xs, k = out[r]
         ref = rts_cut(d, t_ns, u, y, k - 1 if k == 1200 else k)[r]  # the gap's flush: the segment before it
         assert np.max(np.abs(xs - ref) / d.system.state_scale) < 1e-9, r
+
+
+def test_windows_with_several_dropped_samples():
+    """Every 23rd and 37th sample dropped: windows of 0.5 s hold up to four off-nominal intervals."""
+    traj = trajectory(rate=100.0, noise=True, duration=6.0)
+    d = design_observer(P, "kalman", "paper", "torque")
+    keep = (np.arange(traj.t.size) % 23 != 5) & (np.arange(traj.t.size) % 37 != 9)
+    t_ns, (u, y) = stamps(traj)[keep], (a[keep] for a in signals(traj, "torque"))
+    out, fl = live(d, t_ns, u, y, 0.5)
+    assert fl.mixed > 0.7 * len(out) and fl.slow > 0  # two rows due at once after a drop: one smooth_segment pass
+    for r in (0, 3, 4, 5, 21, 22, 60, 100, 200, 300, 400, 480):
+        xs, k = out[r]
+        assert np.max(np.abs(xs - rts_cut(d, t_ns, u, y, k)[r]) / d.system.state_scale) < 1e-9, r
 
 
 def test_memory_stays_bounded_and_a_burst_hands_rows_out_early():
