@@ -17,8 +17,8 @@ one product per sample: ``follow`` costs ~15 µs per sample at 0.5 or 1 s and 10
 ~27 µs (``bench/fixed_lag.py``; CPU time on a loaded 2-core VM). In a window with off-nominal
 intervals (a dropped sample, a burst) each uniform run between them is one such product (C of
 the run's length, cached) from the run's end value, and the rows next to an off-nominal
-interval are one backward step each; several rows due at once go through
-``smoother.smooth_segment`` in one pass. A
+interval are one backward step each; several rows due at once, or a window with more than
+``MAX_STEPS`` off-nominal intervals, go through ``smoother.smooth_segment`` in one pass. A
 sample that starts a new filter segment (a reset: gap, time jump) first flushes the held
 rows of the old one, smoothed over what there is of it.
 
@@ -59,6 +59,9 @@ def unrolled(design: ObserverDesign, dt: float, m: int) -> np.ndarray:
         blocks.append(c)
         prev, power = power, power @ A
     return np.hstack(blocks)
+
+
+MAX_STEPS = 8  # off-nominal intervals in a window beyond which smooth_segment's vectorised pass is cheaper
 
 
 class FixedLagSmoother:
@@ -152,9 +155,9 @@ class FixedLagSmoother:
     def _emit(self, due: int) -> list[tuple[int, np.ndarray]]:
         """Smoothed states of rows [next, due) over the window up to the newest row."""
         a, b = self.next, self.end
-        if due == a + 1 and self.nominal is not None:
+        if due == a + 1 and self.nominal is not None and np.count_nonzero(self.off[a:b]) <= MAX_STEPS:
             rows = [(int(self.t[a]), self._window(a, b))]
-        else:  # several rows at once (a flush, a burst): one pass over the window
+        else:  # several rows at once (a flush), or many off-nominal intervals (a burst): one pass over the window
             start = a - 1 if a > self.head and math.isfinite(self.h[a]) else a  # the predecessor sets the gain's Pf
             xs = smooth_segment(self.design, self.h[start + 1 : b], self.w[start:b, 0], self.w[start:b, 1:])
             rows = [(int(self.t[k]), xs[k - start]) for k in range(a, due)]

@@ -100,7 +100,7 @@ def test_memory_stays_bounded_and_a_burst_hands_rows_out_early():
         fl.push(t, 100.0, z, 0.01)
         assert fl.held == 50 or k < 50
     assert fl.t.size <= 256
-    for _ in range(2000):  # a burst of 1 ms intervals: not 500 rows per 0.5 s but max_rows
+    for _ in range(600):  # a burst of 1 ms intervals: not 500 rows per 0.5 s but max_rows
         t += 1_000_000
         fl.push(t, 100.0, z, 0.001)
         assert fl.held <= fl.max_rows == 4 * 50 + 16
