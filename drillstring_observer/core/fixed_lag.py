@@ -13,7 +13,7 @@ linear and time-invariant, so it is unrolled once into one matrix C (n × (m+1)(
 
     x̂s_k = Σ_{j=0..m} C_j · w_k+j,   C_j = A^j·G0·[j<m] + A^(j−1)·G1·[j≥1] + A^m·[0 I]·[j=m]
 
-one product per sample: ``follow`` costs ~15 µs per sample at 0.5 or 1 s and 100 Hz, next to the filter's
+one product per sample: ``follow`` costs ~16-20 µs per sample at 0.5 or 1 s and 100 Hz, next to the filter's
 ~27 µs (``bench/fixed_lag.py``; CPU time on a loaded 2-core VM). In a window with off-nominal
 intervals (a dropped sample, a burst) each uniform run between them is one such product (C of
 the run's length, cached) from the run's end value, and the rows next to an off-nominal
