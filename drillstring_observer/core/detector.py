@@ -36,7 +36,8 @@ from drillstring_observer.core.window import Block, Classifier, Thresholds
 __all__ = ["SEVERITIES", "BatchDetector", "Cycle", "DetectorConfig", "DetectorResult", "Event", "StreamingDetector",
            "WindowStats", "detect", "report_fields", "report_values"]
 
-_TAIL = 64  # raw samples kept for the running median across chunks
+_TAIL = 64  # raw samples kept for the running median across chunks (> MAX_MEDIAN)
+_MEDIAN_RUN = 4096  # samples whose running median is computed at once (bounded memory)
 
 
 class BatchDetector:
@@ -137,15 +138,19 @@ class BatchDetector:
             self.seg_start, self.dt, self.pending = int(t[0]), max(int(t[1] - t[0]), 1), None
             self.tc = self.cfg.constants(self.period, self.dt)
         k = 0
+        self._tail_at, cache = 0, None  # cache: (width, first sample, the medians from it)
         while k < t.size:
             if self.block is None:
                 self.block = self._block_at(self.seg_start, int(t[k]))
             m = k + int(np.searchsorted(t[k:], self.block.end, side="left"))
             if m > k:
-                out[k:m] = self._samples(t[k:m], b[k:m], s[k:m])
+                if cache is None or cache[0] != self.tc.median or m > cache[1] + cache[2].size:
+                    cache = (self.tc.median, k, self._medians(b, k, max(m, k + _MEDIAN_RUN)))
+                out[k:m] = self._samples(t[k:m], cache[2][k - cache[1] : m - cache[1]], s[k:m])
             k = m
             if k < t.size:
                 self._close(int(t[k]))
+        self._carry(b, t.size)
         return out
 
     def _block_at(self, start: int, t: int) -> Block:
@@ -153,21 +158,30 @@ class BatchDetector:
         n = max(0, (t - start) // self.tc.block_ns)
         return Block(start + n * self.tc.block_ns, start + (n + 1) * self.tc.block_ns)
 
-    def _filter(self, b: np.ndarray) -> np.ndarray:
-        """Causal running median of ``tc.median`` samples (the raw tail carried over)."""
-        raw = np.concatenate([self.tail, b])
-        self.tail = raw[-_TAIL:]
+    def _carry(self, b: np.ndarray, k: int) -> None:
+        """The raw tail carried over (the last ``_TAIL`` samples before b[k])."""
+        if k > self._tail_at:
+            self.tail = np.concatenate([self.tail, b[self._tail_at : k]])[-_TAIL:]
+            self._tail_at = k
+
+    def _medians(self, b: np.ndarray, k: int, m: int) -> np.ndarray:
+        """Causal running median of ``tc.median`` samples over b[k:m] (the raw tail before k
+        carried): per sample, the same value as one block at a time (the width is at most
+        ``MAX_MEDIAN`` < ``_TAIL``: the tail holds every earlier sample a window needs); a
+        sample with fewer earlier samples in its stream than the width is taken raw."""
+        self._carry(b, k)
+        x = b[k:m]
+        raw = np.concatenate([self.tail, x])
         w = self.tc.median
         if w < 2 or raw.size < w:
-            return b.copy()
+            return x.copy()
         med = np.median(np.lib.stride_tricks.sliding_window_view(raw, w), axis=1)
-        if med.size >= b.size:
-            return med[-b.size :]
-        return np.concatenate([b[: b.size - med.size], med])
+        if med.size >= x.size:
+            return med[-x.size :]
+        return np.concatenate([x[: x.size - med.size], med])
 
-    def _samples(self, t: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
-        """Samples inside the current block, in order."""
-        med = self._filter(b)
+    def _samples(self, t: np.ndarray, med: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Samples inside the current block, in order (``med``: their running median)."""
         blk, th = self.block, self.th
         if th.ready:
             settling = t < self.seg_start + self.tc.settle_ns  # (while the period is unknown, revised later)

@@ -21,22 +21,30 @@ _NS = 1_000_000_000
 @dataclass(frozen=True)
 class Bucket:
     """Serialized messages of one connection held for decoding: their bytes, log times
-    (ns) and positions in the log's read order."""
+    (ns) and positions in the log's read order; messages handed over as rows of one uint8
+    array (all of one length) are held as such in ``rows``."""
 
     conn: object  # a rosbags Connection
     datas: list = field(default_factory=list)
     log_ns: list[int] = field(default_factory=list)
     index: list[int] = field(default_factory=list)
+    rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=list)  # (messages, log ns, index)
 
     def add(self, data, log_ns: int, index: int) -> None:
         self.datas.append(data)
         self.log_ns.append(log_ns)
         self.index.append(index)
 
-    def extend(self, datas: list, log_ns: list[int], index: list[int]) -> None:
+    def extend(self, datas, log_ns, index) -> None:
+        if isinstance(datas, np.ndarray):
+            self.rows.append((datas, np.asarray(log_ns, dtype=np.int64), np.asarray(index, dtype=np.int64)))
+            return
         self.datas.extend(datas)
-        self.log_ns.extend(log_ns)
-        self.index.extend(index)
+        self.log_ns.extend(np.asarray(log_ns).tolist())
+        self.index.extend(np.asarray(index).tolist())
+
+    def __len__(self) -> int:
+        return len(self.datas) + sum(r[0].shape[0] for r in self.rows)
 
 
 # per signal: pieces of (positions in read order, times ns, values), in any order
@@ -59,16 +67,28 @@ class Decoder:
         conn, datas = bucket.conn, bucket.datas
         logs = np.asarray(bucket.log_ns, dtype=np.int64)
         idxs = np.asarray(bucket.index, dtype=np.int64)
-        slow = np.ones(len(datas), dtype=bool)
-        if self.reader.is2:
+        groups: dict[int, list] = defaultdict(list)  # message length -> [(rows, log ns, index)]
+        slow: list[tuple[int, object, int]] = []  # (index, data, log ns), decoded one by one
+        for arr, lg, ix in bucket.rows:
+            groups[arr.shape[1]].append((arr, lg, ix))
+        if datas:
             lengths = np.fromiter((len(d) for d in datas), dtype=np.int64, count=len(datas))
-            for length in np.unique(lengths):
+            for length in np.unique(lengths).tolist():
                 rows = np.flatnonzero(lengths == length)
-                done = self._fast(conn, [datas[i] for i in rows], logs[rows], idxs[rows], specs, parts)
-                if done is not None:
-                    slow[rows[done]] = False
-        for i in np.flatnonzero(slow).tolist():
-            self._slow(conn, datas[i], int(logs[i]), int(idxs[i]), specs, parts)
+                if not length or not self.reader.is2:
+                    slow.extend((int(idxs[i]), datas[i], int(logs[i])) for i in rows.tolist())
+                    continue
+                arr = np.frombuffer(b"".join([bytes(datas[i]) for i in rows.tolist()]), dtype=np.uint8).reshape(rows.size, length)
+                groups[length].append((arr, logs[rows], idxs[rows]))
+        for pieces in groups.values():
+            arr, lg, ix = (np.concatenate([p[k] for p in pieces]) for k in range(3))
+            done = self._fast(conn, arr, lg, ix, specs, parts) if self.reader.is2 else None
+            left = np.ones(arr.shape[0], dtype=bool)
+            if done is not None:
+                left[done] = False
+            slow.extend((int(ix[i]), arr[i].tobytes(), int(lg[i])) for i in np.flatnonzero(left).tolist())
+        for index, data, log_ns in sorted(slow, key=lambda m: m[0]):
+            self._slow(conn, data, log_ns, index, specs, parts)
 
     def _layout(self, conn, template: bytes):
         from drillstring_sim.io.cdr import Layout
@@ -83,11 +103,12 @@ class Decoder:
             self.layouts[key] = layout
         return layout
 
-    def _fast(self, conn, datas, logs, idxs, specs, parts: Parts):
-        """The rows decoded with one CDR layout, or None (the slow path takes them all)."""
-        from drillstring_sim.io.cdr import extract as extract_cdr
+    def _fast(self, conn, arr: np.ndarray, logs, idxs, specs, parts: Parts):
+        """The rows of ``arr`` (messages of one length) decoded with one CDR layout, or None
+        (the slow path takes them all)."""
+        from drillstring_sim.io.cdr import extract_rows
 
-        template = bytes(datas[0])
+        template = arr[0].tobytes()
         layout = self._layout(conn, template)
         if layout is False:
             return None
@@ -97,7 +118,7 @@ class Decoder:
             paths["__nsec"] = ("header", "stamp", "nanosec")
         if any(pth not in layout.fields for pth in paths.values()):
             return None  # the slow path explains what is wrong
-        vals, ok = extract_cdr([bytes(d) for d in datas], layout, template, paths)
+        vals, ok = extract_rows(arr, layout, template, paths)
         if not ok.any():
             return None
         t = vals["__sec"].astype(np.int64) * _NS + vals["__nsec"].astype(np.int64) if self.fmap.time == "header" else logs
@@ -161,7 +182,7 @@ def decode_all(dec: Decoder, buckets: dict[int, Bucket], by_topic: dict[str, lis
     t0 = time.perf_counter()
     parts: Parts = defaultdict(list)
     for cid, b in list(buckets.items()):
-        if b.datas:
+        if b.datas or b.rows:
             dec.decode(b, by_topic[b.conn.topic], parts)
             buckets[cid] = Bucket(b.conn)
     out = {}

@@ -42,7 +42,7 @@ class ChannelMessages(NamedTuple):
 
     conn: object  # the rosbags Connection of the channel
     positions: np.ndarray  # positions among the group's messages of the wanted channels
-    datas: list[bytes]  # serialized messages
+    datas: list[bytes] | np.ndarray  # serialized messages, or (messages, length) uint8 rows when all are as long
     log_ns: np.ndarray  # log times
 
 
@@ -155,33 +155,77 @@ def _read_chunk(fh, ci) -> bytes:
     return raw
 
 
-def _records(raw: bytes, channels: dict) -> tuple[list, list, list, list]:
-    """(channel ids, log times, data starts, data ends) of the wanted messages of a chunk."""
-    cids, times, starts, ends = [], [], [], []
-    pos, n = 0, len(raw)
-    rec, msg = _REC.unpack_from, _MSG.unpack_from
-    message, head, data_at = int(Opcode.MESSAGE), _REC.size, _MSG_HEAD  # locals: this loop runs once per record
+_GUESS = 32  # records walked one by one before a repeating pattern of their sizes is tried
+
+
+def _u64_at(buf: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """The little-endian uint64 at each byte offset ``at`` of ``buf``."""
+    return np.ascontiguousarray(buf[at[:, None] + np.arange(8)]).view("<u8").ravel()
+
+
+def _record_starts(raw: bytes) -> tuple[np.ndarray, int]:
+    """The start of every record of a chunk, and where the last one ends.
+
+    A chunk written by a logger repeats a few record sizes (one message per topic, again and
+    again): a few records are walked one by one, the rest are predicted from the repeating
+    sizes and every prediction is checked against the record's own length (a chain: each
+    record ends where the next starts). A wrong prediction ends the checked run and the walk
+    goes on one by one from the last record that was right."""
+    buf = np.frombuffer(raw, dtype=np.uint8)
+    n, head, rec = len(raw), _REC.size, _REC.unpack_from
+    out, pos = [], 0
     while pos < n:
-        op, length = rec(raw, pos)
-        body = pos + head
-        if op == message:
-            cid, _, log_ns = msg(raw, body)
-            if cid in channels:
-                cids.append(cid)
-                times.append(log_ns)
-                starts.append(body + data_at)
-                ends.append(body + length)
-        pos = body + length
-    if pos != n:
+        walked = []
+        while pos < n and len(walked) < _GUESS:
+            _, length = rec(raw, pos)
+            walked.append(pos)
+            pos += head + length
+        out.append(np.array(walked, dtype=np.int64))
+        if pos >= n or len(walked) < 4:
+            continue
+        sizes = np.diff(np.array(walked + [pos], dtype=np.int64))
+        period = next((p for p in range(1, sizes.size // 2 + 1) if np.array_equal(sizes[-p:], sizes[-2 * p : -p])), None)
+        if period is None or sizes[-period:].min() <= head:
+            continue
+        pattern = sizes[-period:]
+        reps = (n - pos) // int(pattern.sum()) + 1
+        pred = pos + np.concatenate(([0], np.cumsum(np.tile(pattern, reps))))
+        pred = pred[pred + head <= n]
+        if pred.size < 2:
+            continue
+        ok = _u64_at(buf, pred[:-1] + 1) == (np.diff(pred) - head).astype(np.uint64)
+        k = int(np.argmin(ok)) if not ok.all() else pred.size - 1  # pred[:k + 1] are record starts
+        out.append(pred[:k])
+        pos = int(pred[k])  # walked one by one next
+    return (np.concatenate(out) if out else np.zeros(0, dtype=np.int64)), pos
+
+
+def _records(raw: bytes, channels: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(channel ids, log times, data starts, data ends) of the wanted messages of a chunk."""
+    starts, end = _record_starts(raw)
+    if end != len(raw):
         raise CorruptChunk("chunk records overrun the chunk")
-    return cids, times, starts, ends
+    buf = np.frombuffer(raw, dtype=np.uint8)
+    body = starts + _REC.size
+    msg = starts[buf[starts] == int(Opcode.MESSAGE)] if starts.size else starts
+    if not msg.size:
+        return msg, msg, msg, msg
+    if int(msg[-1]) + _REC.size + _MSG.size > len(raw):
+        raise struct.error("message record cut short")
+    body = msg + _REC.size
+    lengths = _u64_at(buf, msg + 1).astype(np.int64)
+    cid = (buf[body].astype(np.int64) | (buf[body + 1].astype(np.int64) << 8))
+    want = np.isin(cid, np.fromiter(channels, dtype=np.int64, count=len(channels)))
+    body, lengths = body[want], lengths[want]
+    times = _u64_at(buf, body + 6).astype(np.int64)
+    return cid[want], times, body + _MSG_HEAD, body + lengths
 
 
 def _messages(raws: list[bytes], channels: dict) -> tuple[dict, int]:
     cols = [[], [], [], [], [], []]  # channel, time, start, end, chunk, position in the chunk's time order
     for j, raw in enumerate(raws):
         cids, times, starts, ends = _records(raw, channels)
-        t = np.array(times, dtype=np.int64)
+        t = np.asarray(times, dtype=np.int64)
         rank = np.arange(t.size)
         if np.any(np.diff(t) < 0):  # rosbags sorts a chunk's messages by log time (stable)
             rank = np.empty(t.size, dtype=np.int64)
@@ -195,8 +239,15 @@ def _messages(raws: list[bytes], channels: dict) -> tuple[dict, int]:
         order = np.lexsort((rank, ch, t))
         cid, t, st, en, ch = cid[order], t[order], st[order], en[order], ch[order]
     out: dict = {}
+    buf = np.frombuffer(raws[0], dtype=np.uint8) if len(raws) == 1 else np.concatenate([np.frombuffer(r, dtype=np.uint8) for r in raws])
+    base = np.cumsum([0] + [len(r) for r in raws[:-1]])
     for c in np.unique(cid).tolist():
         rows = np.flatnonzero(cid == c)
-        datas = [raws[k][a:b] for k, a, b in zip(ch[rows].tolist(), st[rows].tolist(), en[rows].tolist())]
+        a, b = st[rows], en[rows]
+        size = int(b[0] - a[0])
+        if size > 0 and np.all(b - a == size):  # one length: the messages as rows of one array
+            datas = buf[(base[ch[rows]] + a)[:, None] + np.arange(size)]
+        else:
+            datas = [raws[k][x:y] for k, x, y in zip(ch[rows].tolist(), a.tolist(), b.tolist())]
         out[c] = ChannelMessages(channels[c], rows, datas, t[rows])
     return out, int(t.size)

@@ -140,8 +140,12 @@ class Layout:
 def extract(raws: list[bytes], layout: Layout, template: bytes, paths: dict[str, tuple]) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Values of the fields ``paths`` for messages of the template's length, and the mask of
     rows laid out like the template (same length prefixes); other rows need the slow path."""
-    n = len(raws)
-    arr = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(n, layout.size)
+    return extract_rows(np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), layout.size), layout, template, paths)
+
+
+def extract_rows(arr: np.ndarray, layout: Layout, template: bytes, paths: dict[str, tuple]) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """``extract`` of messages given as the rows of an (N, message size) uint8 array."""
+    n = arr.shape[0]
     ok = arr[:, 1] == 1  # little-endian CDR
     if layout.prefixes:
         cols = np.concatenate([np.arange(p, p + 4) for p in layout.prefixes])

@@ -64,7 +64,7 @@ class McapChunkSource:
         try:
             for per_channel, count in mcap_chunks.chunks(self.plan):
                 for m in per_channel.values():
-                    buckets[m.conn.id].extend(m.datas, m.log_ns.tolist(), (m.positions + k).tolist())
+                    buckets[m.conn.id].extend(m.datas, m.log_ns, m.positions + k)
                 k += count
                 held += count
                 if held >= base.BATCH:
