@@ -19,6 +19,7 @@ from drillstring_observer.cli.common import add_detector_args, add_observer_args
 from drillstring_observer.io.fleet import Done, close, connect, failed, run_fleet
 from drillstring_observer.io.fleet_figure import draw_fleet
 from drillstring_observer.io.fleet_inputs import find_logs
+from drillstring_observer.io.fleet_progress import EVERY_S, FleetProgress
 from drillstring_observer.io.fleet_table import OK, write_tables
 from drillstring_observer.io.fleet_task import Settings
 from drillstring_observer.io.log_reader import load_map
@@ -47,14 +48,17 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--map", default=None, help="field map YAML: where each signal is in the logs")
     ap.add_argument("--pattern", default=None,
                     help="regex with named groups rig (and well) searched in each log's path "
-                         "(default: the log's folder is the well, its parent the rig)")
+                         "(default: the map's fleet.path_pattern, else the log's folder is the well, its parent the rig)")
     where = ap.add_mutually_exclusive_group()
     where.add_argument("--workers", type=_workers, default=None, help="local worker processes (default: one per core)")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786")
     ap.add_argument("--csv", action="store_true", help="also write each log's estimates.csv")
     ap.add_argument("--no-figure", action="store_true", help="skip each log's report.png (fleet.png is always drawn)")
     ap.add_argument("--force", action="store_true", help="analyse every log again, even those done before")
-    ap.add_argument("--quiet", action="store_true", help="no line per log")
+    ap.add_argument("--quiet", action="store_true", help="no progress: only a line per failed log and the last line")
+    ap.add_argument("--verbose", action="store_true", help="a line per log, not only per failed log")
+    ap.add_argument("--progress-every", type=float, default=EVERY_S, metavar="S",
+                    help=f"seconds between two progress lines when stderr is not a terminal (default {EVERY_S:g})")
     add_observer_args(ap)
     add_detector_args(ap)
     return ap
@@ -78,6 +82,37 @@ def progress_line(d: Done) -> str:
     return f"{head}: ok ({what}; {how})" + ("" if d.skipped else f"  ETA {_clock(d.eta_s)}")
 
 
+class _Watch:
+    """The progress on stderr: a bar (a terminal) or a line every few seconds, a line per failed log."""
+
+    def __init__(self, quiet: bool, verbose: bool, every_s: float = EVERY_S) -> None:
+        self.quiet, self.verbose, self.every_s = quiet, verbose, every_s
+        self.bar: FleetProgress | None = None
+
+    def plan(self, logs: int, nbytes: int) -> None:
+        if not self.quiet:
+            self.bar = FleetProgress(logs, nbytes, sys.stderr, every_s=self.every_s, verbose=self.verbose)
+
+    def report(self, d: Done) -> None:
+        ok = d.record["row"]["status"] == OK
+        if self.bar is None:
+            if not ok or self.verbose:
+                print(progress_line(d), file=sys.stderr, flush=True)
+        elif d.skipped:
+            self.bar.skipped(progress_line(d))
+        else:
+            self.bar.done(progress_line(d), ok, d.nbytes)
+
+    def tick(self) -> None:
+        if self.bar is not None:
+            self.bar.tick()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
 def _output(path: str) -> Path:
     out = Path(path)
     if out.exists() and not out.is_dir():
@@ -92,14 +127,15 @@ def _output(path: str) -> Path:
 def _main(argv) -> int:
     args = build_parser().parse_args(argv)
     settings = Settings(load_params(args.params), analysis_config(args), load_map(args.map), args.csv, not args.no_figure)
-    logs = find_logs(args.logs, args.pattern)
+    logs = find_logs(args.logs, args.pattern, settings.fmap.path_pattern)
     out = _output(args.output)
     t0 = time.perf_counter()
-    report = None if args.quiet else (lambda d: print(progress_line(d), file=sys.stderr, flush=True))
     client = connect(args.workers, args.scheduler)
+    watch = _Watch(args.quiet, args.verbose, args.progress_every)
     try:
-        records = run_fleet(client, logs, out, settings, args.force, report)
+        records = run_fleet(client, logs, out, settings, args.force, watch)
     finally:
+        watch.close()
         close(client)
     rows = [r["row"] for r in records]
     write_tables(rows, [e for r in records for e in r["events"]], out)

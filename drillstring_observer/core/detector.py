@@ -184,8 +184,11 @@ class BatchDetector:
         """Samples inside the current block, in order (``med``: their running median)."""
         blk, th = self.block, self.th
         if th.ready:
-            settling = t < self.seg_start + self.tc.settle_ns  # (while the period is unknown, revised later)
-            stuck = hysteresis((med < th.enter) & ~settling, (med > th.exit) | settling, self.sticks.stuck)
+            if t[0] >= self.seg_start + self.tc.settle_ns:  # settled (the common case)
+                stuck = hysteresis(med < th.enter, med > th.exit, self.sticks.stuck)
+            else:
+                settling = t < self.seg_start + self.tc.settle_ns  # (while the period is unknown, revised later)
+                stuck = hysteresis((med < th.enter) & ~settling, (med > th.exit) | settling, self.sticks.stuck)
             high = hysteresis(med > th.level + th.band, med < th.level - th.band, self.high)
             up = np.flatnonzero(high & ~np.concatenate(([self.high], high[:-1])))
             blk.crossings.extend(t[up].tolist())

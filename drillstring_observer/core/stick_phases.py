@@ -19,6 +19,13 @@ from drillstring_observer.core.detector_records import Cycle
 def hysteresis(enter_mask: np.ndarray, exit_mask: np.ndarray, init: bool = False) -> np.ndarray:
     """State per sample: True after an enter sample, until an exit sample (exit wins);
     ``init`` before the first of either."""
+    if exit_mask.all():  # the common blocks first: no change of state inside them
+        return np.zeros(exit_mask.size, dtype=bool)
+    if not exit_mask.any():
+        if enter_mask.all():
+            return np.ones(enter_mask.size, dtype=bool)
+        if not enter_mask.any():
+            return np.full(enter_mask.size, init, dtype=bool)
     mark = np.where(exit_mask, -1, np.where(enter_mask, 1, 0))
     idx = np.where(mark != 0, np.arange(mark.size), -1)
     last = np.maximum.accumulate(idx) if idx.size else idx
@@ -49,11 +56,15 @@ class StickPhases:
     def walk(self, t: np.ndarray, b: np.ndarray, stuck: np.ndarray, exit_: float, min_stick: int, min_slip: int) -> bool:
         """The samples (t ns, filtered speed, stick state) of one block; True if a confirmed
         phase was open in them (the block counts as stopped)."""
-        starts = np.concatenate(([0], np.flatnonzero(stuck[1:] != stuck[:-1]) + 1))
-        ends = np.append(starts[1:], stuck.size)
-        lows, highs = np.minimum.reduceat(b, starts), np.maximum.reduceat(b, starts)
+        change = np.flatnonzero(stuck[1:] != stuck[:-1])
+        if change.size:
+            starts = np.concatenate(([0], change + 1))
+            runs = zip(starts.tolist(), [*starts[1:].tolist(), stuck.size],
+                       np.minimum.reduceat(b, starts).tolist(), np.maximum.reduceat(b, starts).tolist())
+        else:  # one run: the whole block
+            runs = [(0, stuck.size, float(b.min()), float(b.max()))]
         stopped = self.in_phase and self.confirmed
-        for i0, i1, lo, hi in zip(starts.tolist(), ends.tolist(), lows.tolist(), highs.tolist()):
+        for i0, i1, lo, hi in runs:
             st = bool(stuck[i0])
             edge = i0 > 0 or st != self.stuck
             t0, tl = int(t[i0]), int(t[i1 - 1])

@@ -21,6 +21,7 @@ from drillstring_sim.io.config import check_keys, load_yaml
 SIGNALS = ("surface_speed", "surface_torque", "motor_current", "motor_voltage", "bit_speed", "weight_on_bit", "torque_on_bit")
 SIGNAL_KEYS = ("topic", "field", "column", "unit", "scale", "offset", "null")
 TIME_KEYS = ("column", "date", "unit")
+FLEET_KEYS = ("path_pattern",)  # the map's `fleet:` section (drillstring_fleet)
 TIME_UNITS = ("s", "ms", "iso8601")
 _FIELD_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[\d+\])?(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])?)*$")
 _PIECE_RE = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
@@ -82,6 +83,7 @@ class FieldMap:
     signals: dict[str, SignalSpec]
     strict: bool = True  # every mapped topic must be in the log
     index: TimeIndex | None = None
+    path_pattern: str | None = None  # fleet.path_pattern: where a log's rig and well are in its path
 
     @property
     def tabular(self) -> bool:
@@ -107,7 +109,7 @@ def parse_map(data, where: str) -> FieldMap:
     """A field map from its YAML content; every error names the signal and key."""
     if not isinstance(data, dict):
         raise ConfigError(f"{where}: expected a mapping with 'time' and 'signals'")
-    check_keys(where, data, ("time", "signals"))
+    check_keys(where, data, ("time", "signals", "fleet"))
     time_mode = data.get("time", "header")
     index = None
     if isinstance(time_mode, dict):
@@ -127,7 +129,22 @@ def parse_map(data, where: str) -> FieldMap:
         raise ConfigError(f"{where}: signals.{bad}: a map with a time column names columns (column: ...), not topics")
     if index is None and columns:
         raise ConfigError(f"{where}: signals.{columns[0]}: a column needs the time index (time: {{column: ...}})")
-    return FieldMap(time_mode, out, index=index)
+    return FieldMap(time_mode, out, index=index, path_pattern=_parse_fleet(data.get("fleet"), f"{where}: fleet"))
+
+
+def _parse_fleet(spec, w: str) -> str | None:
+    """``fleet: {path_pattern: "{rig}/{well}/*.mcap"}``: the path template (checked here)."""
+    from drillstring_observer.io.fleet_inputs import path_template
+
+    if spec is None:
+        return None
+    if not isinstance(spec, dict):
+        raise ConfigError(f"{w}: expected a mapping like {{path_pattern: \"{{rig}}/{{well}}/*\"}}, got {spec!r}")
+    check_keys(w, spec, FLEET_KEYS)
+    text = spec.get("path_pattern")
+    if text is not None:
+        path_template(text, f"{w}.path_pattern")
+    return text
 
 
 def _column(v, w: str) -> str | int:

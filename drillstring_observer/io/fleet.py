@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 from drillstring_observer.io.fleet_inputs import FleetLog
 from drillstring_observer.io.fleet_table import FAILED, failed_row
@@ -25,6 +25,7 @@ from drillstring_sim.errors import ConfigError
 
 RETRIES = 1  # reruns of a task that raised something other than a DrillstringError
 CONNECT_TIMEOUT = "10s"
+POLL_S = 0.2  # seconds between two looks for finished tasks (a tick of the progress between)
 
 
 @dataclass(frozen=True)
@@ -37,6 +38,17 @@ class Done:
     record: dict
     skipped: bool
     eta_s: float | None  # remaining time at the current pace (bytes per second since the start)
+    nbytes: int = 0  # the log's bytes (0 for a log done before)
+
+
+class Watch(Protocol):
+    """What follows a fleet run: the work planned, each log finished, and a tick while waiting."""
+
+    def plan(self, logs: int, nbytes: int) -> None: ...
+
+    def report(self, done: Done) -> None: ...
+
+    def tick(self) -> None: ...
 
 
 def connect(workers: int | None = None, scheduler: str | None = None):
@@ -83,20 +95,29 @@ def _pending(logs: list[FleetLog], root: Path, settings: Settings, force: bool):
 
 
 def run_fleet(client, logs: list[FleetLog], root: Path, settings: Settings, force: bool = False,
-              report: Callable[[Done], None] | None = None) -> list[dict]:
+              watch: Watch | None = None) -> list[dict]:
     """Every log's record ({"row", "events"}), in the order of ``logs``."""
     from dask.distributed import as_completed
 
     done, todo = _pending(logs, root, settings, force)
     sizes = {i: log_bytes(input_stamp(logs[i].path)) for i in todo}
     total, left = len(logs), sum(sizes.values())
+    if watch:
+        watch.plan(total, left)
     for n, (i, rec) in enumerate(sorted(done.items()), 1):
-        if report:
-            report(Done(n, total, logs[i], rec, True, None))
+        if watch:
+            watch.report(Done(n, total, logs[i], rec, True, None))
     futures = {client.submit(analyze_one, logs[i], root, settings, key=f"analyze-{i}-{logs[i].label}", retries=RETRIES,
                              pure=False): i for i in todo}
     t0, n = time.perf_counter(), len(done)
-    for fut in as_completed(futures):
+    ready = as_completed(futures)
+    while not ready.is_empty():
+        if not ready.has_ready():
+            if watch:
+                watch.tick()
+            time.sleep(POLL_S)
+            continue
+        fut = next(ready)
         i = futures[fut]
         try:
             rec = fut.result()
@@ -105,8 +126,8 @@ def run_fleet(client, logs: list[FleetLog], root: Path, settings: Settings, forc
         fut.release()
         done[i], n, left = rec, n + 1, left - sizes[i]
         pace = (sum(sizes.values()) - left) / max(time.perf_counter() - t0, 1e-9)
-        if report:
-            report(Done(n, total, logs[i], rec, False, left / pace if pace > 0 else None))
+        if watch:
+            watch.report(Done(n, total, logs[i], rec, False, left / pace if pace > 0 else None, sizes[i]))
     remove_partials(root)
     return [done[i] for i in range(total)]
 

@@ -3,9 +3,12 @@
 The command line names logs (bag directories, ``.mcap``, ``.db3``, ROS 1 ``.bag``), folders
 searched for logs, globs, or text files listing any of these (one a line, ``#`` comments,
 relative to the list's folder). Each log's rig and well come from its path: by default the
-log's folder is the well and that folder's parent the rig (``rigs/<rig>/<well>/<log>``); a
-``--pattern`` regex with the named groups ``rig`` and ``well`` overrides that (a log it does
-not match is rig and well ``unknown``, and still analysed).
+log's folder is the well and that folder's parent the rig (``rigs/<rig>/<well>/<log>``); the
+field map's ``fleet: {path_pattern: "{rig}/{well}/*.mcap"}`` (a path template matched
+against the end of each log's path: ``{rig}`` and ``{well}`` one part of it, ``*`` and ``?``
+within a part, ``**`` any parts) or a ``--pattern`` regex with the named groups ``rig`` and
+``well`` overrides that (``--pattern`` first; a log neither matches is rig and well
+``unknown``, and still analysed).
 """
 
 from __future__ import annotations
@@ -92,10 +95,10 @@ def _expand(arg: str, where: Path | None = None) -> list[Path]:
     return _listed(p)
 
 
-def owners(path: Path, pattern: re.Pattern | None) -> tuple[str, str]:
-    """(rig, well) of a log, from its path."""
+def owners(path: Path, pattern: re.Pattern | None, absolute: bool = False) -> tuple[str, str]:
+    """(rig, well) of a log, from its path (as named, or ``absolute``)."""
     if pattern is not None:
-        m = pattern.search(path.as_posix())
+        m = pattern.search((path.absolute() if absolute else path).as_posix())
         groups = m.groupdict() if m else {}
         return groups.get("rig") or UNKNOWN, groups.get("well") or UNKNOWN
     parents = path.absolute().parents
@@ -116,14 +119,45 @@ def compile_pattern(text: str | None) -> re.Pattern | None:
     return pat
 
 
+_TEMPLATE = re.compile(r"\{(rig|well)\}|\*\*/?|\*|\?|\{[^}]*\}")
+
+
+def path_template(text, where: str = "fleet.path_pattern") -> re.Pattern:
+    """The regex of a path template like ``{rig}/{well}/*.mcap``, matched against the end of
+    a log's path (``/`` separated); ``where`` names it in an error."""
+    if not isinstance(text, str) or not text.strip("/"):
+        raise ConfigError(f"{where}: expected a path template like \"{{rig}}/{{well}}/*.mcap\", got {text!r}")
+    out, pos, seen = [], 0, set()
+    for m in _TEMPLATE.finditer(text):
+        out.append(re.escape(text[pos : m.start()]))
+        tok, name = m.group(0), m.group(1)
+        if name:
+            if name in seen:
+                raise ConfigError(f"{where}: {{{name}}} appears twice in {text!r}")
+            seen.add(name)
+            out.append(f"(?P<{name}>[^/]+)")
+        elif tok.startswith("**"):
+            out.append("(?:[^/]*/)*" if tok.endswith("/") else ".*")
+        elif tok in ("*", "?"):
+            out.append("[^/]*" if tok == "*" else "[^/]")
+        else:
+            raise ConfigError(f"{where}: {tok} in {text!r}: the placeholders are {{rig}} and {{well}}")
+        pos = m.end()
+    out.append(re.escape(text[pos:]))
+    if "rig" not in seen:
+        raise ConfigError(f"{where}: {text!r} needs {{rig}} (and may have {{well}})")
+    return re.compile("(?:^|/)" + "".join(out).lstrip("/") + "$")
+
+
 def _safe(name: str) -> str:
     return _UNSAFE.sub("_", name).strip("._") or "log"
 
 
-def find_logs(args: list[str], pattern: str | None = None) -> list[FleetLog]:
+def find_logs(args: list[str], pattern: str | None = None, template: str | None = None) -> list[FleetLog]:
     """The fleet's logs, each once (in the order named), with unique output folders: a name
-    taken in its rig gets the well in front, then a number."""
-    pat = compile_pattern(pattern)
+    taken in its rig gets the well in front, then a number. Rig and well from the ``pattern``
+    regex, else the path ``template`` (the map's fleet.path_pattern), else the folders."""
+    pat = compile_pattern(pattern) if pattern is not None else (path_template(template) if template is not None else None)
     seen, logs, taken = set(), [], set()
     for arg in args:
         for p in _expand(arg):
@@ -131,7 +165,7 @@ def find_logs(args: list[str], pattern: str | None = None) -> list[FleetLog]:
             if key in seen:
                 continue
             seen.add(key)
-            rig, well = owners(p, pat)
+            rig, well = owners(p, pat, absolute=pattern is None)
             rig = _safe(rig)
             stem = p.name if p.is_dir() else p.stem
             name = _safe(stem)

@@ -78,11 +78,13 @@ def _same_as_serial(row: dict, serial: dict, fleet_summary: dict) -> None:
 
 def test_folder_of_good_cut_and_junk_logs(fleet_dir, tmp_path):
     out = tmp_path / "out"
-    r = _fleet(str(fleet_dir), "--output", str(out), "--workers", "2")
+    r = _fleet(str(fleet_dir), "--output", str(out), "--workers", "2", "--progress-every", "0.5")
     assert r.returncode == 0, r.stderr
     table = {row["log"]: row for row in pq.read_table(out / "fleet.parquet").to_pylist()}
     assert len(table) == 4 and pacsv.read_csv(out / "fleet.csv").num_rows == 4
-    assert len([ln for ln in r.stderr.splitlines() if ln.startswith("[")]) == 4  # one progress line per log
+    assert len([ln for ln in r.stderr.splitlines() if ln.startswith("[")]) == 2  # one line per failed log, none per good one
+    meter = [ln for ln in r.stderr.splitlines() if ln.startswith("progress: ")]  # not a terminal: plain lines, the last at the end
+    assert meter and meter[-1].startswith("progress: 4/4 logs: 100%") and all("logs" in ln and "B/s" in ln for ln in meter)
     for log in (fleet_dir / "rig1" / "wellA" / "run1", fleet_dir / "rig2" / "wellB" / "run2"):
         rc, serial, _ = _analyze(log, tmp_path / f"serial-{log.name}")
         row = table[str(log)]
@@ -102,7 +104,7 @@ def test_folder_of_good_cut_and_junk_logs(fleet_dir, tmp_path):
     kept = (out / "rig2" / "run2" / "fleet_log.json").stat().st_mtime_ns
     log1 = fleet_dir / "rig1" / "wellA" / "run1" / "metadata.yaml"
     os.utime(log1, ns=(time.time_ns(), time.time_ns()))
-    r2 = _fleet(str(fleet_dir), "--output", str(out), "--workers", "1")
+    r2 = _fleet(str(fleet_dir), "--output", str(out), "--workers", "1", "--verbose")
     assert r2.returncode == 0, r2.stderr
     assert "rig2/run2: ok" in r2.stderr and "done before, kept" in r2.stderr.split("rig2/run2", 1)[1].splitlines()[0]
     assert "done before" not in r2.stderr.split("rig1/run1", 1)[1].splitlines()[0]
