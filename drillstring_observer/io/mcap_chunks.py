@@ -221,6 +221,16 @@ def _records(raw: bytes, channels: dict) -> tuple[np.ndarray, np.ndarray, np.nda
     return cid[want], times, body + _MSG_HEAD, body + lengths
 
 
+def _rows(buf: np.ndarray, at: np.ndarray, size: int) -> np.ndarray:
+    """The (messages, size) uint8 rows of ``buf`` starting at ``at``: a strided copy when the
+    starts are evenly spaced (a logger's repeating records), else gathered."""
+    step = np.diff(at)
+    if at.size > 1 and step[0] >= size and np.all(step == step[0]):
+        view = np.lib.stride_tricks.as_strided(buf[int(at[0]) :], shape=(at.size, size), strides=(int(step[0]), 1), writeable=False)
+        return view.copy()
+    return buf[at[:, None] + np.arange(size)]
+
+
 def _messages(raws: list[bytes], channels: dict) -> tuple[dict, int]:
     cols = [[], [], [], [], [], []]  # channel, time, start, end, chunk, position in the chunk's time order
     for j, raw in enumerate(raws):
@@ -246,7 +256,7 @@ def _messages(raws: list[bytes], channels: dict) -> tuple[dict, int]:
         a, b = st[rows], en[rows]
         size = int(b[0] - a[0])
         if size > 0 and np.all(b - a == size):  # one length: the messages as rows of one array
-            datas = buf[(base[ch[rows]] + a)[:, None] + np.arange(size)]
+            datas = _rows(buf, base[ch[rows]] + a, size)
         else:
             datas = [raws[k][x:y] for k, x, y in zip(ch[rows].tolist(), a.tolist(), b.tolist())]
         out[c] = ChannelMessages(channels[c], rows, datas, t[rows])

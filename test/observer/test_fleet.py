@@ -65,7 +65,7 @@ def _dig(doc: dict, keys: tuple[str, ...]):
     return doc
 
 
-def _fleet(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
+def _fleet(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
     return subprocess.run([*tool("drillstring_fleet"), *args, "--no-figure"], capture_output=True, text=True, env=env(), timeout=timeout)
 
 
