@@ -69,15 +69,18 @@ def _main(argv: list[str]) -> int:
     pre = min(v for v, _ in jobs)
     t0 = time.perf_counter()
     run = partial(_point, params, args.duration, args.start, pre)
-    with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
-        points = list(pool.map(run, jobs, chunksize=max(1, len(jobs) // (8 * max(1, args.workers)))))
+    workers = max(1, min(args.workers, len(jobs)))
+    # small chunks: a point costs 0.1-0.7 s (steady rotation is cheap, stick-slip is not), and large
+    # chunks of a few whole WOB rows leave one core idle at the end while the other finishes its chunk
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        points = list(pool.map(run, jobs, chunksize=max(1, min(4, len(jobs) // (16 * workers)))))
     elapsed = time.perf_counter() - t0
     write_map_csv(points, out / "map.csv")
     at = None
     if args.at:
         at = (steady_slip_speed(params, args.at[0], args.at[1]), args.at[1])
     draw_map(points, out / "map.png", at)
-    print(f"drillstring_map: {len(points)} runs of {args.duration:g} s ({args.start} start) in {elapsed:.1f} s on {args.workers} workers")
+    print(f"drillstring_map: {len(points)} runs of {args.duration:g} s ({args.start} start) in {elapsed:.1f} s on {workers} workers")
     for w in wobs:
         b = boundary(points, float(w))
         where = f"between {b[0]:.2f} V and {b[1]:.2f} V" if b else "not within the grid"
