@@ -62,7 +62,10 @@ class Advice:
 
 def _states_in_cycle(params: DrillStringParams, voltage: float, wob: float, cfg: AdviceConfig) -> list[HybridSimulator]:
     """Simulators in developed stick-slip at (voltage, wob), at ``phases`` points spread over one
-    stick-slip cycle (a change of input acts differently in a stop and in a slip)."""
+    stick-slip cycle (a change of input acts differently in a stop and in a slip): one run of
+    ``pre`` seconds, copied at each point as it goes on through the next cycle."""
+    import copy
+
     probe = HybridSimulator(params, voltage, wob, step=cfg.step)
     times = np.arange(1, int(cfg.pre * 100) + 1) / 100.0
     s = probe.advance(times[-1], times)
@@ -70,25 +73,28 @@ def _states_in_cycle(params: DrillStringParams, voltage: float, wob: float, cfg:
     period = float(np.median(np.diff(entries[-4:]))) if entries.size >= 3 else 0.0
     out = []
     for k in range(cfg.phases if period > 0 else 1):
-        sim = HybridSimulator(params, voltage, wob, step=cfg.step)
-        sim.advance(cfg.pre + k * period / cfg.phases)
-        out.append(sim)
+        if k:
+            probe.advance(times[-1] + k * period / cfg.phases)
+        out.append(copy.deepcopy(probe))
     return out
 
 
 def sticks_after(starts: list[HybridSimulator], to_voltage: float, to_wob: float, cfg: AdviceConfig) -> bool:
     """From each developed stick-slip state, the input changed to (to_voltage, to_wob): does the bit
-    still stop in the second half of any of the runs after the change?"""
+    still stop in the second half of any of the runs after the change? (A run that stops ends
+    there, so an answer yes costs less than a no.)"""
     import copy
 
     for start in starts:
         sim = copy.deepcopy(start)
         sim.set_voltage(to_voltage)
         sim.set_wob(to_wob)
-        t0 = sim.t
-        times = t0 + cfg.duration / 2 + np.arange(1, int(cfg.duration * 50) + 1) / 100.0
-        if sim.advance(times[-1], times).stuck.any():
-            return True
+        t_half = sim.t + cfg.duration / 2
+        sim.advance(t_half)
+        for k in range(4):  # the second half in quarters, 100 Hz
+            times = t_half + cfg.duration / 8 * k + np.arange(1, int(cfg.duration * 12.5) + 1) / 100.0
+            if sim.advance(times[-1], times).stuck.any():
+                return True
     return False
 
 
