@@ -12,9 +12,13 @@ simulation; ``close()`` ends the worker process.
 from __future__ import annotations
 
 import math
-import multiprocessing
-import queue
+import os
+import pickle
+import signal
+import subprocess
+import sys
 import threading
+import time
 
 import numpy as np
 
@@ -23,17 +27,23 @@ from drillstring_observer.core.advice_map import AdviceMap, MapConfig, boundary_
 from drillstring_sim.core.params import DrillStringParams
 
 
-def _serve(tasks, results) -> None:
-    """The worker process: rows in, rows (or an error line) out, until None."""
+def _serve(stdin=None, stdout=None) -> None:
+    """The worker process (``python -m drillstring_observer.ros.advisor``): pickled tasks
+    (gen, i, boundary_row's arguments) in on stdin, pickled (gen, i, row or error line) out on
+    stdout, until EOF."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the advisor ends it (or its stdin closes); a Ctrl-C is the node's
+    stdin, stdout = stdin or sys.stdin.buffer, stdout or sys.stdout.buffer
     while True:
-        task = tasks.get()
-        if task is None:
-            return
-        gen, i, args = task
         try:
-            results.put((gen, i, boundary_row(*args)))
-        except Exception as err:  # reported by the advisor, the process goes on
-            results.put((gen, i, f"{type(err).__name__}: {err}"))
+            gen, i, args = pickle.load(stdin)
+        except EOFError:
+            return
+        try:
+            out = (gen, i, boundary_row(*args))
+        except Exception as err:  # reported by the advisor; the worker goes on
+            out = (gen, i, f"{type(err).__name__}: {err}")
+        pickle.dump(out, stdout)
+        stdout.flush()
 
 
 class Advisor:
@@ -50,7 +60,8 @@ class Advisor:
         self.error: str | None = None
         self.maps_started = 0
         self._closed = False
-        self._worker = None
+        self._retry_at = 0.0  # after a failure, no new map before then (monotonic s)
+        self._worker: subprocess.Popen | None = None
         # a daemon thread: a process stopping (SIGINT) never waits for it
         self._thread = threading.Thread(target=self._work, name="advisor", daemon=True)
         self._thread.start()
@@ -61,6 +72,8 @@ class Advisor:
         if not (math.isfinite(voltage) and math.isfinite(wob) and wob > 0 and voltage > 0):
             return
         self.point = (params, voltage, wob)
+        if time.monotonic() < self._retry_at:
+            return
         with self._lock:
             m = self.map
             if m is not None and m.params == params and m.covers(wob):
@@ -91,27 +104,32 @@ class Advisor:
             if want is not None and not self._closed:
                 self._compute(*want)
 
+    def _start_worker(self) -> None:
+        """A fresh interpreter running ``_serve`` (no fork of a process with DDS threads, and none
+        of the parent's main module run again), on the parent's import path."""
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p and os.path.isdir(p))}
+        self._worker = subprocess.Popen([sys.executable, "-m", "drillstring_observer.ros.advisor"], stdin=subprocess.PIPE,
+                                        stdout=subprocess.PIPE, env=env)
+
     def _row(self, gen: int, i: int, args: tuple):
+        """Row ``i`` of map ``gen``, from the worker process (or computed here without one)."""
         if not self._process:
             return boundary_row(*args)
-        if self._worker is None:
-            ctx = multiprocessing.get_context("spawn")  # no fork of a process with DDS threads
-            self._tasks, self._results = ctx.Queue(), ctx.Queue()
-            self._worker = ctx.Process(target=_serve, args=(self._tasks, self._results), name="advisor-worker", daemon=True)
-            self._worker.start()
-        self._tasks.put((gen, i, args))
-        while not self._closed:
-            try:
-                g, j, row = self._results.get(timeout=0.5)
-            except queue.Empty:
-                if not self._worker.is_alive():
-                    raise RuntimeError(f"the advisor's worker process ended (exit code {self._worker.exitcode})") from None
-                continue
-            if (g, j) == (gen, i):
-                if isinstance(row, str):
-                    raise RuntimeError(row)
-                return row
-        return None
+        if self._worker is None or self._worker.poll() is not None:
+            self._start_worker()
+        try:
+            pickle.dump((gen, i, args), self._worker.stdin)
+            self._worker.stdin.flush()
+            g, j, row = pickle.load(self._worker.stdout)
+        except (EOFError, OSError, pickle.UnpicklingError) as err:
+            if self._closed:
+                return None
+            raise RuntimeError(f"the advisor's worker process ended (exit code {self._worker.poll()}): {err}") from None
+        if isinstance(row, str):
+            raise RuntimeError(row)
+        if (g, j) != (gen, i):
+            raise RuntimeError(f"the advisor's worker answered row {j} of map {g} for row {i} of map {gen}")
+        return row
 
     def _compute(self, gen: int, params: DrillStringParams, voltage: float, wob: float, wobs: tuple[float, ...]) -> None:
         """The rows of map ``gen``, in ``row_order``; stops when a newer map is wanted."""
@@ -124,6 +142,9 @@ class Advisor:
                 row = self._row(gen, i, (params, wobs[i], voltage, self.cfg, hint, self.map_cfg.start_tries))
             except Exception as err:
                 self.error = f"advice map at {wobs[i]:.0f} kg, {voltage:.1f} V failed: {err}"
+                with self._lock:  # a later update starts it again, 10 s on
+                    if self._gen == gen:
+                        self._want, self.map, self._retry_at = None, None, time.monotonic() + 10.0
                 return
             if row is None:
                 return
@@ -135,5 +156,13 @@ class Advisor:
     def close(self) -> None:
         self._closed = True
         self._wake.set()
-        if self._worker is not None and self._worker.is_alive():
-            self._worker.terminate()
+        if self._worker is not None and self._worker.poll() is None:
+            self._worker.kill()  # a simulation in progress is not waited for
+            try:
+                self._worker.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                pass
+
+
+if __name__ == "__main__":
+    _serve()
