@@ -12,6 +12,7 @@ both starts are offered.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -49,14 +50,30 @@ def classify(ssi: float, stick_fraction: float, mild: float = 0.5, severe: float
     return "mild" if ssi >= mild else "none"
 
 
+_STARTS: dict[tuple, HybridSimulator] = {}  # developed stick-slip states, one per (params, voltage, WOB, pre, step)
+
+
+def _stick_slip_start(params: DrillStringParams, pre_voltage: float, wob: float, pre: float, step: float) -> HybridSimulator:
+    """A copy of the state after ``pre`` s at (pre_voltage, wob): every point of a WOB row starts from
+    it, so a process computes it once per row (the same numbers as running it each time)."""
+    key = (params, pre_voltage, wob, pre, step)
+    if key not in _STARTS:
+        if len(_STARTS) > 64:
+            _STARTS.clear()
+        sim = HybridSimulator(params, pre_voltage, wob, step=step)
+        sim.advance(pre)
+        _STARTS[key] = sim
+    return copy.deepcopy(_STARTS[key])
+
+
 def simulate_point(params: DrillStringParams, voltage: float, wob: float, duration: float = 60.0, start: str = "rest",
                    pre_voltage: float | None = None, pre: float = 30.0, rate: float = 100.0, step: float = 1e-3) -> MapPoint:
     """One point of the map: the statistics of the second half of a ``duration`` s run."""
-    first = voltage if start == "rest" or pre_voltage is None else pre_voltage
-    sim = HybridSimulator(params, first, wob, step=step)
     if start == "stick-slip" and pre_voltage is not None:
-        sim.advance(pre)
+        sim = _stick_slip_start(params, pre_voltage, wob, pre, step)
         sim.set_voltage(voltage)
+    else:
+        sim = HybridSimulator(params, voltage, wob, step=step)
     t0 = sim.t
     times = t0 + np.arange(1, int(round(duration * rate)) + 1) / rate
     s = sim.advance(times[-1], times)

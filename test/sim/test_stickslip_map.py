@@ -47,3 +47,17 @@ def test_bad_range_is_one_line(tmp_path):
     r = subprocess.run([*tool("drillstring_map"), "--voltage", "100:50", "--wob", "1:2:2", "--output", str(tmp_path / "m")],
                        capture_output=True, text=True, env=env(), timeout=60)
     assert r.returncode == 2 and "LO:HI:N" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_stick_slip_start_made_once_per_row_gives_the_same_numbers():
+    """The developed stick-slip state is computed once per WOB row and copied for each point: the
+    point is the same as with the state computed afresh, and the state is not changed by its use."""
+    import drillstring_sim.core.stickslip_map as sm
+
+    p = DrillStringParams()
+    sm._STARTS.clear()
+    first = [simulate_point(p, v, 15000.0, 10.0, "stick-slip", pre_voltage=125.0, pre=10.0) for v in (150.0, 250.0)]
+    assert len(sm._STARTS) == 1
+    sm._STARTS.clear()
+    again = simulate_point(p, 150.0, 15000.0, 10.0, "stick-slip", pre_voltage=125.0, pre=10.0)
+    assert again == first[0] and first[0].stick_fraction > 0 and first[1].stick_fraction == 0
