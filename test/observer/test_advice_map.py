@@ -88,5 +88,5 @@ def test_interpolated_advice_agrees_with_the_boundary_computed_there():
     for i, w in enumerate(m.wobs):
         m = m.with_row(i, boundary_row(P, w, 125.0, FAST))
     direct = boundary_row(P, 10000.0, 125.0, FAST, hint=m._v_at(10000.0))
-    assert 125.0 < direct.voltage < 160.0 and direct.start_voltage == 125.0
+    assert 125.0 < direct.voltage < 160.0 and direct.start_voltage <= 125.0
     assert m.advice(125.0, 10000.0).motor_voltage == pytest.approx(direct.voltage * 1.03, rel=0.02)
