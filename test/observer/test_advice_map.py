@@ -14,7 +14,7 @@ from drillstring_sim.core.params import DrillStringParams
 
 P = DrillStringParams()
 CFG = AdviceConfig()
-FAST = AdviceConfig(duration=30.0, pre=20.0, tolerance=0.01)  # fewer and shorter runs, for the tests
+FAST = AdviceConfig(duration=20.0, pre=15.0, tolerance=0.01, phases=2)  # fewer and shorter runs, for the tests
 
 
 def synthetic(v_of_wob, mcfg: MapConfig | None = None, wob: float = 15000.0) -> AdviceMap:
