@@ -193,7 +193,8 @@ class AdviceMap:
         w_need = self._wob_below(voltage, wob, v_need)
         if w_need is None:
             return None
-        v_adv = min(self.max_voltage, v_need * (1 + self.margin)) if math.isfinite(v_need) else math.nan
+        # V* 0: no stick-slip start was found at this WOB, so the map has no voltage to give
+        v_adv = min(self.max_voltage, v_need * (1 + self.margin)) if math.isfinite(v_need) and v_need > 0 else math.nan
         w_adv = w_need * (1 - self.margin) if math.isfinite(w_need) else math.nan
         speed = steady_slip_speed(self.params, v_adv, wob) if math.isfinite(v_adv) else math.nan
         return Advice(voltage, wob, v_adv, speed, w_adv)

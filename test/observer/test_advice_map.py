@@ -14,7 +14,7 @@ from drillstring_sim.core.params import DrillStringParams
 
 P = DrillStringParams()
 CFG = AdviceConfig()
-FAST = AdviceConfig(duration=20.0, pre=15.0, tolerance=0.01, phases=2)  # fewer and shorter runs, for the tests
+FAST = AdviceConfig(duration=20.0, pre=20.0, tolerance=0.01, phases=2)  # fewer and shorter runs, for the tests
 
 
 def synthetic(v_of_wob, mcfg: MapConfig | None = None, wob: float = 15000.0) -> AdviceMap:
@@ -72,6 +72,8 @@ def test_no_stick_slip_end_within_range_gives_nan_not_a_guess():
     assert a.weight_on_bit == pytest.approx(5000.0 * 0.97)  # the first row at or below 100 V
     assert math.isnan(synthetic(lambda w: 0.05 * w).advice(10.0, 15000.0).weight_on_bit)  # none in range
     assert "no change" in synthetic(lambda w: math.inf).advice(10.0, 15000.0).text()
+    none = synthetic(lambda w: 0.0).advice(125.0, 15000.0)  # no stick-slip start found: no voltage to give
+    assert math.isnan(none.motor_voltage) and math.isnan(none.surface_speed)
 
 
 def test_the_hint_follows_the_line_of_the_computed_rows():

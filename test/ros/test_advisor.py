@@ -12,7 +12,7 @@ from drillstring_observer.ros.advisor import Advisor
 from drillstring_sim.core.params import DrillStringParams
 
 P = DrillStringParams()
-FAST = AdviceConfig(duration=20.0, pre=15.0, tolerance=0.02, phases=2)  # the plumbing, not the accuracy: few short runs
+FAST = AdviceConfig(duration=20.0, pre=20.0, tolerance=0.02, phases=2)  # the plumbing, not the accuracy: few short runs
 
 
 def wait_for(cond, timeout: float) -> bool:
