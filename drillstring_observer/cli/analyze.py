@@ -21,7 +21,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="drillstring_analyze",
         description="Estimate bit speed and torque-on-bit from a log's surface signals and report stick-slip.",
     )
-    ap.add_argument("log", help="bag directory, .mcap, .db3, ROS 1 .bag, or a rig export: CSV, WITSML 1.4.1.1 (file or folder), LAS 2.0")
+    ap.add_argument("log", nargs="+", help="bag directory, .mcap, .db3, ROS 1 .bag, or a rig export: CSV, WITSML 1.4.1.1 (file or folder), "
+                    "LAS 2.0; several files (a WITSML log's numbered files, CSVs that continue one another) are one log")
     ap.add_argument("--output", required=True, help="directory for the results")
     ap.add_argument("--map", default=None, help="field map YAML: where each signal is in the log")
     ap.add_argument("--csv", action="store_true", help="also write estimates.csv (every sample)")
@@ -49,18 +50,21 @@ def _main(argv) -> int:
     fmap = load_map(args.map)
     t0 = time.perf_counter()
     units = OutputUnits(args.units)
-    inputs = tuple(Path(p) for p in (args.log, args.map, args.params) if p)
+    log = args.log[0] if len(args.log) == 1 else tuple(args.log)
+    inputs = tuple(Path(p) for p in (*args.log, args.map, args.params) if p)
     with staged_output(args.output, args.force, keep=inputs) as tmp:  # moved into place only when complete
         progress = None if args.quiet else _progress
-        res, stats, t_start, n_results = analyze_log(args.log, tmp, params, analysis_config(args), fmap, args.csv,
+        res, stats, t_start, n_results = analyze_log(log, tmp, params, analysis_config(args), fmap, args.csv,
                                                      not args.no_figure, progress, units=units)
+    for w in stats.get("warnings", []):  # even with --quiet: a unit the analysis assumed is worth a line
+        print(f"drillstring_analyze: warning: {w}", file=sys.stderr)
     if not args.quiet:
         _report(args, res, stats, t_start, units, t0, n_results)
     return 0
 
 
 def _report(args, res, stats: dict, t_start: float, units: OutputUnits, t0: float, n_results: int) -> None:
-    print(headline(res, args.log, units))
+    print(headline(res, " ".join(args.log), units))
     line = estimation_line(res.summary, units)
     if line:
         print(line)

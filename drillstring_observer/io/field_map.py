@@ -91,15 +91,21 @@ class FieldMap:
 
 def default_map() -> FieldMap:
     """Our own topic table (what drillstring_sim and the recorder write)."""
-    s = {
-        "surface_speed": SignalSpec("surface_speed", T.SURFACE_JOINT_STATES, "velocity[0]"),
-        "surface_torque": SignalSpec("surface_torque", T.SURFACE_JOINT_STATES, "effort[0]"),
-        "motor_current": SignalSpec("motor_current", T.MOTOR_POWER, "current"),
-        "motor_voltage": SignalSpec("motor_voltage", T.MOTOR_POWER, "voltage"),
-        "bit_speed_true": SignalSpec("bit_speed_true", T.TRUTH_BIT, "velocity[0]"),
-        "torque_on_bit_true": SignalSpec("torque_on_bit_true", T.TRUTH_BIT, "effort[0]"),
-        "weight_on_bit": SignalSpec("weight_on_bit", T.WEIGHT_ON_BIT, "wrench.force.z"),  # N
+    si = {"surface_speed": "rad/s", "surface_torque": "N.m", "motor_current": "A", "motor_voltage": "V", "weight_on_bit": "N",
+          "bit_speed": "rad/s", "torque_on_bit": "N.m", "bit_speed_true": "rad/s", "torque_on_bit_true": "N.m"}
+    where = {
+        "surface_speed": (T.SURFACE_JOINT_STATES, "velocity[0]"),
+        "surface_torque": (T.SURFACE_JOINT_STATES, "effort[0]"),
+        "motor_current": (T.MOTOR_POWER, "current"),
+        "motor_voltage": (T.MOTOR_POWER, "voltage"),
+        "bit_speed_true": (T.TRUTH_BIT, "velocity[0]"),
+        "torque_on_bit_true": (T.TRUTH_BIT, "effort[0]"),
+        "weight_on_bit": (T.WEIGHT_ON_BIT, "wrench.force.z"),  # N
+        "bit_speed": (T.DOWNHOLE_BIT, "velocity[0]"),  # measured downhole (an imported rig export's MWD)
+        "torque_on_bit": (T.DOWNHOLE_BIT, "effort[0]"),
     }
+    # our topics are SI by definition: the units are stated
+    s = {name: SignalSpec(name, topic, field, unit=si[name]) for name, (topic, field) in where.items()}
     return FieldMap("header", s, strict=False)
 
 

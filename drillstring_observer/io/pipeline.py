@@ -81,13 +81,26 @@ def _consume(chunks, stats: dict, an: Analyzer, out: Path, csv: bool, figure: bo
         raise
 
 
+def _figure_name(log) -> str:
+    if isinstance(log, (str, Path)):
+        return Path(log).name
+    return f"{Path(log[0]).name} (+{len(log) - 1} files)" if len(log) > 1 else Path(log[0]).name
+
+
 def _title(name: str, res: AnalysisResult) -> str:
     """The figure's title: the log and the estimator that made the estimate."""
     obs = res.summary["observer"]
     return f"{name} — {obs['design']} {ESTIMATOR_LABELS[obs['estimator']]}" if obs["estimated"] else name
 
 
-def run_analysis(log: Path, out: Path, params, cfg, fmap, csv: bool, figure: bool, progress=None, chunk: int | None = None,
+def _log_name(log) -> str:
+    """How the summary and the figure name a log: its path, or its files' paths (several files of one log)."""
+    if isinstance(log, (str, Path)):
+        return str(log)
+    return " ".join(str(p) for p in log)
+
+
+def run_analysis(log, out: Path, params, cfg, fmap, csv: bool, figure: bool, progress=None, chunk: int | None = None,
                  units: OutputUnits = SI):
     """The log through the analysis, every output written in ``out`` (CSVs and the figure in
     ``units``). Returns (result, read stats, t0 of the log [s])."""
@@ -104,7 +117,7 @@ def run_analysis(log: Path, out: Path, params, cfg, fmap, csv: bool, figure: boo
         timing["write"] += time.perf_counter() - t0
         t0 = time.perf_counter()
         if outputs is not None and outputs.plot is not None:
-            draw_report(outputs.plot, res, out / "report.png", title=_title(log.name, res), units=units)
+            draw_report(outputs.plot, res, out / "report.png", title=_title(_figure_name(log), res), units=units)
         timing["figure"] = time.perf_counter() - t0
         # the analysis' own observe/detect time was spent inside the read/write loop;
         # read = the log source's own time + decode (CDR to arrays) + align
@@ -118,14 +131,16 @@ def run_analysis(log: Path, out: Path, params, cfg, fmap, csv: bool, figure: boo
     return res, stats, t_start
 
 
-def analyze_log(log: str | Path, out: Path, params, cfg, fmap, csv: bool, figure: bool, progress=None, units: OutputUnits = SI):
+def analyze_log(log, out: Path, params, cfg, fmap, csv: bool, figure: bool, progress=None, units: OutputUnits = SI):
     """``drillstring_analyze``'s whole job on one log: ``run_analysis``, then summary.json with
     the source's counts and the total time. Returns (result, read stats, t0 of the log [s],
     results.mcap messages); ``log`` is named in the summary as given. The one path every tool that analyses a log takes (the fleet too)."""
     t0 = time.perf_counter()
-    res, stats, t_start = run_analysis(Path(log), out, params, cfg, fmap, csv, figure, progress, units=units)
+    log = Path(log) if isinstance(log, str) else log
+    res, stats, t_start = run_analysis(log, out, params, cfg, fmap, csv, figure, progress, units=units)
     n_results = res.summary.pop("outputs")["results_mcap_messages"]
-    res.summary["source"] = {"log": str(log), "messages": stats["messages"], "skipped_messages": stats["skipped_messages"]}
+    res.summary["source"] = {"log": _log_name(log), "messages": stats["messages"], "skipped_messages": stats["skipped_messages"]}
+    res.summary["warnings"] = list(stats.get("warnings", []))  # implausible or assumed units (the console prints them too)
     if stats.get("skipped_rows"):
         res.summary["source"]["skipped_rows"] = stats["skipped_rows"]
     if stats.get("late_samples"):

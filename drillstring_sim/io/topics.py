@@ -6,6 +6,9 @@ SURFACE_JOINT_STATES = "/drillstring/surface/joint_states"  # sensor_msgs/JointS
 MOTOR_POWER = "/drillstring/motor/power"  # sensor_msgs/BatteryState: voltage, current
 WEIGHT_ON_BIT = "/drillstring/surface/weight_on_bit"  # geometry_msgs/WrenchStamped force.z = WOB·g
 TRUTH_BIT = "/drillstring/truth/bit"  # sensor_msgs/JointState ["bit"], simulator ground truth
+# sensor_msgs/JointState ["bit"], measured downhole (MWD, a rig export's bit speed and torque on bit, imported by
+# drillstring_import): velocity[0] = bit speed [rad/s], effort[0] = torque on bit [N·m], position[0] NaN
+DOWNHOLE_BIT = "/drillstring/downhole/bit"
 ESTIMATE_BIT = "/drillstring/estimate/bit"  # sensor_msgs/JointState ["bit"]
 ESTIMATE_STATE = "/drillstring/estimate/state"  # sensor_msgs/JointState, full estimated state
 STICK_SLIP = "/drillstring/stick_slip"  # diagnostic_msgs/DiagnosticArray, events
@@ -26,6 +29,8 @@ SIMULATOR_TOPICS = {
     WEIGHT_ON_BIT: WRENCH_STAMPED,
     TRUTH_BIT: JOINT_STATE,
 }
+# what drillstring_import writes besides the simulator's surface topics
+MEASURED_TOPICS = {DOWNHOLE_BIT: JOINT_STATE}
 OBSERVER_TOPICS = {
     ESTIMATE_BIT: JOINT_STATE,
     ESTIMATE_STATE: JOINT_STATE,

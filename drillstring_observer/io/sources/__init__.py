@@ -6,6 +6,7 @@ here: the first class whose ``open`` does not return None reads the log.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 from drillstring_observer.io.field_map import FieldMap
@@ -17,7 +18,7 @@ from drillstring_observer.io.sources.rosbags_source import RosbagsSource
 from drillstring_observer.io.sources.witsml_source import WitsmlSource
 from drillstring_sim.errors import BagError
 
-__all__ = ["SOURCES", "Batch", "CorruptRead", "CsvSource", "LasSource", "LogSource", "McapChunkSource", "RosbagsSource", "WitsmlSource", "open_source"]
+__all__ = ["SOURCES", "Batch", "CorruptRead", "CsvSource", "LasSource", "LogSource", "McapChunkSource", "RosbagsSource", "WitsmlSource", "open_source", "open_sources"]
 
 # the table formats look at the content first (cheap); rosbags takes whatever is left
 SOURCES: tuple[type[LogSource], ...] = (McapChunkSource, WitsmlSource, LasSource, CsvSource, RosbagsSource)
@@ -30,3 +31,12 @@ def open_source(path: Path, fmap: FieldMap, label: Path, stats: dict) -> LogSour
         if src is not None:
             return src
     raise BagError(f"{label}: no reader for this kind of log")
+
+
+def open_sources(paths: Sequence[Path], fmap: FieldMap, label: Path, stats: dict) -> LogSource:
+    """One log in one or several files: several are a table log's files read one after another."""
+    if len(paths) == 1:
+        return open_source(paths[0], fmap, label, stats)
+    from drillstring_observer.io.sources.chain import open_chain
+
+    return open_chain(tuple(paths), fmap, label, stats, open_source)

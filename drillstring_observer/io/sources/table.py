@@ -175,6 +175,10 @@ class TableSource:
             except ConfigError as err:
                 raise BagError(str(err)) from None
 
+    def signal_specs(self) -> dict[str, SignalSpec]:
+        """The mapped signals found in the table, with the units the map or the file states."""
+        return {name: spec for name, (_, spec) in self.specs.items()}
+
     def counts(self) -> dict[str, int]:
         n = self.table.estimate()
         return {name: (n if name in self.specs else 0) for name in self.mapped}
