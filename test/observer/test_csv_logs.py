@@ -66,7 +66,7 @@ def test_units_row_headerless_index_and_nulls(tmp_path):
 
 
 def test_time_zones_and_ms(tmp_path):
-    sig, _ = _read(tmp_path, "Time,SURF_RPM,TQ\n2026-01-01T02:00:00+02:00,60,5000\n2026-01-01T00:00:01Z,60,5000\n")
+    sig, _ = _read(tmp_path, "Time,SURF_RPM,TQ\n2026-01-01T02:00:00+02:00,6,5000\n2026-01-01T00:00:01Z,6,5000\n")
     assert np.diff(sig.t_ns).tolist() == [1_000_000_000]
     sig, _ = _read(tmp_path, "Time,SURF_RPM,TQ\nms,rpm,kN.m\n0,60,5\n250,60,5\n", name="ms.csv")
     assert sig.t_ns.tolist() == [0, 250_000_000] and sig.surface_torque[0] == 5000.0

@@ -105,10 +105,14 @@ def test_map_errors_name_signal_topic_and_field(logs, tmp_path):
     no_header.write_text("time: header\nsignals: {surface_speed: {topic: /rig/topdrive/rpm, field: data}}\n")
     with pytest.raises(BagError, match="has no header: use 'time: log'"):
         read_signals(logs["ros1"], load_map(str(no_header)))
-    rpm = tmp_path / "m4.yaml"
-    rpm.write_text("time: log\nsignals: {surface_speed: {topic: /rig/topdrive/rpm, field: data, scale: 10.0}}\n")
-    with pytest.raises(BagError, match=r"signal surface_speed \(/rig/topdrive/rpm data, scale 10\).*not plausible in rad/s"):
+    rpm = tmp_path / "m4.yaml"  # rpm left unconverted, no unit stated: refused, naming the fix
+    rpm.write_text("time: log\nsignals: {surface_speed: {topic: /rig/topdrive/rpm, field: data}}\n")
+    with pytest.raises(BagError, match=r"signal surface_speed \(/rig/topdrive/rpm data, scale 1\).*probably rpm \(state the unit: unit: rpm"):
         read_signals(logs["ros1"], load_map(str(rpm)))
+    # a scale stated (wrongly): the implausible median is a warning naming the signal, not a refusal
+    rpm.write_text("time: log\nsignals: {surface_speed: {topic: /rig/topdrive/rpm, field: data, scale: 10.0}}\n")
+    _, stats = read_signals(logs["ros1"], load_map(str(rpm)))
+    assert any("signal surface_speed (/rig/topdrive/rpm data, scale 10)" in w and "probably rpm" in w for w in stats["warnings"])
 
 
 def test_alignment_interpolates_and_holds():
@@ -289,5 +293,5 @@ def test_a_new_log_format_is_one_source_class_in_the_table(tmp_path, monkeypatch
     bag = Path(__file__).resolve().parents[2] / "bags" / "voltage-step"
     assert read_signals(bag)[1]["reader"] == "chunks"  # the table's own sources read the rest
     monkeypatch.setattr(ArraySource, "speed", 200.0)  # an rpm the source left unconverted
-    with pytest.raises(BagError, match=r"signal surface_speed \(/a data, scale 1\).*not plausible in rad/s"):
+    with pytest.raises(BagError, match=r"signal surface_speed \(/a data, scale 1\).*probably rpm"):
         read_signals(log, fmap)
