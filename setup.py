@@ -31,6 +31,7 @@ setup(
             "drillstring_map = drillstring_sim.cli.entry:stickslip_map",
             "drillstring_calibrate = drillstring_sim.cli.entry:calibrate",
             "drillstring_fleet = drillstring_sim.cli.entry:fleet",
+            "drillstring_import = drillstring_sim.cli.entry:importer",
         ],
     },
 )

@@ -53,7 +53,8 @@ def tool(name: str) -> list[str]:
               "drillstring_replay": "drillstring_observer.cli.replay", "drillstring_record": "drillstring_observer.cli.record",
               "drillstring_observer": "drillstring_observer.cli.observer", "drillstring_monitor": "drillstring_observer.cli.monitor",
               "drillstring_fleet": "drillstring_observer.cli.fleet", "drillstring_map": "drillstring_sim.cli.map",
-              "drillstring_calibrate": "drillstring_observer.cli.calibrate"}[name]
+              "drillstring_calibrate": "drillstring_observer.cli.calibrate",
+              "drillstring_import": "drillstring_observer.cli.import"}[name]
     return [sys.executable, "-m", module]
 
 

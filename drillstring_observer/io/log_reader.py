@@ -136,6 +136,7 @@ def _iter_chunks(paths: tuple[Path, ...], fmap: FieldMap, max_gap: float, label:
         if base not in has:
             raise BagError(missing)
         stats["base_messages"] = counts[base]
+        stats["signals"] = sorted(has)  # the mapped signals the log has
         al = Aligner(base, has, int(max_gap * 1e9), size, stats, lambda values: warnings.extend(check_units(label, specs, values)),
                      missing)
         for batch in src.batches(progress):
