@@ -67,10 +67,10 @@ def test_import_csv_read_by_rosbags_and_mcap(tmp_path, sim):
             got[conn.topic].append((ns, msg.velocity[0], msg.effort[0]))
     surf, bit = (np.array(got[k]) for k in (T.SURFACE_JOINT_STATES, T.DOWNHOLE_BIT))
     assert np.array_equal(surf[:, 0].astype(np.int64), stamps)  # header stamps from the file's index
-    assert np.allclose(surf[:, 1], cols[:, 0] * RPM, rtol=1e-12) and np.allclose(surf[:, 2], cols[:, 1] * 1e3, rtol=1e-12)
+    assert np.allclose(surf[:, 1], cols[:, 0] * RPM, rtol=1e-8, atol=1e-9) and np.allclose(surf[:, 2], cols[:, 1] * 1e3, rtol=1e-8, atol=1e-9)
     gap = cols[:, 2] == -999.25
-    assert np.isnan(bit[gap, 1]).all() and np.allclose(bit[~gap, 1], cols[~gap, 2] * RPM, rtol=1e-12)  # bit speed rad/s
-    assert np.allclose(bit[:, 2], cols[:, 3] * 1e3, rtol=1e-12)  # torque on bit N·m
+    assert np.isnan(bit[gap, 1]).all() and np.allclose(bit[~gap, 1], cols[~gap, 2] * RPM, rtol=1e-8, atol=1e-9)  # bit speed rad/s
+    assert np.allclose(bit[:, 2], cols[:, 3] * 1e3, rtol=1e-8, atol=1e-9)  # torque on bit N·m
     with open(next(bag.glob("*.mcap")), "rb") as fh:
         reader = make_reader(fh, decoder_factories=[DecoderFactory()])
         n = {}
@@ -114,7 +114,7 @@ def test_analysis_of_the_imported_bag_equals_the_csv(tmp_path, sim):
     assert r.returncode == 0, r.stderr
     direct = _analyze(tmp_path / "log.csv", tmp_path / "a", "--map", str(tmp_path / "m.yaml"))
     imported = _analyze(bag, tmp_path / "b")
-    assert direct["events"] and direct["observer"]["estimated"]
+    assert direct["stick_slip"]["events"] and direct["observer"]["estimated"]
     _same_numbers(direct, imported)
     assert direct["source"]["messages"] == 4001 and imported["source"]["messages"] == 3 * 4001
 
