@@ -19,7 +19,8 @@ PROG = "drillstring_replay"
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
-    ap.add_argument("log", help="bag directory, .mcap, .db3, ROS 1 .bag, or with --map a CSV, WITSML or LAS export")
+    ap.add_argument("log", nargs="+", help="bag directory, .mcap, .db3, ROS 1 .bag, or with --map a CSV, WITSML or LAS export "
+                    "(several files of one export, a WITSML log's numbered files say, are one log)")
     ap.add_argument("--rate", type=float, default=1.0, help="log seconds per wall second (default 1; 0 = as fast as possible)")
     ap.add_argument("--loop", action="store_true", help="start over at the end")
     ap.add_argument("--map", default=None, help="field map YAML: publish the mapped signals on the drillstring topics")
@@ -56,9 +57,13 @@ def _main(argv: list[str]) -> int:
     own, rclpy_args = split_ros_args(PROG, argv)
     args = build_parser().parse_args(own)
     _check(args)
-    path = Path(args.log)
-    if not path.exists():
-        raise BagError(f"{path}: no such file or directory")
+    paths = tuple(Path(p) for p in args.log)
+    for path in paths:
+        if not path.exists():
+            raise BagError(f"{path}: no such file or directory")
+    if len(paths) > 1 and not args.map:
+        raise ConfigError(f"{paths[1]}: several files are one log only for a rig export read with --map (CSV, WITSML, LAS)")
+    path = paths[0] if len(paths) == 1 else paths
     from drillstring_observer.ros.replay import ReplayOptions, replay
 
     opts = ReplayOptions(path, args.rate, args.loop, args.map, args.start, args.duration, args.delay,

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from drillstring_observer.io.field_map import SignalSpec
-from drillstring_observer.io.unit_table import SI, QUANTITY
+from drillstring_observer.io.unit_table import QUANTITY, SI
 from drillstring_sim.errors import BagError
 
 RIG_MAX_SPEED = 30.0  # rad/s (~290 rpm): a median surface or bit speed above this is probably rpm

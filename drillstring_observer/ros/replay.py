@@ -101,7 +101,7 @@ def raw_messages(path: Path, start: float, duration: float, topics: list[str] | 
             yield conn, t, bytes(raw)
 
 
-def mapped_messages(path: Path, fmap_path: str, start: float, duration: float):
+def mapped_messages(path: Path | tuple[Path, ...], fmap_path: str, start: float, duration: float):
     """Our topic table built from the mapped signals: (topic, msg type, stamp ns, message)."""
     import numpy as np
     from builtin_interfaces.msg import Time
@@ -137,7 +137,7 @@ def mapped_messages(path: Path, fmap_path: str, start: float, duration: float):
 class ReplayOptions:
     """What to replay and how (the options of ``drillstring_replay``; times in s)."""
 
-    log: Path
+    log: Path | tuple[Path, ...]  # a tuple: the files of one rig export (with map)
     rate: float = 1.0  # log seconds per wall second; 0 = as fast as possible
     loop: bool = False
     map: str | None = None  # field map YAML: the mapped signals on our topics
@@ -167,14 +167,18 @@ def replay(opts: ReplayOptions, rclpy_args: list[str]) -> int:
             raise BagError(_nothing_to_replay(opts))
         sent = _play(opts, pubs, clock_pub, stop)
         if sent == 0 and not stop["now"]:
-            raise BagError(f"{opts.log}: no messages to replay" + (" in the chosen window" if opts.start or opts.duration else ""))
-        print(f"drillstring_replay: {sent} messages replayed from {opts.log}{_left_out(opts)}", file=sys.stderr)
+            raise BagError(f"{_name(opts.log)}: no messages to replay" + (" in the chosen window" if opts.start or opts.duration else ""))
+        print(f"drillstring_replay: {sent} messages replayed from {_name(opts.log)}{_left_out(opts)}", file=sys.stderr)
         return 0
     except KeyboardInterrupt:
         return 0
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _name(log: Path | tuple[Path, ...]) -> str:
+    return " ".join(map(str, log)) if isinstance(log, tuple) else str(log)
 
 
 def _nothing_to_replay(opts: ReplayOptions) -> str:
