@@ -29,11 +29,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from drillstring_observer.io.exports import CSV_MAP, KLBF, RPM  # noqa: E402
-from drillstring_sim.core.scenarios import SensorNoise, preset, simulate_chunks  # noqa: E402
-from drillstring_sim.io.sim_bag import write_trajectory  # noqa: E402
+from drillstring_observer.io.exports import CSV_MAP, KLBF, RPM
+from drillstring_sim.core.scenarios import SensorNoise, preset, simulate_chunks
+from drillstring_sim.io.sim_bag import write_trajectory
 
 HEADER = "Time,SURF_RPM,TORQUE_AVG,MOTOR_I,MOTOR_V,WOB_AVG\ns,rpm,kN.m,A,V,klbf\n"
 DECIMALS = (3, 4, 5, 3, 3, 5)  # time s, rpm, kN·m, A, V, klbf: what a recorder prints
@@ -47,15 +47,16 @@ READ_PYARROW = ("import sys, pyarrow.csv as c; n = 0\n"
 READ_PANDAS = "import sys, pandas as pd; print(len(pd.read_csv(sys.argv[1], skiprows=[1])))"
 
 
-def _csv_piece(traj) -> bytes:
-    """One piece of the log as CSV rows (no header), through pyarrow's writer (C++, fast)."""
+def _csv_piece(traj, offset: float = 0.0, rows: int | None = None) -> bytes:
+    """One piece of the log as CSV rows (no header), through pyarrow's writer (C++, fast);
+    times shifted by ``offset`` seconds; the first ``rows`` rows (None: all)."""
     import pyarrow as pa
     import pyarrow.csv as pcsv
 
     tr = traj.truth
-    cols = [traj.t, traj.surface_speed / RPM, traj.motor_torque / 1000.0, traj.motor_current, tr.voltage, tr.wob / KLBF]
+    cols = [traj.t + offset, traj.surface_speed / RPM, traj.motor_torque / 1000.0, traj.motor_current, tr.voltage, tr.wob / KLBF]
     names = HEADER.splitlines()[0].split(",")
-    table = pa.table({n: np.round(c, d) for n, c, d in zip(names, cols, DECIMALS)})
+    table = pa.table({n: np.round(c[:rows], d) for n, c, d in zip(names, cols, DECIMALS)})
     sink = pa.BufferOutputStream()
     pcsv.write_csv(table, sink, pcsv.WriteOptions(include_header=False))
     return sink.getvalue().to_pybytes()
@@ -85,6 +86,28 @@ def make_logs(hours: float, work: Path) -> tuple[Path, Path]:
     return bag, csv
 
 
+def make_tiled_csv(hours: float, work: Path) -> Path:
+    """A CSV of ``hours`` made of copies of one simulated hour, times continued (each hour
+    starts from rest again): for the memory of a day-long CSV when a day of bag cannot be
+    written in the time at hand (the bag writer's 34.6 M messages)."""
+    csv, done = work / "tiled.csv", work / f"tiled_{hours:g}h"
+    if done.exists():
+        return csv
+    work.mkdir(parents=True, exist_ok=True)
+    sc = dataclasses.replace(preset("voltage-step"), noise=SensorNoise(surface_speed=0.01, motor_current=0.1))
+    pieces = list(simulate_chunks(sc, rate=100.0, duration=3600.0, chunk=600.0))
+    n = int(round(hours))
+    with open(csv, "wb") as fh:
+        fh.write(HEADER.encode())
+        for h in range(n):
+            for k, piece in enumerate(pieces):
+                last = k == len(pieces) - 1 and h < n - 1  # t = 3600 s is the next hour's first row
+                fh.write(_csv_piece(piece, 3600.0 * h, piece.t.size - 1 if last else None))
+    (work / "map.yaml").write_text(CSV_MAP)
+    done.write_text("")
+    return csv
+
+
 def child(cmd: list[str]) -> dict:
     """Wall time and peak RSS of ``cmd`` run in a child of a child (nothing else counted)."""
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
@@ -109,8 +132,18 @@ def main() -> None:
     ap.add_argument("--work", default="/tmp/csv_bench")
     ap.add_argument("--runs", type=int, default=1, help="runs of each analysis (the fastest is kept)")
     ap.add_argument("--no-pandas", action="store_true", help="skip pandas.read_csv (it holds the whole file in memory)")
+    ap.add_argument("--tiled", action="store_true",
+                    help="CSV only, made of copies of one simulated hour (memory of a long CSV; no bag, no ratio)")
     args = ap.parse_args()
     work = Path(args.work)
+    if args.tiled:
+        csv = make_tiled_csv(args.hours, work)
+        res = analyse(csv, work / "out_tiled", ["--map", str(work / "map.yaml")])
+        s = res["summary"]
+        print(f"{args.hours:g} h tiled CSV ({csv.stat().st_size / 1e6:.0f} MB): drillstring_analyze {res['wall']:.1f} s, "
+              f"peak RSS {res['rss_mb']:.0f} MB, {s['samples']} samples, skipped rows {s['source'].get('skipped_rows')}, "
+              f"timing {s['timing_s']}")
+        return
     bag, csv = make_logs(args.hours, work)
     bag_mb = sum(f.stat().st_size for f in bag.iterdir()) / 1e6
     print(f"{args.hours:g} h: CSV {csv.stat().st_size / 1e6:.0f} MB, bag {bag_mb:.0f} MB")
