@@ -23,7 +23,7 @@ from drillstring_observer.io.sources.table import Chunk, TableSource, _is_float
 from drillstring_sim.errors import BagError
 
 SNIFF = 1 << 16  # bytes looked at to recognise the format, the header and the units row
-BLOCK = 1 << 22  # bytes per block of the streaming reader
+BLOCK = 1 << 20  # bytes per block of the streaming reader: Arrow holds ~40 blocks' worth (4 MB blocks: 160 MB)
 NULL_STRINGS = ["", "NaN", "nan", "NA", "N/A", "null", "NULL"]
 TEXT_SUFFIXES = (".csv", ".txt", ".tsv")
 
