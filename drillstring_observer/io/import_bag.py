@@ -36,7 +36,7 @@ from drillstring_observer.io.log_reader import log_paths, with_chunks
 from drillstring_sim.errors import BagError
 from drillstring_sim.io import topics as T
 from drillstring_sim.io.bag_writer import BagWriter, typestore
-from drillstring_sim.io.cdr import Layout, encode_like
+from drillstring_sim.io.cdr import Layout, encode_like_array
 from drillstring_sim.io.sim_bag import SENSOR_QOS
 
 # topic: (message type, {field path in the message: Signals field}, the Signals fields that make the topic written)
@@ -74,7 +74,7 @@ class ImportWriter:
 
     def __init__(self, directory: Path, present: set[str]) -> None:
         """``present``: the Signals fields the log has (``alignment.FIELD_OF`` of its mapped signals)."""
-        self.bag = BagWriter(directory, flush_period=None)
+        self.bag = BagWriter(directory, flush_period=None, blocks=True)  # packed with numpy: ~10x mcap's Writer
         self.topics: dict[str, tuple[bytes, Layout, dict[tuple, str]]] = {}
         ts = typestore()
         for topic, (msgtype, fields, needs) in TOPIC_FIELDS.items():
@@ -93,14 +93,11 @@ class ImportWriter:
             return
         t = sig.t_ns.astype(np.int64)
         stamp = {("header", "stamp", "sec"): t // 1_000_000_000, ("header", "stamp", "nanosec"): t % 1_000_000_000}
-        encoded = []
+        payloads = {}
         for topic, (template, layout, fields) in self.topics.items():
             cols = {path: (getattr(sig, f) if getattr(sig, f) is not None else np.full(n, np.nan)) for path, f in fields.items()}
-            encoded.append((topic, encode_like(template, layout, {**stamp, **cols})))
-        write = self.bag.write
-        for k, ns in enumerate(t.tolist()):
-            for topic, msgs in encoded:
-                write(topic, msgs[k], ns, ns)
+            payloads[topic] = encode_like_array(template, layout, {**stamp, **cols})
+        self.bag.write_block(t, payloads)
         self.samples += n
         self.first_ns = int(t[0]) if self.first_ns is None else self.first_ns
         self.last_ns = int(t[-1])
