@@ -28,6 +28,7 @@ class Seen:
     publishers: int
     count: int = 0
     last: object = None
+    seconds: float = 0.0  # how long it was listened to (a topic discovered during the window: less than the window)
     health: dict = field(default_factory=dict)  # /diagnostics: {status name: the latest DiagnosticStatus}
 
 
@@ -45,7 +46,11 @@ def ours(topic: str) -> bool:
     return topic in T.SIMULATOR_TOPICS or topic in T.OBSERVER_TOPICS or topic.startswith("/drillstring/") or topic == T.DIAGNOSTICS
 
 
-def _discover(ex, node, timeout: float, settle: float = 1.0) -> dict[str, str]:
+def _graph_topics(node) -> dict[str, str]:
+    return {n: ts[0] for n, ts in node.get_topic_names_and_types() if ours(n) and ts}
+
+
+def _discover(ex, node, timeout: float, settle: float = 2.0) -> dict[str, str]:
     """Our topics on the graph ({name: type}): waits up to ``timeout`` s for the first, then
     until the list has not grown for ``settle`` s (DDS discovery of a new participant takes
     seconds on a loaded machine)."""
@@ -57,18 +62,20 @@ def _discover(ex, node, timeout: float, settle: float = 1.0) -> dict[str, str]:
         if (found and now - grew >= settle) or now - start >= timeout + (settle if found else 0.0):
             return found
         ex.spin_once(timeout_sec=0.05)
-        names = {n: ts[0] for n, ts in node.get_topic_names_and_types() if ours(n) and ts}
+        names = _graph_topics(node)
         if set(names) - set(found):
             grew = time.monotonic()
         found.update(names)
 
 
-def _subscribe(node, topics: dict[str, str]) -> dict[str, Seen]:
+def _subscribe(node, topics: dict[str, str], seen: dict[str, Seen]) -> dict[str, Seen]:
+    """Subscribe to the topics not in ``seen`` yet (added to it)."""
     from drillstring_sim.ros.qos import LATCHED, sensor_qos
 
     types = _message_types()
-    seen: dict[str, Seen] = {}
     for name, type_name in sorted(topics.items()):
+        if name in seen:
+            continue
         s = seen[name] = Seen(type_name, node.count_publishers(name))
         cls = types.get(type_name)
         if cls is None:
@@ -101,11 +108,20 @@ def collect(window: float, rclpy_args: list[str] | None = None, context=None, di
         if not topics:
             raise DrillstringError(f"no drillstring topics on ROS domain {ctx.get_domain_id()} within {discovery:g} s (nothing running, or another "
                                    "ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE than the nodes')")
-        seen = _subscribe(node, topics)
-        end = time.monotonic() + window
-        while time.monotonic() < end:
+        seen = _subscribe(node, topics, {})
+        start = time.monotonic()
+        since = dict.fromkeys(seen, start)
+        end, look = start + window, start + 0.5
+        while (now := time.monotonic()) < end:
             ex.spin_once(timeout_sec=0.05)
-        return ctx.get_domain_id(), seen
+            if now >= look:  # a participant discovered late (a loaded machine): its topics join, rated over less time
+                for name in set(_subscribe(node, _graph_topics(node), seen)) - set(since):
+                    since[name] = now
+                look = now + 0.5
+        for name, s in seen.items():
+            s.seconds = max(1e-3, end - since[name])
+            s.publishers = node.count_publishers(name)
+        return ctx.get_domain_id(), dict(sorted(seen.items()))
     finally:
         ex.shutdown()
         node.destroy_node()
@@ -130,7 +146,7 @@ def report(domain: int, seen: dict[str, Seen], window: float) -> list[str]:
     width, twidth = max(len(t) for t in seen), max(len(s.type_name) for s in seen.values())
     for name, s in seen.items():
         pubs = f"{s.publishers} publisher{'s' if s.publishers != 1 else ''}"
-        rate = "latched" if name in LATCHED_TOPICS else f"{s.count / window:.1f} msg/s"
+        rate = "latched" if name in LATCHED_TOPICS else f"{s.count / (s.seconds or window):.1f} msg/s"
         lines.append(f"  {name:<{width}}  {s.type_name:<{twidth}}  {pubs:<13} {rate}")
     missing = [t for t in (*T.SIMULATOR_TOPICS, *T.OBSERVER_TOPICS) if t not in seen]
     if missing:

@@ -68,7 +68,7 @@ def running(ctx, domain, tmp_path):
 
 def test_status_set_and_a_quiet_sigint(running, domain):
     proc, err = running
-    st = _monitor(["status", "--window", "2"], domain)
+    st = _monitor(["status", "--window", "4"], domain)
     print(st.stdout)
     assert st.returncode == 0, st.stderr
     lines = st.stdout.splitlines()
