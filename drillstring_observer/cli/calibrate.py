@@ -1,4 +1,5 @@
-"""``drillstring_calibrate LOG --output FITTED.yaml``: fit the rig's bit-rock law (μs, μd, Tc) from a log."""
+"""``drillstring_calibrate LOG --output FITTED.yaml``: fit the rig's bit-rock law (μs, μd, Tc) from a log,
+and the string's k, Jb, Cb when the log has a measured bit speed."""
 
 from __future__ import annotations
 
@@ -26,10 +27,51 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _fit_string(sig, cal, params):
+    """(StringFit or None, why not): k, Jb, Cb from the measured bit speed and the fitted law."""
+    from drillstring_observer.core.detector import detect
+    from drillstring_observer.core.string_fit import BitRockLaw, fit_string
+    from drillstring_sim.errors import ParameterError
+
+    bit = sig.bit_speed_measured
+    if bit is None or not np.isfinite(bit).any():
+        return None, ("the log has no measured bit speed (map a bit_speed signal); the observer's bit speed is "
+                      "computed from k, Jb and Cb, so it cannot fit them")
+    top = sig.surface_speed
+    if top is None or np.isfinite(top).sum() < 10:
+        return None, "the log has no surface speed: the string's twist is built from the top and bit speeds"
+    ok = np.flatnonzero(np.isfinite(bit) & np.isfinite(top))
+    fill = [np.interp(sig.t, sig.t[ok], a[ok]) for a in (bit, top)]
+    phases = detect(sig.t_ns, fill[0], fill[1]).phases
+    law = BitRockLaw(cal.mu_s, cal.mu_d, cal.cutting_torque, cal.ci["mu_s"], cal.ci["mu_d"])
+    try:
+        return fit_string(sig.t, bit, top, sig.weight_on_bit / params.g, phases, law, params), ""
+    except ParameterError as err:
+        return None, str(err)
+
+
+def _report(log, source, cal, fit, why, out) -> None:
+    ci = {k: ("held" if not np.isfinite(v) else f"± {v:.3g}") for k, v in cal.ci.items()}
+    print(f"{log}: fitted from {source}; {cal.wob_levels}")
+    print(f"  mu_s {cal.mu_s:.4f} {ci['mu_s']}, mu_d {cal.mu_d:.4f} {ci['mu_d']}, cutting torque {cal.cutting_torque:.0f} N·m {ci['cutting_torque']}")
+    print(f"  residual RMS: sliding {cal.residual_rms['sliding']:.0f} N·m, breakaways {cal.residual_rms['breakaway']:.0f} N·m "
+          f"({cal.breakaways} breakaways)")
+    for n in cal.notes:
+        print(f"  note: {n}")
+    if fit is None:
+        print(f"  k, Jb, Cb not fitted (kept from the parameters): {why}")
+    else:
+        print(f"  string from the measured bit speed ({fit.slips} slides, residual {100 * fit.residual_rel:.2f} %): "
+              + ", ".join(f"{n} {getattr(fit, n):.4g} ± {fit.ci[n]:.2g}" for n in ("k", "Jb", "Cb")))
+        for n in fit.notes:
+            print(f"  note: {n}")
+    print(f"  parameters in {out} (use --params {out}), figure {out.with_name('calibration.png')}")
+
+
 def _main(argv: list[str]) -> int:
     from drillstring_observer.core.analysis import analyze
     from drillstring_observer.core.calibration import fit_bit_rock
-    from drillstring_observer.io.calibration_outputs import draw_calibration, write_params_yaml
+    from drillstring_observer.io.calibration_outputs import draw_calibration, string_lines, write_params_yaml
     from drillstring_observer.io.log_reader import load_map, read_signals
     from drillstring_sim.io.config import load_params
 
@@ -52,18 +94,12 @@ def _main(argv: list[str]) -> int:
     wob = sig.weight_on_bit / params.g  # N -> kg
     period = float(np.median([c.period for c in res.detection.cycles])) if res.detection.cycles else float("nan")
     cal = fit_bit_rock(sig.t, bit, tob, wob, sig.surface_speed, res.detection.phases, period, params)
-    fitted = cal.params(params)
+    fit, why = _fit_string(sig, cal, params)
+    fitted = cal.params(params) if fit is None else fit.params(cal.params(params))
     out.parent.mkdir(parents=True, exist_ok=True)
-    write_params_yaml(cal, fitted, out, str(args.log))
+    write_params_yaml(cal, fitted, out, str(args.log), string_lines(fit, why) + [f"# note: {n}" for n in (fit.notes if fit else [])])
     draw_calibration(bit, tob, wob, cal, params, out.with_name("calibration.png"))
-    ci = {k: ("held" if not np.isfinite(v) else f"± {v:.3g}") for k, v in cal.ci.items()}
-    print(f"{args.log}: fitted from {source}; {cal.wob_levels}")
-    print(f"  mu_s {cal.mu_s:.4f} {ci['mu_s']}, mu_d {cal.mu_d:.4f} {ci['mu_d']}, cutting torque {cal.cutting_torque:.0f} N·m {ci['cutting_torque']}")
-    print(f"  residual RMS: sliding {cal.residual_rms['sliding']:.0f} N·m, breakaways {cal.residual_rms['breakaway']:.0f} N·m "
-          f"({cal.breakaways} breakaways)")
-    for n in cal.notes:
-        print(f"  note: {n}")
-    print(f"  parameters in {out} (use --params {out}), figure {out.with_name('calibration.png')}")
+    _report(args.log, source, cal, fit, why, out)
     return 0
 
 

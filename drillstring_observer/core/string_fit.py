@@ -86,7 +86,7 @@ def _cumtrapz(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 def _slip_windows(bit: np.ndarray, phases_idx: list[tuple[int, int]], lo: float) -> list[tuple[int, int]]:
     """(i0, i1): i0 the last sample at rest before each breakaway, i1 the end of the slide (exclusive)."""
     out = []
-    for (a0, a1), (b0, _) in zip(phases_idx[:-1], phases_idx[1:]):
+    for (a0, _a1), (b0, _) in zip(phases_idx[:-1], phases_idx[1:]):
         seg = bit[a0:b0]
         if seg.size < 8:
             continue

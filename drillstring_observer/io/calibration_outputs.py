@@ -9,13 +9,24 @@ import numpy as np
 import yaml
 
 from drillstring_observer.core.calibration import Calibration
+from drillstring_observer.core.string_fit import NAMES, StringFit
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.errors import BagError
 
 
-def write_params_yaml(cal: Calibration, params: DrillStringParams, path: Path, log: str) -> None:
+def string_lines(fit: StringFit | None, why_not: str) -> list[str]:
+    """Comment lines on k, Jb and Cb: fitted (values, 95 % intervals, residual) or why they were not."""
+    if fit is None:
+        return [f"# k, Jb, Cb not fitted (the given parameters' values): {why_not}"]
+    vals = ", ".join(f"{n} {getattr(fit, n):.5g} ± {fit.ci[n]:.3g} ({100 * fit.ci_rel[n]:.1f} %)" for n in NAMES)
+    return [f"# string fitted from the measured bit speed over {fit.slips} slides: {vals}",
+            f"# string fit residual: {100 * fit.residual_rel:.2f} % of the integrated bit equation's right side"]
+
+
+def write_params_yaml(cal: Calibration, params: DrillStringParams, path: Path, log: str,
+                      extra: list[str] | None = None) -> None:
     """A parameters file every tool takes through ``--params``: all fields, the fitted ones with
-    their 95 % intervals and the fit's residual as comments."""
+    their 95 % intervals and the fit's residual as comments (``extra``: more comment lines)."""
     def ci(name: str) -> str:
         v = cal.ci.get(name, math.nan)
         return "not fitted (held)" if not math.isfinite(v) else f"± {v:.3g}"
@@ -25,7 +36,7 @@ def write_params_yaml(cal: Calibration, params: DrillStringParams, path: Path, l
              f"# residual RMS: sliding {cal.residual_rms['sliding']:.1f} N·m, breakaways {cal.residual_rms['breakaway']:.1f} N·m",
              f"# fitted: mu_s {cal.mu_s:.4f} {ci('mu_s')}, mu_d {cal.mu_d:.4f} {ci('mu_d')}, "
              f"cutting torque {cal.cutting_torque:.1f} N·m {ci('cutting_torque')} (as epsilon at the given depth_of_cut)"]
-    lines += [f"# note: {n}" for n in cal.notes]
+    lines += [f"# note: {n}" for n in cal.notes] + list(extra or [])
     body = yaml.safe_dump(params.as_dict(), sort_keys=False)
     try:
         path.write_text("\n".join(lines) + "\n" + body)
