@@ -96,3 +96,18 @@ def test_the_tool_writes_the_fitted_string_into_the_params_file(tmp_path):
     text = out.read_text()
     assert "string fitted from the measured bit speed" in text and "string from the measured bit speed" in r.stdout
     assert f"k {fitted.k:.5g} ± " in text
+
+
+def test_without_a_measured_bit_speed_the_tool_says_what_it_cannot_fit(tmp_path):
+    _, true, tr, _, _, top = measured("table")
+    rows = np.column_stack([tr.t, top, tr.motor_current, tr.truth.voltage, tr.truth.wob])
+    (tmp_path / "rig.csv").write_text("Time,SURF,I,V,WOB\n" + "\n".join(",".join(f"{v:.9g}" for v in r) for r in rows) + "\n")
+    (tmp_path / "map.yaml").write_text(MAP.replace("bit_speed: {column: BIT, unit: rad/s}", "motor_current: {column: I, unit: A}")
+                                       .replace("torque_on_bit: {column: TOB, unit: N.m}", "motor_voltage: {column: V, unit: V}"))
+    out = tmp_path / "rig.yaml"
+    cmd = [sys.executable, "-m", "drillstring_observer.cli.calibrate", str(tmp_path / "rig.csv"), "--map", str(tmp_path / "map.yaml"),
+           "--output", str(out)]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env(), timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "k, Jb, Cb not fitted" in r.stdout and "no measured bit speed" in r.stdout
+    assert load_params(out).k == TABLE.k and "k, Jb, Cb not fitted" in out.read_text()
