@@ -33,9 +33,9 @@ def write_params_yaml(cal: Calibration, params: DrillStringParams, path: Path, l
 
     lines = [f"# Bit-rock law fitted by drillstring_calibrate from {log}",
              f"# {cal.wob_levels}; {cal.breakaways} breakaways, {cal.sliding_samples} sliding samples",
-             f"# residual RMS: sliding {cal.residual_rms['sliding']:.1f} N·m, breakaways {cal.residual_rms['breakaway']:.1f} N·m",
+             f"# residual RMS: sliding {cal.residual_rms['sliding']:.3g} N·m, breakaways {cal.residual_rms['breakaway']:.3g} N·m",
              f"# fitted: mu_s {cal.mu_s:.4f} {ci('mu_s')}, mu_d {cal.mu_d:.4f} {ci('mu_d')}, "
-             f"cutting torque {cal.cutting_torque:.1f} N·m {ci('cutting_torque')} (as epsilon at the given depth_of_cut)"]
+             f"cutting torque {cal.cutting_torque:.4g} N·m {ci('cutting_torque')} (as epsilon at the given depth_of_cut)"]
     lines += [f"# note: {n}" for n in cal.notes] + list(extra or [])
     body = yaml.safe_dump(params.as_dict(), sort_keys=False)
     try:

@@ -26,15 +26,15 @@ RIGS = {  # base parameters, drive voltage, WOB steps [kg], duration [s], rate [
 }
 
 
-def measured(rig: str, noisy: bool = True):
+def measured(rig: str, noisy: bool = True, seed: int = 7):
     """A run of the rig with k +20 % and Jb -15 %; bit speed (σ 0.01 rad/s) and TOB (σ 0.5 %) measured downhole."""
     base, volts, wobs, duration, rate, noise = RIGS[rig]
     true = base.replace(k=1.2 * base.k, Jb=0.85 * base.Jb)
     step = duration / len(wobs)
     sc = Scenario(duration=duration, voltage=((0.0, volts),), weight_on_bit=tuple((i * step, w) for i, w in enumerate(wobs)),
-                  parameters=true, **({"noise": noise} if noisy else {}))
+                  parameters=true, seed=seed, **({"noise": noise} if noisy else {}))
     tr = simulate(sc, rate=rate)
-    rng = np.random.default_rng(7)
+    rng = np.random.default_rng(seed)
     bit = tr.truth.bit_speed + (rng.normal(0.0, 0.01, tr.t.size) if noisy else 0.0)
     tob = tr.truth.tob + (rng.normal(0.0, 0.005 * np.mean(np.abs(tr.truth.tob)), tr.t.size) if noisy else 0.0)
     top = tr.surface_speed if noisy else tr.truth.top_speed
