@@ -32,6 +32,7 @@ from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.errors import ParameterError
 
 NAMES = ("Jb", "Cb", "k")
+RISE_SAMPLES = 10  # samples of the bit's first rise that place the breakaway between samples
 
 
 @dataclass(frozen=True)
@@ -102,20 +103,26 @@ def _slip_windows(bit: np.ndarray, phases_idx: list[tuple[int, int]], lo: float)
     return out
 
 
-def _breakaway_time(t: np.ndarray, bit: np.ndarray, i0: int, still: float, m: int = 4) -> float:
+def _breakaway_time(t: np.ndarray, bit: np.ndarray, i0: int, still: float, m: int = 16) -> float:
     """The instant the bit leaves rest: its first rise (m samples after i0, the last below the slide
-    threshold) extrapolated back to zero, no earlier than the last sample still at rest (below ``still``)."""
+    threshold; a parabola, as the rise bends with the growing twist: a line biased Cb by -5 % on the
+    lab rig at 1 kHz without noise, a parabola on 4 samples doubled its scatter with noise) extrapolated back to zero, no earlier than
+    the last sample still at rest (below ``still``) and no later than the first after i0."""
     tt, bb = t[i0 + 1 : i0 + 1 + m], bit[i0 + 1 : i0 + 1 + m]
-    slope, icpt = np.polyfit(tt - tt[0], bb, 1)
+    dt = t[i0 + 1] - t[i0]
+    c2, c1, c0 = np.polyfit((tt - tt[0]) / dt, bb, 2) if tt.size >= 3 else (0.0, *np.polyfit((tt - tt[0]) / dt, bb, 1))
+    s = -c0 / c1 if c1 > 0 else -1.0
+    for _ in range(3):  # Newton on the parabola from the line's root
+        slope = c1 + 2.0 * c2 * s
+        s = s - (c0 + c1 * s + c2 * s * s) / slope if slope > 0 else s
     rest = np.flatnonzero(bit[max(i0 - 4 * m, 0) : i0 + 1] <= still)
     first = t[max(i0 - 4 * m, 0) + int(rest[-1])] if rest.size else t[max(i0 - 1, 0)]
-    tb = tt[0] - icpt / slope if slope > 0 else t[i0]
-    return float(np.clip(tb, first, t[i0 + 1] - 1e-6 * (t[i0 + 1] - t[i0])))
+    return float(np.clip(tt[0] + s * dt, first, t[i0 + 1] - 1e-6 * dt))
 
 
 def _slip_rows(t, bit, top, wob, i0, i1, law, g_r, still) -> tuple[np.ndarray, np.ndarray]:
     """Regressors (n, 3) = (Ωb, ∫Ωb, −∫Δθ) and right side (n,) of one slide, from its breakaway on."""
-    tb = _breakaway_time(t, bit, i0, still)
+    tb = _breakaway_time(t, bit, i0, still, max(3, min(RISE_SAMPLES, (i1 - i0) // 4)))
     j0 = int(np.searchsorted(t, tb, side="right"))
     ts = np.concatenate([[tb], t[j0:i1]])
     wb = np.concatenate([[0.0], bit[j0:i1]])
