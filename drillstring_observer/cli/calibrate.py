@@ -45,9 +45,13 @@ def _fit_string(sig, cal, params):
     phases = detect(sig.t_ns, fill[0], fill[1]).phases
     law = BitRockLaw(cal.mu_s, cal.mu_d, cal.cutting_torque, cal.ci["mu_s"], cal.ci["mu_d"])
     try:
-        return fit_string(sig.t, bit, top, sig.weight_on_bit / params.g, phases, law, params), ""
+        fit = fit_string(sig.t, bit, top, sig.weight_on_bit / params.g, phases, law, params)
     except ParameterError as err:
         return None, str(err)
+    if sig.torque_on_bit is None:
+        fit.notes.append("the law (its mu_s - mu_d sets the scale of k, Jb, Cb) was fitted from the observer's torque-on-bit, "
+                         "which assumes the given k, Jb, Cb: map a measured torque_on_bit, or run again with --params of this fit")
+    return fit, ""
 
 
 def _report(log, source, cal, fit, why, out) -> None:
