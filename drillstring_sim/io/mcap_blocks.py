@@ -122,9 +122,9 @@ class BlockWriter:
                        (f"pub{j}", "<u8"), (f"data{j}", "u1", (p.shape[1],))]
         dt = np.dtype(fields)  # packed: no alignment padding, as MCAP records are
         per_sample = dt.itemsize
-        step = max(1, self.chunk_size // per_sample)
-        for lo in range(0, n, step):
-            hi = min(n, lo + step)
+        lo = 0
+        while lo < n:  # each piece fills the open chunk up to chunk_size (a whole-chunk piece on a part-full chunk made 2x chunks)
+            hi = min(n, lo + max(1, (self.chunk_size - self.size) // per_sample))
             m = hi - lo
             rec = np.empty(m, dtype=dt)
             t = log_times[lo:hi].astype("<u8")
@@ -145,6 +145,7 @@ class BlockWriter:
             self.size += m * per_sample
             if self.size >= self.chunk_size:
                 self._finish_chunk()
+            lo = hi
 
     def add_message(self, channel: int, log_time: int, data: bytes, publish_time: int | None = None) -> None:
         pub = log_time if publish_time is None else publish_time
