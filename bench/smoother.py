@@ -25,7 +25,7 @@ from drillstring_observer.core.batch_observer import run
 from drillstring_observer.core.design import design_observer
 from drillstring_observer.core.observer import ObserverOptions
 from drillstring_observer.core.smoother import steady
-from drillstring_observer.core.stick_smoother import StickConfig, stick_smooth_segment
+from drillstring_observer.core.stick_smoother import default_config, stick_smooth_segment
 from drillstring_sim.core.scenarios import DEEP_WELL, Scenario, SensorNoise, preset, simulate
 
 NOISE = SensorNoise(0.01, 0.1)
@@ -70,7 +70,7 @@ def accuracy():
                 zf = run(d, p, t_ns, u, y, ObserverOptions(sample_period=1 / rate)).z
                 zs = smooth(d, p, t_ns, u, y, rate)
                 t0 = time.perf_counter()
-                zk = stick_smooth_segment(d, p, 1 / rate, u, y, zs, steady(d, 1 / rate)[4], StickConfig())
+                zk = stick_smooth_segment(d, p, 1 / rate, u, y, zs, steady(d, 1 / rate)[4], default_config(d, 1 / rate))
                 dt = time.perf_counter() - t0
                 cells = " | ".join("{:.3f}, {:.0f}".format(*rms(tr, z)) for z in (zf, zs, zk))
                 print(f"| {name} | {variant} {rate:g} Hz | {cells} | {dt:.2f} s / {tr.t[-1]:.0f} s |", flush=True)

@@ -44,13 +44,17 @@ intervals, NaNs or without stick-slip keep the linear smoother's estimate.
 Parameters (``StickConfig``, fractions scale them to the rig): ``speed_fraction`` 0.05,
 ``min_fraction`` 0.04, ``slide_walk`` 0.3, ``stuck_walk`` 30, ``jump_fraction`` 0.3,
 ``pseudo_fraction`` 1e-3, ``shift_fraction`` 0.06, ``refinements`` 1; tuned on voltage-step
-seed 1 at 100 Hz, current variant (``bench/smoother.py`` reports the other sets). Cost: see
+seed 1 at 100 Hz, current variant (``bench/smoother.py`` reports the other sets). The torque
+variant's defaults (``default_config``): ``slide_walk`` 0.01 and ``shift_fraction`` 0.1 at
+100 Hz and finer (tuned on voltage-step seed 1, torque variant, 100 Hz), moving log-linearly
+in the interval to the common defaults at 10 Hz. Cost: see
 ``bench/smoother.py`` (19-32 s per hour of 100 Hz log on a loaded machine; the issue's 3 s is not met).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -73,6 +77,29 @@ class StickConfig:
     pseudo_fraction: float = 1e-3  # σ of the pseudo-measurements, × mean speed / mean |Tob|
     shift_fraction: float = 0.06  # edges move within ± this × the period
     refinements: int = 1
+
+
+TORQUE_FINE = 0.01  # s: at this interval or finer the torque variant's pass uses TORQUE_STICK
+TORQUE_STICK = StickConfig(slide_walk=0.01, shift_fraction=0.1)  # tuned on voltage-step seed 1, 100 Hz
+
+
+def default_config(design: ObserverDesign, h: float) -> StickConfig:
+    """The pass's default parameters for the design's variant and interval ``h`` [s].
+
+    Current variant: ``StickConfig()`` at every rate. Torque variant (one speed measurement,
+    the noisy motor torque as input): at h ≤ ``TORQUE_FINE`` the sliding Tob walk is 30×
+    smaller and the edges move within ±0.1·T̄ (``TORQUE_STICK``): the linear pass's edges are
+    less precise and the sliding torque must lean on the model; between ``TORQUE_FINE`` and
+    10·``TORQUE_FINE`` both move log-linearly to the common defaults (coarse samples leave
+    model error between them that the walk absorbs, as ``speed_std`` scales with the period).
+    """
+    base = StickConfig()
+    if design.system.input_name != "surface_torque" or not h > 0:
+        return base
+    a = min(1.0, max(0.0, math.log10(h / TORQUE_FINE)))  # 0 at ≤ 100 Hz, 1 at ≤ 10 Hz
+    fine = TORQUE_STICK
+    return replace(base, slide_walk=fine.slide_walk ** (1 - a) * base.slide_walk ** a,
+                   shift_fraction=fine.shift_fraction ** (1 - a) * base.shift_fraction ** a)
 
 
 def runs_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -260,7 +287,7 @@ class StickAwareSmoother:
 
     def __init__(self, rts, params: DrillStringParams, cfg: StickConfig | None = None, window: float = 120.0,
                  overlap: float = 10.0) -> None:
-        self.rts, self.params, self.cfg = rts, params, cfg or StickConfig()
+        self.rts, self.params, self.cfg = rts, params, cfg  # None: default_config at the first window
         self.filter = rts.filter
         self.window, self.overlap = window, overlap
         self.queue: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (t, u, y) fed, not yet out of rts
@@ -323,6 +350,8 @@ class StickAwareSmoother:
         out = z.copy()
         d = self.rts.design
         ib = d.system.state_names.index("bit_speed")
+        if self.cfg is None:
+            self.cfg = default_config(d, nom)
         for a, b in zip(np.r_[0, cuts].tolist(), np.r_[cuts, t.size].tolist()):
             good = np.flatnonzero(ok[a:b])
             if good.size < 10:
