@@ -4,9 +4,10 @@ RMS error after 5 s of bit speed [rad/s] and torque-on-bit [N·m], noise σ(Ωt)
 σ(i) 0.1 A, default tuning, for the causal filter, the linear RTS smoother and the
 stick/slip-aware smoother, on voltage-step (seed 1, where the defaults were tuned) and, not
 tuned on, voltage-step seeds 2 and 3, perturbed-wob and `deep-well-wob` (Jt 2500, Jb 400,
-Ct = Cb = 60, k 150; WOB 15 t -> 20 t at 20 s; seed 2). Then the time of the filter, the RTS
+Ct = Cb = 60, k 150; WOB 15 t -> 20 t at 20 s; seed 2) and the `lab-rig` preset (same
+noise). Then the time of the filter, the RTS
 smoother and the stick/slip-aware smoother (as drillstring_analyze runs them: chunks of
-131072 samples) on a 1 h, 100 Hz log. ``--quick``: the timing only; ``--hours H``.
+131072 samples) on a 1 h, 100 Hz log. ``--quick``: the timing only; ``--accuracy``: the accuracy only; ``--hours H``.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ SCENARIOS = {
     "perturbed-wob": dataclasses.replace(preset("perturbed-wob"), noise=NOISE),
     "deep-well-wob": Scenario(name="deep-well-wob", duration=60.0, parameters=DEEP_WELL, seed=2, noise=NOISE,
                               weight_on_bit=((0.0, 15000.0), (20.0, 20000.0))),
+    "lab-rig": dataclasses.replace(preset("lab-rig"), noise=NOISE),
 }
 
 
@@ -106,4 +108,6 @@ def timing(hours=1.0, rate=100.0):
 if __name__ == "__main__":
     if "--quick" not in sys.argv:
         accuracy()
+    if "--accuracy" in sys.argv:
+        sys.exit(0)
     timing(float(sys.argv[sys.argv.index("--hours") + 1]) if "--hours" in sys.argv else 1.0)
