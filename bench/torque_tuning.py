@@ -1,0 +1,132 @@
+"""The torque variant at 100 Hz (issue 17's ≤ 0.10 rad/s / ≤ 200 N·m): `python bench/torque_tuning.py`.
+
+On voltage-step seed 1 (σ(Ωt) 0.01 rad/s, σ(i) 0.1 A, RMS after 5 s, 60 s log), torque variant:
+
+1. the linear RTS smoother at its best: Nelder-Mead over the logs of all five Kalman noise
+   parameters (speed_std, tob_walk, bit_accel, top_accel, torque_std), then one at a time;
+2. what limits it: the same optimisation with less sensor noise (σ(i) scaled with σ(Ωt));
+3. where its error is: stuck, sliding, within 0.2 s of an edge;
+4. the stick/slip-aware pass's parameters (``StickConfig``) one at a time around the defaults,
+   then a grid of the ones that matter; the torque defaults (``default_config``) came from it.
+
+About 2 minutes on one core.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import minimize
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from smoother import SCENARIOS, inputs, rms, smooth
+
+from drillstring_observer.core.design import design_observer
+from drillstring_observer.core.gains import KalmanTuning
+from drillstring_observer.core.smoother import steady
+from drillstring_observer.core.stick_smoother import StickConfig, stick_smooth_segment
+from drillstring_sim.core.scenarios import SensorNoise, simulate
+
+RATE = 100.0
+NAMES = ("speed_std", "tob_walk", "bit_accel", "top_accel", "torque_std")
+
+
+class Case:
+    """One simulated log and its torque-variant inputs."""
+
+    def __init__(self, scenario) -> None:
+        self.p = scenario.parameters
+        self.tr = simulate(scenario, rate=RATE)
+        self.t_ns = np.round(self.tr.t * 1e9).astype(np.int64)
+        self.u, self.y = inputs(self.tr, "torque")
+
+    def rts(self, tuning: KalmanTuning | None = None):
+        d = design_observer(self.p, "kalman", "paper", "torque", tuning or KalmanTuning())
+        return d, smooth(d, self.p, self.t_ns, self.u, self.y, RATE)
+
+    def stick(self, cfg: StickConfig, tuning: KalmanTuning | None = None):
+        d, zs = self.rts(tuning)
+        zk = stick_smooth_segment(d, self.p, 1 / RATE, self.u, self.y, zs, steady(d, 1 / RATE)[4], cfg)
+        return rms(self.tr, zk)
+
+
+def best_linear(case: Case, x0: dict, names=NAMES):
+    def cost(x):
+        return rms(case.tr, case.rts(KalmanTuning(**dict(zip(names, np.exp(x)))))[1])[0]
+
+    res = minimize(cost, np.log([x0[n] for n in names]), method="Nelder-Mead",
+                   options={"maxfev": 150, "xatol": 0.05, "fatol": 1e-4})
+    best = dict(zip(names, np.exp(res.x)))
+    return best, rms(case.tr, case.rts(KalmanTuning(**best))[1]), res.nfev
+
+
+def linear(case: Case) -> None:
+    d = KalmanTuning().__dict__
+    print("## 1. Linear RTS, torque 100 Hz, voltage-step seed 1\n")
+    print(f"default tuning: {rms(case.tr, case.rts()[1])[0]:.4f} rad/s, {rms(case.tr, case.rts()[1])[1]:.0f} N·m")
+    best, r, nfev = best_linear(case, d)
+    print(f"Nelder-Mead over {', '.join(NAMES)} ({nfev} runs): {r[0]:.4f} rad/s, {r[1]:.0f} N·m at "
+          + ", ".join(f"{k} {v:.3g}" for k, v in best.items()))
+    print("\n| parameter | × default | bit speed | Tob |\n|---|---|---|---|")
+    for name in NAMES:
+        for f in (0.1, 0.3, 3.0, 10.0):
+            r = rms(case.tr, case.rts(dataclasses.replace(KalmanTuning(), **{name: d[name] * f}))[1])
+            print(f"| {name} | {f:g} | {r[0]:.4f} | {r[1]:.0f} |")
+
+
+def noise_floor() -> None:
+    print("\n## 2. Best-tuned linear RTS against the sensor noise (voltage-step seed 1)\n")
+    print("| σ(Ωt) rad/s | σ(i) A | bit speed | Tob |\n|---|---|---|---|")
+    names = NAMES[:4]
+    for sig in (0.01, 0.003, 0.001, 0.0001):
+        case = Case(dataclasses.replace(SCENARIOS["voltage-step"], noise=SensorNoise(sig, 10 * sig)))
+        x0 = {**KalmanTuning().__dict__, "speed_std": 3 * sig}
+        _, r, _ = best_linear(case, x0, names)
+        print(f"| {sig:g} | {10 * sig:g} | {r[0]:.4f} | {r[1]:.0f} |", flush=True)
+
+
+def error_where(case: Case) -> None:
+    zs = case.rts()[1]
+    tr = case.tr
+    e = zs[:, 2] - tr.truth.bit_speed
+    m = tr.t > 5.0
+    stuck = tr.truth.bit_speed < 1e-6
+    near = np.zeros_like(stuck)
+    for k in np.flatnonzero(np.diff(stuck.astype(int))) + 1:
+        near[max(0, k - 20) : k + 20] = True
+    print("\n## 3. Where the default RTS's bit-speed error is (after 5 s)\n")
+    print("| samples | share of time | RMS rad/s | share of squared error |\n|---|---|---|---|")
+    for name, s in (("stuck", stuck & ~near), ("sliding", ~stuck & ~near), ("within 0.2 s of an edge", near)):
+        s = s & m
+        print(f"| {name} | {s.sum() / m.sum():.2f} | {np.sqrt(np.mean(e[s] ** 2)):.4f} | {np.sum(e[s] ** 2) / np.sum(e[m] ** 2):.2f} |")
+
+
+def stick(case: Case) -> None:
+    print("\n## 4. Stick/slip-aware pass, torque 100 Hz, voltage-step seed 1\n")
+    print(f"StickConfig(): {case.stick(StickConfig())[0]:.4f}, {case.stick(StickConfig())[1]:.0f}\n")
+    print("| parameter | value | bit speed | Tob |\n|---|---|---|---|")
+    for k, vals in (("speed_fraction", (0.02, 0.1)), ("min_fraction", (0.02, 0.08)), ("slide_walk", (0.01, 0.03, 0.1, 1.0)),
+                    ("stuck_walk", (3.0, 300.0)), ("jump_fraction", (0.1, 1.0)), ("pseudo_fraction", (1e-4, 1e-2)),
+                    ("shift_fraction", (0.0, 0.03, 0.1)), ("refinements", (0, 2))):
+        for v in vals:
+            r = case.stick(StickConfig(**{k: v}))
+            print(f"| {k} | {v:g} | {r[0]:.4f} | {r[1]:.0f} |", flush=True)
+    print("\n| slide_walk | shift_fraction | jump_fraction | bit speed | Tob |\n|---|---|---|---|---|")
+    for sw in (0.003, 0.01, 0.03):
+        for sh in (0.06, 0.1, 0.15):
+            for jf in (0.3, 0.5):
+                r = case.stick(StickConfig(slide_walk=sw, shift_fraction=sh, jump_fraction=jf))
+                print(f"| {sw:g} | {sh:g} | {jf:g} | {r[0]:.4f} | {r[1]:.0f} |", flush=True)
+
+
+if __name__ == "__main__":
+    seed1 = Case(SCENARIOS["voltage-step"])
+    linear(seed1)
+    noise_floor()
+    error_where(seed1)
+    stick(seed1)
