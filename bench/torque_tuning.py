@@ -7,9 +7,13 @@ On voltage-step seed 1 (σ(Ωt) 0.01 rad/s, σ(i) 0.1 A, RMS after 5 s, 60 s log
 2. what limits it: the same optimisation with less sensor noise (σ(i) scaled with σ(Ωt));
 3. where its error is: stuck, sliding, within 0.2 s of an edge;
 4. the stick/slip-aware pass's parameters (``StickConfig``) one at a time around the defaults,
-   then a grid of the ones that matter; the torque defaults (``default_config``) came from it.
+   then a grid of the ones that matter; the torque defaults (``default_config``) came from it;
+5. between the tuned rates: RTS, ``StickConfig()`` and ``default_config`` at 50 and 20 Hz on
+   voltage-step, deep-well-wob and perturbed-wob;
+6. the lab rig: the Kalman defaults against ``tob_walk`` scaled by the rig's torque scale
+   squared and ``torque_std`` = 0.3 A × K.
 
-About 2 minutes on one core.
+About 1 minute on one core; ``--part N`` runs one part.
 """
 
 from __future__ import annotations
@@ -29,29 +33,33 @@ from smoother import SCENARIOS, inputs, rms, smooth
 from drillstring_observer.core.design import design_observer
 from drillstring_observer.core.gains import KalmanTuning
 from drillstring_observer.core.smoother import steady
-from drillstring_observer.core.stick_smoother import StickConfig, stick_smooth_segment
+from drillstring_observer.core.stick_smoother import StickConfig, default_config, stick_smooth_segment
+from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import SensorNoise, simulate
 
 RATE = 100.0
+KALMAN_RIG = DrillStringParams()  # the rig the Kalman defaults were tuned on (Table 1)
 NAMES = ("speed_std", "tob_walk", "bit_accel", "top_accel", "torque_std")
 
 
 class Case:
     """One simulated log and its torque-variant inputs."""
 
-    def __init__(self, scenario) -> None:
-        self.p = scenario.parameters
-        self.tr = simulate(scenario, rate=RATE)
+    def __init__(self, scenario, rate: float = RATE) -> None:
+        self.p, self.rate = scenario.parameters, rate
+        self.tr = simulate(scenario, rate=rate)
         self.t_ns = np.round(self.tr.t * 1e9).astype(np.int64)
         self.u, self.y = inputs(self.tr, "torque")
 
     def rts(self, tuning: KalmanTuning | None = None):
         d = design_observer(self.p, "kalman", "paper", "torque", tuning or KalmanTuning())
-        return d, smooth(d, self.p, self.t_ns, self.u, self.y, RATE)
+        return d, smooth(d, self.p, self.t_ns, self.u, self.y, self.rate)
 
-    def stick(self, cfg: StickConfig, tuning: KalmanTuning | None = None):
+    def stick(self, cfg: StickConfig | None, tuning: KalmanTuning | None = None):
+        """RMS of the pass with ``cfg`` (None: ``default_config`` for the rate)."""
         d, zs = self.rts(tuning)
-        zk = stick_smooth_segment(d, self.p, 1 / RATE, self.u, self.y, zs, steady(d, 1 / RATE)[4], cfg)
+        h = 1 / self.rate
+        zk = stick_smooth_segment(d, self.p, h, self.u, self.y, zs, steady(d, h)[4], cfg or default_config(d, h))
         return rms(self.tr, zk)
 
 
@@ -124,9 +132,35 @@ def stick(case: Case) -> None:
                 print(f"| {sw:g} | {sh:g} | {jf:g} | {r[0]:.4f} | {r[1]:.0f} |", flush=True)
 
 
+def between_rates() -> None:
+    print("\n## 5. Torque variant between 100 and 10 Hz: RTS | StickConfig() | default_config\n")
+    print("| scenario | rate | default_config slide_walk, shift | RTS | StickConfig() | default_config |\n|---|---|---|---|---|---|")
+    for name in ("voltage-step", "deep-well-wob", "perturbed-wob"):
+        for rate in (50.0, 20.0):
+            case = Case(SCENARIOS[name], rate)
+            d, zs = case.rts()
+            c = default_config(d, 1 / rate)
+            cells = " | ".join("{:.3f}, {:.0f}".format(*r) for r in (rms(case.tr, zs), case.stick(StickConfig()), case.stick(None)))
+            print(f"| {name} | {rate:g} Hz | {c.slide_walk:.3f}, {c.shift_fraction:.3f} | {cells} |", flush=True)
+
+
+def lab_rig() -> None:
+    print("\n## 6. lab-rig, torque variant (same sensor noise): default tuning | rig-scaled tuning\n")
+    ref = max(KALMAN_RIG.cutting_torque, KALMAN_RIG.k, 1.0)
+    print("| rate | tuning | RTS | StickConfig() | default_config |\n|---|---|---|---|---|")
+    for rate in (100.0, 10.0):
+        case = Case(SCENARIOS["lab-rig"], rate)
+        p = case.p
+        scaled = KalmanTuning(tob_walk=1e7 * (max(p.cutting_torque, p.k, 1.0) / ref) ** 2, torque_std=0.3 * p.K)
+        for label, tun in (("default", KalmanTuning()), (f"tob_walk {scaled.tob_walk:.3g}, torque_std {scaled.torque_std:.3g}", scaled)):
+            r = (rms(case.tr, case.rts(tun)[1]), case.stick(StickConfig(), tun), case.stick(None, tun))
+            print(f"| {rate:g} Hz | {label} | " + " | ".join("{:.3f}, {:.2f}".format(*x) for x in r) + " |", flush=True)
+
+
 if __name__ == "__main__":
-    seed1 = Case(SCENARIOS["voltage-step"])
-    linear(seed1)
-    noise_floor()
-    error_where(seed1)
-    stick(seed1)
+    parts = [int(sys.argv[sys.argv.index("--part") + 1])] if "--part" in sys.argv else [1, 2, 3, 4, 5, 6]
+    seed1 = Case(SCENARIOS["voltage-step"]) if {1, 3, 4} & set(parts) else None
+    for k, fn in ((1, lambda: linear(seed1)), (2, noise_floor), (3, lambda: error_where(seed1)), (4, lambda: stick(seed1)),
+                  (5, between_rates), (6, lab_rig)):
+        if k in parts:
+            fn()
