@@ -11,7 +11,8 @@ On voltage-step seed 1 (σ(Ωt) 0.01 rad/s, σ(i) 0.1 A, RMS after 5 s, 60 s log
 5. between the tuned rates: RTS, ``StickConfig()`` and ``default_config`` at 50 and 20 Hz on
    voltage-step, deep-well-wob and perturbed-wob;
 6. the lab rig: the Kalman defaults against ``tob_walk`` scaled by the rig's torque scale
-   squared and ``torque_std`` = 0.3 A × K.
+   squared and ``torque_std`` = 0.3 A × K;
+7. more logs not tuned on, torque 100 Hz: the other presets and deep-well-wob seeds 1 and 3.
 
 About 1 minute on one core; ``--part N`` runs one part.
 """
@@ -28,14 +29,14 @@ from scipy.optimize import minimize
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from smoother import SCENARIOS, inputs, rms, smooth
+from smoother import NOISE, SCENARIOS, inputs, rms, smooth
 
 from drillstring_observer.core.design import design_observer
 from drillstring_observer.core.gains import KalmanTuning
 from drillstring_observer.core.smoother import steady
 from drillstring_observer.core.stick_smoother import StickConfig, default_config, stick_smooth_segment
 from drillstring_sim.core.params import DrillStringParams
-from drillstring_sim.core.scenarios import SensorNoise, simulate
+from drillstring_sim.core.scenarios import SensorNoise, preset, simulate
 
 RATE = 100.0
 KALMAN_RIG = DrillStringParams()  # the rig the Kalman defaults were tuned on (Table 1)
@@ -157,10 +158,22 @@ def lab_rig() -> None:
             print(f"| {rate:g} Hz | {label} | " + " | ".join("{:.3f}, {:.2f}".format(*x) for x in r) + " |", flush=True)
 
 
+def unseen() -> None:
+    print("\n## 7. Torque variant, 100 Hz, logs not tuned on\n")
+    sets = {n: dataclasses.replace(preset(n), noise=NOISE) for n in ("wob-step", "damping", "stick-slip", "deep-well")}
+    for seed in (1, 3):
+        sets[f"deep-well-wob seed {seed}"] = dataclasses.replace(SCENARIOS["deep-well-wob"], seed=seed)
+    print("| scenario | duration | RTS | StickConfig() | default_config |\n|---|---|---|---|---|")
+    for name, sc in sets.items():
+        c = Case(sc)
+        r = (rms(c.tr, c.rts()[1]), c.stick(StickConfig()), c.stick(None))
+        print(f"| {name} | {sc.duration:g} s | " + " | ".join("{:.3f}, {:.0f}".format(*x) for x in r) + " |", flush=True)
+
+
 if __name__ == "__main__":
-    parts = [int(sys.argv[sys.argv.index("--part") + 1])] if "--part" in sys.argv else [1, 2, 3, 4, 5, 6]
+    parts = [int(sys.argv[sys.argv.index("--part") + 1])] if "--part" in sys.argv else [1, 2, 3, 4, 5, 6, 7]
     seed1 = Case(SCENARIOS["voltage-step"]) if {1, 3, 4} & set(parts) else None
     for k, fn in ((1, lambda: linear(seed1)), (2, noise_floor), (3, lambda: error_where(seed1)), (4, lambda: stick(seed1)),
-                  (5, between_rates), (6, lab_rig)):
+                  (5, between_rates), (6, lab_rig), (7, unseen)):
         if k in parts:
             fn()
