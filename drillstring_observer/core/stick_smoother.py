@@ -86,12 +86,12 @@ TORQUE_STICK = StickConfig(slide_walk=0.01, shift_fraction=0.1)  # tuned on volt
 def default_config(design: ObserverDesign, h: float) -> StickConfig:
     """The pass's default parameters for the design's variant and interval ``h`` [s].
 
-    Current variant: ``StickConfig()`` at every rate. Torque variant (one speed measurement,
-    the noisy motor torque as input): at h ≤ ``TORQUE_FINE`` the sliding Tob walk is 30×
-    smaller and the edges move within ±0.1·T̄ (``TORQUE_STICK``): the linear pass's edges are
-    less precise and the sliding torque must lean on the model; between ``TORQUE_FINE`` and
-    10·``TORQUE_FINE`` both move log-linearly to the common defaults (coarse samples leave
-    model error between them that the walk absorbs, as ``speed_std`` scales with the period).
+    Current variant: ``StickConfig()`` at every rate. Torque variant: at h ≤ ``TORQUE_FINE``
+    ``TORQUE_STICK``, a 30× smaller Tob walk while sliding and edges moved within ±0.1·T̄
+    (measured: 0.054 rad/s / 107 N·m on voltage-step at 100 Hz against 0.122 / 169 with
+    ``StickConfig()``; ``bench/torque_tuning.py``); from ``TORQUE_FINE`` to 10·``TORQUE_FINE``
+    both move log-linearly in h to the common defaults, which 10 Hz keeps (better at 50 Hz
+    than either end; at 20 Hz neither beats the linear smoother: ``bench/RESULTS.md``).
     """
     base = StickConfig()
     if design.system.input_name != "surface_torque" or not h > 0:
