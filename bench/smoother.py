@@ -4,9 +4,10 @@ RMS error after 5 s of bit speed [rad/s] and torque-on-bit [N·m], noise σ(Ωt)
 σ(i) 0.1 A, default tuning, for the causal filter, the linear RTS smoother and the
 stick/slip-aware smoother, on voltage-step (seed 1, where the defaults were tuned) and, not
 tuned on, voltage-step seeds 2 and 3, perturbed-wob and `deep-well-wob` (Jt 2500, Jb 400,
-Ct = Cb = 60, k 150; WOB 15 t -> 20 t at 20 s; seed 2). Then the time of the filter, the RTS
+Ct = Cb = 60, k 150; WOB 15 t -> 20 t at 20 s; seed 2) and the `lab-rig` preset (same
+noise). Then the time of the filter, the RTS
 smoother and the stick/slip-aware smoother (as drillstring_analyze runs them: chunks of
-131072 samples) on a 1 h, 100 Hz log. ``--quick``: the timing only; ``--hours H``.
+131072 samples) on a 1 h, 100 Hz log. ``--quick``: the timing only; ``--accuracy``: the accuracy only; ``--hours H``.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from drillstring_observer.core.batch_observer import run
 from drillstring_observer.core.design import design_observer
 from drillstring_observer.core.observer import ObserverOptions
 from drillstring_observer.core.smoother import steady
-from drillstring_observer.core.stick_smoother import StickConfig, stick_smooth_segment
+from drillstring_observer.core.stick_smoother import default_config, stick_smooth_segment
 from drillstring_sim.core.scenarios import DEEP_WELL, Scenario, SensorNoise, preset, simulate
 
 NOISE = SensorNoise(0.01, 0.1)
@@ -36,6 +37,7 @@ SCENARIOS = {
     "perturbed-wob": dataclasses.replace(preset("perturbed-wob"), noise=NOISE),
     "deep-well-wob": Scenario(name="deep-well-wob", duration=60.0, parameters=DEEP_WELL, seed=2, noise=NOISE,
                               weight_on_bit=((0.0, 15000.0), (20.0, 20000.0))),
+    "lab-rig": dataclasses.replace(preset("lab-rig"), noise=NOISE),
 }
 
 
@@ -70,7 +72,7 @@ def accuracy():
                 zf = run(d, p, t_ns, u, y, ObserverOptions(sample_period=1 / rate)).z
                 zs = smooth(d, p, t_ns, u, y, rate)
                 t0 = time.perf_counter()
-                zk = stick_smooth_segment(d, p, 1 / rate, u, y, zs, steady(d, 1 / rate)[4], StickConfig())
+                zk = stick_smooth_segment(d, p, 1 / rate, u, y, zs, steady(d, 1 / rate)[4], default_config(d, 1 / rate))
                 dt = time.perf_counter() - t0
                 cells = " | ".join("{:.3f}, {:.0f}".format(*rms(tr, z)) for z in (zf, zs, zk))
                 print(f"| {name} | {variant} {rate:g} Hz | {cells} | {dt:.2f} s / {tr.t[-1]:.0f} s |", flush=True)
@@ -106,4 +108,6 @@ def timing(hours=1.0, rate=100.0):
 if __name__ == "__main__":
     if "--quick" not in sys.argv:
         accuracy()
+    if "--accuracy" in sys.argv:
+        sys.exit(0)
     timing(float(sys.argv[sys.argv.index("--hours") + 1]) if "--hours" in sys.argv else 1.0)
