@@ -109,6 +109,58 @@ def _run_linear(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, u: np.
     return out
 
 
+class _RealModal:
+    """The modal matrices of ``_Modal`` stacked as real ones, (Re; Im) per mode, so the
+    drive and the output are real matrix products (no complex copies of the data)."""
+
+    def __init__(self, mod: _Modal) -> None:
+        def stack(M: np.ndarray) -> np.ndarray:
+            return np.ascontiguousarray(np.concatenate([M.real, M.imag]).reshape(2 * M.shape[0], -1))
+
+        self.m = mod.lam.size
+        self.parts = [(k, stack(M[:, sl])) for k, (M, sl) in
+                      enumerate(((mod.M1, slice(1, None)), (mod.M1, slice(0, 1)), (mod.M0, slice(1, None)), (mod.M0, slice(0, 1))))
+                      if np.any(M[:, sl]) and (k < 2 or mod.has0)]
+        self.out = np.ascontiguousarray(np.vstack([mod.out.T.real, -mod.out.T.imag]))  # (2m, nz)
+
+
+_REAL: WeakKeyDictionary[DiscreteObserver, _RealModal] = WeakKeyDictionary()
+_REAL_BLOCK = 1 << 13
+
+
+def _run_real(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, u: np.ndarray, y: np.ndarray,
+              out: np.ndarray | None = None) -> np.ndarray:
+    """``_run_linear`` with real matrix products for the drive and the output, in blocks that
+    stay in cache (the smoother's backward pass; equal to ``_run_linear`` to rounding, not
+    bitwise: the batch filter keeps ``_run_linear``)."""
+    mod = _per_observer(_MODAL, obs, lambda o: _Modal(o, scale))
+    if not mod.ok:
+        return _run_linear(obs, scale, z0, u, y, out)
+    rm = _per_observer(_REAL, obs, lambda o: _RealModal(mod))
+    n, m = u.shape[0] - 1, rm.m
+    if out is None:
+        out = np.empty((n, z0.size))
+    q0 = mod.Vi @ z0
+    lam = mod.lam
+    c = np.empty((m, min(n, _REAL_BLOCK)), complex)
+    qq = np.empty((2 * m, c.shape[1]))
+    for lo in range(0, n, _REAL_BLOCK):
+        hi = min(n, lo + _REAL_BLOCK)
+        d = None
+        for k, M in rm.parts:
+            a = lo + (k >= 2)
+            term = M @ y[a : a + hi - lo].T if k % 2 == 0 else M * u[a : a + hi - lo][None, :]
+            d = term if d is None else d + term
+        cb = c[:, : hi - lo]
+        cb.real, cb.imag = d[:m], d[m:]
+        for j in range(m):
+            q, _ = lfilter([1.0], [1.0, -lam[j]], cb[j], zi=np.array([lam[j] * q0[j]]))
+            qq[j, : hi - lo], qq[m + j, : hi - lo] = q.real, q.imag
+            q0[j] = q[-1]
+        np.matmul(qq[:, : hi - lo].T, rm.out, out=out[lo:hi])
+    return out
+
+
 def _run_linear_schur(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, w: np.ndarray) -> np.ndarray:
     """z_k for k = 1..N−1 of z_k = F z_{k−1} + G1 w_{k−1} + G0 w_k, z_0 = z0; w (N, nw).
 

@@ -38,7 +38,7 @@ from drillstring_observer.core.batch_observer import BatchObserver
 from drillstring_observer.core.design import ObserverDesign
 from drillstring_observer.core.discretise import DiscreteObserver
 from drillstring_observer.core.gains import kalman_steady
-from drillstring_observer.core.linear_run import _run_linear
+from drillstring_observer.core.linear_run import _run_real
 from drillstring_observer.core.observer import ObserverOptions, off_nominal_array
 from drillstring_sim.core.params import DrillStringParams
 
@@ -114,7 +114,17 @@ def smooth_segment(design: ObserverDesign, used: np.ndarray, u: np.ndarray, xf: 
     scale = design.system.state_scale
     for ga, gb in zip(reversed(starts), reversed(ends)):
         obs = backward_observer(design, kin[ga] * 1e-6, kout[ga] * 1e-6)
-        _run_linear(obs, scale, out[gb], u[ga : gb + 1][::-1], xf[ga : gb + 1][::-1], out=out[ga:gb][::-1])
+        _run_real(obs, scale, out[gb], u[ga : gb + 1][::-1], xf[ga : gb + 1][::-1], out=out[ga:gb][::-1])
+    return out
+
+
+def smooth_uniform(design: ObserverDesign, h: float, u: np.ndarray, xf: np.ndarray) -> np.ndarray:
+    """``smooth_segment`` of a segment whose intervals are all ``h``: one backward run."""
+    out = np.empty_like(xf)
+    out[-1] = xf[-1]
+    if xf.shape[0] > 1:
+        obs = backward_observer(design, h, h)
+        _run_real(obs, design.system.state_scale, out[-1], u[::-1], xf[::-1], out=out[:-1][::-1])
     return out
 
 
@@ -171,7 +181,9 @@ class RtsSmoother:
         return self._emit(final=True)
 
     def _emit(self, final: bool) -> np.ndarray:
-        acc = np.flatnonzero(np.isfinite(self.xf[:, 0]))
+        fin = np.isfinite(self.xf[:, 0])
+        every = bool(fin.all())
+        acc = np.arange(fin.size) if every else np.flatnonzero(fin)
         if acc.size == 0:
             cut = self.t.size if final or self.prev_t is None else 0
             return self._take(cut, np.full((cut, self.xf.shape[1]), np.nan))
@@ -186,17 +198,26 @@ class RtsSmoother:
             last = acc[seg[-1]:]
             late = np.flatnonzero(self.t[last] > self.t[acc[-1]] - int(self.lag * 1e9))
             cut = int(last[late[0]])
+        if every and seg.size == 1:  # one segment, every row estimated: no gathering, no NaN fill
+            return self._take(cut, self._segment(slice(0, fin.size))[:cut])
         z = np.full((cut, self.xf.shape[1]), np.nan)
-        nom, jitter = self.filter.helper.nominal, self.opts.jitter
         for a, b in zip(seg.tolist(), np.append(seg[1:], acc.size).tolist()):
             rows = acc[a:b]
             if rows[0] >= cut:
                 break
-            used = snapped_intervals(self.t[rows], nom, jitter)
-            xs = smooth_segment(self.design, used, self.u[rows], self.xf[rows])
+            xs = self._segment(slice(rows[0], rows[-1] + 1) if rows[-1] - rows[0] == b - a - 1 else rows)
             keep = rows < cut
             z[rows[keep]] = xs[keep]
         return self._take(cut, z)
+
+    def _segment(self, rows: slice | np.ndarray) -> np.ndarray:
+        """The smoothed states of one segment's rows (a slice when they are contiguous)."""
+        t, u, xf = self.t[rows], self.u[rows], self.xf[rows]
+        nom = self.filter.helper.nominal
+        steps = np.diff(t)
+        if steps.size and steps.min() == steps.max() and abs(steps[0] * 1e-9 - nom) <= self.opts.jitter * nom:
+            return smooth_uniform(self.design, nom, u, xf)  # every interval the nominal one
+        return smooth_segment(self.design, snapped_intervals(t, nom, self.opts.jitter), u, xf)
 
     def _take(self, cut: int, z: np.ndarray) -> np.ndarray:
         self.t, self.u, self.xf, self.start = self.t[cut:], self.u[cut:], self.xf[cut:], self.start[cut:]
