@@ -140,7 +140,7 @@ def _run_real(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, u: np.nd
     n, m = u.shape[0] - 1, rm.m
     if out is None:
         out = np.empty((n, z0.size))
-    q0 = mod.Vi @ z0
+    q0 = (mod.Vi @ z0).astype(complex)  # complex even when every eigenvalue is real
     lam = mod.lam
     c = np.empty((m, min(n, _REAL_BLOCK)), complex)
     qq = np.empty((2 * m, c.shape[1]))
