@@ -92,6 +92,19 @@ class ModeRiccati:
         self.Fp = (Fp[None] @ Fi[:, None]).reshape(-1, n, n)  # Fb^r · Fb^(iB)
         self.W = (Wi[:, None] + np.swapaxes(Fi, 1, 2)[:, None] @ W[None] @ Fi[:, None]).reshape(-1, n, n)
         self.L = len(self.Fp)  # Δ_j = 0 from j = L on
+        self.scale = float(np.max(np.abs(self.Pbar)))
+
+    def filtered_at(self, j: int, D0: np.ndarray, H: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """The filtered covariance at sample j of one run (Δ_0 = D0, n × n): ``delta`` and
+        ``_filtered`` for a single matrix, without the batched machinery."""
+        if j >= self.L:
+            P = self.Pbar.copy()
+        else:
+            Fp = self.Fp[j]
+            P = self.Pbar + Fp @ np.linalg.solve((np.eye(D0.shape[0]) + self.W[j] @ D0).T, D0.T).T @ Fp.T
+        PHt = P @ H.T
+        Pf = P - PHt @ np.linalg.solve(H @ PHt + R, PHt.T)
+        return 0.5 * (Pf + Pf.T)
 
     def delta(self, j: np.ndarray, D0: np.ndarray) -> np.ndarray:
         """Δ_j for samples j (K,) of runs with Δ_0 = D0 (K, n, n)."""
@@ -139,23 +152,48 @@ def _missing_run(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.n
     return P
 
 
-def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
-    """Predicted P⁻ and filtered P (N, n, n) and gains per sample of the mode sequence
-    ``modes`` (N,) bool; sample 0 is the start (P = P0, no update); ``meas`` (N,) bool: the
-    real measurement is there. Gains K (N, n, ny+2): the first ny columns for the real
-    measurements, the last two for the pseudo-measurements; S of the real measurements."""
-    N, n, ny = modes.size, M.n, M.ny
-    ric = riccatis(M)
-    edge = np.flatnonzero((modes[1:] != modes[:-1]) | (meas[1:] != meas[:-1])) + 1
-    a = np.concatenate(([1], edge))
-    b = np.append(edge, N)
-    a, b = a[a < b], b[a < b]
-    D0 = np.zeros((a.size, n, n))
-    Pp, Pf = np.empty((N, n, n)), np.empty((N, n, n))
-    Pp[0] = Pf[0] = P0
-    K = np.zeros((N, n, ny + 2))
-    Sy = np.empty((N, ny, ny))
-    Sy[0] = np.eye(ny)
+class Schedules:
+    """Covariance schedules of whole runs already computed, for reuse: a run of the same mode,
+    length and edge type whose Δ_0 is within ``tol``·max|P̄_m| of a stored one gets the stored
+    P⁻, P, K, S (the Riccati map contracts, so the schedules differ by no more than that).
+    The stick-slip cycle repeats, so most runs of a log find one. At most ``per_key`` entries
+    per (mode, bump, length) and ``total`` in all (memory stays bounded)."""
+
+    def __init__(self, tol: float, per_key: int = 16, total: int = 1024) -> None:
+        self.tol, self.per_key, self.total = tol, per_key, total
+        self.table: dict[tuple[int, bool, int], list[tuple]] = {}
+        self.size = 0
+
+    def find(self, key: tuple[int, bool, int], D0: np.ndarray, scale: float):
+        for entry in self.table.get(key, ()):
+            if np.max(np.abs(entry[0] - D0)) <= self.tol * scale:
+                return entry
+        return None
+
+    def add(self, key: tuple[int, bool, int], entry: tuple) -> None:
+        if self.tol <= 0.0 or self.size >= self.total or len(self.table.get(key, ())) >= self.per_key:
+            return
+        self.table.setdefault(key, []).append(entry)
+        self.size += 1
+
+
+_SCHED: WeakKeyDictionary = WeakKeyDictionary()
+
+
+def schedules(M) -> Schedules:
+    """The run schedules of a ``StickModel`` (tolerance ``M.reuse_tol``, 0: never reused)."""
+    hit = _SCHED.get(M)
+    if hit is None:
+        hit = _SCHED[M] = Schedules(float(getattr(M, "reuse_tol", 0.0)))
+    return hit
+
+
+def _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy):
+    """The filtered covariance chained run by run: Δ_0 of each run (R, n, n), and the stored
+    schedule each run reuses (None: to compute)."""
+    ric, sch = riccatis(M), schedules(M)
+    D0 = np.zeros((a.size, M.n, M.n))
+    found: list = [None] * a.size
     P = P0
     for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
         m = int(modes[x])
@@ -165,18 +203,49 @@ def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
             continue
         R_ = ric[m]
         D0[r] = M.Phi @ P @ M.Phi.T + M.Q[m] + (M.bump if bump else 0.0) - R_.Pbar
-        Pl = R_.Pbar + R_.delta(np.array([y - 1 - x]), D0[r : r + 1])[0]
-        H, Rr = (M.Hall, M.Rall) if m else (M.C, M.R)
-        P = _filtered(Pl[None], H, Rr)[0][0]
+        found[r] = sch.find((m, bump, y - x), D0[r], R_.scale) if sch.tol > 0.0 else None
+        if found[r] is not None:
+            P = found[r][2][-1]
+            continue
+        P = R_.filtered_at(y - 1 - x, D0[r], *((M.Hall, M.Rall) if m else (M.C, M.R)))
+    return D0, found
+
+
+def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
+    """Predicted P⁻ and filtered P (N, n, n) and gains per sample of the mode sequence
+    ``modes`` (N,) bool; sample 0 is the start (P = P0, no update); ``meas`` (N,) bool: the
+    real measurement is there. Gains K (N, n, ny+2): the first ny columns for the real
+    measurements, the last two for the pseudo-measurements; S of the real measurements.
+    Runs whose schedule was computed before (``Schedules``) copy it."""
+    N, n, ny = modes.size, M.n, M.ny
+    ric, sch = riccatis(M), schedules(M)
+    edge = np.flatnonzero((modes[1:] != modes[:-1]) | (meas[1:] != meas[:-1])) + 1
+    a = np.concatenate(([1], edge))
+    b = np.append(edge, N)
+    a, b = a[a < b], b[a < b]
+    Pp, Pf = np.empty((N, n, n)), np.empty((N, n, n))
+    Pp[0] = Pf[0] = P0
+    K = np.zeros((N, n, ny + 2))
+    Sy = np.empty((N, ny, ny))
+    Sy[0] = np.eye(ny)
+    D0, found = _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy)
+    reused = np.array([f is not None for f in found], bool)
     run = np.repeat(np.arange(a.size), b - a)
     j = np.arange(1, N) - np.repeat(a, b - a)
+    todo = meas[1:] & ~reused[run]
     for m, H, R in ((False, M.C, M.R), (True, M.Hall, M.Rall)):
-        sel = np.flatnonzero((modes[1:] == m) & meas[1:])
+        sel = np.flatnonzero((modes[1:] == m) & todo)
         if sel.size:
             Pp[sel + 1] = ric[m].Pbar + ric[m].delta(j[sel], D0[run[sel]])
             Pf[sel + 1], Kk, S = _filtered(Pp[sel + 1], H, R)
             K[sel + 1, :, : Kk.shape[2]] = Kk
             Sy[sel + 1] = S[:, :ny, :ny]
+    for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
+        if found[r] is not None:
+            _, Pp[x:y], Pf[x:y], K[x:y], Sy[x:y] = found[r]
+        elif meas[x] and sch.tol > 0.0:
+            m = int(modes[x])
+            sch.add((m, bool(modes[x] != modes[x - 1]), y - x), (D0[r], Pp[x:y].copy(), Pf[x:y].copy(), K[x:y].copy(), Sy[x:y].copy()))
     return Pp, Pf, K, Sy
 
 

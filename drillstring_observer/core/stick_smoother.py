@@ -73,6 +73,7 @@ class StickConfig:
     pseudo_fraction: float = 1e-3  # σ of the pseudo-measurements, × mean speed / mean |Tob|
     shift_fraction: float = 0.06  # edges move within ± this × the period
     refinements: int = 1
+    reuse_tol: float = 1e-9  # a run reuses a stored covariance schedule whose start is this close (× max|P̄|)
 
 
 def runs_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -135,6 +136,7 @@ class StickModel:
         self.Rall = np.zeros((self.ny + 2, self.ny + 2))
         self.Rall[: self.ny, : self.ny] = R
         self.Rall[self.ny :, self.ny :] = self.Rp
+        self.reuse_tol = cfg.reuse_tol
         self.templates: dict = {}  # covariance schedules of the edge refinement, by (edge type, D)
 
 
