@@ -215,18 +215,19 @@ def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
     """Predicted P⁻ and filtered P (N, n, n) and gains per sample of the mode sequence
     ``modes`` (N,) bool; sample 0 is the start (P = P0, no update); ``meas`` (N,) bool: the
     real measurement is there. Gains K (N, n, ny+2): the first ny columns for the real
-    measurements, the last two for the pseudo-measurements; S of the real measurements.
-    Runs whose schedule was computed before (``Schedules``) copy it."""
+    measurements, the last two for the pseudo-measurements; S of the real measurements;
+    I − K·H and the state transition F = (I − K·H)·Φ (N, n, n). Runs whose schedule was
+    computed before (``Schedules``) copy it."""
     N, n, ny = modes.size, M.n, M.ny
     ric, sch = riccatis(M), schedules(M)
     edge = np.flatnonzero((modes[1:] != modes[:-1]) | (meas[1:] != meas[:-1])) + 1
     a = np.concatenate(([1], edge))
     b = np.append(edge, N)
     a, b = a[a < b], b[a < b]
-    Pp, Pf = np.empty((N, n, n)), np.empty((N, n, n))
+    out = (np.empty((N, n, n)), np.empty((N, n, n)), np.zeros((N, n, ny + 2)), np.empty((N, ny, ny)),
+           np.empty((N, n, n)), np.empty((N, n, n)))
+    Pp, Pf, K, Sy, IKH, F = out
     Pp[0] = Pf[0] = P0
-    K = np.zeros((N, n, ny + 2))
-    Sy = np.empty((N, ny, ny))
     Sy[0] = np.eye(ny)
     D0, found = _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy)
     reused = np.array([f is not None for f in found], bool)
@@ -240,32 +241,34 @@ def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
             Pf[sel + 1], Kk, S = _filtered(Pp[sel + 1], H, R)
             K[sel + 1, :, : Kk.shape[2]] = Kk
             Sy[sel + 1] = S[:, :ny, :ny]
+    calc = np.concatenate(([0], np.flatnonzero(~meas[1:] | todo) + 1))  # the transitions to compute
+    Hc = np.zeros((calc.size, ny + 2, n))
+    Hc[meas[calc], :ny] = M.C
+    Hc[modes[calc] & (calc > 0), ny:] = M.Hp
+    IKH[calc] = np.eye(n) - K[calc] @ Hc
+    F[calc] = IKH[calc] @ M.Phi
     for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
         if found[r] is not None:
-            _, Pp[x:y], Pf[x:y], K[x:y], Sy[x:y] = found[r]
+            for dst, src in zip(out, found[r][1:]):
+                dst[x:y] = src
         elif meas[x] and sch.tol > 0.0:
-            m = int(modes[x])
-            sch.add((m, bool(modes[x] != modes[x - 1]), y - x), (D0[r], Pp[x:y].copy(), Pf[x:y].copy(), K[x:y].copy(), Sy[x:y].copy()))
-    return Pp, Pf, K, Sy
+            key = (int(modes[x]), bool(modes[x] != modes[x - 1]), y - x)
+            sch.add(key, (D0[r], *(arr[x:y].copy() for arr in out)))
+    return out
 
 
 def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarray, modes: np.ndarray,
-                  meas: np.ndarray | None = None):
+                  meas: np.ndarray | None = None, loglik: bool = True):
     """The time-varying filter over a segment (scaled states): (x filtered, P filtered,
-    x predicted, P predicted, loglik of the real measurements); sample 0 = (x0, Pf0);
-    ``meas`` (N,) bool: the samples with the real measurement (default all; y is not read
-    where it is False)."""
+    x predicted, P predicted, loglik of the real measurements, None unless ``loglik``);
+    sample 0 = (x0, Pf0); ``meas`` (N,) bool: the samples with the real measurement
+    (default all; y is not read where it is False)."""
     N, n, ny = modes.size, M.n, M.ny
     meas = np.ones(N, bool) if meas is None else np.asarray(meas, bool)
-    Pp, Pf, K, Sy = covariances(M, Pf0, modes, meas)
+    Pp, Pf, K, Sy, IKH, F = covariances(M, Pf0, modes, meas)
     y = np.where(meas[:, None], y, 0.0)
-    H = np.zeros((N, ny + 2, n))
-    H[meas, :ny] = M.C
-    H[1:][modes[1:], ny:] = M.Hp
-    IKH = np.eye(n) - K @ H  # (N, n, n)
     g = np.zeros((N, n))
     g[1:] = M.Ga * u[:-1, None] + M.Gb * u[1:, None]
-    F = IKH @ M.Phi
     bvec = _mv(IKH, g) + _mv(K[:, :, :ny], y)
     xf = np.empty((N, n))
     xf[0] = x0
@@ -273,6 +276,8 @@ def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarr
     xp = np.empty_like(xf)
     xp[0] = x0
     xp[1:] = xf[:-1] @ M.Phi.T + g[1:]
+    if not loglik:
+        return xf, Pf, xp, Pp, None
     k = np.flatnonzero(meas[1:]) + 1
     nu = y[k] - xp[k] @ M.C.T
     sol = np.linalg.solve(Sy[k], nu[..., None])[..., 0]

@@ -247,7 +247,7 @@ def stick_smooth_segment(design: ObserverDesign, params: DrillStringParams, h: f
     x0, P0 = xs_lin[0] / s, P0 / np.outer(s, s)
     D = int(round(cfg.shift_fraction * period / h))
     for it_ in range(cfg.refinements + 1):
-        xf, Pf, xp, Pp, _ = filter_states(M, x0, u, y, P0, st, meas)
+        xf, Pf, xp, Pp, _ = filter_states(M, x0, u, y, P0, st, meas, loglik=False)
         if it_ == cfg.refinements:
             break
         st = _refine(M, st, xf, Pf, u, y, D, meas)
