@@ -39,6 +39,38 @@ def _mv(A: np.ndarray, x: np.ndarray) -> np.ndarray:
     return (A @ x[..., None])[..., 0]
 
 
+def _solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A⁻¹·B for batches of small matrices A (K, n, n), B (K, n, m): Gaussian elimination
+    vectorised over the batch (the batch on the last axis; LAPACK per matrix costs more than
+    the arithmetic at n ≤ 6). Without pivoting: the matrices here are covariances or I + W·Δ;
+    a batch entry with a pivot below 1e-10 × its column goes to ``np.linalg.solve``."""
+    n = A.shape[-1]
+    if n == 1:
+        return B / A
+    a = np.moveaxis(A, 0, -1).copy()  # (n, n, K)
+    b = np.moveaxis(B, 0, -1).copy()  # (n, m, K)
+    bad = np.zeros(A.shape[0], bool)
+    for k in range(n):
+        piv = a[k, k]
+        bad |= np.abs(piv) <= 1e-10 * np.max(np.abs(a[k:, k]), axis=0)
+        f = a[k + 1 :, k] / np.where(piv == 0.0, 1.0, piv)
+        a[k + 1 :, k + 1 :] -= f[:, None] * a[k, None, k + 1 :]
+        b[k + 1 :] -= f[:, None] * b[k, None]
+    for k in range(n - 1, -1, -1):
+        if k < n - 1:
+            b[k] -= np.sum(a[k, k + 1 :, None] * b[k + 1 :], axis=0)
+        b[k] /= np.where(a[k, k] == 0.0, 1.0, a[k, k])
+    x = np.moveaxis(b, -1, 0)
+    if bad.any():
+        x[bad] = np.linalg.solve(A[bad], B[bad])
+    return x
+
+
+def _rsolve(B: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """B·A⁻¹ for batches B (K, m, n), A (K, n, n)."""
+    return np.swapaxes(_solve(np.swapaxes(A, 1, 2), np.swapaxes(B, 1, 2)), 1, 2)
+
+
 def affine_scan(F: np.ndarray, b: np.ndarray, x0: np.ndarray) -> np.ndarray:
     """x_k = F_k·x_k−1 + b_k for k = 0..N−1 from x_−1 = x0: F (N, n, n), b (N, n); (N, n)."""
     N, n = b.shape
@@ -111,7 +143,7 @@ class ModeRiccati:
         jj = np.minimum(j, self.L - 1)
         Fp, W = self.Fp[jj], self.W[jj]
         n = D0.shape[-1]
-        X = np.swapaxes(np.linalg.solve(np.swapaxes(np.eye(n) + W @ D0, 1, 2), np.swapaxes(D0, 1, 2)), 1, 2)
+        X = _rsolve(D0, np.eye(n) + W @ D0)
         out = Fp @ X @ np.swapaxes(Fp, 1, 2)
         out[j >= self.L] = 0.0
         return out
@@ -132,7 +164,7 @@ def _filtered(P: np.ndarray, H: np.ndarray, R: np.ndarray):
     """Batched update of predicted covariances P (K, n, n): (filtered P, gain K, S)."""
     PHt = P @ H.T
     S = H @ PHt + R
-    K = np.swapaxes(np.linalg.solve(S, np.swapaxes(PHt, 1, 2)), 1, 2)
+    K = _rsolve(PHt, S)
     Pf = P - K @ np.swapaxes(PHt, 1, 2)
     return 0.5 * (Pf + np.swapaxes(Pf, 1, 2)), K, S
 
@@ -287,7 +319,7 @@ def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarr
 
 def rts_states(M, xf: np.ndarray, Pf: np.ndarray, xp: np.ndarray, Pp: np.ndarray) -> np.ndarray:
     """The time-varying RTS pass (N, n) from the filter's states and covariances."""
-    A = np.swapaxes(np.linalg.solve(Pp[1:], M.Phi @ Pf[:-1]), 1, 2)  # Aᵀ = P⁻⁻¹·Φ·P
+    A = _rsolve(Pf[:-1] @ M.Phi.T, Pp[1:])  # A = P·Φᵀ·P⁻⁻¹
     bvec = xf[:-1] - _mv(A, xp[1:])
     xs = np.empty_like(xf)
     xs[-1] = xf[-1]
