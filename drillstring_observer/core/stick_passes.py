@@ -47,6 +47,8 @@ def _solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     n = A.shape[-1]
     if n == 1:
         return B / A
+    if A.shape[0] < 256:  # a small batch: LAPACK's per-call cost is lower than the elimination's
+        return np.linalg.solve(A, B)
     a = np.moveaxis(A, 0, -1).copy()  # (n, n, K)
     b = np.moveaxis(B, 0, -1).copy()  # (n, m, K)
     bad = np.zeros(A.shape[0], bool)

@@ -194,23 +194,33 @@ def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y,
         if key not in M.templates:
             M.templates[key] = _template(M, Pf[w0].mean(axis=0), after if ent else ~after)
         K, H, Si, ld = M.templates[key]
-        x = np.repeat(xf[w0][None], shifts.size, axis=0)  # (C, E, n): one matrix product per shift
-        Kt, Ht = np.swapaxes(K, 2, 3), np.swapaxes(H, 2, 3)
-        ll = np.zeros(x.shape[:2])
-        z = np.zeros((e.size, M.ny + 2))
-        for k in range(1, W):
-            g = M.Ga * u[rows[:, k - 1], None] + M.Gb * u[rows[:, k], None]  # (E, n)
-            xp = x @ M.Phi.T + g
-            z[:, : M.ny] = y[rows[:, k]]
-            nu = z[:, : M.ny] - xp @ M.C.T  # (C, E, ny)
-            ll -= 0.5 * np.sum((nu @ Si[:, k]) * nu, axis=2)
-            x = xp + (z - xp @ Ht[:, k]) @ Kt[:, k]
-        ll = ll.T  # (E, C)
+        ll = _window_loglik(M, K, H, Si, xf[w0], u[rows], y[rows])  # (E, C)
         best = shifts[np.argmax(ll - 0.5 * ld.sum(axis=1)[None, :], axis=1)]
         for edge, d in zip(e.tolist(), best.tolist()):
             lo, hi = (edge, edge + d) if d > 0 else (edge + d, edge)
             new[lo:hi] = (not ent) if d > 0 else ent
     return new
+
+
+def _window_loglik(M: StickModel, K, H, Si, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Log-likelihood (E, C) of the real measurements of E windows (x0 (E, n), u (E, W),
+    y (E, W, ny)) under the C covariance schedules K, H, Si (``_template``): the states of
+    all edges and shifts at once, x_k = (I − K_k·H_k)·(Φ·x_k−1 + g_k) + K_k·(y_k, 0)."""
+    C, W = K.shape[:2]
+    E, n, ny = x0.shape[0], M.n, M.ny
+    g = M.Ga * u[:, :-1, None] + M.Gb * u[:, 1:, None]  # (E, W−1, n)
+    IKHt = np.swapaxes(np.eye(n) - K @ H, 2, 3)  # (C, W, n, n), transposed for row vectors
+    Kyt = np.swapaxes(K[:, :, :, :ny], 2, 3)  # (C, W, ny, n)
+    x = np.broadcast_to(x0, (C, E, n))
+    ll = np.zeros((C, E))
+    PhiT, CT = M.Phi.T, M.C.T
+    for k in range(1, W):
+        xp = (x.reshape(C * E, n) @ PhiT).reshape(C, E, n) + g[:, k - 1]
+        yk = y[:, k]
+        nu = yk - (xp.reshape(C * E, n) @ CT).reshape(C, E, ny)  # (C, E, ny)
+        ll -= 0.5 * np.sum((nu @ Si[:, k]) * nu, axis=2)
+        x = xp @ IKHt[:, k] + yk @ Kyt[:, k]
+    return ll.T
 
 
 def stick_model(design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin) -> StickModel:
