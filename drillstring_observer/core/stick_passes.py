@@ -195,20 +195,28 @@ class Schedules:
 
     def __init__(self, tol: float, per_key: int = 16, total: int = 1024) -> None:
         self.tol, self.per_key, self.total = tol, per_key, total
-        self.table: dict[tuple[int, bool, int], list[tuple]] = {}
+        self.table: dict[tuple[int, bool, int], tuple[np.ndarray, list[tuple]]] = {}  # (stacked Δ_0, entries)
         self.size = 0
 
     def find(self, key: tuple[int, bool, int], D0: np.ndarray, scale: float):
-        for entry in self.table.get(key, ()):
-            if np.max(np.abs(entry[0] - D0)) <= self.tol * scale:
-                return entry
-        return None
+        hit = self.table.get(key)
+        if hit is None:
+            return None
+        starts, entries = hit
+        dist = np.abs(starts[: len(entries)] - D0).max(axis=(1, 2))
+        best = int(np.argmin(dist))
+        return entries[best] if dist[best] <= self.tol * scale else None
 
     def add(self, key: tuple[int, bool, int], entry: tuple) -> None:
-        if self.tol <= 0.0 or self.size >= self.total or len(self.table.get(key, ())) >= self.per_key:
+        if self.tol <= 0.0 or self.size >= self.total:
             return
-        self.table.setdefault(key, []).append(entry)
-        self.size += 1
+        hit = self.table.get(key)
+        if hit is None:
+            hit = self.table[key] = (np.empty((self.per_key, *entry[0].shape)), [])
+        if len(hit[1]) < self.per_key:
+            hit[0][len(hit[1])] = entry[0]
+            hit[1].append(entry)
+            self.size += 1
 
 
 _SCHED: WeakKeyDictionary = WeakKeyDictionary()

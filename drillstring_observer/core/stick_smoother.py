@@ -141,8 +141,9 @@ class StickModel:
 
 
 def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
-    """The covariance schedule of candidate mode patterns (C, W) from P0 (n × n): gains
-    K (C, W, n, ny+2), H (C, W, ny+2, n), S⁻¹ of the real measurements and its log det."""
+    """The covariance schedule of candidate mode patterns (C, W) from P0 (n × n): (I − K·H)ᵀ
+    (C, W, n, n), the real measurements' gains Kᵀ (C, W, ny, n), S⁻¹ of the real
+    measurements (C, W, ny, ny) and its log det (C, W)."""
     Cn, W = modes.shape
     n, ny = M.n, M.ny
     Hs = np.vstack([M.C, np.zeros((2, n))])
@@ -162,7 +163,8 @@ def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
         K[:, k] = np.where(m[:, None, None], Ka, np.concatenate((Kb, np.zeros((Cn, n, 2))), axis=2))
         H[:, k] = np.where(m[:, None, None], M.Hall, Hs)
         P = np.where(m[:, None, None], Pa, Pb)
-    return K, H, Si, ld
+    IKHt = np.swapaxes(np.eye(n) - K @ H, 2, 3)  # (C, W, n, n), transposed for row vectors
+    return IKHt, np.swapaxes(K[:, :, :, :ny], 2, 3), Si, ld
 
 
 def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, meas=None) -> np.ndarray:
@@ -193,8 +195,8 @@ def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y,
         key = (ent, D)  # one schedule per log: the covariance at an edge's window start barely varies
         if key not in M.templates:
             M.templates[key] = _template(M, Pf[w0].mean(axis=0), after if ent else ~after)
-        K, H, Si, ld = M.templates[key]
-        ll = _window_loglik(M, K, H, Si, xf[w0], u[rows], y[rows])  # (E, C)
+        IKHt, Kyt, Si, ld = M.templates[key]
+        ll = _window_loglik(M, IKHt, Kyt, Si, xf[w0], u[rows], y[rows])  # (E, C)
         best = shifts[np.argmax(ll - 0.5 * ld.sum(axis=1)[None, :], axis=1)]
         for edge, d in zip(e.tolist(), best.tolist()):
             lo, hi = (edge, edge + d) if d > 0 else (edge + d, edge)
@@ -202,15 +204,13 @@ def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y,
     return new
 
 
-def _window_loglik(M: StickModel, K, H, Si, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+def _window_loglik(M: StickModel, IKHt, Kyt, Si, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Log-likelihood (E, C) of the real measurements of E windows (x0 (E, n), u (E, W),
-    y (E, W, ny)) under the C covariance schedules K, H, Si (``_template``): the states of
-    all edges and shifts at once, x_k = (I − K_k·H_k)·(Φ·x_k−1 + g_k) + K_k·(y_k, 0)."""
-    C, W = K.shape[:2]
+    y (E, W, ny)) under the C covariance schedules of ``_template``: the states of all edges
+    and shifts at once, x_k = (I − K_k·H_k)·(Φ·x_k−1 + g_k) + K_k·(y_k, 0)."""
+    C, W = IKHt.shape[:2]
     E, n, ny = x0.shape[0], M.n, M.ny
     g = M.Ga * u[:, :-1, None] + M.Gb * u[:, 1:, None]  # (E, W−1, n)
-    IKHt = np.swapaxes(np.eye(n) - K @ H, 2, 3)  # (C, W, n, n), transposed for row vectors
-    Kyt = np.swapaxes(K[:, :, :, :ny], 2, 3)  # (C, W, ny, n)
     x = np.broadcast_to(x0, (C, E, n))
     ll = np.zeros((C, E))
     PhiT, CT = M.Phi.T, M.C.T
