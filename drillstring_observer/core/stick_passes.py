@@ -197,6 +197,7 @@ class Schedules:
         self.tol, self.per_key, self.total = tol, per_key, total
         self.table: dict[tuple[int, bool, int], tuple[np.ndarray, list[tuple]]] = {}  # (stacked Δ_0, entries)
         self.size = 0
+        self.hits = 0  # runs that reused a stored schedule
 
     def find(self, key: tuple[int, bool, int], D0: np.ndarray, scale: float):
         hit = self.table.get(key)
@@ -205,7 +206,10 @@ class Schedules:
         starts, entries = hit
         dist = np.abs(starts[: len(entries)] - D0).max(axis=(1, 2))
         best = int(np.argmin(dist))
-        return entries[best] if dist[best] <= self.tol * scale else None
+        if dist[best] > self.tol * scale:
+            return None
+        self.hits += 1
+        return entries[best]
 
     def add(self, key: tuple[int, bool, int], entry: tuple) -> None:
         if self.tol <= 0.0 or self.size >= self.total:

@@ -233,3 +233,86 @@ def test_stick_aware_streamed_in_windows(chunk):
     for col, true in ((2, traj.truth.bit_speed), (-1, traj.truth.tob)):
         e_rts, e_win, e_whole = (np.sqrt(np.mean((a[m, col] - true[m]) ** 2)) for a in (zs, z, zw))
         assert e_win < e_rts and e_win < 1.15 * e_whole
+
+
+@pytest.mark.parametrize("variant", ["current", "torque"])
+def test_backward_real_products_equal_the_complex_scan(variant):
+    """The backward pass's real-arithmetic scan (``_run_real``, cache-sized blocks) equals the
+    batch filter's complex modal scan (``_run_linear``) on the same recursion to 1e-12."""
+    from drillstring_observer.core.linear_run import _run_linear, _run_real
+    from drillstring_observer.core.smoother import backward_observer
+
+    d = design_observer(P, "kalman", "paper", variant)
+    rng = np.random.default_rng(3)
+    s = d.system.state_scale
+    N = 20_000  # more than one block
+    xf, u = rng.normal(size=(N, d.system.n)) * s, rng.normal(size=N) * 100.0
+    for obs in (backward_observer(d, 0.01, 0.01), d.discrete(0.01)):
+        ny = obs.G0.shape[1] - 1
+        w = xf[:, :ny] if ny < d.system.n else xf
+        want = _run_linear(obs, s, xf[-1], u[::-1], w[::-1])
+        got = _run_real(obs, s, xf[-1], u[::-1], w[::-1])
+        assert np.max(np.abs(got - want) / np.max(np.abs(want), axis=0)) < 1e-12
+
+
+@pytest.mark.parametrize("variant", ["current", "torque"])
+def test_rts_forward_pass_is_the_batch_filter_bitwise(variant):
+    """The smoother's forward pass is the batch filter untouched (bitwise: ``run`` and the
+    filter inside ``RtsSmoother``), and its backward pass equals the complex scan of the
+    same backward recursion to 1e-9 relative (the estimate before the real-product scan)."""
+    from drillstring_observer.core.linear_run import _run_linear
+    from drillstring_observer.core.smoother import backward_observer
+
+    traj = trajectory(rate=100.0, noise=True, duration=20.0)
+    d = design_observer(P, "kalman", "paper", variant)
+    t_ns, (u, y) = stamps(traj), signals(traj, variant)
+    sm = RtsSmoother(d, P, ObserverOptions(sample_period=0.01))
+    xf = sm.filter.feed(t_ns, u, y).z
+    assert np.array_equal(xf, run(d, P, t_ns, u, y, ObserverOptions(sample_period=0.01)).z)
+    want = np.empty_like(xf)
+    want[-1] = xf[-1]
+    _run_linear(backward_observer(d, 0.01, 0.01), d.system.state_scale, xf[-1], u[::-1], xf[::-1], out=want[:-1][::-1])
+    z = smooth(d, t_ns, u, y, 100.0, chunk=700)
+    assert np.max(np.abs(z - want) / np.max(np.abs(want), axis=0)) < 1e-9
+
+
+def test_batched_small_solves_equal_lapack():
+    """The vectorised elimination equals np.linalg.solve, a zero leading pivot included
+    (that entry goes to LAPACK)."""
+    from drillstring_observer.core.stick_passes import _rsolve, _solve
+
+    rng = np.random.default_rng(5)
+    for n in (1, 2, 4, 5):
+        A = rng.normal(size=(600, n, n))
+        A = A @ np.swapaxes(A, 1, 2) + 0.1 * np.eye(n)
+        if n > 1:
+            A[7] = np.eye(n)[::-1]  # pivot 0 without row exchanges
+        B = rng.normal(size=(600, n, 3))
+        assert np.allclose(_solve(A, B), np.linalg.solve(A, B), rtol=1e-10, atol=1e-12)
+        Bt = np.swapaxes(B, 1, 2)
+        assert np.allclose(_rsolve(Bt, A) @ A, Bt, rtol=1e-9, atol=1e-10)
+
+
+@pytest.mark.parametrize("variant", ["current", "torque"])
+def test_reused_run_schedules_equal_computed_ones(variant):
+    """Runs whose covariance schedule is copied from an earlier run with a start within
+    reuse_tol (1e-9 × max|P̄|) give the estimates of the pass that computes every run to
+    1e-8 of each state's range; the second pass over the same modes reuses every run."""
+    import dataclasses
+
+    from drillstring_observer.core.stick_passes import filter_states, rts_states, schedules
+
+    M, x0, P0, u, y, st = _stick_case(variant, 100.0)
+    M0 = dataclasses.replace(M) if dataclasses.is_dataclass(M) else type(M).__new__(type(M))
+    M0.__dict__.update(M.__dict__)
+    M0.reuse_tol = 0.0
+    want = rts_states(M0, *filter_states(M0, x0, u, y, P0, st)[:4])
+    got = rts_states(M, *filter_states(M, x0, u, y, P0, st)[:4])
+    assert schedules(M0).hits == 0
+    scale = np.max(np.abs(want), axis=0)
+    assert np.max(np.abs(got - want) / scale) < 1e-8
+    runs = np.count_nonzero(np.diff(st.astype(int))) + 1
+    before = schedules(M).hits
+    again = rts_states(M, *filter_states(M, x0, u, y, P0, st)[:4])
+    assert schedules(M).hits - before >= runs - 2  # every run but the first (its start is P0's)
+    assert np.max(np.abs(again - want) / scale) < 1e-8
