@@ -6,7 +6,8 @@ stick/slip-aware smoother, on voltage-step (seed 1, where the defaults were tune
 tuned on, voltage-step seeds 2 and 3, perturbed-wob and `deep-well-wob` (Jt 2500, Jb 400,
 Ct = Cb = 60, k 150; WOB 15 t -> 20 t at 20 s; seed 2). Then the time of the filter, the RTS
 smoother and the stick/slip-aware smoother (as drillstring_analyze runs them: chunks of
-131072 samples) on a 1 h, 100 Hz log. ``--quick``: the timing only; ``--hours H``.
+131072 samples) on a 1 h, 100 Hz log of voltage-step simulated for the hour (wall and this
+process's CPU seconds). ``--quick``: the timing only; ``--hours H``.
 """
 
 from __future__ import annotations
@@ -76,31 +77,41 @@ def accuracy():
                 print(f"| {name} | {variant} {rate:g} Hz | {cells} | {dt:.2f} s / {tr.t[-1]:.0f} s |", flush=True)
 
 
-def timing(hours=1.0, rate=100.0):
-    sc = SCENARIOS["voltage-step"]
+def hour_log(hours, rate):
+    """voltage-step simulated for ``hours`` (not tiled: a tiled log repeats its stick-slip
+    cycles exactly, which flatters the stick/slip pass's reuse of run schedules)."""
+    sc = dataclasses.replace(SCENARIOS["voltage-step"], duration=hours * 3600.0)
     tr = simulate(sc, rate=rate)
-    reps = int(np.ceil(hours * 3600 / 60.0))
-    p = sc.parameters
-    print(f"\n## Cost on a {hours:g} h, {rate:g} Hz log (voltage-step tiled; chunks of 131072 samples; best of 3)\n")
+    return sc.parameters, tr, np.round(tr.t * 1e9).astype(np.int64)
+
+
+def best_of(reps, f, *args, **kw):
+    """(wall, CPU) seconds of the fastest of ``reps`` calls f(*args, **kw) (CPU: this process's)."""
+    best = (np.inf, np.inf)
+    for _ in range(reps):
+        t0, c0 = time.perf_counter(), time.process_time()
+        f(*args, **kw)
+        best = min(best, (time.perf_counter() - t0, time.process_time() - c0))
+    return best
+
+
+def timing(hours=1.0, rate=100.0):
+    p, tr, t_ns = hour_log(hours, rate)
+    opts = ObserverOptions(sample_period=1 / rate)
+    print(f"\n## Cost on a {hours:g} h, {rate:g} Hz log (voltage-step simulated; chunks of 131072 samples; best of 3, "
+          "wall / CPU s)\n")
     print("| variant | filter (batch) | RTS smoother (filter + backward) | ratio | RTS adds | stick/slip-aware | it adds |")
     print("|---|---|---|---|---|---|---|")
     for variant in ("current", "torque"):
         d = design_observer(p, "kalman", "paper", variant)
         u, y = inputs(tr, variant)
-        u, y = np.tile(u[:-1], reps), np.tile(y[:-1], (reps, 1))
-        t_ns = np.arange(u.size, dtype=np.int64) * int(round(1e9 / rate))
-        tf = ts = tk = np.inf
-        for _ in range(3):
-            t0 = time.perf_counter()
-            run(d, p, t_ns, u, y, ObserverOptions(sample_period=1 / rate))
-            tf = min(tf, time.perf_counter() - t0)
-            t0 = time.perf_counter()
-            smooth(d, p, t_ns, u, y, rate)
-            ts = min(ts, time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        smooth(d, p, t_ns, u, y, rate, estimator="smoother")
-        tk = time.perf_counter() - t0  # once: it takes tens of seconds
-        print(f"| {variant} | {tf:.3f} s | {ts:.3f} s | {ts / tf:.2f} | {ts - tf:.3f} s | {tk:.1f} s | {tk - tf:.1f} s |", flush=True)
+        tf = best_of(3, run, d, p, t_ns, u, y, opts)
+        ts = best_of(3, smooth, d, p, t_ns, u, y, rate)
+        tk = best_of(3, smooth, d, p, t_ns, u, y, rate, estimator="smoother")
+        cells = [f"{a[0]:.3f} / {a[1]:.3f}" for a in (tf, ts)]
+        print(f"| {variant} | {cells[0]} | {cells[1]} | {ts[0] / tf[0]:.2f} / {ts[1] / tf[1]:.2f} | "
+              f"{ts[0] - tf[0]:.3f} / {ts[1] - tf[1]:.3f} | {tk[0]:.2f} / {tk[1]:.2f} | "
+              f"{tk[0] - tf[0]:.2f} / {tk[1] - tf[1]:.2f} |", flush=True)
 
 
 if __name__ == "__main__":

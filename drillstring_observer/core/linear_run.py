@@ -6,6 +6,11 @@ without full-length temporaries beyond the output: ~7 M samples/s on one core, e
 ``StreamingObserver.step`` to ~1e-13. When the eigenvectors are ill-conditioned
 (cond > 1e6) it falls back to the Schur (unitary, triangular) form, back substituted
 mode by mode.
+
+``_run_real`` is the same recursion with the modal drive and output as real matrix products
+((Re; Im) stacked per mode) in blocks of 8192 samples: 4-6x faster, equal to ~1e-15, not bit
+for bit; the RTS smoother's backward pass uses it, the batch filter keeps ``_run_linear`` (its
+estimates stay those of the live node, bit for bit).
 """
 
 from __future__ import annotations

@@ -20,6 +20,20 @@ A_k = P_k·Φᵀ·(P⁻_k+1)⁻¹, are affine recursions x_k = F_k·x_k−1 + b_
 solved by a blocked scan (``affine_scan``): within blocks of ~√N samples the partial
 products and sums for all blocks at once, then the block starts chained, then every state
 from its block's start; 2·√N + √N small batched steps instead of N.
+
+**Reuse of run schedules** (``Schedules``). A run's covariances are a function of its mode,
+its length, whether it starts at an edge (bump) and Δ_0 only, and the stick-slip cycle
+repeats: a run whose Δ_0 is within ``reuse_tol``·max|P̄_m| (default 1e-9) of a stored run's
+of the same key copies its P⁻, P, K, S, I − K·H and F instead of computing them (the Riccati
+map contracts, so the schedules differ by no more than that; the estimates by < 1e-8 of each
+state's range, ``test_reused_run_schedules_equal_computed_ones``). The table is kept on the
+model for every window and pass of a log, bounded (16 per key, 1024 in all). The runs do not
+converge to the steady state within a run at these tolerances (sliding runs of ~2.5 s, stuck
+runs of ~0.8 s at 100 Hz against Δ_j ≤ 1e-9·P̄ after 2-3 s sliding and > 10 s stuck for the
+torque variant), so the steady-state gain alone would not make the pass affine-time-invariant.
+
+**Small solves.** The batched n × n solves (n ≤ 6) are Gaussian elimination vectorised over
+the batch (``_solve``), 2-10x cheaper than LAPACK called per matrix.
 """
 
 from __future__ import annotations

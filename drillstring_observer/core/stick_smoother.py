@@ -44,8 +44,10 @@ intervals, NaNs or without stick-slip keep the linear smoother's estimate.
 Parameters (``StickConfig``, fractions scale them to the rig): ``speed_fraction`` 0.05,
 ``min_fraction`` 0.04, ``slide_walk`` 0.3, ``stuck_walk`` 30, ``jump_fraction`` 0.3,
 ``pseudo_fraction`` 1e-3, ``shift_fraction`` 0.06, ``refinements`` 1; tuned on voltage-step
-seed 1 at 100 Hz, current variant (``bench/smoother.py`` reports the other sets). Cost: see
-``bench/smoother.py`` (19-32 s per hour of 100 Hz log on a loaded machine; the issue's 3 s is not met).
+seed 1 at 100 Hz, current variant (``bench/smoother.py`` reports the other sets);
+``reuse_tol`` 1e-9: a run reuses a stored covariance schedule whose Δ_0 is this close
+(× max|P̄|; 0: every run computed; ``stick_passes``). Cost: ``bench/smoother.py`` and
+``bench/RESULTS.md`` (the section on the smoothers' cost).
 """
 
 from __future__ import annotations
