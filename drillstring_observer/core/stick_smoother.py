@@ -143,9 +143,9 @@ class StickModel:
 
 
 def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
-    """The covariance schedule of candidate mode patterns (C, W) from P0 (n × n): (I − K·H)ᵀ
-    (C, W, n, n), the real measurements' gains Kᵀ (C, W, ny, n), S⁻¹ of the real
-    measurements (C, W, ny, ny) and its log det (C, W)."""
+    """The covariance schedule of candidate mode patterns (C, W) from P0 (n × n), as
+    ``_window_loglik`` uses it: (I − K·H)ᵀ·Φᵀ (C, W, n, n), K_yᵀ·Φᵀ of the real measurements'
+    gains (C, W, ny, n), S⁻¹ of the real measurements (C, W, ny, ny) and its log det (C, W)."""
     Cn, W = modes.shape
     n, ny = M.n, M.ny
     Hs = np.vstack([M.C, np.zeros((2, n))])
@@ -166,7 +166,7 @@ def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
         H[:, k] = np.where(m[:, None, None], M.Hall, Hs)
         P = np.where(m[:, None, None], Pa, Pb)
     IKHt = np.swapaxes(np.eye(n) - K @ H, 2, 3)  # (C, W, n, n), transposed for row vectors
-    return IKHt, np.swapaxes(K[:, :, :, :ny], 2, 3), Si, ld
+    return IKHt @ M.Phi.T, np.swapaxes(K[:, :, :, :ny], 2, 3) @ M.Phi.T, Si, ld
 
 
 def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, meas=None) -> np.ndarray:
@@ -197,8 +197,8 @@ def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y,
         key = (ent, D)  # one schedule per log: the covariance at an edge's window start barely varies
         if key not in M.templates:
             M.templates[key] = _template(M, Pf[w0].mean(axis=0), after if ent else ~after)
-        IKHt, Kyt, Si, ld = M.templates[key]
-        ll = _window_loglik(M, IKHt, Kyt, Si, xf[w0], u[rows], y[rows])  # (E, C)
+        MF, KyPt, Si, ld = M.templates[key]
+        ll = _window_loglik(M, MF, KyPt, Si, xf[w0], u[rows], y[rows])  # (E, C)
         best = shifts[np.argmax(ll - 0.5 * ld.sum(axis=1)[None, :], axis=1)]
         for edge, d in zip(e.tolist(), best.tolist()):
             lo, hi = (edge, edge + d) if d > 0 else (edge + d, edge)
@@ -206,23 +206,24 @@ def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y,
     return new
 
 
-def _window_loglik(M: StickModel, IKHt, Kyt, Si, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+def _window_loglik(M: StickModel, MF, KyPt, Si, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Log-likelihood (E, C) of the real measurements of E windows (x0 (E, n), u (E, W),
-    y (E, W, ny)) under the C covariance schedules of ``_template``: the states of all edges
-    and shifts at once, x_k = (I − K_k·H_k)·(Φ·x_k−1 + g_k) + K_k·(y_k, 0)."""
-    C, W = IKHt.shape[:2]
-    E, n, ny = x0.shape[0], M.n, M.ny
-    g = M.Ga * u[:, :-1, None] + M.Gb * u[:, 1:, None]  # (E, W−1, n)
-    x = np.broadcast_to(x0, (C, E, n))
-    ll = np.zeros((C, E))
-    PhiT, CT = M.Phi.T, M.C.T
-    for k in range(1, W):
-        xp = (x.reshape(C * E, n) @ PhiT).reshape(C, E, n) + g[:, k - 1]
-        yk = y[:, k]
-        nu = yk - (xp.reshape(C * E, n) @ CT).reshape(C, E, ny)  # (C, E, ny)
-        ll -= 0.5 * np.sum((nu @ Si[:, k]) * nu, axis=2)
-        x = xp @ IKHt[:, k] + yk @ Kyt[:, k]
-    return ll.T
+    y (E, W, ny)) under the C covariance schedules of ``_template``, all edges and shifts at
+    once. The filter x_k = (I − K_k·H_k)·x⁻_k + K_k·(y_k, 0) folded into the predictions,
+    x⁻_k+1 = (I − K_k·H_k)·Φ... as row vectors x⁻_k+1 = x⁻_k·MF_k + (y_k·KyPt_k + g_k),
+    MF_k = (I − K_k·H_k)ᵀ·Φᵀ, KyPt_k = K_y,kᵀ·Φᵀ: one product per step; the innovations
+    ν_k = y_k − C·x⁻_k and −½·Σ νᵀ·S⁻¹·ν after the loop."""
+    C, W = MF.shape[:2]
+    E, n = x0.shape
+    g = M.Ga * u[:, :-1, None] + M.Gb * u[:, 1:, None]  # (E, W−1, n): g[:, k−1] drives step k
+    yk = np.swapaxes(y, 0, 1)  # (W, E, ny)
+    off = np.einsum("kej,ckjn->cken", yk[1 : W - 1], KyPt[:, 1 : W - 1]) + np.swapaxes(g[:, 1:], 0, 1)[None]
+    xp = np.empty((C, W, E, n))
+    xp[:, 1] = x0 @ M.Phi.T + g[:, 0]
+    for k in range(1, W - 1):
+        xp[:, k + 1] = xp[:, k] @ MF[:, k] + off[:, k - 1]
+    nu = yk[None, 1:] - xp[:, 1:] @ M.C.T  # (C, W−1, E, ny)
+    return -0.5 * np.einsum("ckei,ckij,ckej->ec", nu, Si[:, 1:], nu)
 
 
 def stick_model(design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin) -> StickModel:
