@@ -27,7 +27,7 @@ repeats: a run whose Δ_0 is within ``reuse_tol``·max|P̄_m| (default 1e-9) of 
 of the same key copies its P⁻, P, K, S, I − K·H and F instead of computing them (the Riccati
 map contracts, so the schedules differ by no more than that; the estimates by < 1e-8 of each
 state's range, ``test_reused_run_schedules_equal_computed_ones``). The table is kept on the
-model for every window and pass of a log, bounded (16 per key, 1024 in all). The runs do not
+model for every window and pass of a log, bounded (8 per key, 256 in all: ≤ 40 MB). The runs do not
 converge to the steady state within a run at these tolerances (sliding runs of ~2.5 s, stuck
 runs of ~0.8 s at 100 Hz against Δ_j ≤ 1e-9·P̄ after 2-3 s sliding and > 10 s stuck for the
 torque variant), so the steady-state gain alone would not make the pass affine-time-invariant.
@@ -210,7 +210,7 @@ class Schedules:
     The stick-slip cycle repeats, so most runs of a log find one. At most ``per_key`` entries
     per (mode, bump, length) and ``total`` in all (memory stays bounded)."""
 
-    def __init__(self, tol: float, per_key: int = 16, total: int = 1024) -> None:
+    def __init__(self, tol: float, per_key: int = 8, total: int = 256) -> None:
         self.tol, self.per_key, self.total = tol, per_key, total
         self.table: dict[tuple[int, bool, int], tuple[np.ndarray, list[tuple]]] = {}  # (stacked Δ_0, entries)
         self.size = 0
