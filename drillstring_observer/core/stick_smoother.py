@@ -217,13 +217,13 @@ def _window_loglik(M: StickModel, MF, KyPt, Si, x0: np.ndarray, u: np.ndarray, y
     E, n = x0.shape
     g = M.Ga * u[:, :-1, None] + M.Gb * u[:, 1:, None]  # (E, W−1, n): g[:, k−1] drives step k
     yk = np.swapaxes(y, 0, 1)  # (W, E, ny)
-    off = np.einsum("kej,ckjn->cken", yk[1 : W - 1], KyPt[:, 1 : W - 1]) + np.swapaxes(g[:, 1:], 0, 1)[None]
+    off = yk[None, 1 : W - 1] @ KyPt[:, 1 : W - 1] + np.swapaxes(g[:, 1:], 0, 1)[None]  # (C, W−2, E, n)
     xp = np.empty((C, W, E, n))
     xp[:, 1] = x0 @ M.Phi.T + g[:, 0]
     for k in range(1, W - 1):
         xp[:, k + 1] = xp[:, k] @ MF[:, k] + off[:, k - 1]
     nu = yk[None, 1:] - xp[:, 1:] @ M.C.T  # (C, W−1, E, ny)
-    return -0.5 * np.einsum("ckei,ckij,ckej->ec", nu, Si[:, 1:], nu)
+    return -0.5 * np.sum((nu @ Si[:, 1:]) * nu, axis=(1, 3)).T
 
 
 def stick_model(design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin) -> StickModel:
