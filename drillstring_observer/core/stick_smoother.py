@@ -144,8 +144,8 @@ class StickModel:
 
 def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
     """The covariance schedule of candidate mode patterns (C, W) from P0 (n × n), as
-    ``_window_loglik`` uses it (step-major): (I − K·H)ᵀ·Φᵀ (W, C, n, n), K_yᵀ·Φᵀ of the real
-    measurements' gains (W, C, ny, n), S⁻¹ of the real measurements (C, W, ny, ny) and its log det (C, W)."""
+    ``_window_loglik`` uses it: (I − K·H)ᵀ·Φᵀ (C, W, n, n), K_yᵀ·Φᵀ of the real measurements'
+    gains (C, W, ny, n), S⁻¹ of the real measurements (C, W, ny, ny) and its log det (C, W)."""
     Cn, W = modes.shape
     n, ny = M.n, M.ny
     Hs = np.vstack([M.C, np.zeros((2, n))])
@@ -166,8 +166,7 @@ def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
         H[:, k] = np.where(m[:, None, None], M.Hall, Hs)
         P = np.where(m[:, None, None], Pa, Pb)
     IKHt = np.swapaxes(np.eye(n) - K @ H, 2, 3)  # (C, W, n, n), transposed for row vectors
-    step_major = (np.ascontiguousarray(np.swapaxes(a, 0, 1)) for a in (IKHt @ M.Phi.T, np.swapaxes(K[:, :, :, :ny], 2, 3) @ M.Phi.T))
-    return *step_major, Si, ld
+    return IKHt @ M.Phi.T, np.swapaxes(K[:, :, :, :ny], 2, 3) @ M.Phi.T, Si, ld
 
 
 def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, meas=None) -> np.ndarray:
@@ -210,28 +209,21 @@ def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y,
 def _window_loglik(M: StickModel, MF, KyPt, Si, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Log-likelihood (E, C) of the real measurements of E windows (x0 (E, n), u (E, W),
     y (E, W, ny)) under the C covariance schedules of ``_template``, all edges and shifts at
-    once. The filter x_k = (I − K_k·H_k)·x⁻_k + K_k·(y_k, 0) folded into the predictions, as
-    row vectors x⁻_k+1 = x⁻_k·MF_k + (y_k·KyPt_k + g_k), MF_k = (I − K_k·H_k)ᵀ·Φᵀ,
-    KyPt_k = K_y,kᵀ·Φᵀ: one product per step (arrays step-major, contiguous per step); the
-    innovations ν_k = y_k − C·x⁻_k and −½·Σ νᵀ·S⁻¹·ν after the loop."""
-    W, C = MF.shape[:2]
+    once. The filter x_k = (I − K_k·H_k)·x⁻_k + K_k·(y_k, 0) folded into the predictions,
+    x⁻_k+1 = (I − K_k·H_k)·Φ... as row vectors x⁻_k+1 = x⁻_k·MF_k + (y_k·KyPt_k + g_k),
+    MF_k = (I − K_k·H_k)ᵀ·Φᵀ, KyPt_k = K_y,kᵀ·Φᵀ: one product per step; the innovations
+    ν_k = y_k − C·x⁻_k and −½·Σ νᵀ·S⁻¹·ν after the loop."""
+    C, W = MF.shape[:2]
     E, n = x0.shape
-    ny = y.shape[2]
-    g = np.swapaxes(M.Ga * u[:, :-1, None] + M.Gb * u[:, 1:, None], 0, 1)  # (W−1, E, n): g[k−1] drives step k
+    g = M.Ga * u[:, :-1, None] + M.Gb * u[:, 1:, None]  # (E, W−1, n): g[:, k−1] drives step k
     yk = np.swapaxes(y, 0, 1)  # (W, E, ny)
-    off = np.broadcast_to(g[1:, None], (W - 2, C, E, n)).copy()  # (W−2, C, E, n)
-    for j in range(ny):  # ny ≤ 3 broadcast products, not W·C tiny matrix products
-        off += yk[1 : W - 1, None, :, j, None] * KyPt[1 : W - 1, :, None, j, :]
-    xp = np.empty((W, C, E, n))
-    xp[1] = x0 @ M.Phi.T + g[0]
+    off = yk[None, 1 : W - 1] @ KyPt[:, 1 : W - 1] + np.swapaxes(g[:, 1:], 0, 1)[None]  # (C, W−2, E, n)
+    xp = np.empty((C, W, E, n))
+    xp[:, 1] = x0 @ M.Phi.T + g[:, 0]
     for k in range(1, W - 1):
-        np.add(xp[k] @ MF[k], off[k - 1], out=xp[k + 1])
-    nu = yk[1:, None] - (xp[1:].reshape(-1, n) @ M.C.T).reshape(W - 1, C, E, ny)  # (W−1, C, E, ny)
-    ll = np.zeros((C, E))
-    for i in range(ny):
-        for j in range(ny):
-            ll -= 0.5 * np.einsum("kce,ck->ce", nu[..., i] * nu[..., j], Si[:, 1:, i, j])
-    return ll.T
+        xp[:, k + 1] = xp[:, k] @ MF[:, k] + off[:, k - 1]
+    nu = yk[None, 1:] - xp[:, 1:] @ M.C.T  # (C, W−1, E, ny)
+    return -0.5 * np.sum((nu @ Si[:, 1:]) * nu, axis=(1, 3)).T
 
 
 def stick_model(design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin) -> StickModel:
