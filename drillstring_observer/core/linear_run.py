@@ -8,7 +8,7 @@ without full-length temporaries beyond the output: ~7 M samples/s on one core, e
 mode by mode.
 
 ``_run_real`` is the same recursion with the modal drive and output as real matrix products
-((Re; Im) stacked per mode) in blocks of 8192 samples: 4-6x faster, equal to ~1e-15, not bit
+((Re; Im) stacked per mode) in blocks of 8192 samples: 2-8x faster, equal to ~1e-15, not bit
 for bit; the RTS smoother's backward pass uses it, the batch filter keeps ``_run_linear`` (its
 estimates stay those of the live node, bit for bit).
 """
