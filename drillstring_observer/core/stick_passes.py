@@ -20,6 +20,20 @@ A_k = P_k·Φᵀ·(P⁻_k+1)⁻¹, are affine recursions x_k = F_k·x_k−1 + b_
 solved by a blocked scan (``affine_scan``): within blocks of ~√N samples the partial
 products and sums for all blocks at once, then the block starts chained, then every state
 from its block's start; 2·√N + √N small batched steps instead of N.
+
+**Reuse of run schedules** (``Schedules``). A run's covariances are a function of its mode,
+its length, whether it starts at an edge (bump) and Δ_0 only, and the stick-slip cycle
+repeats: a run whose Δ_0 is within ``reuse_tol``·max|P̄_m| (default 1e-9) of a stored run's
+of the same key copies its P⁻, P, K, S, I − K·H and F instead of computing them (the Riccati
+map contracts, so the schedules differ by no more than that; the estimates by < 1e-8 of each
+state's range, ``test_reused_run_schedules_equal_computed_ones``). The table is kept on the
+model for every window and pass of a log, bounded (8 per key, 256 in all: ≤ 40 MB). The runs do not
+converge to the steady state within a run at these tolerances (sliding runs of ~2.5 s, stuck
+runs of ~0.8 s at 100 Hz against Δ_j ≤ 1e-9·P̄ after 2-3 s sliding and > 10 s stuck for the
+torque variant), so the steady-state gain alone would not make the pass affine-time-invariant.
+
+**Small solves.** The batched n × n solves (n ≤ 6) are Gaussian elimination vectorised over
+the batch (``_solve``), 2-10x cheaper than LAPACK called per matrix.
 """
 
 from __future__ import annotations
@@ -35,8 +49,45 @@ TABLE_MAX = 20000
 
 
 def _mv(A: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Batched matrix-vector products A (..., n, m) · x (..., m) -> (..., n)."""
+    """Batched matrix-vector products A (..., n, m) · x (..., m) -> (..., n) (einsum on large
+    batches, ~2.5x faster there than matmul's stacked products; matmul on small ones)."""
+    if A.size > 4096:
+        return np.einsum("...ij,...j->...i", A, x)
     return (A @ x[..., None])[..., 0]
+
+
+def _solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A⁻¹·B for batches of small matrices A (K, n, n), B (K, n, m): Gaussian elimination
+    vectorised over the batch (the batch on the last axis; LAPACK per matrix costs more than
+    the arithmetic at n ≤ 6). Without pivoting: the matrices here are covariances or I + W·Δ;
+    a batch entry with a pivot below 1e-10 × its column goes to ``np.linalg.solve``."""
+    n = A.shape[-1]
+    if n == 1:
+        return B / A
+    if A.shape[0] < 256:  # a small batch: LAPACK's per-call cost is lower than the elimination's
+        return np.linalg.solve(A, B)
+    a = np.moveaxis(A, 0, -1).copy()  # (n, n, K)
+    b = np.moveaxis(B, 0, -1).copy()  # (n, m, K)
+    bad = np.zeros(A.shape[0], bool)
+    for k in range(n):
+        piv = a[k, k]
+        bad |= np.abs(piv) <= 1e-10 * np.max(np.abs(a[k:, k]), axis=0)
+        f = a[k + 1 :, k] / np.where(piv == 0.0, 1.0, piv)
+        a[k + 1 :, k + 1 :] -= f[:, None] * a[k, None, k + 1 :]
+        b[k + 1 :] -= f[:, None] * b[k, None]
+    for k in range(n - 1, -1, -1):
+        if k < n - 1:
+            b[k] -= np.sum(a[k, k + 1 :, None] * b[k + 1 :], axis=0)
+        b[k] /= np.where(a[k, k] == 0.0, 1.0, a[k, k])
+    x = np.moveaxis(b, -1, 0)
+    if bad.any():
+        x[bad] = np.linalg.solve(A[bad], B[bad])
+    return x
+
+
+def _rsolve(B: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """B·A⁻¹ for batches B (K, m, n), A (K, n, n)."""
+    return np.swapaxes(_solve(np.swapaxes(A, 1, 2), np.swapaxes(B, 1, 2)), 1, 2)
 
 
 def affine_scan(F: np.ndarray, b: np.ndarray, x0: np.ndarray) -> np.ndarray:
@@ -92,13 +143,26 @@ class ModeRiccati:
         self.Fp = (Fp[None] @ Fi[:, None]).reshape(-1, n, n)  # Fb^r · Fb^(iB)
         self.W = (Wi[:, None] + np.swapaxes(Fi, 1, 2)[:, None] @ W[None] @ Fi[:, None]).reshape(-1, n, n)
         self.L = len(self.Fp)  # Δ_j = 0 from j = L on
+        self.scale = float(np.max(np.abs(self.Pbar)))
+
+    def filtered_at(self, j: int, D0: np.ndarray, H: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """The filtered covariance at sample j of one run (Δ_0 = D0, n × n): ``delta`` and
+        ``_filtered`` for a single matrix, without the batched machinery."""
+        if j >= self.L:
+            P = self.Pbar.copy()
+        else:
+            Fp = self.Fp[j]
+            P = self.Pbar + Fp @ np.linalg.solve((np.eye(D0.shape[0]) + self.W[j] @ D0).T, D0.T).T @ Fp.T
+        PHt = P @ H.T
+        Pf = P - PHt @ np.linalg.solve(H @ PHt + R, PHt.T)
+        return 0.5 * (Pf + Pf.T)
 
     def delta(self, j: np.ndarray, D0: np.ndarray) -> np.ndarray:
         """Δ_j for samples j (K,) of runs with Δ_0 = D0 (K, n, n)."""
         jj = np.minimum(j, self.L - 1)
         Fp, W = self.Fp[jj], self.W[jj]
         n = D0.shape[-1]
-        X = np.swapaxes(np.linalg.solve(np.swapaxes(np.eye(n) + W @ D0, 1, 2), np.swapaxes(D0, 1, 2)), 1, 2)
+        X = _rsolve(D0, np.eye(n) + W @ D0)
         out = Fp @ X @ np.swapaxes(Fp, 1, 2)
         out[j >= self.L] = 0.0
         return out
@@ -119,7 +183,7 @@ def _filtered(P: np.ndarray, H: np.ndarray, R: np.ndarray):
     """Batched update of predicted covariances P (K, n, n): (filtered P, gain K, S)."""
     PHt = P @ H.T
     S = H @ PHt + R
-    K = np.swapaxes(np.linalg.solve(S, np.swapaxes(PHt, 1, 2)), 1, 2)
+    K = _rsolve(PHt, S)
     Pf = P - K @ np.swapaxes(PHt, 1, 2)
     return 0.5 * (Pf + np.swapaxes(Pf, 1, 2)), K, S
 
@@ -139,23 +203,60 @@ def _missing_run(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.n
     return P
 
 
-def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
-    """Predicted P⁻ and filtered P (N, n, n) and gains per sample of the mode sequence
-    ``modes`` (N,) bool; sample 0 is the start (P = P0, no update); ``meas`` (N,) bool: the
-    real measurement is there. Gains K (N, n, ny+2): the first ny columns for the real
-    measurements, the last two for the pseudo-measurements; S of the real measurements."""
-    N, n, ny = modes.size, M.n, M.ny
-    ric = riccatis(M)
-    edge = np.flatnonzero((modes[1:] != modes[:-1]) | (meas[1:] != meas[:-1])) + 1
-    a = np.concatenate(([1], edge))
-    b = np.append(edge, N)
-    a, b = a[a < b], b[a < b]
-    D0 = np.zeros((a.size, n, n))
-    Pp, Pf = np.empty((N, n, n)), np.empty((N, n, n))
-    Pp[0] = Pf[0] = P0
-    K = np.zeros((N, n, ny + 2))
-    Sy = np.empty((N, ny, ny))
-    Sy[0] = np.eye(ny)
+class Schedules:
+    """Covariance schedules of whole runs already computed, for reuse: a run of the same mode,
+    length and edge type whose Δ_0 is within ``tol``·max|P̄_m| of a stored one gets the stored
+    P⁻, P, K, S (the Riccati map contracts, so the schedules differ by no more than that).
+    The stick-slip cycle repeats, so most runs of a log find one. At most ``per_key`` entries
+    per (mode, bump, length) and ``total`` in all (memory stays bounded)."""
+
+    def __init__(self, tol: float, per_key: int = 8, total: int = 256) -> None:
+        self.tol, self.per_key, self.total = tol, per_key, total
+        self.table: dict[tuple[int, bool, int], tuple[np.ndarray, list[tuple]]] = {}  # (stacked Δ_0, entries)
+        self.size = 0
+        self.hits = 0  # runs that reused a stored schedule
+
+    def find(self, key: tuple[int, bool, int], D0: np.ndarray, scale: float):
+        hit = self.table.get(key)
+        if hit is None:
+            return None
+        starts, entries = hit
+        dist = np.abs(starts[: len(entries)] - D0).max(axis=(1, 2))
+        best = int(np.argmin(dist))
+        if dist[best] > self.tol * scale:
+            return None
+        self.hits += 1
+        return entries[best]
+
+    def add(self, key: tuple[int, bool, int], entry: tuple) -> None:
+        if self.tol <= 0.0 or self.size >= self.total:
+            return
+        hit = self.table.get(key)
+        if hit is None:
+            hit = self.table[key] = (np.empty((self.per_key, *entry[0].shape)), [])
+        if len(hit[1]) < self.per_key:
+            hit[0][len(hit[1])] = entry[0]
+            hit[1].append(entry)
+            self.size += 1
+
+
+_SCHED: WeakKeyDictionary = WeakKeyDictionary()
+
+
+def schedules(M) -> Schedules:
+    """The run schedules of a ``StickModel`` (tolerance ``M.reuse_tol``, 0: never reused)."""
+    hit = _SCHED.get(M)
+    if hit is None:
+        hit = _SCHED[M] = Schedules(float(getattr(M, "reuse_tol", 0.0)))
+    return hit
+
+
+def _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy):
+    """The filtered covariance chained run by run: Δ_0 of each run (R, n, n), and the stored
+    schedule each run reuses (None: to compute)."""
+    ric, sch = riccatis(M), schedules(M)
+    D0 = np.zeros((a.size, M.n, M.n))
+    found: list = [None] * a.size
     P = P0
     for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
         m = int(modes[x])
@@ -165,38 +266,72 @@ def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
             continue
         R_ = ric[m]
         D0[r] = M.Phi @ P @ M.Phi.T + M.Q[m] + (M.bump if bump else 0.0) - R_.Pbar
-        Pl = R_.Pbar + R_.delta(np.array([y - 1 - x]), D0[r : r + 1])[0]
-        H, Rr = (M.Hall, M.Rall) if m else (M.C, M.R)
-        P = _filtered(Pl[None], H, Rr)[0][0]
+        found[r] = sch.find((m, bump, y - x), D0[r], R_.scale) if sch.tol > 0.0 else None
+        if found[r] is not None:
+            P = found[r][2][-1]
+            continue
+        P = R_.filtered_at(y - 1 - x, D0[r], *((M.Hall, M.Rall) if m else (M.C, M.R)))
+    return D0, found
+
+
+def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
+    """Predicted P⁻ and filtered P (N, n, n) and gains per sample of the mode sequence
+    ``modes`` (N,) bool; sample 0 is the start (P = P0, no update); ``meas`` (N,) bool: the
+    real measurement is there. Gains K (N, n, ny+2): the first ny columns for the real
+    measurements, the last two for the pseudo-measurements; S of the real measurements;
+    I − K·H and the state transition F = (I − K·H)·Φ (N, n, n). Runs whose schedule was
+    computed before (``Schedules``) copy it."""
+    N, n, ny = modes.size, M.n, M.ny
+    ric, sch = riccatis(M), schedules(M)
+    edge = np.flatnonzero((modes[1:] != modes[:-1]) | (meas[1:] != meas[:-1])) + 1
+    a = np.concatenate(([1], edge))
+    b = np.append(edge, N)
+    a, b = a[a < b], b[a < b]
+    out = (np.empty((N, n, n)), np.empty((N, n, n)), np.zeros((N, n, ny + 2)), np.empty((N, ny, ny)),
+           np.empty((N, n, n)), np.empty((N, n, n)))
+    Pp, Pf, K, Sy, IKH, F = out
+    Pp[0] = Pf[0] = P0
+    Sy[0] = np.eye(ny)
+    D0, found = _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy)
+    reused = np.array([f is not None for f in found], bool)
     run = np.repeat(np.arange(a.size), b - a)
     j = np.arange(1, N) - np.repeat(a, b - a)
+    todo = meas[1:] & ~reused[run]
     for m, H, R in ((False, M.C, M.R), (True, M.Hall, M.Rall)):
-        sel = np.flatnonzero((modes[1:] == m) & meas[1:])
+        sel = np.flatnonzero((modes[1:] == m) & todo)
         if sel.size:
             Pp[sel + 1] = ric[m].Pbar + ric[m].delta(j[sel], D0[run[sel]])
             Pf[sel + 1], Kk, S = _filtered(Pp[sel + 1], H, R)
             K[sel + 1, :, : Kk.shape[2]] = Kk
             Sy[sel + 1] = S[:, :ny, :ny]
-    return Pp, Pf, K, Sy
+    calc = np.concatenate(([0], np.flatnonzero(~meas[1:] | todo) + 1))  # the transitions to compute
+    Hc = np.zeros((calc.size, ny + 2, n))
+    Hc[meas[calc], :ny] = M.C
+    Hc[modes[calc] & (calc > 0), ny:] = M.Hp
+    IKH[calc] = np.eye(n) - K[calc] @ Hc
+    F[calc] = IKH[calc] @ M.Phi
+    for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
+        if found[r] is not None:
+            for dst, src in zip(out, found[r][1:]):
+                dst[x:y] = src
+        elif meas[x] and sch.tol > 0.0:
+            key = (int(modes[x]), bool(modes[x] != modes[x - 1]), y - x)
+            sch.add(key, (D0[r], *(arr[x:y].copy() for arr in out)))
+    return out
 
 
 def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarray, modes: np.ndarray,
-                  meas: np.ndarray | None = None):
+                  meas: np.ndarray | None = None, loglik: bool = True):
     """The time-varying filter over a segment (scaled states): (x filtered, P filtered,
-    x predicted, P predicted, loglik of the real measurements); sample 0 = (x0, Pf0);
-    ``meas`` (N,) bool: the samples with the real measurement (default all; y is not read
-    where it is False)."""
+    x predicted, P predicted, loglik of the real measurements, None unless ``loglik``);
+    sample 0 = (x0, Pf0); ``meas`` (N,) bool: the samples with the real measurement
+    (default all; y is not read where it is False)."""
     N, n, ny = modes.size, M.n, M.ny
     meas = np.ones(N, bool) if meas is None else np.asarray(meas, bool)
-    Pp, Pf, K, Sy = covariances(M, Pf0, modes, meas)
+    Pp, Pf, K, Sy, IKH, F = covariances(M, Pf0, modes, meas)
     y = np.where(meas[:, None], y, 0.0)
-    H = np.zeros((N, ny + 2, n))
-    H[meas, :ny] = M.C
-    H[1:][modes[1:], ny:] = M.Hp
-    IKH = np.eye(n) - K @ H  # (N, n, n)
     g = np.zeros((N, n))
     g[1:] = M.Ga * u[:-1, None] + M.Gb * u[1:, None]
-    F = IKH @ M.Phi
     bvec = _mv(IKH, g) + _mv(K[:, :, :ny], y)
     xf = np.empty((N, n))
     xf[0] = x0
@@ -204,6 +339,8 @@ def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarr
     xp = np.empty_like(xf)
     xp[0] = x0
     xp[1:] = xf[:-1] @ M.Phi.T + g[1:]
+    if not loglik:
+        return xf, Pf, xp, Pp, None
     k = np.flatnonzero(meas[1:]) + 1
     nu = y[k] - xp[k] @ M.C.T
     sol = np.linalg.solve(Sy[k], nu[..., None])[..., 0]
@@ -213,7 +350,7 @@ def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarr
 
 def rts_states(M, xf: np.ndarray, Pf: np.ndarray, xp: np.ndarray, Pp: np.ndarray) -> np.ndarray:
     """The time-varying RTS pass (N, n) from the filter's states and covariances."""
-    A = np.swapaxes(np.linalg.solve(Pp[1:], M.Phi @ Pf[:-1]), 1, 2)  # Aᵀ = P⁻⁻¹·Φ·P
+    A = _rsolve(Pf[:-1] @ M.Phi.T, Pp[1:])  # A = P·Φᵀ·P⁻⁻¹
     bvec = xf[:-1] - _mv(A, xp[1:])
     xs = np.empty_like(xf)
     xs[-1] = xf[-1]

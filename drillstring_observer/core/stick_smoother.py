@@ -47,8 +47,10 @@ Parameters (``StickConfig``, fractions scale them to the rig): ``speed_fraction`
 seed 1 at 100 Hz, current variant (``bench/smoother.py`` reports the other sets). The torque
 variant's defaults (``default_config``): ``slide_walk`` 0.01 and ``shift_fraction`` 0.1 at
 100 Hz and finer (tuned on voltage-step seed 1, torque variant, 100 Hz), moving log-linearly
-in the interval to the common defaults at 10 Hz. Cost: see
-``bench/smoother.py`` (19-32 s per hour of 100 Hz log on a loaded machine; the issue's 3 s is not met).
+in the interval to the common defaults at 10 Hz. ``reuse_tol`` 1e-9: a run reuses a stored
+covariance schedule whose Δ_0 is this close (× max|P̄|; 0: every run computed; ``stick_passes``).
+Cost: ``bench/smoother.py`` and ``bench/RESULTS.md`` (the section on the smoothers' cost: about
+4 s per hour of 100 Hz log; the issue's 3 s is not met).
 """
 
 from __future__ import annotations
@@ -77,6 +79,7 @@ class StickConfig:
     pseudo_fraction: float = 1e-3  # σ of the pseudo-measurements, × mean speed / mean |Tob|
     shift_fraction: float = 0.06  # edges move within ± this × the period
     refinements: int = 1
+    reuse_tol: float = 1e-9  # a run reuses a stored covariance schedule whose start is this close (× max|P̄|)
 
 
 TORQUE_FINE = 0.01  # s: at this interval or finer the torque variant's pass uses TORQUE_STICK
@@ -162,12 +165,14 @@ class StickModel:
         self.Rall = np.zeros((self.ny + 2, self.ny + 2))
         self.Rall[: self.ny, : self.ny] = R
         self.Rall[self.ny :, self.ny :] = self.Rp
+        self.reuse_tol = cfg.reuse_tol
         self.templates: dict = {}  # covariance schedules of the edge refinement, by (edge type, D)
 
 
 def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
-    """The covariance schedule of candidate mode patterns (C, W) from P0 (n × n): gains
-    K (C, W, n, ny+2), H (C, W, ny+2, n), S⁻¹ of the real measurements and its log det."""
+    """The covariance schedule of candidate mode patterns (C, W) from P0 (n × n), as
+    ``_window_loglik`` uses it: (I − K·H)ᵀ·Φᵀ (C, W, n, n), K_yᵀ·Φᵀ of the real measurements'
+    gains (C, W, ny, n), S⁻¹ of the real measurements (C, W, ny, ny) and its log det (C, W)."""
     Cn, W = modes.shape
     n, ny = M.n, M.ny
     Hs = np.vstack([M.C, np.zeros((2, n))])
@@ -187,7 +192,8 @@ def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
         K[:, k] = np.where(m[:, None, None], Ka, np.concatenate((Kb, np.zeros((Cn, n, 2))), axis=2))
         H[:, k] = np.where(m[:, None, None], M.Hall, Hs)
         P = np.where(m[:, None, None], Pa, Pb)
-    return K, H, Si, ld
+    IKHt = np.swapaxes(np.eye(n) - K @ H, 2, 3)  # (C, W, n, n), transposed for row vectors
+    return IKHt @ M.Phi.T, np.swapaxes(K[:, :, :, :ny], 2, 3) @ M.Phi.T, Si, ld
 
 
 def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, meas=None) -> np.ndarray:
@@ -218,24 +224,33 @@ def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y,
         key = (ent, D)  # one schedule per log: the covariance at an edge's window start barely varies
         if key not in M.templates:
             M.templates[key] = _template(M, Pf[w0].mean(axis=0), after if ent else ~after)
-        K, H, Si, ld = M.templates[key]
-        x = np.repeat(xf[w0][None], shifts.size, axis=0)  # (C, E, n): one matrix product per shift
-        Kt, Ht = np.swapaxes(K, 2, 3), np.swapaxes(H, 2, 3)
-        ll = np.zeros(x.shape[:2])
-        z = np.zeros((e.size, M.ny + 2))
-        for k in range(1, W):
-            g = M.Ga * u[rows[:, k - 1], None] + M.Gb * u[rows[:, k], None]  # (E, n)
-            xp = x @ M.Phi.T + g
-            z[:, : M.ny] = y[rows[:, k]]
-            nu = z[:, : M.ny] - xp @ M.C.T  # (C, E, ny)
-            ll -= 0.5 * np.sum((nu @ Si[:, k]) * nu, axis=2)
-            x = xp + (z - xp @ Ht[:, k]) @ Kt[:, k]
-        ll = ll.T  # (E, C)
+        MF, KyPt, Si, ld = M.templates[key]
+        ll = _window_loglik(M, MF, KyPt, Si, xf[w0], u[rows], y[rows])  # (E, C)
         best = shifts[np.argmax(ll - 0.5 * ld.sum(axis=1)[None, :], axis=1)]
         for edge, d in zip(e.tolist(), best.tolist()):
             lo, hi = (edge, edge + d) if d > 0 else (edge + d, edge)
             new[lo:hi] = (not ent) if d > 0 else ent
     return new
+
+
+def _window_loglik(M: StickModel, MF, KyPt, Si, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Log-likelihood (E, C) of the real measurements of E windows (x0 (E, n), u (E, W),
+    y (E, W, ny)) under the C covariance schedules of ``_template``, all edges and shifts at
+    once. The filter x_k = (I − K_k·H_k)·x⁻_k + K_k·(y_k, 0) folded into the predictions,
+    x⁻_k+1 = (I − K_k·H_k)·Φ... as row vectors x⁻_k+1 = x⁻_k·MF_k + (y_k·KyPt_k + g_k),
+    MF_k = (I − K_k·H_k)ᵀ·Φᵀ, KyPt_k = K_y,kᵀ·Φᵀ: one product per step; the innovations
+    ν_k = y_k − C·x⁻_k and −½·Σ νᵀ·S⁻¹·ν after the loop."""
+    C, W = MF.shape[:2]
+    E, n = x0.shape
+    g = M.Ga * u[:, :-1, None] + M.Gb * u[:, 1:, None]  # (E, W−1, n): g[:, k−1] drives step k
+    yk = np.swapaxes(y, 0, 1)  # (W, E, ny)
+    off = yk[None, 1 : W - 1] @ KyPt[:, 1 : W - 1] + np.swapaxes(g[:, 1:], 0, 1)[None]  # (C, W−2, E, n)
+    xp = np.empty((C, W, E, n))
+    xp[:, 1] = x0 @ M.Phi.T + g[:, 0]
+    for k in range(1, W - 1):
+        xp[:, k + 1] = xp[:, k] @ MF[:, k] + off[:, k - 1]
+    nu = yk[None, 1:] - xp[:, 1:] @ M.C.T  # (C, W−1, E, ny)
+    return -0.5 * np.sum((nu @ Si[:, 1:]) * nu, axis=(1, 3)).T
 
 
 def stick_model(design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin) -> StickModel:
@@ -272,7 +287,7 @@ def stick_smooth_segment(design: ObserverDesign, params: DrillStringParams, h: f
     x0, P0 = xs_lin[0] / s, P0 / np.outer(s, s)
     D = int(round(cfg.shift_fraction * period / h))
     for it_ in range(cfg.refinements + 1):
-        xf, Pf, xp, Pp, _ = filter_states(M, x0, u, y, P0, st, meas)
+        xf, Pf, xp, Pp, _ = filter_states(M, x0, u, y, P0, st, meas, loglik=False)
         if it_ == cfg.refinements:
             break
         st = _refine(M, st, xf, Pf, u, y, D, meas)
