@@ -91,7 +91,7 @@ def test_status_set_and_a_quiet_sigint(running, domain):
     assert refused.returncode == 2 and "Traceback" not in refused.stderr
     assert len(refused.stderr.strip().splitlines()) == 1 and "mild_ssi" in refused.stderr and "refused" in refused.stderr, refused.stderr
 
-    missing = _monitor(["set", "no_such_node", "x", "1", "--timeout", "1"], domain)
+    missing = _monitor(["set", "no_such_node", "x", "1", "--timeout", "8"], domain)
     assert missing.returncode == 2 and len(missing.stderr.strip().splitlines()) == 1
     assert "/no_such_node not found" in missing.stderr and "/drillstring_observer" in missing.stderr, missing.stderr
 

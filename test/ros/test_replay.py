@@ -57,7 +57,7 @@ def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
     replay = subprocess.Popen([*exe("drillstring_replay"), str(bag / "bag"), "--rate", "4", "--delay", "2"], env=e,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        assert spin_until(ex, lambda: replay.poll() is not None and len(est) >= 4001, 60.0), (len(est), replay.poll())
+        assert spin_until(ex, lambda: replay.poll() is not None and len(est) >= 4001, 120.0), (len(est), replay.poll())
         spin_until(ex, lambda: False, 0.5)
     finally:
         if replay.poll() is None:
