@@ -37,8 +37,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--params", default=None, help="rig parameters YAML (default Table 1-2)")
     ap.add_argument("--damping", type=float, nargs=2, default=None, metavar=("CT", "CB"), help="viscous damping top and bottom [N·m·s/rad]")
     ap.add_argument("--duration", type=float, default=60.0, help="simulated seconds per point; statistics from the second half (default 60)")
-    ap.add_argument("--start", choices=("rest", "stick-slip"), default="rest",
-                    help="each run from rest, or from stick-slip developed at the lowest voltage (default rest)")
+    ap.add_argument("--start", choices=("rest", "stick-slip", "both"), default="rest",
+                    help="each run from rest, or from stick-slip developed at the lowest voltage, or both (the system is "
+                         "bistable: both boundaries reported; default rest)")
     ap.add_argument("--at", type=float, nargs=2, default=None, metavar=("VOLTAGE", "WOB"), help="the operating point to mark [V, kg]")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes (default: one per core)")
     ap.add_argument("--output", required=True, help="directory for map.csv and map.png")
@@ -64,12 +65,14 @@ def _main(argv: list[str]) -> int:
     out.mkdir(parents=True, exist_ok=True)
     wobs = grid(*args.wob)
     if args.voltage:
-        jobs = [(float(v), float(w)) for w in wobs for v in grid(*args.voltage)]
+        cells = [(float(v), float(w)) for w in wobs for v in grid(*args.voltage)]
     else:
-        jobs = [(voltage_for_speed(params, float(s), float(w)), float(w)) for w in wobs for s in grid(*args.surface_speed)]
-    pre = min(v for v, _ in jobs)
+        cells = [(voltage_for_speed(params, float(s), float(w)), float(w)) for w in wobs for s in grid(*args.surface_speed)]
+    starts = ("rest", "stick-slip") if args.start == "both" else (args.start,)
+    jobs = [(v, w, st) for st in starts for v, w in cells]
+    pre = min(v for v, _ in cells)
     t0 = time.perf_counter()
-    run = partial(_point, params, args.duration, args.start, pre)
+    run = partial(_point, params, args.duration, pre)
     workers = max(1, min(args.workers, len(jobs)))
     # small chunks: a point costs 0.1-0.7 s (steady rotation is cheap, stick-slip is not), and large
     # chunks of a few whole WOB rows leave one core idle at the end while the other finishes its chunk
@@ -83,17 +86,20 @@ def _main(argv: list[str]) -> int:
     draw_map(points, out / "map.png", at)
     print(f"drillstring_map: {len(points)} runs of {args.duration:g} s ({args.start} start) in {elapsed:.1f} s on {workers} workers")
     for w in wobs:
-        b = boundary(points, float(w))
-        where = f"between {b[0]:.2f} V and {b[1]:.2f} V" if b else "not within the grid"
-        print(f"  WOB {w / 1000:.1f} t: stick-slip ends {where}")
+        ends = []
+        for st in starts:
+            b = boundary(points, float(w), st)
+            where = f"between {b[0]:.2f} V and {b[1]:.2f} V" if b else "not within the grid"
+            ends.append(f"from {st} {where}" if len(starts) > 1 else where)
+        print(f"  WOB {w / 1000:.1f} t: stick-slip ends {'; '.join(ends)}")
     print(f"  results in {out}/ (map.csv, map.png)")
     return 0
 
 
-def _point(params, duration, start, pre, job):
+def _point(params, duration, pre, job):
     from drillstring_sim.core.stickslip_map import simulate_point
 
-    v, w = job
+    v, w, start = job
     return simulate_point(params, v, w, duration, start, pre_voltage=pre)
 
 

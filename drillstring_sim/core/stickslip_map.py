@@ -91,10 +91,10 @@ def grid(lo: float, hi: float, n: int) -> np.ndarray:
     return np.linspace(lo, hi, n) if n > 1 else np.array([lo])
 
 
-def boundary(points: list[MapPoint], wob: float) -> tuple[float, float] | None:
-    """The voltages between which stick (stuck share > 0) ends at this WOB: (last with stops, first
-    without), None when the row does not cross."""
-    row = sorted((p for p in points if p.wob == wob), key=lambda p: p.voltage)
+def boundary(points: list[MapPoint], wob: float, start: str | None = None) -> tuple[float, float] | None:
+    """The voltages between which stick (stuck share > 0) ends at this WOB (of the runs from
+    ``start``, or all when None): (last with stops, first without), None when the row does not cross."""
+    row = sorted((p for p in points if p.wob == wob and start in (None, p.start)), key=lambda p: p.voltage)
     for a, b in zip(row, row[1:]):
         if a.stick_fraction > 0 and b.stick_fraction == 0:
             return a.voltage, b.voltage

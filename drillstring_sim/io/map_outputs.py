@@ -36,6 +36,9 @@ def draw_map(points: list[MapPoint], path: Path, at: tuple[float, float] | None 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    starts = list(dict.fromkeys(p.start for p in points))  # rest first when both were run
+    both = points
+    points = [p for p in both if p.start == starts[0]]  # the heat map: the first start's runs
     wobs = sorted({p.wob for p in points})
     rows = [sorted((p for p in points if p.wob == w), key=lambda p: p.voltage) for w in wobs]  # one row per WOB
     n = min(len(r) for r in rows)
@@ -49,12 +52,18 @@ def draw_map(points: list[MapPoint], path: Path, at: tuple[float, float] | None 
     fig.colorbar(mesh, ax=ax, label="SSI (second half of each run)")
     if len(wobs) > 1 and n > 1:
         ax.contour(x, wob_t, (stuck > 0).astype(float), levels=[0.5], colors="tab:cyan", linewidths=2)
+        for other in starts[1:]:  # the other start's boundary, dashed (bistable: it can lie higher)
+            rows2 = [sorted((p for p in both if p.wob == w and p.start == other), key=lambda p: p.voltage)[:n] for w in wobs]
+            stuck2 = np.array([[p.stick_fraction for p in r] for r in rows2])
+            if stuck2.shape == stuck.shape:
+                ax.contour(x, wob_t, (stuck2 > 0).astype(float), levels=[0.5], colors="tab:orange", linewidths=2, linestyles="--")
     if at is not None:
         ax.plot([at[0] * RPM], [at[1] / 1000.0], marker="*", ms=16, color="tab:green", mec="k", label="operating point")
         ax.legend(loc="upper left")
     ax.set_xlabel("surface speed [rpm]")
     ax.set_ylabel("weight on bit [t]")
-    ax.set_title(title or "stick-slip map (cyan: where the bit stops)")
+    legend = "cyan: where the bit stops" + (f" from {starts[0]}; orange dashed: from {starts[1]}" if len(starts) > 1 else "")
+    ax.set_title(title or f"stick-slip map ({legend})")
     fig.tight_layout()
     try:
         fig.savefig(path, dpi=90)

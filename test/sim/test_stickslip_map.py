@@ -61,3 +61,19 @@ def test_a_stick_slip_start_made_once_per_row_gives_the_same_numbers():
     sm._STARTS.clear()
     again = simulate_point(p, 150.0, 15000.0, 10.0, "stick-slip", pre_voltage=125.0, pre=10.0)
     assert again == first[0] and first[0].stick_fraction > 0 and first[1].stick_fraction == 0
+
+
+def test_both_starts_report_both_boundaries(tmp_path):
+    """Bistable (issue 14): at 15 t stick-slip from rest ends at 205.5 V, a developed stick-slip
+    needs more; ``--start both`` runs each cell from both and reports both boundaries."""
+    out = tmp_path / "map"
+    r = subprocess.run([*tool("drillstring_map"), "--voltage", "200:215:4", "--wob", "15000:15000:1", "--start", "both",
+                        "--output", str(out)], capture_output=True, text=True, env=env(), timeout=240)
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader((out / "map.csv").read_text().splitlines()))
+    assert sorted({row["start"] for row in rows}) == ["rest", "stick-slip"] and len(rows) == 8
+    line = next(ln for ln in r.stdout.splitlines() if "WOB 15.0 t" in ln)
+    assert "from rest between 205.00 V and 210.00 V" in line, line  # the README's 205.47-205.66 V
+    rest, stick = (next(r for r in rows if r["start"] == st and float(r["voltage_V"]) == 205.0) for st in ("rest", "stick-slip"))
+    assert "from stick-slip between " in line and float(stick["stick_fraction"]) >= float(rest["stick_fraction"]) > 0, line
+    assert (out / "map.png").stat().st_size > 10_000
