@@ -9,11 +9,22 @@ with ``verbose`` every finished log is.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from typing import TextIO
 
 EVERY_S = 10.0  # seconds between two progress lines when the output is not a terminal
+SIZE = (100, 24)  # the bar's columns and rows on a terminal that reports no size (a bare pty, a serial console: 0 x 0)
+
+
+def _sized(stream: TextIO) -> bool:
+    """Whether the terminal reports its size (tqdm draws nothing on one of 0 columns or 0 rows)."""
+    try:
+        size = os.get_terminal_size(stream.fileno())
+    except (AttributeError, OSError, ValueError):
+        return False
+    return size.columns > 0 and size.lines > 0
 
 
 class FleetProgress:
@@ -31,8 +42,10 @@ class FleetProgress:
         self.every_s, self.verbose = every_s, verbose
         self.t0 = self.last = time.monotonic()
         self._meter = tqdm.format_meter
+        # tqdm sizes its bar to the terminal; one that reports 0 x 0 would get no bar at all
+        size = {"dynamic_ncols": True} if _sized(self.stream) else dict(zip(("ncols", "nrows"), SIZE))
         self.bar = tqdm(total=self.total, unit="B", unit_scale=True, file=self.stream, desc=self._desc(),
-                        dynamic_ncols=True, leave=True) if self.tty and self.total else None
+                        leave=True, **size) if self.tty and self.total else None
 
     def _desc(self) -> str:
         return f"{self.n}/{self.logs} logs"

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import re
 import shutil
 import signal
 import socket
@@ -177,3 +178,50 @@ def test_scheduler_and_workers_one_killed_mid_run(fleet_dir, tmp_path):
         for col, keys in NUMBERS.items():
             assert row[col] == _dig(serial, keys), col
     assert not list((tmp_path / "out").glob("*/.*"))  # the killed task's temporary folder is gone
+
+
+def _run_in_terminal(cmd: list[str], timeout: float) -> tuple[int, str]:
+    """``cmd`` with stdout and stderr on a pseudo-terminal, as a user at a console runs it: (exit code, all it wrote)."""
+    import pty
+    import select
+
+    master, slave = pty.openpty()
+    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=slave, stderr=slave, env=env(), close_fds=True)
+    os.close(slave)
+    out = bytearray()
+    deadline = time.monotonic() + timeout
+    try:
+        while time.monotonic() < deadline:
+            ready, _, _ = select.select([master], [], [], 0.2)
+            if ready:
+                try:
+                    data = os.read(master, 65536)
+                except OSError:  # EIO: the terminal's other end is closed, the process is gone
+                    break
+                if not data:
+                    break
+                out += data
+            elif proc.poll() is not None:
+                break
+        rc = proc.wait(timeout=max(1.0, deadline - time.monotonic()))
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        os.close(master)
+    return rc, out.decode(errors="replace")
+
+
+def test_progress_bar_on_a_terminal(fleet_dir, tmp_path):
+    """On a terminal the progress is one tqdm bar redrawn in place (carriage returns, no new line per
+    redraw) over the logs' bytes with an ETA, and each failed log still gets a line of its own."""
+    rc, text = _run_in_terminal([*tool("drillstring_fleet"), str(fleet_dir), "--output", str(tmp_path / "out"),
+                                 "--workers", "2", "--no-figure"], timeout=120)
+    assert rc == 0, text
+    assert "progress: " not in text  # the plain lines are for logs and pipes only
+    redraws = [seg for seg in text.split("\r") if re.match(r"\d+/4 logs:", seg)]
+    assert len(redraws) >= 2, text  # redrawn in place
+    last = redraws[-1]
+    assert "4/4 logs" in last and "100%" in last and "B/s" in last, last
+    assert re.search(r"\[\d\d:\d\d<\d\d:\d\d", text), text  # elapsed < ETA
+    failed = [ln for ln in text.replace("\r", "\n").splitlines() if "FAILED: " in ln]
+    assert len(failed) == 2, text
