@@ -37,7 +37,7 @@ __all__ = ["SEVERITIES", "BatchDetector", "Cycle", "DetectorConfig", "DetectorRe
            "WindowStats", "detect", "report_fields", "report_values"]
 
 _TAIL = 64  # raw samples kept for the running median across chunks (> MAX_MEDIAN)
-_MEDIAN_RUN = 4096  # samples whose running median is computed at once (bounded memory)
+_WINDOW = 16384  # samples whose medians and block statistics are computed at once (bounded memory)
 
 
 class BatchDetector:
@@ -138,19 +138,9 @@ class BatchDetector:
             self.seg_start, self.dt, self.pending = int(t[0]), max(int(t[1] - t[0]), 1), None
             self.tc = self.cfg.constants(self.period, self.dt)
         k = 0
-        self._tail_at, cache = 0, None  # cache: (width, first sample, the medians from it)
         while k < t.size:
-            if self.block is None:
-                self.block = self._block_at(self.seg_start, int(t[k]))
-            m = k + int(np.searchsorted(t[k:], self.block.end, side="left"))
-            if m > k:
-                if cache is None or cache[0] != self.tc.median or m > cache[1] + cache[2].size:
-                    cache = (self.tc.median, k, self._medians(b, k, max(m, k + _MEDIAN_RUN)))
-                out[k:m] = self._samples(t[k:m], cache[2][k - cache[1] : m - cache[1]], s[k:m])
-            k = m
-            if k < t.size:
-                self._close(int(t[k]))
-        self._carry(b, t.size)
+            k = self._window(t, b, s, k, min(t.size, k + _WINDOW), out)
+        self.tail = np.concatenate([self.tail, b[-_TAIL:]])[-_TAIL:]
         return out
 
     def _block_at(self, start: int, t: int) -> Block:
@@ -158,20 +148,44 @@ class BatchDetector:
         n = max(0, (t - start) // self.tc.block_ns)
         return Block(start + n * self.tc.block_ns, start + (n + 1) * self.tc.block_ns)
 
-    def _carry(self, b: np.ndarray, k: int) -> None:
-        """The raw tail carried over (the last ``_TAIL`` samples before b[k])."""
-        if k > self._tail_at:
-            self.tail = np.concatenate([self.tail, b[self._tail_at : k]])[-_TAIL:]
-            self._tail_at = k
+    def _key(self) -> tuple[int, int]:
+        """The constants a window's block edges and medians are computed with at once."""
+        return self.tc.block_ns, self.tc.median
 
-    def _medians(self, b: np.ndarray, k: int, m: int) -> np.ndarray:
-        """Causal running median of ``tc.median`` samples over b[k:m] (the raw tail before k
-        carried): per sample, the same value as one block at a time (the width is at most
-        ``MAX_MEDIAN`` < ``_TAIL``: the tail holds every earlier sample a window needs); a
-        sample with fewer earlier samples in its stream than the width is taken raw."""
-        self._carry(b, k)
-        x = b[k:m]
-        raw = np.concatenate([self.tail, x])
+    def _window(self, t: np.ndarray, b: np.ndarray, s: np.ndarray, p: int, q: int, out: np.ndarray) -> int:
+        """Samples p..q of a stream, block by block: their running medians, block edges and
+        extremes at once for as long as the block length and median width stay; returns where
+        it stopped (q, or the first sample of a block with other constants)."""
+        if self.block is None:
+            self.block = self._block_at(self.seg_start, int(t[p]))
+        elif t[p] >= self.block.end:
+            self._close(int(t[p]))
+        key, med = self._key(), self._medians(b, p, q)
+        tw = t[p:q]
+        cell = (tw - self.block.start) // self.tc.block_ns
+        edges = [0, *(np.flatnonzero(cell[1:] != cell[:-1]) + 1).tolist(), q - p]
+        lo = np.minimum.reduceat(med, edges[:-1]).tolist()
+        hi = np.maximum.reduceat(med, edges[:-1]).tolist()
+        medl, sl = med.tolist(), np.abs(s[p:q]).tolist()
+        for j in range(len(edges) - 1):
+            i0, i1 = edges[j], edges[j + 1]
+            if j:
+                self._close(int(tw[i0]))
+                if self._key() != key:
+                    return p + i0
+            self._samples(tw[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], lo[j], hi[j], out[p + i0 : p + i1])
+        return q
+
+    def _medians(self, b: np.ndarray, p: int, q: int) -> np.ndarray:
+        """Causal running median of ``tc.median`` samples over b[p:q] (the raw samples before
+        p carried: the width is at most ``MAX_MEDIAN`` < ``_TAIL``, so the last ``_TAIL`` hold
+        every earlier sample a window needs); a sample with fewer earlier samples in its
+        stream than the width is taken raw."""
+        prev = b[max(0, p - _TAIL) : p]
+        if prev.size < _TAIL and self.tail.size:
+            prev = np.concatenate([self.tail, prev])[-_TAIL:]
+        x = b[p:q]
+        raw = np.concatenate([prev, x])
         w = self.tc.median
         if w < 2 or raw.size < w:
             return x.copy()
@@ -180,29 +194,58 @@ class BatchDetector:
             return med[-x.size :]
         return np.concatenate([x[: x.size - med.size], med])
 
-    def _samples(self, t: np.ndarray, med: np.ndarray, s: np.ndarray) -> np.ndarray:
-        """Samples inside the current block, in order (``med``: their running median)."""
-        blk, th = self.block, self.th
-        if th.ready:
-            if t[0] >= self.seg_start + self.tc.settle_ns:  # settled (the common case)
-                stuck = hysteresis(med < th.enter, med > th.exit, self.sticks.stuck)
+    def _samples(self, t: np.ndarray, med: np.ndarray, medl: list, sl: list, lo: float, hi: float, out: np.ndarray) -> None:
+        """Samples inside the current block, in order (``med``: their running median, also as
+        the list ``medl``; ``sl``: |surface speed|; lo, hi: the extremes of med); their stick
+        state into ``out``."""
+        blk, th, n = self.block, self.th, len(medl)
+        if not th.ready:
+            stuck, self.high, exit_ = n, False, math.inf
+        else:
+            exit_ = th.exit
+            if int(t[0]) >= self.seg_start + self.tc.settle_ns:  # settled (the common case)
+                stuck = self._stuck(med, lo, hi)
             else:
                 settling = t < self.seg_start + self.tc.settle_ns  # (while the period is unknown, revised later)
                 stuck = hysteresis((med < th.enter) & ~settling, (med > th.exit) | settling, self.sticks.stuck)
-            high = hysteresis(med > th.level + th.band, med < th.level - th.band, self.high)
-            up = np.flatnonzero(high & ~np.concatenate(([self.high], high[:-1])))
-            blk.crossings.extend(t[up].tolist())
-            self.high = bool(high[-1])
-            exit_ = th.exit
+            self._crossings(t, med, lo, hi)
+        if isinstance(stuck, int):  # stuck from sample `stuck` on
+            out[stuck:] = True
+            runs = [(0, n, stuck == 0, lo, hi)] if stuck in (0, n) else [
+                (0, stuck, False, float(med[:stuck].min()), float(med[:stuck].max())),
+                (stuck, n, True, float(med[stuck:].min()), float(med[stuck:].max()))]
+            sel, blk.stuck = med[stuck:], blk.stuck + n - stuck
+            blk.stopped |= self.sticks.walk_runs(t, med, runs, exit_, self.tc.min_stick_ns, self.tc.min_slip_ns)
         else:
-            stuck, self.high, exit_ = np.zeros(t.size, dtype=bool), False, math.inf
-        blk.stopped |= self.sticks.walk(t, med, stuck, exit_, self.tc.min_stick_ns, self.tc.min_slip_ns)
-        sel = med[stuck]  # the speed while stopped: the estimate's (or sensor's) noise at rest
-        blk.add(med.tolist(), np.abs(s).tolist(), (sel * sel).tolist())
-        blk.count += t.size
-        blk.stuck += int(stuck.sum())
-        blk.bmax, blk.bmin = max(blk.bmax, float(med.max())), min(blk.bmin, float(med.min()))
-        return stuck
+            out[:] = stuck
+            sel, blk.stuck = med[stuck], blk.stuck + int(stuck.sum())
+            blk.stopped |= self.sticks.walk(t, med, stuck, exit_, self.tc.min_stick_ns, self.tc.min_slip_ns)
+        blk.add(medl, sl, (sel * sel).tolist() if sel.size else [])  # stop speeds²: the estimate's (or sensor's) noise at rest
+        blk.count += n
+        blk.bmax, blk.bmin = max(blk.bmax, hi), min(blk.bmin, lo)
+
+    def _stuck(self, med: np.ndarray, lo: float, hi: float) -> int | np.ndarray:
+        """The stick hysteresis over a settled block's samples: the first stuck sample when
+        they are stuck from there on (len(med): none), else the mask."""
+        th, n = self.th, med.size
+        if lo > th.exit:  # every sample above exit
+            return n
+        if hi <= th.exit:  # none above exit: stuck from the first below enter on
+            if self.sticks.stuck:
+                return 0
+            return n if lo >= th.enter else int(np.argmax(med < th.enter))
+        return hysteresis(med < th.enter, med > th.exit, self.sticks.stuck)
+
+    def _crossings(self, t: np.ndarray, med: np.ndarray, lo: float, hi: float) -> None:
+        """Upward crossings of the band around the mean speed in the block's samples."""
+        th = self.th
+        top, bottom = th.level + th.band, th.level - th.band
+        if (lo >= bottom) if self.high else (hi <= top):  # the state cannot change
+            return
+        high = hysteresis(med > top, med < bottom, self.high)
+        up = np.flatnonzero(high & ~np.concatenate(([self.high], high[:-1])))
+        self.block.crossings.extend(t[up].tolist())
+        self.high = bool(high[-1])
 
     # ------------------------------------------------------------------ blocks
     def _close(self, t_next: int | None) -> None:

@@ -59,13 +59,17 @@ class StickPhases:
         change = np.flatnonzero(stuck[1:] != stuck[:-1])
         if change.size:
             starts = np.concatenate(([0], change + 1))
-            runs = zip(starts.tolist(), [*starts[1:].tolist(), stuck.size],
+            runs = zip(starts.tolist(), [*starts[1:].tolist(), stuck.size], stuck[starts].tolist(),
                        np.minimum.reduceat(b, starts).tolist(), np.maximum.reduceat(b, starts).tolist())
         else:  # one run: the whole block
-            runs = [(0, stuck.size, float(b.min()), float(b.max()))]
+            runs = [(0, stuck.size, bool(stuck[0]), float(b.min()), float(b.max()))]
+        return self.walk_runs(t, b, runs, exit_, min_stick, min_slip)
+
+    def walk_runs(self, t: np.ndarray, b: np.ndarray, runs, exit_: float, min_stick: int, min_slip: int) -> bool:
+        """``walk`` over the runs of equal stick state of one block, given as (first index,
+        end index, stuck, min speed, max speed) in order."""
         stopped = self.in_phase and self.confirmed
-        for i0, i1, lo, hi in runs:
-            st = bool(stuck[i0])
+        for i0, i1, st, lo, hi in runs:
             edge = i0 > 0 or st != self.stuck
             t0, tl = int(t[i0]), int(t[i1 - 1])
             if not self.turned:

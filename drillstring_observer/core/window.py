@@ -17,7 +17,6 @@ A class is left only below ``release`` × its thresholds and reported once it ha
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass, field
 
 from drillstring_observer.core.detector_config import DetectorConfig, TimeConstants
@@ -69,14 +68,13 @@ class Thresholds:
         return not math.isnan(self.enter)
 
 
-def thresholds(cfg: DetectorConfig, blocks: list[Block]) -> Thresholds:
-    """From the mean speeds of the last blocks and the speed seen during their confirmed stops."""
-    n = sum(b.count for b in blocks)
-    if not n:
+def thresholds(cfg: DetectorConfig, count: int, ssum: list[float], stop_sq: list[float], stop_n: int) -> Thresholds:
+    """From the mean speeds of the last blocks and the speed seen during their confirmed stops
+    (their sample count, Σ|surface speed| per block, Σ stop speed² per block, stop samples)."""
+    if not count:
         return Thresholds()
-    smean = math.fsum(b.ssum for b in blocks) / n
-    nsq = sum(b.stop_n for b in blocks)
-    rms = math.sqrt(math.fsum(b.stop_sq for b in blocks) / nsq) if nsq else 0.0
+    smean = math.fsum(ssum) / count
+    rms = math.sqrt(math.fsum(stop_sq) / stop_n) if stop_n else 0.0
     enter = max(cfg.floor, cfg.enter_fraction * smean)
     exit_ = max(2.0 * cfg.floor, cfg.exit_fraction * smean, enter + cfg.exit_noise * rms)
     exit_ = max(min(exit_, cfg.exit_cap * smean), 1.5 * enter)
@@ -85,12 +83,19 @@ def thresholds(cfg: DetectorConfig, blocks: list[Block]) -> Thresholds:
     return Thresholds(enter, exit_, smean, cfg.crossing_band * max(smean, cfg.floor))
 
 
+_FIELDS = ("count", "bsum", "ssum", "stop_sq", "stop_n", "stuck", "stopped", "bmin", "bmax")
+
+
 class Classifier:
-    """The window's class, with hysteresis and dwell; events when the reported class changes."""
+    """The window's class, with hysteresis and dwell; events when the reported class changes.
+
+    The closed blocks are kept as one list per field (``_FIELDS``), of which the last ``kept``
+    count: the blocks a deque of at most max(window, threshold blocks) would hold."""
 
     def __init__(self, cfg: DetectorConfig) -> None:
         self.cfg = cfg
-        self.blocks: deque[Block] = deque()
+        self.hist: dict[str, list] = {f: [] for f in _FIELDS}
+        self.kept = 0
         self.severity = "none"
         self.pending: tuple[str, int] | None = None
         self.episode_start = math.nan
@@ -99,16 +104,18 @@ class Classifier:
         self.classified_ns = 0  # the time of the windows classified (period known, settled)
 
     def push(self, blk: Block, tc: TimeConstants, period: float, classify: bool) -> Thresholds:
-        """Close a block; returns the thresholds for the next one."""
+        """Close a block (it holds at least one sample); returns the thresholds for the next one."""
         blk.seal()
-        self.blocks.append(blk)
-        while len(self.blocks) > max(tc.window_blocks, tc.threshold_blocks):
-            self.blocks.popleft()
-        recent = list(self.blocks)
-        win = [b for b in recent[-tc.window_blocks :] if b.count]
-        if win:
-            self._classify(win, blk.end, tc, period, classify)
-        return thresholds(self.cfg, [b for b in recent[-tc.threshold_blocks :] if b.count])
+        h = self.hist
+        for f in _FIELDS:
+            h[f].append(getattr(blk, f))
+        self.kept = min(self.kept + 1, max(tc.window_blocks, tc.threshold_blocks))
+        if len(h["count"]) > 2 * self.kept + 64:
+            for f in _FIELDS:
+                del h[f][: -self.kept]
+        self._classify(min(tc.window_blocks, self.kept), blk, tc, period, classify)
+        k = -min(tc.threshold_blocks, self.kept)
+        return thresholds(self.cfg, sum(h["count"][k:]), h["ssum"][k:], h["stop_sq"][k:], sum(h["stop_n"][k:]))
 
     def _level(self, ssi: float, stopped: bool) -> str:
         cfg = self.cfg
@@ -118,16 +125,17 @@ class Classifier:
             return "severe"
         return "mild" if ssi >= cfg.mild_ssi * km else "none"
 
-    def _classify(self, win: list[Block], t_end: int, tc: TimeConstants, period: float, classify: bool) -> None:
-        cfg = self.cfg
-        n = sum(b.count for b in win)
-        bmax, bmin = max(b.bmax for b in win), min(b.bmin for b in win)
-        bmean, smean = math.fsum(b.bsum for b in win) / n, math.fsum(b.ssum for b in win) / n
-        stuck = sum(b.stuck for b in win) / n
+    def _classify(self, nw: int, blk: Block, tc: TimeConstants, period: float, classify: bool) -> None:
+        """The last ``nw`` blocks (``blk`` the last) classified at its end."""
+        cfg, h, t_end = self.cfg, self.hist, blk.end
+        n = sum(h["count"][-nw:])
+        bmax, bmin = max(h["bmax"][-nw:]), min(h["bmin"][-nw:])
+        bmean, smean = math.fsum(h["bsum"][-nw:]) / n, math.fsum(h["ssum"][-nw:]) / n
+        stuck = sum(h["stuck"][-nw:]) / n
         ssi = ssi_of(bmax, bmin, bmean, cfg.floor)
-        sev = self._level(ssi, any(b.stopped for b in win)) if classify and smean >= cfg.min_surface_speed else "none"
+        sev = self._level(ssi, any(h["stopped"][-nw:])) if classify and smean >= cfg.min_surface_speed else "none"
         if classify:
-            self.classified_ns += win[-1].end - win[-1].start
+            self.classified_ns += blk.end - blk.start
         if sev == self.severity:
             self.pending = None
         elif self.pending is None or self.pending[0] != sev:
@@ -140,4 +148,4 @@ class Classifier:
                 self.episode_start = t
             self.events.append(Event(t, kind, sev, ssi, period, stuck, bmin, bmax, self.episode_start))
             self.severity = sev
-        self.stats.append(WindowStats(t_end * 1e-9, ssi, stuck, period, bmin, bmax, bmean, smean, self.severity, (win[-1].end - win[-1].start) * 1e-9))
+        self.stats.append(WindowStats(t_end * 1e-9, ssi, stuck, period, bmin, bmax, bmean, smean, self.severity, (blk.end - blk.start) * 1e-9))
