@@ -30,7 +30,7 @@ import numpy as np
 
 from drillstring_observer.core.detector_config import SEVERITIES, DetectorConfig
 from drillstring_observer.core.detector_records import Cycle, DetectorResult, Event, WindowStats, report_fields, report_values
-from drillstring_observer.core.stick_phases import StickPhases, hysteresis
+from drillstring_observer.core.stick_phases import StickPhases, hysteresis, runs_of
 from drillstring_observer.core.window import Block, Classifier, Thresholds
 
 __all__ = ["SEVERITIES", "BatchDetector", "Cycle", "DetectorConfig", "DetectorResult", "Event", "StreamingDetector",
@@ -166,14 +166,14 @@ class BatchDetector:
         edges = [0, *(np.flatnonzero(cell[1:] != cell[:-1]) + 1).tolist(), q - p]
         lo = np.minimum.reduceat(med, edges[:-1]).tolist()
         hi = np.maximum.reduceat(med, edges[:-1]).tolist()
-        medl, sl = med.tolist(), np.abs(s[p:q]).tolist()
+        tl, medl, sl = tw.tolist(), med.tolist(), np.abs(s[p:q]).tolist()
         for j in range(len(edges) - 1):
             i0, i1 = edges[j], edges[j + 1]
             if j:
-                self._close(int(tw[i0]))
+                self._close(tl[i0])
                 if self._key() != key:
                     return p + i0
-            self._samples(tw[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], lo[j], hi[j], out[p + i0 : p + i1])
+            self._samples(tl[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], lo[j], hi[j], out[p + i0 : p + i1])
         return q
 
     def _medians(self, b: np.ndarray, p: int, q: int) -> np.ndarray:
@@ -194,58 +194,73 @@ class BatchDetector:
             return med[-x.size :]
         return np.concatenate([x[: x.size - med.size], med])
 
-    def _samples(self, t: np.ndarray, med: np.ndarray, medl: list, sl: list, lo: float, hi: float, out: np.ndarray) -> None:
-        """Samples inside the current block, in order (``med``: their running median, also as
-        the list ``medl``; ``sl``: |surface speed|; lo, hi: the extremes of med); their stick
+    def _samples(self, t: list[int], med: np.ndarray, medl: list, sl: list, lo: float, hi: float, out: np.ndarray) -> None:
+        """Samples inside the current block, in order (t ns; ``med``: their running median, also
+        as the list ``medl``; ``sl``: |surface speed|; lo, hi: the extremes of med); their stick
         state into ``out``."""
-        blk, th, n = self.block, self.th, len(medl)
+        blk, th, tc, n = self.block, self.th, self.tc, len(medl)
+        if lo == 0.0 or hi == 0.0:  # a signed zero may be either: the extremes as the part's own reduction
+            lo, hi = float(med.min()), float(med.max())
         if not th.ready:
-            stuck, self.high, exit_ = n, False, math.inf
+            runs, self.high, exit_ = [(0, n, False, lo, hi)], False, math.inf
         else:
             exit_ = th.exit
-            if int(t[0]) >= self.seg_start + self.tc.settle_ns:  # settled (the common case)
-                stuck = self._stuck(med, lo, hi)
+            if t[0] >= self.seg_start + tc.settle_ns:  # settled (the common case)
+                runs = self._stuck_runs(med, medl, lo, hi)
             else:
-                settling = t < self.seg_start + self.tc.settle_ns  # (while the period is unknown, revised later)
-                stuck = hysteresis((med < th.enter) & ~settling, (med > th.exit) | settling, self.sticks.stuck)
-            self._crossings(t, med, lo, hi)
-        if isinstance(stuck, int):  # stuck from sample `stuck` on
-            out[stuck:] = True
-            runs = [(0, n, stuck == 0, lo, hi)] if stuck in (0, n) else [
-                (0, stuck, False, float(med[:stuck].min()), float(med[:stuck].max())),
-                (stuck, n, True, float(med[stuck:].min()), float(med[stuck:].max()))]
-            sel, blk.stuck = med[stuck:], blk.stuck + n - stuck
-            blk.stopped |= self.sticks.walk_runs(t, med, runs, exit_, self.tc.min_stick_ns, self.tc.min_slip_ns)
-        else:
-            out[:] = stuck
-            sel, blk.stuck = med[stuck], blk.stuck + int(stuck.sum())
-            blk.stopped |= self.sticks.walk(t, med, stuck, exit_, self.tc.min_stick_ns, self.tc.min_slip_ns)
-        blk.add(medl, sl, (sel * sel).tolist() if sel.size else [])  # stop speeds²: the estimate's (or sensor's) noise at rest
+                settling = np.asarray(t) < self.seg_start + tc.settle_ns  # (while the period is unknown, revised later)
+                runs = runs_of(hysteresis((med < th.enter) & ~settling, (med > th.exit) | settling, self.sticks.stuck), med)
+            self._crossings(t, medl, lo, hi)
+        blk.stopped |= self.sticks.walk_runs(t, med, runs, exit_, tc.min_stick_ns, tc.min_slip_ns)
+        sq: list[float] = []  # stop speeds²: the estimate's (or sensor's) noise at rest
+        for i0, i1, st, _, _ in runs:
+            if st:
+                out[i0:i1] = True
+                sq += (med[i0:i1] * med[i0:i1]).tolist()
+        blk.add(medl, sl, sq)
         blk.count += n
+        blk.stuck += len(sq)
         blk.bmax, blk.bmin = max(blk.bmax, hi), min(blk.bmin, lo)
 
-    def _stuck(self, med: np.ndarray, lo: float, hi: float) -> int | np.ndarray:
-        """The stick hysteresis over a settled block's samples: the first stuck sample when
-        they are stuck from there on (len(med): none), else the mask."""
-        th, n = self.th, med.size
-        if lo > th.exit:  # every sample above exit
-            return n
-        if hi <= th.exit:  # none above exit: stuck from the first below enter on
-            if self.sticks.stuck:
-                return 0
-            return n if lo >= th.enter else int(np.argmax(med < th.enter))
-        return hysteresis(med < th.enter, med > th.exit, self.sticks.stuck)
+    def _stuck_runs(self, med: np.ndarray, medl: list, lo: float, hi: float) -> list[tuple[int, int, bool, float, float]]:
+        """The stick hysteresis over a settled block's samples, as runs of equal state (``runs_of``)."""
+        th, n, st = self.th, len(medl), self.sticks.stuck
+        if lo > th.exit or (hi <= th.exit and not st and lo >= th.enter):  # every sample above exit, or none crosses
+            return [(0, n, False, lo, hi)]
+        if hi <= th.exit and st:
+            return [(0, n, True, lo, hi)]
+        enter, exit_, first, cuts = th.enter, th.exit, st, []
+        for i, x in enumerate(medl):
+            if st:
+                if x > exit_:
+                    st = False
+                    cuts.append(i)
+            elif x < enter:
+                st = True
+                cuts.append(i)
+        if cuts and cuts[0] == 0:
+            first, cuts = not first, cuts[1:]
+        if not cuts:
+            return [(0, n, first, lo, hi)]
+        starts = [0, *cuts]
+        lows, highs = np.minimum.reduceat(med, starts).tolist(), np.maximum.reduceat(med, starts).tolist()
+        return [(i0, i1, first ^ (k & 1 == 1), a, b) for k, (i0, i1, a, b) in enumerate(zip(starts, [*cuts, n], lows, highs))]
 
-    def _crossings(self, t: np.ndarray, med: np.ndarray, lo: float, hi: float) -> None:
+    def _crossings(self, t: list[int], medl: list, lo: float, hi: float) -> None:
         """Upward crossings of the band around the mean speed in the block's samples."""
-        th = self.th
+        th, high = self.th, self.high
         top, bottom = th.level + th.band, th.level - th.band
-        if (lo >= bottom) if self.high else (hi <= top):  # the state cannot change
+        if (lo >= bottom) if high else (hi <= top):  # the state cannot change
             return
-        high = hysteresis(med > top, med < bottom, self.high)
-        up = np.flatnonzero(high & ~np.concatenate(([self.high], high[:-1])))
-        self.block.crossings.extend(t[up].tolist())
-        self.high = bool(high[-1])
+        cross = self.block.crossings
+        for i, x in enumerate(medl):
+            if high:
+                if x < bottom:
+                    high = False
+            elif x > top:
+                high = True
+                cross.append(t[i])
+        self.high = high
 
     # ------------------------------------------------------------------ blocks
     def _close(self, t_next: int | None) -> None:

@@ -10,6 +10,7 @@ stick phase. A cycle runs from one stick phase's start to the next.
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 
 import numpy as np
 
@@ -35,6 +36,17 @@ def hysteresis(enter_mask: np.ndarray, exit_mask: np.ndarray, init: bool = False
     return out
 
 
+def runs_of(stuck: np.ndarray, b: np.ndarray) -> list[tuple[int, int, bool, float, float]]:
+    """The runs of equal stick state of a block's samples (first index, end index, stuck, min
+    and max of b over the run), in order."""
+    change = np.flatnonzero(stuck[1:] != stuck[:-1])
+    if not change.size:  # one run: the whole block
+        return [(0, stuck.size, bool(stuck[0]), float(b.min()), float(b.max()))]
+    starts = np.concatenate(([0], change + 1))
+    return list(zip(starts.tolist(), [*starts[1:].tolist(), stuck.size], stuck[starts].tolist(),
+                    np.minimum.reduceat(b, starts).tolist(), np.maximum.reduceat(b, starts).tolist()))
+
+
 class StickPhases:
     """The stick-phase state machine, walked run by run of equal stick state."""
 
@@ -53,25 +65,14 @@ class StickPhases:
         self.lo, self.hi = math.inf, -math.inf
         self.t_last: int | None = None
 
-    def walk(self, t: np.ndarray, b: np.ndarray, stuck: np.ndarray, exit_: float, min_stick: int, min_slip: int) -> bool:
-        """The samples (t ns, filtered speed, stick state) of one block; True if a confirmed
-        phase was open in them (the block counts as stopped)."""
-        change = np.flatnonzero(stuck[1:] != stuck[:-1])
-        if change.size:
-            starts = np.concatenate(([0], change + 1))
-            runs = zip(starts.tolist(), [*starts[1:].tolist(), stuck.size], stuck[starts].tolist(),
-                       np.minimum.reduceat(b, starts).tolist(), np.maximum.reduceat(b, starts).tolist())
-        else:  # one run: the whole block
-            runs = [(0, stuck.size, bool(stuck[0]), float(b.min()), float(b.max()))]
-        return self.walk_runs(t, b, runs, exit_, min_stick, min_slip)
-
-    def walk_runs(self, t: np.ndarray, b: np.ndarray, runs, exit_: float, min_stick: int, min_slip: int) -> bool:
-        """``walk`` over the runs of equal stick state of one block, given as (first index,
-        end index, stuck, min speed, max speed) in order."""
+    def walk_runs(self, t: list[int], b: np.ndarray, runs, exit_: float, min_stick: int, min_slip: int) -> bool:
+        """The samples (t ns, filtered speed b) of one block as runs of equal stick state
+        (first index, end index, stuck, min and max of b, in order: ``runs_of``); True if a
+        confirmed phase was open in them (the block counts as stopped)."""
         stopped = self.in_phase and self.confirmed
         for i0, i1, st, lo, hi in runs:
             edge = i0 > 0 or st != self.stuck
-            t0, tl = int(t[i0]), int(t[i1 - 1])
+            t0, tl = t[i0], t[i1 - 1]
             if not self.turned:
                 self.turned = not st and hi > exit_
             elif st:
@@ -80,7 +81,7 @@ class StickPhases:
                         self._finalize(self.release_t)
                     self._stick_on(t0)
                 if not self.confirmed and tl - self.cand_start >= min_stick:
-                    j = i0 + int(np.searchsorted(t[i0:i1], self.cand_start + min_stick, side="left"))
+                    j = bisect_left(t, self.cand_start + min_stick, i0, i1)
                     self._extend(float(b[i0 : j + 1].min()), float(b[i0 : j + 1].max()))
                     self._confirm()
                     lo, hi = (float(b[j + 1 : i1].min()), float(b[j + 1 : i1].max())) if j + 1 < i1 else (math.inf, -math.inf)
@@ -92,7 +93,7 @@ class StickPhases:
             self._extend(lo, hi)
             stopped |= self.in_phase and self.confirmed
             self.stuck = st
-        self.t_last = int(t[-1])
+        self.t_last = t[-1]
         return stopped
 
     def _extend(self, lo: float, hi: float) -> None:

@@ -17,41 +17,42 @@ A class is left only below ``release`` × its thresholds and reported once it ha
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from drillstring_observer.core.detector_config import DetectorConfig, TimeConstants
 from drillstring_observer.core.detector_records import Event, WindowStats
 from drillstring_observer.core.metrics import ssi as ssi_of
 
 
-@dataclass
 class Block:
     """What the samples of one block add up to (filtered bit speed, |surface speed|)."""
 
-    start: int  # ns
-    end: int
-    count: int = 0
-    stuck: int = 0  # samples below the stick hysteresis
-    stopped: bool = False  # a confirmed stick phase was open in the block
-    bmax: float = -math.inf
-    bmin: float = math.inf
-    bsum: float = 0.0  # sums, set when the block closes (math.fsum of the parts: exact whatever the chunking)
-    ssum: float = 0.0
-    stop_sq: float = 0.0  # Σ speed² of the samples below the stick hysteresis (the estimate's noise at rest)
-    stop_n: int = 0
-    crossings: list[int] = field(default_factory=list)  # upward crossings of the band, ns
-    parts: tuple[list, list, list] = field(default_factory=lambda: ([], [], []))  # bit speeds, |surface speeds|, stop speeds²
+    __slots__ = ("bmax", "bmin", "bsum", "count", "crossings", "end", "parts", "ssum", "start", "stop_n", "stop_sq", "stopped", "stuck")
+
+    def __init__(self, start: int, end: int) -> None:
+        self.start, self.end = start, end  # ns
+        self.count = 0
+        self.stuck = 0  # samples below the stick hysteresis
+        self.stopped = False  # a confirmed stick phase was open in the block
+        self.bmax, self.bmin = -math.inf, math.inf
+        self.bsum = self.ssum = 0.0  # sums, set when the block closes (math.fsum of the parts: exact whatever the chunking)
+        self.stop_sq = 0.0  # Σ speed² of the samples below the stick hysteresis (the estimate's noise at rest)
+        self.stop_n = 0
+        self.crossings: list[int] = []  # upward crossings of the band, ns
+        self.parts: list[tuple[list, list, list]] = []  # per part fed: bit speeds, |surface speeds|, stop speeds²
 
     def add(self, b: list[float], s: list[float], stop_sq: list[float]) -> None:
-        self.parts[0].extend(b)
-        self.parts[1].extend(s)
-        self.parts[2].extend(stop_sq)
+        self.parts.append((b, s, stop_sq))
 
     def seal(self) -> None:
         """The block is complete: its sums."""
-        self.bsum, self.ssum, self.stop_sq = (math.fsum(x) for x in self.parts)
-        self.stop_n = len(self.parts[2])
-        self.parts = ([], [], [])
+        parts = self.parts
+        if len(parts) == 1:
+            b, s, q = parts[0]
+        else:
+            b, s, q = ([x for p in parts for x in p[k]] for k in range(3))
+        self.bsum, self.ssum, self.stop_sq, self.stop_n = math.fsum(b), math.fsum(s), math.fsum(q), len(q)
+        self.parts = []
 
 
 @dataclass
@@ -107,8 +108,8 @@ class Classifier:
         """Close a block (it holds at least one sample); returns the thresholds for the next one."""
         blk.seal()
         h = self.hist
-        for f in _FIELDS:
-            h[f].append(getattr(blk, f))
+        for f, v in zip(h.values(), (blk.count, blk.bsum, blk.ssum, blk.stop_sq, blk.stop_n, blk.stuck, blk.stopped, blk.bmin, blk.bmax)):
+            f.append(v)
         self.kept = min(self.kept + 1, max(tc.window_blocks, tc.threshold_blocks))
         if len(h["count"]) > 2 * self.kept + 64:
             for f in _FIELDS:
