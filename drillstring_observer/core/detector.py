@@ -79,6 +79,7 @@ class BatchDetector:
 
     def _new_stream(self) -> None:
         if self.win is not None:
+            self.win.classify()
             self._classified_ns += self.win.classified_ns
         self.win = Classifier(self.cfg)
         self.win.events, self.win.stats = self.events, self.stats
@@ -118,6 +119,7 @@ class BatchDetector:
             out[sel] = self._run(t_ns[sel], b[sel], s[sel])
             self.t_prev = int(t_ns[sel[-1]])
             i = j
+        self.win.classify()
         return out
 
     def _run(self, t: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -282,7 +284,7 @@ class BatchDetector:
         if len(self.crossings) < 3:
             return
         first = math.isnan(self.period)
-        self.period = float(np.median(np.diff(self.crossings))) * 1e-9
+        self.period = _median_interval(self.crossings) * 1e-9
         self.tc = self.cfg.constants(self.period, self.dt)
         if first:
             self.sticks.revise(self.seg_start, self.tc.settle_ns, self.tc.min_stick_ns, self.tc.min_slip_ns)
@@ -336,6 +338,13 @@ class StreamingDetector(BatchDetector):
         self.flush()
         return DetectorResult(np.zeros(0, bool) if stuck is None else stuck, list(self.phases), list(self.cycles),
                               list(self.events), list(self.stats))
+
+
+def _median_interval(t: list[int]) -> float:
+    """float(np.median(np.diff(t))) of a few integer stamps, in Python."""
+    d = sorted(b - a for a, b in zip(t, t[1:]))
+    m = len(d) // 2
+    return float(d[m]) if len(d) % 2 else (float(d[m - 1]) + float(d[m])) / 2.0
 
 
 def detect(t_ns: np.ndarray, bit_speed: np.ndarray, surface_speed: np.ndarray, cfg: DetectorConfig | None = None) -> DetectorResult:

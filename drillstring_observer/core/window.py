@@ -90,12 +90,15 @@ _FIELDS = ("count", "bsum", "ssum", "stop_sq", "stop_n", "stuck", "stopped", "bm
 class Classifier:
     """The window's class, with hysteresis and dwell; events when the reported class changes.
 
-    The closed blocks are kept as one list per field (``_FIELDS``), of which the last ``kept``
-    count: the blocks a deque of at most max(window, threshold blocks) would hold."""
+    The closed blocks are kept as one list per field (``hist``, in ``_FIELDS`` order), of
+    which the last ``kept`` count: the blocks a deque of at most max(window, threshold
+    blocks) would hold. ``push`` gives the next block's thresholds at once; the windows are
+    classified in batches (``classify``: at the latest before the results are read)."""
 
     def __init__(self, cfg: DetectorConfig) -> None:
         self.cfg = cfg
-        self.hist: dict[str, list] = {f: [] for f in _FIELDS}
+        self.hist: tuple[list, ...] = tuple([] for _ in _FIELDS)
+        self.todo: list[tuple[int, int, int, int, float, bool]] = []  # per block to classify: window blocks, end, duration, dwell, period, classify
         self.kept = 0
         self.severity = "none"
         self.pending: tuple[str, int] | None = None
@@ -108,15 +111,59 @@ class Classifier:
         """Close a block (it holds at least one sample); returns the thresholds for the next one."""
         blk.seal()
         h = self.hist
-        for f, v in zip(h.values(), (blk.count, blk.bsum, blk.ssum, blk.stop_sq, blk.stop_n, blk.stuck, blk.stopped, blk.bmin, blk.bmax)):
-            f.append(v)
-        self.kept = min(self.kept + 1, max(tc.window_blocks, tc.threshold_blocks))
-        if len(h["count"]) > 2 * self.kept + 64:
-            for f in _FIELDS:
-                del h[f][: -self.kept]
-        self._classify(min(tc.window_blocks, self.kept), blk, tc, period, classify)
-        k = -min(tc.threshold_blocks, self.kept)
-        return thresholds(self.cfg, sum(h["count"][k:]), h["ssum"][k:], h["stop_sq"][k:], sum(h["stop_n"][k:]))
+        count, bsum, ssum, stop_sq, stop_n, stuck, stopped, bmin, bmax = h
+        count.append(blk.count)
+        bsum.append(blk.bsum)
+        ssum.append(blk.ssum)
+        stop_sq.append(blk.stop_sq)
+        stop_n.append(blk.stop_n)
+        stuck.append(blk.stuck)
+        stopped.append(blk.stopped)
+        bmin.append(blk.bmin)
+        bmax.append(blk.bmax)
+        wb, tb = tc.window_blocks, tc.threshold_blocks
+        self.kept = kept = min(self.kept + 1, wb if wb > tb else tb)
+        self.todo.append((wb if wb < kept else kept, blk.end, blk.end - blk.start, tc.dwell_ns, period, classify))
+        k = -(tb if tb < kept else kept)
+        return thresholds(self.cfg, sum(count[k:]), ssum[k:], stop_sq[k:], sum(stop_n[k:]))
+
+    def classify(self) -> None:
+        """Classify the windows of the blocks closed since the last call, in order."""
+        todo, h = self.todo, self.hist
+        if not todo:
+            return
+        count, bsum, ssum, _, _, stuck, stopped, bmin, bmax = h
+        e1 = len(count)
+        ends = range(e1 - len(todo) + 1, e1 + 1)  # end (exclusive) of each block's window in hist
+        starts = [e - w[0] for e, w in zip(ends, todo)]
+        n = [sum(count[a:e]) for a, e in zip(starts, ends)]
+        low = [min(bmin[a:e]) for a, e in zip(starts, ends)]
+        top = [max(bmax[a:e]) for a, e in zip(starts, ends)]
+        bmean = [math.fsum(bsum[a:e]) / m for a, e, m in zip(starts, ends, n)]
+        smean = [math.fsum(ssum[a:e]) / m for a, e, m in zip(starts, ends, n)]
+        share = [sum(stuck[a:e]) / m for a, e, m in zip(starts, ends, n)]
+        stop = [any(stopped[a:e]) for a, e in zip(starts, ends)]
+        floor = self.cfg.floor
+        ssi = [ssi_of(x, y, z, floor) for x, y, z in zip(top, low, bmean)]
+        self._severities(todo, ssi, share, low, top, bmean, smean, stop)
+        self.todo = []
+        keep = max(self.kept, max(w[0] for w in todo)) + 64
+        if e1 > 2 * keep:
+            for f in h:
+                del f[:-keep]
+
+    def _severities(self, todo: list, ssi: list, share: list, low: list, top: list, bmean: list, smean: list, stop: list) -> None:
+        """The class of each window in turn (hysteresis and dwell), its statistics and events."""
+        min_speed, append = self.cfg.min_surface_speed, self.stats.append
+        for i, (_, t_end, dur, dwell, period, classify) in enumerate(todo):
+            if classify:
+                sev = self._level(ssi[i], stop[i]) if smean[i] >= min_speed else "none"
+                self.classified_ns += dur
+            else:
+                sev = "none"
+            if sev != self.severity or self.pending is not None:
+                self._event(sev, t_end, dwell, (ssi[i], period, share[i], low[i], top[i]))
+            append(WindowStats(t_end * 1e-9, ssi[i], share[i], period, low[i], top[i], bmean[i], smean[i], self.severity, dur * 1e-9))
 
     def _level(self, ssi: float, stopped: bool) -> str:
         cfg = self.cfg
@@ -126,27 +173,18 @@ class Classifier:
             return "severe"
         return "mild" if ssi >= cfg.mild_ssi * km else "none"
 
-    def _classify(self, nw: int, blk: Block, tc: TimeConstants, period: float, classify: bool) -> None:
-        """The last ``nw`` blocks (``blk`` the last) classified at its end."""
-        cfg, h, t_end = self.cfg, self.hist, blk.end
-        n = sum(h["count"][-nw:])
-        bmax, bmin = max(h["bmax"][-nw:]), min(h["bmin"][-nw:])
-        bmean, smean = math.fsum(h["bsum"][-nw:]) / n, math.fsum(h["ssum"][-nw:]) / n
-        stuck = sum(h["stuck"][-nw:]) / n
-        ssi = ssi_of(bmax, bmin, bmean, cfg.floor)
-        sev = self._level(ssi, any(h["stopped"][-nw:])) if classify and smean >= cfg.min_surface_speed else "none"
-        if classify:
-            self.classified_ns += blk.end - blk.start
+    def _event(self, sev: str, t_end: int, dwell_ns: int, values: tuple[float, float, float, float, float]) -> None:
+        """The window ending at t_end is of class ``sev``: reported once it has lasted the dwell
+        (values: the window's SSI, period, stuck share, min and max bit speed)."""
         if sev == self.severity:
             self.pending = None
         elif self.pending is None or self.pending[0] != sev:
             self.pending = (sev, t_end)
-        if self.pending is not None and t_end - self.pending[1] >= tc.dwell_ns:
+        if self.pending is not None and t_end - self.pending[1] >= dwell_ns:
             self.pending = None
             kind = "start" if self.severity == "none" else ("clear" if sev == "none" else "change")
             t = t_end * 1e-9
             if kind == "start":
                 self.episode_start = t
-            self.events.append(Event(t, kind, sev, ssi, period, stuck, bmin, bmax, self.episode_start))
+            self.events.append(Event(t, kind, sev, *values, self.episode_start))
             self.severity = sev
-        self.stats.append(WindowStats(t_end * 1e-9, ssi, stuck, period, bmin, bmax, bmean, smean, self.severity, (blk.end - blk.start) * 1e-9))
