@@ -150,10 +150,6 @@ class BatchDetector:
         n = max(0, (t - start) // self.tc.block_ns)
         return Block(start + n * self.tc.block_ns, start + (n + 1) * self.tc.block_ns)
 
-    def _key(self) -> tuple[int, int]:
-        """The constants a window's block edges and medians are computed with at once."""
-        return self.tc.block_ns, self.tc.median
-
     def _window(self, t: np.ndarray, b: np.ndarray, s: np.ndarray, p: int, q: int, out: np.ndarray) -> int:
         """Samples p..q of a stream, block by block: their running medians, block edges and
         extremes at once for as long as the block length and median width stay; returns where
@@ -162,20 +158,30 @@ class BatchDetector:
             self.block = self._block_at(self.seg_start, int(t[p]))
         elif t[p] >= self.block.end:
             self._close(int(t[p]))
-        key, med = self._key(), self._medians(b, p, q)
+        tc, med = self.tc, self._medians(b, p, q)
         tw = t[p:q]
-        cell = (tw - self.block.start) // self.tc.block_ns
+        cell = (tw - self.block.start) // tc.block_ns
         edges = [0, *(np.flatnonzero(cell[1:] != cell[:-1]) + 1).tolist(), q - p]
         lo = np.minimum.reduceat(med, edges[:-1]).tolist()
         hi = np.maximum.reduceat(med, edges[:-1]).tolist()
-        tl, medl, sl = tw.tolist(), med.tolist(), np.abs(s[p:q]).tolist()
+        tl, medl, sl, sticks = tw.tolist(), med.tolist(), np.abs(s[p:q]).tolist(), self.sticks
         for j in range(len(edges) - 1):
             i0, i1 = edges[j], edges[j + 1]
             if j:
                 self._close(tl[i0])
-                if self._key() != key:
+                if self.tc is not tc and (self.tc.block_ns, self.tc.median) != (tc.block_ns, tc.median):
                     return p + i0
-            self._samples(tl[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], lo[j], hi[j], out[p + i0 : p + i1])
+            th, blk, a, z = self.th, self.block, lo[j], hi[j]
+            if (th.ready and a > th.exit and sticks.turned and not sticks.in_phase and tl[i0] >= self.seg_start + self.tc.settle_ns
+                    and ((a >= th.level - th.band) if self.high else (z <= th.level + th.band))):
+                # the common block: turning above exit, no stick phase, no crossing (what _samples would do)
+                blk.add(medl[i0:i1], sl[i0:i1], [])
+                blk.count += i1 - i0
+                blk.bmax, blk.bmin = max(blk.bmax, z), min(blk.bmin, a)
+                sticks.lo, sticks.hi = min(sticks.lo, a), max(sticks.hi, z)
+                sticks.stuck, sticks.t_last = False, tl[i1 - 1]
+            else:
+                self._samples(tl[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], a, z, out[p + i0 : p + i1])
         return q
 
     def _medians(self, b: np.ndarray, p: int, q: int) -> np.ndarray:
@@ -207,12 +213,17 @@ class BatchDetector:
             runs, self.high, exit_ = [(0, n, False, lo, hi)], False, math.inf
         else:
             exit_ = th.exit
-            if t[0] >= self.seg_start + tc.settle_ns:  # settled (the common case)
-                runs = self._stuck_runs(med, medl, lo, hi)
-            else:
+            if t[0] < self.seg_start + tc.settle_ns:
                 settling = np.asarray(t) < self.seg_start + tc.settle_ns  # (while the period is unknown, revised later)
                 runs = runs_of(hysteresis((med < th.enter) & ~settling, (med > th.exit) | settling, self.sticks.stuck), med)
-            self._crossings(t, medl, lo, hi)
+            elif lo > exit_ or (hi <= exit_ and not self.sticks.stuck and lo >= th.enter):  # settled (the common case)
+                runs = [(0, n, False, lo, hi)]  # above exit, or below it and never below enter
+            elif hi <= exit_ and self.sticks.stuck:
+                runs = [(0, n, True, lo, hi)]
+            else:
+                runs = self._stuck_runs(medl, med)
+            if (lo < th.level - th.band) if self.high else (hi > th.level + th.band):  # the band state may change
+                self._crossings(t, medl)
         blk.stopped |= self.sticks.walk_runs(t, med, runs, exit_, tc.min_stick_ns, tc.min_slip_ns)
         sq: list[float] = []  # stop speeds²: the estimate's (or sensor's) noise at rest
         for i0, i1, st, _, _ in runs:
@@ -224,13 +235,9 @@ class BatchDetector:
         blk.stuck += len(sq)
         blk.bmax, blk.bmin = max(blk.bmax, hi), min(blk.bmin, lo)
 
-    def _stuck_runs(self, med: np.ndarray, medl: list, lo: float, hi: float) -> list[tuple[int, int, bool, float, float]]:
+    def _stuck_runs(self, medl: list, med: np.ndarray) -> list[tuple[int, int, bool, float, float]]:
         """The stick hysteresis over a settled block's samples, as runs of equal state (``runs_of``)."""
         th, n, st = self.th, len(medl), self.sticks.stuck
-        if lo > th.exit or (hi <= th.exit and not st and lo >= th.enter):  # every sample above exit, or none crosses
-            return [(0, n, False, lo, hi)]
-        if hi <= th.exit and st:
-            return [(0, n, True, lo, hi)]
         enter, exit_, first, cuts = th.enter, th.exit, st, []
         for i, x in enumerate(medl):
             if st:
@@ -243,17 +250,15 @@ class BatchDetector:
         if cuts and cuts[0] == 0:
             first, cuts = not first, cuts[1:]
         if not cuts:
-            return [(0, n, first, lo, hi)]
+            return [(0, n, first, float(med.min()), float(med.max()))]
         starts = [0, *cuts]
         lows, highs = np.minimum.reduceat(med, starts).tolist(), np.maximum.reduceat(med, starts).tolist()
         return [(i0, i1, first ^ (k & 1 == 1), a, b) for k, (i0, i1, a, b) in enumerate(zip(starts, [*cuts, n], lows, highs))]
 
-    def _crossings(self, t: list[int], medl: list, lo: float, hi: float) -> None:
+    def _crossings(self, t: list[int], medl: list) -> None:
         """Upward crossings of the band around the mean speed in the block's samples."""
         th, high = self.th, self.high
         top, bottom = th.level + th.band, th.level - th.band
-        if (lo >= bottom) if high else (hi <= top):  # the state cannot change
-            return
         cross = self.block.crossings
         for i, x in enumerate(medl):
             if high:
@@ -268,14 +273,16 @@ class BatchDetector:
     def _close(self, t_next: int | None) -> None:
         """The current block is over (a sample at or past its end came, or the stream ended)."""
         blk = self.block
-        self._update_period(blk.crossings)
-        settled = not math.isnan(self.period) and blk.end - self.seg_start >= self.tc.settle_ns
-        self.th = self.win.push(blk, self.tc, self.period, settled)
-        self.block = None if t_next is None else self._next_block(blk.end, t_next)
-
-    def _next_block(self, start: int, t_next: int) -> Block:
-        n = max(0, (t_next - start) // self.tc.block_ns)
-        return Block(start + n * self.tc.block_ns, start + (n + 1) * self.tc.block_ns)
+        if blk.crossings:
+            self._update_period(blk.crossings)
+        tc = self.tc
+        settled = blk.end - self.seg_start >= tc.settle_ns and not math.isnan(self.period)
+        self.th = self.win.push(blk, tc, self.period, settled)
+        if t_next is None:
+            self.block = None
+        else:  # the block of the new length from this one's end that holds t_next
+            n = max(0, (t_next - blk.end) // tc.block_ns)
+            self.block = Block(blk.end + n * tc.block_ns, blk.end + (n + 1) * tc.block_ns)
 
     def _update_period(self, crossings: list[int]) -> None:
         if self.cfg.period > 0 or not crossings:

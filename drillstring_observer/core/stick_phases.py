@@ -69,6 +69,10 @@ class StickPhases:
         """The samples (t ns, filtered speed b) of one block as runs of equal stick state
         (first index, end index, stuck, min and max of b, in order: ``runs_of``); True if a
         confirmed phase was open in them (the block counts as stopped)."""
+        if len(runs) == 1 and self.turned and not self.in_phase and not runs[0][2]:  # turning, no phase: the extremes only
+            self.lo, self.hi = min(self.lo, runs[0][3]), max(self.hi, runs[0][4])
+            self.stuck, self.t_last = False, t[-1]
+            return False
         stopped = self.in_phase and self.confirmed
         for i0, i1, st, lo, hi in runs:
             edge = i0 > 0 or st != self.stuck

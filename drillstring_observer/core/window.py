@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import accumulate
 
 from drillstring_observer.core.detector_config import DetectorConfig, TimeConstants
 from drillstring_observer.core.detector_records import Event, WindowStats
@@ -136,13 +137,15 @@ class Classifier:
         e1 = len(count)
         ends = range(e1 - len(todo) + 1, e1 + 1)  # end (exclusive) of each block's window in hist
         starts = [e - w[0] for e, w in zip(ends, todo)]
-        n = [sum(count[a:e]) for a, e in zip(starts, ends)]
+        c0 = starts[0]  # prefix sums of the integer fields from the first window's start
+        pn, ps, pq = (list(accumulate(f[c0:e1], initial=0)) for f in (count, stuck, stopped))
+        n = [pn[e - c0] - pn[a - c0] for a, e in zip(starts, ends)]
+        share = [(ps[e - c0] - ps[a - c0]) / m for a, e, m in zip(starts, ends, n)]
+        stop = [pq[e - c0] > pq[a - c0] for a, e in zip(starts, ends)]
         low = [min(bmin[a:e]) for a, e in zip(starts, ends)]
         top = [max(bmax[a:e]) for a, e in zip(starts, ends)]
         bmean = [math.fsum(bsum[a:e]) / m for a, e, m in zip(starts, ends, n)]
         smean = [math.fsum(ssum[a:e]) / m for a, e, m in zip(starts, ends, n)]
-        share = [sum(stuck[a:e]) / m for a, e, m in zip(starts, ends, n)]
-        stop = [any(stopped[a:e]) for a, e in zip(starts, ends)]
         floor = self.cfg.floor
         ssi = [ssi_of(x, y, z, floor) for x, y, z in zip(top, low, bmean)]
         self._severities(todo, ssi, share, low, top, bmean, smean, stop)
