@@ -164,25 +164,43 @@ class BatchDetector:
         edges = [0, *(np.flatnonzero(cell[1:] != cell[:-1]) + 1).tolist(), q - p]
         lo = np.minimum.reduceat(med, edges[:-1]).tolist()
         hi = np.maximum.reduceat(med, edges[:-1]).tolist()
-        tl, medl, sl, sticks = tw.tolist(), med.tolist(), np.abs(s[p:q]).tolist(), self.sticks
+        tl, medl, sl = tw.tolist(), med.tolist(), np.abs(s[p:q]).tolist()
         for j in range(len(edges) - 1):
             i0, i1 = edges[j], edges[j + 1]
             if j:
                 self._close(tl[i0])
                 if self.tc is not tc and (self.tc.block_ns, self.tc.median) != (tc.block_ns, tc.median):
                     return p + i0
-            th, blk, a, z = self.th, self.block, lo[j], hi[j]
-            if (th.ready and a > th.exit and sticks.turned and not sticks.in_phase and tl[i0] >= self.seg_start + self.tc.settle_ns
-                    and ((a >= th.level - th.band) if self.high else (z <= th.level + th.band))):
-                # the common block: turning above exit, no stick phase, no crossing (what _samples would do)
-                blk.add(medl[i0:i1], sl[i0:i1], [])
-                blk.count += i1 - i0
-                blk.bmax, blk.bmin = max(blk.bmax, z), min(blk.bmin, a)
-                sticks.lo, sticks.hi = min(sticks.lo, a), max(sticks.hi, z)
-                sticks.stuck, sticks.t_last = False, tl[i1 - 1]
-            else:
-                self._samples(tl[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], a, z, out[p + i0 : p + i1])
+            if not self._steady(tl, medl, sl, i0, i1, lo[j], hi[j], out, p):
+                self._samples(tl[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], lo[j], hi[j], out[p + i0 : p + i1])
         return q
+
+    def _steady(self, tl: list, medl: list, sl: list, i0: int, i1: int, a: float, z: float, out: np.ndarray, p: int) -> bool:
+        """The common blocks, as ``_samples`` would take them, at a fraction of the cost: settled,
+        no crossing of the band, and either turning above exit with no stick phase open, or
+        stuck below exit in a confirmed one (samples i0..i1 of the window; a, z their extremes).
+        False: not such a block, nothing done."""
+        th, sticks = self.th, self.sticks
+        if not (th.ready and sticks.turned and tl[i0] >= self.seg_start + self.tc.settle_ns
+                and ((a >= th.level - th.band) if self.high else (z <= th.level + th.band))):
+            return False
+        blk = self.block
+        if a > th.exit and not sticks.in_phase:
+            blk.add(medl[i0:i1], sl[i0:i1], [])
+            sticks.stuck = False
+        elif z <= th.exit and sticks.stuck and sticks.confirmed and a != 0.0 and z != 0.0:  # (a signed zero: _samples)
+            m = medl[i0:i1]
+            blk.add(m, sl[i0:i1], [x * x for x in m])
+            blk.stuck += i1 - i0
+            blk.stopped = True
+            out[p + i0 : p + i1] = True
+        else:
+            return False
+        blk.count += i1 - i0
+        blk.bmax, blk.bmin = max(blk.bmax, z), min(blk.bmin, a)
+        sticks.lo, sticks.hi = min(sticks.lo, a), max(sticks.hi, z)
+        sticks.t_last = tl[i1 - 1]
+        return True
 
     def _medians(self, b: np.ndarray, p: int, q: int) -> np.ndarray:
         """Causal running median of ``tc.median`` samples over b[p:q] (the raw samples before
