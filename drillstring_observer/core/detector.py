@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.ndimage import median_filter
 
 from drillstring_observer.core.detector_config import SEVERITIES, DetectorConfig
 from drillstring_observer.core.detector_records import Cycle, DetectorResult, Event, WindowStats, report_fields, report_values
@@ -215,7 +216,10 @@ class BatchDetector:
         w = self.tc.median
         if w < 2 or raw.size < w:
             return x.copy()
-        med = np.median(np.lib.stride_tricks.sliding_window_view(raw, w), axis=1)
+        if w % 2:  # the middle of each window of w (as np.median of sliding windows, exactly: an element)
+            med = median_filter(raw, size=w, mode="nearest")[w // 2 : raw.size - w // 2]
+        else:
+            med = np.median(np.lib.stride_tricks.sliding_window_view(raw, w), axis=1)
         if med.size >= x.size:
             return med[-x.size :]
         return np.concatenate([x[: x.size - med.size], med])
