@@ -183,7 +183,7 @@ class BatchDetector:
         False: not such a block, nothing done."""
         th, sticks = self.th, self.sticks
         if not (th.ready and sticks.turned and tl[i0] >= self.seg_start + self.tc.settle_ns
-                and ((a >= th.level - th.band) if self.high else (z <= th.level + th.band))):
+                and ((a >= th.bottom) if self.high else (z <= th.top))):
             return False
         blk = self.block
         if a > th.exit and not sticks.in_phase:
@@ -244,7 +244,7 @@ class BatchDetector:
                 runs = [(0, n, True, lo, hi)]
             else:
                 runs = self._stuck_runs(medl, med)
-            if (lo < th.level - th.band) if self.high else (hi > th.level + th.band):  # the band state may change
+            if (lo < th.bottom) if self.high else (hi > th.top):  # the band state may change
                 self._crossings(t, medl)
         blk.stopped |= self.sticks.walk_runs(t, med, runs, exit_, tc.min_stick_ns, tc.min_slip_ns)
         sq: list[float] = []  # stop speeds²: the estimate's (or sensor's) noise at rest
@@ -280,7 +280,7 @@ class BatchDetector:
     def _crossings(self, t: list[int], medl: list) -> None:
         """Upward crossings of the band around the mean speed in the block's samples."""
         th, high = self.th, self.high
-        top, bottom = th.level + th.band, th.level - th.band
+        top, bottom = th.top, th.bottom
         cross = self.block.crossings
         for i, x in enumerate(medl):
             if high:

@@ -17,7 +17,6 @@ A class is left only below ``release`` × its thresholds and reported once it ha
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from itertools import accumulate
 
 from drillstring_observer.core.detector_config import DetectorConfig, TimeConstants
@@ -28,7 +27,7 @@ from drillstring_observer.core.metrics import ssi as ssi_of
 class Block:
     """What the samples of one block add up to (filtered bit speed, |surface speed|)."""
 
-    __slots__ = ("bmax", "bmin", "bsum", "count", "crossings", "end", "parts", "ssum", "start", "stop_n", "stop_sq", "stopped", "stuck")
+    __slots__ = ("bmax", "bmin", "count", "crossings", "end", "parts", "start", "stopped", "stuck")
 
     def __init__(self, start: int, end: int) -> None:
         self.start, self.end = start, end  # ns
@@ -36,38 +35,26 @@ class Block:
         self.stuck = 0  # samples below the stick hysteresis
         self.stopped = False  # a confirmed stick phase was open in the block
         self.bmax, self.bmin = -math.inf, math.inf
-        self.bsum = self.ssum = 0.0  # sums, set when the block closes (math.fsum of the parts: exact whatever the chunking)
-        self.stop_sq = 0.0  # Σ speed² of the samples below the stick hysteresis (the estimate's noise at rest)
-        self.stop_n = 0
         self.crossings: list[int] = []  # upward crossings of the band, ns
-        self.parts: list[tuple[list, list, list]] = []  # per part fed: bit speeds, |surface speeds|, stop speeds²
+        # per part fed: bit speeds, |surface speeds|, the speeds² of the samples below the stick hysteresis (the
+        # estimate's noise at rest); summed when the block closes (math.fsum: exact whatever the chunking)
+        self.parts: list[tuple[list, list, list]] = []
 
     def add(self, b: list[float], s: list[float], stop_sq: list[float]) -> None:
         self.parts.append((b, s, stop_sq))
 
-    def seal(self) -> None:
-        """The block is complete: its sums."""
-        parts = self.parts
-        if len(parts) == 1:
-            b, s, q = parts[0]
-        else:
-            b, s, q = ([x for p in parts for x in p[k]] for k in range(3))
-        self.bsum, self.ssum, self.stop_sq, self.stop_n = math.fsum(b), math.fsum(s), math.fsum(q), len(q)
-        self.parts = []
 
-
-@dataclass
 class Thresholds:
-    """The speeds (rad/s) that the next block's samples are compared with."""
+    """The speeds (rad/s) that the next block's samples are compared with: a stop enters
+    below ``enter`` and leaves above ``exit``; the band around the mean speed ``level`` is
+    ``top`` = level + band and ``bottom`` = level - band. NaN (not ``ready``) before any."""
 
-    enter: float = math.nan
-    exit: float = math.nan
-    level: float = math.nan
-    band: float = math.nan
+    __slots__ = ("band", "bottom", "enter", "exit", "level", "ready", "top")
 
-    @property
-    def ready(self) -> bool:
-        return not math.isnan(self.enter)
+    def __init__(self, enter: float = math.nan, exit: float = math.nan, level: float = math.nan, band: float = math.nan) -> None:
+        self.enter, self.exit, self.level, self.band = enter, exit, level, band
+        self.top, self.bottom = level + band, level - band
+        self.ready = not math.isnan(enter)
 
 
 def thresholds(cfg: DetectorConfig, count: int, ssum: list[float], stop_sq: list[float], stop_n: int) -> Thresholds:
@@ -110,14 +97,19 @@ class Classifier:
 
     def push(self, blk: Block, tc: TimeConstants, period: float, classify: bool) -> Thresholds:
         """Close a block (it holds at least one sample); returns the thresholds for the next one."""
-        blk.seal()
+        parts = blk.parts  # the block's sums (math.fsum of its parts: exact whatever the chunking)
+        if len(parts) == 1:
+            b, s, q = parts[0]
+        else:
+            b, s, q = ([x for p in parts for x in p[k]] for k in range(3))
+        blk.parts = []
         h = self.hist
         count, bsum, ssum, stop_sq, stop_n, stuck, stopped, bmin, bmax = h
         count.append(blk.count)
-        bsum.append(blk.bsum)
-        ssum.append(blk.ssum)
-        stop_sq.append(blk.stop_sq)
-        stop_n.append(blk.stop_n)
+        bsum.append(math.fsum(b))
+        ssum.append(math.fsum(s))
+        stop_sq.append(math.fsum(q) if q else 0.0)
+        stop_n.append(len(q))
         stuck.append(blk.stuck)
         stopped.append(blk.stopped)
         bmin.append(blk.bmin)
