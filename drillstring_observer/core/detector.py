@@ -29,7 +29,7 @@ import math
 import numpy as np
 from scipy.ndimage import median_filter
 
-from drillstring_observer.core.detector_config import SEVERITIES, DetectorConfig
+from drillstring_observer.core.detector_config import SEVERITIES, DetectorConfig, TimeConstants
 from drillstring_observer.core.detector_records import Cycle, DetectorResult, Event, WindowStats, report_fields, report_values
 from drillstring_observer.core.stick_phases import StickPhases, hysteresis, runs_of
 from drillstring_observer.core.window import Block, Classifier, Thresholds
@@ -47,6 +47,7 @@ class BatchDetector:
     def __init__(self, cfg: DetectorConfig | None = None) -> None:
         self.cfg = cfg or DetectorConfig()
         self._tmo = int(round(self.cfg.timeout * 1e9))
+        self._tcs: dict[tuple[float, int], TimeConstants] = {}
         self.sticks = StickPhases()
         self.events: list[Event] = []
         self.stats: list[WindowStats] = []
@@ -314,9 +315,19 @@ class BatchDetector:
             return
         first = math.isnan(self.period)
         self.period = _median_interval(self.crossings) * 1e-9
-        self.tc = self.cfg.constants(self.period, self.dt)
+        self.tc = self._constants(self.period, self.dt)
         if first:
             self.sticks.revise(self.seg_start, self.tc.settle_ns, self.tc.min_stick_ns, self.tc.min_slip_ns)
+
+    def _constants(self, period: float, dt: int) -> TimeConstants:
+        """``cfg.constants``, remembered: a measured period is a median of stamp intervals, so
+        the same few values come back again and again."""
+        tc = self._tcs.get((period, dt))
+        if tc is None:
+            if len(self._tcs) > 4096:
+                self._tcs.clear()
+            tc = self._tcs[period, dt] = self.cfg.constants(period, dt)
+        return tc
 
     def _end_stream(self) -> None:
         if self.pending is not None:  # a stream of one sample: nothing to detect in it
