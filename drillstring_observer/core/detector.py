@@ -179,18 +179,17 @@ class BatchDetector:
 
     def _steady(self, tl: list, medl: list, sl: list, i0: int, i1: int, a: float, z: float, out: np.ndarray, p: int) -> bool:
         """The common blocks, as ``_samples`` would take them, at a fraction of the cost: settled,
-        no crossing of the band, and either turning above exit with no stick phase open, or
-        stuck below exit in a confirmed one (samples i0..i1 of the window; a, z their extremes).
+        and either turning (above exit, or never below enter) with no stick phase open, or stuck
+        below exit in a confirmed one (samples i0..i1 of the window; a, z their extremes).
         False: not such a block, nothing done."""
         th, sticks = self.th, self.sticks
-        if not (th.ready and sticks.turned and tl[i0] >= self.seg_start + self.tc.settle_ns
-                and ((a >= th.bottom) if self.high else (z <= th.top))):
-            return False
+        if not (th.ready and sticks.turned and a != 0.0 and z != 0.0 and tl[i0] >= self.seg_start + self.tc.settle_ns):
+            return False  # (a signed zero: as _samples takes it)
         blk = self.block
-        if a > th.exit and not sticks.in_phase:
+        if not sticks.in_phase and (a > th.exit or (z <= th.exit and not sticks.stuck and a >= th.enter)):
             blk.add(medl[i0:i1], sl[i0:i1], [])
             sticks.stuck = False
-        elif z <= th.exit and sticks.stuck and sticks.confirmed and a != 0.0 and z != 0.0:  # (a signed zero: _samples)
+        elif z <= th.exit and sticks.stuck and sticks.confirmed:
             m = medl[i0:i1]
             blk.add(m, sl[i0:i1], [x * x for x in m])
             blk.stuck += i1 - i0
@@ -198,6 +197,8 @@ class BatchDetector:
             out[p + i0 : p + i1] = True
         else:
             return False
+        if (a < th.bottom) if self.high else (z > th.top):  # the band state may change
+            self._crossings(tl[i0:i1], medl[i0:i1])
         blk.count += i1 - i0
         blk.bmax, blk.bmin = max(blk.bmax, z), min(blk.bmin, a)
         sticks.lo, sticks.hi = min(sticks.lo, a), max(sticks.hi, z)
