@@ -20,6 +20,15 @@ and statistics.
 
 A stamp gap longer than ``timeout`` (or a jump back) starts a new stream: its period and
 thresholds are learnt again.
+
+How it runs (the thresholds feed back from block to block, so blocks are taken in turn): a
+window of up to ``_WINDOW`` samples gets its running medians, block edges and per-block
+extremes at once, for as long as the block length and the median width stay (a period that
+changes them ends the window at that block); then each block in turn, the steady ones
+(turning above exit with no phase open, or stuck in a confirmed one: most of them) in a few
+comparisons, the others walked run by run; the windows are classified in batches
+(``Classifier.classify``) after each ``feed``. Every sum is ``math.fsum`` (exact), so the
+grouping changes no bit.
 """
 
 from __future__ import annotations
@@ -27,10 +36,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.ndimage import median_filter
 
 from drillstring_observer.core.detector_config import SEVERITIES, DetectorConfig, TimeConstants
 from drillstring_observer.core.detector_records import Cycle, DetectorResult, Event, WindowStats, report_fields, report_values
+from drillstring_observer.core.running_median import causal_median, median_interval
 from drillstring_observer.core.stick_phases import StickPhases, hysteresis, runs_of
 from drillstring_observer.core.window import Block, Classifier, Thresholds
 
@@ -213,18 +222,7 @@ class BatchDetector:
         prev = b[max(0, p - _TAIL) : p]
         if prev.size < _TAIL and self.tail.size:
             prev = np.concatenate([self.tail, prev])[-_TAIL:]
-        x = b[p:q]
-        raw = np.concatenate([prev, x])
-        w = self.tc.median
-        if w < 2 or raw.size < w:
-            return x.copy()
-        if w % 2:  # the middle of each window of w (as np.median of sliding windows, exactly: an element)
-            med = median_filter(raw, size=w, mode="nearest")[w // 2 : raw.size - w // 2]
-        else:
-            med = np.median(np.lib.stride_tricks.sliding_window_view(raw, w), axis=1)
-        if med.size >= x.size:
-            return med[-x.size :]
-        return np.concatenate([x[: x.size - med.size], med])
+        return causal_median(prev, b[p:q], self.tc.median)
 
     def _samples(self, t: list[int], med: np.ndarray, medl: list, sl: list, lo: float, hi: float, out: np.ndarray) -> None:
         """Samples inside the current block, in order (t ns; ``med``: their running median, also
@@ -315,7 +313,7 @@ class BatchDetector:
         if len(self.crossings) < 3:
             return
         first = math.isnan(self.period)
-        self.period = _median_interval(self.crossings) * 1e-9
+        self.period = median_interval(self.crossings) * 1e-9
         self.tc = self._constants(self.period, self.dt)
         if first:
             self.sticks.revise(self.seg_start, self.tc.settle_ns, self.tc.min_stick_ns, self.tc.min_slip_ns)
@@ -379,13 +377,6 @@ class StreamingDetector(BatchDetector):
         self.flush()
         return DetectorResult(np.zeros(0, bool) if stuck is None else stuck, list(self.phases), list(self.cycles),
                               list(self.events), list(self.stats))
-
-
-def _median_interval(t: list[int]) -> float:
-    """float(np.median(np.diff(t))) of a few integer stamps, in Python."""
-    d = sorted(b - a for a, b in zip(t, t[1:]))
-    m = len(d) // 2
-    return float(d[m]) if len(d) % 2 else (float(d[m - 1]) + float(d[m])) / 2.0
 
 
 def detect(t_ns: np.ndarray, bit_speed: np.ndarray, surface_speed: np.ndarray, cfg: DetectorConfig | None = None) -> DetectorResult:
