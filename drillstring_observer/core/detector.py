@@ -20,6 +20,15 @@ and statistics.
 
 A stamp gap longer than ``timeout`` (or a jump back) starts a new stream: its period and
 thresholds are learnt again.
+
+How it runs (the thresholds feed back from block to block, so blocks are taken in turn): a
+window of up to ``_WINDOW`` samples gets its running medians, block edges and per-block
+extremes at once, for as long as the block length and the median width stay (a period that
+changes them ends the window at that block); then each block in turn, the steady ones
+(turning above exit with no phase open, or stuck in a confirmed one: most of them) in a few
+comparisons, the others walked run by run; the windows are classified in batches
+(``Classifier.classify``) after each ``feed``. Every sum is ``math.fsum`` (exact), so the
+grouping changes no bit.
 """
 
 from __future__ import annotations
@@ -28,16 +37,17 @@ import math
 
 import numpy as np
 
-from drillstring_observer.core.detector_config import SEVERITIES, DetectorConfig
+from drillstring_observer.core.detector_config import SEVERITIES, DetectorConfig, TimeConstants
 from drillstring_observer.core.detector_records import Cycle, DetectorResult, Event, WindowStats, report_fields, report_values
-from drillstring_observer.core.stick_phases import StickPhases, hysteresis
+from drillstring_observer.core.running_median import causal_median, median_interval
+from drillstring_observer.core.stick_phases import StickPhases, hysteresis, runs_of
 from drillstring_observer.core.window import Block, Classifier, Thresholds
 
 __all__ = ["SEVERITIES", "BatchDetector", "Cycle", "DetectorConfig", "DetectorResult", "Event", "StreamingDetector",
            "WindowStats", "detect", "report_fields", "report_values"]
 
 _TAIL = 64  # raw samples kept for the running median across chunks (> MAX_MEDIAN)
-_MEDIAN_RUN = 4096  # samples whose running median is computed at once (bounded memory)
+_WINDOW = 16384  # samples whose medians and block statistics are computed at once (bounded memory)
 
 
 class BatchDetector:
@@ -46,6 +56,7 @@ class BatchDetector:
     def __init__(self, cfg: DetectorConfig | None = None) -> None:
         self.cfg = cfg or DetectorConfig()
         self._tmo = int(round(self.cfg.timeout * 1e9))
+        self._tcs: dict[tuple[float, int], TimeConstants] = {}
         self.sticks = StickPhases()
         self.events: list[Event] = []
         self.stats: list[WindowStats] = []
@@ -79,6 +90,7 @@ class BatchDetector:
 
     def _new_stream(self) -> None:
         if self.win is not None:
+            self.win.classify()
             self._classified_ns += self.win.classified_ns
         self.win = Classifier(self.cfg)
         self.win.events, self.win.stats = self.events, self.stats
@@ -118,6 +130,7 @@ class BatchDetector:
             out[sel] = self._run(t_ns[sel], b[sel], s[sel])
             self.t_prev = int(t_ns[sel[-1]])
             i = j
+        self.win.classify()
         return out
 
     def _run(self, t: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -138,19 +151,9 @@ class BatchDetector:
             self.seg_start, self.dt, self.pending = int(t[0]), max(int(t[1] - t[0]), 1), None
             self.tc = self.cfg.constants(self.period, self.dt)
         k = 0
-        self._tail_at, cache = 0, None  # cache: (width, first sample, the medians from it)
         while k < t.size:
-            if self.block is None:
-                self.block = self._block_at(self.seg_start, int(t[k]))
-            m = k + int(np.searchsorted(t[k:], self.block.end, side="left"))
-            if m > k:
-                if cache is None or cache[0] != self.tc.median or m > cache[1] + cache[2].size:
-                    cache = (self.tc.median, k, self._medians(b, k, max(m, k + _MEDIAN_RUN)))
-                out[k:m] = self._samples(t[k:m], cache[2][k - cache[1] : m - cache[1]], s[k:m])
-            k = m
-            if k < t.size:
-                self._close(int(t[k]))
-        self._carry(b, t.size)
+            k = self._window(t, b, s, k, min(t.size, k + _WINDOW), out)
+        self.tail = np.concatenate([self.tail, b[-_TAIL:]])[-_TAIL:]
         return out
 
     def _block_at(self, start: int, t: int) -> Block:
@@ -158,64 +161,150 @@ class BatchDetector:
         n = max(0, (t - start) // self.tc.block_ns)
         return Block(start + n * self.tc.block_ns, start + (n + 1) * self.tc.block_ns)
 
-    def _carry(self, b: np.ndarray, k: int) -> None:
-        """The raw tail carried over (the last ``_TAIL`` samples before b[k])."""
-        if k > self._tail_at:
-            self.tail = np.concatenate([self.tail, b[self._tail_at : k]])[-_TAIL:]
-            self._tail_at = k
+    def _window(self, t: np.ndarray, b: np.ndarray, s: np.ndarray, p: int, q: int, out: np.ndarray) -> int:
+        """Samples p..q of a stream, block by block: their running medians, block edges and
+        extremes at once for as long as the block length and median width stay; returns where
+        it stopped (q, or the first sample of a block with other constants)."""
+        if self.block is None:
+            self.block = self._block_at(self.seg_start, int(t[p]))
+        elif t[p] >= self.block.end:
+            self._close(int(t[p]))
+        tc, med = self.tc, self._medians(b, p, q)
+        tw = t[p:q]
+        cell = (tw - self.block.start) // tc.block_ns
+        edges = [0, *(np.flatnonzero(cell[1:] != cell[:-1]) + 1).tolist(), q - p]
+        lo = np.minimum.reduceat(med, edges[:-1]).tolist()
+        hi = np.maximum.reduceat(med, edges[:-1]).tolist()
+        tl, medl, sl = tw.tolist(), med.tolist(), np.abs(s[p:q]).tolist()
+        for j in range(len(edges) - 1):
+            i0, i1 = edges[j], edges[j + 1]
+            if j:
+                self._close(tl[i0])
+                if self.tc is not tc and (self.tc.block_ns, self.tc.median) != (tc.block_ns, tc.median):
+                    return p + i0
+            if not self._steady(tl, medl, sl, i0, i1, lo[j], hi[j], out, p):
+                self._samples(tl[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], lo[j], hi[j], out[p + i0 : p + i1])
+        return q
 
-    def _medians(self, b: np.ndarray, k: int, m: int) -> np.ndarray:
-        """Causal running median of ``tc.median`` samples over b[k:m] (the raw tail before k
-        carried): per sample, the same value as one block at a time (the width is at most
-        ``MAX_MEDIAN`` < ``_TAIL``: the tail holds every earlier sample a window needs); a
-        sample with fewer earlier samples in its stream than the width is taken raw."""
-        self._carry(b, k)
-        x = b[k:m]
-        raw = np.concatenate([self.tail, x])
-        w = self.tc.median
-        if w < 2 or raw.size < w:
-            return x.copy()
-        med = np.median(np.lib.stride_tricks.sliding_window_view(raw, w), axis=1)
-        if med.size >= x.size:
-            return med[-x.size :]
-        return np.concatenate([x[: x.size - med.size], med])
-
-    def _samples(self, t: np.ndarray, med: np.ndarray, s: np.ndarray) -> np.ndarray:
-        """Samples inside the current block, in order (``med``: their running median)."""
-        blk, th = self.block, self.th
-        if th.ready:
-            if t[0] >= self.seg_start + self.tc.settle_ns:  # settled (the common case)
-                stuck = hysteresis(med < th.enter, med > th.exit, self.sticks.stuck)
-            else:
-                settling = t < self.seg_start + self.tc.settle_ns  # (while the period is unknown, revised later)
-                stuck = hysteresis((med < th.enter) & ~settling, (med > th.exit) | settling, self.sticks.stuck)
-            high = hysteresis(med > th.level + th.band, med < th.level - th.band, self.high)
-            up = np.flatnonzero(high & ~np.concatenate(([self.high], high[:-1])))
-            blk.crossings.extend(t[up].tolist())
-            self.high = bool(high[-1])
-            exit_ = th.exit
+    def _steady(self, tl: list, medl: list, sl: list, i0: int, i1: int, a: float, z: float, out: np.ndarray, p: int) -> bool:
+        """The common blocks, as ``_samples`` would take them, at a fraction of the cost: settled,
+        and either turning (above exit, or never below enter) with no stick phase open, or stuck
+        below exit in a confirmed one (samples i0..i1 of the window; a, z their extremes).
+        False: not such a block, nothing done."""
+        th, sticks = self.th, self.sticks
+        if not (th.ready and sticks.turned and a != 0.0 and z != 0.0 and tl[i0] >= self.seg_start + self.tc.settle_ns):
+            return False  # (a signed zero: as _samples takes it)
+        blk = self.block
+        if not sticks.in_phase and (a > th.exit or (z <= th.exit and not sticks.stuck and a >= th.enter)):
+            blk.add(medl[i0:i1], sl[i0:i1], [])
+            sticks.stuck = False
+        elif z <= th.exit and sticks.stuck and sticks.confirmed:
+            m = medl[i0:i1]
+            blk.add(m, sl[i0:i1], [x * x for x in m])
+            blk.stuck += i1 - i0
+            blk.stopped = True
+            out[p + i0 : p + i1] = True
         else:
-            stuck, self.high, exit_ = np.zeros(t.size, dtype=bool), False, math.inf
-        blk.stopped |= self.sticks.walk(t, med, stuck, exit_, self.tc.min_stick_ns, self.tc.min_slip_ns)
-        sel = med[stuck]  # the speed while stopped: the estimate's (or sensor's) noise at rest
-        blk.add(med.tolist(), np.abs(s).tolist(), (sel * sel).tolist())
-        blk.count += t.size
-        blk.stuck += int(stuck.sum())
-        blk.bmax, blk.bmin = max(blk.bmax, float(med.max())), min(blk.bmin, float(med.min()))
-        return stuck
+            return False
+        if (a < th.bottom) if self.high else (z > th.top):  # the band state may change
+            self._crossings(tl[i0:i1], medl[i0:i1])
+        blk.count += i1 - i0
+        blk.bmax, blk.bmin = max(blk.bmax, z), min(blk.bmin, a)
+        sticks.lo, sticks.hi = min(sticks.lo, a), max(sticks.hi, z)
+        sticks.t_last = tl[i1 - 1]
+        return True
+
+    def _medians(self, b: np.ndarray, p: int, q: int) -> np.ndarray:
+        """Causal running median of ``tc.median`` samples over b[p:q] (the raw samples before
+        p carried: the width is at most ``MAX_MEDIAN`` < ``_TAIL``, so the last ``_TAIL`` hold
+        every earlier sample a window needs); a sample with fewer earlier samples in its
+        stream than the width is taken raw."""
+        prev = b[max(0, p - _TAIL) : p]
+        if prev.size < _TAIL and self.tail.size:
+            prev = np.concatenate([self.tail, prev])[-_TAIL:]
+        return causal_median(prev, b[p:q], self.tc.median)
+
+    def _samples(self, t: list[int], med: np.ndarray, medl: list, sl: list, lo: float, hi: float, out: np.ndarray) -> None:
+        """Samples inside the current block, in order (t ns; ``med``: their running median, also
+        as the list ``medl``; ``sl``: |surface speed|; lo, hi: the extremes of med); their stick
+        state into ``out``."""
+        blk, th, tc, n = self.block, self.th, self.tc, len(medl)
+        if lo == 0.0 or hi == 0.0:  # a signed zero may be either: the extremes as the part's own reduction
+            lo, hi = float(med.min()), float(med.max())
+        if not th.ready:
+            runs, self.high, exit_ = [(0, n, False, lo, hi)], False, math.inf
+        else:
+            exit_ = th.exit
+            if t[0] < self.seg_start + tc.settle_ns:
+                settling = np.asarray(t) < self.seg_start + tc.settle_ns  # (while the period is unknown, revised later)
+                runs = runs_of(hysteresis((med < th.enter) & ~settling, (med > th.exit) | settling, self.sticks.stuck), med)
+            elif lo > exit_ or (hi <= exit_ and not self.sticks.stuck and lo >= th.enter):  # settled (the common case)
+                runs = [(0, n, False, lo, hi)]  # above exit, or below it and never below enter
+            elif hi <= exit_ and self.sticks.stuck:
+                runs = [(0, n, True, lo, hi)]
+            else:
+                runs = self._stuck_runs(medl, med)
+            if (lo < th.bottom) if self.high else (hi > th.top):  # the band state may change
+                self._crossings(t, medl)
+        blk.stopped |= self.sticks.walk_runs(t, med, runs, exit_, tc.min_stick_ns, tc.min_slip_ns)
+        sq: list[float] = []  # stop speeds²: the estimate's (or sensor's) noise at rest
+        for i0, i1, st, _, _ in runs:
+            if st:
+                out[i0:i1] = True
+                sq += (med[i0:i1] * med[i0:i1]).tolist()
+        blk.add(medl, sl, sq)
+        blk.count += n
+        blk.stuck += len(sq)
+        blk.bmax, blk.bmin = max(blk.bmax, hi), min(blk.bmin, lo)
+
+    def _stuck_runs(self, medl: list, med: np.ndarray) -> list[tuple[int, int, bool, float, float]]:
+        """The stick hysteresis over a settled block's samples, as runs of equal state (``runs_of``)."""
+        th, n, st = self.th, len(medl), self.sticks.stuck
+        enter, exit_, first, cuts = th.enter, th.exit, st, []
+        for i, x in enumerate(medl):
+            if st:
+                if x > exit_:
+                    st = False
+                    cuts.append(i)
+            elif x < enter:
+                st = True
+                cuts.append(i)
+        if cuts and cuts[0] == 0:
+            first, cuts = not first, cuts[1:]
+        if not cuts:
+            return [(0, n, first, float(med.min()), float(med.max()))]
+        starts = [0, *cuts]
+        lows, highs = np.minimum.reduceat(med, starts).tolist(), np.maximum.reduceat(med, starts).tolist()
+        return [(i0, i1, first ^ (k & 1 == 1), a, b) for k, (i0, i1, a, b) in enumerate(zip(starts, [*cuts, n], lows, highs))]
+
+    def _crossings(self, t: list[int], medl: list) -> None:
+        """Upward crossings of the band around the mean speed in the block's samples."""
+        th, high = self.th, self.high
+        top, bottom = th.top, th.bottom
+        cross = self.block.crossings
+        for i, x in enumerate(medl):
+            if high:
+                if x < bottom:
+                    high = False
+            elif x > top:
+                high = True
+                cross.append(t[i])
+        self.high = high
 
     # ------------------------------------------------------------------ blocks
     def _close(self, t_next: int | None) -> None:
         """The current block is over (a sample at or past its end came, or the stream ended)."""
         blk = self.block
-        self._update_period(blk.crossings)
-        settled = not math.isnan(self.period) and blk.end - self.seg_start >= self.tc.settle_ns
-        self.th = self.win.push(blk, self.tc, self.period, settled)
-        self.block = None if t_next is None else self._next_block(blk.end, t_next)
-
-    def _next_block(self, start: int, t_next: int) -> Block:
-        n = max(0, (t_next - start) // self.tc.block_ns)
-        return Block(start + n * self.tc.block_ns, start + (n + 1) * self.tc.block_ns)
+        if blk.crossings:
+            self._update_period(blk.crossings)
+        tc = self.tc
+        settled = blk.end - self.seg_start >= tc.settle_ns and not math.isnan(self.period)
+        self.th = self.win.push(blk, tc, self.period, settled)
+        if t_next is None:
+            self.block = None
+        else:  # the block of the new length from this one's end that holds t_next
+            n = max(0, (t_next - blk.end) // tc.block_ns)
+            self.block = Block(blk.end + n * tc.block_ns, blk.end + (n + 1) * tc.block_ns)
 
     def _update_period(self, crossings: list[int]) -> None:
         if self.cfg.period > 0 or not crossings:
@@ -224,10 +313,20 @@ class BatchDetector:
         if len(self.crossings) < 3:
             return
         first = math.isnan(self.period)
-        self.period = float(np.median(np.diff(self.crossings))) * 1e-9
-        self.tc = self.cfg.constants(self.period, self.dt)
+        self.period = median_interval(self.crossings) * 1e-9
+        self.tc = self._constants(self.period, self.dt)
         if first:
             self.sticks.revise(self.seg_start, self.tc.settle_ns, self.tc.min_stick_ns, self.tc.min_slip_ns)
+
+    def _constants(self, period: float, dt: int) -> TimeConstants:
+        """``cfg.constants``, remembered: a measured period is a median of stamp intervals, so
+        the same few values come back again and again."""
+        tc = self._tcs.get((period, dt))
+        if tc is None:
+            if len(self._tcs) > 4096:
+                self._tcs.clear()
+            tc = self._tcs[period, dt] = self.cfg.constants(period, dt)
+        return tc
 
     def _end_stream(self) -> None:
         if self.pending is not None:  # a stream of one sample: nothing to detect in it

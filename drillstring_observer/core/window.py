@@ -17,66 +17,53 @@ A class is left only below ``release`` × its thresholds and reported once it ha
 from __future__ import annotations
 
 import math
-from collections import deque
-from dataclasses import dataclass, field
+from itertools import accumulate
 
 from drillstring_observer.core.detector_config import DetectorConfig, TimeConstants
 from drillstring_observer.core.detector_records import Event, WindowStats
 from drillstring_observer.core.metrics import ssi as ssi_of
 
 
-@dataclass
 class Block:
     """What the samples of one block add up to (filtered bit speed, |surface speed|)."""
 
-    start: int  # ns
-    end: int
-    count: int = 0
-    stuck: int = 0  # samples below the stick hysteresis
-    stopped: bool = False  # a confirmed stick phase was open in the block
-    bmax: float = -math.inf
-    bmin: float = math.inf
-    bsum: float = 0.0  # sums, set when the block closes (math.fsum of the parts: exact whatever the chunking)
-    ssum: float = 0.0
-    stop_sq: float = 0.0  # Σ speed² of the samples below the stick hysteresis (the estimate's noise at rest)
-    stop_n: int = 0
-    crossings: list[int] = field(default_factory=list)  # upward crossings of the band, ns
-    parts: tuple[list, list, list] = field(default_factory=lambda: ([], [], []))  # bit speeds, |surface speeds|, stop speeds²
+    __slots__ = ("bmax", "bmin", "count", "crossings", "end", "parts", "start", "stopped", "stuck")
+
+    def __init__(self, start: int, end: int) -> None:
+        self.start, self.end = start, end  # ns
+        self.count = 0
+        self.stuck = 0  # samples below the stick hysteresis
+        self.stopped = False  # a confirmed stick phase was open in the block
+        self.bmax, self.bmin = -math.inf, math.inf
+        self.crossings: list[int] = []  # upward crossings of the band, ns
+        # per part fed: bit speeds, |surface speeds|, the speeds² of the samples below the stick hysteresis (the
+        # estimate's noise at rest); summed when the block closes (math.fsum: exact whatever the chunking)
+        self.parts: list[tuple[list, list, list]] = []
 
     def add(self, b: list[float], s: list[float], stop_sq: list[float]) -> None:
-        self.parts[0].extend(b)
-        self.parts[1].extend(s)
-        self.parts[2].extend(stop_sq)
-
-    def seal(self) -> None:
-        """The block is complete: its sums."""
-        self.bsum, self.ssum, self.stop_sq = (math.fsum(x) for x in self.parts)
-        self.stop_n = len(self.parts[2])
-        self.parts = ([], [], [])
+        self.parts.append((b, s, stop_sq))
 
 
-@dataclass
 class Thresholds:
-    """The speeds (rad/s) that the next block's samples are compared with."""
+    """The speeds (rad/s) that the next block's samples are compared with: a stop enters
+    below ``enter`` and leaves above ``exit``; the band around the mean speed ``level`` is
+    ``top`` = level + band and ``bottom`` = level - band. NaN (not ``ready``) before any."""
 
-    enter: float = math.nan
-    exit: float = math.nan
-    level: float = math.nan
-    band: float = math.nan
+    __slots__ = ("band", "bottom", "enter", "exit", "level", "ready", "top")
 
-    @property
-    def ready(self) -> bool:
-        return not math.isnan(self.enter)
+    def __init__(self, enter: float = math.nan, exit: float = math.nan, level: float = math.nan, band: float = math.nan) -> None:
+        self.enter, self.exit, self.level, self.band = enter, exit, level, band
+        self.top, self.bottom = level + band, level - band
+        self.ready = not math.isnan(enter)
 
 
-def thresholds(cfg: DetectorConfig, blocks: list[Block]) -> Thresholds:
-    """From the mean speeds of the last blocks and the speed seen during their confirmed stops."""
-    n = sum(b.count for b in blocks)
-    if not n:
+def thresholds(cfg: DetectorConfig, count: int, ssum: list[float], stop_sq: list[float], stop_n: int) -> Thresholds:
+    """From the mean speeds of the last blocks and the speed seen during their confirmed stops
+    (their sample count, Σ|surface speed| per block, Σ stop speed² per block, stop samples)."""
+    if not count:
         return Thresholds()
-    smean = math.fsum(b.ssum for b in blocks) / n
-    nsq = sum(b.stop_n for b in blocks)
-    rms = math.sqrt(math.fsum(b.stop_sq for b in blocks) / nsq) if nsq else 0.0
+    smean = math.fsum(ssum) / count
+    rms = math.sqrt(math.fsum(stop_sq) / stop_n) if stop_n else 0.0
     enter = max(cfg.floor, cfg.enter_fraction * smean)
     exit_ = max(2.0 * cfg.floor, cfg.exit_fraction * smean, enter + cfg.exit_noise * rms)
     exit_ = max(min(exit_, cfg.exit_cap * smean), 1.5 * enter)
@@ -85,12 +72,22 @@ def thresholds(cfg: DetectorConfig, blocks: list[Block]) -> Thresholds:
     return Thresholds(enter, exit_, smean, cfg.crossing_band * max(smean, cfg.floor))
 
 
+_FIELDS = ("count", "bsum", "ssum", "stop_sq", "stop_n", "stuck", "stopped", "bmin", "bmax")
+
+
 class Classifier:
-    """The window's class, with hysteresis and dwell; events when the reported class changes."""
+    """The window's class, with hysteresis and dwell; events when the reported class changes.
+
+    The closed blocks are kept as one list per field (``hist``, in ``_FIELDS`` order), of
+    which the last ``kept`` count: the blocks a deque of at most max(window, threshold
+    blocks) would hold. ``push`` gives the next block's thresholds at once; the windows are
+    classified in batches (``classify``: at the latest before the results are read)."""
 
     def __init__(self, cfg: DetectorConfig) -> None:
         self.cfg = cfg
-        self.blocks: deque[Block] = deque()
+        self.hist: tuple[list, ...] = tuple([] for _ in _FIELDS)
+        self.todo: list[tuple[int, int, int, int, float, bool]] = []  # per block to classify: window blocks, end, duration, dwell, period, classify
+        self.kept = 0
         self.severity = "none"
         self.pending: tuple[str, int] | None = None
         self.episode_start = math.nan
@@ -99,16 +96,69 @@ class Classifier:
         self.classified_ns = 0  # the time of the windows classified (period known, settled)
 
     def push(self, blk: Block, tc: TimeConstants, period: float, classify: bool) -> Thresholds:
-        """Close a block; returns the thresholds for the next one."""
-        blk.seal()
-        self.blocks.append(blk)
-        while len(self.blocks) > max(tc.window_blocks, tc.threshold_blocks):
-            self.blocks.popleft()
-        recent = list(self.blocks)
-        win = [b for b in recent[-tc.window_blocks :] if b.count]
-        if win:
-            self._classify(win, blk.end, tc, period, classify)
-        return thresholds(self.cfg, [b for b in recent[-tc.threshold_blocks :] if b.count])
+        """Close a block (it holds at least one sample); returns the thresholds for the next one."""
+        parts = blk.parts  # the block's sums (math.fsum of its parts: exact whatever the chunking)
+        if len(parts) == 1:
+            b, s, q = parts[0]
+        else:
+            b, s, q = ([x for p in parts for x in p[k]] for k in range(3))
+        blk.parts = []
+        h = self.hist
+        count, bsum, ssum, stop_sq, stop_n, stuck, stopped, bmin, bmax = h
+        count.append(blk.count)
+        bsum.append(math.fsum(b))
+        ssum.append(math.fsum(s))
+        stop_sq.append(math.fsum(q) if q else 0.0)
+        stop_n.append(len(q))
+        stuck.append(blk.stuck)
+        stopped.append(blk.stopped)
+        bmin.append(blk.bmin)
+        bmax.append(blk.bmax)
+        wb, tb = tc.window_blocks, tc.threshold_blocks
+        self.kept = kept = min(self.kept + 1, wb if wb > tb else tb)
+        self.todo.append((wb if wb < kept else kept, blk.end, blk.end - blk.start, tc.dwell_ns, period, classify))
+        k = -(tb if tb < kept else kept)
+        return thresholds(self.cfg, sum(count[k:]), ssum[k:], stop_sq[k:], sum(stop_n[k:]))
+
+    def classify(self) -> None:
+        """Classify the windows of the blocks closed since the last call, in order."""
+        todo, h = self.todo, self.hist
+        if not todo:
+            return
+        count, bsum, ssum, _, _, stuck, stopped, bmin, bmax = h
+        e1 = len(count)
+        ends = range(e1 - len(todo) + 1, e1 + 1)  # end (exclusive) of each block's window in hist
+        starts = [e - w[0] for e, w in zip(ends, todo)]
+        c0 = starts[0]  # prefix sums of the integer fields from the first window's start
+        pn, ps, pq = (list(accumulate(f[c0:e1], initial=0)) for f in (count, stuck, stopped))
+        n = [pn[e - c0] - pn[a - c0] for a, e in zip(starts, ends)]
+        share = [(ps[e - c0] - ps[a - c0]) / m for a, e, m in zip(starts, ends, n)]
+        stop = [pq[e - c0] > pq[a - c0] for a, e in zip(starts, ends)]
+        low = [min(bmin[a:e]) for a, e in zip(starts, ends)]
+        top = [max(bmax[a:e]) for a, e in zip(starts, ends)]
+        bmean = [math.fsum(bsum[a:e]) / m for a, e, m in zip(starts, ends, n)]
+        smean = [math.fsum(ssum[a:e]) / m for a, e, m in zip(starts, ends, n)]
+        floor = self.cfg.floor
+        ssi = [ssi_of(x, y, z, floor) for x, y, z in zip(top, low, bmean)]
+        self._severities(todo, ssi, share, low, top, bmean, smean, stop)
+        self.todo = []
+        keep = max(self.kept, max(w[0] for w in todo)) + 64
+        if e1 > 2 * keep:
+            for f in h:
+                del f[:-keep]
+
+    def _severities(self, todo: list, ssi: list, share: list, low: list, top: list, bmean: list, smean: list, stop: list) -> None:
+        """The class of each window in turn (hysteresis and dwell), its statistics and events."""
+        min_speed, append = self.cfg.min_surface_speed, self.stats.append
+        for i, (_, t_end, dur, dwell, period, classify) in enumerate(todo):
+            if classify:
+                sev = self._level(ssi[i], stop[i]) if smean[i] >= min_speed else "none"
+                self.classified_ns += dur
+            else:
+                sev = "none"
+            if sev != self.severity or self.pending is not None:
+                self._event(sev, t_end, dwell, (ssi[i], period, share[i], low[i], top[i]))
+            append(WindowStats(t_end * 1e-9, ssi[i], share[i], period, low[i], top[i], bmean[i], smean[i], self.severity, dur * 1e-9))
 
     def _level(self, ssi: float, stopped: bool) -> str:
         cfg = self.cfg
@@ -118,26 +168,18 @@ class Classifier:
             return "severe"
         return "mild" if ssi >= cfg.mild_ssi * km else "none"
 
-    def _classify(self, win: list[Block], t_end: int, tc: TimeConstants, period: float, classify: bool) -> None:
-        cfg = self.cfg
-        n = sum(b.count for b in win)
-        bmax, bmin = max(b.bmax for b in win), min(b.bmin for b in win)
-        bmean, smean = math.fsum(b.bsum for b in win) / n, math.fsum(b.ssum for b in win) / n
-        stuck = sum(b.stuck for b in win) / n
-        ssi = ssi_of(bmax, bmin, bmean, cfg.floor)
-        sev = self._level(ssi, any(b.stopped for b in win)) if classify and smean >= cfg.min_surface_speed else "none"
-        if classify:
-            self.classified_ns += win[-1].end - win[-1].start
+    def _event(self, sev: str, t_end: int, dwell_ns: int, values: tuple[float, float, float, float, float]) -> None:
+        """The window ending at t_end is of class ``sev``: reported once it has lasted the dwell
+        (values: the window's SSI, period, stuck share, min and max bit speed)."""
         if sev == self.severity:
             self.pending = None
         elif self.pending is None or self.pending[0] != sev:
             self.pending = (sev, t_end)
-        if self.pending is not None and t_end - self.pending[1] >= tc.dwell_ns:
+        if self.pending is not None and t_end - self.pending[1] >= dwell_ns:
             self.pending = None
             kind = "start" if self.severity == "none" else ("clear" if sev == "none" else "change")
             t = t_end * 1e-9
             if kind == "start":
                 self.episode_start = t
-            self.events.append(Event(t, kind, sev, ssi, period, stuck, bmin, bmax, self.episode_start))
+            self.events.append(Event(t, kind, sev, *values, self.episode_start))
             self.severity = sev
-        self.stats.append(WindowStats(t_end * 1e-9, ssi, stuck, period, bmin, bmax, bmean, smean, self.severity, (win[-1].end - win[-1].start) * 1e-9))
