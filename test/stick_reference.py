@@ -66,3 +66,24 @@ def bumps(st: np.ndarray) -> np.ndarray:
     b = np.zeros_like(st)
     b[:, 1:] = st[:, 1:] != st[:, :-1]
     return b
+
+
+def window_loglik(M, P0, modes, x0, u, y):
+    """Log-likelihood (E, C) of the real measurements of E windows (x0 (E, n), u (E, W),
+    y (E, W, ny)) under C candidate mode patterns (C, W), all from the filtered covariance
+    P0 at the window start: the per-sample filter, loops over shifts and steps."""
+    C, W = modes.shape
+    E = x0.shape[0]
+    ll = np.zeros((E, C))
+    bumps = np.zeros_like(modes)
+    bumps[:, 1:] = modes[:, 1:] != modes[:, :-1]
+    for c in range(C):
+        x, P = x0.copy(), np.repeat(P0[None], E, axis=0)
+        for k in range(1, W):
+            x = x @ M.Phi.T + (M.Ga * u[:, k - 1, None] + M.Gb * u[:, k, None])
+            P = M.Phi @ P @ M.Phi.T + M.Q[int(modes[c, k])] + bumps[c, k] * M.bump
+            x, P, nu, S = _update(x, P, y[:, k], M.C, M.R)
+            ll[:, c] += _loglik(nu, S)
+            if modes[c, k]:
+                x, P, _, _ = _update(x, P, np.zeros((E, 2)), M.Hp, M.Rp)
+    return ll

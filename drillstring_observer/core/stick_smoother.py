@@ -63,7 +63,8 @@ import numpy as np
 from drillstring_observer.core.design import ObserverDesign
 from drillstring_observer.core.discretise import _van_loan
 from drillstring_observer.core.gains import kalman_model
-from drillstring_observer.core.stick_passes import _filtered, filter_states, rts_states
+from drillstring_observer.core.stick_passes import filter_states, rts_states
+from drillstring_observer.core.stick_refine import _refine
 from drillstring_sim.core.params import DrillStringParams
 
 
@@ -167,90 +168,6 @@ class StickModel:
         self.Rall[self.ny :, self.ny :] = self.Rp
         self.reuse_tol = cfg.reuse_tol
         self.templates: dict = {}  # covariance schedules of the edge refinement, by (edge type, D)
-
-
-def _template(M: StickModel, P0: np.ndarray, modes: np.ndarray):
-    """The covariance schedule of candidate mode patterns (C, W) from P0 (n × n), as
-    ``_window_loglik`` uses it: (I − K·H)ᵀ·Φᵀ (C, W, n, n), K_yᵀ·Φᵀ of the real measurements'
-    gains (C, W, ny, n), S⁻¹ of the real measurements (C, W, ny, ny) and its log det (C, W)."""
-    Cn, W = modes.shape
-    n, ny = M.n, M.ny
-    Hs = np.vstack([M.C, np.zeros((2, n))])
-    P = np.repeat(P0[None], Cn, axis=0)
-    K = np.zeros((Cn, W, n, ny + 2))
-    H = np.zeros((Cn, W, ny + 2, n))
-    Si = np.zeros((Cn, W, ny, ny))
-    ld = np.zeros((Cn, W))
-    for k in range(1, W):
-        m = modes[:, k]
-        bump = (modes[:, k] != modes[:, k - 1])[:, None, None] * M.bump
-        P = M.Phi @ P @ M.Phi.T + np.where(m[:, None, None], M.Q[1], M.Q[0]) + bump
-        Pa, Ka, Sa = _filtered(P, M.Hall, M.Rall)
-        Pb, Kb, Sb = _filtered(P, M.C, M.R)
-        Si[:, k] = np.linalg.inv(Sb)
-        ld[:, k] = np.linalg.slogdet(Sb)[1]
-        K[:, k] = np.where(m[:, None, None], Ka, np.concatenate((Kb, np.zeros((Cn, n, 2))), axis=2))
-        H[:, k] = np.where(m[:, None, None], M.Hall, Hs)
-        P = np.where(m[:, None, None], Pa, Pb)
-    IKHt = np.swapaxes(np.eye(n) - K @ H, 2, 3)  # (C, W, n, n), transposed for row vectors
-    return IKHt @ M.Phi.T, np.swapaxes(K[:, :, :, :ny], 2, 3) @ M.Phi.T, Si, ld
-
-
-def _refine(M: StickModel, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, meas=None) -> np.ndarray:
-    """Each edge of ``st`` moved by −D..D samples to the position where the real measurements
-    of a window of 4D+2 samples around it are most likely. Per edge type (entry, breakaway),
-    one covariance schedule per shift from the edges' mean filtered P at the window start
-    (computed on the first window of a log and kept on the model for the others);
-    the states of all edges and shifts at once (scaled states xf, Pf of the current pass).
-    An edge with a sample without the real measurement in its window stays where it is."""
-    N = st.size
-    edges = np.flatnonzero(st[1:] != st[:-1]) + 1
-    W = 4 * D + 2
-    edges = edges[(edges - 2 * D - 1 >= 0) & (edges + 2 * D + 1 <= N)]
-    if meas is not None:
-        missing = np.concatenate(([0], np.cumsum(~meas)))
-        edges = edges[missing[edges + 2 * D + 1] == missing[edges - 2 * D - 1]]
-    if edges.size == 0 or D < 1:
-        return st
-    shifts = np.arange(-D, D + 1)
-    after = np.arange(W)[None, :] >= (2 * D + 1 + shifts)[:, None]  # (C, W): from the edge on
-    new = st.copy()
-    for ent in (True, False):
-        e = edges[st[edges] == ent]
-        if e.size == 0:
-            continue
-        w0 = e - 2 * D - 1
-        rows = w0[:, None] + np.arange(W)[None, :]  # (E, W)
-        key = (ent, D)  # one schedule per log: the covariance at an edge's window start barely varies
-        if key not in M.templates:
-            M.templates[key] = _template(M, Pf[w0].mean(axis=0), after if ent else ~after)
-        MF, KyPt, Si, ld = M.templates[key]
-        ll = _window_loglik(M, MF, KyPt, Si, xf[w0], u[rows], y[rows])  # (E, C)
-        best = shifts[np.argmax(ll - 0.5 * ld.sum(axis=1)[None, :], axis=1)]
-        for edge, d in zip(e.tolist(), best.tolist()):
-            lo, hi = (edge, edge + d) if d > 0 else (edge + d, edge)
-            new[lo:hi] = (not ent) if d > 0 else ent
-    return new
-
-
-def _window_loglik(M: StickModel, MF, KyPt, Si, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Log-likelihood (E, C) of the real measurements of E windows (x0 (E, n), u (E, W),
-    y (E, W, ny)) under the C covariance schedules of ``_template``, all edges and shifts at
-    once. The filter x_k = (I − K_k·H_k)·x⁻_k + K_k·(y_k, 0) folded into the predictions,
-    x⁻_k+1 = (I − K_k·H_k)·Φ... as row vectors x⁻_k+1 = x⁻_k·MF_k + (y_k·KyPt_k + g_k),
-    MF_k = (I − K_k·H_k)ᵀ·Φᵀ, KyPt_k = K_y,kᵀ·Φᵀ: one product per step; the innovations
-    ν_k = y_k − C·x⁻_k and −½·Σ νᵀ·S⁻¹·ν after the loop."""
-    C, W = MF.shape[:2]
-    E, n = x0.shape
-    g = M.Ga * u[:, :-1, None] + M.Gb * u[:, 1:, None]  # (E, W−1, n): g[:, k−1] drives step k
-    yk = np.swapaxes(y, 0, 1)  # (W, E, ny)
-    off = yk[None, 1 : W - 1] @ KyPt[:, 1 : W - 1] + np.swapaxes(g[:, 1:], 0, 1)[None]  # (C, W−2, E, n)
-    xp = np.empty((C, W, E, n))
-    xp[:, 1] = x0 @ M.Phi.T + g[:, 0]
-    for k in range(1, W - 1):
-        xp[:, k + 1] = xp[:, k] @ MF[:, k] + off[:, k - 1]
-    nu = yk[None, 1:] - xp[:, 1:] @ M.C.T  # (C, W−1, E, ny)
-    return -0.5 * np.sum((nu @ Si[:, 1:]) * nu, axis=(1, 3)).T
 
 
 def stick_model(design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin) -> StickModel:

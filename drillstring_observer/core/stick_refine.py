@@ -1,0 +1,143 @@
+"""Edge refinement of the stick/slip-aware smoother (``stick_smoother`` step 4), vectorised.
+
+Each edge (stick entry, breakaway) is moved to the candidate within ±D samples where the
+real measurements of the 4D+2 samples around it are most likely,
+ll = −½·Σ_k (ν_kᵀ·S_k⁻¹·ν_k + log det S_k), the filter restarted at the window's start w0
+from the current pass's state x(w0).
+
+**One covariance schedule per shift** (``_template``), per edge type, from the edges' mean
+filtered P at the window start of the log's first window (the cycle repeats, so it barely
+differs between cycles); kept on the model (``StickModel.templates``) for every window.
+
+**The likelihood as one matrix product.** With the schedule fixed, the window's filter is
+linear in v = (x(w0), y_0..y_W−1, u_0..u_W−1) (n + W·ny + W numbers): the innovations
+ν_k = y_k − C·x⁻_k, x⁻_k+1 = (I − K_k·H_k)·Φ·x⁻_k + Φ·K_y,k·y_k + g_k+1 are ν_k = L_k·v, and
+with S_k⁻¹ = G_k·G_kᵀ (Cholesky), νᵀ·S⁻¹·ν = |G_kᵀ·L_k·v|². The maps G_kᵀ·L_k of every shift
+are tabulated once with the schedule (the recursion run on the unit vectors of v), so the
+windows of all E edges cost one product (E × n_v)·(n_v × columns) and a sum of squares.
+Until its edge, a shift's filter is that of the latest shift (same modes, same covariances):
+each shift keeps only its columns from its edge on, the latest one all of them, and the
+common part is a cumulative sum of the latest shift's (about half the columns of all shifts).
+Equal to the step-by-step recursion (``test/stick_reference.py`` ``window_loglik``) to
+rounding (~1e-12 relative).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drillstring_observer.core.stick_passes import _filtered
+
+
+def _schedule(M, P0: np.ndarray, modes: np.ndarray):
+    """The covariance schedule of candidate mode patterns (C, W) from P0 (n × n):
+    (I − K·H)ᵀ·Φᵀ (C, W, n, n), K_yᵀ·Φᵀ of the real measurements' gains (C, W, ny, n),
+    S⁻¹ of the real measurements (C, W, ny, ny) and its log det (C, W)."""
+    Cn, W = modes.shape
+    n, ny = M.n, M.ny
+    Hs = np.vstack([M.C, np.zeros((2, n))])
+    P = np.repeat(P0[None], Cn, axis=0)
+    K = np.zeros((Cn, W, n, ny + 2))
+    H = np.zeros((Cn, W, ny + 2, n))
+    Si = np.zeros((Cn, W, ny, ny))
+    ld = np.zeros((Cn, W))
+    for k in range(1, W):
+        m = modes[:, k]
+        bump = (modes[:, k] != modes[:, k - 1])[:, None, None] * M.bump
+        P = M.Phi @ P @ M.Phi.T + np.where(m[:, None, None], M.Q[1], M.Q[0]) + bump
+        Pa, Ka, Sa = _filtered(P, M.Hall, M.Rall)
+        Pb, Kb, Sb = _filtered(P, M.C, M.R)
+        Si[:, k] = np.linalg.inv(Sb)
+        ld[:, k] = np.linalg.slogdet(Sb)[1]
+        K[:, k] = np.where(m[:, None, None], Ka, np.concatenate((Kb, np.zeros((Cn, n, 2))), axis=2))
+        H[:, k] = np.where(m[:, None, None], M.Hall, Hs)
+        P = np.where(m[:, None, None], Pa, Pb)
+    IKHt = np.swapaxes(np.eye(n) - K @ H, 2, 3)  # (C, W, n, n), transposed for row vectors
+    return IKHt @ M.Phi.T, np.swapaxes(K[:, :, :, :ny], 2, 3) @ M.Phi.T, Si, ld
+
+
+def _whitened_maps(M, MF, KyPt, Si) -> np.ndarray:
+    """G_kᵀ·L_k of every shift and sample k = 1..W−1: (C, W−1, n_v, ny), the whitened
+    innovations of the window as a linear function of v = (x0, y (W·ny), u (W)), from the
+    recursion of ``_schedule``'s folded filter run on the unit vectors of v."""
+    C, W = MF.shape[:2]
+    n, ny = M.n, M.ny
+    nv = n + W * ny + W
+    v = np.eye(nv)
+    y = v[:, n : n + W * ny].reshape(nv, W, ny)
+    u = v[:, n + W * ny :]
+    g = M.Ga * u[:, :-1, None] + M.Gb * u[:, 1:, None]  # (nv, W−1, n): g[:, k−1] drives step k
+    G = np.linalg.cholesky(0.5 * (Si + np.swapaxes(Si, 2, 3))[:, 1:])  # S⁻¹ = G·Gᵀ, (C, W−1, ny, ny)
+    out = np.empty((C, W - 1, nv, ny))
+    xp = np.broadcast_to(v[:, :n] @ M.Phi.T + g[:, 0], (C, nv, n))
+    for k in range(1, W):
+        out[:, k - 1] = (y[None, :, k] - xp @ M.C.T) @ G[:, k - 1]
+        if k < W - 1:
+            xp = xp @ MF[:, k] + y[None, :, k] @ KyPt[:, k] + g[None, :, k]
+    return out
+
+
+def _template(M, P0: np.ndarray, modes: np.ndarray, first: np.ndarray):
+    """What ``_window_loglik`` needs for the candidate patterns ``modes`` (C, W) whose edges
+    are at ``first`` (C,) (increasing): the maps of the columns kept (n_v, columns), the first
+    column of each shift but the last, the common samples k < first of each shift, and
+    Σ log det S per shift (C,)."""
+    MF, KyPt, Si, ld = _schedule(M, P0, modes)
+    L = _whitened_maps(M, MF, KyPt, Si)  # (C, W−1, nv, ny)
+    C, nv = L.shape[0], L.shape[2]
+    cols = [np.moveaxis(L[-1], 1, 0).reshape(nv, -1)]  # the latest shift: every sample
+    for c in range(C - 1):  # the others from their edge on (sample k is row k − 1)
+        cols.append(np.moveaxis(L[c, first[c] - 1 :], 1, 0).reshape(nv, -1))
+    sizes = np.array([a.shape[1] for a in cols])
+    return np.ascontiguousarray(np.concatenate(cols, axis=1)), np.cumsum(sizes)[:-1], first - 1, ld.sum(axis=1)
+
+
+def _window_loglik(M, tpl, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Log-likelihood (E, C) of the real measurements of E windows (x0 (E, n), u (E, W),
+    y (E, W, ny)) under the C shifts of the template ``tpl`` (``_template``), all at once."""
+    Lsel, starts, common, ldsum = tpl
+    E, n = x0.shape
+    ny = M.ny
+    sq = np.square(np.concatenate((x0, y.reshape(E, -1), u), axis=1) @ Lsel)  # (E, columns)
+    base = sq[:, : starts[0]].reshape(E, -1, ny).sum(axis=2)  # (E, W−1): the latest shift per sample
+    cum = np.concatenate((np.zeros((E, 1)), np.cumsum(base, axis=1)), axis=1)
+    own = np.add.reduceat(sq, starts, axis=1)  # (E, C−1): each other shift from its edge on
+    quad = np.concatenate((cum[:, common[:-1]] + own, cum[:, -1:]), axis=1)
+    return -0.5 * (quad + ldsum[None, :])
+
+
+def _refine(M, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, meas=None) -> np.ndarray:
+    """Each edge of ``st`` moved by −D..D samples to the position where the real measurements
+    of a window of 4D+2 samples around it are most likely. Per edge type (entry, breakaway),
+    one covariance schedule per shift from the edges' mean filtered P at the window start
+    (computed on the first window of a log and kept on the model for the others);
+    the likelihoods of all edges and shifts at once (scaled states xf, Pf of the current pass).
+    An edge with a sample without the real measurement in its window stays where it is."""
+    N = st.size
+    edges = np.flatnonzero(st[1:] != st[:-1]) + 1
+    W = 4 * D + 2
+    edges = edges[(edges - 2 * D - 1 >= 0) & (edges + 2 * D + 1 <= N)]
+    if meas is not None:
+        missing = np.concatenate(([0], np.cumsum(~meas)))
+        edges = edges[missing[edges + 2 * D + 1] == missing[edges - 2 * D - 1]]
+    if edges.size == 0 or D < 1:
+        return st
+    shifts = np.arange(-D, D + 1)
+    first = 2 * D + 1 + shifts  # each shift's edge in the window
+    after = np.arange(W)[None, :] >= first[:, None]  # (C, W): from the edge on
+    new = st.copy()
+    for ent in (True, False):
+        e = edges[st[edges] == ent]
+        if e.size == 0:
+            continue
+        w0 = e - 2 * D - 1
+        rows = w0[:, None] + np.arange(W)[None, :]  # (E, W)
+        key = (ent, D)  # one schedule per log: the covariance at an edge's window start barely varies
+        if key not in M.templates:
+            M.templates[key] = _template(M, Pf[w0].mean(axis=0), after if ent else ~after, first)
+        ll = _window_loglik(M, M.templates[key], xf[w0], u[rows], y[rows])  # (E, C)
+        best = shifts[np.argmax(ll, axis=1)]
+        for edge, d in zip(e.tolist(), best.tolist()):
+            lo, hi = (edge, edge + d) if d > 0 else (edge + d, edge)
+            new[lo:hi] = (not ent) if d > 0 else ent
+    return new

@@ -1,0 +1,56 @@
+"""The edge refinement's likelihoods (one matrix product for all edges and shifts) equal
+the per-sample filter run for every shift."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import stamps, trajectory
+
+from drillstring_observer.core.design import design_observer
+from drillstring_observer.core.observer import ObserverOptions
+from drillstring_observer.core.smoother import RtsSmoother, steady
+from drillstring_observer.core.stick_passes import filter_states
+from drillstring_observer.core.stick_refine import _template, _window_loglik
+from drillstring_observer.core.stick_smoother import StickConfig, stick_model, stuck_mask
+
+
+def _case(variant, rate):
+    traj = trajectory("voltage-step", rate=rate, noise=True, duration=30.0)
+    p = traj.scenario.parameters
+    d = design_observer(p, "kalman", "paper", variant)
+    if variant == "current":
+        u, y = traj.truth.voltage, np.column_stack([traj.surface_speed, traj.motor_current])
+    else:
+        u, y = traj.motor_torque, traj.surface_speed[:, None]
+    sm = RtsSmoother(d, p, ObserverOptions(sample_period=1 / rate))
+    zs = np.concatenate([sm.feed(stamps(traj), u, y), sm.finish()])
+    cfg = StickConfig()
+    st, period = stuck_mask(zs[:, 2], y[:, 0], 1 / rate, cfg)
+    M = stick_model(d, p, 1 / rate, cfg, u, y, zs)
+    s = d.system.state_scale
+    P0 = steady(d, 1 / rate)[4] / np.outer(s, s)
+    return M, zs[0] / s, P0, u, y, st, int(round(cfg.shift_fraction * period * rate))
+
+
+@pytest.mark.parametrize("variant,rate", [("current", 100.0), ("torque", 100.0), ("torque", 10.0)])
+def test_window_loglik_equals_the_per_sample_filter(variant, rate):
+    import stick_reference as ref
+
+    M, x0, P0, u, y, st, D = _case(variant, rate)
+    D = min(D, 8)  # the reference loops over shifts and steps: keep it small
+    xf, Pf, _, _, _ = filter_states(M, x0, u, y, P0, st, loglik=False)
+    edges = np.flatnonzero(st[1:] & ~st[:-1]) + 1  # stick entries
+    edges = edges[(edges > 2 * D + 1) & (edges + 2 * D + 1 <= st.size)][:6]
+    assert edges.size >= 3
+    W, shifts = 4 * D + 2, np.arange(-D, D + 1)
+    first = 2 * D + 1 + shifts
+    modes = np.arange(W)[None, :] >= first[:, None]
+    w0 = edges - 2 * D - 1
+    rows = w0[:, None] + np.arange(W)[None, :]
+    Pw = Pf[w0].mean(axis=0)
+    got = _window_loglik(M, _template(M, Pw, modes, first), xf[w0], u[rows], y[rows])
+    want = ref.window_loglik(M, Pw, modes, xf[w0], u[rows], y[rows])
+    assert got.shape == (edges.size, shifts.size)
+    assert np.max(np.abs(got - want)) < 1e-9 * np.max(np.abs(want))
+    assert np.array_equal(np.argmax(got, axis=1), np.argmax(want, axis=1))
