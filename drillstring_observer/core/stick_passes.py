@@ -27,7 +27,7 @@ repeats: a run whose Δ_0 is within ``reuse_tol``·max|P̄_m| (default 1e-9) of 
 of the same key copies its P⁻, P, K, S, I − K·H and F instead of computing them (the Riccati
 map contracts, so the schedules differ by no more than that; the estimates by < 1e-8 of each
 state's range, ``test_reused_run_schedules_equal_computed_ones``). The table is kept on the
-model for every window and pass of a log, bounded (8 per key, 256 in all: ≤ 40 MB). The runs do not
+model for every window and pass of a log, bounded (16 per key, 64 MB in all, the oldest dropped first). The runs do not
 converge to the steady state within a run at these tolerances (sliding runs of ~2.5 s, stuck
 runs of ~0.8 s at 100 Hz against Δ_j ≤ 1e-9·P̄ after 2-3 s sliding and > 10 s stuck for the
 torque variant), so the steady-state gain alone would not make the pass affine-time-invariant.
@@ -39,6 +39,7 @@ the batch (``_solve``), 2-10x cheaper than LAPACK called per matrix.
 from __future__ import annotations
 
 import math
+from collections import deque
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -208,36 +209,56 @@ class Schedules:
     length and edge type whose Δ_0 is within ``tol``·max|P̄_m| of a stored one gets the stored
     P⁻, P, K, S (the Riccati map contracts, so the schedules differ by no more than that).
     The stick-slip cycle repeats, so most runs of a log find one. At most ``per_key`` entries
-    per (mode, bump, length) and ``total`` in all (memory stays bounded)."""
+    per (mode, bump, length) and ``max_bytes`` in all, the oldest dropped first (memory stays
+    bounded; the recent ones are kept, so the second pass over a window reuses the runs of the
+    first that the edge refinement left as they were)."""
 
-    def __init__(self, tol: float, per_key: int = 8, total: int = 256) -> None:
-        self.tol, self.per_key, self.total = tol, per_key, total
-        self.table: dict[tuple[int, bool, int], tuple[np.ndarray, list[tuple]]] = {}  # (stacked Δ_0, entries)
-        self.size = 0
+    def __init__(self, tol: float, per_key: int = 16, max_bytes: int = 64 << 20) -> None:
+        self.tol, self.per_key, self.max_bytes = tol, per_key, max_bytes
+        self.table: dict[tuple[int, bool, int], list[tuple]] = {}  # (serial, (Δ_0, arrays...)) by key, oldest first
+        self.starts: dict[tuple[int, bool, int], np.ndarray] = {}  # the stacked Δ_0 of each key's entries
+        self.order: deque = deque()  # (key, entry) in the order stored
+        self.nbytes, self.serial = 0, 0
         self.hits = 0  # runs that reused a stored schedule
 
+    @property
+    def size(self) -> int:
+        return len(self.order)
+
     def find(self, key: tuple[int, bool, int], D0: np.ndarray, scale: float):
-        hit = self.table.get(key)
-        if hit is None:
+        starts = self.starts.get(key)
+        if starts is None:
             return None
-        starts, entries = hit
-        dist = np.abs(starts[: len(entries)] - D0).max(axis=(1, 2))
+        dist = np.abs(starts - D0).max(axis=(1, 2))
         best = int(np.argmin(dist))
         if dist[best] > self.tol * scale:
             return None
         self.hits += 1
-        return entries[best]
+        return self.table[key][best][1]
 
     def add(self, key: tuple[int, bool, int], entry: tuple) -> None:
-        if self.tol <= 0.0 or self.size >= self.total:
+        size = sum(a.nbytes for a in entry)
+        if self.tol <= 0.0 or size > self.max_bytes:
             return
-        hit = self.table.get(key)
-        if hit is None:
-            hit = self.table[key] = (np.empty((self.per_key, *entry[0].shape)), [])
-        if len(hit[1]) < self.per_key:
-            hit[0][len(hit[1])] = entry[0]
-            hit[1].append(entry)
-            self.size += 1
+        if len(self.table.get(key, ())) >= self.per_key:
+            self._drop(key, self.table[key][0][0])
+        while self.nbytes + size > self.max_bytes:
+            self._drop(*self.order[0])
+        self.serial += 1
+        self.table.setdefault(key, []).append((self.serial, entry))
+        self.order.append((key, self.serial))
+        self.nbytes += size
+        self.starts[key] = np.array([e[0] for _, e in self.table[key]])
+
+    def _drop(self, key: tuple[int, bool, int], serial: int) -> None:
+        entries = self.table[key]
+        i = next(i for i, (n, _) in enumerate(entries) if n == serial)
+        self.nbytes -= sum(a.nbytes for a in entries.pop(i)[1])
+        self.order.remove((key, serial))
+        if entries:
+            self.starts[key] = np.array([e[0] for _, e in entries])
+        else:
+            del self.table[key], self.starts[key]
 
 
 _SCHED: WeakKeyDictionary = WeakKeyDictionary()

@@ -1,0 +1,36 @@
+"""The table of reusable run schedules stays within its byte bound, drops the oldest
+entries first, and still finds the entries it keeps."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drillstring_observer.core.stick_passes import Schedules
+
+
+def _entry(value: float, length: int = 10) -> tuple:
+    return (np.full((4, 4), value), np.full((length, 4, 4), value), np.zeros((length, 4, 4)))
+
+
+def test_schedules_bounded_oldest_first():
+    one = sum(a.nbytes for a in _entry(0.0))
+    sch = Schedules(1e-9, per_key=3, max_bytes=5 * one)
+    for i in range(8):  # keys 0, 1 alternate: 4 entries each offered
+        sch.add((i % 2, False, 10), _entry(float(i)))
+        assert sch.nbytes <= 5 * one
+    assert sch.size == 5 and sch.nbytes == 5 * one
+    # key 0 was offered 0, 2, 4, 6 and key 1 1, 3, 5, 7; the bound dropped the oldest: 0, 1, 2
+    assert [e[0][0, 0] for _, e in sch.table[(0, False, 10)]] == [4.0, 6.0]
+    assert [e[0][0, 0] for _, e in sch.table[(1, False, 10)]] == [3.0, 5.0, 7.0]
+    assert sch.find((0, False, 10), np.full((4, 4), 2.0), 1.0) is None  # dropped
+    hit = sch.find((1, False, 10), np.full((4, 4), 5.0 + 1e-12), 1.0)
+    assert hit is not None and hit[1][0, 0, 0] == 5.0
+    assert sch.find((1, False, 10), np.full((4, 4), 5.0 + 1e-6), 1.0) is None  # beyond tol × scale
+    assert sch.find((1, False, 11), np.full((4, 4), 5.0), 1.0) is None  # another length
+    assert sch.hits == 1
+
+
+def test_schedules_never_store_at_zero_tolerance():
+    sch = Schedules(0.0)
+    sch.add((0, False, 10), _entry(1.0))
+    assert sch.size == 0 and sch.find((0, False, 10), np.full((4, 4), 1.0), 1.0) is None
