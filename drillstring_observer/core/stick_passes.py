@@ -44,6 +44,7 @@ from weakref import WeakKeyDictionary
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
+from scipy.linalg.lapack import dgesv as _dgesv
 
 TABLE_TOL = 1e-13
 TABLE_MAX = 20000
@@ -84,6 +85,12 @@ def _solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     if bad.any():
         x[bad] = np.linalg.solve(A[bad], B[bad])
     return x
+
+
+def _gesv(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A⁻¹·B for one small matrix A (LAPACK gesv without ``np.linalg.solve``'s overhead)."""
+    x, info = _dgesv(A, B)[2:]
+    return x if info == 0 else np.linalg.solve(A, B)  # singular: np.linalg raises its LinAlgError
 
 
 def _rsolve(B: np.ndarray, A: np.ndarray) -> np.ndarray:
@@ -148,14 +155,15 @@ class ModeRiccati:
 
     def filtered_at(self, j: int, D0: np.ndarray, H: np.ndarray, R: np.ndarray) -> np.ndarray:
         """The filtered covariance at sample j of one run (Δ_0 = D0, n × n): ``delta`` and
-        ``_filtered`` for a single matrix, without the batched machinery."""
+        ``_filtered`` for a single matrix, without the batched machinery (LAPACK's gesv
+        called directly: a third of ``np.linalg.solve``'s cost on matrices this small)."""
         if j >= self.L:
             P = self.Pbar.copy()
         else:
             Fp = self.Fp[j]
-            P = self.Pbar + Fp @ np.linalg.solve((np.eye(D0.shape[0]) + self.W[j] @ D0).T, D0.T).T @ Fp.T
+            P = self.Pbar + Fp @ _gesv((np.eye(D0.shape[0]) + self.W[j] @ D0).T, D0.T).T @ Fp.T
         PHt = P @ H.T
-        Pf = P - PHt @ np.linalg.solve(H @ PHt + R, PHt.T)
+        Pf = P - PHt @ _gesv(H @ PHt + R, PHt.T)
         return 0.5 * (Pf + Pf.T)
 
     def delta(self, j: np.ndarray, D0: np.ndarray) -> np.ndarray:
@@ -279,10 +287,11 @@ def _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy):
     D0 = np.zeros((a.size, M.n, M.n))
     found: list = [None] * a.size
     P = P0
+    ml, ok = modes.tolist(), meas.tolist()
     for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
-        m = int(modes[x])
-        bump = bool(modes[x] != modes[x - 1])
-        if not meas[x]:
+        m = int(ml[x])
+        bump = ml[x] != ml[x - 1]
+        if not ok[x]:
             P = _missing_run(M, P, x, y, modes, bump, Pp, Pf, K, Sy)
             continue
         R_ = ric[m]
