@@ -39,12 +39,13 @@ the batch (``_solve``), 2-10x cheaper than LAPACK called per matrix.
 from __future__ import annotations
 
 import math
-from collections import deque
 from weakref import WeakKeyDictionary
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
 from scipy.linalg.lapack import dgesv as _dgesv
+
+from drillstring_observer.core.stick_schedules import Schedules, schedules  # noqa: F401 (Schedules: re-exported)
 
 TABLE_TOL = 1e-13
 TABLE_MAX = 20000
@@ -56,6 +57,12 @@ def _mv(A: np.ndarray, x: np.ndarray) -> np.ndarray:
     if A.size > 4096:
         return np.einsum("...ij,...j->...i", A, x)
     return (A @ x[..., None])[..., 0]
+
+
+def _rmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A (..., n, m) · B (m, p) for one constant B, as one matrix product over the batch
+    (numpy's stacked products call BLAS per matrix)."""
+    return (np.ascontiguousarray(A).reshape(-1, A.shape[-1]) @ B).reshape(*A.shape[:-1], B.shape[-1])
 
 
 def _solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -212,74 +219,6 @@ def _missing_run(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.n
     return P
 
 
-class Schedules:
-    """Covariance schedules of whole runs already computed, for reuse: a run of the same mode,
-    length and edge type whose Δ_0 is within ``tol``·max|P̄_m| of a stored one gets the stored
-    P⁻, P, K, S (the Riccati map contracts, so the schedules differ by no more than that).
-    The stick-slip cycle repeats, so most runs of a log find one. At most ``per_key`` entries
-    per (mode, bump, length) and ``max_bytes`` in all, the oldest dropped first (memory stays
-    bounded; the recent ones are kept, so the second pass over a window reuses the runs of the
-    first that the edge refinement left as they were)."""
-
-    def __init__(self, tol: float, per_key: int = 16, max_bytes: int = 64 << 20) -> None:
-        self.tol, self.per_key, self.max_bytes = tol, per_key, max_bytes
-        self.table: dict[tuple[int, bool, int], list[tuple]] = {}  # (serial, (Δ_0, arrays...)) by key, oldest first
-        self.starts: dict[tuple[int, bool, int], np.ndarray] = {}  # the stacked Δ_0 of each key's entries
-        self.order: deque = deque()  # (key, entry) in the order stored
-        self.nbytes, self.serial = 0, 0
-        self.hits = 0  # runs that reused a stored schedule
-
-    @property
-    def size(self) -> int:
-        return len(self.order)
-
-    def find(self, key: tuple[int, bool, int], D0: np.ndarray, scale: float):
-        starts = self.starts.get(key)
-        if starts is None:
-            return None
-        dist = np.abs(starts - D0).max(axis=(1, 2))
-        best = int(np.argmin(dist))
-        if dist[best] > self.tol * scale:
-            return None
-        self.hits += 1
-        return self.table[key][best][1]
-
-    def add(self, key: tuple[int, bool, int], entry: tuple) -> None:
-        size = sum(a.nbytes for a in entry)
-        if self.tol <= 0.0 or size > self.max_bytes:
-            return
-        if len(self.table.get(key, ())) >= self.per_key:
-            self._drop(key, self.table[key][0][0])
-        while self.nbytes + size > self.max_bytes:
-            self._drop(*self.order[0])
-        self.serial += 1
-        self.table.setdefault(key, []).append((self.serial, entry))
-        self.order.append((key, self.serial))
-        self.nbytes += size
-        self.starts[key] = np.array([e[0] for _, e in self.table[key]])
-
-    def _drop(self, key: tuple[int, bool, int], serial: int) -> None:
-        entries = self.table[key]
-        i = next(i for i, (n, _) in enumerate(entries) if n == serial)
-        self.nbytes -= sum(a.nbytes for a in entries.pop(i)[1])
-        self.order.remove((key, serial))
-        if entries:
-            self.starts[key] = np.array([e[0] for _, e in entries])
-        else:
-            del self.table[key], self.starts[key]
-
-
-_SCHED: WeakKeyDictionary = WeakKeyDictionary()
-
-
-def schedules(M) -> Schedules:
-    """The run schedules of a ``StickModel`` (tolerance ``M.reuse_tol``, 0: never reused)."""
-    hit = _SCHED.get(M)
-    if hit is None:
-        hit = _SCHED[M] = Schedules(float(getattr(M, "reuse_tol", 0.0)))
-    return hit
-
-
 def _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy):
     """The filtered covariance chained run by run: Δ_0 of each run (R, n, n), and the stored
     schedule each run reuses (None: to compute)."""
@@ -304,22 +243,25 @@ def _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy):
     return D0, found
 
 
-def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
-    """Predicted P⁻ and filtered P (N, n, n) and gains per sample of the mode sequence
-    ``modes`` (N,) bool; sample 0 is the start (P = P0, no update); ``meas`` (N,) bool: the
-    real measurement is there. Gains K (N, n, ny+2): the first ny columns for the real
-    measurements, the last two for the pseudo-measurements; S of the real measurements;
-    I − K·H and the state transition F = (I − K·H)·Φ (N, n, n). Runs whose schedule was
-    computed before (``Schedules``) copy it."""
+def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray, gains: bool = False):
+    """Predicted P⁻ and filtered P (N, n, n) per sample of the mode sequence ``modes`` (N,)
+    bool; sample 0 is the start (P = P0, no update); ``meas`` (N,) bool: the real measurement
+    is there. Then the gains of the real measurements K_y (N, n, ny) (the pseudo-measurements
+    are 0: their gains do not reach the states), S of the real measurements (N, ny, ny), the
+    input gains (I − K·H)·(Γa, Γb) (N, n, 2), the state transition F = (I − K·H)·Φ (N, n, n)
+    and, if ``gains``, the RTS gains A_k = P_k·Φᵀ·(P⁻_k+1)⁻¹ (N, n, n; the last row 0), else
+    None. Runs whose schedule was computed before (``Schedules``) copy it (their A too, once
+    a final pass has computed it)."""
     N, n, ny = modes.size, M.n, M.ny
     ric, sch = riccatis(M), schedules(M)
     edge = np.flatnonzero((modes[1:] != modes[:-1]) | (meas[1:] != meas[:-1])) + 1
     a = np.concatenate(([1], edge))
     b = np.append(edge, N)
     a, b = a[a < b], b[a < b]
-    out = (np.empty((N, n, n)), np.empty((N, n, n)), np.zeros((N, n, ny + 2)), np.empty((N, ny, ny)),
-           np.empty((N, n, n)), np.empty((N, n, n)))
-    Pp, Pf, K, Sy, IKH, F = out
+    out = (np.empty((N, n, n)), np.empty((N, n, n)), np.zeros((N, n, ny)), np.empty((N, ny, ny)),
+           np.empty((N, n, 2)), np.empty((N, n, n)))
+    Pp, Pf, Ky, Sy, G, F = out
+    K = np.zeros((N, n, ny + 2))  # all gains, of the samples computed here
     Pp[0] = Pf[0] = P0
     Sy[0] = np.eye(ny)
     D0, found = _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy)
@@ -338,49 +280,79 @@ def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
     Hc = np.zeros((calc.size, ny + 2, n))
     Hc[meas[calc], :ny] = M.C
     Hc[modes[calc] & (calc > 0), ny:] = M.Hp
-    IKH[calc] = np.eye(n) - K[calc] @ Hc
-    F[calc] = IKH[calc] @ M.Phi
+    IKH = np.eye(n) - K[calc] @ Hc
+    F[calc] = _rmul(IKH, M.Phi)
+    G[calc] = _rmul(IKH, np.column_stack((M.Ga, M.Gb)))
+    Ky[calc] = K[calc, :, :ny]
     for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
         if found[r] is not None:
             for dst, src in zip(out, found[r][1:]):
                 dst[x:y] = src
-        elif meas[x] and sch.tol > 0.0:
-            key = (int(modes[x]), bool(modes[x] != modes[x - 1]), y - x)
-            sch.add(key, (D0[r], *(arr[x:y].copy() for arr in out)))
-    return out
+    A = _rts_gains(M, Pf, Pp, a, b, found) if gains else None
+    if sch.tol > 0.0:
+        for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
+            if found[r] is None and meas[x]:
+                key = (int(modes[x]), bool(modes[x] != modes[x - 1]), y - x)
+                rts = (A[x:y].copy(), np.ones((), bool)) if gains else (np.empty((y - x, n, n)), np.zeros((), bool))
+                sch.add(key, (D0[r], *(arr[x:y].copy() for arr in out), *rts))
+    return (*out, A)
+
+
+def _rts_gains(M, Pf, Pp, a, b, found) -> np.ndarray:
+    """A_k = P_k·Φᵀ·(P⁻_k+1)⁻¹ (N, n, n), the last row 0: copied inside the runs whose stored
+    schedule has them, computed elsewhere (and then stored on the schedules that lacked them)."""
+    N, n = Pf.shape[:2]
+    A = np.zeros((N, n, n))
+    need = np.ones(N - 1, bool)
+    late = []
+    for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
+        if found[r] is None or y - x < 2:
+            continue
+        if found[r][-1]:  # A inside the run (its last sample's A needs the next run's P⁻)
+            A[x : y - 1] = found[r][-2][:-1]
+            need[x : y - 1] = False
+        else:
+            late.append((x, y, found[r]))
+    k = np.flatnonzero(need)
+    A[k] = _rsolve(_rmul(Pf[k], M.Phi.T), Pp[k + 1])
+    for x, y, entry in late:
+        entry[-2][:-1] = A[x : y - 1]
+        entry[-1][()] = True
+    return A
 
 
 def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarray, modes: np.ndarray,
-                  meas: np.ndarray | None = None, loglik: bool = True):
+                  meas: np.ndarray | None = None, loglik: bool = True, gains: bool = False):
     """The time-varying filter over a segment (scaled states): (x filtered, P filtered,
-    x predicted, P predicted, loglik of the real measurements, None unless ``loglik``);
+    x predicted, P predicted, loglik of the real measurements, None unless ``loglik``), and
+    with ``gains`` the RTS gains (``covariances``) for ``rts_states`` as a sixth item;
     sample 0 = (x0, Pf0); ``meas`` (N,) bool: the samples with the real measurement
     (default all; y is not read where it is False)."""
-    N, n, ny = modes.size, M.n, M.ny
+    N, n = modes.size, M.n
     meas = np.ones(N, bool) if meas is None else np.asarray(meas, bool)
-    Pp, Pf, K, Sy, IKH, F = covariances(M, Pf0, modes, meas)
+    Pp, Pf, Ky, Sy, G, F, A = covariances(M, Pf0, modes, meas, gains)
     y = np.where(meas[:, None], y, 0.0)
-    g = np.zeros((N, n))
-    g[1:] = M.Ga * u[:-1, None] + M.Gb * u[1:, None]
-    bvec = _mv(IKH, g) + _mv(K[:, :, :ny], y)
+    uu = np.column_stack((u[:-1], u[1:]))  # (u_k−1, u_k) of step k
+    bvec = _mv(G[1:], uu) + _mv(Ky[1:], y[1:])
     xf = np.empty((N, n))
     xf[0] = x0
-    xf[1:] = affine_scan(F[1:], bvec[1:], x0)
+    xf[1:] = affine_scan(F[1:], bvec, x0)
     xp = np.empty_like(xf)
     xp[0] = x0
-    xp[1:] = xf[:-1] @ M.Phi.T + g[1:]
-    if not loglik:
-        return xf, Pf, xp, Pp, None
-    k = np.flatnonzero(meas[1:]) + 1
-    nu = y[k] - xp[k] @ M.C.T
-    sol = np.linalg.solve(Sy[k], nu[..., None])[..., 0]
-    ll = -0.5 * float(np.sum(np.einsum("km,km->k", nu, sol)) + np.sum(np.linalg.slogdet(Sy[k])[1]))
-    return xf, Pf, xp, Pp, ll
+    xp[1:] = xf[:-1] @ M.Phi.T + M.Ga * u[:-1, None] + M.Gb * u[1:, None]
+    ll = None
+    if loglik:
+        k = np.flatnonzero(meas[1:]) + 1
+        nu = y[k] - xp[k] @ M.C.T
+        sol = np.linalg.solve(Sy[k], nu[..., None])[..., 0]
+        ll = -0.5 * float(np.sum(np.einsum("km,km->k", nu, sol)) + np.sum(np.linalg.slogdet(Sy[k])[1]))
+    return (xf, Pf, xp, Pp, ll, A) if gains else (xf, Pf, xp, Pp, ll)
 
 
-def rts_states(M, xf: np.ndarray, Pf: np.ndarray, xp: np.ndarray, Pp: np.ndarray) -> np.ndarray:
-    """The time-varying RTS pass (N, n) from the filter's states and covariances."""
-    A = _rsolve(Pf[:-1] @ M.Phi.T, Pp[1:])  # A = P·Φᵀ·P⁻⁻¹
+def rts_states(M, xf: np.ndarray, Pf: np.ndarray, xp: np.ndarray, Pp: np.ndarray, A: np.ndarray | None = None) -> np.ndarray:
+    """The time-varying RTS pass (N, n) from the filter's states and covariances (and its
+    gains A from ``filter_states(..., gains=True)``, computed here if not given)."""
+    A = _rsolve(_rmul(Pf[:-1], M.Phi.T), Pp[1:]) if A is None else A[:-1]  # A = P·Φᵀ·P⁻⁻¹
     bvec = xf[:-1] - _mv(A, xp[1:])
     xs = np.empty_like(xf)
     xs[-1] = xf[-1]

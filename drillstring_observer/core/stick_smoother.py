@@ -203,12 +203,11 @@ def stick_smooth_segment(design: ObserverDesign, params: DrillStringParams, h: f
     M = model or stick_model(design, params, h, cfg, u, filled(y), filled(xs_lin))
     x0, P0 = xs_lin[0] / s, P0 / np.outer(s, s)
     D = int(round(cfg.shift_fraction * period / h))
-    for it_ in range(cfg.refinements + 1):
-        xf, Pf, xp, Pp, _ = filter_states(M, x0, u, y, P0, st, meas, loglik=False)
-        if it_ == cfg.refinements:
-            break
+    for _ in range(cfg.refinements):
+        xf, Pf, _, _, _ = filter_states(M, x0, u, y, P0, st, meas, loglik=False)
         st = _refine(M, st, xf, Pf, u, y, D, meas)
-    return rts_states(M, xf, Pf, xp, Pp) * s
+    xf, Pf, xp, Pp, _, A = filter_states(M, x0, u, y, P0, st, meas, loglik=False, gains=True)
+    return rts_states(M, xf, Pf, xp, Pp, A) * s
 
 
 class StickAwareSmoother:
