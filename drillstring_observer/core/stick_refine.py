@@ -10,7 +10,7 @@ filtered P at the window start of the log's first window (the cycle repeats, so 
 differs between cycles); kept on the model (``StickModel.templates``) for every window.
 
 **The likelihood as one matrix product.** With the schedule fixed, the window's filter is
-linear in v = (x(w0), y_0..y_W−1, u_0..u_W−1) (n + W·ny + W numbers): the innovations
+linear in v = (x(w0), y_0, u_0, ..., y_W−1, u_W−1) (n + W·(ny + 1) numbers): the innovations
 ν_k = y_k − C·x⁻_k, x⁻_k+1 = (I − K_k·H_k)·Φ·x⁻_k + Φ·K_y,k·y_k + g_k+1 are ν_k = L_k·v, and
 with S_k⁻¹ = G_k·G_kᵀ (Cholesky), νᵀ·S⁻¹·ν = |G_kᵀ·L_k·v|². The maps G_kᵀ·L_k of every shift
 are tabulated once with the schedule (the recursion run on the unit vectors of v), so the
@@ -58,22 +58,30 @@ def _schedule(M, P0: np.ndarray, modes: np.ndarray):
 
 def _whitened_maps(M, MF, KyPt, Si) -> np.ndarray:
     """G_kᵀ·L_k of every shift and sample k = 1..W−1: (C, W−1, n_v, ny), the whitened
-    innovations of the window as a linear function of v = (x0, y (W·ny), u (W)), from the
-    recursion of ``_schedule``'s folded filter run on the unit vectors of v."""
+    innovations of the window as a linear function of v = (x0, y_0, u_0, y_1, u_1, ...)
+    (time-major, n_v = n + W·(ny + 1)), from the recursion of ``_schedule``'s folded filter
+    run on the unit vectors of v; at step k only the first n + (k + 2)·(ny + 1) of them have
+    reached the state."""
     C, W = MF.shape[:2]
     n, ny = M.n, M.ny
-    nv = n + W * ny + W
-    v = np.eye(nv)
-    y = v[:, n : n + W * ny].reshape(nv, W, ny)
-    u = v[:, n + W * ny :]
-    g = M.Ga * u[:, :-1, None] + M.Gb * u[:, 1:, None]  # (nv, W−1, n): g[:, k−1] drives step k
+    s = ny + 1  # entries of v per sample
+    nv = n + W * s
     G = np.linalg.cholesky(0.5 * (Si + np.swapaxes(Si, 2, 3))[:, 1:])  # S⁻¹ = G·Gᵀ, (C, W−1, ny, ny)
-    out = np.empty((C, W - 1, nv, ny))
-    xp = np.broadcast_to(v[:, :n] @ M.Phi.T + g[:, 0], (C, nv, n))
+    out = np.zeros((C, W - 1, nv, ny))
+    xp = np.zeros((C, nv, n))  # x⁻_k as a function of v (row vectors)
+    xp[:, :n] = M.Phi.T
+    xp[:, n + ny] += M.Ga  # u_0
+    xp[:, n + s + ny] += M.Gb  # u_1
     for k in range(1, W):
-        out[:, k - 1] = (y[None, :, k] - xp @ M.C.T) @ G[:, k - 1]
+        act, yk = n + (k + 1) * s, n + k * s  # v reaching ν_k; y_k's first entry
+        nu = -(xp[:, :act] @ M.C.T)
+        nu[:, yk : yk + ny] += np.eye(ny)
+        out[:, k - 1, :act] = nu @ G[:, k - 1]
         if k < W - 1:
-            xp = xp @ MF[:, k] + y[None, :, k] @ KyPt[:, k] + g[None, :, k]
+            xp[:, :act] = xp[:, :act] @ MF[:, k]
+            xp[:, yk : yk + ny] += KyPt[:, k]
+            xp[:, yk + ny] += M.Ga  # u_k
+            xp[:, yk + s + ny] += M.Gb  # u_k+1
     return out
 
 
@@ -98,7 +106,8 @@ def _window_loglik(M, tpl, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.n
     Lsel, starts, common, ldsum = tpl
     E, n = x0.shape
     ny = M.ny
-    sq = np.square(np.concatenate((x0, y.reshape(E, -1), u), axis=1) @ Lsel)  # (E, columns)
+    v = np.concatenate((x0, np.concatenate((y, u[:, :, None]), axis=2).reshape(E, -1)), axis=1)  # time-major
+    sq = np.square(v @ Lsel)  # (E, columns)
     base = sq[:, : starts[0]].reshape(E, -1, ny).sum(axis=2)  # (E, W−1): the latest shift per sample
     cum = np.concatenate((np.zeros((E, 1)), np.cumsum(base, axis=1)), axis=1)
     own = np.add.reduceat(sq, starts, axis=1)  # (E, C−1): each other shift from its edge on
