@@ -17,17 +17,20 @@ filtered P are then computed at once (batched linear algebra).
 **States.** The filter x_k = (I − K_k·H_k)·(Φ·x_k−1 + g_k) + K_k·z_k (g_k = Γa·u_k−1 + Γb·u_k,
 pseudo-measurements of value 0) and the RTS pass x̂s_k = A_k·x̂s_k+1 + (x_k − A_k·x⁻_k+1),
 A_k = P_k·Φᵀ·(P⁻_k+1)⁻¹, are affine recursions x_k = F_k·x_k−1 + b_k with time-varying F_k:
-solved by a blocked scan (``affine_scan``): within blocks of ~√N samples the partial
-products and sums for all blocks at once, then the block starts chained, then every state
-from its block's start; 2·√N + √N small batched steps instead of N.
+the lower block-bidiagonal system x_k − F_k·x_k−1 = b_k, banded (bandwidth 2n − 1), solved
+by BLAS's banded triangular solve (``affine_scan``: the forward substitution in compiled
+code, O(N·n²), 2-4x cheaper than a blocked scan's batched n × n products and as exact as
+the per-sample recursion). The RTS pass stores its gains A with the run schedules.
 
 **Reuse of run schedules** (``Schedules``). A run's covariances are a function of its mode,
 its length, whether it starts at an edge (bump) and Δ_0 only, and the stick-slip cycle
 repeats: a run whose Δ_0 is within ``reuse_tol``·max|P̄_m| (default 1e-9) of a stored run's
-of the same key copies its P⁻, P, K, S, I − K·H and F instead of computing them (the Riccati
+of the same key copies its P⁻, P, K_y, S, (I − K·H)·(Γa, Γb), F and, once a final pass has
+computed them, the RTS gains A instead of computing them (the Riccati
 map contracts, so the schedules differ by no more than that; the estimates by < 1e-8 of each
 state's range, ``test_reused_run_schedules_equal_computed_ones``). The table is kept on the
-model for every window and pass of a log, bounded (16 per key, 64 MB in all, the oldest dropped first). The runs do not
+model for every window and pass of a log, bounded (16 per key, 64 MB in all, the oldest
+dropped first: ``stick_schedules``). The runs do not
 converge to the steady state within a run at these tolerances (sliding runs of ~2.5 s, stuck
 runs of ~0.8 s at 100 Hz against Δ_j ≤ 1e-9·P̄ after 2-3 s sliding and > 10 s stuck for the
 torque variant), so the steady-state gain alone would not make the pass affine-time-invariant.
@@ -43,6 +46,7 @@ from weakref import WeakKeyDictionary
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
+from scipy.linalg.blas import dtbsv as _dtbsv
 from scipy.linalg.lapack import dgesv as _dgesv
 
 from drillstring_observer.core.stick_schedules import Schedules, schedules  # noqa: F401 (Schedules: re-exported)
@@ -106,28 +110,20 @@ def _rsolve(B: np.ndarray, A: np.ndarray) -> np.ndarray:
 
 
 def affine_scan(F: np.ndarray, b: np.ndarray, x0: np.ndarray) -> np.ndarray:
-    """x_k = F_k·x_k−1 + b_k for k = 0..N−1 from x_−1 = x0: F (N, n, n), b (N, n); (N, n)."""
+    """x_k = F_k·x_k−1 + b_k for k = 0..N−1 from x_−1 = x0: F (N, n, n), b (N, n); (N, n).
+    The recursion is the lower block-bidiagonal system x_k − F_k·x_k−1 = b_k (unit diagonal,
+    bandwidth 2n − 1), solved by BLAS's banded triangular solve (``dtbsv``): the forward
+    substitution, sample by sample, in compiled code."""
     N, n = b.shape
     if N == 0:
         return b.copy()
-    B = max(1, int(math.ceil(math.sqrt(N))))
-    nb = -(-N // B)
-    pad = nb * B - N
-    Fp = np.concatenate((F, np.broadcast_to(np.eye(n), (pad, n, n)))).reshape(nb, B, n, n)
-    bp = np.concatenate((b, np.zeros((pad, n)))).reshape(nb, B, n)
-    c = np.empty((nb, B, n))
-    Pi = np.empty((nb, B, n, n))
-    c[:, 0], Pi[:, 0] = bp[:, 0], Fp[:, 0]
-    for j in range(1, B):
-        c[:, j] = _mv(Fp[:, j], c[:, j - 1]) + bp[:, j]
-        Pi[:, j] = Fp[:, j] @ Pi[:, j - 1]
-    starts = np.empty((nb, n))
-    s = np.asarray(x0, float)
-    for i in range(nb):
-        starts[i] = s
-        s = Pi[i, -1] @ s + c[i, -1]
-    x = _mv(Pi, starts[:, None, :]) + c
-    return x.reshape(nb * B, n)[:N]
+    kd = 2 * n - 1
+    band = np.zeros((N, n, kd + 1))  # A[c + d, c] at [c // n, c % n, d]: the lower band, column-major
+    for j in range(n):  # row (k, i), column (k − 1, j): d = n + i − j
+        band[: N - 1, j, n - j : 2 * n - j] = -F[1:, :, j]
+    rhs = np.array(b, dtype=float).reshape(-1)
+    rhs[:n] += F[0] @ x0
+    return _dtbsv(kd, band.reshape(N * n, kd + 1).T, rhs, lower=1, diag=1).reshape(N, n)
 
 
 class ModeRiccati:
