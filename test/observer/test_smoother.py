@@ -177,8 +177,8 @@ def test_vectorised_stick_passes_with_skipped_samples(variant):
     assert ll2 == pytest.approx(ll[0], rel=1e-9)
 
 
-@pytest.mark.parametrize("n,N", [(4, 1), (4, 37), (5, 1000)])
-def test_affine_scan_equals_the_recursion(n, N):
+@pytest.mark.parametrize("n,N,chunk", [(4, 1, 4096), (4, 37, 4096), (5, 1000, 4096), (4, 37, 7), (5, 1000, 128), (5, 256, 128)])
+def test_affine_scan_equals_the_recursion(n, N, chunk):
     from drillstring_observer.core.stick_passes import affine_scan
 
     rng = np.random.default_rng(n + N)
@@ -190,7 +190,7 @@ def test_affine_scan_equals_the_recursion(n, N):
     for k in range(N):
         x = F[k] @ x + b[k]
         want[k] = x
-    assert np.max(np.abs(affine_scan(F, b, x0) - want)) < 1e-10 * max(1.0, np.max(np.abs(want)))
+    assert np.max(np.abs(affine_scan(F, b, x0, chunk) - want)) < 1e-12 * max(1.0, np.max(np.abs(want)))
 
 
 def test_refined_edges_are_closer_to_the_true_stops():
