@@ -22,13 +22,14 @@ class Schedules:
         self.tol, self.per_key, self.max_bytes = tol, per_key, max_bytes
         self.table: dict[tuple[int, bool, int], list[tuple]] = {}  # (serial, (Δ_0, arrays...)) by key, oldest first
         self.starts: dict[tuple[int, bool, int], np.ndarray] = {}  # the stacked Δ_0 of each key's entries
-        self.order: deque = deque()  # (key, entry) in the order stored
+        self.order: deque = deque()  # (key, serial) in the order stored
+        self.dead: set[int] = set()  # serials in order already dropped (a key's oldest, past per_key)
         self.nbytes, self.serial = 0, 0
         self.hits = 0  # runs that reused a stored schedule
 
     @property
     def size(self) -> int:
-        return len(self.order)
+        return len(self.order) - len(self.dead)
 
     def find(self, key: tuple[int, bool, int], D0: np.ndarray, scale: float):
         starts = self.starts.get(key)
@@ -45,10 +46,16 @@ class Schedules:
         size = sum(a.nbytes for a in entry)
         if self.tol <= 0.0 or size > self.max_bytes:
             return
-        if len(self.table.get(key, ())) >= self.per_key:
-            self._drop(key, self.table[key][0][0])
+        if len(self.table.get(key, ())) >= self.per_key:  # the key's oldest: dropped, its place in order left dead
+            oldest = self.table[key][0][0]
+            self._drop(key, oldest)
+            self.dead.add(oldest)
         while self.nbytes + size > self.max_bytes:
-            self._drop(*self.order[0])
+            k, serial = self.order.popleft()
+            if serial in self.dead:
+                self.dead.discard(serial)
+            else:
+                self._drop(k, serial)
         self.serial += 1
         self.table.setdefault(key, []).append((self.serial, entry))
         self.order.append((key, self.serial))
@@ -59,7 +66,6 @@ class Schedules:
         entries = self.table[key]
         i = next(i for i, (n, _) in enumerate(entries) if n == serial)
         self.nbytes -= sum(a.nbytes for a in entries.pop(i)[1])
-        self.order.remove((key, serial))
         if entries:
             self.starts[key] = np.array([e[0] for _, e in entries])
         else:

@@ -34,3 +34,16 @@ def test_schedules_never_store_at_zero_tolerance():
     sch = Schedules(0.0)
     sch.add((0, False, 10), _entry(1.0))
     assert sch.size == 0 and sch.find((0, False, 10), np.full((4, 4), 1.0), 1.0) is None
+
+
+def test_schedules_per_key_drop_then_bound():
+    """A key's oldest entry dropped past ``per_key`` is skipped when the byte bound later
+    drops the oldest entries of all."""
+    one = sum(a.nbytes for a in _entry(0.0))
+    sch = Schedules(1e-9, per_key=2, max_bytes=4 * one)
+    for key, value in ((0, 1.0), (0, 2.0), (0, 3.0), (1, 4.0), (1, 5.0), (1, 6.0), (2, 7.0)):
+        sch.add((key, True, 10), _entry(value))
+        assert sch.nbytes <= 4 * one
+    kept = {k[0]: [e[0][0, 0] for _, e in v] for k, v in sch.table.items()}
+    assert kept == {0: [3.0], 1: [5.0, 6.0], 2: [7.0]}  # 1, 4: past per_key; 2: the oldest left, for the bound
+    assert sch.size == 4 and sch.nbytes == 4 * one
