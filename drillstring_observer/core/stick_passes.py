@@ -25,11 +25,11 @@ the per-sample recursion). The RTS pass stores its gains A with the run schedule
 **Reuse of run schedules** (``Schedules``). A run's covariances are a function of its mode,
 its length, whether it starts at an edge (bump) and Δ_0 only, and the stick-slip cycle
 repeats: a run whose Δ_0 is within ``reuse_tol``·max|P̄_m| (default 1e-9) of a stored run's
-of the same key copies its P⁻, P, K_y, S, (I − K·H)·(Γa, Γb), F and, once a final pass has
+of the same mode and edge type, at least as long, copies the first samples of its P⁻, P, K_y, S, (I − K·H)·(Γa, Γb), F and, once a final pass has
 computed them, the RTS gains A instead of computing them (the Riccati
 map contracts, so the schedules differ by no more than that; the estimates by < 1e-8 of each
 state's range, ``test_reused_run_schedules_equal_computed_ones``). The table is kept on the
-model for every window and pass of a log, bounded (16 per key, 64 MB in all, the oldest
+model for every window and pass of a log, bounded (64 MB, the oldest
 dropped first: ``stick_schedules``). The runs do not
 converge to the steady state within a run at these tolerances (sliding runs of ~2.5 s, stuck
 runs of ~0.8 s at 100 Hz against Δ_j ≤ 1e-9·P̄ after 2-3 s sliding and > 10 s stuck for the
@@ -238,7 +238,7 @@ def _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy):
         D0[r] = M.Phi @ P @ M.Phi.T + M.Q[m] + (M.bump if bump else 0.0) - R_.Pbar
         found[r] = sch.find((m, bump, y - x), D0[r], R_.scale) if sch.tol > 0.0 else None
         if found[r] is not None:
-            P = found[r][2][-1]
+            P = found[r][2][y - 1 - x]
             continue
         P = R_.filtered_at(y - 1 - x, D0[r], *((M.Hall, M.Rall) if m else (M.C, M.R)))
     return D0, found
@@ -251,8 +251,8 @@ def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray, gains: b
     are 0: their gains do not reach the states), S of the real measurements (N, ny, ny), the
     input gains (I − K·H)·(Γa, Γb) (N, n, 2), the state transition F = (I − K·H)·Φ (N, n, n)
     and, if ``gains``, the RTS gains A_k = P_k·Φᵀ·(P⁻_k+1)⁻¹ (N, n, n; the last row 0), else
-    None. Runs whose schedule was computed before (``Schedules``) copy it (their A too, once
-    a final pass has computed it)."""
+    None. Runs whose schedule was computed before (``Schedules``: a stored run at least as
+    long, from the same Δ_0) copy it (their A too, once a final pass has computed it)."""
     N, n, ny = modes.size, M.n, M.ny
     ric, sch = riccatis(M), schedules(M)
     edge = np.flatnonzero((modes[1:] != modes[:-1]) | (meas[1:] != meas[:-1])) + 1
@@ -288,13 +288,13 @@ def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray, gains: b
     for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
         if found[r] is not None:
             for dst, src in zip(out, found[r][1:]):
-                dst[x:y] = src
+                dst[x:y] = src[: y - x]
     A = _rts_gains(M, Pf, Pp, a, b, found) if gains else None
     if sch.tol > 0.0:
         for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
             if found[r] is None and meas[x]:
                 key = (int(modes[x]), bool(modes[x] != modes[x - 1]), y - x)
-                rts = (A[x:y].copy(), np.ones((), bool)) if gains else (np.empty((y - x, n, n)), np.zeros((), bool))
+                rts = (A[x:y].copy(), np.array(y - 1 - x)) if gains else (np.empty((y - x, n, n)), np.array(0))
                 sch.add(key, (D0[r], *(arr[x:y].copy() for arr in out), *rts))
     return (*out, A)
 
@@ -309,16 +309,16 @@ def _rts_gains(M, Pf, Pp, a, b, found) -> np.ndarray:
     for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
         if found[r] is None or y - x < 2:
             continue
-        if found[r][-1]:  # A inside the run (its last sample's A needs the next run's P⁻)
-            A[x : y - 1] = found[r][-2][:-1]
+        if found[r][-1] >= y - 1 - x:  # A inside the run (its last sample's A needs the next run's P⁻)
+            A[x : y - 1] = found[r][-2][: y - 1 - x]
             need[x : y - 1] = False
         else:
             late.append((x, y, found[r]))
     k = np.flatnonzero(need)
     A[k] = _rsolve(_rmul(Pf[k], M.Phi.T), Pp[k + 1])
-    for x, y, entry in late:
-        entry[-2][:-1] = A[x : y - 1]
-        entry[-1][()] = True
+    for x, y, entry in late:  # the entry's A now valid on its first y − 1 − x rows
+        entry[-2][: y - 1 - x] = A[x : y - 1]
+        entry[-1][()] = max(int(entry[-1]), y - 1 - x)
     return A
 
 

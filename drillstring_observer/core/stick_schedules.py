@@ -10,20 +10,21 @@ import numpy as np
 
 
 class Schedules:
-    """Covariance schedules of whole runs already computed, for reuse: a run of the same mode,
-    length and edge type whose Δ_0 is within ``tol``·max|P̄_m| of a stored one gets the stored
-    P⁻, P, K, S (the Riccati map contracts, so the schedules differ by no more than that).
-    The stick-slip cycle repeats, so most runs of a log find one. At most ``per_key`` entries
-    per (mode, bump, length) and ``max_bytes`` in all, the oldest dropped first (memory stays
-    bounded; the recent ones are kept, so the second pass over a window reuses the runs of the
-    first that the edge refinement left as they were)."""
+    """Covariance schedules of whole runs already computed, for reuse: a run of the same mode
+    and edge type, no longer than a stored one, whose Δ_0 is within ``tol``·max|P̄_m| of the
+    stored one's gets the stored P⁻, P, K, S... of its first samples (the schedule of a run is
+    the prefix of a longer run's from the same Δ_0; the Riccati map contracts, so schedules from
+    starts that close differ by no more than that). The stick-slip cycle repeats, so most runs
+    of a log find one. At most ``per_key`` entries per (mode, edge) and ``max_bytes`` in all,
+    the oldest dropped first (memory stays bounded; the recent ones are kept, so the second
+    pass over a window reuses the runs of the first that the edge refinement left alone)."""
 
-    def __init__(self, tol: float, per_key: int = 16, max_bytes: int = 64 << 20) -> None:
+    def __init__(self, tol: float, per_key: int = 512, max_bytes: int = 64 << 20) -> None:
         self.tol, self.per_key, self.max_bytes = tol, per_key, max_bytes
-        self.table: dict[tuple[int, bool, int], list[tuple]] = {}  # (serial, (Δ_0, arrays...)) by key, oldest first
-        self.starts: dict[tuple[int, bool, int], np.ndarray] = {}  # the stacked Δ_0 of each key's entries
-        self.order: deque = deque()  # (key, serial) in the order stored
-        self.dead: set[int] = set()  # serials in order already dropped (a key's oldest, past per_key)
+        self.table: dict[tuple[int, bool], list[tuple]] = {}  # (serial, (Δ_0, arrays...), length) by group, oldest first
+        self.starts: dict[tuple[int, bool], tuple[np.ndarray, np.ndarray]] = {}  # stacked Δ_0 and lengths per group
+        self.order: deque = deque()  # (group, serial) in the order stored
+        self.dead: set[int] = set()  # serials in order already dropped (a group's oldest, past per_key)
         self.nbytes, self.serial = 0, 0
         self.hits = 0  # runs that reused a stored schedule
 
@@ -31,45 +32,57 @@ class Schedules:
     def size(self) -> int:
         return len(self.order) - len(self.dead)
 
+    def entries(self) -> list[tuple]:
+        """The stored entries (Δ_0, arrays...), oldest first per group."""
+        return [e for group in self.table.values() for _, e, _ in group]
+
     def find(self, key: tuple[int, bool, int], D0: np.ndarray, scale: float):
-        starts = self.starts.get(key)
-        if starts is None:
+        """A stored entry for a run of ``key`` = (mode, edge, length) from Δ_0 = D0, or None;
+        its arrays are at least that long (the run's schedule is their first length rows)."""
+        hit = self.starts.get(key[:2])
+        if hit is None:
             return None
-        dist = np.abs(starts - D0).max(axis=(1, 2))
+        starts, lengths = hit
+        dist = np.where(lengths >= key[2], np.abs(starts - D0).max(axis=(1, 2)), np.inf)
         best = int(np.argmin(dist))
-        if dist[best] > self.tol * scale:
+        if not dist[best] <= self.tol * scale:
             return None
         self.hits += 1
-        return self.table[key][best][1]
+        return self.table[key[:2]][best][1]
 
     def add(self, key: tuple[int, bool, int], entry: tuple) -> None:
         size = sum(a.nbytes for a in entry)
         if self.tol <= 0.0 or size > self.max_bytes:
             return
-        if len(self.table.get(key, ())) >= self.per_key:  # the key's oldest: dropped, its place in order left dead
-            oldest = self.table[key][0][0]
-            self._drop(key, oldest)
+        group = key[:2]
+        if len(self.table.get(group, ())) >= self.per_key:  # the group's oldest: dropped, its place in order left dead
+            oldest = self.table[group][0][0]
+            self._drop(group, oldest)
             self.dead.add(oldest)
         while self.nbytes + size > self.max_bytes:
-            k, serial = self.order.popleft()
+            g, serial = self.order.popleft()
             if serial in self.dead:
                 self.dead.discard(serial)
             else:
-                self._drop(k, serial)
+                self._drop(g, serial)
         self.serial += 1
-        self.table.setdefault(key, []).append((self.serial, entry))
-        self.order.append((key, self.serial))
+        self.table.setdefault(group, []).append((self.serial, entry, key[2]))
+        self.order.append((group, self.serial))
         self.nbytes += size
-        self.starts[key] = np.array([e[0] for _, e in self.table[key]])
+        self._restack(group)
 
-    def _drop(self, key: tuple[int, bool, int], serial: int) -> None:
-        entries = self.table[key]
-        i = next(i for i, (n, _) in enumerate(entries) if n == serial)
+    def _drop(self, group: tuple[int, bool], serial: int) -> None:
+        entries = self.table[group]
+        i = next(i for i, (n, _, _) in enumerate(entries) if n == serial)
         self.nbytes -= sum(a.nbytes for a in entries.pop(i)[1])
         if entries:
-            self.starts[key] = np.array([e[0] for _, e in entries])
+            self._restack(group)
         else:
-            del self.table[key], self.starts[key]
+            del self.table[group], self.starts[group]
+
+    def _restack(self, group: tuple[int, bool]) -> None:
+        entries = self.table[group]
+        self.starts[group] = (np.array([e[0] for _, e, _ in entries]), np.array([n for _, _, n in entries]))
 
 
 _SCHED: WeakKeyDictionary = WeakKeyDictionary()

@@ -59,19 +59,19 @@ def test_window_loglik_equals_the_per_sample_filter(variant, rate):
 @pytest.mark.parametrize("variant", ["current", "torque"])
 def test_stored_rts_gains_equal_computed_ones(variant):
     """The RTS gains copied from stored run schedules (a first pass stores the runs without
-    them, the first final pass fills them in, the next copies them) give the smoothed states
-    of the gains computed from P and P⁻, to rounding."""
+    them, the first final pass fills in the rows it uses, the next copies them) give the
+    smoothed states of the gains computed from P and P⁻, to rounding."""
     from drillstring_observer.core.stick_passes import rts_states, schedules
 
     M, x0, P0, u, y, st, _ = _case(variant, 100.0)
     filter_states(M, x0, u, y, P0, st, loglik=False)  # stores the runs, without A
-    filled = [e for entries in schedules(M).table.values() for _, e in entries]
-    assert filled and not any(bool(e[-1]) for e in filled)
+    filled = schedules(M).entries()
+    assert filled and not any(int(e[-1]) for e in filled)
     outs = []
     for _ in range(2):  # fills A in, then copies it
         xf, Pf, xp, Pp, _, A = filter_states(M, x0, u, y, P0, st, loglik=False, gains=True)
         outs.append((rts_states(M, xf, Pf, xp, Pp, A), rts_states(M, xf, Pf, xp, Pp)))
-    assert all(bool(e[-1]) for e in filled)
+    assert any(int(e[-1]) for e in filled)  # rows of A stored
     for got, want in outs:
         scale = np.max(np.abs(want), axis=0)
         assert np.max(np.abs(got - want) / scale) < 1e-12

@@ -1,5 +1,5 @@
 """The table of reusable run schedules stays within its byte bound, drops the oldest
-entries first, and still finds the entries it keeps."""
+entries first, and still finds the entries it keeps, for runs of their length or shorter."""
 
 from __future__ import annotations
 
@@ -20,14 +20,16 @@ def test_schedules_bounded_oldest_first():
         assert sch.nbytes <= 5 * one
     assert sch.size == 5 and sch.nbytes == 5 * one
     # key 0 was offered 0, 2, 4, 6 and key 1 1, 3, 5, 7; the bound dropped the oldest: 0, 1, 2
-    assert [e[0][0, 0] for _, e in sch.table[(0, False, 10)]] == [4.0, 6.0]
-    assert [e[0][0, 0] for _, e in sch.table[(1, False, 10)]] == [3.0, 5.0, 7.0]
+    assert [e[0][0, 0] for _, e, _ in sch.table[(0, False)]] == [4.0, 6.0]
+    assert [e[0][0, 0] for _, e, _ in sch.table[(1, False)]] == [3.0, 5.0, 7.0]
     assert sch.find((0, False, 10), np.full((4, 4), 2.0), 1.0) is None  # dropped
     hit = sch.find((1, False, 10), np.full((4, 4), 5.0 + 1e-12), 1.0)
     assert hit is not None and hit[1][0, 0, 0] == 5.0
     assert sch.find((1, False, 10), np.full((4, 4), 5.0 + 1e-6), 1.0) is None  # beyond tol × scale
-    assert sch.find((1, False, 11), np.full((4, 4), 5.0), 1.0) is None  # another length
-    assert sch.hits == 1
+    assert sch.find((1, False, 11), np.full((4, 4), 5.0), 1.0) is None  # longer than every stored run
+    assert sch.find((1, True, 10), np.full((4, 4), 5.0), 1.0) is None  # another edge type
+    short = sch.find((1, False, 7), np.full((4, 4), 5.0), 1.0)  # a shorter run: the stored one's first 7 rows
+    assert short is hit and sch.hits == 2
 
 
 def test_schedules_never_store_at_zero_tolerance():
@@ -44,6 +46,6 @@ def test_schedules_per_key_drop_then_bound():
     for key, value in ((0, 1.0), (0, 2.0), (0, 3.0), (1, 4.0), (1, 5.0), (1, 6.0), (2, 7.0)):
         sch.add((key, True, 10), _entry(value))
         assert sch.nbytes <= 4 * one
-    kept = {k[0]: [e[0][0, 0] for _, e in v] for k, v in sch.table.items()}
+    kept = {k[0]: [e[0][0, 0] for _, e, _ in v] for k, v in sch.table.items()}
     assert kept == {0: [3.0], 1: [5.0, 6.0], 2: [7.0]}  # 1, 4: past per_key; 2: the oldest left, for the bound
     assert sch.size == 4 and sch.nbytes == 4 * one
