@@ -8,12 +8,14 @@ Ct = Cb = 60, k 150; WOB 15 t -> 20 t at 20 s; seed 2) and the `lab-rig` preset 
 noise). Then the time of the filter, the RTS
 smoother and the stick/slip-aware smoother (as drillstring_analyze runs them: chunks of
 131072 samples) on a 1 h, 100 Hz log of voltage-step simulated for the hour (wall and this
-process's CPU seconds). ``--quick``: the timing only; ``--accuracy``: the accuracy only; ``--hours H``.
+process's CPU seconds; "it adds": over the filter, "over RTS": over the RTS smoother, the
+default estimator; the load average at the start). ``--quick``: the timing only; ``--accuracy``: the accuracy only; ``--hours H``.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
 import sys
 import time
 from pathlib import Path
@@ -101,9 +103,10 @@ def timing(hours=1.0, rate=100.0):
     p, tr, t_ns = hour_log(hours, rate)
     opts = ObserverOptions(sample_period=1 / rate)
     print(f"\n## Cost on a {hours:g} h, {rate:g} Hz log (voltage-step simulated; chunks of 131072 samples; best of 3, "
-          "wall / CPU s)\n")
-    print("| variant | filter (batch) | RTS smoother (filter + backward) | ratio | RTS adds | stick/slip-aware | it adds |")
-    print("|---|---|---|---|---|---|---|")
+          f"wall / CPU s; load average {os.getloadavg()[0]:.2f})\n")
+    print("| variant | filter (batch) | RTS smoother (filter + backward) | ratio | RTS adds | stick/slip-aware | it adds | "
+          "over RTS |")
+    print("|---|---|---|---|---|---|---|---|")
     for variant in ("current", "torque"):
         d = design_observer(p, "kalman", "paper", variant)
         u, y = inputs(tr, variant)
@@ -113,7 +116,7 @@ def timing(hours=1.0, rate=100.0):
         cells = [f"{a[0]:.3f} / {a[1]:.3f}" for a in (tf, ts)]
         print(f"| {variant} | {cells[0]} | {cells[1]} | {ts[0] / tf[0]:.2f} / {ts[1] / tf[1]:.2f} | "
               f"{ts[0] - tf[0]:.3f} / {ts[1] - tf[1]:.3f} | {tk[0]:.2f} / {tk[1]:.2f} | "
-              f"{tk[0] - tf[0]:.2f} / {tk[1] - tf[1]:.2f} |", flush=True)
+              f"{tk[0] - tf[0]:.2f} / {tk[1] - tf[1]:.2f} | {tk[0] - ts[0]:.2f} / {tk[1] - ts[1]:.2f} |", flush=True)
 
 
 if __name__ == "__main__":

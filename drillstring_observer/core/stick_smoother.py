@@ -32,14 +32,16 @@ jumps. On a segment of uniform interval h (state x = (ϕ, Ωt, Ωb[, i], Tob), S
 
 Vectorised (``stick_passes``): within a run of one mode the model is linear time-invariant,
 so the covariances of each run come from the closed-form solution of its Riccati equation
-around the mode's steady state (tables per mode, only the run ends chained), and the state
-recursions of steps 2-3 are blocked affine scans; the passes equal the per-sample recursions
-to ~1e-12 (``test/stick_reference.py``). In step 4 the covariance schedule of each shift is
-computed once per edge type from the edges' mean filtered covariance at the window start of
-the log's first window (the stick-slip cycle repeats, so the covariance there barely differs
-between cycles), and
-the states of all edges × shifts run at once (4D+1 steps). Segments with irregular
-intervals, NaNs or without stick-slip keep the linear smoother's estimate.
+around the mode's steady state (tables per mode, only the run ends chained), runs from a start
+Δ_0 met before reuse the stored schedule (``stick_schedules``), and the state recursions of
+steps 2-3 are banded triangular solves (BLAS ``dtbsv``); the passes equal the per-sample
+recursions to ~1e-12 (``test/stick_reference.py``). In step 4 (``stick_refine``) the
+covariance schedule of each shift is computed once per edge type from the edges' mean filtered
+covariance at the window start of the log's first window (the stick-slip cycle repeats, so the
+covariance there barely differs between cycles), with the window's whitened innovations as a
+linear map of its start state, inputs and outputs; the likelihoods of all edges × shifts are
+then one matrix product. Segments with irregular intervals, NaNs or without stick-slip keep
+the linear smoother's estimate.
 
 Parameters (``StickConfig``, fractions scale them to the rig): ``speed_fraction`` 0.05,
 ``min_fraction`` 0.04, ``slide_walk`` 0.3, ``stuck_walk`` 30, ``jump_fraction`` 0.3,
