@@ -19,7 +19,9 @@ Until its edge, a shift's filter is that of the latest shift (same modes, same c
 each shift keeps only its columns from its edge on, the latest one all of them, and the
 common part is a cumulative sum of the latest shift's (about half the columns of all shifts).
 Equal to the step-by-step recursion (``test/stick_reference.py`` ``window_loglik``) to
-rounding (~1e-12 relative).
+rounding (~1e-12 relative). The maps grow as D³ (D the shift range in samples): beyond
+``MAPS_MAX`` (32 MB; long stick-slip periods, e.g. 13 s at 100 Hz) the window's filter runs
+step by step instead, all edges and shifts at once (``_window_loglik_steps``).
 """
 
 from __future__ import annotations
@@ -85,25 +87,34 @@ def _whitened_maps(M, MF, KyPt, Si) -> np.ndarray:
     return out
 
 
+MAPS_MAX = 32 << 20  # bytes: larger innovation maps (long stick-slip periods: D ~ W³) use the step recursion
+
+
 def _template(M, P0: np.ndarray, modes: np.ndarray, first: np.ndarray):
     """What ``_window_loglik`` needs for the candidate patterns ``modes`` (C, W) whose edges
-    are at ``first`` (C,) (increasing): the maps of the columns kept (n_v, columns), the first
-    column of each shift but the last, the common samples k < first of each shift, and
-    Σ log det S per shift (C,)."""
+    are at ``first`` (C,) (increasing): ("maps", the maps of the columns kept (n_v, columns),
+    the first column of each shift but the last, the common samples k < first of each shift,
+    Σ log det S per shift (C,)), or, if those maps would exceed ``MAPS_MAX`` bytes, ("steps",
+    the schedule of ``_schedule``) for the step-by-step recursion."""
     MF, KyPt, Si, ld = _schedule(M, P0, modes)
+    C, W = modes.shape
+    if C * (W - 1) * (M.n + W * (M.ny + 1)) * M.ny * 8 > MAPS_MAX:
+        return "steps", MF, KyPt, Si, ld
     L = _whitened_maps(M, MF, KyPt, Si)  # (C, W−1, nv, ny)
-    C, nv = L.shape[0], L.shape[2]
+    nv = L.shape[2]
     cols = [np.moveaxis(L[-1], 1, 0).reshape(nv, -1)]  # the latest shift: every sample
     for c in range(C - 1):  # the others from their edge on (sample k is row k − 1)
         cols.append(np.moveaxis(L[c, first[c] - 1 :], 1, 0).reshape(nv, -1))
     sizes = np.array([a.shape[1] for a in cols])
-    return np.ascontiguousarray(np.concatenate(cols, axis=1)), np.cumsum(sizes)[:-1], first - 1, ld.sum(axis=1)
+    return "maps", np.ascontiguousarray(np.concatenate(cols, axis=1)), np.cumsum(sizes)[:-1], first - 1, ld.sum(axis=1)
 
 
 def _window_loglik(M, tpl, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Log-likelihood (E, C) of the real measurements of E windows (x0 (E, n), u (E, W),
     y (E, W, ny)) under the C shifts of the template ``tpl`` (``_template``), all at once."""
-    Lsel, starts, common, ldsum = tpl
+    if tpl[0] == "steps":
+        return _window_loglik_steps(M, *tpl[1:], x0, u, y)
+    Lsel, starts, common, ldsum = tpl[1:]
     E, n = x0.shape
     ny = M.ny
     v = np.concatenate((x0, np.concatenate((y, u[:, :, None]), axis=2).reshape(E, -1)), axis=1)  # time-major
@@ -113,6 +124,23 @@ def _window_loglik(M, tpl, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.n
     own = np.add.reduceat(sq, starts, axis=1)  # (E, C−1): each other shift from its edge on
     quad = np.concatenate((cum[:, common[:-1]] + own, cum[:, -1:]), axis=1)
     return -0.5 * (quad + ldsum[None, :])
+
+
+def _window_loglik_steps(M, MF, KyPt, Si, ld, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``_window_loglik`` step by step: the filter folded into the predictions, as row vectors
+    x⁻_k+1 = x⁻_k·MF_k + (y_k·KyPt_k + g_k), one product per step for all edges and shifts;
+    the innovations ν_k = y_k − C·x⁻_k and −½·Σ (νᵀ·S⁻¹·ν + log det S) after the loop."""
+    C, W = MF.shape[:2]
+    E, n = x0.shape
+    g = M.Ga * u[:, :-1, None] + M.Gb * u[:, 1:, None]  # (E, W−1, n): g[:, k−1] drives step k
+    yk = np.swapaxes(y, 0, 1)  # (W, E, ny)
+    off = yk[None, 1 : W - 1] @ KyPt[:, 1 : W - 1] + np.swapaxes(g[:, 1:], 0, 1)[None]  # (C, W−2, E, n)
+    xp = np.empty((C, W, E, n))
+    xp[:, 1] = x0 @ M.Phi.T + g[:, 0]
+    for k in range(1, W - 1):
+        xp[:, k + 1] = xp[:, k] @ MF[:, k] + off[:, k - 1]
+    nu = yk[None, 1:] - xp[:, 1:] @ M.C.T  # (C, W−1, E, ny)
+    return -0.5 * (np.sum((nu @ Si[:, 1:]) * nu, axis=(1, 3)).T + ld.sum(axis=1)[None, :])
 
 
 def _refine(M, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, meas=None) -> np.ndarray:

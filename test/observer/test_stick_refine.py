@@ -33,9 +33,17 @@ def _case(variant, rate):
     return M, zs[0] / s, P0, u, y, st, int(round(cfg.shift_fraction * period * rate))
 
 
+@pytest.mark.parametrize("form", ["maps", "steps"])
 @pytest.mark.parametrize("variant,rate", [("current", 100.0), ("torque", 100.0), ("torque", 10.0)])
-def test_window_loglik_equals_the_per_sample_filter(variant, rate):
+def test_window_loglik_equals_the_per_sample_filter(variant, rate, form, monkeypatch):
+    """Both forms of the refinement's likelihoods (one product with the tabulated maps; the
+    step recursion that long periods use, here by a zero ``MAPS_MAX``) equal the reference."""
     import stick_reference as ref
+
+    from drillstring_observer.core import stick_refine
+
+    if form == "steps":
+        monkeypatch.setattr(stick_refine, "MAPS_MAX", 0)
 
     M, x0, P0, u, y, st, D = _case(variant, rate)
     D = min(D, 8)  # the reference loops over shifts and steps: keep it small
@@ -49,7 +57,9 @@ def test_window_loglik_equals_the_per_sample_filter(variant, rate):
     w0 = edges - 2 * D - 1
     rows = w0[:, None] + np.arange(W)[None, :]
     Pw = Pf[w0].mean(axis=0)
-    got = _window_loglik(M, _template(M, Pw, modes, first), xf[w0], u[rows], y[rows])
+    tpl = _template(M, Pw, modes, first)
+    assert tpl[0] == form
+    got = _window_loglik(M, tpl, xf[w0], u[rows], y[rows])
     want = ref.window_loglik(M, Pw, modes, xf[w0], u[rows], y[rows])
     assert got.shape == (edges.size, shifts.size)
     assert np.max(np.abs(got - want)) < 1e-9 * np.max(np.abs(want))
