@@ -20,7 +20,7 @@ each shift keeps only its columns from its edge on, the latest one all of them, 
 common part is a cumulative sum of the latest shift's (about half the columns of all shifts).
 Equal to the step-by-step recursion (``test/stick_reference.py`` ``window_loglik``) to
 rounding (~1e-12 relative). The maps grow as D³ (D the shift range in samples): beyond
-``MAPS_MAX`` (32 MB; long stick-slip periods, e.g. 13 s at 100 Hz) the window's filter runs
+``MAPS_MAX`` (32 MB; long stick-slip periods, e.g. deep-well-wob at 100 Hz) the window's filter runs
 step by step instead, all edges and shifts at once (``_window_loglik_steps``).
 """
 
@@ -87,7 +87,7 @@ def _whitened_maps(M, MF, KyPt, Si) -> np.ndarray:
     return out
 
 
-MAPS_MAX = 32 << 20  # bytes: larger innovation maps (long stick-slip periods: D ~ W³) use the step recursion
+MAPS_MAX = 32 << 20  # bytes: larger innovation maps (they grow as D³: long stick-slip periods) use the step recursion
 
 
 def _template(M, P0: np.ndarray, modes: np.ndarray, first: np.ndarray):
