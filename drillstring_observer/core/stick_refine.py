@@ -21,7 +21,9 @@ common part is a cumulative sum of the latest shift's (about half the columns of
 Equal to the step-by-step recursion (``test/stick_reference.py`` ``window_loglik``) to
 rounding (~1e-12 relative). The maps grow as D³ (D the shift range in samples): beyond
 ``MAPS_MAX`` (32 MB; long stick-slip periods, e.g. deep-well-wob at 100 Hz) the window's filter runs
-step by step instead, all edges and shifts at once (``_window_loglik_steps``).
+step by step instead, all edges and shifts at once (``_window_loglik_steps``), and so do the
+first ``MAPS_AFTER`` (100) edges of a log (the maps cost ~0.1 s to tabulate: a 60 s log does
+not repay them, an hour does).
 """
 
 from __future__ import annotations
@@ -88,20 +90,28 @@ def _whitened_maps(M, MF, KyPt, Si) -> np.ndarray:
 
 
 MAPS_MAX = 32 << 20  # bytes: larger innovation maps (they grow as D³: long stick-slip periods) use the step recursion
+MAPS_AFTER = 100  # edges refined with the step recursion before the maps are tabulated (they pay off on long logs)
 
 
-def _template(M, P0: np.ndarray, modes: np.ndarray, first: np.ndarray):
+def _template(M, P0: np.ndarray, modes: np.ndarray, first: np.ndarray, maps: bool = True):
     """What ``_window_loglik`` needs for the candidate patterns ``modes`` (C, W) whose edges
-    are at ``first`` (C,) (increasing): ("maps", the maps of the columns kept (n_v, columns),
-    the first column of each shift but the last, the common samples k < first of each shift,
-    Σ log det S per shift (C,)), or, if those maps would exceed ``MAPS_MAX`` bytes, ("steps",
-    the schedule of ``_schedule``) for the step-by-step recursion."""
-    MF, KyPt, Si, ld = _schedule(M, P0, modes)
-    C, W = modes.shape
-    if C * (W - 1) * (M.n + W * (M.ny + 1)) * M.ny * 8 > MAPS_MAX:
-        return "steps", MF, KyPt, Si, ld
+    are at ``first`` (C,) (increasing): with ``maps`` and if they fit in ``MAPS_MAX`` bytes,
+    ``_as_maps``; else ("steps", the schedule of ``_schedule``) for the step recursion."""
+    sched = _schedule(M, P0, modes)
+    return _as_maps(M, sched, first) if maps and _fits(M, modes.shape) else ("steps", *sched)
+
+
+def _fits(M, shape: tuple[int, int]) -> bool:
+    C, W = shape
+    return C * (W - 1) * (M.n + W * (M.ny + 1)) * M.ny * 8 <= MAPS_MAX
+
+
+def _as_maps(M, sched, first: np.ndarray):
+    """("maps", the maps of the columns kept (n_v, columns), the first column of each shift
+    but the last, the common samples k < first of each shift, Σ log det S per shift (C,))."""
+    MF, KyPt, Si, ld = sched
     L = _whitened_maps(M, MF, KyPt, Si)  # (C, W−1, nv, ny)
-    nv = L.shape[2]
+    C, nv = L.shape[0], L.shape[2]
     cols = [np.moveaxis(L[-1], 1, 0).reshape(nv, -1)]  # the latest shift: every sample
     for c in range(C - 1):  # the others from their edge on (sample k is row k − 1)
         cols.append(np.moveaxis(L[c, first[c] - 1 :], 1, 0).reshape(nv, -1))
@@ -170,9 +180,13 @@ def _refine(M, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, mea
         w0 = e - 2 * D - 1
         rows = w0[:, None] + np.arange(W)[None, :]  # (E, W)
         key = (ent, D)  # one schedule per log: the covariance at an edge's window start barely varies
-        if key not in M.templates:
-            M.templates[key] = _template(M, Pf[w0].mean(axis=0), after if ent else ~after, first)
-        ll = _window_loglik(M, M.templates[key], xf[w0], u[rows], y[rows])  # (E, C)
+        hit = M.templates.get(key)  # [template, edges refined with it]
+        if hit is None:
+            hit = M.templates[key] = [_template(M, Pf[w0].mean(axis=0), after if ent else ~after, first, maps=False), 0]
+        if hit[0][0] == "steps" and hit[1] >= MAPS_AFTER and _fits(M, after.shape):
+            hit[0] = _as_maps(M, hit[0][1:], first)
+        hit[1] += e.size
+        ll = _window_loglik(M, hit[0], xf[w0], u[rows], y[rows])  # (E, C)
         best = shifts[np.argmax(ll, axis=1)]
         for edge, d in zip(e.tolist(), best.tolist()):
             lo, hi = (edge, edge + d) if d > 0 else (edge + d, edge)
