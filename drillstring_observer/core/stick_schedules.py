@@ -9,6 +9,30 @@ from weakref import WeakKeyDictionary
 import numpy as np
 
 
+class _Group:
+    """The entries of one (mode, edge type) in slots: their Δ_0 stacked (for one vectorised
+    distance per look-up), their lengths (0: a free slot) and age serials."""
+
+    def __init__(self, cap: int, n: int) -> None:
+        self.starts = np.zeros((cap, n, n))
+        self.lengths = np.zeros(cap, np.int64)
+        self.entries: list = [None] * cap
+        self.serials = np.zeros(cap, np.int64)
+        self.free = list(range(cap - 1, -1, -1))
+        self.hi = 0  # slots in use lie below this
+
+    def put(self, serial: int, entry: tuple, length: int) -> None:
+        i = self.free.pop()
+        self.starts[i], self.lengths[i], self.entries[i], self.serials[i] = entry[0], length, entry, serial
+        self.hi = max(self.hi, i + 1)
+
+    def take(self, serial: int) -> tuple:
+        i = int(np.flatnonzero((self.serials[: self.hi] == serial) & (self.lengths[: self.hi] > 0))[0])
+        entry, self.entries[i], self.lengths[i] = self.entries[i], None, 0
+        self.free.append(i)
+        return entry
+
+
 class Schedules:
     """Covariance schedules of whole runs already computed, for reuse: a run of the same mode
     and edge type, no longer than a stored one, whose Δ_0 is within ``tol``·max|P̄_m| of the
@@ -21,8 +45,7 @@ class Schedules:
 
     def __init__(self, tol: float, per_key: int = 512, max_bytes: int = 64 << 20) -> None:
         self.tol, self.per_key, self.max_bytes = tol, per_key, max_bytes
-        self.table: dict[tuple[int, bool], list[tuple]] = {}  # (serial, (Δ_0, arrays...), length) by group, oldest first
-        self.starts: dict[tuple[int, bool], tuple[np.ndarray, np.ndarray]] = {}  # stacked Δ_0 and lengths per group
+        self.groups: dict[tuple[int, bool], _Group] = {}
         self.order: deque = deque()  # (group, serial) in the order stored
         self.dead: set[int] = set()  # serials in order already dropped (a group's oldest, past per_key)
         self.nbytes, self.serial = 0, 0
@@ -32,57 +55,57 @@ class Schedules:
     def size(self) -> int:
         return len(self.order) - len(self.dead)
 
+    @property
+    def table(self) -> dict[tuple[int, bool], list[tuple]]:
+        """(serial, entry, length) of the stored entries per (mode, edge type), oldest first."""
+        out = {}
+        for key, g in self.groups.items():
+            used = [i for i in range(g.hi) if g.lengths[i] > 0]
+            if used:
+                out[key] = [(int(g.serials[i]), g.entries[i], int(g.lengths[i])) for i in sorted(used, key=lambda i: g.serials[i])]
+        return out
+
     def entries(self) -> list[tuple]:
-        """The stored entries (Δ_0, arrays...), oldest first per group."""
+        """The stored entries (Δ_0, arrays...)."""
         return [e for group in self.table.values() for _, e, _ in group]
 
     def find(self, key: tuple[int, bool, int], D0: np.ndarray, scale: float):
         """A stored entry for a run of ``key`` = (mode, edge, length) from Δ_0 = D0, or None;
         its arrays are at least that long (the run's schedule is their first length rows)."""
-        hit = self.starts.get(key[:2])
-        if hit is None:
+        g = self.groups.get(key[:2])
+        if g is None or g.hi == 0:
             return None
-        starts, lengths = hit
-        dist = np.where(lengths >= key[2], np.abs(starts - D0).max(axis=(1, 2)), np.inf)
+        dist = np.abs(g.starts[: g.hi] - D0).reshape(g.hi, -1).max(axis=1)
+        dist[g.lengths[: g.hi] < key[2]] = np.inf
         best = int(np.argmin(dist))
         if not dist[best] <= self.tol * scale:
             return None
         self.hits += 1
-        return self.table[key[:2]][best][1]
+        return g.entries[best]
 
     def add(self, key: tuple[int, bool, int], entry: tuple) -> None:
         size = sum(a.nbytes for a in entry)
         if self.tol <= 0.0 or size > self.max_bytes:
             return
         group = key[:2]
-        if len(self.table.get(group, ())) >= self.per_key:  # the group's oldest: dropped, its place in order left dead
-            oldest = self.table[group][0][0]
-            self._drop(group, oldest)
+        g = self.groups.get(group)
+        if g is None:
+            g = self.groups[group] = _Group(self.per_key, entry[0].shape[0])
+        if not g.free:  # the group's oldest: dropped, its place in order left dead
+            live = g.lengths > 0
+            oldest = int(g.serials[live].min())
+            self.nbytes -= sum(a.nbytes for a in g.take(oldest))
             self.dead.add(oldest)
         while self.nbytes + size > self.max_bytes:
-            g, serial = self.order.popleft()
+            k, serial = self.order.popleft()
             if serial in self.dead:
                 self.dead.discard(serial)
             else:
-                self._drop(g, serial)
+                self.nbytes -= sum(a.nbytes for a in self.groups[k].take(serial))
         self.serial += 1
-        self.table.setdefault(group, []).append((self.serial, entry, key[2]))
+        g.put(self.serial, entry, key[2])
         self.order.append((group, self.serial))
         self.nbytes += size
-        self._restack(group)
-
-    def _drop(self, group: tuple[int, bool], serial: int) -> None:
-        entries = self.table[group]
-        i = next(i for i, (n, _, _) in enumerate(entries) if n == serial)
-        self.nbytes -= sum(a.nbytes for a in entries.pop(i)[1])
-        if entries:
-            self._restack(group)
-        else:
-            del self.table[group], self.starts[group]
-
-    def _restack(self, group: tuple[int, bool]) -> None:
-        entries = self.table[group]
-        self.starts[group] = (np.array([e[0] for _, e, _ in entries]), np.array([n for _, _, n in entries]))
 
 
 _SCHED: WeakKeyDictionary = WeakKeyDictionary()
