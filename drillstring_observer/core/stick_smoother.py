@@ -51,8 +51,8 @@ variant's defaults (``default_config``): ``slide_walk`` 0.01 and ``shift_fractio
 100 Hz and finer (tuned on voltage-step seed 1, torque variant, 100 Hz), moving log-linearly
 in the interval to the common defaults at 10 Hz. ``reuse_tol`` 1e-9: a run reuses a stored
 covariance schedule whose Δ_0 is this close (× max|P̄|; 0: every run computed; ``stick_passes``).
-Cost: ``bench/smoother.py`` and ``bench/RESULTS.md`` (the section on the smoothers' cost: about
-4 s per hour of 100 Hz log; the issue's 3 s is not met).
+Cost: ``bench/smoother.py`` and ``bench/RESULTS.md`` ("Stick/slip pass cost": 1.6 s (current) /
+1.8 s (torque) per hour of 100 Hz log on top of the RTS smoother, one thread; the issue's ≤ 3 s).
 """
 
 from __future__ import annotations
