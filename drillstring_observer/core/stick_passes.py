@@ -17,17 +17,20 @@ filtered P are then computed at once (batched linear algebra).
 **States.** The filter x_k = (I − K_k·H_k)·(Φ·x_k−1 + g_k) + K_k·z_k (g_k = Γa·u_k−1 + Γb·u_k,
 pseudo-measurements of value 0) and the RTS pass x̂s_k = A_k·x̂s_k+1 + (x_k − A_k·x⁻_k+1),
 A_k = P_k·Φᵀ·(P⁻_k+1)⁻¹, are affine recursions x_k = F_k·x_k−1 + b_k with time-varying F_k:
-solved by a blocked scan (``affine_scan``): within blocks of ~√N samples the partial
-products and sums for all blocks at once, then the block starts chained, then every state
-from its block's start; 2·√N + √N small batched steps instead of N.
+the lower block-bidiagonal system x_k − F_k·x_k−1 = b_k, banded (bandwidth 2n − 1), solved
+by BLAS's banded triangular solve (``affine_scan``: the forward substitution in compiled
+code, O(N·n²), in chunks of 4096 samples; 3-4x cheaper than a blocked scan's batched n × n products and as exact as
+the per-sample recursion). The RTS pass stores its gains A with the run schedules.
 
 **Reuse of run schedules** (``Schedules``). A run's covariances are a function of its mode,
 its length, whether it starts at an edge (bump) and Δ_0 only, and the stick-slip cycle
 repeats: a run whose Δ_0 is within ``reuse_tol``·max|P̄_m| (default 1e-9) of a stored run's
-of the same key copies its P⁻, P, K, S, I − K·H and F instead of computing them (the Riccati
+of the same mode and edge type, at least as long, copies the first samples of its P⁻, P, K_y, S, (I − K·H)·(Γa, Γb), F and, once a final pass has
+computed them, the RTS gains A instead of computing them (the Riccati
 map contracts, so the schedules differ by no more than that; the estimates by < 1e-8 of each
 state's range, ``test_reused_run_schedules_equal_computed_ones``). The table is kept on the
-model for every window and pass of a log, bounded (8 per key, 256 in all: ≤ 40 MB). The runs do not
+model for every window and pass of a log, bounded (64 MB, the oldest
+dropped first: ``stick_schedules``). The runs do not
 converge to the steady state within a run at these tolerances (sliding runs of ~2.5 s, stuck
 runs of ~0.8 s at 100 Hz against Δ_j ≤ 1e-9·P̄ after 2-3 s sliding and > 10 s stuck for the
 torque variant), so the steady-state gain alone would not make the pass affine-time-invariant.
@@ -43,6 +46,10 @@ from weakref import WeakKeyDictionary
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
+from scipy.linalg.blas import dtbsv as _dtbsv
+from scipy.linalg.lapack import dgesv as _dgesv
+
+from drillstring_observer.core.stick_schedules import Schedules, schedules  # noqa: F401 (Schedules: re-exported)
 
 TABLE_TOL = 1e-13
 TABLE_MAX = 20000
@@ -54,6 +61,12 @@ def _mv(A: np.ndarray, x: np.ndarray) -> np.ndarray:
     if A.size > 4096:
         return np.einsum("...ij,...j->...i", A, x)
     return (A @ x[..., None])[..., 0]
+
+
+def _rmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A (..., n, m) · B (m, p) for one constant B, as one matrix product over the batch
+    (numpy's stacked products call BLAS per matrix)."""
+    return (np.ascontiguousarray(A).reshape(-1, A.shape[-1]) @ B).reshape(*A.shape[:-1], B.shape[-1])
 
 
 def _solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -85,34 +98,37 @@ def _solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return x
 
 
+def _gesv(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A⁻¹·B for one small matrix A (LAPACK gesv without ``np.linalg.solve``'s overhead)."""
+    x, info = _dgesv(A, B)[2:]
+    return x if info == 0 else np.linalg.solve(A, B)  # singular: np.linalg raises its LinAlgError
+
+
 def _rsolve(B: np.ndarray, A: np.ndarray) -> np.ndarray:
     """B·A⁻¹ for batches B (K, m, n), A (K, n, n)."""
     return np.swapaxes(_solve(np.swapaxes(A, 1, 2), np.swapaxes(B, 1, 2)), 1, 2)
 
 
-def affine_scan(F: np.ndarray, b: np.ndarray, x0: np.ndarray) -> np.ndarray:
-    """x_k = F_k·x_k−1 + b_k for k = 0..N−1 from x_−1 = x0: F (N, n, n), b (N, n); (N, n)."""
+def affine_scan(F: np.ndarray, b: np.ndarray, x0: np.ndarray, chunk: int = 4096) -> np.ndarray:
+    """x_k = F_k·x_k−1 + b_k for k = 0..N−1 from x_−1 = x0: F (N, n, n), b (N, n); (N, n).
+    The recursion is the lower block-bidiagonal system x_k − F_k·x_k−1 = b_k (unit diagonal,
+    bandwidth 2n − 1), solved by BLAS's banded triangular solve (``dtbsv``: the forward
+    substitution, sample by sample, in compiled code), ``chunk`` samples at a time (the band
+    stays in cache; each chunk starts from the last state of the one before)."""
     N, n = b.shape
-    if N == 0:
-        return b.copy()
-    B = max(1, int(math.ceil(math.sqrt(N))))
-    nb = -(-N // B)
-    pad = nb * B - N
-    Fp = np.concatenate((F, np.broadcast_to(np.eye(n), (pad, n, n)))).reshape(nb, B, n, n)
-    bp = np.concatenate((b, np.zeros((pad, n)))).reshape(nb, B, n)
-    c = np.empty((nb, B, n))
-    Pi = np.empty((nb, B, n, n))
-    c[:, 0], Pi[:, 0] = bp[:, 0], Fp[:, 0]
-    for j in range(1, B):
-        c[:, j] = _mv(Fp[:, j], c[:, j - 1]) + bp[:, j]
-        Pi[:, j] = Fp[:, j] @ Pi[:, j - 1]
-    starts = np.empty((nb, n))
-    s = np.asarray(x0, float)
-    for i in range(nb):
-        starts[i] = s
-        s = Pi[i, -1] @ s + c[i, -1]
-    x = _mv(Pi, starts[:, None, :]) + c
-    return x.reshape(nb * B, n)[:N]
+    kd = 2 * n - 1
+    out = np.empty((N, n))
+    band = np.zeros((min(chunk, N), n, kd + 1))  # A[c + d, c] at [c // n, c % n, d]: the lower band
+    x = np.asarray(x0, float)
+    for a in range(0, N, chunk):
+        m = min(chunk, N - a)
+        for j in range(n):  # row (k, i), column (k − 1, j): d = n + i − j
+            band[: m - 1, j, n - j : 2 * n - j] = -F[a + 1 : a + m, :, j]
+        rhs = np.array(b[a : a + m], dtype=float).reshape(-1)
+        rhs[:n] += F[a] @ x
+        out[a : a + m] = _dtbsv(kd, band[:m].reshape(m * n, kd + 1).T, rhs, lower=1, diag=1).reshape(m, n)
+        x = out[a + m - 1]
+    return out
 
 
 class ModeRiccati:
@@ -147,14 +163,15 @@ class ModeRiccati:
 
     def filtered_at(self, j: int, D0: np.ndarray, H: np.ndarray, R: np.ndarray) -> np.ndarray:
         """The filtered covariance at sample j of one run (Δ_0 = D0, n × n): ``delta`` and
-        ``_filtered`` for a single matrix, without the batched machinery."""
+        ``_filtered`` for a single matrix, without the batched machinery (LAPACK's gesv
+        called directly: a third of ``np.linalg.solve``'s cost on matrices this small)."""
         if j >= self.L:
             P = self.Pbar.copy()
         else:
             Fp = self.Fp[j]
-            P = self.Pbar + Fp @ np.linalg.solve((np.eye(D0.shape[0]) + self.W[j] @ D0).T, D0.T).T @ Fp.T
+            P = self.Pbar + Fp @ _gesv((np.eye(D0.shape[0]) + self.W[j] @ D0).T, D0.T).T @ Fp.T
         PHt = P @ H.T
-        Pf = P - PHt @ np.linalg.solve(H @ PHt + R, PHt.T)
+        Pf = P - PHt @ _gesv(H @ PHt + R, PHt.T)
         return 0.5 * (Pf + Pf.T)
 
     def delta(self, j: np.ndarray, D0: np.ndarray) -> np.ndarray:
@@ -203,54 +220,6 @@ def _missing_run(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.n
     return P
 
 
-class Schedules:
-    """Covariance schedules of whole runs already computed, for reuse: a run of the same mode,
-    length and edge type whose Δ_0 is within ``tol``·max|P̄_m| of a stored one gets the stored
-    P⁻, P, K, S (the Riccati map contracts, so the schedules differ by no more than that).
-    The stick-slip cycle repeats, so most runs of a log find one. At most ``per_key`` entries
-    per (mode, bump, length) and ``total`` in all (memory stays bounded)."""
-
-    def __init__(self, tol: float, per_key: int = 8, total: int = 256) -> None:
-        self.tol, self.per_key, self.total = tol, per_key, total
-        self.table: dict[tuple[int, bool, int], tuple[np.ndarray, list[tuple]]] = {}  # (stacked Δ_0, entries)
-        self.size = 0
-        self.hits = 0  # runs that reused a stored schedule
-
-    def find(self, key: tuple[int, bool, int], D0: np.ndarray, scale: float):
-        hit = self.table.get(key)
-        if hit is None:
-            return None
-        starts, entries = hit
-        dist = np.abs(starts[: len(entries)] - D0).max(axis=(1, 2))
-        best = int(np.argmin(dist))
-        if dist[best] > self.tol * scale:
-            return None
-        self.hits += 1
-        return entries[best]
-
-    def add(self, key: tuple[int, bool, int], entry: tuple) -> None:
-        if self.tol <= 0.0 or self.size >= self.total:
-            return
-        hit = self.table.get(key)
-        if hit is None:
-            hit = self.table[key] = (np.empty((self.per_key, *entry[0].shape)), [])
-        if len(hit[1]) < self.per_key:
-            hit[0][len(hit[1])] = entry[0]
-            hit[1].append(entry)
-            self.size += 1
-
-
-_SCHED: WeakKeyDictionary = WeakKeyDictionary()
-
-
-def schedules(M) -> Schedules:
-    """The run schedules of a ``StickModel`` (tolerance ``M.reuse_tol``, 0: never reused)."""
-    hit = _SCHED.get(M)
-    if hit is None:
-        hit = _SCHED[M] = Schedules(float(getattr(M, "reuse_tol", 0.0)))
-    return hit
-
-
 def _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy):
     """The filtered covariance chained run by run: Δ_0 of each run (R, n, n), and the stored
     schedule each run reuses (None: to compute)."""
@@ -258,38 +227,42 @@ def _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy):
     D0 = np.zeros((a.size, M.n, M.n))
     found: list = [None] * a.size
     P = P0
+    ml, ok = modes.tolist(), meas.tolist()
     for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
-        m = int(modes[x])
-        bump = bool(modes[x] != modes[x - 1])
-        if not meas[x]:
+        m = int(ml[x])
+        bump = ml[x] != ml[x - 1]
+        if not ok[x]:
             P = _missing_run(M, P, x, y, modes, bump, Pp, Pf, K, Sy)
             continue
         R_ = ric[m]
         D0[r] = M.Phi @ P @ M.Phi.T + M.Q[m] + (M.bump if bump else 0.0) - R_.Pbar
         found[r] = sch.find((m, bump, y - x), D0[r], R_.scale) if sch.tol > 0.0 else None
         if found[r] is not None:
-            P = found[r][2][-1]
+            P = found[r][2][y - 1 - x]
             continue
         P = R_.filtered_at(y - 1 - x, D0[r], *((M.Hall, M.Rall) if m else (M.C, M.R)))
     return D0, found
 
 
-def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
-    """Predicted P⁻ and filtered P (N, n, n) and gains per sample of the mode sequence
-    ``modes`` (N,) bool; sample 0 is the start (P = P0, no update); ``meas`` (N,) bool: the
-    real measurement is there. Gains K (N, n, ny+2): the first ny columns for the real
-    measurements, the last two for the pseudo-measurements; S of the real measurements;
-    I − K·H and the state transition F = (I − K·H)·Φ (N, n, n). Runs whose schedule was
-    computed before (``Schedules``) copy it."""
+def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray, gains: bool = False):
+    """Predicted P⁻ and filtered P (N, n, n) per sample of the mode sequence ``modes`` (N,)
+    bool; sample 0 is the start (P = P0, no update); ``meas`` (N,) bool: the real measurement
+    is there. Then the gains of the real measurements K_y (N, n, ny) (the pseudo-measurements
+    are 0: their gains do not reach the states), S of the real measurements (N, ny, ny), the
+    input gains (I − K·H)·(Γa, Γb) (N, n, 2), the state transition F = (I − K·H)·Φ (N, n, n)
+    and, if ``gains``, the RTS gains A_k = P_k·Φᵀ·(P⁻_k+1)⁻¹ (N, n, n; the last row 0), else
+    None. Runs whose schedule was computed before (``Schedules``: a stored run at least as
+    long, from the same Δ_0) copy it (their A too, once a final pass has computed it)."""
     N, n, ny = modes.size, M.n, M.ny
     ric, sch = riccatis(M), schedules(M)
     edge = np.flatnonzero((modes[1:] != modes[:-1]) | (meas[1:] != meas[:-1])) + 1
     a = np.concatenate(([1], edge))
     b = np.append(edge, N)
     a, b = a[a < b], b[a < b]
-    out = (np.empty((N, n, n)), np.empty((N, n, n)), np.zeros((N, n, ny + 2)), np.empty((N, ny, ny)),
-           np.empty((N, n, n)), np.empty((N, n, n)))
-    Pp, Pf, K, Sy, IKH, F = out
+    out = (np.empty((N, n, n)), np.empty((N, n, n)), np.zeros((N, n, ny)), np.empty((N, ny, ny)),
+           np.empty((N, n, 2)), np.empty((N, n, n)))
+    Pp, Pf, Ky, Sy, G, F = out
+    K = np.zeros((N, n, ny + 2))  # all gains, of the samples computed here
     Pp[0] = Pf[0] = P0
     Sy[0] = np.eye(ny)
     D0, found = _chain(M, P0, modes, meas, a, b, Pp, Pf, K, Sy)
@@ -308,49 +281,79 @@ def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray):
     Hc = np.zeros((calc.size, ny + 2, n))
     Hc[meas[calc], :ny] = M.C
     Hc[modes[calc] & (calc > 0), ny:] = M.Hp
-    IKH[calc] = np.eye(n) - K[calc] @ Hc
-    F[calc] = IKH[calc] @ M.Phi
+    IKH = np.eye(n) - K[calc] @ Hc
+    F[calc] = _rmul(IKH, M.Phi)
+    G[calc] = _rmul(IKH, np.column_stack((M.Ga, M.Gb)))
+    Ky[calc] = K[calc, :, :ny]
     for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
         if found[r] is not None:
             for dst, src in zip(out, found[r][1:]):
-                dst[x:y] = src
-        elif meas[x] and sch.tol > 0.0:
-            key = (int(modes[x]), bool(modes[x] != modes[x - 1]), y - x)
-            sch.add(key, (D0[r], *(arr[x:y].copy() for arr in out)))
-    return out
+                dst[x:y] = src[: y - x]
+    A = _rts_gains(M, Pf, Pp, a, b, found) if gains else None
+    if sch.tol > 0.0:
+        for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
+            if found[r] is None and meas[x]:
+                key = (int(modes[x]), bool(modes[x] != modes[x - 1]), y - x)
+                rts = (A[x:y].copy(), np.array(y - 1 - x)) if gains else (np.empty((y - x, n, n)), np.array(0))
+                sch.add(key, (D0[r], *(arr[x:y].copy() for arr in out), *rts))
+    return (*out, A)
+
+
+def _rts_gains(M, Pf, Pp, a, b, found) -> np.ndarray:
+    """A_k = P_k·Φᵀ·(P⁻_k+1)⁻¹ (N, n, n), the last row 0: copied inside the runs whose stored
+    schedule has them, computed elsewhere (and then stored on the schedules that lacked them)."""
+    N, n = Pf.shape[:2]
+    A = np.zeros((N, n, n))
+    need = np.ones(N - 1, bool)
+    late = []
+    for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
+        if found[r] is None or y - x < 2:
+            continue
+        if found[r][-1] >= y - 1 - x:  # A inside the run (its last sample's A needs the next run's P⁻)
+            A[x : y - 1] = found[r][-2][: y - 1 - x]
+            need[x : y - 1] = False
+        else:
+            late.append((x, y, found[r]))
+    k = np.flatnonzero(need)
+    A[k] = _rsolve(_rmul(Pf[k], M.Phi.T), Pp[k + 1])
+    for x, y, entry in late:  # the entry's A now valid on its first y − 1 − x rows
+        entry[-2][: y - 1 - x] = A[x : y - 1]
+        entry[-1][()] = max(int(entry[-1]), y - 1 - x)
+    return A
 
 
 def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarray, modes: np.ndarray,
-                  meas: np.ndarray | None = None, loglik: bool = True):
+                  meas: np.ndarray | None = None, loglik: bool = True, gains: bool = False):
     """The time-varying filter over a segment (scaled states): (x filtered, P filtered,
-    x predicted, P predicted, loglik of the real measurements, None unless ``loglik``);
+    x predicted, P predicted, loglik of the real measurements, None unless ``loglik``), and
+    with ``gains`` the RTS gains (``covariances``) for ``rts_states`` as a sixth item;
     sample 0 = (x0, Pf0); ``meas`` (N,) bool: the samples with the real measurement
     (default all; y is not read where it is False)."""
-    N, n, ny = modes.size, M.n, M.ny
+    N, n = modes.size, M.n
     meas = np.ones(N, bool) if meas is None else np.asarray(meas, bool)
-    Pp, Pf, K, Sy, IKH, F = covariances(M, Pf0, modes, meas)
+    Pp, Pf, Ky, Sy, G, F, A = covariances(M, Pf0, modes, meas, gains)
     y = np.where(meas[:, None], y, 0.0)
-    g = np.zeros((N, n))
-    g[1:] = M.Ga * u[:-1, None] + M.Gb * u[1:, None]
-    bvec = _mv(IKH, g) + _mv(K[:, :, :ny], y)
+    uu = np.column_stack((u[:-1], u[1:]))  # (u_k−1, u_k) of step k
+    bvec = _mv(G[1:], uu) + _mv(Ky[1:], y[1:])
     xf = np.empty((N, n))
     xf[0] = x0
-    xf[1:] = affine_scan(F[1:], bvec[1:], x0)
+    xf[1:] = affine_scan(F[1:], bvec, x0)
     xp = np.empty_like(xf)
     xp[0] = x0
-    xp[1:] = xf[:-1] @ M.Phi.T + g[1:]
-    if not loglik:
-        return xf, Pf, xp, Pp, None
-    k = np.flatnonzero(meas[1:]) + 1
-    nu = y[k] - xp[k] @ M.C.T
-    sol = np.linalg.solve(Sy[k], nu[..., None])[..., 0]
-    ll = -0.5 * float(np.sum(np.einsum("km,km->k", nu, sol)) + np.sum(np.linalg.slogdet(Sy[k])[1]))
-    return xf, Pf, xp, Pp, ll
+    xp[1:] = xf[:-1] @ M.Phi.T + M.Ga * u[:-1, None] + M.Gb * u[1:, None]
+    ll = None
+    if loglik:
+        k = np.flatnonzero(meas[1:]) + 1
+        nu = y[k] - xp[k] @ M.C.T
+        sol = np.linalg.solve(Sy[k], nu[..., None])[..., 0]
+        ll = -0.5 * float(np.sum(np.einsum("km,km->k", nu, sol)) + np.sum(np.linalg.slogdet(Sy[k])[1]))
+    return (xf, Pf, xp, Pp, ll, A) if gains else (xf, Pf, xp, Pp, ll)
 
 
-def rts_states(M, xf: np.ndarray, Pf: np.ndarray, xp: np.ndarray, Pp: np.ndarray) -> np.ndarray:
-    """The time-varying RTS pass (N, n) from the filter's states and covariances."""
-    A = _rsolve(Pf[:-1] @ M.Phi.T, Pp[1:])  # A = P·Φᵀ·P⁻⁻¹
+def rts_states(M, xf: np.ndarray, Pf: np.ndarray, xp: np.ndarray, Pp: np.ndarray, A: np.ndarray | None = None) -> np.ndarray:
+    """The time-varying RTS pass (N, n) from the filter's states and covariances (and its
+    gains A from ``filter_states(..., gains=True)``, computed here if not given)."""
+    A = _rsolve(_rmul(Pf[:-1], M.Phi.T), Pp[1:]) if A is None else A[:-1]  # A = P·Φᵀ·P⁻⁻¹
     bvec = xf[:-1] - _mv(A, xp[1:])
     xs = np.empty_like(xf)
     xs[-1] = xf[-1]
