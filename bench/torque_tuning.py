@@ -32,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from smoother import NOISE, SCENARIOS, inputs, rms, smooth
 
 from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.gains import KalmanTuning
+from drillstring_observer.core.gains import TABLE1_TUNING, KalmanTuning
 from drillstring_observer.core.smoother import steady
 from drillstring_observer.core.stick_smoother import StickConfig, default_config, stick_smooth_segment
 from drillstring_sim.core.params import DrillStringParams
@@ -75,7 +75,7 @@ def best_linear(case: Case, x0: dict, names=NAMES):
 
 
 def linear(case: Case) -> None:
-    d = KalmanTuning().__dict__
+    d = KalmanTuning().for_rig(KALMAN_RIG).__dict__
     print("## 1. Linear RTS, torque 100 Hz, voltage-step seed 1\n")
     print(f"default tuning: {rms(case.tr, case.rts()[1])[0]:.4f} rad/s, {rms(case.tr, case.rts()[1])[1]:.0f} N·m")
     best, r, nfev = best_linear(case, d)
@@ -94,7 +94,7 @@ def noise_floor() -> None:
     names = NAMES[:4]
     for sig in (0.01, 0.003, 0.001, 0.0001):
         case = Case(dataclasses.replace(SCENARIOS["voltage-step"], noise=SensorNoise(sig, 10 * sig)))
-        x0 = {**KalmanTuning().__dict__, "speed_std": 3 * sig}
+        x0 = {**KalmanTuning().for_rig(KALMAN_RIG).__dict__, "speed_std": 3 * sig}
         _, r, _ = best_linear(case, x0, names)
         print(f"| {sig:g} | {10 * sig:g} | {r[0]:.4f} | {r[1]:.0f} |", flush=True)
 
@@ -146,14 +146,14 @@ def between_rates() -> None:
 
 
 def lab_rig() -> None:
-    print("\n## 6. lab-rig, torque variant (same sensor noise): default tuning | rig-scaled tuning\n")
+    print("\n## 6. lab-rig, torque variant (same sensor noise): Table 1's tuning | the rig default | rig-scaled by hand\n")
     ref = max(KALMAN_RIG.cutting_torque, KALMAN_RIG.k, 1.0)
     print("| rate | tuning | RTS | StickConfig() | default_config |\n|---|---|---|---|---|")
     for rate in (100.0, 10.0):
         case = Case(SCENARIOS["lab-rig"], rate)
         p = case.p
         scaled = KalmanTuning(tob_walk=1e7 * (max(p.cutting_torque, p.k, 1.0) / ref) ** 2, torque_std=0.3 * p.K)
-        for label, tun in (("default", KalmanTuning()), (f"tob_walk {scaled.tob_walk:.3g}, torque_std {scaled.torque_std:.3g}", scaled)):
+        for label, tun in (("Table 1's", KalmanTuning(**TABLE1_TUNING)), ("rig default", KalmanTuning()), (f"tob_walk {scaled.tob_walk:.3g}, torque_std {scaled.torque_std:.3g}", scaled)):
             r = (rms(case.tr, case.rts(tun)[1]), case.stick(StickConfig(), tun), case.stick(None, tun))
             print(f"| {rate:g} Hz | {label} | " + " | ".join("{:.3f}, {:.2f}".format(*x) for x in r) + " |", flush=True)
 

@@ -14,10 +14,12 @@
     pair_tolerance: 0.0005    # s, 0 - 1
     sensor_timeout: 1.0       # s, 0.01 - 3600
     sample_period: 0.0        # s; 0 = learn from the first interval
-    speed_std: 0.03           # rad/s (about 3x the sensor noise)
-    current_std: 0.3          # A
-    torque_std: 15.0          # N·m
-    tob_walk: 1.0e7           # (N·m)^2/s
+    # Kalman noise: 0 = the rig's default (Table 1's values on Table 1's rig; torque_std and tob_walk
+    # scaled with the rig's torque scale max(Tc, k, 1 N·m)); a value set here wins
+    speed_std: 0.0            # rad/s (about 3x the sensor noise; Table 1: 0.03)
+    current_std: 0.0          # A (Table 1: 0.3)
+    torque_std: 0.0           # N·m (Table 1: 15, x T/2600 N·m)
+    tob_walk: 0.0             # (N·m)^2/s (Table 1: 1e7, x (T/2600 N·m)^2)
     # detector: time constants in s (0 = that many periods of the measured stick-slip period)
     period: 0.0               # s; 0 = measured from the bit speed
     window: 0.0               # s

@@ -53,6 +53,17 @@ class AugmentedSystem:
         return self.Cz.shape[0]
 
 
+SPEED_SCALE = 3.0  # rad/s: the typical speed of every rig (the parameters carry no nominal speed)
+
+
+def rig_scales(params: DrillStringParams) -> dict[str, float]:
+    """The rig's typical magnitudes (SI): torque T = max(Tc, k·1 rad, 1 N·m) [N·m], the motor
+    current that gives it, T/K [A], and speed [rad/s]; they scale the states of the design and
+    the Kalman tuning's defaults (``gains.rig_tuning``)."""
+    torque = max(params.cutting_torque, params.k, 1.0)
+    return {"torque": torque, "current": torque / params.K, "speed": SPEED_SCALE}
+
+
 def augmented_system(params: DrillStringParams, variant: Variant | str = Variant.CURRENT) -> AugmentedSystem:
     """Az, Bz, Cz of eq. (13) from the model's own matrices, checked observable."""
     variant = Variant(variant)
@@ -63,9 +74,9 @@ def augmented_system(params: DrillStringParams, variant: Variant | str = Variant
     Az[:n, n:] = lm.E
     Bz = np.vstack([lm.B, [[0.0]]])
     Cz = np.hstack([lm.C, np.zeros((lm.C.shape[0], 1))])
-    torque = max(params.cutting_torque, params.k, 1.0)  # N·m
-    speed = 3.0  # rad/s
-    scales = {"twist": torque / params.k, "top_speed": speed, "bit_speed": speed, "current": torque / params.K}
+    rig = rig_scales(params)
+    torque, speed = rig["torque"], rig["speed"]
+    scales = {"twist": torque / params.k, "top_speed": speed, "bit_speed": speed, "current": rig["current"]}
     sx = np.array([scales[s] for s in lm.state_names] + [torque])
     sy = np.array([scales[s] for s in lm.output_names])
     system = AugmentedSystem(Az, Bz, Cz, (*lm.state_names, "torque_on_bit"), lm.output_names, lm.input_name, sx, sy)

@@ -103,12 +103,12 @@ def design_observer(
         raise ObserverDesignError(f"variant must be 'current' or 'torque', got {variant!r}") from None
     system = augmented_system(params, variant)
     pl = parse_poles(poles, system.n) if spec.uses_poles else None
-    tuning = (tuning or KalmanTuning()) if spec.uses_tuning else None
+    tuning = (tuning or KalmanTuning()).for_rig(params) if spec.uses_tuning else None
     key = (params, spec.name, pl, variant, tuning)
     hit = _MEMO.get(key)
     if hit is not None:
         return hit
-    made = ObserverDesign(system, spec.name, pl or (), spec.continuous_gain(system, pl), tuning or KalmanTuning())
+    made = ObserverDesign(system, spec.name, pl or (), spec.continuous_gain(system, pl), tuning or KalmanTuning().for_rig(params))
     if len(_MEMO) >= 32:
         _MEMO.clear()
     _MEMO[key] = made

@@ -25,8 +25,9 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 from scipy.signal import place_poles
 
-from drillstring_observer.core.augmented import AugmentedSystem
+from drillstring_observer.core.augmented import AugmentedSystem, rig_scales
 from drillstring_observer.core.discretise import DiscreteObserver, _van_loan, filter_form, scaled_discrete
+from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.errors import ObserverDesignError
 
 if TYPE_CHECKING:
@@ -74,30 +75,64 @@ def design_spec(name: str) -> GainDesign:
     return spec
 
 
+# The defaults on Table 1's rig (tuned on voltage-step, σ(Ωt) 0.01 rad/s, σ(i) 0.1 A), and
+# the power of each rig scale (torque, current, speed) that carries them to another rig.
+TABLE1_TUNING = {"speed_std": 0.03, "current_std": 0.3, "torque_std": 15.0, "tob_walk": 1e7, "bit_accel": 1.0,
+                 "top_accel": 1e-7}
+TUNING_SCALING = {"speed_std": ("speed", 0), "current_std": ("current", 0), "torque_std": ("torque", 1),
+                  "tob_walk": ("torque", 2), "bit_accel": ("speed", 2), "top_accel": ("speed", 2)}
+
+
 @dataclass(frozen=True)
 class KalmanTuning:
-    """Noise model of the Kalman design (SI units).
+    """Noise model of the Kalman design (SI units); a field left None is derived from the rig.
 
     Measurement std used by the design: surface speed [rad/s], motor current [A],
     surface torque [N·m]. Set them to about 3× the sensors' white-noise std: Tob is
     not really a random walk (it ramps while stuck and jumps at breakaway), and the
     extra measurement weight absorbs that model error. Process: Tob random-walk
     intensity [(N·m)²/s], bit and top-drive acceleration noise [(rad/s)²/s].
-    The defaults were tuned on ``voltage-step`` with σ(Ωt) = 0.01 rad/s and
-    σ(i) = 0.1 A (README, "Observer accuracy").
+
+    Defaults (``for_rig``): ``TABLE1_TUNING`` (tuned on ``voltage-step`` with σ(Ωt) =
+    0.01 rad/s and σ(i) = 0.1 A; README, "Observer accuracy") times the rig's scales
+    relative to Table 1's (``augmented.rig_scales``, powers in ``TUNING_SCALING``): the torque
+    scale T = max(Tc, k·1 rad, 1 N·m) gives ``torque_std`` × T/T₁ and ``tob_walk`` × (T/T₁)²;
+    the acceleration noises go with the speed scale squared (3 rad/s on every rig: the
+    parameters carry no nominal speed). ``speed_std`` and ``current_std`` are the sensors'
+    (≈ 3× their noise), not the rig's: scaled with the current scale T/K the lab rig's
+    current_std (0.02 A) falls below a 0.1 A sensor's noise and its RTS error triples
+    (0.94 against 0.27 rad/s at 100 Hz; README, "The observer"). On Table 1's parameters the
+    ratios are exactly 1, so the values are exactly ``TABLE1_TUNING``'s.
     """
 
-    speed_std: float = 0.03
-    current_std: float = 0.3
-    torque_std: float = 15.0
-    tob_walk: float = 1e7
-    bit_accel: float = 1.0
-    top_accel: float = 1e-7
+    speed_std: float | None = None
+    current_std: float | None = None
+    torque_std: float | None = None
+    tob_walk: float | None = None
+    bit_accel: float | None = None
+    top_accel: float | None = None
 
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
+            if value is None:
+                continue
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ObserverDesignError(f"kalman {name} must be > 0, got {value!r}")
+
+    def for_rig(self, params: DrillStringParams) -> KalmanTuning:
+        """This tuning with every field left None set to the rig's default (``rig_tuning``)."""
+        rig = rig_tuning(params)
+        return KalmanTuning(**{k: (rig[k] if v is None else v) for k, v in self.__dict__.items()})
+
+
+def rig_tuning(params: DrillStringParams) -> dict[str, float]:
+    """The default tuning for ``params``: ``TABLE1_TUNING`` × the rig's scales over Table 1's."""
+    mine, ref = rig_scales(params), rig_scales(DrillStringParams())
+    out = {}
+    for name, (scale, power) in TUNING_SCALING.items():
+        ratio = mine[scale] / ref[scale]  # exactly 1.0 on Table 1
+        out[name] = TABLE1_TUNING[name] * ratio**power
+    return out
 
 
 @register

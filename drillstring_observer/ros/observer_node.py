@@ -89,7 +89,7 @@ class ObserverNode(Node):
         params = load_params(v["params_file"] or None)
         parse_poles(v["poles"], 5 if v["variant"] == "current" else 4)  # refuse a bad pole list even while unused
         check_lag(float(v["lag"]), v["design"])
-        tuning = KalmanTuning(**{n: float(v[n]) for n in KALMAN_PARAMS})
+        tuning = KalmanTuning(**{n: float(v[n]) or None for n in KALMAN_PARAMS})  # 0: the rig's default
         design = design_observer(params, v["design"], v["poles"], v["variant"], tuning)
         det_cfg = DetectorConfig(**{n: float(v[n]) for n in DETECTOR_PARAMS}, timeout=float(v["sensor_timeout"]))
         opts = ObserverOptions(sample_period=float(v["sample_period"]) or None, timeout=float(v["sensor_timeout"]))

@@ -1,22 +1,25 @@
 """The parameters of the ``drillstring_observer`` node: one table that declares,
 validates and documents them (README, "Observer parameters"). The Kalman and detector
-defaults are those of the core's ``KalmanTuning`` and ``DetectorConfig``."""
+defaults are those of the core's ``DetectorConfig``; a Kalman noise parameter left at 0 takes
+the core's default for the rig (``KalmanTuning.for_rig``: Table 1's values on Table 1's rig)."""
 
 from __future__ import annotations
 
-from drillstring_observer.core.design import POLE_PRESETS, KalmanTuning, Variant, design_names
+from drillstring_observer.core.design import POLE_PRESETS, Variant, design_names
 from drillstring_observer.core.detector import DetectorConfig
 from drillstring_observer.core.detector_config import SETTABLE
+from drillstring_observer.core.gains import TABLE1_TUNING, TUNING_SCALING
 from drillstring_sim.io import topics as T
 from drillstring_sim.ros.parameters import ParamSpec, ParamTable
 
 NODE_NAME = "drillstring_observer"
-_KAL = KalmanTuning()
 _DET = DetectorConfig()
 
 
-def _kalman(name: str, unit: str, lo: float, hi: float, what: str) -> ParamSpec:
-    return ParamSpec(name, float, float(getattr(_KAL, name)), f"Kalman design: {what}", unit, (lo, hi))
+def _kalman(name: str, unit: str, hi: float, what: str) -> ParamSpec:
+    scale, power = TUNING_SCALING[name]
+    rig = f"Table 1's {TABLE1_TUNING[name]:g}" + (f" × the rig's {scale} scale{'²' if power == 2 else ''} over Table 1's" if power else "")
+    return ParamSpec(name, float, 0.0, f"Kalman design: {what}; 0 = the rig's default ({rig})", unit, (0.0, hi))
 
 
 def _detector(name: str, unit: str, lo: float, hi: float, what: str) -> ParamSpec:
@@ -54,9 +57,9 @@ OBSERVER_PARAMS = ParamTable(NODE_NAME, [
               "published this late and stamped with the time it is for; 0 = off. Within 1.3x of the whole-log smoother's error "
               "from 0.5 s (current variant, 100 and 10 Hz), 1 s (torque, 100 Hz), 1.5 s (torque, 10 Hz); ~20 µs per sample",
               "s", (0.0, 10.0)),
-    _kalman("speed_std", "rad/s", 1e-9, 1e3, "surface speed measurement std"),
-    _kalman("current_std", "A", 1e-9, 1e5, "motor current measurement std"),
-    _kalman("torque_std", "N·m", 1e-9, 1e7, "surface torque measurement std"),
-    _kalman("tob_walk", "(N·m)²/s", 1e-3, 1e15, "torque-on-bit random-walk intensity"),
+    _kalman("speed_std", "rad/s", 1e3, "surface speed measurement std"),
+    _kalman("current_std", "A", 1e5, "motor current measurement std"),
+    _kalman("torque_std", "N·m", 1e7, "surface torque measurement std"),
+    _kalman("tob_walk", "(N·m)²/s", 1e15, "torque-on-bit random-walk intensity"),
     *(_detector(name, unit, 0.0, hi, what) for name, (unit, what, hi) in SETTABLE.items()),
 ])
