@@ -2,17 +2,20 @@
 
 RMS error after 5 s of bit speed [rad/s] and torque-on-bit [N·m], noise σ(Ωt) 0.01 rad/s,
 σ(i) 0.1 A, default tuning, for the causal filter, the linear RTS smoother and the
-stick/slip-aware smoother, on voltage-step (seed 1, where the defaults were tuned) and, not
+stick/slip-aware smoother and the auto choice between them (``--estimator auto``, the
+default), all as drillstring_analyze runs them, on voltage-step (seed 1, where the defaults were tuned) and, not
 tuned on, voltage-step seeds 2 and 3, perturbed-wob and `deep-well-wob` (Jt 2500, Jb 400,
 Ct = Cb = 60, k 150; WOB 15 t -> 20 t at 20 s; seed 2) and the `lab-rig` preset (same
 noise). Then the time of the filter, the RTS
 smoother and the stick/slip-aware smoother (as drillstring_analyze runs them: chunks of
 131072 samples) on a 1 h, 100 Hz log of voltage-step simulated for the hour (wall and this
-process's CPU seconds). ``--quick``: the timing only; ``--accuracy``: the accuracy only; ``--hours H``.
+process's CPU seconds). ``--quick``: the timing only; ``--accuracy``: the accuracy only;
+``--sets a,b``: some accuracy sets; ``--hours H``.
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import sys
 import time
@@ -26,8 +29,6 @@ from drillstring_observer.core.analysis import make_smoother
 from drillstring_observer.core.batch_observer import run
 from drillstring_observer.core.design import design_observer
 from drillstring_observer.core.observer import ObserverOptions
-from drillstring_observer.core.smoother import steady
-from drillstring_observer.core.stick_smoother import default_config, stick_smooth_segment
 from drillstring_sim.core.scenarios import DEEP_WELL, Scenario, SensorNoise, preset, simulate
 
 NOISE = SensorNoise(0.01, 0.1)
@@ -48,21 +49,28 @@ def inputs(tr, variant):
     return tr.motor_torque, tr.surface_speed[:, None]
 
 
-def smooth(d, p, t_ns, u, y, rate, chunk=1 << 17, estimator="rts"):
+def smooth(d, p, t_ns, u, y, rate, chunk=1 << 17, estimator="rts", keep=None):
     sm = make_smoother(estimator, d, p, ObserverOptions(sample_period=1 / rate))
     parts = [sm.feed(t_ns[a : a + chunk], u[a : a + chunk], y[a : a + chunk]) for a in range(0, t_ns.size, chunk)]
-    return np.concatenate([*parts, sm.finish()])
+    z = np.concatenate([*parts, sm.finish()])
+    if keep is not None:
+        keep.append(sm)
+    return z
 
 
 def rms(tr, z):
     m = tr.t > 5.0
-    return (float(np.sqrt(np.mean((z[m, 2] - tr.truth.bit_speed[m]) ** 2))), float(np.sqrt(np.mean((z[m, -1] - tr.truth.tob[m]) ** 2))))
+    with np.errstate(all="ignore"):
+        return (float(np.sqrt(np.mean((z[m, 2] - tr.truth.bit_speed[m]) ** 2))), float(np.sqrt(np.mean((z[m, -1] - tr.truth.tob[m]) ** 2))))
 
 
-def accuracy():
-    print("| scenario | case | filter | RTS | stick/slip-aware | stick pass time |")
-    print("|---|---|---|---|---|---|")
-    for name, sc in SCENARIOS.items():
+def accuracy(sets=None):
+    """RMS after 5 s per set, rate and variant: filter, RTS, stick/slip-aware, auto (as
+    drillstring_analyze runs them), with auto's share of stick/slip-aware rows and edge jump J."""
+    print("| scenario | case | filter | RTS | stick/slip-aware | auto | auto: stick share, J | auto / min(RTS, stick) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name in sets or SCENARIOS:
+        sc = SCENARIOS[name]
         p = sc.parameters
         for rate in (100.0, 10.0):
             tr = simulate(sc, rate=rate)
@@ -71,12 +79,14 @@ def accuracy():
                 d = design_observer(p, "kalman", "paper", variant)
                 u, y = inputs(tr, variant)
                 zf = run(d, p, t_ns, u, y, ObserverOptions(sample_period=1 / rate)).z
-                zs = smooth(d, p, t_ns, u, y, rate)
-                t0 = time.perf_counter()
-                zk = stick_smooth_segment(d, p, 1 / rate, u, y, zs, steady(d, 1 / rate)[4], default_config(d, 1 / rate))
-                dt = time.perf_counter() - t0
-                cells = " | ".join("{:.3f}, {:.0f}".format(*rms(tr, z)) for z in (zf, zs, zk))
-                print(f"| {name} | {variant} {rate:g} Hz | {cells} | {dt:.2f} s / {tr.t[-1]:.0f} s |", flush=True)
+                sm = []
+                zs, zk, za = (smooth(d, p, t_ns, u, y, rate, estimator=e, keep=sm) for e in ("rts", "smoother", "auto"))
+                r = [rms(tr, z) for z in (zf, zs, zk, za)]
+                cells = " | ".join("{:.3f}, {:.{}f}".format(*x, 0 if x[1] > 20 else 2) for x in r)
+                jumps = ", ".join(f"{c.jump:.2f}" for c in sm[2].choices)
+                ratio = r[3][0] / min(r[1][0], r[2][0])
+                print(f"| {name} | {variant} {rate:g} Hz | {cells} | {100 * sm[2].rows[0] / sm[2].rows[1]:.0f} %, {jumps} | "
+                      f"{ratio:.2f} |", flush=True)
 
 
 def hour_log(hours, rate):
@@ -116,9 +126,22 @@ def timing(hours=1.0, rate=100.0):
               f"{tk[0] - tf[0]:.2f} / {tk[1] - tf[1]:.2f} |", flush=True)
 
 
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="the timing only")
+    ap.add_argument("--accuracy", action="store_true", help="the accuracy only")
+    ap.add_argument("--sets", default=None, help=f"comma list of accuracy sets (default all: {', '.join(SCENARIOS)})")
+    ap.add_argument("--hours", type=float, default=1.0, help="length of the timing log (h)")
+    args = ap.parse_args(argv)
+    sets = args.sets.split(",") if args.sets else None
+    unknown = set(sets or ()) - set(SCENARIOS)
+    if unknown:
+        raise SystemExit(f"--sets: unknown {', '.join(sorted(unknown))}; sets: {', '.join(SCENARIOS)}")
+    if not args.quick:
+        accuracy(sets)
+    if not args.accuracy:
+        timing(args.hours)
+
+
 if __name__ == "__main__":
-    if "--quick" not in sys.argv:
-        accuracy()
-    if "--accuracy" in sys.argv:
-        sys.exit(0)
-    timing(float(sys.argv[sys.argv.index("--hours") + 1]) if "--hours" in sys.argv else 1.0)
+    main()

@@ -20,8 +20,9 @@ def add_observer_args(ap: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--variant", choices=("auto", *(v.value for v in Variant)), default="auto",
                    help="current: voltage in, speed+current out; torque: surface torque in, speed out (default auto)")
-    g.add_argument("--estimator", choices=ESTIMATORS, default="rts",
-                   help="rts: linear RTS smoother (default); smoother: stick/slip-aware (slow: ~8 s per minute of 100 Hz log); "
+    g.add_argument("--estimator", choices=ESTIMATORS, default="auto",
+                   help="auto: the stick/slip-aware smoother where the log resolves the stick/slip edges, the linear RTS "
+                        "smoother elsewhere (default); smoother: stick/slip-aware everywhere; rts: the linear RTS smoother; "
                         "filter: the causal Kalman filter (--design poles is always causal)")
     g.add_argument("--causal", action="store_true", help="the causal filter that equals the live node (--estimator filter)")
     g.add_argument("--params", default=None, help="rig parameters YAML (DrillStringParams fields or geometry); default Table 1-2")
@@ -41,6 +42,6 @@ def detector_config(args: argparse.Namespace) -> DetectorConfig:
 
 
 def analysis_config(args: argparse.Namespace) -> AnalysisConfig:
-    estimator = "filter" if getattr(args, "causal", False) else getattr(args, "estimator", "rts")
+    estimator = "filter" if getattr(args, "causal", False) else getattr(args, "estimator", "auto")
     return AnalysisConfig(design=args.design, poles=args.poles, variant=args.variant, estimator=estimator,
                           detector=detector_config(args))

@@ -1,8 +1,5 @@
-"""Whole-log analysis: observer + detector over aligned signal arrays (pure numpy core).
-
-The same core objects run live in the observer node; this module is the batch face
-used by ``drillstring_analyze`` and the tests.
-"""
+"""Whole-log analysis: observer + detector over aligned signal arrays (pure numpy core); the
+batch face of the core objects the observer node runs live, for ``drillstring_analyze`` and tests."""
 
 from __future__ import annotations
 
@@ -18,6 +15,7 @@ from drillstring_observer.core.batch_observer import BatchObserver
 from drillstring_observer.core.design import KalmanTuning, ObserverDesign, Variant, design_observer
 from drillstring_observer.core.detector import SEVERITIES, BatchDetector, DetectorConfig, DetectorResult
 from drillstring_observer.core.detector_records import WindowStats
+from drillstring_observer.core.estimator_choice import stick_share
 from drillstring_observer.core.observer import ObserverOptions
 from drillstring_observer.core.smoother import RtsSmoother
 from drillstring_observer.core.stick_smoother import StickAwareSmoother
@@ -68,11 +66,10 @@ class AnalysisConfig:
     pole set, the variant (``auto``, ``current`` or ``torque``), the Kalman tuning, the
     detector settings and the observer's gap timeout [s]. The detector runs on the
     estimated bit speed when the observer can run, else on a measured bit speed if the
-    log has one. The estimator: ``rts`` (the linear Rauch–Tung–Striebel smoother, the
-    default), ``smoother`` (the stick/slip-aware smoother: better on the current variant at
-    100 Hz, but per-sample Python, ~8 s per minute of 100 Hz log) or
-    ``filter`` (the causal Kalman filter, equal to the live node); a design other than
-    ``kalman`` (the paper's ``poles``) is always run as the causal filter."""
+    log has one. The estimator (``ESTIMATORS``): ``auto`` (the default: the stick/slip-aware
+    estimate where ``estimator_choice`` keeps it, the linear RTS one elsewhere), ``smoother``
+    (stick/slip-aware everywhere), ``rts`` (the linear Rauch–Tung–Striebel smoother) or ``filter``
+    (the causal Kalman filter, equal to the live node); ``poles`` is always the causal filter."""
 
     design: str = "kalman"
     poles: str = "paper"
@@ -80,15 +77,15 @@ class AnalysisConfig:
     tuning: KalmanTuning = field(default_factory=KalmanTuning)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     timeout: float = 1.0
-    estimator: str = "rts"
+    estimator: str = "auto"
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:
             raise ObserverDesignError(f"estimator must be {' or '.join(map(repr, ESTIMATORS))}, got {self.estimator!r}")
 
 
-ESTIMATORS = ("smoother", "rts", "filter")
-ESTIMATOR_LABELS = {"smoother": "stick/slip-aware smoother", "rts": "RTS smoother", "filter": "causal filter"}
+ESTIMATORS = ("auto", "smoother", "rts", "filter")
+ESTIMATOR_LABELS = {"auto": "auto smoother", "smoother": "stick/slip-aware smoother", "rts": "RTS smoother", "filter": "causal filter"}
 
 
 @dataclass
@@ -304,6 +301,7 @@ class Analyzer:
                 "samples_used": int(ob.accepted),
                 "samples_skipped": dict(+ob.skipped),
                 "resets": dict(+ob.resets),
+                **stick_share(self.smoother),
             }
         else:
             obs_info = {"estimated": False, "reason": self.reason}
@@ -362,9 +360,10 @@ class Analyzer:
 
 
 def make_smoother(estimator: str, design: ObserverDesign, params: DrillStringParams, opts: ObserverOptions):
-    """The smoother named by ``estimator`` (``rts`` or ``smoother``), fed like ``RtsSmoother``."""
+    """The smoother named by ``estimator`` (``rts``, ``smoother`` or ``auto``), fed like ``RtsSmoother``."""
     rts = RtsSmoother(design, params, opts)
-    return rts if estimator == "rts" else StickAwareSmoother(rts, params)
+    return rts if estimator == "rts" else StickAwareSmoother(rts, params, choose=estimator == "auto")
+
 
 
 def chunks_of(sig: Signals, size: int = CHUNK):

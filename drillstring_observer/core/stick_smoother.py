@@ -301,7 +301,7 @@ class StickAwareSmoother:
     with skipped samples or irregular intervals keeps the linear estimate."""
 
     def __init__(self, rts, params: DrillStringParams, cfg: StickConfig | None = None, window: float = 120.0,
-                 overlap: float = 10.0) -> None:
+                 overlap: float = 10.0, choose: bool = False) -> None:
         self.rts, self.params, self.cfg = rts, params, cfg  # None: default_config at the first window
         self.filter = rts.filter
         self.window, self.overlap = window, overlap
@@ -309,6 +309,9 @@ class StickAwareSmoother:
         self.buf = None  # (t, u, y, z_lin) out of rts, not yet out of this pass
         self.lead = 0  # rows at the head of buf already handed out
         self.model: StickModel | None = None
+        self.choose = choose  # auto: keep the stick/slip-aware estimate only where estimator_choice says so
+        self.choices: list = []  # estimator_choice.Choice per stretch
+        self.rows = [0, 0]  # rows handed out with the stick/slip-aware estimate, rows handed out
 
     @property
     def last_reason(self) -> np.ndarray | None:
@@ -340,17 +343,23 @@ class StickAwareSmoother:
             zs = self._window(*(a[:end] for a in self.buf), nom)
             if last:
                 self.buf = tuple(a[end:] for a in self.buf)
-                outs.append(zs[self.lead :])
+                outs.append(self._count(zs, self.lead, None))
                 self.lead = 0
                 continue
             cut = int(np.searchsorted(t[:end], t[end - 1] - int(self.overlap * 1e9)))
-            outs.append(zs[self.lead : cut])
+            outs.append(self._count(zs, self.lead, cut))
             keep = int(np.searchsorted(t, t[cut - 1] - int(self.overlap * 1e9)))
             self.lead = cut - keep
             self.buf = tuple(a[keep:] for a in self.buf)
 
+    def _count(self, zs: np.ndarray, a: int, b: int | None) -> np.ndarray:
+        """The rows a:b of a window, handed out and counted in ``rows``."""
+        self.rows = [self.rows[0] + int(self.window_kept[a:b].sum()), self.rows[1] + int(np.isfinite(zs[a:b]).all(axis=1).sum())]
+        return zs[a:b]
+
     def _rest(self) -> np.ndarray:
         out = self.buf[3][self.lead :]
+        self.rows[1] += int(np.isfinite(out).all(axis=1).sum())
         self.buf = tuple(a[:0] for a in self.buf)
         self.lead = 0
         return out
@@ -358,11 +367,13 @@ class StickAwareSmoother:
     def _window(self, t, u, y, z, nom) -> np.ndarray:
         """The pass over each stretch of the window with estimates at uniform intervals (the
         linear estimate kept elsewhere: skipped samples, gaps, off-nominal intervals)."""
+        from drillstring_observer.core.estimator_choice import choose
         from drillstring_observer.core.smoother import steady
 
         ok = np.isfinite(z).all(axis=1) & np.isfinite(u) & np.isfinite(y).all(axis=1)  # estimated and measured
         cuts = np.flatnonzero(np.abs(np.diff(t) * 1e-9 - nom) > self.rts.opts.jitter * nom) + 1
         out = z.copy()
+        kept = self.window_kept = np.zeros(t.size, bool)  # rows with the stick/slip-aware estimate
         d = self.rts.design
         ib = d.system.state_names.index("bit_speed")
         if self.cfg is None:
@@ -377,6 +388,13 @@ class StickAwareSmoother:
                 if not np.isfinite(stuck_mask(filled(z[sl, ib]), filled(y[sl, 0]), nom, self.cfg)[1]):
                     continue
                 self.model = stick_model(d, self.params, nom, self.cfg, uf, filled(y[sl]), filled(z[sl]))
-            zs = stick_smooth_segment(d, self.params, nom, uf, y[sl], z[sl], steady(d, nom)[4], self.cfg, self.model, ok[sl])
+            zl = z[sl]
+            zs = stick_smooth_segment(d, self.params, nom, uf, y[sl], zl, steady(d, nom)[4], self.cfg, self.model, ok[sl])
+            if self.choose:  # the one place the choice is made (core/estimator_choice.py)
+                surf = filled(y[sl, 0])
+                self.choices.append(choose(zl, zs, stuck_mask(filled(zl[:, ib]), surf, nom, self.cfg)[0], surf, self.cfg.speed_fraction, ib))
+                if not self.choices[-1].stick:
+                    continue
             out[sl] = np.where(ok[sl, None], zs, z[sl])  # rows the filter skipped stay without an estimate
+            kept[sl] = ok[sl]
         return out

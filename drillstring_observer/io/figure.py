@@ -259,7 +259,8 @@ def _zoom(axs, tx: TimeAxis, plot: Plot, res: AnalysisResult, units: OutputUnits
 
 def _headline(res: AnalysisResult, title: str) -> str:
     obs = res.summary["observer"]
-    how = (f"estimator: {obs.get('design', '?')} ({obs.get('variant', '?')} variant)" if obs.get("estimated")
+    share = f", stick/slip-aware on {100 * obs['stick_share']:.0f} %" if obs.get("stick_share") is not None else ""
+    how = (f"estimator: {obs.get('design', '?')} {obs.get('estimator', '')}{share} ({obs.get('variant', '?')} variant)" if obs.get("estimated")
            else f"no observer estimate: {obs.get('reason', '')}")
     on = {"estimate": "the estimated bit speed", "measured": "the measured bit speed"}.get(res.detector_source, "no bit speed")
     return f"{title or 'stick-slip analysis'}    {how}    detector on {on}"

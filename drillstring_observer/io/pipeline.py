@@ -103,7 +103,11 @@ def _figure_name(log) -> str:
 def _title(name: str, res: AnalysisResult) -> str:
     """The figure's title: the log and the estimator that made the estimate."""
     obs = res.summary["observer"]
-    return f"{name} — {obs['design']} {ESTIMATOR_LABELS[obs['estimator']]}" if obs["estimated"] else name
+    if not obs["estimated"]:
+        return name
+    share = obs.get("stick_share")
+    kept = f" (stick/slip-aware on {100 * share:.0f} % of the log)" if share is not None and obs["estimator"] == "auto" else ""
+    return f"{name} — {obs['design']} {ESTIMATOR_LABELS[obs['estimator']]}{kept}"
 
 
 def _log_name(log) -> str:

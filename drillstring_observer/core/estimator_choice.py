@@ -1,0 +1,89 @@
+"""Which estimate to keep on a stretch of log: the stick/slip-aware one or the linear RTS one
+(``--estimator auto``, the default of ``drillstring_analyze``, calibration and fleet).
+
+The choice is made per stretch (each uniform stretch of each window of
+``StickAwareSmoother``) from the log alone, no truth:
+
+1. **Finite.** A stick/slip-aware estimate with a non-finite value where the linear one is
+   finite is rejected (the lab rig at 10 Hz with Table 1's tuning overflowed).
+2. **Edges resolved by the samples.** The pass puts its pseudo-measurements (Ωb = 0,
+   Tob = k·ϕ − Cb·Ωb) on whole samples, so it needs the stick entries and breakaways to be
+   resolved by the sampling. Their resolution is read from the linear estimate Ω̂b at the
+   edges of the stuck mask the pass starts from (``stuck_mask``: Ω̂b < f·Ω̄t, f =
+   ``speed_fraction``, Ω̄t the stretch's mean surface speed):
+
+       J = mean over the edges e of |Ω̂b[e] − Ω̂b[e−1]| / (f·Ω̄t)
+
+   the jump of the bit speed across an edge in one sample, in units of the stuck threshold.
+   The stick/slip-aware estimate is kept when J ≤ ``JUMP_LIMIT``: where the bit crosses more
+   than ~2 threshold widths between two samples, the edge falls between them and a pass on the
+   sample grid puts pseudo-measurements on samples where the bit already slides (README,
+   "The observer"; the finer internal grid of issue 17 is not built).
+
+``JUMP_LIMIT`` = 2.15 lies between the largest J where the pass was better than the linear
+smoother (2.08, perturbed-wob, torque variant, 10 Hz) and the smallest where it was worse
+(2.22, voltage-step seed 2, torque, 10 Hz) on the sets of ``bench/smoother.py``; J there is
+0.04-0.41 at 100 Hz on Table 1's rig and the deep well, 1.4-1.6 on the deep well at 10 Hz
+and the lab rig at 100 Hz, 2.2-3.4 at 10 Hz on Table 1's rig and 21 on the lab rig at 10 Hz.
+It was placed on the same sets it is measured on (the margin is 6 %); ``bench/RESULTS.md``
+reports presets it was not placed on.
+
+What did not work: the log-likelihood of the real measurements under the stick model's
+time-varying filter against the linear filter's over the same stretch prefers the stick
+model on 23 of the 24 rows (by 0.01-0.6 per sample), also where its estimate is worse: the
+one-step predictions of Ωt and i barely see the few samples at each edge that dominate the
+RMS error, and it prefers the linear model on the one row where the stick pass gains most in
+torque (deep-well-wob, current, 100 Hz).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+JUMP_LIMIT = 2.15  # the mean bit-speed jump across an edge, in stuck thresholds, up to which the pass is kept
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The choice on one stretch: ``stick`` True keeps the stick/slip-aware estimate;
+    ``jump`` the edge jump J (NaN without edges); ``why`` a short reason."""
+
+    stick: bool
+    jump: float
+    why: str
+
+
+def edge_jump(bit: np.ndarray, surface: np.ndarray, stuck: np.ndarray, speed_fraction: float) -> float:
+    """J: the mean |Ω̂b[e] − Ω̂b[e−1]| over the edges e of ``stuck`` (N,) bool, over the stuck
+    threshold ``speed_fraction``·mean|Ωt| (bit, surface (N,) rad/s); NaN without edges."""
+    edges = np.flatnonzero(stuck[1:] != stuck[:-1]) + 1
+    thr = speed_fraction * float(np.mean(np.abs(surface)))
+    if edges.size == 0 or not thr > 0:
+        return float("nan")
+    return float(np.mean(np.abs(bit[edges] - bit[edges - 1]))) / thr
+
+
+def choose(z_lin: np.ndarray, z_stick: np.ndarray, stuck: np.ndarray, surface: np.ndarray, speed_fraction: float,
+           bit_index: int, limit: float = JUMP_LIMIT) -> Choice:
+    """Keep the stick/slip-aware estimate z_stick (N, n) of a stretch, or its linear one z_lin
+    (N, n)? ``stuck`` (N,) the pass's starting stuck mask, ``surface`` (N,) the measured
+    surface speed, ``bit_index`` the bit speed's column (see the module docstring)."""
+    if z_stick is z_lin:
+        return Choice(False, float("nan"), "no stick-slip found")
+    if not np.isfinite(z_stick[np.isfinite(z_lin)]).all():
+        return Choice(False, float("nan"), "non-finite stick/slip-aware estimate")
+    jump = edge_jump(z_lin[:, bit_index], surface, stuck, speed_fraction)
+    if not np.isfinite(jump):
+        return Choice(False, jump, "no edges")
+    if jump > limit:
+        return Choice(False, jump, f"edges not resolved by the samples (J {jump:.2f} > {limit:g})")
+    return Choice(True, jump, f"edges resolved (J {jump:.2f} <= {limit:g})")
+
+
+def stick_share(smoother) -> dict:
+    """{"stick_share": the share of the estimated rows given the stick/slip-aware estimate} of a
+    ``StickAwareSmoother`` (its ``rows``; None before any row), {} for any other estimator."""
+    rows = getattr(smoother, "rows", None)
+    return {} if rows is None else {"stick_share": round(rows[0] / rows[1], 4) if rows[1] else None}
