@@ -10,7 +10,8 @@ noise). Then the time of the filter, the RTS
 smoother and the stick/slip-aware smoother (as drillstring_analyze runs them: chunks of
 131072 samples) on a 1 h, 100 Hz log of voltage-step simulated for the hour (wall and this
 process's CPU seconds). ``--quick``: the timing only; ``--accuracy``: the accuracy only;
-``--sets a,b``: some accuracy sets; ``--hours H``.
+``--sets a,b``: some accuracy sets; ``--unseen``: the accuracy on sets and rates the auto
+choice's limit was not placed on; ``--hours H``.
 """
 
 from __future__ import annotations
@@ -64,15 +65,16 @@ def rms(tr, z):
         return (float(np.sqrt(np.mean((z[m, 2] - tr.truth.bit_speed[m]) ** 2))), float(np.sqrt(np.mean((z[m, -1] - tr.truth.tob[m]) ** 2))))
 
 
-def accuracy(sets=None):
+def accuracy(sets=None, rates=(100.0, 10.0), table=None):
     """RMS after 5 s per set, rate and variant: filter, RTS, stick/slip-aware, auto (as
     drillstring_analyze runs them), with auto's share of stick/slip-aware rows and edge jump J."""
     print("| scenario | case | filter | RTS | stick/slip-aware | auto | auto: stick share, J | auto / min(RTS, stick) |")
     print("|---|---|---|---|---|---|---|---|")
-    for name in sets or SCENARIOS:
-        sc = SCENARIOS[name]
+    table = table or SCENARIOS
+    for name in sets or table:
+        sc = table[name]
         p = sc.parameters
-        for rate in (100.0, 10.0):
+        for rate in rates:
             tr = simulate(sc, rate=rate)
             t_ns = np.round(tr.t * 1e9).astype(np.int64)
             for variant in ("current", "torque"):
@@ -87,6 +89,13 @@ def accuracy(sets=None):
                 ratio = r[3][0] / min(r[1][0], r[2][0])
                 print(f"| {name} | {variant} {rate:g} Hz | {cells} | {100 * sm[2].rows[0] / sm[2].rows[1]:.0f} %, {jumps} | "
                       f"{ratio:.2f} |", flush=True)
+
+
+# sets and rates the auto choice's limit was not placed on (``--unseen``)
+UNSEEN = {n: dataclasses.replace(preset(n), noise=NOISE) for n in ("wob-step", "damping", "stick-slip")}
+UNSEEN.update({f"deep-well-wob seed {k}": dataclasses.replace(SCENARIOS["deep-well-wob"], seed=k) for k in (1, 3)})
+UNSEEN["lab-rig seed 2"] = dataclasses.replace(SCENARIOS["lab-rig"], seed=2)
+UNSEEN_RATES = (100.0, 50.0, 20.0, 10.0)
 
 
 def hour_log(hours, rate):
@@ -131,12 +140,16 @@ def main(argv=None) -> None:
     ap.add_argument("--quick", action="store_true", help="the timing only")
     ap.add_argument("--accuracy", action="store_true", help="the accuracy only")
     ap.add_argument("--sets", default=None, help=f"comma list of accuracy sets (default all: {', '.join(SCENARIOS)})")
+    ap.add_argument("--unseen", action="store_true", help="accuracy on sets and rates auto's limit was not placed on, "
+                    f"at {', '.join(f'{r:g}' for r in UNSEEN_RATES)} Hz: {', '.join(UNSEEN)}")
     ap.add_argument("--hours", type=float, default=1.0, help="length of the timing log (h)")
     args = ap.parse_args(argv)
     sets = args.sets.split(",") if args.sets else None
     unknown = set(sets or ()) - set(SCENARIOS)
     if unknown:
         raise SystemExit(f"--sets: unknown {', '.join(sorted(unknown))}; sets: {', '.join(SCENARIOS)}")
+    if args.unseen:
+        return accuracy(rates=UNSEEN_RATES, table=UNSEEN)
     if not args.quick:
         accuracy(sets)
     if not args.accuracy:

@@ -38,6 +38,7 @@ torque (deep-well-wob, current, 100 Hz).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,21 +66,24 @@ def edge_jump(bit: np.ndarray, surface: np.ndarray, stuck: np.ndarray, speed_fra
     return float(np.mean(np.abs(bit[edges] - bit[edges - 1]))) / thr
 
 
-def choose(z_lin: np.ndarray, z_stick: np.ndarray, stuck: np.ndarray, surface: np.ndarray, speed_fraction: float,
-           bit_index: int, limit: float = JUMP_LIMIT) -> Choice:
-    """Keep the stick/slip-aware estimate z_stick (N, n) of a stretch, or its linear one z_lin
-    (N, n)? ``stuck`` (N,) the pass's starting stuck mask, ``surface`` (N,) the measured
-    surface speed, ``bit_index`` the bit speed's column (see the module docstring)."""
-    if z_stick is z_lin:
-        return Choice(False, float("nan"), "no stick-slip found")
-    if not np.isfinite(z_stick[np.isfinite(z_lin)]).all():
-        return Choice(False, float("nan"), "non-finite stick/slip-aware estimate")
+def choose(z_lin: np.ndarray, stick_pass: Callable[[], np.ndarray], stuck: np.ndarray, surface: np.ndarray,
+           speed_fraction: float, bit_index: int, gate: bool = True, limit: float = JUMP_LIMIT) -> tuple[Choice, np.ndarray]:
+    """(the choice, the estimate kept) for a stretch with the linear estimate z_lin (N, n):
+    ``stick_pass()`` gives its stick/slip-aware estimate (N, n; run only when the edges pass);
+    ``stuck`` (N,) the pass's starting stuck mask, ``surface`` (N,) the measured surface speed,
+    ``bit_index`` the bit speed's column (see the module docstring). ``gate`` False: the
+    stick/slip-aware estimate wherever the pass found stick-slip (``--estimator smoother``)."""
     jump = edge_jump(z_lin[:, bit_index], surface, stuck, speed_fraction)
-    if not np.isfinite(jump):
-        return Choice(False, jump, "no edges")
-    if jump > limit:
-        return Choice(False, jump, f"edges not resolved by the samples (J {jump:.2f} > {limit:g})")
-    return Choice(True, jump, f"edges resolved (J {jump:.2f} <= {limit:g})")
+    if gate and not np.isfinite(jump):
+        return Choice(False, jump, "no edges"), z_lin
+    if gate and jump > limit:
+        return Choice(False, jump, f"edges not resolved by the samples (J {jump:.2f} > {limit:g})"), z_lin
+    z = stick_pass()
+    if z is z_lin:
+        return Choice(False, jump, "no stick-slip found"), z_lin
+    if gate and not np.isfinite(z[np.isfinite(z_lin)]).all():
+        return Choice(False, jump, "non-finite stick/slip-aware estimate"), z_lin
+    return Choice(True, jump, f"edges resolved (J {jump:.2f} <= {limit:g})" if gate else "not gated"), z
 
 
 def stick_share(smoother) -> dict:

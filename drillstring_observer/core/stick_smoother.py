@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 
@@ -309,8 +310,7 @@ class StickAwareSmoother:
         self.buf = None  # (t, u, y, z_lin) out of rts, not yet out of this pass
         self.lead = 0  # rows at the head of buf already handed out
         self.model: StickModel | None = None
-        self.choose = choose  # auto: keep the stick/slip-aware estimate only where estimator_choice says so
-        self.choices: list = []  # estimator_choice.Choice per stretch
+        self.choose, self.choices = choose, []  # auto: the pass only where estimator_choice says so; a Choice per stretch
         self.rows = [0, 0]  # rows handed out with the stick/slip-aware estimate, rows handed out
 
     @property
@@ -388,13 +388,13 @@ class StickAwareSmoother:
                 if not np.isfinite(stuck_mask(filled(z[sl, ib]), filled(y[sl, 0]), nom, self.cfg)[1]):
                     continue
                 self.model = stick_model(d, self.params, nom, self.cfg, uf, filled(y[sl]), filled(z[sl]))
-            zl = z[sl]
-            zs = stick_smooth_segment(d, self.params, nom, uf, y[sl], zl, steady(d, nom)[4], self.cfg, self.model, ok[sl])
-            if self.choose:  # the one place the choice is made (core/estimator_choice.py)
-                surf = filled(y[sl, 0])
-                self.choices.append(choose(zl, zs, stuck_mask(filled(zl[:, ib]), surf, nom, self.cfg)[0], surf, self.cfg.speed_fraction, ib))
-                if not self.choices[-1].stick:
-                    continue
+            zl, surf = z[sl], filled(y[sl, 0])
+            run = partial(stick_smooth_segment, d, self.params, nom, uf, y[sl], zl, steady(d, nom)[4], self.cfg, self.model, ok[sl])
+            pick, zs = choose(zl, run, stuck_mask(filled(zl[:, ib]), surf, nom, self.cfg)[0], surf, self.cfg.speed_fraction, ib,
+                              self.choose)
+            self.choices.append(pick)  # the one place the choice is made (core/estimator_choice.py)
+            if not pick.stick:
+                continue
             out[sl] = np.where(ok[sl, None], zs, z[sl])  # rows the filter skipped stay without an estimate
             kept[sl] = ok[sl]
         return out

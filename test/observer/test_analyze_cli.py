@@ -188,15 +188,18 @@ def test_memory_does_not_grow_with_the_log(tmp_path, monkeypatch):
 
 def test_stick_slip_aware_estimator(bag, tmp_path):
     """--estimator smoother: summary.json names it and its estimate is closer to the truth
-    than the default RTS smoother's (the simulator's bag: current variant, 100 Hz)."""
+    than the linear RTS smoother's (the simulator's bag: current variant, 100 Hz); the default
+    (auto) keeps it on the whole of this log and says so."""
     err = {}
-    for est in ("rts", "smoother"):
-        out = tmp_path / est
-        r = subprocess.run([*tool("drillstring_analyze"), str(bag), "--output", str(out), "--no-figure", "--estimator", est],
-                           capture_output=True, text=True, env=env())
+    for est in ("rts", "smoother", None):
+        out = tmp_path / str(est)
+        r = subprocess.run([*tool("drillstring_analyze"), str(bag), "--output", str(out), "--no-figure",
+                            *(["--estimator", est] if est else [])], capture_output=True, text=True, env=env())
         assert r.returncode == 0, r.stderr
         s = json.loads((out / "summary.json").read_text())
-        assert s["observer"]["estimator"] == est
+        assert s["observer"]["estimator"] == (est or "auto")
+        assert ("stick_share" in s["observer"]) == (est != "rts")
         err[est] = s["estimation_error"]
     assert err["smoother"]["bit_speed_rms"] < err["rts"]["bit_speed_rms"]
     assert err["smoother"]["torque_on_bit_rms"] < 0.7 * err["rts"]["torque_on_bit_rms"]
+    assert s["observer"]["stick_share"] == 1.0 and err[None] == err["smoother"]
