@@ -11,7 +11,7 @@ smoother and the stick/slip-aware smoother (as drillstring_analyze runs them: ch
 131072 samples) on a 1 h, 100 Hz log of voltage-step simulated for the hour (wall and this
 process's CPU seconds). ``--quick``: the timing only; ``--accuracy``: the accuracy only;
 ``--sets a,b``: some accuracy sets; ``--unseen``: the accuracy on sets and rates the auto
-choice's limit was not placed on; ``--hours H``.
+choice's limit was not placed on; ``--loglik``: the likelihood test auto does not use; ``--hours H``.
 """
 
 from __future__ import annotations
@@ -30,6 +30,9 @@ from drillstring_observer.core.analysis import make_smoother
 from drillstring_observer.core.batch_observer import run
 from drillstring_observer.core.design import design_observer
 from drillstring_observer.core.observer import ObserverOptions
+from drillstring_observer.core.smoother import steady
+from drillstring_observer.core.stick_passes import filter_states
+from drillstring_observer.core.stick_smoother import default_config, stick_model, stuck_mask
 from drillstring_sim.core.scenarios import DEEP_WELL, Scenario, SensorNoise, preset, simulate
 
 NOISE = SensorNoise(0.01, 0.1)
@@ -91,6 +94,35 @@ def accuracy(sets=None, rates=(100.0, 10.0), table=None):
                       f"{ratio:.2f} |", flush=True)
 
 
+def loglik(sets=None):
+    """What did not work for auto: the log-likelihood of the real measurements under the stick
+    model's time-varying filter (the pass's starting stuck mask) minus the linear filter's
+    (the same model with the Tob walk of the tuning in both modes, no pseudo-measurements),
+    over the whole log from the RTS state and steady covariance at its first sample."""
+    print("| scenario | case | RTS | stick/slip-aware | better | loglik stick − linear (per sample) |")
+    print("|---|---|---|---|---|---|")
+    for name in sets or SCENARIOS:
+        sc = SCENARIOS[name]
+        p = sc.parameters
+        for rate in (100.0, 10.0):
+            tr = simulate(sc, rate=rate)
+            t_ns = np.round(tr.t * 1e9).astype(np.int64)
+            for variant in ("current", "torque"):
+                d, h = design_observer(p, "kalman", "paper", variant), 1 / rate
+                u, y = inputs(tr, variant)
+                zs, zk = (smooth(d, p, t_ns, u, y, rate, estimator=e) for e in ("rts", "smoother"))
+                cfg, s = default_config(d, h), d.system.state_scale
+                st = stuck_mask(zs[:, 2], y[:, 0], h, cfg)[0]
+                P0, x0 = steady(d, h)[4] / np.outer(s, s), zs[0] / s
+                with np.errstate(all="ignore"):
+                    ll = [filter_states(stick_model(d, p, h, c, u, y, zs), x0, u, y, P0, m, None, True)[4]
+                          for c, m in ((cfg, st), (dataclasses.replace(cfg, slide_walk=1.0, stuck_walk=1.0), np.zeros_like(st)))]
+                r = [rms(tr, z) for z in (zs, zk)]
+                better = "stick" if r[1][0] < r[0][0] else "RTS"
+                print(f"| {name} | {variant} {rate:g} Hz | {r[0][0]:.3f} | {r[1][0]:.3f} | {better} | "
+                      f"{ll[0] - ll[1]:.1f} ({(ll[0] - ll[1]) / y.shape[0]:.3f}) |", flush=True)
+
+
 # sets and rates the auto choice's limit was not placed on (``--unseen``)
 UNSEEN = {n: dataclasses.replace(preset(n), noise=NOISE) for n in ("wob-step", "damping", "stick-slip")}
 UNSEEN.update({f"deep-well-wob seed {k}": dataclasses.replace(SCENARIOS["deep-well-wob"], seed=k) for k in (1, 3)})
@@ -142,12 +174,15 @@ def main(argv=None) -> None:
     ap.add_argument("--sets", default=None, help=f"comma list of accuracy sets (default all: {', '.join(SCENARIOS)})")
     ap.add_argument("--unseen", action="store_true", help="accuracy on sets and rates auto's limit was not placed on, "
                     f"at {', '.join(f'{r:g}' for r in UNSEEN_RATES)} Hz: {', '.join(UNSEEN)}")
+    ap.add_argument("--loglik", action="store_true", help="the log-likelihood comparison auto does not use (what did not work)")
     ap.add_argument("--hours", type=float, default=1.0, help="length of the timing log (h)")
     args = ap.parse_args(argv)
     sets = args.sets.split(",") if args.sets else None
     unknown = set(sets or ()) - set(SCENARIOS)
     if unknown:
         raise SystemExit(f"--sets: unknown {', '.join(sorted(unknown))}; sets: {', '.join(SCENARIOS)}")
+    if args.loglik:
+        return loglik(sets)
     if args.unseen:
         return accuracy(rates=UNSEEN_RATES, table=UNSEEN)
     if not args.quick:
