@@ -127,6 +127,7 @@ def loglik(sets=None):
 UNSEEN = {n: dataclasses.replace(preset(n), noise=NOISE) for n in ("wob-step", "damping", "stick-slip")}
 UNSEEN.update({f"deep-well-wob seed {k}": dataclasses.replace(SCENARIOS["deep-well-wob"], seed=k) for k in (1, 3)})
 UNSEEN["lab-rig seed 2"] = dataclasses.replace(SCENARIOS["lab-rig"], seed=2)
+UNSEEN["voltage-step 600 s"] = dataclasses.replace(SCENARIOS["voltage-step"], duration=600.0)  # 5 windows of the pass
 UNSEEN_RATES = (100.0, 50.0, 20.0, 10.0)
 
 

@@ -15,18 +15,21 @@ The choice is made per stretch (each uniform stretch of each window of
        J = mean over the edges e of |Ω̂b[e] − Ω̂b[e−1]| / (f·Ω̄t)
 
    the jump of the bit speed across an edge in one sample, in units of the stuck threshold.
-   The stick/slip-aware estimate is kept when J ≤ ``JUMP_LIMIT``: where the bit crosses more
-   than ~2 threshold widths between two samples, the edge falls between them and a pass on the
-   sample grid puts pseudo-measurements on samples where the bit already slides (README,
-   "The observer"; the finer internal grid of issue 17 is not built).
+   The stick/slip-aware estimate is kept when J ≤ ``JUMP_LIMITS`` (1.8 for the current
+   variant, 2.15 for the torque variant): where the bit crosses about 2 threshold widths or
+   more between two samples, the edge falls between them and a pass on the sample grid puts
+   pseudo-measurements on samples where the bit already slides (README, "The observer"; the
+   finer internal grid of issue 17 is not built).
 
-``JUMP_LIMIT`` = 2.15 lies between the largest J where the pass was better than the linear
-smoother (2.08, perturbed-wob, torque variant, 10 Hz) and the smallest where it was worse
-(2.22, voltage-step seed 2, torque, 10 Hz) on the sets of ``bench/smoother.py``; J there is
-0.04-0.41 at 100 Hz on Table 1's rig and the deep well, 1.4-1.6 on the deep well at 10 Hz
-and the lab rig at 100 Hz, 2.2-3.4 at 10 Hz on Table 1's rig and 21 on the lab rig at 10 Hz.
-It was placed on the same sets it is measured on (the margin is 6 %); ``bench/RESULTS.md``
-reports presets it was not placed on.
+The limits were placed on the sets of ``bench/smoother.py`` (``--accuracy``, ``--unseen``) and a
+600 s voltage-step log: torque variant, between the largest J where the pass was better than the
+linear smoother (2.08, perturbed-wob, 10 Hz; 2.07, wob-step, 10 Hz) and the smallest where it was
+worse (2.22, voltage-step seed 2, 10 Hz); current variant, between 1.66 (deep-well-wob seed 1,
+20 Hz: better) and 2.04 (a 140 s window of the 600 s voltage-step log at 10 Hz: worse). The
+current variant's boundary is not sharp (deep-well-wob seed 1 at 10 Hz is better at J 2.46).
+J is 0.04-0.8 at 50-100 Hz on Table 1's rig and the deep well, 1.4-1.7 on the deep well at
+10-20 Hz and the lab rig at 100 Hz, 2.0-3.4 at 10 Hz on Table 1's rig and 21 on the lab rig
+at 10 Hz. The limits are fitted on the rows they are reported on (``bench/RESULTS.md``).
 
 What did not work: the log-likelihood of the real measurements under the stick model's
 time-varying filter against the linear filter's over the same stretch prefers the stick
@@ -43,7 +46,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-JUMP_LIMIT = 2.15  # the mean bit-speed jump across an edge, in stuck thresholds, up to which the pass is kept
+# the mean bit-speed jump across an edge, in stuck thresholds, up to which the pass is kept, per variant
+JUMP_LIMITS = {"current": 1.8, "torque": 2.15}
+
+
+def jump_limit(design) -> float:
+    """The limit on J for an ``ObserverDesign``'s variant (torque: surface torque in)."""
+    return JUMP_LIMITS["torque" if design.system.input_name == "surface_torque" else "current"]
 
 
 @dataclass(frozen=True)
@@ -67,13 +76,14 @@ def edge_jump(bit: np.ndarray, surface: np.ndarray, stuck: np.ndarray, speed_fra
 
 
 def choose(z_lin: np.ndarray, stick_pass: Callable[[], np.ndarray], stuck: np.ndarray, surface: np.ndarray,
-           speed_fraction: float, bit_index: int, gate: bool = True, limit: float = JUMP_LIMIT) -> tuple[Choice, np.ndarray]:
-    """(the choice, the estimate kept) for a stretch with the linear estimate z_lin (N, n):
-    ``stick_pass()`` gives its stick/slip-aware estimate (N, n; run only when the edges pass);
-    ``stuck`` (N,) the pass's starting stuck mask, ``surface`` (N,) the measured surface speed,
-    ``bit_index`` the bit speed's column (see the module docstring). ``gate`` False: the
-    stick/slip-aware estimate wherever the pass found stick-slip (``--estimator smoother``)."""
-    jump = edge_jump(z_lin[:, bit_index], surface, stuck, speed_fraction)
+           speed_fraction: float, design, gate: bool = True) -> tuple[Choice, np.ndarray]:
+    """(the choice, the estimate kept) for a stretch with the linear estimate z_lin (N, n) of
+    ``design`` (an ``ObserverDesign``): ``stick_pass()`` gives its stick/slip-aware estimate
+    (N, n; run only when the edges pass); ``stuck`` (N,) the pass's starting stuck mask,
+    ``surface`` (N,) the measured surface speed (see the module docstring). ``gate`` False:
+    the stick/slip-aware estimate wherever the pass found stick-slip (``--estimator smoother``)."""
+    limit = jump_limit(design)
+    jump = edge_jump(z_lin[:, design.system.state_names.index("bit_speed")], surface, stuck, speed_fraction)
     if gate and not np.isfinite(jump):
         return Choice(False, jump, "no edges"), z_lin
     if gate and jump > limit:

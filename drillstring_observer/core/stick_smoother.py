@@ -390,7 +390,7 @@ class StickAwareSmoother:
                 self.model = stick_model(d, self.params, nom, self.cfg, uf, filled(y[sl]), filled(z[sl]))
             zl, surf = z[sl], filled(y[sl, 0])
             run = partial(stick_smooth_segment, d, self.params, nom, uf, y[sl], zl, steady(d, nom)[4], self.cfg, self.model, ok[sl])
-            pick, zs = choose(zl, run, stuck_mask(filled(zl[:, ib]), surf, nom, self.cfg)[0], surf, self.cfg.speed_fraction, ib,
+            pick, zs = choose(zl, run, stuck_mask(filled(zl[:, ib]), surf, nom, self.cfg)[0], surf, self.cfg.speed_fraction, d,
                               self.choose)
             self.choices.append(pick)  # the one place the choice is made (core/estimator_choice.py)
             if not pick.stick:

@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from drillstring_observer.core.analysis import AnalysisConfig, Signals, analyze
-from drillstring_observer.core.estimator_choice import JUMP_LIMIT, choose, edge_jump
+from drillstring_observer.core.design import design_observer
+from drillstring_observer.core.estimator_choice import JUMP_LIMITS, choose, edge_jump, jump_limit
+from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import SensorNoise, preset, simulate
 
 
@@ -20,36 +22,45 @@ def test_edge_jump_is_the_mean_jump_across_edges_in_stuck_thresholds():
     assert np.isnan(edge_jump(bit, np.full(7, 2.0), np.zeros(7, bool), 0.25))
 
 
+CURRENT = design_observer(DrillStringParams(), "kalman", variant="current")  # states (ϕ, Ωt, Ωb, i, Tob)
+TORQUE = design_observer(DrillStringParams(), "kalman", variant="torque")
+
+
 def _ramps(n_cycles: int = 2) -> np.ndarray:
-    """Linear estimates (N, 3) whose bit speed (column 1) ramps 3 -> 0 rad/s and back at
+    """Linear estimates (N, 5) whose bit speed (column 2) ramps 3 -> 0 rad/s and back at
     0.15 rad/s per sample (one stuck threshold of 0.05 x 3 rad/s), stuck for 10 samples."""
     cycle = np.r_[np.linspace(3.0, 0.0, 21)[:-1], np.zeros(10), np.linspace(0.0, 3.0, 21)[:-1], np.full(10, 3.0)]
-    z = np.zeros((n_cycles * cycle.size, 3))
-    z[:, 1] = np.tile(cycle, n_cycles)
+    z = np.zeros((n_cycles * cycle.size, 5))
+    z[:, 2] = np.tile(cycle, n_cycles)
     return z
 
 
 def test_choose_keeps_a_finite_estimate_where_edges_are_resolved():
     z = _ramps()
-    args = (z[:, 1] < 0.15, np.full(z.shape[0], 3.0), 0.05, 1)
+    args = (z[:, 2] < 0.15, np.full(z.shape[0], 3.0), 0.05, CURRENT)
     other = z + 0.01
     pick, kept = choose(z, lambda: other, *args)
-    assert pick.jump == pytest.approx(1.0) and pick.jump <= JUMP_LIMIT and pick.stick and kept is other
+    assert pick.jump == pytest.approx(1.0) and pick.jump <= jump_limit(CURRENT) and pick.stick and kept is other
     bad = other.copy()
-    bad[5, 2] = np.inf
+    bad[5, 4] = np.inf
     pick, kept = choose(z, lambda: bad, *args)
     assert pick.why == "non-finite stick/slip-aware estimate" and kept is z
     assert choose(z, lambda: z, *args)[0].why == "no stick-slip found"
 
 
-def test_choose_skips_the_pass_where_edges_fall_between_samples():
-    z = np.zeros((40, 3))
-    z[:, 1] = np.where((np.arange(40) // 10) % 2 == 0, 3.0, 0.0)  # 3 rad/s in one sample: 20 thresholds
-    args = (z[:, 1] < 0.15, np.full(40, 3.0), 0.05, 1)
+@pytest.mark.parametrize("design", [CURRENT, TORQUE], ids=["current", "torque"])
+def test_choose_skips_the_pass_where_edges_fall_between_samples(design):
+    z = np.zeros((40, 5))
+    z[:, 2] = np.where((np.arange(40) // 10) % 2 == 0, 3.0, 0.0)  # 3 rad/s in one sample: 20 thresholds
+    args = (z[:, 2] < 0.15, np.full(40, 3.0), 0.05, design)
     ran = []
     pick, kept = choose(z, lambda: ran.append(1) or z + 1.0, *args)
     assert not pick.stick and kept is z and not ran and pick.jump == pytest.approx(20.0)
     assert choose(z, lambda: z + 1.0, *args, gate=False)[0].stick  # --estimator smoother: not gated
+
+
+def test_limits_per_variant():
+    assert jump_limit(CURRENT) == JUMP_LIMITS["current"] < jump_limit(TORQUE) == JUMP_LIMITS["torque"]
 
 
 def _signals(rate: float) -> tuple[Signals, object]:
