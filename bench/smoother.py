@@ -10,7 +10,7 @@ noise). Then the time of the filter, the RTS
 smoother and the stick/slip-aware smoother (as drillstring_analyze runs them: chunks of
 131072 samples) on a 1 h, 100 Hz log of voltage-step simulated for the hour (wall and this
 process's CPU seconds). ``--quick``: the timing only; ``--accuracy``: the accuracy only;
-``--sets a,b``: some accuracy sets; ``--unseen``: the accuracy on sets and rates the auto
+``--sets a,b``: some accuracy sets; ``--rate R``: the timing log's rate; ``--unseen``: the accuracy on sets and rates the auto
 choice's limit was not placed on; ``--loglik``: the likelihood test auto does not use; ``--hours H``.
 """
 
@@ -150,22 +150,24 @@ def best_of(reps, f, *args, **kw):
 
 
 def timing(hours=1.0, rate=100.0):
+    """Wall / CPU s of each estimator on a log of ``hours`` at ``rate`` Hz (auto: the default)."""
     p, tr, t_ns = hour_log(hours, rate)
     opts = ObserverOptions(sample_period=1 / rate)
     print(f"\n## Cost on a {hours:g} h, {rate:g} Hz log (voltage-step simulated; chunks of 131072 samples; best of 3, "
           "wall / CPU s)\n")
-    print("| variant | filter (batch) | RTS smoother (filter + backward) | ratio | RTS adds | stick/slip-aware | it adds |")
-    print("|---|---|---|---|---|---|---|")
+    print("| variant | filter (batch) | RTS smoother (filter + backward) | ratio | RTS adds | stick/slip-aware | it adds | auto |")
+    print("|---|---|---|---|---|---|---|---|")
     for variant in ("current", "torque"):
         d = design_observer(p, "kalman", "paper", variant)
         u, y = inputs(tr, variant)
         tf = best_of(3, run, d, p, t_ns, u, y, opts)
         ts = best_of(3, smooth, d, p, t_ns, u, y, rate)
         tk = best_of(3, smooth, d, p, t_ns, u, y, rate, estimator="smoother")
+        ta = best_of(3, smooth, d, p, t_ns, u, y, rate, estimator="auto")
         cells = [f"{a[0]:.3f} / {a[1]:.3f}" for a in (tf, ts)]
         print(f"| {variant} | {cells[0]} | {cells[1]} | {ts[0] / tf[0]:.2f} / {ts[1] / tf[1]:.2f} | "
               f"{ts[0] - tf[0]:.3f} / {ts[1] - tf[1]:.3f} | {tk[0]:.2f} / {tk[1]:.2f} | "
-              f"{tk[0] - tf[0]:.2f} / {tk[1] - tf[1]:.2f} |", flush=True)
+              f"{tk[0] - tf[0]:.2f} / {tk[1] - tf[1]:.2f} | {ta[0]:.2f} / {ta[1]:.2f} |", flush=True)
 
 
 def main(argv=None) -> None:
@@ -177,6 +179,7 @@ def main(argv=None) -> None:
                     f"at {', '.join(f'{r:g}' for r in UNSEEN_RATES)} Hz: {', '.join(UNSEEN)}")
     ap.add_argument("--loglik", action="store_true", help="the log-likelihood comparison auto does not use (what did not work)")
     ap.add_argument("--hours", type=float, default=1.0, help="length of the timing log (h)")
+    ap.add_argument("--rate", type=float, default=100.0, help="sample rate of the timing log (Hz)")
     args = ap.parse_args(argv)
     sets = args.sets.split(",") if args.sets else None
     unknown = set(sets or ()) - set(SCENARIOS)
@@ -189,7 +192,7 @@ def main(argv=None) -> None:
     if not args.quick:
         accuracy(sets)
     if not args.accuracy:
-        timing(args.hours)
+        timing(args.hours, args.rate)
 
 
 if __name__ == "__main__":
