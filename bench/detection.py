@@ -137,7 +137,7 @@ def torque_timelines() -> None:
         traj = simulate(dataclasses.replace(preset(name), noise=NOISE), rate=100.0)
         after = 30.0 if name == "deep-well" else 5.0
         true = timeline(detect(stamps(traj), traj.truth.bit_speed, traj.surface_speed))
-        for estimator in ("rts", "smoother"):
+        for estimator in ("rts", "smoother", "auto"):
             bit = estimate(traj, "torque", estimator)
             _, recall, false, _, _, _ = score(traj, bit, after)
             got = timeline(detect(stamps(traj), bit, traj.surface_speed))
