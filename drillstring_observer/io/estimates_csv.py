@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
@@ -71,16 +70,12 @@ class EstimatesCsv:
             code = part.reason.astype(np.int64)
         else:
             code = np.full(sig.t_ns.size, len(SKIP_REASONS), dtype=np.int64)
-        fmt = ["%.6f"] + ["%.9g"] * (len(cols) - 1) + ["%d"]
+        lead = ["%s"] if utc else []  # the ISO 8601 stamp
+        row = ",".join(lead + ["%.6f"] + ["%.9g"] * (len(cols) - 1) + ["%s"]) + "\n"
         for lo in range(0, sig.t_ns.size, ROWS):
-            block = np.column_stack([np.asarray(c[lo : lo + ROWS], dtype=float) for c in cols.values()] + [code[lo : lo + ROWS]])
-            buf = io.StringIO()
-            np.savetxt(buf, block, delimiter=",", fmt=fmt)
-            text = _flags(buf.getvalue().replace("nan", ""))
-            if utc:
-                stamps = iso_utc_array(sig.t[lo : lo + ROWS])
-                text = "".join(s + "," + line for s, line in zip(stamps.tolist(), text.splitlines(True)))
-            self.fh.write(text)
+            hi = min(sig.t_ns.size, lo + ROWS)
+            self.fh.write(_format_rows(row, [iso_utc_array(sig.t[lo:hi])] if utc else [],
+                                       [c[lo:hi] for c in cols.values()], code[lo:hi]))
 
     def close(self) -> None:
         if self.fh is not None:
@@ -89,11 +84,18 @@ class EstimatesCsv:
     abort = close  # a pass abandoned part-way: let go of the file
 
 
-def _flags(text: str) -> str:
-    """The last column's reason codes as words (empty for 0): str.replace over the block,
-    a pattern only a whole last field can match."""
-    text = text.replace(",0\n", ",\n")
-    for k, name in enumerate((*SKIP_REASONS, NO_OBSERVER)):
-        if k and f",{k}\n" in text:
-            text = text.replace(f",{k}\n", f",{name}\n")
-    return text
+# the flag of each reason code: empty where the sample was estimated (code 0)
+FLAGS = np.array([*SKIP_REASONS, NO_OBSERVER], dtype=object)
+assert not any("nan" in f for f in FLAGS)  # NaN cells are emptied by replacing "nan" over the text
+
+
+def _format_rows(row: str, stamps: list[np.ndarray], cols: list[np.ndarray], code: np.ndarray) -> str:
+    """Rows of the CSV as text: ``row`` (a ``%`` format of one line) over every row at once,
+    one ``%`` of the block's values in row order (the same C formatting as ``np.savetxt``'s
+    ``fmt % tuple(row)`` for each row, without its per-row Python), NaN cells emptied."""
+    n = code.size
+    cells = np.empty((n, len(stamps) + len(cols) + 1), dtype=object)
+    for j, c in enumerate(stamps + [np.asarray(c, dtype=float) for c in cols]):
+        cells[:, j] = c
+    cells[:, -1] = FLAGS[code]
+    return ((row * n) % tuple(cells.ravel().tolist())).replace("nan", "")

@@ -11,6 +11,9 @@ from drillstring_observer.io.files import open_output
 from drillstring_sim.errors import BagError
 
 RESULTS_CHUNK = 1 << 20  # uncompressed bytes per MCAP chunk (the mcap library's default)
+# zstd level of its chunks: level 1 compresses these chunks (repeating JointState records) to
+# the same size as the library's default level 3 in about 0.6x the time (bench/io_speed.py)
+RESULTS_LEVEL = 1
 
 
 class ResultsMcap:
@@ -28,7 +31,8 @@ class ResultsMcap:
         self.names = list(names)
         self.fh = open_output(path, "wb")
         try:
-            self.w = w = BlockWriter(self.fh, profile="ros2", library="drillstring_monitor analyze", chunk_size=RESULTS_CHUNK)
+            self.w = w = BlockWriter(self.fh, profile="ros2", library="drillstring_monitor analyze", chunk_size=RESULTS_CHUNK,
+                                           level=RESULTS_LEVEL)
             js = w.register_schema(T.JOINT_STATE, "ros2msg", message_definition(T.JOINT_STATE).encode())
             da = w.register_schema(T.DIAGNOSTIC_ARRAY, "ros2msg", message_definition(T.DIAGNOSTIC_ARRAY).encode())
             meta = {"offered_qos_profiles": SENSOR_QOS_YAML}

@@ -32,9 +32,10 @@ _FOOTER_LENGTH = 8 + 8 + 4  # the footer's fields: summary start, summary offset
 
 class BlockWriter:
     """``add_block`` for N samples of fixed-size payloads on several channels, ``add_message``
-    for a single one (an event); chunks of about ``chunk_size`` uncompressed bytes."""
+    for a single one (an event); chunks of about ``chunk_size`` uncompressed bytes, compressed
+    at zstd ``level`` (the mcap library's writer uses zstandard's default, 3)."""
 
-    def __init__(self, fh, profile: str, library: str, chunk_size: int = 1 << 20) -> None:
+    def __init__(self, fh, profile: str, library: str, chunk_size: int = 1 << 20, level: int = 3) -> None:
         self.fh = fh
         self.chunk_size = chunk_size
         self.data_crc = 0  # CRC-32 of the data section written so far
@@ -46,7 +47,7 @@ class BlockWriter:
                                 chunk_count=0, message_start_time=0, message_end_time=0, channel_message_counts=defaultdict(int))
         self.chunk_indexes: list[ChunkIndex] = []
         self.metadata_indexes: list[MetadataIndex] = []
-        self._zstd = zstandard.ZstdCompressor()
+        self._zstd = zstandard.ZstdCompressor(level=level)
         self._reset_chunk()
 
     def _write(self, data: bytes) -> None:
