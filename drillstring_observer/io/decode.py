@@ -61,7 +61,7 @@ class Decoder:
         self.label = label
         self.stats = stats
         self.checked: set[str] = set()
-        self.layouts: dict[tuple[str, int], object] = {}
+        self.layouts: dict[tuple[str, int], object] = {}  # (type, length): (Layout, template) or False
 
     def decode(self, bucket: Bucket, specs: list[SignalSpec], parts: Parts) -> None:
         conn, datas = bucket.conn, bucket.datas
@@ -81,23 +81,24 @@ class Decoder:
                 arr = np.frombuffer(b"".join([bytes(datas[i]) for i in rows.tolist()]), dtype=np.uint8).reshape(rows.size, length)
                 groups[length].append((arr, logs[rows], idxs[rows]))
         for pieces in groups.values():
-            arr, lg, ix = (np.concatenate([p[k] for p in pieces]) for k in range(3))
-            done = self._fast(conn, arr, lg, ix, specs, parts) if self.reader.is2 else None
-            left = np.ones(arr.shape[0], dtype=bool)
-            if done is not None:
-                left[done] = False
-            slow.extend((int(ix[i]), arr[i].tobytes(), int(lg[i])) for i in np.flatnonzero(left).tolist())
+            for arr, lg, ix in pieces:  # each piece on its own: a chunk's rows may be a view of it, only its fields are copied
+                done = self._fast(conn, arr, lg, ix, specs, parts) if self.reader.is2 else None
+                left = np.ones(arr.shape[0], dtype=bool)
+                if done is not None:
+                    left[done] = False
+                slow.extend((int(ix[i]), arr[i].tobytes(), int(lg[i])) for i in np.flatnonzero(left).tolist())
         for index, data, log_ns in sorted(slow, key=lambda m: m[0]):
             self._slow(conn, data, log_ns, index, specs, parts)
 
     def _layout(self, conn, template: bytes):
+        """(layout, its template) for messages of ``template``'s type and length, or False."""
         from drillstring_sim.io.cdr import Layout
 
         key = (conn.msgtype, len(template))
         layout = self.layouts.get(key)
         if layout is None:
             try:
-                layout = Layout(self.reader.typestore, conn.msgtype, template)
+                layout = (Layout(self.reader.typestore, conn.msgtype, template), template)
             except Exception:
                 layout = False
             self.layouts[key] = layout
@@ -108,10 +109,10 @@ class Decoder:
         (the slow path takes them all)."""
         from drillstring_sim.io.cdr import extract_rows
 
-        template = arr[0].tobytes()
-        layout = self._layout(conn, template)
-        if layout is False:
+        found = self._layout(conn, arr[0].tobytes())
+        if found is False:
             return None
+        layout, template = found  # rows laid out as the layout's own template (same length prefixes) are read with it
         paths = {s.name: tuple(s.path()) for s in specs}
         if self.fmap.time == "header":
             paths["__sec"] = ("header", "stamp", "sec")

@@ -163,17 +163,26 @@ def _u64_at(buf: np.ndarray, at: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(buf[at[:, None] + np.arange(8)]).view("<u8").ravel()
 
 
-def _record_starts(raw: bytes) -> tuple[np.ndarray, int]:
-    """The start of every record of a chunk, and where the last one ends.
+class _Run(NamedTuple):
+    """``reps`` repeats of one period of records (sizes ``sizes``, heads included) from ``start``."""
+
+    start: int
+    sizes: tuple[int, ...]
+    reps: int
+
+
+def _scan(raw: bytes) -> tuple[list[np.ndarray | _Run], int]:
+    """The records of a chunk, in file order: walked record starts and periodic runs; and
+    where the last record ends.
 
     A chunk written by a logger repeats a few record sizes (one message per topic, again and
-    again): a few records are walked one by one, the rest are predicted from the repeating
-    sizes and every prediction is checked against the record's own length (a chain: each
-    record ends where the next starts). A wrong prediction ends the checked run and the walk
-    goes on one by one from the last record that was right."""
-    buf = np.frombuffer(raw, dtype=np.uint8)
+    again): a few records are walked one by one, then the repeating period is laid over the
+    rest of the chunk as one numpy structured view (no copy) and every record's own length
+    is checked against the period (a chain: each record ends where the next starts). The
+    first period that does not match ends the run and the walk goes on one by one there."""
     n, head, rec = len(raw), _REC.size, _REC.unpack_from
-    out, pos = [], 0
+    out: list[np.ndarray | _Run] = []
+    pos = 0
     while pos < n:
         walked = []
         while pos < n and len(walked) < _GUESS:
@@ -187,48 +196,100 @@ def _record_starts(raw: bytes) -> tuple[np.ndarray, int]:
         period = next((p for p in range(1, sizes.size // 2 + 1) if np.array_equal(sizes[-p:], sizes[-2 * p : -p])), None)
         if period is None or sizes[-period:].min() <= head:
             continue
-        pattern = sizes[-period:]
-        reps = (n - pos) // int(pattern.sum()) + 1
-        pred = pos + np.concatenate(([0], np.cumsum(np.tile(pattern, reps))))
-        pred = pred[pred + head <= n]
-        if pred.size < 2:
+        pattern = tuple(int(x) for x in sizes[-period:])
+        reps = (n - pos) // sum(pattern)
+        if not reps:
             continue
-        ok = _u64_at(buf, pred[:-1] + 1) == (np.diff(pred) - head).astype(np.uint64)
-        k = int(np.argmin(ok)) if not ok.all() else pred.size - 1  # pred[:k + 1] are record starts
-        out.append(pred[:k])
-        pos = int(pred[k])  # walked one by one next
-    return (np.concatenate(out) if out else np.zeros(0, dtype=np.int64)), pos
+        view = _run_view(raw, _Run(pos, pattern, reps), ("len",))
+        ok = np.ones(reps, dtype=bool)
+        for j, size in enumerate(pattern):
+            ok &= view[f"len{j}"] == size - head
+        k = reps if ok.all() else int(np.argmin(ok))  # the periods before the first mismatch
+        if k:
+            out.append(_Run(pos, pattern, k))
+            pos += k * sum(pattern)
+    return out, pos
+
+
+# the fields of a record read from a run: (name, offset in the record, dtype)
+_RUN_FIELDS = {"op": (0, "u1"), "len": (1, "<u8"), "ch": (_REC.size, "<u2"), "log": (_REC.size + 6, "<u8")}
+
+
+def _run_view(raw: bytes, run: _Run, names: tuple[str, ...]) -> np.ndarray:
+    """The run as a (reps,) structured view of ``raw``: fields ``name + j`` of the period's
+    record j (``ch`` and ``log`` only of records long enough to hold a Message's head)."""
+    fields, offs, at = [], [], 0
+    for j, size in enumerate(run.sizes):
+        for name in names:
+            off, dt = _RUN_FIELDS[name]
+            if name in ("ch", "log") and size < _REC.size + _MSG_HEAD:
+                continue
+            fields.append((f"{name}{j}", dt))
+            offs.append(at + off)
+        at += size
+    dt = np.dtype({"names": [f[0] for f in fields], "formats": [f[1] for f in fields], "offsets": offs, "itemsize": at})
+    return np.ndarray((run.reps,), dtype=dt, buffer=raw, offset=run.start)
+
+
+def _walked_records(buf: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(record starts, opcodes, lengths, channel ids, log times) of walked records, gathered
+    (channel -1 and time 0 for records that are not messages)."""
+    ops = buf[starts].astype(np.int64)
+    is_msg = ops == int(Opcode.MESSAGE)
+    msg = starts[is_msg]
+    if msg.size and int(msg[-1]) + _REC.size + _MSG.size > buf.size:
+        raise struct.error("message record cut short")
+    lengths = _u64_at(buf, starts + 1).astype(np.int64)
+    cid, times = np.full(starts.size, -1, dtype=np.int64), np.zeros(starts.size, dtype=np.int64)
+    body = msg + _REC.size
+    cid[is_msg] = buf[body].astype(np.int64) | (buf[body + 1].astype(np.int64) << 8)
+    times[is_msg] = _u64_at(buf, body + 6).astype(np.int64)
+    return starts, ops, lengths, cid, times
+
+
+def _run_records(raw: bytes, run: _Run) -> tuple[np.ndarray, ...]:
+    """``_walked_records`` of a run, read from its structured view."""
+    view = _run_view(raw, run, ("op", "ch", "log"))
+    p, reps = len(run.sizes), run.reps
+    offs = np.cumsum((0,) + run.sizes[:-1])
+    starts = (run.start + np.arange(reps, dtype=np.int64)[:, None] * sum(run.sizes) + offs).ravel()
+    ops = np.empty((reps, p), dtype=np.int64)
+    cid = np.full((reps, p), -1, dtype=np.int64)
+    times = np.zeros((reps, p), dtype=np.int64)
+    for j in range(p):
+        ops[:, j] = view[f"op{j}"]
+        if f"ch{j}" in view.dtype.names:
+            cid[:, j] = view[f"ch{j}"]
+            times[:, j] = view[f"log{j}"].astype(np.int64)
+        elif (view[f"op{j}"] == int(Opcode.MESSAGE)).any():
+            raise struct.error("message record cut short")
+    lengths = np.tile(np.asarray(run.sizes, dtype=np.int64) - _REC.size, reps)
+    return starts, ops.ravel(), lengths, cid.ravel(), times.ravel()
 
 
 def _records(raw: bytes, channels: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(channel ids, log times, data starts, data ends) of the wanted messages of a chunk."""
-    starts, end = _record_starts(raw)
+    pieces, end = _scan(raw)
     if end != len(raw):
         raise CorruptChunk("chunk records overrun the chunk")
     buf = np.frombuffer(raw, dtype=np.uint8)
-    body = starts + _REC.size
-    msg = starts[buf[starts] == int(Opcode.MESSAGE)] if starts.size else starts
-    if not msg.size:
-        return msg, msg, msg, msg
-    if int(msg[-1]) + _REC.size + _MSG.size > len(raw):
-        raise struct.error("message record cut short")
-    body = msg + _REC.size
-    lengths = _u64_at(buf, msg + 1).astype(np.int64)
-    cid = (buf[body].astype(np.int64) | (buf[body + 1].astype(np.int64) << 8))
-    want = np.isin(cid, np.fromiter(channels, dtype=np.int64, count=len(channels)))
-    body, lengths = body[want], lengths[want]
-    times = _u64_at(buf, body + 6).astype(np.int64)
-    return cid[want], times, body + _MSG_HEAD, body + lengths
+    cols = [_run_records(raw, p) if isinstance(p, _Run) else _walked_records(buf, p) for p in pieces if isinstance(p, _Run) or p.size]
+    if not cols:
+        e = np.zeros(0, dtype=np.int64)
+        return e, e, e, e
+    starts, ops, lengths, cid, times = (np.concatenate(c) for c in zip(*cols))
+    want = (ops == int(Opcode.MESSAGE)) & np.isin(cid, np.fromiter(channels, dtype=np.int64, count=len(channels)))
+    body = starts[want] + _REC.size
+    return cid[want], times[want], body + _MSG_HEAD, body + lengths[want]
 
 
-def _rows(buf: np.ndarray, at: np.ndarray, size: int) -> np.ndarray:
-    """The (messages, size) uint8 rows of ``buf`` starting at ``at``: a strided copy when the
-    starts are evenly spaced (a logger's repeating records), else gathered."""
-    step = np.diff(at)
-    if at.size > 1 and step[0] >= size and np.all(step == step[0]):
-        view = np.lib.stride_tricks.as_strided(buf[int(at[0]) :], shape=(at.size, size), strides=(int(step[0]), 1), writeable=False)
-        return view.copy()
-    return buf[at[:, None] + np.arange(size)]
+def _strided(at: np.ndarray, size: int) -> int | None:
+    """The step between the starts ``at`` when they are evenly spaced (a logger's repeating
+    records) and rows of ``size`` do not overlap, else None."""
+    if at.size < 2:
+        return None
+    step = int(at[1] - at[0])
+    return step if step >= size and not np.any(np.diff(at) != step) else None
 
 
 def _messages(raws: list[bytes], channels: dict) -> tuple[dict, int]:
@@ -242,22 +303,36 @@ def _messages(raws: list[bytes], channels: dict) -> tuple[dict, int]:
             rank[np.argsort(t, kind="stable")] = np.arange(t.size)
         for col, v in zip(cols, (cids, t, starts, ends, np.full(t.size, j), rank)):
             col.append(np.asarray(v, dtype=np.int64))
-    cid, t, st, en, ch, rank = (np.concatenate(c) for c in cols)
+    cid, t, st, en, ch, rank = (np.concatenate(c) if len(c) > 1 else c[0] for c in cols)
     if not t.size:
         return {}, 0
     if len(raws) > 1 or np.any(np.diff(t) < 0):  # merge by (time, chunk, order in chunk), as rosbags' heap does
         order = np.lexsort((rank, ch, t))
         cid, t, st, en, ch = cid[order], t[order], st[order], en[order], ch[order]
-    out: dict = {}
     buf = np.frombuffer(raws[0], dtype=np.uint8) if len(raws) == 1 else np.concatenate([np.frombuffer(r, dtype=np.uint8) for r in raws])
     base = np.cumsum([0] + [len(r) for r in raws[:-1]])
-    for c in np.unique(cid).tolist():
+    found = []  # (channel, rows, starts in buf, size, step of evenly spaced starts or None)
+    for c in sorted(channels):
         rows = np.flatnonzero(cid == c)
+        if not rows.size:
+            continue
         a, b = st[rows], en[rows]
         size = int(b[0] - a[0])
-        if size > 0 and np.all(b - a == size):  # one length: the messages as rows of one array
-            datas = _rows(buf, base[ch[rows]] + a, size)
-        else:
+        one = size > 0 and not np.any(b - a != size)  # one length: the messages as rows of one array
+        at = base[ch[rows]] + a if one else None
+        found.append((c, rows, at, size if one else None, _strided(at, size) if one else None))
+    # evenly spaced rows are handed out as views of the chunk (no copy) when they are most of it,
+    # so the views keep at most twice the bytes of copies alive; the decoder reads their fields
+    view = 2 * sum(r.size * size for _, r, _, size, step in found if step is not None) >= buf.size
+    out: dict = {}
+    for c, rows, at, size, step in found:
+        if size is None:
+            a, b = st[rows], en[rows]
             datas = [raws[k][x:y] for k, x, y in zip(ch[rows].tolist(), a.tolist(), b.tolist())]
+        elif step is not None:
+            datas = np.lib.stride_tricks.as_strided(buf[int(at[0]) :], shape=(at.size, size), strides=(step, 1), writeable=False)
+            datas = datas if view else datas.copy()
+        else:
+            datas = buf[at[:, None] + np.arange(size)]
         out[c] = ChannelMessages(channels[c], rows, datas, t[rows])
     return out, int(t.size)

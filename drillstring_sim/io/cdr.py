@@ -144,18 +144,17 @@ def extract(raws: list[bytes], layout: Layout, template: bytes, paths: dict[str,
 
 
 def extract_rows(arr: np.ndarray, layout: Layout, template: bytes, paths: dict[str, tuple]) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """``extract`` of messages given as the rows of an (N, message size) uint8 array."""
+    """``extract`` of messages given as the rows of an (N, message size) uint8 array (a
+    strided view of a chunk will do: each field is read in place, only its values copied)."""
     n = arr.shape[0]
     ok = arr[:, 1] == 1  # little-endian CDR
-    if layout.prefixes:
-        cols = np.concatenate([np.arange(p, p + 4) for p in layout.prefixes])
-        expect = np.frombuffer(template, dtype=np.uint8)[cols]
-        ok &= np.all(arr[:, cols] == expect, axis=1)
+    for p in layout.prefixes:  # each length prefix read as one uint32 per row, in place
+        ok &= arr[:, p : p + 4].view("<u4").reshape(n) == int.from_bytes(template[p : p + 4], "little")
     vals = {}
     for name, path in paths.items():
         off, dtype = layout.fields[path]
         width = np.dtype(dtype).itemsize
-        vals[name] = np.ascontiguousarray(arr[:, off : off + width]).view(dtype).reshape(n).astype(float)
+        vals[name] = arr[:, off : off + width].view(dtype).reshape(n).astype(float)
     return vals, ok
 
 
