@@ -278,7 +278,9 @@ def _records(raw: bytes, channels: dict) -> tuple[np.ndarray, np.ndarray, np.nda
         e = np.zeros(0, dtype=np.int64)
         return e, e, e, e
     starts, ops, lengths, cid, times = (np.concatenate(c) for c in zip(*cols))
-    want = (ops == int(Opcode.MESSAGE)) & np.isin(cid, np.fromiter(channels, dtype=np.int64, count=len(channels)))
+    wanted = np.zeros((1 << 16) + 1, dtype=bool)  # by channel id (uint16); -1, not a message, is the last: False
+    wanted[list(channels)] = True
+    want = (ops == int(Opcode.MESSAGE)) & wanted[cid]
     body = starts[want] + _REC.size
     return cid[want], times[want], body + _MSG_HEAD, body + lengths[want]
 

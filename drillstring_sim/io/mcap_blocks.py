@@ -77,7 +77,7 @@ class BlockWriter:
 
     # -- messages ----------------------------------------------------------------------
     def _reset_chunk(self) -> None:
-        self.pieces: list[bytes] = []
+        self.pieces: list = []  # bytes, or uint8 arrays of records
         self.size = 0
         self.index: dict[int, list[np.ndarray]] = defaultdict(list)  # channel: (k, 2) [log time, offset] arrays
         self.t_min: int | None = None
@@ -142,7 +142,7 @@ class BlockWriter:
                 rec[f"data{j}"] = p[lo:hi]
                 self._account(ch, log_times[lo:hi], offsets + inner)
                 inner += _MSG_HEAD + p.shape[1]
-            self.pieces.append(rec.tobytes())
+            self.pieces.append(rec.view(np.uint8))  # the records' bytes, joined (or compressed as they are) when the chunk is finished
             self.size += m * per_sample
             if self.size >= self.chunk_size:
                 self._finish_chunk()
@@ -158,9 +158,9 @@ class BlockWriter:
     def _finish_chunk(self) -> None:
         if not self.size:
             return
-        data = b"".join(self.pieces)
+        data = self.pieces[0] if len(self.pieces) == 1 else b"".join(self.pieces)
         packed = self._zstd.compress(data)
-        chunk = Chunk(message_start_time=self.t_min, message_end_time=self.t_max, uncompressed_size=len(data),
+        chunk = Chunk(message_start_time=self.t_min, message_end_time=self.t_max, uncompressed_size=self.size,
                       uncompressed_crc=zlib.crc32(data), compression="zstd", data=packed)
         start = self.fh.tell()
         rb = RecordBuilder()
@@ -180,7 +180,7 @@ class BlockWriter:
         self._write(b"".join(parts))
         self.chunk_indexes.append(ChunkIndex(message_start_time=self.t_min, message_end_time=self.t_max, chunk_start_offset=start,
                                              chunk_length=len(raw), message_index_offsets=offsets, message_index_length=pos - index_start,
-                                             compression="zstd", compressed_size=len(packed), uncompressed_size=len(data)))
+                                             compression="zstd", compressed_size=len(packed), uncompressed_size=self.size))
         self.stats.chunk_count += 1
         self._reset_chunk()
 
