@@ -3,8 +3,10 @@
 rosbags' reader costs ~3 µs of Python per message (a record stream per message, a heap
 merge across chunks); a day-long 100 Hz log holds 26 million. This reader takes the
 chunk indexes from the file's summary (the ``mcap`` library), decompresses each chunk,
-checks its CRC, walks its records once and hands out, per chunk, the messages of the
-wanted channels as lists. The order is rosbags' order: chunks in file order, messages in
+checks its CRC, parses its records with numpy (a repeating run of records as one structured
+view, ``_scan``) and hands out, per chunk, the messages of the wanted channels: rows of one
+uint8 array (views of the chunk when they are most of it) or lists. The ``mcap`` library's
+own reader costs ~20-30 us per message here (bench/io_speed.py read), this one under 1 us. The order is rosbags' order: chunks in file order, messages in
 a chunk sorted by log time (stable), files in the bag's order.
 
 It reads only what it can read exactly like rosbags: ``plan`` returns None (and rosbags
