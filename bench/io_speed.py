@@ -1,6 +1,6 @@
 """Where reading a log and writing the outputs spend their time, and the libraries beside our code.
 
-    python bench/io_speed.py split LOG [--trees A B ...] [-n RUNS] [--csv]
+    python bench/io_speed.py split LOG [--trees A B ...] [-n RUNS] [--csv] [--cpu]
     python bench/io_speed.py read LOG [--messages N]
     python bench/io_speed.py write OUT_DIR
 
@@ -35,13 +35,18 @@ ROOT = Path(__file__).resolve().parents[1]
 KEYS = ("read", "decode", "align", "write", "total")
 
 
-def split(log: Path, trees: list[Path], runs: int, csv: bool) -> None:
+def split(log: Path, trees: list[Path], runs: int, csv: bool, cpu: bool = False) -> None:
     got: dict[Path, list[dict]] = {t: [] for t in trees}
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(runs):
             for i, tree in enumerate(trees):
                 out = Path(tmp) / f"{i}-{k}"
-                cmd = [sys.executable, "-m", "drillstring_observer.cli.analyze", str(log), "--output", str(out), "--no-figure", "--quiet"]
+                # --cpu: timing_s in CPU seconds of the process (perf_counter read as process_time), a figure
+                # a busy shared machine moves less than wall seconds
+                run = ("import runpy, sys, time; time.perf_counter = time.process_time; "
+                       "sys.argv = ['drillstring_analyze'] + sys.argv[1:]; runpy.run_module('drillstring_observer.cli.analyze', run_name='__main__')")
+                head = [sys.executable, "-c", run] if cpu else [sys.executable, "-m", "drillstring_observer.cli.analyze"]
+                cmd = head + [str(log), "--output", str(out), "--no-figure", "--quiet"]
                 env = dict(os.environ, PYTHONPATH=str(tree), OPENBLAS_NUM_THREADS="1")
                 subprocess.run(cmd + (["--csv"] if csv else []), env=env, check=True, cwd=tmp)
                 timing = json.loads((out / "summary.json").read_text())["timing_s"]
@@ -51,7 +56,7 @@ def split(log: Path, trees: list[Path], runs: int, csv: bool) -> None:
                 for name in ("estimates.csv", "events.csv", "stick_phases.csv"):
                     if (ref / name).exists() and not filecmp.cmp(ref / name, out / name, shallow=False):
                         print(f"DIFFERENT: {name} of {tree} run {k}")
-    print(f"load average {os.getloadavg()[0]:.2f}; medians of {runs} runs [s]")
+    print(f"load average {os.getloadavg()[0]:.2f}; medians of {runs} runs [{'CPU ' if cpu else ''}s]")
     for tree, ts in got.items():
         cells = [f"{key} {statistics.median(t[key] for t in ts):.3f}" for key in (*KEYS, "read+decode")]
         print(f"{tree}: " + ", ".join(cells))
@@ -157,10 +162,11 @@ def main() -> None:
     ap.add_argument("--trees", type=Path, nargs="+", default=[ROOT])
     ap.add_argument("-n", type=int, default=3)
     ap.add_argument("--csv", action="store_true")
+    ap.add_argument("--cpu", action="store_true", help="split: timing_s in CPU seconds (process time), not wall")
     ap.add_argument("--messages", type=int, default=100_000)
     a = ap.parse_args()
     if a.mode == "split":
-        split(a.path, a.trees, a.n, a.csv)
+        split(a.path, a.trees, a.n, a.csv, a.cpu)
     elif a.mode == "read":
         read_stages(a.path, a.messages)
     else:
