@@ -189,7 +189,10 @@ def decode_all(dec: Decoder, buckets: dict[int, Bucket], by_topic: dict[str, lis
     out = {}
     for name, chunks in parts.items():
         idx = np.concatenate([c[0] for c in chunks])
-        order = np.argsort(idx, kind="stable")
-        out[name] = (np.concatenate([c[1] for c in chunks])[order], np.concatenate([c[2] for c in chunks])[order])
+        t, v = np.concatenate([c[1] for c in chunks]), np.concatenate([c[2] for c in chunks])
+        if idx.size > 1 and np.any(np.diff(idx) < 0):  # pieces already in read order need no sort
+            order = np.argsort(idx, kind="stable")
+            t, v = t[order], v[order]
+        out[name] = (t, v)
     dec.stats["decode_s"] += time.perf_counter() - t0
     return out
