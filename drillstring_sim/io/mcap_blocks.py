@@ -32,9 +32,10 @@ _FOOTER_LENGTH = 8 + 8 + 4  # the footer's fields: summary start, summary offset
 
 class BlockWriter:
     """``add_block`` for N samples of fixed-size payloads on several channels, ``add_message``
-    for a single one (an event); chunks of about ``chunk_size`` uncompressed bytes."""
+    for a single one (an event); chunks of about ``chunk_size`` uncompressed bytes, compressed
+    at zstd ``level`` (the mcap library's writer uses zstandard's default, 3)."""
 
-    def __init__(self, fh, profile: str, library: str, chunk_size: int = 1 << 20) -> None:
+    def __init__(self, fh, profile: str, library: str, chunk_size: int = 1 << 20, level: int = 3) -> None:
         self.fh = fh
         self.chunk_size = chunk_size
         self.data_crc = 0  # CRC-32 of the data section written so far
@@ -46,7 +47,7 @@ class BlockWriter:
                                 chunk_count=0, message_start_time=0, message_end_time=0, channel_message_counts=defaultdict(int))
         self.chunk_indexes: list[ChunkIndex] = []
         self.metadata_indexes: list[MetadataIndex] = []
-        self._zstd = zstandard.ZstdCompressor()
+        self._zstd = zstandard.ZstdCompressor(level=level)
         self._reset_chunk()
 
     def _write(self, data: bytes) -> None:
@@ -76,7 +77,7 @@ class BlockWriter:
 
     # -- messages ----------------------------------------------------------------------
     def _reset_chunk(self) -> None:
-        self.pieces: list[bytes] = []
+        self.pieces: list = []  # bytes, or uint8 arrays of records
         self.size = 0
         self.index: dict[int, list[np.ndarray]] = defaultdict(list)  # channel: (k, 2) [log time, offset] arrays
         self.t_min: int | None = None
@@ -141,7 +142,7 @@ class BlockWriter:
                 rec[f"data{j}"] = p[lo:hi]
                 self._account(ch, log_times[lo:hi], offsets + inner)
                 inner += _MSG_HEAD + p.shape[1]
-            self.pieces.append(rec.tobytes())
+            self.pieces.append(rec.view(np.uint8))  # the records' bytes, joined (or compressed as they are) when the chunk is finished
             self.size += m * per_sample
             if self.size >= self.chunk_size:
                 self._finish_chunk()
@@ -157,9 +158,9 @@ class BlockWriter:
     def _finish_chunk(self) -> None:
         if not self.size:
             return
-        data = b"".join(self.pieces)
+        data = self.pieces[0] if len(self.pieces) == 1 else b"".join(self.pieces)
         packed = self._zstd.compress(data)
-        chunk = Chunk(message_start_time=self.t_min, message_end_time=self.t_max, uncompressed_size=len(data),
+        chunk = Chunk(message_start_time=self.t_min, message_end_time=self.t_max, uncompressed_size=self.size,
                       uncompressed_crc=zlib.crc32(data), compression="zstd", data=packed)
         start = self.fh.tell()
         rb = RecordBuilder()
@@ -179,7 +180,7 @@ class BlockWriter:
         self._write(b"".join(parts))
         self.chunk_indexes.append(ChunkIndex(message_start_time=self.t_min, message_end_time=self.t_max, chunk_start_offset=start,
                                              chunk_length=len(raw), message_index_offsets=offsets, message_index_length=pos - index_start,
-                                             compression="zstd", compressed_size=len(packed), uncompressed_size=len(data)))
+                                             compression="zstd", compressed_size=len(packed), uncompressed_size=self.size))
         self.stats.chunk_count += 1
         self._reset_chunk()
 
