@@ -33,13 +33,16 @@ import numpy as np
 from drillstring_observer.core.stick_passes import _filtered
 
 
-def _schedule(M, P0: np.ndarray, modes: np.ndarray):
+def _schedule(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray | None = None):
     """The covariance schedule of candidate mode patterns (C, W) from P0 (n × n):
     (I − K·H)ᵀ·Φᵀ (C, W, n, n), K_yᵀ·Φᵀ of the real measurements' gains (C, W, ny, n),
-    S⁻¹ of the real measurements (C, W, ny, ny) and its log det (C, W)."""
+    S⁻¹ of the real measurements (C, W, ny, ny) and its log det (C, W); ``meas`` (W,) bool:
+    the rows with the real measurement (default all; the others: S⁻¹ = 0, log det 0, only
+    the pseudo-measurements when stuck)."""
     Cn, W = modes.shape
     n, ny = M.n, M.ny
     Hs = np.vstack([M.C, np.zeros((2, n))])
+    Hp = np.vstack([np.zeros((ny, n)), M.Hp])
     P = np.repeat(P0[None], Cn, axis=0)
     K = np.zeros((Cn, W, n, ny + 2))
     H = np.zeros((Cn, W, ny + 2, n))
@@ -49,6 +52,12 @@ def _schedule(M, P0: np.ndarray, modes: np.ndarray):
         m = modes[:, k]
         bump = (modes[:, k] != modes[:, k - 1])[:, None, None] * M.bump
         P = M.Phi @ P @ M.Phi.T + np.where(m[:, None, None], M.Q[1], M.Q[0]) + bump
+        if meas is not None and not meas[k]:  # no real measurement: the pseudo-measurements when stuck
+            Pa, Ka, _ = _filtered(P, M.Hp, M.Rp)
+            K[:, k] = np.where(m[:, None, None], np.concatenate((np.zeros((Cn, n, ny)), Ka), axis=2), 0.0)
+            H[:, k] = np.where(m[:, None, None], Hp, 0.0)
+            P = np.where(m[:, None, None], Pa, P)
+            continue
         Pa, Ka, Sa = _filtered(P, M.Hall, M.Rall)
         Pb, Kb, Sb = _filtered(P, M.C, M.R)
         Si[:, k] = np.linalg.inv(Sb)
@@ -93,12 +102,13 @@ MAPS_MAX = 32 << 20  # bytes: larger innovation maps (they grow as D³: long sti
 MAPS_AFTER = 100  # edges refined with the step recursion before the maps are tabulated (they pay off on long logs)
 
 
-def _template(M, P0: np.ndarray, modes: np.ndarray, first: np.ndarray, maps: bool = True):
+def _template(M, P0: np.ndarray, modes: np.ndarray, first: np.ndarray, maps: bool = True, meas=None):
     """What ``_window_loglik`` needs for the candidate patterns ``modes`` (C, W) whose edges
     are at ``first`` (C,) (increasing): with ``maps`` and if they fit in ``MAPS_MAX`` bytes,
-    ``_as_maps``; else ("steps", the schedule of ``_schedule``) for the step recursion."""
-    sched = _schedule(M, P0, modes)
-    return _as_maps(M, sched, first) if maps and _fits(M, modes.shape) else ("steps", *sched)
+    ``_as_maps``; else ("steps", the schedule of ``_schedule``) for the step recursion.
+    ``meas`` (W,): the window's rows with the real measurement (a fine grid: the steps only)."""
+    sched = _schedule(M, P0, modes, meas)
+    return _as_maps(M, sched, first) if maps and meas is None and _fits(M, modes.shape) else ("steps", *sched)
 
 
 def _fits(M, shape: tuple[int, int]) -> bool:
@@ -159,12 +169,15 @@ def _refine(M, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, mea
     one covariance schedule per shift from the edges' mean filtered P at the window start
     (computed on the first window of a log and kept on the model for the others);
     the likelihoods of all edges and shifts at once (scaled states xf, Pf of the current pass).
-    An edge with a sample without the real measurement in its window stays where it is."""
+    On the sample grid an edge with a sample without the real measurement in its window stays
+    where it is; on a fine grid (``M.every`` > 1, ``stick_fine``) the edges are grouped by the
+    pattern of real measurements in their windows, one schedule per pattern."""
     N = st.size
     edges = np.flatnonzero(st[1:] != st[:-1]) + 1
     W = 4 * D + 2
     edges = edges[(edges - 2 * D - 1 >= 0) & (edges + 2 * D + 1 <= N)]
-    if meas is not None:
+    fine = getattr(M, "every", 1) > 1 and meas is not None
+    if meas is not None and not fine:
         missing = np.concatenate(([0], np.cumsum(~meas)))
         edges = edges[missing[edges + 2 * D + 1] == missing[edges - 2 * D - 1]]
     if edges.size == 0 or D < 1:
@@ -177,18 +190,31 @@ def _refine(M, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, mea
         e = edges[st[edges] == ent]
         if e.size == 0:
             continue
-        w0 = e - 2 * D - 1
-        rows = w0[:, None] + np.arange(W)[None, :]  # (E, W)
-        key = (ent, D)  # one schedule per log: the covariance at an edge's window start barely varies
-        hit = M.templates.get(key)  # [template, edges refined with it]
-        if hit is None:
-            hit = M.templates[key] = [_template(M, Pf[w0].mean(axis=0), after if ent else ~after, first, maps=False), 0]
-        if hit[0][0] == "steps" and hit[1] >= MAPS_AFTER and _fits(M, after.shape):
-            hit[0] = _as_maps(M, hit[0][1:], first)
-        hit[1] += e.size
-        ll = _window_loglik(M, hit[0], xf[w0], u[rows], y[rows])  # (E, C)
-        best = shifts[np.argmax(ll, axis=1)]
-        for edge, d in zip(e.tolist(), best.tolist()):
-            lo, hi = (edge, edge + d) if d > 0 else (edge + d, edge)
-            new[lo:hi] = (not ent) if d > 0 else ent
+        if not fine:
+            _move(M, new, e, (ent, D), None, after if ent else ~after, first, shifts, xf, Pf, u, y, ent)
+            continue
+        pats = meas[(e - 2 * D - 1)[:, None] + np.arange(W)[None, :]]
+        uniq, inv = np.unique(pats, axis=0, return_inverse=True)
+        for g, pat in enumerate(uniq):
+            _move(M, new, e[inv.reshape(-1) == g], (ent, D, pat.tobytes()), pat, after if ent else ~after, first, shifts,
+                  xf, Pf, u, y, ent)
     return new
+
+
+def _move(M, new, e, key, pat, modes, first, shifts, xf, Pf, u, y, ent: bool) -> None:
+    """Move the edges ``e`` of one type in ``new`` to their most likely shift (``_refine``)."""
+    D = int(shifts[-1])
+    W = modes.shape[1]
+    w0 = e - 2 * D - 1
+    rows = w0[:, None] + np.arange(W)[None, :]  # (E, W)
+    hit = M.templates.get(key)  # [template, edges refined with it]
+    if hit is None:  # one schedule per log: the covariance at an edge's window start barely varies
+        hit = M.templates[key] = [_template(M, Pf[w0].mean(axis=0), modes, first, maps=False, meas=pat), 0]
+    if pat is None and hit[0][0] == "steps" and hit[1] >= MAPS_AFTER and _fits(M, modes.shape):
+        hit[0] = _as_maps(M, hit[0][1:], first)
+    hit[1] += e.size
+    ll = _window_loglik(M, hit[0], xf[w0], u[rows], y[rows])  # (E, C)
+    best = shifts[np.argmax(ll, axis=1)]
+    for edge, d in zip(e.tolist(), best.tolist()):
+        lo, hi = (edge, edge + d) if d > 0 else (edge + d, edge)
+        new[lo:hi] = (not ent) if d > 0 else ent

@@ -66,6 +66,7 @@ import numpy as np
 from drillstring_observer.core.design import ObserverDesign
 from drillstring_observer.core.discretise import _van_loan
 from drillstring_observer.core.gains import kalman_model
+from drillstring_observer.core.stick_fine import fine_grid, fine_model, fine_steps
 from drillstring_observer.core.stick_passes import filter_states, rts_states
 from drillstring_observer.core.stick_refine import _refine
 from drillstring_sim.core.params import DrillStringParams
@@ -84,6 +85,8 @@ class StickConfig:
     shift_fraction: float = 0.06  # edges move within ± this × the period
     refinements: int = 1
     reuse_tol: float = 1e-9  # a run reuses a stored covariance schedule whose start is this close (× max|P̄|)
+    fine_fraction: float = 0.005  # the pass runs on a grid of at most this × the period (``stick_fine``)
+    fine_max: int = 10  # at most this many fine rows per sample interval (1: the sample grid always)
 
 
 TORQUE_FINE = 0.01  # s: at this interval or finer the torque variant's pass uses TORQUE_STICK
@@ -170,7 +173,10 @@ class StickModel:
         self.Rall[: self.ny, : self.ny] = R
         self.Rall[self.ny :, self.ny :] = self.Rp
         self.reuse_tol = cfg.reuse_tol
-        self.templates: dict = {}  # covariance schedules of the edge refinement, by (edge type, D)
+        self.templates: dict = {}  # covariance schedules of the edge refinement, by (edge type, D[, pattern])
+        self.mean_speed, self.mean_tob = mean_speed, mean_tob
+        self.every = 1  # real measurements every this many rows (``stick_fine``)
+        self.fine: dict = {}  # the models of the finer grids, by rows per interval (``stick_fine.fine_model``)
 
 
 def stick_model(design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin) -> StickModel:
@@ -205,12 +211,25 @@ def stick_smooth_segment(design: ObserverDesign, params: DrillStringParams, h: f
     s = design.system.state_scale
     M = model or stick_model(design, params, h, cfg, u, filled(y), filled(xs_lin))
     x0, P0 = xs_lin[0] / s, P0 / np.outer(s, s)
-    D = int(round(cfg.shift_fraction * period / h))
+    m = fine_steps(h, period, cfg)
+    if m > 1:  # a finer internal grid: measurements only at the samples (``stick_fine``)
+        uf, yf, xl, mf = fine_grid(u, y, xs_lin, meas, m, design.input_foh)
+        surf = np.interp(np.arange(xl.shape[0]) / m, np.arange(u.size), filled(y[:, 0]))
+        st, period = stuck_mask(xl[:, ib], surf, h / m, cfg)
+        if np.isfinite(period) and st.any():
+            Mf = fine_model(M, design, params, h, cfg, m)
+            return _pass(Mf, x0, uf, yf, P0, st, int(round(cfg.shift_fraction * period * m / h)), mf, cfg)[::m] * s
+        return xs_lin
+    return _pass(M, x0, u, y, P0, st, int(round(cfg.shift_fraction * period / h)), meas, cfg) * s
+
+
+def _pass(M: StickModel, x0, u, y, P0, st, D: int, meas, cfg: StickConfig) -> np.ndarray:
+    """Steps 2-4 on one grid (scaled states): refine the edges of ``st``, then filter and RTS."""
     for _ in range(cfg.refinements):
         xf, Pf, _, _, _ = filter_states(M, x0, u, y, P0, st, meas, loglik=False)
         st = _refine(M, st, xf, Pf, u, y, D, meas)
     xf, Pf, xp, Pp, _, A = filter_states(M, x0, u, y, P0, st, meas, loglik=False, gains=True)
-    return rts_states(M, xf, Pf, xp, Pp, A) * s
+    return rts_states(M, xf, Pf, xp, Pp, A)
 
 
 class StickAwareSmoother:
