@@ -68,10 +68,11 @@ def bumps(st: np.ndarray) -> np.ndarray:
     return b
 
 
-def window_loglik(M, P0, modes, x0, u, y):
+def window_loglik(M, P0, modes, x0, u, y, meas=None):
     """Log-likelihood (E, C) of the real measurements of E windows (x0 (E, n), u (E, W),
     y (E, W, ny)) under C candidate mode patterns (C, W), all from the filtered covariance
-    P0 at the window start: the per-sample filter, loops over shifts and steps."""
+    P0 at the window start: the per-sample filter, loops over shifts and steps; ``meas``
+    (W,) bool: the rows with the real measurement (default all)."""
     C, W = modes.shape
     E = x0.shape[0]
     ll = np.zeros((E, C))
@@ -82,8 +83,9 @@ def window_loglik(M, P0, modes, x0, u, y):
         for k in range(1, W):
             x = x @ M.Phi.T + (M.Ga * u[:, k - 1, None] + M.Gb * u[:, k, None])
             P = M.Phi @ P @ M.Phi.T + M.Q[int(modes[c, k])] + bumps[c, k] * M.bump
-            x, P, nu, S = _update(x, P, y[:, k], M.C, M.R)
-            ll[:, c] += _loglik(nu, S)
+            if meas is None or meas[k]:
+                x, P, nu, S = _update(x, P, y[:, k], M.C, M.R)
+                ll[:, c] += _loglik(nu, S)
             if modes[c, k]:
                 x, P, _, _ = _update(x, P, np.zeros((E, 2)), M.Hp, M.Rp)
     return ll
