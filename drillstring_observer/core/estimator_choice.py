@@ -63,6 +63,7 @@ class Choice:
     stick: bool
     jump: float
     why: str
+    steps: int = 1  # the pass's rows per sample interval (``stick_fine``); ``jump`` is per row of that grid
 
 
 def edge_jump(bit: np.ndarray, surface: np.ndarray, stuck: np.ndarray, speed_fraction: float) -> float:
@@ -76,24 +77,26 @@ def edge_jump(bit: np.ndarray, surface: np.ndarray, stuck: np.ndarray, speed_fra
 
 
 def choose(z_lin: np.ndarray, stick_pass: Callable[[], np.ndarray], stuck: np.ndarray, surface: np.ndarray,
-           speed_fraction: float, design, gate: bool = True) -> tuple[Choice, np.ndarray]:
+           speed_fraction: float, design, gate: bool = True, steps: int = 1) -> tuple[Choice, np.ndarray]:
     """(the choice, the estimate kept) for a stretch with the linear estimate z_lin (N, n) of
     ``design`` (an ``ObserverDesign``): ``stick_pass()`` gives its stick/slip-aware estimate
     (N, n; run only when the edges pass); ``stuck`` (N,) the pass's starting stuck mask,
     ``surface`` (N,) the measured surface speed (see the module docstring). ``gate`` False:
-    the stick/slip-aware estimate wherever the pass found stick-slip (``--estimator smoother``)."""
+    the stick/slip-aware estimate wherever the pass found stick-slip (``--estimator smoother``);
+    ``steps``: the pass's rows per sample interval (its finer grid, ``stick_fine``): J per row of it."""
     limit = jump_limit(design)
-    jump = edge_jump(z_lin[:, design.system.state_names.index("bit_speed")], surface, stuck, speed_fraction)
+    jump = edge_jump(z_lin[:, design.system.state_names.index("bit_speed")], surface, stuck, speed_fraction) / steps
+    grid = "samples" if steps == 1 else f"fine grid (h/{steps})"
     if gate and not np.isfinite(jump):
-        return Choice(False, jump, "no edges"), z_lin
+        return Choice(False, jump, "no edges", steps), z_lin
     if gate and jump > limit:
-        return Choice(False, jump, f"edges not resolved by the samples (J {jump:.2f} > {limit:g})"), z_lin
+        return Choice(False, jump, f"edges not resolved by the {grid} (J {jump:.2f} > {limit:g})", steps), z_lin
     z = stick_pass()
     if z is z_lin:
-        return Choice(False, jump, "no stick-slip found"), z_lin
+        return Choice(False, jump, "no stick-slip found", steps), z_lin
     if gate and not np.isfinite(z[np.isfinite(z_lin)]).all():
-        return Choice(False, jump, "non-finite stick/slip-aware estimate"), z_lin
-    return Choice(True, jump, f"edges resolved (J {jump:.2f} <= {limit:g})" if gate else "not gated"), z
+        return Choice(False, jump, "non-finite stick/slip-aware estimate", steps), z_lin
+    return Choice(True, jump, f"edges resolved by the {grid} (J {jump:.2f} <= {limit:g})" if gate else "not gated", steps), z
 
 
 def stick_share(smoother) -> dict:

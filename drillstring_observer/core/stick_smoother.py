@@ -106,6 +106,7 @@ def default_config(design: ObserverDesign, h: float) -> StickConfig:
     base = StickConfig()
     if design.system.input_name != "surface_torque" or not h > 0:
         return base
+    base = replace(base, fine_max=1)  # the torque variant stays on the sample grid (``stick_fine``: measured no gain)
     a = min(1.0, max(0.0, math.log10(h / TORQUE_FINE)))  # 0 at ≤ 100 Hz, 1 at ≤ 10 Hz
     fine = TORQUE_STICK
     return replace(base, slide_walk=fine.slide_walk ** (1 - a) * base.slide_walk ** a,
@@ -327,8 +328,8 @@ class StickAwareSmoother:
                 self.model = stick_model(d, self.params, nom, self.cfg, uf, filled(y[sl]), filled(z[sl]))
             zl, surf = z[sl], filled(y[sl, 0])
             run = partial(stick_smooth_segment, d, self.params, nom, uf, y[sl], zl, steady(d, nom)[4], self.cfg, self.model, ok[sl])
-            pick, zs = choose(zl, run, stuck_mask(filled(zl[:, ib]), surf, nom, self.cfg)[0], surf, self.cfg.speed_fraction, d,
-                              self.choose)
+            st, period = stuck_mask(filled(zl[:, ib]), surf, nom, self.cfg)
+            pick, zs = choose(zl, run, st, surf, self.cfg.speed_fraction, d, self.choose, fine_steps(nom, period, self.cfg))
             self.choices.append(pick)  # the one place the choice is made (core/estimator_choice.py)
             if not pick.stick:
                 continue
