@@ -15,11 +15,13 @@ The choice is made per stretch (each uniform stretch of each window of
        J = mean over the edges e of |Ω̂b[e] − Ω̂b[e−1]| / (f·Ω̄t)
 
    the jump of the bit speed across an edge in one sample, in units of the stuck threshold.
+   Where the pass runs on a finer grid of m rows per interval (``stick_fine``; current variant
+   at low rates), J is per row of that grid, J/m: the jump of the linear estimate interpolated
+   onto the fine rows, across which the pass places its edges.
    The stick/slip-aware estimate is kept when J ≤ ``JUMP_LIMITS`` (1.8 for the current
    variant, 2.15 for the torque variant): where the bit crosses about 2 threshold widths or
-   more between two samples, the edge falls between them and a pass on the sample grid puts
-   pseudo-measurements on samples where the bit already slides (README, "The observer"; the
-   finer internal grid of issue 17 is not built).
+   more between two rows, the edge falls between them and the pass puts pseudo-measurements
+   on rows where the bit already slides (README, "The observer").
 
 The limits were placed on the sets of ``bench/smoother.py`` (``--accuracy``, ``--unseen``) and a
 600 s voltage-step log: torque variant, between the largest J where the pass was better than the

@@ -29,6 +29,14 @@ jumps. On a segment of uniform interval h (state x = (ϕ, Ωt, Ωb[, i], Tob), S
    measurements, −½·Σ(νᵀS⁻¹ν + log det S) over the 4D+2 samples around it, the filter
    restarted at the window's start from the current pass's state; then steps 2-3 again;
    the refinement is repeated ``refinements`` times.
+5. **A finer internal grid at low rates** (``stick_fine``): where h > ``fine_fraction``·T̄ the
+   steps 1-4 run on h/m, m = min(``fine_max``, ceil(h / (``fine_fraction``·T̄))) (T̄ found on
+   the sample grid; m 6 at 10 Hz, 2 at 50 Hz on Table 1's rig, 1 at 100 Hz on Table 1's rig
+   and the deep well, 5 on the lab rig at 100 Hz), the input as the model holds it, the real
+   measurements only at the samples, the linear estimate interpolated onto the fine rows for
+   the stuck mask, so an edge can fall between samples; the estimate is taken back at the
+   samples. The current variant only: the torque variant's defaults keep the sample grid
+   (``fine_max`` 1; on the fine grid it was no better: ``bench/RESULTS.md``).
 
 Vectorised (``stick_passes``): within a run of one mode the model is linear time-invariant,
 so the covariances of each run come from the closed-form solution of its Riccati equation
@@ -45,11 +53,12 @@ the linear smoother's estimate.
 
 Parameters (``StickConfig``, fractions scale them to the rig): ``speed_fraction`` 0.05,
 ``min_fraction`` 0.04, ``slide_walk`` 0.3, ``stuck_walk`` 30, ``jump_fraction`` 0.3,
-``pseudo_fraction`` 1e-3, ``shift_fraction`` 0.06, ``refinements`` 1; tuned on voltage-step
+``pseudo_fraction`` 1e-3, ``shift_fraction`` 0.06, ``refinements`` 1, ``fine_fraction`` 0.005,
+``fine_max`` 10; tuned on voltage-step
 seed 1 at 100 Hz, current variant (``bench/smoother.py`` reports the other sets). The torque
 variant's defaults (``default_config``): ``slide_walk`` 0.01 and ``shift_fraction`` 0.1 at
 100 Hz and finer (tuned on voltage-step seed 1, torque variant, 100 Hz), moving log-linearly
-in the interval to the common defaults at 10 Hz. ``reuse_tol`` 1e-9: a run reuses a stored
+in the interval to the common defaults at 10 Hz, and ``fine_max`` 1. ``reuse_tol`` 1e-9: a run reuses a stored
 covariance schedule whose Δ_0 is this close (× max|P̄|; 0: every run computed; ``stick_passes``).
 Cost: ``bench/smoother.py`` and ``bench/RESULTS.md`` ("Stick/slip pass cost": 1.6 s (current) /
 1.8 s (torque) per hour of 100 Hz log on top of the RTS smoother, one thread; the issue's ≤ 3 s).

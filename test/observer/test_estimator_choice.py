@@ -70,7 +70,8 @@ def _signals(rate: float) -> tuple[Signals, object]:
     return sig, sc.parameters
 
 
-@pytest.mark.parametrize("rate, share, same_as", [(100.0, 1.0, "smoother"), (10.0, 0.0, "rts")])
+# 10 Hz: the current variant's pass runs on the fine grid (stick_fine), where J per fine row passes
+@pytest.mark.parametrize("rate, share, same_as", [(100.0, 1.0, "smoother"), (10.0, 1.0, "smoother")])
 def test_auto_is_the_default_and_picks_per_rate(rate, share, same_as):
     sig, p = _signals(rate)
     auto = analyze(sig, p)  # the default configuration

@@ -24,15 +24,16 @@ def test_current_variant_keeps_the_common_defaults(h):
 
 def test_torque_defaults_move_with_the_interval():
     d = design_observer(P, "kalman", "paper", "torque")
-    assert default_config(d, 0.002) == default_config(d, 0.01) == TORQUE_STICK
-    assert default_config(d, 0.1) == default_config(d, 1.0) == StickConfig()
+    sample_grid = dataclasses.replace(TORQUE_STICK, fine_max=1)  # the torque variant keeps the sample grid
+    assert default_config(d, 0.002) == default_config(d, 0.01) == sample_grid
+    assert default_config(d, 0.1) == default_config(d, 1.0) == StickConfig(fine_max=1)
     hs = [0.01, 0.014, 0.02, 0.05, 0.1]
     walks = [default_config(d, h).slide_walk for h in hs]
     shifts = [default_config(d, h).shift_fraction for h in hs]
     assert np.all(np.diff(walks) > 0) and np.all(np.diff(shifts) < 0)  # monotone between the ends
     mid = default_config(d, 10 ** -1.5)  # halfway in log(h): the geometric means
     assert mid.slide_walk == pytest.approx(np.sqrt(TORQUE_STICK.slide_walk * StickConfig().slide_walk))
-    assert dataclasses.replace(mid, slide_walk=0.3, shift_fraction=0.06) == StickConfig()  # nothing else moves
+    assert dataclasses.replace(mid, slide_walk=0.3, shift_fraction=0.06) == StickConfig(fine_max=1)  # nothing else moves
 
 
 def _rms(traj, z):
