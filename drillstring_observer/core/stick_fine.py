@@ -16,7 +16,12 @@ the pass runs on h_f = h/m, m = min(``fine_max``, ceil(h / (``fine_fraction``·T
   by the refinement in fine rows (its windows' likelihoods over the real samples only);
 - the pass's estimate taken back at the samples.
 
-m = 1 (the sample grid) where h ≤ ``fine_fraction``·T̄ (100 Hz on every rig here).
+The sample grid (m = 1) is kept where it resolves the edges: where the edge jump J of the
+linear estimate (``estimator_choice.edge_jump``) is within the variant's limit (1.8 current),
+the regime where the pass on the samples already works (``grid_steps``), and where
+h ≤ ``fine_fraction``·T̄. So 100 Hz (J ≤ 1.6 on every rig here), 50 and 20 Hz on Table 1's rig and
+10 Hz on the deep well keep their estimates; 10 Hz on Table 1's rig (J 2.0-3.4) runs at m = 6.
+(Without the J condition, m = 5 on the lab rig at 100 Hz, 2-3 at 50-20 Hz on Table 1's rig.)
 """
 
 from __future__ import annotations
@@ -32,6 +37,18 @@ def fine_steps(h: float, period: float, cfg) -> int:
     if not (np.isfinite(period) and period > 0 and h > 0) or cfg.fine_max <= 1:
         return 1
     return int(min(cfg.fine_max, max(1, math.ceil(h / (cfg.fine_fraction * period) - 1e-9))))
+
+
+def grid_steps(design, h: float, bit: np.ndarray, surface: np.ndarray, stuck: np.ndarray, period: float, cfg) -> int:
+    """m for a stretch: ``fine_steps`` where the samples do not resolve its edges (the edge jump
+    J of ``estimator_choice`` over the variant's limit), else 1 (bit, surface (N,) rad/s: the
+    linear estimate's bit speed and the measured surface speed; stuck (N,) the stuck mask)."""
+    from drillstring_observer.core.estimator_choice import edge_jump, jump_limit
+
+    m = fine_steps(h, period, cfg)
+    if m > 1 and not edge_jump(bit, surface, stuck, cfg.speed_fraction) > jump_limit(design):
+        return 1
+    return m
 
 
 def fine_grid(u: np.ndarray, y: np.ndarray, xs_lin: np.ndarray, meas: np.ndarray | None, m: int, foh: bool):

@@ -29,10 +29,10 @@ jumps. On a segment of uniform interval h (state x = (ϕ, Ωt, Ωb[, i], Tob), S
    measurements, −½·Σ(νᵀS⁻¹ν + log det S) over the 4D+2 samples around it, the filter
    restarted at the window's start from the current pass's state; then steps 2-3 again;
    the refinement is repeated ``refinements`` times.
-5. **A finer internal grid at low rates** (``stick_fine``): where h > ``fine_fraction``·T̄ the
+5. **A finer internal grid at low rates** (``stick_fine``): where the samples do not resolve
+   the edges (the edge jump J of ``estimator_choice`` over its limit) and h > ``fine_fraction``·T̄,
    steps 1-4 run on h/m, m = min(``fine_max``, ceil(h / (``fine_fraction``·T̄))) (T̄ found on
-   the sample grid; m 6 at 10 Hz, 2 at 50 Hz on Table 1's rig, 1 at 100 Hz on Table 1's rig
-   and the deep well, 5 on the lab rig at 100 Hz), the input as the model holds it, the real
+   the sample grid; m 6 at 10 Hz on Table 1's rig, 1 at 100 Hz), the input as the model holds it, the real
    measurements only at the samples, the linear estimate interpolated onto the fine rows for
    the stuck mask, so an edge can fall between samples; the estimate is taken back at the
    samples. The current variant only: the torque variant's defaults keep the sample grid
@@ -75,7 +75,7 @@ import numpy as np
 from drillstring_observer.core.design import ObserverDesign
 from drillstring_observer.core.discretise import _van_loan
 from drillstring_observer.core.gains import kalman_model
-from drillstring_observer.core.stick_fine import fine_grid, fine_model, fine_steps
+from drillstring_observer.core.stick_fine import fine_grid, fine_model, grid_steps
 from drillstring_observer.core.stick_passes import filter_states, rts_states
 from drillstring_observer.core.stick_refine import _refine
 from drillstring_sim.core.params import DrillStringParams
@@ -221,7 +221,7 @@ def stick_smooth_segment(design: ObserverDesign, params: DrillStringParams, h: f
     s = design.system.state_scale
     M = model or stick_model(design, params, h, cfg, u, filled(y), filled(xs_lin))
     x0, P0 = xs_lin[0] / s, P0 / np.outer(s, s)
-    m = fine_steps(h, period, cfg)
+    m = grid_steps(design, h, filled(xs_lin[:, ib]), filled(y[:, 0]), st, period, cfg)
     if m > 1:  # a finer internal grid: measurements only at the samples (``stick_fine``)
         uf, yf, xl, mf = fine_grid(u, y, xs_lin, meas, m, design.input_foh)
         surf = np.interp(np.arange(xl.shape[0]) / m, np.arange(u.size), filled(y[:, 0]))
@@ -338,7 +338,8 @@ class StickAwareSmoother:
             zl, surf = z[sl], filled(y[sl, 0])
             run = partial(stick_smooth_segment, d, self.params, nom, uf, y[sl], zl, steady(d, nom)[4], self.cfg, self.model, ok[sl])
             st, period = stuck_mask(filled(zl[:, ib]), surf, nom, self.cfg)
-            pick, zs = choose(zl, run, st, surf, self.cfg.speed_fraction, d, self.choose, fine_steps(nom, period, self.cfg))
+            m = grid_steps(d, nom, filled(zl[:, ib]), surf, st, period, self.cfg)
+            pick, zs = choose(zl, run, st, surf, self.cfg.speed_fraction, d, self.choose, m)
             self.choices.append(pick)  # the one place the choice is made (core/estimator_choice.py)
             if not pick.stick:
                 continue

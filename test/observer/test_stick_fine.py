@@ -13,7 +13,7 @@ from helpers import stamps, trajectory
 from drillstring_observer.core.design import design_observer
 from drillstring_observer.core.observer import ObserverOptions
 from drillstring_observer.core.smoother import RtsSmoother, steady
-from drillstring_observer.core.stick_fine import fine_grid, fine_model, fine_steps
+from drillstring_observer.core.stick_fine import fine_grid, fine_model, fine_steps, grid_steps
 from drillstring_observer.core.stick_smoother import StickConfig, stick_model, stick_smooth_segment, stuck_mask
 
 P = trajectory().scenario.parameters
@@ -42,12 +42,13 @@ def test_fine_rows_hold_the_samples(foh):
     assert np.allclose(xf[2::4], 0.5 * (x[:-1] + x[1:]))
 
 
-def _case(variant, rate, duration=30.0):
-    traj = trajectory("voltage-step", rate=rate, noise=True, duration=duration)
-    d = design_observer(P, "kalman", "paper", variant)
+def _case(variant, rate, duration=30.0, name="voltage-step"):
+    traj = trajectory(name, rate=rate, noise=True, duration=duration)
+    p = traj.scenario.parameters
+    d = design_observer(p, "kalman", "paper", variant)
     u = traj.truth.voltage if variant == "current" else traj.motor_torque
     y = np.column_stack([traj.surface_speed, traj.motor_current]) if variant == "current" else traj.surface_speed[:, None]
-    sm = RtsSmoother(d, P, ObserverOptions(sample_period=1 / rate))
+    sm = RtsSmoother(d, p, ObserverOptions(sample_period=1 / rate))
     zs = np.concatenate([sm.feed(stamps(traj), u, y), sm.finish()])
     return traj, d, u, y, zs
 
@@ -101,12 +102,17 @@ def test_fine_grid_beats_the_sample_grid_and_rts_at_10hz():
     assert fine[0] < rts[0] < coarse[0] and fine[1] < rts[1] < coarse[1]
 
 
-@pytest.mark.parametrize("variant", ["current", "torque"])
-def test_100hz_stays_on_the_sample_grid(variant):
-    traj, d, u, y, zs = _case(variant, 100.0)
+@pytest.mark.parametrize("name,variant", [("voltage-step", "current"), ("voltage-step", "torque"), ("lab-rig", "current")])
+def test_100hz_stays_on_the_sample_grid(name, variant):
+    """100 Hz resolves the edges (J within the limit), also on the lab rig, whose 0.4 s period
+    alone would ask for 5 rows per interval: the pass's estimate is the sample grid's, bitwise."""
+    traj, d, u, y, zs = _case(variant, 100.0, name=name)
+    p = traj.scenario.parameters
     cfg = StickConfig()
-    assert fine_steps(0.01, stuck_mask(zs[:, 2], y[:, 0], 0.01, cfg)[1], cfg) == 1
+    st, period = stuck_mask(zs[:, 2], y[:, 0], 0.01, cfg)
+    assert grid_steps(d, 0.01, zs[:, 2], y[:, 0], st, period, cfg) == 1
+    assert fine_steps(0.01, period, cfg) == (5 if name == "lab-rig" else 1)
     P0 = steady(d, 0.01)[4]
-    a = stick_smooth_segment(d, P, 0.01, u, y, zs, P0, cfg)
-    b = stick_smooth_segment(d, P, 0.01, u, y, zs, P0, dataclasses.replace(cfg, fine_max=1))
+    a = stick_smooth_segment(d, p, 0.01, u, y, zs, P0, cfg)
+    b = stick_smooth_segment(d, p, 0.01, u, y, zs, P0, dataclasses.replace(cfg, fine_max=1))
     assert np.array_equal(a, b) and not np.array_equal(a, zs)
