@@ -84,4 +84,5 @@ def fine_model(M, design, params, h: float, cfg, m: int):
         hit.Rall = hit.Rall.copy()
         hit.Rall[: M.ny, : M.ny] = M.R
         hit.every = m
+        hit.reuse_tol = 0.0  # its runs are one row or the rows between two samples: a lookup costs more than it saves
     return hit

@@ -209,6 +209,8 @@ def _missing_run(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.n
     """A run of samples without the real measurement, sample by sample (they are few: skipped
     samples): prediction, and the pseudo-measurements when stuck. Returns the last filtered P."""
     ny = M.ny
+    if getattr(M, "every", 1) > 1:
+        return _missing_rows(M, P, x, y, modes, bump, Pp, Pf, K, Sy)
     for k in range(x, y):
         P = M.Phi @ P @ M.Phi.T + M.Q[int(modes[k])] + (M.bump if bump and k == x else 0.0)
         Pp[k] = P
@@ -217,6 +219,27 @@ def _missing_run(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.n
             P = P[0]
             K[k, :, ny:] = Kk[0]
         Pf[k], Sy[k] = P, np.eye(ny)
+    return P
+
+
+def _missing_rows(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.ndarray:
+    """``_missing_run`` for the rows between the samples of a fine grid (``stick_fine``: most
+    rows): the pseudo-measurements' 2 × 2 innovation covariance inverted in closed form."""
+    Phi, PhiT, Hp, HpT, Rp, Q = M.Phi, M.Phi.T, M.Hp, M.Hp.T, M.Rp, M.Q
+    ny = M.ny
+    Sy[x:y] = np.eye(ny)
+    for k, m in enumerate(modes[x:y].tolist(), start=x):
+        P = Phi @ P @ PhiT + Q[m] + (M.bump if bump and k == x else 0.0)
+        Pp[k] = P
+        if m:
+            PHt = P @ HpT
+            S = Hp @ PHt + Rp
+            Si = np.array([[S[1, 1], -S[0, 1]], [-S[1, 0], S[0, 0]]]) / (S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0])
+            Kk = PHt @ Si
+            P = P - Kk @ PHt.T
+            P = 0.5 * (P + P.T)
+            K[k, :, ny:] = Kk
+        Pf[k] = P
     return P
 
 
