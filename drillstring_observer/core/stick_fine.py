@@ -86,3 +86,43 @@ def fine_model(M, design, params, h: float, cfg, m: int):
         hit.every = m
         hit.reuse_tol = 0.0  # its runs are one row or the rows between two samples: a lookup costs more than it saves
     return hit
+
+
+def missing_rows(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.ndarray:
+    """``stick_passes._missing_run`` for the rows between the samples of a fine grid (``stick_fine``: most
+    rows): the pseudo-measurements' 2 × 2 innovation covariance inverted in closed form."""
+    Phi, PhiT, Hp, HpT, Rp, Q = M.Phi, M.Phi.T, M.Hp, M.Hp.T, M.Rp, M.Q
+    ny = M.ny
+    Sy[x:y] = np.eye(ny)
+    if not modes[x:y].any():  # sliding: predictions only, P_x+j = Φʲ⁺¹·P·Φʲ⁺¹ᵀ + Σ_i≤j Φⁱ·Q·Φⁱᵀ (+ Φʲ·bump·Φʲᵀ)
+        Fj, Qj, Bj = _prediction_tables(M, y - x)
+        Pp[x:y] = Fj[1:] @ P @ np.swapaxes(Fj[1:], 1, 2) + Qj + (Bj if bump else 0.0)
+        Pf[x:y] = Pp[x:y]
+        return Pf[y - 1]
+    for k, m in enumerate(modes[x:y].tolist(), start=x):
+        P = Phi @ P @ PhiT + Q[m] + (M.bump if bump and k == x else 0.0)
+        Pp[k] = P
+        if m:
+            PHt = P @ HpT
+            S = Hp @ PHt + Rp
+            Si = np.array([[S[1, 1], -S[0, 1]], [-S[1, 0], S[0, 0]]]) / (S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0])
+            Kk = PHt @ Si
+            P = P - Kk @ PHt.T
+            P = 0.5 * (P + P.T)
+            K[k, :, ny:] = Kk
+        Pf[k] = P
+    return P
+
+
+def _prediction_tables(M, L: int):
+    """(Φʲ for j = 0..L, Σ_i≤j Φⁱ·Q_slide·Φⁱᵀ and Φʲ·bump·Φʲᵀ for j = 0..L−1), cached on the model."""
+    hit = M.__dict__.setdefault("_pred_tables", {}).get(L)
+    if hit is None:
+        n = M.n
+        F = [np.eye(n)]
+        for _ in range(L):
+            F.append(M.Phi @ F[-1])
+        F = np.array(F)
+        FQ = F[:L] @ M.Q[0] @ np.swapaxes(F[:L], 1, 2)
+        hit = M._pred_tables[L] = (F, np.cumsum(FQ, axis=0), F[:L] @ M.bump @ np.swapaxes(F[:L], 1, 2))
+    return hit

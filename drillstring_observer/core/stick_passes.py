@@ -49,6 +49,7 @@ from scipy.linalg import solve_discrete_are
 from scipy.linalg.blas import dtbsv as _dtbsv
 from scipy.linalg.lapack import dgesv as _dgesv
 
+from drillstring_observer.core.stick_fine import missing_rows
 from drillstring_observer.core.stick_schedules import Schedules, schedules  # noqa: F401 (Schedules: re-exported)
 
 TABLE_TOL = 1e-13
@@ -210,7 +211,7 @@ def _missing_run(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.n
     samples): prediction, and the pseudo-measurements when stuck. Returns the last filtered P."""
     ny = M.ny
     if getattr(M, "every", 1) > 1:
-        return _missing_rows(M, P, x, y, modes, bump, Pp, Pf, K, Sy)
+        return missing_rows(M, P, x, y, modes, bump, Pp, Pf, K, Sy)
     for k in range(x, y):
         P = M.Phi @ P @ M.Phi.T + M.Q[int(modes[k])] + (M.bump if bump and k == x else 0.0)
         Pp[k] = P
@@ -219,27 +220,6 @@ def _missing_run(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.n
             P = P[0]
             K[k, :, ny:] = Kk[0]
         Pf[k], Sy[k] = P, np.eye(ny)
-    return P
-
-
-def _missing_rows(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.ndarray:
-    """``_missing_run`` for the rows between the samples of a fine grid (``stick_fine``: most
-    rows): the pseudo-measurements' 2 × 2 innovation covariance inverted in closed form."""
-    Phi, PhiT, Hp, HpT, Rp, Q = M.Phi, M.Phi.T, M.Hp, M.Hp.T, M.Rp, M.Q
-    ny = M.ny
-    Sy[x:y] = np.eye(ny)
-    for k, m in enumerate(modes[x:y].tolist(), start=x):
-        P = Phi @ P @ PhiT + Q[m] + (M.bump if bump and k == x else 0.0)
-        Pp[k] = P
-        if m:
-            PHt = P @ HpT
-            S = Hp @ PHt + Rp
-            Si = np.array([[S[1, 1], -S[0, 1]], [-S[1, 0], S[0, 0]]]) / (S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0])
-            Kk = PHt @ Si
-            P = P - Kk @ PHt.T
-            P = 0.5 * (P + P.T)
-            K[k, :, ny:] = Kk
-        Pf[k] = P
     return P
 
 

@@ -116,3 +116,30 @@ def test_100hz_stays_on_the_sample_grid(name, variant):
     a = stick_smooth_segment(d, p, 0.01, u, y, zs, P0, cfg)
     b = stick_smooth_segment(d, p, 0.01, u, y, zs, P0, dataclasses.replace(cfg, fine_max=1))
     assert np.array_equal(a, b) and not np.array_equal(a, zs)
+
+
+@pytest.mark.parametrize("variant", ["current", "torque"])
+def test_fine_grid_passes_equal_per_sample_loops(variant):
+    """On a fine grid (real measurements every 6th row, pseudo-measurements at every stuck row)
+    the vectorised filter and RTS pass equal the per-sample loops."""
+    import stick_reference as ref
+
+    from drillstring_observer.core.stick_passes import filter_states, rts_states
+
+    traj, d, u, y, zs = _case(variant, 10.0)
+    cfg = StickConfig()
+    m = 6
+    M = fine_model(stick_model(d, P, 0.1, cfg, u, y, zs), d, P, 0.1, cfg, m)
+    uf, yf, xl, mf = fine_grid(u, y, zs, None, m, d.input_foh)
+    st = stuck_mask(xl[:, 2], np.interp(np.arange(uf.size) / m, np.arange(u.size), y[:, 0]), 0.1 / m, cfg)[0]
+    assert st.any() and (~st).any()
+    s = d.system.state_scale
+    x0, P0 = xl[0] / s, steady(d, 0.1)[4] / np.outer(s, s)
+    out, ll = ref.filter_pass(M, x0[None], P0[None], uf[None], yf[None], st[None], ref.bumps(st[None]), meas=mf)
+    xr = ref.rts_pass(M, *out)
+    xf, Pf, xp, Pp, ll2 = filter_states(M, x0, uf, yf, P0, st, mf)
+    xs = rts_states(M, xf, Pf, xp, Pp)
+    scale = np.max(np.abs(xr), axis=0)
+    assert np.max(np.abs(Pp - out[3][:, 0])) < 1e-9 * np.max(np.abs(out[3][:, 0]))
+    assert np.max(np.abs(xs - xr) / scale) < 1e-9
+    assert ll2 == pytest.approx(ll[0], rel=1e-9)
