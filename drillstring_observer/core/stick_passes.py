@@ -168,6 +168,8 @@ class ModeRiccati:
         called directly: a third of ``np.linalg.solve``'s cost on matrices this small)."""
         if j >= self.L:
             P = self.Pbar.copy()
+        elif j == 0:  # Δ_0 itself (F̄⁰ = I, W_0 = 0; the same numbers, without the solve: runs of one row on a fine grid)
+            P = self.Pbar + D0
         else:
             Fp = self.Fp[j]
             P = self.Pbar + Fp @ _gesv((np.eye(D0.shape[0]) + self.W[j] @ D0).T, D0.T).T @ Fp.T
