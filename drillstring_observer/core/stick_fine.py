@@ -22,6 +22,13 @@ the regime where the pass on the samples already works (``grid_steps``), and whe
 h ≤ ``fine_fraction``·T̄. So 100 Hz (J ≤ 1.6 on every rig here), 50 and 20 Hz on Table 1's rig and
 10 Hz on the deep well keep their estimates; 10 Hz on Table 1's rig (J 2.0-3.4) runs at m = 6.
 (Without the J condition, m = 5 on the lab rig at 100 Hz, 2-3 at 50-20 Hz on Table 1's rig.)
+
+Cost: the covariances of the rows between samples are chained row by row where stuck (the
+pseudo-measurements' 2 × 2 update in closed form, ``missing_rows``) and from tables where sliding;
+the measured rows are runs of one row (no schedule reuse: ``reuse_tol`` 0 on the fine model).
+12.6 s per hour of 10 Hz log on top of the RTS smoother at m = 6 (current variant, one thread;
+0.39 s on the sample grid): ``bench/smoother.py --quick --rate 10``. A lifted model (one step per
+sample interval, m rows inside) would put it back in the closed-form runs of ``stick_passes``; not built.
 """
 
 from __future__ import annotations

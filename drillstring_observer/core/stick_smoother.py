@@ -61,7 +61,8 @@ variant's defaults (``default_config``): ``slide_walk`` 0.01 and ``shift_fractio
 in the interval to the common defaults at 10 Hz, and ``fine_max`` 1. ``reuse_tol`` 1e-9: a run reuses a stored
 covariance schedule whose Δ_0 is this close (× max|P̄|; 0: every run computed; ``stick_passes``).
 Cost: ``bench/smoother.py`` and ``bench/RESULTS.md`` ("Stick/slip pass cost": 1.6 s (current) /
-1.8 s (torque) per hour of 100 Hz log on top of the RTS smoother, one thread; the issue's ≤ 3 s).
+1.8 s (torque) per hour of 100 Hz log on top of the RTS smoother, one thread; the issue's ≤ 3 s;
+on the fine grid 12.6 s per hour of 10 Hz log, current variant: ``stick_fine``).
 """
 
 from __future__ import annotations
