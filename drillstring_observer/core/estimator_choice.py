@@ -15,11 +15,13 @@ The choice is made per stretch (each uniform stretch of each window of
        J = mean over the edges e of |Ω̂b[e] − Ω̂b[e−1]| / (f·Ω̄t)
 
    the jump of the bit speed across an edge in one sample, in units of the stuck threshold.
+   Where the pass runs on a finer grid of m rows per interval (``stick_fine``; current variant
+   at low rates), J is per row of that grid, J/m: the jump of the linear estimate interpolated
+   onto the fine rows, across which the pass places its edges.
    The stick/slip-aware estimate is kept when J ≤ ``JUMP_LIMITS`` (1.8 for the current
    variant, 2.15 for the torque variant): where the bit crosses about 2 threshold widths or
-   more between two samples, the edge falls between them and a pass on the sample grid puts
-   pseudo-measurements on samples where the bit already slides (README, "The observer"; the
-   finer internal grid of issue 17 is not built).
+   more between two rows, the edge falls between them and the pass puts pseudo-measurements
+   on rows where the bit already slides (README, "The observer").
 
 The limits were placed on the sets of ``bench/smoother.py`` (``--accuracy``, ``--unseen``) and a
 600 s voltage-step log: torque variant, between the largest J where the pass was better than the
@@ -63,6 +65,7 @@ class Choice:
     stick: bool
     jump: float
     why: str
+    steps: int = 1  # the pass's rows per sample interval (``stick_fine``); ``jump`` is per row of that grid
 
 
 def edge_jump(bit: np.ndarray, surface: np.ndarray, stuck: np.ndarray, speed_fraction: float) -> float:
@@ -76,24 +79,26 @@ def edge_jump(bit: np.ndarray, surface: np.ndarray, stuck: np.ndarray, speed_fra
 
 
 def choose(z_lin: np.ndarray, stick_pass: Callable[[], np.ndarray], stuck: np.ndarray, surface: np.ndarray,
-           speed_fraction: float, design, gate: bool = True) -> tuple[Choice, np.ndarray]:
+           speed_fraction: float, design, gate: bool = True, steps: int = 1) -> tuple[Choice, np.ndarray]:
     """(the choice, the estimate kept) for a stretch with the linear estimate z_lin (N, n) of
     ``design`` (an ``ObserverDesign``): ``stick_pass()`` gives its stick/slip-aware estimate
     (N, n; run only when the edges pass); ``stuck`` (N,) the pass's starting stuck mask,
     ``surface`` (N,) the measured surface speed (see the module docstring). ``gate`` False:
-    the stick/slip-aware estimate wherever the pass found stick-slip (``--estimator smoother``)."""
+    the stick/slip-aware estimate wherever the pass found stick-slip (``--estimator smoother``);
+    ``steps``: the pass's rows per sample interval (its finer grid, ``stick_fine``): J per row of it."""
     limit = jump_limit(design)
-    jump = edge_jump(z_lin[:, design.system.state_names.index("bit_speed")], surface, stuck, speed_fraction)
+    jump = edge_jump(z_lin[:, design.system.state_names.index("bit_speed")], surface, stuck, speed_fraction) / steps
+    grid = "samples" if steps == 1 else f"fine grid (h/{steps})"
     if gate and not np.isfinite(jump):
-        return Choice(False, jump, "no edges"), z_lin
+        return Choice(False, jump, "no edges", steps), z_lin
     if gate and jump > limit:
-        return Choice(False, jump, f"edges not resolved by the samples (J {jump:.2f} > {limit:g})"), z_lin
+        return Choice(False, jump, f"edges not resolved by the {grid} (J {jump:.2f} > {limit:g})", steps), z_lin
     z = stick_pass()
     if z is z_lin:
-        return Choice(False, jump, "no stick-slip found"), z_lin
+        return Choice(False, jump, "no stick-slip found", steps), z_lin
     if gate and not np.isfinite(z[np.isfinite(z_lin)]).all():
-        return Choice(False, jump, "non-finite stick/slip-aware estimate"), z_lin
-    return Choice(True, jump, f"edges resolved (J {jump:.2f} <= {limit:g})" if gate else "not gated"), z
+        return Choice(False, jump, "non-finite stick/slip-aware estimate", steps), z_lin
+    return Choice(True, jump, f"edges resolved by the {grid} (J {jump:.2f} <= {limit:g})" if gate else "not gated", steps), z
 
 
 def stick_share(smoother) -> dict:

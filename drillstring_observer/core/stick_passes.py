@@ -49,6 +49,7 @@ from scipy.linalg import solve_discrete_are
 from scipy.linalg.blas import dtbsv as _dtbsv
 from scipy.linalg.lapack import dgesv as _dgesv
 
+from drillstring_observer.core.stick_fine import missing_rows
 from drillstring_observer.core.stick_schedules import Schedules, schedules  # noqa: F401 (Schedules: re-exported)
 
 TABLE_TOL = 1e-13
@@ -167,6 +168,8 @@ class ModeRiccati:
         called directly: a third of ``np.linalg.solve``'s cost on matrices this small)."""
         if j >= self.L:
             P = self.Pbar.copy()
+        elif j == 0:  # Δ_0 itself (F̄⁰ = I, W_0 = 0; the same numbers, without the solve: runs of one row on a fine grid)
+            P = self.Pbar + D0
         else:
             Fp = self.Fp[j]
             P = self.Pbar + Fp @ _gesv((np.eye(D0.shape[0]) + self.W[j] @ D0).T, D0.T).T @ Fp.T
@@ -209,6 +212,8 @@ def _missing_run(M, P, x: int, y: int, modes, bump: bool, Pp, Pf, K, Sy) -> np.n
     """A run of samples without the real measurement, sample by sample (they are few: skipped
     samples): prediction, and the pseudo-measurements when stuck. Returns the last filtered P."""
     ny = M.ny
+    if getattr(M, "every", 1) > 1:
+        return missing_rows(M, P, x, y, modes, bump, Pp, Pf, K, Sy)
     for k in range(x, y):
         P = M.Phi @ P @ M.Phi.T + M.Q[int(modes[k])] + (M.bump if bump and k == x else 0.0)
         Pp[k] = P

@@ -29,6 +29,14 @@ jumps. On a segment of uniform interval h (state x = (ϕ, Ωt, Ωb[, i], Tob), S
    measurements, −½·Σ(νᵀS⁻¹ν + log det S) over the 4D+2 samples around it, the filter
    restarted at the window's start from the current pass's state; then steps 2-3 again;
    the refinement is repeated ``refinements`` times.
+5. **A finer internal grid at low rates** (``stick_fine``): where the samples do not resolve
+   the edges (the edge jump J of ``estimator_choice`` over its limit) and h > ``fine_fraction``·T̄,
+   steps 1-4 run on h/m, m = min(``fine_max``, ceil(h / (``fine_fraction``·T̄))) (T̄ found on
+   the sample grid; m 6 at 10 Hz on Table 1's rig, 1 at 100 Hz), the input as the model holds it, the real
+   measurements only at the samples, the linear estimate interpolated onto the fine rows for
+   the stuck mask, so an edge can fall between samples; the estimate is taken back at the
+   samples. The current variant only: the torque variant's defaults keep the sample grid
+   (``fine_max`` 1; on the fine grid it was no better: ``bench/RESULTS.md``).
 
 Vectorised (``stick_passes``): within a run of one mode the model is linear time-invariant,
 so the covariances of each run come from the closed-form solution of its Riccati equation
@@ -45,14 +53,16 @@ the linear smoother's estimate.
 
 Parameters (``StickConfig``, fractions scale them to the rig): ``speed_fraction`` 0.05,
 ``min_fraction`` 0.04, ``slide_walk`` 0.3, ``stuck_walk`` 30, ``jump_fraction`` 0.3,
-``pseudo_fraction`` 1e-3, ``shift_fraction`` 0.06, ``refinements`` 1; tuned on voltage-step
+``pseudo_fraction`` 1e-3, ``shift_fraction`` 0.06, ``refinements`` 1, ``fine_fraction`` 0.005,
+``fine_max`` 10; tuned on voltage-step
 seed 1 at 100 Hz, current variant (``bench/smoother.py`` reports the other sets). The torque
 variant's defaults (``default_config``): ``slide_walk`` 0.01 and ``shift_fraction`` 0.1 at
 100 Hz and finer (tuned on voltage-step seed 1, torque variant, 100 Hz), moving log-linearly
-in the interval to the common defaults at 10 Hz. ``reuse_tol`` 1e-9: a run reuses a stored
+in the interval to the common defaults at 10 Hz, and ``fine_max`` 1. ``reuse_tol`` 1e-9: a run reuses a stored
 covariance schedule whose Δ_0 is this close (× max|P̄|; 0: every run computed; ``stick_passes``).
 Cost: ``bench/smoother.py`` and ``bench/RESULTS.md`` ("Stick/slip pass cost": 1.6 s (current) /
-1.8 s (torque) per hour of 100 Hz log on top of the RTS smoother, one thread; the issue's ≤ 3 s).
+1.8 s (torque) per hour of 100 Hz log on top of the RTS smoother, one thread; the issue's ≤ 3 s;
+on the fine grid 12.6 s per hour of 10 Hz log, current variant: ``stick_fine``).
 """
 
 from __future__ import annotations
@@ -66,6 +76,7 @@ import numpy as np
 from drillstring_observer.core.design import ObserverDesign
 from drillstring_observer.core.discretise import _van_loan
 from drillstring_observer.core.gains import kalman_model
+from drillstring_observer.core.stick_fine import fine_grid, fine_model, grid_steps
 from drillstring_observer.core.stick_passes import filter_states, rts_states
 from drillstring_observer.core.stick_refine import _refine
 from drillstring_sim.core.params import DrillStringParams
@@ -84,6 +95,8 @@ class StickConfig:
     shift_fraction: float = 0.06  # edges move within ± this × the period
     refinements: int = 1
     reuse_tol: float = 1e-9  # a run reuses a stored covariance schedule whose start is this close (× max|P̄|)
+    fine_fraction: float = 0.005  # the pass runs on a grid of at most this × the period (``stick_fine``)
+    fine_max: int = 10  # at most this many fine rows per sample interval (1: the sample grid always)
 
 
 TORQUE_FINE = 0.01  # s: at this interval or finer the torque variant's pass uses TORQUE_STICK
@@ -103,6 +116,7 @@ def default_config(design: ObserverDesign, h: float) -> StickConfig:
     base = StickConfig()
     if design.system.input_name != "surface_torque" or not h > 0:
         return base
+    base = replace(base, fine_max=1)  # the torque variant stays on the sample grid (``stick_fine``: measured no gain)
     a = min(1.0, max(0.0, math.log10(h / TORQUE_FINE)))  # 0 at ≤ 100 Hz, 1 at ≤ 10 Hz
     fine = TORQUE_STICK
     return replace(base, slide_walk=fine.slide_walk ** (1 - a) * base.slide_walk ** a,
@@ -170,7 +184,10 @@ class StickModel:
         self.Rall[: self.ny, : self.ny] = R
         self.Rall[self.ny :, self.ny :] = self.Rp
         self.reuse_tol = cfg.reuse_tol
-        self.templates: dict = {}  # covariance schedules of the edge refinement, by (edge type, D)
+        self.templates: dict = {}  # covariance schedules of the edge refinement, by (edge type, D[, pattern])
+        self.mean_speed, self.mean_tob = mean_speed, mean_tob
+        self.every = 1  # real measurements every this many rows (``stick_fine``)
+        self.fine: dict = {}  # the models of the finer grids, by rows per interval (``stick_fine.fine_model``)
 
 
 def stick_model(design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin) -> StickModel:
@@ -205,12 +222,25 @@ def stick_smooth_segment(design: ObserverDesign, params: DrillStringParams, h: f
     s = design.system.state_scale
     M = model or stick_model(design, params, h, cfg, u, filled(y), filled(xs_lin))
     x0, P0 = xs_lin[0] / s, P0 / np.outer(s, s)
-    D = int(round(cfg.shift_fraction * period / h))
+    m = grid_steps(design, h, filled(xs_lin[:, ib]), filled(y[:, 0]), st, period, cfg)
+    if m > 1:  # a finer internal grid: measurements only at the samples (``stick_fine``)
+        uf, yf, xl, mf = fine_grid(u, y, xs_lin, meas, m, design.input_foh)
+        surf = np.interp(np.arange(xl.shape[0]) / m, np.arange(u.size), filled(y[:, 0]))
+        st, period = stuck_mask(xl[:, ib], surf, h / m, cfg)
+        if np.isfinite(period) and st.any():
+            Mf = fine_model(M, design, params, h, cfg, m)
+            return _pass(Mf, x0, uf, yf, P0, st, int(round(cfg.shift_fraction * period * m / h)), mf, cfg)[::m] * s
+        return xs_lin
+    return _pass(M, x0, u, y, P0, st, int(round(cfg.shift_fraction * period / h)), meas, cfg) * s
+
+
+def _pass(M: StickModel, x0, u, y, P0, st, D: int, meas, cfg: StickConfig) -> np.ndarray:
+    """Steps 2-4 on one grid (scaled states): refine the edges of ``st``, then filter and RTS."""
     for _ in range(cfg.refinements):
         xf, Pf, _, _, _ = filter_states(M, x0, u, y, P0, st, meas, loglik=False)
         st = _refine(M, st, xf, Pf, u, y, D, meas)
     xf, Pf, xp, Pp, _, A = filter_states(M, x0, u, y, P0, st, meas, loglik=False, gains=True)
-    return rts_states(M, xf, Pf, xp, Pp, A) * s
+    return rts_states(M, xf, Pf, xp, Pp, A)
 
 
 class StickAwareSmoother:
@@ -308,8 +338,9 @@ class StickAwareSmoother:
                 self.model = stick_model(d, self.params, nom, self.cfg, uf, filled(y[sl]), filled(z[sl]))
             zl, surf = z[sl], filled(y[sl, 0])
             run = partial(stick_smooth_segment, d, self.params, nom, uf, y[sl], zl, steady(d, nom)[4], self.cfg, self.model, ok[sl])
-            pick, zs = choose(zl, run, stuck_mask(filled(zl[:, ib]), surf, nom, self.cfg)[0], surf, self.cfg.speed_fraction, d,
-                              self.choose)
+            st, period = stuck_mask(filled(zl[:, ib]), surf, nom, self.cfg)
+            m = grid_steps(d, nom, filled(zl[:, ib]), surf, st, period, self.cfg)
+            pick, zs = choose(zl, run, st, surf, self.cfg.speed_fraction, d, self.choose, m)
             self.choices.append(pick)  # the one place the choice is made (core/estimator_choice.py)
             if not pick.stick:
                 continue
