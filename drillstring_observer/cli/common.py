@@ -24,6 +24,10 @@ def add_observer_args(ap: argparse.ArgumentParser) -> None:
                    help="auto: the stick/slip-aware smoother where the log resolves the stick/slip edges, the linear RTS "
                         "smoother elsewhere (default); smoother: stick/slip-aware everywhere; rts: the linear RTS smoother; "
                         "filter: the causal Kalman filter (--design poles is always causal)")
+    g.add_argument("--fine-grid", type=int, default=1, metavar="M",
+                   help="at low rates, run the stick/slip-aware pass on up to M rows per sample interval where the samples "
+                        "do not resolve the stick/slip edges (current variant, 10 Hz: 0.038 against 0.044 rad/s, but about "
+                        "12 s more per hour of log; default 1: the sample grid)")
     g.add_argument("--causal", action="store_true", help="the causal filter that equals the live node (--estimator filter)")
     g.add_argument("--params", default=None, help="rig parameters YAML (DrillStringParams fields or geometry); default Table 1-2")
 
@@ -44,4 +48,4 @@ def detector_config(args: argparse.Namespace) -> DetectorConfig:
 def analysis_config(args: argparse.Namespace) -> AnalysisConfig:
     estimator = "filter" if getattr(args, "causal", False) else getattr(args, "estimator", "auto")
     return AnalysisConfig(design=args.design, poles=args.poles, variant=args.variant, estimator=estimator,
-                          detector=detector_config(args))
+                          detector=detector_config(args), fine_grid=getattr(args, "fine_grid", 1))

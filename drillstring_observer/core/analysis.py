@@ -78,10 +78,12 @@ class AnalysisConfig:
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     timeout: float = 1.0
     estimator: str = "auto"
+    fine_grid: int = 1  # the stick/slip pass's fine rows per sample interval at low rates (1: off; ``stick_fine``)
 
     def __post_init__(self) -> None:
-        if self.estimator not in ESTIMATORS:
-            raise ObserverDesignError(f"estimator must be {' or '.join(map(repr, ESTIMATORS))}, got {self.estimator!r}")
+        if self.estimator not in ESTIMATORS or not (isinstance(self.fine_grid, int) and 1 <= self.fine_grid <= 100):
+            raise ObserverDesignError(f"estimator must be {' or '.join(map(repr, ESTIMATORS))}, got {self.estimator!r}"
+                                      if self.estimator not in ESTIMATORS else f"fine grid must be an integer 1-100, got {self.fine_grid!r}")
 
 
 ESTIMATORS = ("auto", "smoother", "rts", "filter")
@@ -176,7 +178,7 @@ class Analyzer:
             if self.estimator == "filter":
                 self.observer = BatchObserver(self.design, self.params, opts)
             else:
-                self.smoother = make_smoother(self.estimator, self.design, self.params, opts)
+                self.smoother = make_smoother(self.estimator, self.design, self.params, opts, cfg.fine_grid)
                 self.observer = self.smoother.filter
             self.variant = variant
         self.names = self.design.system.state_names if self.design else ()
@@ -359,10 +361,10 @@ class Analyzer:
         return summary
 
 
-def make_smoother(estimator: str, design: ObserverDesign, params: DrillStringParams, opts: ObserverOptions):
+def make_smoother(estimator: str, design: ObserverDesign, params: DrillStringParams, opts: ObserverOptions, fine_grid: int = 1):
     """The smoother named by ``estimator`` (``rts``, ``smoother`` or ``auto``), fed like ``RtsSmoother``."""
     rts = RtsSmoother(design, params, opts)
-    return rts if estimator == "rts" else StickAwareSmoother(rts, params, choose=estimator == "auto")
+    return rts if estimator == "rts" else StickAwareSmoother(rts, params, choose=estimator == "auto", fine_max=fine_grid)
 
 
 
@@ -394,6 +396,4 @@ def analyze(sig: Signals, params: DrillStringParams, cfg: AnalysisConfig | None 
 
 
 def _clean(v):
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
+    return None if isinstance(v, float) and not math.isfinite(v) else v

@@ -35,8 +35,9 @@ jumps. On a segment of uniform interval h (state x = (ϕ, Ωt, Ωb[, i], Tob), S
    the sample grid; m 6 at 10 Hz on Table 1's rig, 1 at 100 Hz), the input as the model holds it, the real
    measurements only at the samples, the linear estimate interpolated onto the fine rows for
    the stuck mask, so an edge can fall between samples; the estimate is taken back at the
-   samples. The current variant only: the torque variant's defaults keep the sample grid
-   (``fine_max`` 1; on the fine grid it was no better: ``bench/RESULTS.md``).
+   samples. Opt-in (``fine_max`` 1 by default; ``--fine-grid M`` sets it): on the current
+   variant at 10 Hz it gains (0.038 against RTS 0.044 rad/s) at ~12 s per hour of log; on the
+   torque variant it was no better (``bench/RESULTS.md``).
 
 Vectorised (``stick_passes``): within a run of one mode the model is linear time-invariant,
 so the covariances of each run come from the closed-form solution of its Riccati equation
@@ -54,11 +55,11 @@ the linear smoother's estimate.
 Parameters (``StickConfig``, fractions scale them to the rig): ``speed_fraction`` 0.05,
 ``min_fraction`` 0.04, ``slide_walk`` 0.3, ``stuck_walk`` 30, ``jump_fraction`` 0.3,
 ``pseudo_fraction`` 1e-3, ``shift_fraction`` 0.06, ``refinements`` 1, ``fine_fraction`` 0.005,
-``fine_max`` 10; tuned on voltage-step
+``fine_max`` 1 (the sample grid); tuned on voltage-step
 seed 1 at 100 Hz, current variant (``bench/smoother.py`` reports the other sets). The torque
 variant's defaults (``default_config``): ``slide_walk`` 0.01 and ``shift_fraction`` 0.1 at
 100 Hz and finer (tuned on voltage-step seed 1, torque variant, 100 Hz), moving log-linearly
-in the interval to the common defaults at 10 Hz, and ``fine_max`` 1. ``reuse_tol`` 1e-9: a run reuses a stored
+in the interval to the common defaults at 10 Hz. ``reuse_tol`` 1e-9: a run reuses a stored
 covariance schedule whose Δ_0 is this close (× max|P̄|; 0: every run computed; ``stick_passes``).
 Cost: ``bench/smoother.py`` and ``bench/RESULTS.md`` ("Stick/slip pass cost": 1.6 s (current) /
 1.8 s (torque) per hour of 100 Hz log on top of the RTS smoother, one thread; the issue's ≤ 3 s;
@@ -96,7 +97,7 @@ class StickConfig:
     refinements: int = 1
     reuse_tol: float = 1e-9  # a run reuses a stored covariance schedule whose start is this close (× max|P̄|)
     fine_fraction: float = 0.005  # the pass runs on a grid of at most this × the period (``stick_fine``)
-    fine_max: int = 10  # at most this many fine rows per sample interval (1: the sample grid always)
+    fine_max: int = 1  # at most this many fine rows per sample interval (1: the sample grid; opt-in, --fine-grid)
 
 
 TORQUE_FINE = 0.01  # s: at this interval or finer the torque variant's pass uses TORQUE_STICK
@@ -116,7 +117,6 @@ def default_config(design: ObserverDesign, h: float) -> StickConfig:
     base = StickConfig()
     if design.system.input_name != "surface_torque" or not h > 0:
         return base
-    base = replace(base, fine_max=1)  # the torque variant stays on the sample grid (``stick_fine``: measured no gain)
     a = min(1.0, max(0.0, math.log10(h / TORQUE_FINE)))  # 0 at ≤ 100 Hz, 1 at ≤ 10 Hz
     fine = TORQUE_STICK
     return replace(base, slide_walk=fine.slide_walk ** (1 - a) * base.slide_walk ** a,
@@ -250,8 +250,9 @@ class StickAwareSmoother:
     with skipped samples or irregular intervals keeps the linear estimate."""
 
     def __init__(self, rts, params: DrillStringParams, cfg: StickConfig | None = None, window: float = 120.0,
-                 overlap: float = 10.0, choose: bool = False) -> None:
-        self.rts, self.params, self.cfg = rts, params, cfg  # None: default_config at the first window
+                 overlap: float = 10.0, choose: bool = False, fine_max: int = 1) -> None:
+        self.rts, self.params, self.cfg = rts, params, cfg  # None: default_config (with ``fine_max``) at the first window
+        self.fine_max = fine_max
         self.filter = rts.filter
         self.window, self.overlap = window, overlap
         self.queue: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (t, u, y) fed, not yet out of rts
@@ -325,7 +326,7 @@ class StickAwareSmoother:
         d = self.rts.design
         ib = d.system.state_names.index("bit_speed")
         if self.cfg is None:
-            self.cfg = default_config(d, nom)
+            self.cfg = replace(default_config(d, nom), fine_max=self.fine_max)
         for a, b in zip(np.r_[0, cuts].tolist(), np.r_[cuts, t.size].tolist()):
             good = np.flatnonzero(ok[a:b])
             if good.size < 10:

@@ -22,7 +22,7 @@ P = trajectory().scenario.parameters
 @pytest.mark.parametrize("h,period,m", [(0.01, 4.0, 1), (0.02, 4.0, 1), (0.05, 4.0, 3), (0.1, 4.0, 5), (0.1, 2.0, 10),
                                         (1.0, 4.0, 10), (0.1, float("nan"), 1)])
 def test_rows_per_interval_follow_the_period(h, period, m):
-    assert fine_steps(h, period, StickConfig()) == m
+    assert fine_steps(h, period, StickConfig(fine_max=10)) == m
     assert fine_steps(h, period, StickConfig(fine_max=1)) == 1
 
 
@@ -62,7 +62,7 @@ def test_window_likelihood_over_real_samples_equals_per_sample_filter(variant):
     from drillstring_observer.core.stick_refine import _template, _window_loglik
 
     traj, d, u, y, zs = _case(variant, 10.0)
-    cfg = StickConfig()
+    cfg = StickConfig(fine_max=10)
     M = fine_model(stick_model(d, P, 0.1, cfg, u, y, zs), d, P, 0.1, cfg, 4)
     uf, yf, xf, mf = fine_grid(u, y, zs, None, 4, d.input_foh)
     s = d.system.state_scale
@@ -93,7 +93,7 @@ def test_fine_grid_beats_the_sample_grid_and_rts_at_10hz():
     """Current variant, 10 Hz, Table 1's rig: on the sample grid the pass is worse than the
     linear smoother (edges on samples where the bit already slides); on the fine grid better."""
     traj, d, u, y, zs = _case("current", 10.0, duration=60.0)
-    cfg = StickConfig()
+    cfg = StickConfig(fine_max=10)
     assert fine_steps(0.1, stuck_mask(zs[:, 2], y[:, 0], 0.1, cfg)[1], cfg) > 1
     P0 = steady(d, 0.1)[4]
     fine = _rms(traj, stick_smooth_segment(d, P, 0.1, u, y, zs, P0, cfg))
@@ -108,7 +108,7 @@ def test_100hz_stays_on_the_sample_grid(name, variant):
     alone would ask for 5 rows per interval: the pass's estimate is the sample grid's, bitwise."""
     traj, d, u, y, zs = _case(variant, 100.0, name=name)
     p = traj.scenario.parameters
-    cfg = StickConfig()
+    cfg = StickConfig(fine_max=10)
     st, period = stuck_mask(zs[:, 2], y[:, 0], 0.01, cfg)
     assert grid_steps(d, 0.01, zs[:, 2], y[:, 0], st, period, cfg) == 1
     assert fine_steps(0.01, period, cfg) == (5 if name == "lab-rig" else 1)
@@ -127,7 +127,7 @@ def test_fine_grid_passes_equal_per_sample_loops(variant):
     from drillstring_observer.core.stick_passes import filter_states, rts_states
 
     traj, d, u, y, zs = _case(variant, 10.0)
-    cfg = StickConfig()
+    cfg = StickConfig(fine_max=10)
     m = 6
     M = fine_model(stick_model(d, P, 0.1, cfg, u, y, zs), d, P, 0.1, cfg, m)
     uf, yf, xl, mf = fine_grid(u, y, zs, None, m, d.input_foh)
