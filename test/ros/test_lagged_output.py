@@ -111,7 +111,12 @@ def test_smoothed_topic_is_recorded_left_out_by_replay_and_ignored_by_analyze(ct
     try:
         assert spin_until(ex, lambda: (rec.discover() or True) and SMOOTHED in {k for k, v in rec.subs.items() if v}, 20.0)
         sim.resume()
-        assert spin_until(ex, lambda: sim.finished and rec.counts.get(SMOOTHED, 0) >= sim.k - 52, 90.0), dict(rec.counts)
+        obs = nodes[1]
+        # the recorder and the probe are separate subscribers: wait until each holds every smoothed
+        # message the observer published (CI once stopped with the recorder one message ahead)
+        assert spin_until(ex, lambda: sim.finished and obs.lagged.published >= sim.k - 52
+                          and rec.counts.get(SMOOTHED, 0) == len(got["smoothed"]) == obs.lagged.published, 90.0), \
+            (dict(rec.counts), len(got["smoothed"]), obs.lagged.published)
         rec.close()
     finally:
         teardown(ex, nodes)
