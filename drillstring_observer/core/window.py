@@ -129,7 +129,8 @@ class Classifier:
         e1 = len(count)
         ends = range(e1 - len(todo) + 1, e1 + 1)  # end (exclusive) of each block's window in hist
         starts = [e - w[0] for e, w in zip(ends, todo)]
-        c0 = starts[0]  # prefix sums of the integer fields from the first window's start
+        c0 = min(starts)  # prefix sums of the integer fields from the earliest window start (a window
+        # that grew with the period reaches further back than the batch's first one)
         pn, ps, pq = (list(accumulate(f[c0:e1], initial=0)) for f in (count, stuck, stopped))
         n = [pn[e - c0] - pn[a - c0] for a, e in zip(starts, ends)]
         share = [(ps[e - c0] - ps[a - c0]) / m for a, e, m in zip(starts, ends, n)]

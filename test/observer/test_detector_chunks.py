@@ -53,3 +53,34 @@ def test_random_chunks_give_the_whole_bit_for_bit(seed):
     assert np.array_equal(res.stuck, whole.stuck)
     for name in ("phases", "cycles", "events", "stats"):  # pickled: every float bit for bit (NaN included)
         assert pickle.dumps(getattr(res, name)) == pickle.dumps(getattr(whole, name)), name
+
+
+def test_a_window_that_grows_within_a_batch_is_classified_as_alone():
+    """When the period estimate doubles, a block's window reaches further back than the first
+    window of its batch: the batch must classify it exactly as a batch of its own would
+    (CI found it: a live observer on a noisy poles estimate raised ZeroDivisionError)."""
+    from drillstring_observer.core.detector_config import DetectorConfig, TimeConstants
+    from drillstring_observer.core.window import Block, Classifier
+
+    cfg = DetectorConfig()
+    speeds = (np.random.default_rng(3).random((60, 10)) * 4).tolist()
+
+    def blocks():
+        for k, b in enumerate(speeds):
+            blk = Block(k * 10**8, (k + 1) * 10**8)
+            blk.count = len(b)
+            blk.add(b, [2.0] * blk.count, [])
+            blk.bmin, blk.bmax = min(b), max(b)
+            wb = 4 if k < 32 else 16  # the window grows fourfold at block 32, inside the batch of blocks 30-34
+            yield blk, TimeConstants(10**8, wb, 8, 2 * 10**8, 0, 10**7, 10**7, 3)
+
+    alone, batched = Classifier(cfg), Classifier(cfg)
+    for (blk, tc), (blk2, _) in zip(blocks(), blocks()):
+        alone.push(blk, tc, 1.0, True)
+        alone.classify()
+        batched.push(blk2, tc, 1.0, True)
+        if len(batched.todo) == 5:
+            batched.classify()
+    batched.classify()
+    assert [s.__dict__ for s in batched.stats] == [s.__dict__ for s in alone.stats]
+    assert batched.events == alone.events
