@@ -139,19 +139,21 @@ def _design_all(design: ObserverDesign, periods: list[float]) -> None:
 
 def prewarm(design: ObserverDesign, nominal: float, timeout: float = 1.0, background: bool = True) -> int:
     """Compute the recursion of every off-nominal interval ahead of time, so a live node
-    does not stall on a design in mid-stream: those within 1/2-2x nominal (jitter) now,
-    the rest (bursts down to 1 µs, stalls up to the timeout) in a background thread when
-    ``background``; a sample whose design is not ready yet computes it itself, with the
-    same result. Kalman: ~0.2 s now + 0.5 s behind; poles: ~2 s + 4 s. Returns the count."""
+    does not stall on a design in mid-stream: the nominal one now, the rest (nearest to
+    nominal first: jitter, then bursts down to 1 µs and stalls up to the timeout) in a
+    background thread when ``background``; a sample whose design is not ready yet computes
+    it itself, with the same result. Each costs ~10-30 ms (Kalman) or ~40-90 ms (poles), so
+    designing the 140 within 1/2-2x nominal before the first estimate stalled a node's first
+    sample (or its switch to another design) by 1.5-4 s (Kalman) and 4-12 s (poles) on 2 cores.
+    Returns the count."""
     near, far = off_nominal_periods(nominal, timeout)
-    now = [nominal] + [p for p in near if nominal / 2 <= p <= nominal * 2]
-    later = [p for p in near if not nominal / 2 <= p <= nominal * 2] + far
-    _design_all(design, now)
+    later = sorted((p for p in near + far if p != nominal), key=lambda p: abs(math.log(p / nominal)))
+    _design_all(design, [nominal])
     if background:
         threading.Thread(target=_design_all, args=(design, later), name="observer-prewarm", daemon=True).start()
     else:
         _design_all(design, later)
-    return len(now) + len(later)
+    return 1 + len(later)
 
 
 class StreamingObserver:

@@ -171,13 +171,14 @@ def test_simulator_behind_publishes_one_sample_a_tick(ctx):
         import time
 
         for n in range(1, 4):
+            t_tick = time.monotonic()  # before the tick: the restart it makes is no earlier
             sim._tick()
-            t_tick = time.monotonic()
             assert sim.k == n * BURST == n
         # the schedule restarted at the last tick: due now is k plus the samples of the wall time since
-        # (a loaded machine takes a few ms to get here), not the 8000 of the lost 10 s
+        # (a loaded machine may stall anywhere here: the clock is read after _due), not the 8000 of the lost 10 s
+        due = sim._due()
         since = (time.monotonic() - t_tick) * sim.rtf * 1e9 / sim.period_ns
-        assert sim._due() <= sim.k + 2 + since
+        assert due <= sim.k + 2 + since, (due, sim.k, since)
         sim.set_parameters([Parameter("real_time_factor", value=0.5)])
         assert sim.timer.timer_period_ns == 10_000_000
     finally:
