@@ -3,6 +3,7 @@ every gain design ends in:  ẑ_k = F·ẑ_{k−1} + G1·w_{k−1} + G0·w_k  wi
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,8 +40,23 @@ def _foh(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarra
     return E[:n, :n], E[:n, n : n + m], E[:n, n + m :]
 
 
+VAN_LOAN_SPAN = 32.0  # max |Re λ(A)|·dt up to which one Van Loan exponential is accurate (it fails near 45)
+
+
 def _van_loan(A: np.ndarray, Qc: np.ndarray, dt: float) -> np.ndarray:
-    """Discrete process-noise covariance of ẋ = A·x + w, E[w·wᵀ] = Qc·δ, over ``dt`` (Van Loan)."""
+    """Discrete process-noise covariance of ẋ = A·x + w, E[w·wᵀ] = Qc·δ, over ``dt`` (Van Loan).
+
+    The exponential of [[−A, Qc], [0, Aᵀ]]·dt holds e^{+|λ|·dt} beside e^{−|λ|·dt}: past
+    |Re λ|·dt ≈ 45 (a lab motor's r/l = 2000 rad/s at 20 Hz) the product cancels to garbage,
+    an indefinite Qd. Beyond ``VAN_LOAN_SPAN`` it is taken over dt/2^m (|Re λ|·dt/2^m ≤ 16)
+    and doubled m times: Q(2h) = Φ(h)·Q(h)·Φ(h)ᵀ + Q(h), Φ(2h) = Φ(h)², sums of positive terms."""
+    span = float(np.max(np.abs(np.linalg.eigvals(A).real), initial=0.0)) * dt
+    if span > VAN_LOAN_SPAN:
+        m = math.ceil(math.log2(span / 16.0))
+        Q, Phi = _van_loan(A, Qc, dt / 2**m), expm(A * (dt / 2**m))
+        for _ in range(m):
+            Q, Phi = Phi @ Q @ Phi.T + Q, Phi @ Phi
+        return 0.5 * (Q + Q.T)
     n = A.shape[0]
     M = np.zeros((2 * n, 2 * n))
     M[:n, :n] = -A
