@@ -24,9 +24,11 @@ Rates 5-200 Hz, noise none / 1x / 5x the default (σ(Ωt) 0.01 rad/s, σ(i) 0.1 
 20-120 s, both variants (current: voltage + current; torque: the surface torque K·i only).
 Per row: the estimator auto chose (stick share), RMS bit speed [rad/s] and Tob [N·m] after 5 s
 for auto, RTS and the filter, detection recall / false share against the simulator's stuck
-phases (after 5 s), ``estimate_credible``, µs of analysis per sample, and red flags (a
-traceback, non-finite estimates, auto > 1.5x RTS or worse than the filter by > 10 %, credible but
-bit-speed error > 30 % of the mean |Ωb| or not credible with < 10 %). ``--cli`` also runs the
+phases (after 5 s), ``estimate_credible``, auto's time (ms per simulated second, µs per sample),
+and red flags (a traceback, a non-finite estimate on a used sample, samples skipped as implausible,
+auto > 1.5x RTS or worse than the filter by > 10 %, credible but bit-speed error > 30 % of the RMS
+of the true Ωb or not credible with < 10 %, > 10x the time per sample of the reference row: Table 1,
+125 V, 15 t, 100 Hz, 60 s). ``--cli`` also runs the
 drillstring_analyze CLI on a bag of a few rows and checks it reports the in-process RMS.
 """
 
@@ -94,6 +96,7 @@ FULL_CASES = [(r, 1.0, 60.0) for r in (5.0, 10.0, 20.0, 50.0, 100.0, 200.0)] + \
              [(100.0, 0.0, 60.0), (100.0, 5.0, 60.0), (10.0, 0.0, 60.0), (10.0, 5.0, 60.0), (100.0, 1.0, 20.0), (20.0, 1.0, 120.0)]
 QUICK_CASES = [(10.0, 1.0, 40.0), (100.0, 1.0, 40.0), (100.0, 5.0, 40.0)]
 QUICK_SETS = ("x0.05", "x20", "soft-long", "stiff-lab", "no-stick", "stalled")
+REF_US = [0.0]  # µs per sample of auto on the reference (set by the sweep's first row)
 REFERENCE = ("Table 1", RigSet(T1, 125.0, 15000.0), (100.0, 1.0, 60.0))  # the per-sample time of the 100 Hz default
 
 
@@ -115,19 +118,21 @@ def signals(tr, variant: str) -> Signals:
 
 
 def run_default(sig: Signals, params: DrillStringParams, estimator: str = "auto"):
-    """(z, summary with the credibility verdict, detected phases, seconds) as run_analysis makes them."""
+    """(z, why a sample got no estimate (0: used), summary with the credibility verdict, detected
+    phases, seconds) as run_analysis makes them."""
     t0 = time.perf_counter()
     an = Analyzer(params, AnalysisConfig(estimator=estimator))
     cred = LogCredibility(an)
-    zs = []
+    zs, why = [], []
     for part in [*map(an.feed, chunks_of(sig)), an.flush()]:
         cred.feed(part)
         if part is not None and part.z is not None:
             zs.append(part.z)
+            why.append(part.reason)
     res = an.finish()
     summary = {**res.summary, **cred.summary()}
-    z = np.concatenate(zs) if zs else None
-    return z, summary, res.detection.phases, time.perf_counter() - t0
+    z, reason = (np.concatenate(zs), np.concatenate(why)) if zs else (None, None)
+    return z, reason, summary, res.detection.phases, time.perf_counter() - t0
 
 
 def rms(tr, z) -> tuple[float, float]:
@@ -164,21 +169,25 @@ def one_row(name: str, rig: RigSet, case, variant: str, tr) -> dict:
     sig = signals(tr, variant)
     for est in ("auto", "rts", "filter"):
         try:
-            z, summary, phases, secs = run_default(sig, rig.params, est)
+            z, reason, summary, phases, secs = run_default(sig, rig.params, est)
         except Exception as err:  # a traceback is a red flag, recorded and the sweep goes on
             row["flags"].append(f"{est}: {type(err).__name__}: {err}")
             row[est] = None
             traceback.print_exc()
             continue
         obs = summary["observer"]
-        finite = z is not None and bool(np.isfinite(z).all())
+        used = reason == 0 if z is not None else None
+        finite = z is not None and bool(np.isfinite(z[used]).all())  # skipped samples are NaN rows by design
         row[est] = {"rms": rms(tr, z), "finite": finite, "estimated": obs["estimated"], "share": obs.get("stick_share"),
                     "credible": summary.get("estimate_credible"), "us_per_sample": 1e6 * secs / tr.t.size,
+                    "ms_per_s": 1e3 * secs / duration, "skipped": obs.get("samples_skipped", {}),
                     "reason": obs.get("reason") or summary.get("credibility", {}).get("reason")}
         if est == "auto":
             row["detection"] = detection_score(tr, phases)
+            if row[est]["skipped"]:
+                row["flags"].append(f"skipped {row[est]['skipped']}")
         if obs["estimated"] and not finite:
-            row["flags"].append(f"{est}: non-finite estimate")
+            row["flags"].append(f"{est}: non-finite estimate on a used sample")
     flag(row, tr)
     return row
 
@@ -192,12 +201,14 @@ def flag(row: dict, tr) -> None:
         row["flags"].append(f"auto {ea:.3g} > 1.5x RTS {er:.3g}")
     if ea > 1.1 * ef:
         row["flags"].append(f"auto {ea:.3g} worse than the filter {ef:.3g}")
-    scale = float(np.mean(np.abs(tr.truth.bit_speed[tr.t > 5.0])))
-    rel = ea / scale if scale > 0 else (math.inf if ea > 0.05 else 0.0)
+    scale = float(np.sqrt(np.mean(tr.truth.bit_speed[tr.t > 5.0] ** 2)))  # RMS of the true bit speed
+    rel = ea / scale if scale > 0 else math.nan
     if a["credible"] is True and rel > 0.3:
-        row["flags"].append(f"credible but bit-speed error {100 * rel:.0f} % of mean |Ωb|")
+        row["flags"].append(f"credible but bit-speed error {100 * rel:.0f} % of RMS Ωb")
     if a["credible"] is False and rel < 0.1:
-        row["flags"].append(f"not credible but bit-speed error {100 * rel:.0f} % of mean |Ωb|")
+        row["flags"].append(f"not credible but bit-speed error {100 * rel:.0f} % of RMS Ωb")
+    if a["us_per_sample"] > 10 * REF_US[0] > 0:
+        row["flags"].append(f"{a['us_per_sample'] / REF_US[0]:.0f}x the reference's time per sample")
 
 
 def fmt_row(row: dict) -> str:
@@ -216,11 +227,11 @@ def fmt_row(row: dict) -> str:
     cred = {True: "yes", False: "no", None: "-"}[a.get("credible")]
     return (f"| {row['set']} | {row['variant']} {row['rate']:g} Hz, {row['noise']:g}x, {row['duration']:g} s | {100 * row['true_stuck']:.0f} % | "
             f"{'-' if share is None else f'{100 * share:.0f} %'} | {cell('auto')} | {cell('rts')} | {cell('filter')} | {det} | {cred} | "
-            f"{a.get('us_per_sample', math.nan):.1f} | {'; '.join(row['flags'])} |")
+            f"{a.get('ms_per_s', math.nan):.1f}, {a.get('us_per_sample', math.nan):.0f} | {'; '.join(row['flags'])} |")
 
 
 HEADER = ("| set | case | true stuck | auto: stick share | auto: Ωb, Tob RMS | RTS | filter | detection: phases: recall / false | "
-          "credible | µs/sample | red flags |\n|---|---|---|---|---|---|---|---|---|---|---|")
+          "credible | auto: ms per simulated s, µs per sample | red flags |\n|---|---|---|---|---|---|---|---|---|---|---|")
 
 
 def sweep(names, cases) -> list[dict]:
@@ -236,6 +247,8 @@ def sweep(names, cases) -> list[dict]:
         for variant in ("current", "torque"):
             row = one_row(name, rig, case, variant, tr)
             rows.append(row)
+            if name == REFERENCE[0] and variant == "current" and row.get("auto"):
+                REF_US[0] = row["auto"]["us_per_sample"]
             print(fmt_row(row), flush=True)
     return rows
 
@@ -252,7 +265,7 @@ def cli_check(names) -> None:
         for name in names:
             rig = sets[name]
             tr = make_log(rig, 100.0, 1.0, 30.0)
-            bag, par, out = Path(tmp) / f"{name}.bag", Path(tmp) / f"{name}.yaml", Path(tmp) / f"{name}.out"
+            bag, par, out = Path(tmp) / f"{name}-bag", Path(tmp) / f"{name}.yaml", Path(tmp) / f"{name}.out"
             write_trajectory(tr, bag)
             par.write_text(yaml.safe_dump(rig.params.as_dict()))
             cmd = [sys.executable, "-m", "drillstring_observer.cli.analyze", str(bag), "--params", str(par), "--output", str(out),
@@ -261,7 +274,7 @@ def cli_check(names) -> None:
             import json
 
             got = json.loads((out / "summary.json").read_text())["estimation_error"] if r.returncode == 0 else r.stderr[-300:]
-            mine = run_default(signals(tr, "current"), rig.params)[1]["estimation_error"]
+            mine = run_default(signals(tr, "current"), rig.params)[2]["estimation_error"]
             print(f"CLI {name}: exit {r.returncode}; CLI {got}; in-process {mine}", flush=True)
 
 
