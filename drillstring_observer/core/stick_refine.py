@@ -28,6 +28,8 @@ not repay them, an hour does).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from drillstring_observer.core.stick_passes import _filtered
@@ -163,6 +165,19 @@ def _window_loglik_steps(M, MF, KyPt, Si, ld, x0: np.ndarray, u: np.ndarray, y: 
     return -0.5 * (np.sum((nu @ Si[:, 1:]) * nu, axis=(1, 3)).T + ld.sum(axis=1)[None, :])
 
 
+MAX_SHIFTS = 241  # candidate shifts of an edge at most: every sample up to D = 120 (deep-well-wob, torque, 100 Hz)
+
+
+def candidate_shifts(D: int) -> np.ndarray:
+    """The shifts −D..D tried for an edge: every sample while there are at most ``MAX_SHIFTS``,
+    beyond every s-th sample (s = ⌈2D/(MAX_SHIFTS − 1)⌉, 0 included). The schedule holds
+    (shifts × (4D+2)) covariances: every shift of a 20 s period at 200 Hz (D = 400, torque) took
+    1.5 GB and 25 s for a 60 s log, growing as D²; the stride keeps it ∝ D."""
+    stride = max(1, math.ceil(2 * D / (MAX_SHIFTS - 1)))
+    k = D // stride
+    return np.arange(-k, k + 1) * stride
+
+
 def _refine(M, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, meas=None) -> np.ndarray:
     """Each edge of ``st`` moved by −D..D samples to the position where the real measurements
     of a window of 4D+2 samples around it are most likely. Per edge type (entry, breakaway),
@@ -182,7 +197,7 @@ def _refine(M, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, mea
         edges = edges[missing[edges + 2 * D + 1] == missing[edges - 2 * D - 1]]
     if edges.size == 0 or D < 1:
         return st
-    shifts = np.arange(-D, D + 1)
+    shifts = candidate_shifts(D)
     first = 2 * D + 1 + shifts  # each shift's edge in the window
     after = np.arange(W)[None, :] >= first[:, None]  # (C, W): from the edge on
     new = st.copy()
@@ -203,8 +218,8 @@ def _refine(M, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, mea
 
 def _move(M, new, e, key, pat, modes, first, shifts, xf, Pf, u, y, ent: bool) -> None:
     """Move the edges ``e`` of one type in ``new`` to their most likely shift (``_refine``)."""
-    D = int(shifts[-1])
     W = modes.shape[1]
+    D = (W - 2) // 4  # the window is 4D+2 samples (the largest shift tried can be below D: ``candidate_shifts``)
     w0 = e - 2 * D - 1
     rows = w0[:, None] + np.arange(W)[None, :]  # (E, W)
     hit = M.templates.get(key)  # [template, edges refined with it]
