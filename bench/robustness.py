@@ -234,6 +234,32 @@ HEADER = ("| set | case | true stuck | auto: stick share | auto: Ωb, Tob RMS | 
           "credible | auto: ms per simulated s, µs per sample | red flags |\n|---|---|---|---|---|---|---|---|---|---|---|")
 
 
+def compact(rows: list[dict]) -> None:
+    """One line per set and variant: the 100 Hz and 10 Hz rows at the default noise, the worst
+    auto / RTS ratio, the credible verdicts, detection recall at 100 Hz and the red-flag count."""
+    print("\n| set | variant | 100 Hz 1x: auto / RTS / filter Ωb RMS | 10 Hz 1x: auto / RTS / filter | worst auto / RTS (case) | "
+          "credible | recall at 100 Hz 1x | max ms per simulated s | rows flagged |\n|---|---|---|---|---|---|---|---|---|")
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["set"], r["variant"]), []).append(r)
+    for (name, variant), rs in groups.items():
+        ok = [r for r in rs if r.get("auto") and r["auto"]["estimated"] and r.get("rts")]
+
+        def at(rate, rs=rs):
+            r = next((r for r in rs if r["rate"] == rate and r["noise"] == 1.0 and r.get("auto") and r["auto"]["estimated"]), None)
+            return "-" if r is None else " / ".join(f"{r[e]['rms'][0]:.3f}" for e in ("auto", "rts", "filter"))
+
+        worst = max(ok, key=lambda r: r["auto"]["rms"][0] / max(r["rts"]["rms"][0], 1e-12), default=None)
+        wtxt = "-" if worst is None else (f"{worst['auto']['rms'][0] / max(worst['rts']['rms'][0], 1e-12):.2f} "
+                                          f"({worst['rate']:g} Hz, {worst['noise']:g}x, {worst['duration']:g} s)")
+        cred = sum(r["auto"]["credible"] is True for r in ok)
+        rec = next((r["detection"] for r in rs if r["rate"] == 100.0 and r["noise"] == 1.0 and "detection" in r), None)
+        rtxt = "-" if rec is None or not rec[0] else f"{rec[1]:.2f} of {rec[0]}"
+        slow = max((r["auto"]["ms_per_s"] for r in ok), default=math.nan)
+        print(f"| {name} | {variant} | {at(100.0)} | {at(10.0)} | {wtxt} | {cred} of {len(ok)} | {rtxt} | {slow:.0f} | "
+              f"{sum(bool(r['flags']) for r in rs)} of {len(rs)} |")
+
+
 def sweep(names, cases) -> list[dict]:
     sets = rig_sets()
     rows = []
@@ -291,6 +317,7 @@ def main(argv=None) -> None:
     t0 = time.perf_counter()
     rows = sweep(names, QUICK_CASES if args.quick else FULL_CASES)
     flagged = [r for r in rows if r["flags"]]
+    compact(rows)
     print(f"\n{len(rows)} rows, {len(flagged)} with red flags, {time.perf_counter() - t0:.0f} s")
     if args.cli:
         cli_check(("x0.05", "x20", "stiff-lab"))
