@@ -14,6 +14,7 @@ judging it), and, for comparison, with ``--estimator rts`` and ``--causal``:
   Table 1 at 125 V, 15 t: the bit-speed error should not depend on S, the Tob error ×S.
 * ``soft-long``: a soft long string with a small motor (Jt 400, Jb 500, C 20, k 100, Km 2;
   45 V, 15 t): period ~20 s, stuck ~53 %.
+* ``very-soft``: the same with Jb 2000, k 60: period ~43 s, stuck ~40 % (1-3 cycles in a log).
 * ``stiff-lab``: a stiff short lab string (Jt 0.05, Jb 0.005, k 20, Km 0.2, n 2, 2 Ω, Rbit
   0.02 m; 8 V, 30 kg): period ~0.14 s, stuck ~10 %, Tob ~1 N·m (not resolved below ~50 Hz).
 * ``no-stick``: Table 1 at 300 V (no stick-slip after the start); ``x0.3 no-stick``: the same ×0.3.
@@ -81,6 +82,7 @@ def rig_sets() -> dict[str, RigSet]:
         p, a, b = scaled(s)
         sets[f"x{s:g}"] = RigSet(p, 125.0 * a, 15000.0, b)
     sets["soft-long"] = RigSet(T1.replace(Jt=400.0, Jb=500.0, Ct=20.0, Cb=20.0, k=100.0, Km=2.0), 45.0, 15000.0)
+    sets["very-soft"] = RigSet(T1.replace(Jt=400.0, Jb=2000.0, Ct=20.0, Cb=20.0, k=60.0, Km=2.0), 45.0, 15000.0)
     sets["stiff-lab"] = RigSet(DrillStringParams(Jt=0.05, Jb=0.005, Ct=0.01, Cb=0.002, k=20.0, r=2.0, l=0.001, Km=0.2, n=2.0,
                                                  epsilon=1e6, depth_of_cut=1e-4, mu_s=0.6, mu_d=0.35, Rbit=0.02), 8.0, 30.0)
     sets["no-stick"] = RigSet(T1, 300.0, 15000.0)
