@@ -165,14 +165,14 @@ def _window_loglik_steps(M, MF, KyPt, Si, ld, x0: np.ndarray, u: np.ndarray, y: 
     return -0.5 * (np.sum((nu @ Si[:, 1:]) * nu, axis=(1, 3)).T + ld.sum(axis=1)[None, :])
 
 
-MAX_SHIFTS = 241  # candidate shifts of an edge at most: every sample up to D = 120 (deep-well-wob, torque, 100 Hz)
+MAX_SHIFTS = 241  # candidate shifts of an edge at most: every sample up to D = 120 (deep-well-wob at 100 Hz: D ≈ 81)
 
 
 def candidate_shifts(D: int) -> np.ndarray:
     """The shifts −D..D tried for an edge: every sample while there are at most ``MAX_SHIFTS``,
     beyond every s-th sample (s = ⌈2D/(MAX_SHIFTS − 1)⌉, 0 included). The schedule holds
     (shifts × (4D+2)) covariances: every shift of a 20 s period at 200 Hz (D = 400, torque) took
-    1.5 GB and 25 s for a 60 s log, growing as D²; the stride keeps it ∝ D."""
+    1.5 GB and 20 s for a 60 s log, growing as D²; the stride keeps it ∝ D."""
     stride = max(1, math.ceil(2 * D / (MAX_SHIFTS - 1)))
     k = D // stride
     return np.arange(-k, k + 1) * stride
