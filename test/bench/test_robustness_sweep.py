@@ -1,0 +1,28 @@
+"""bench/robustness.py's harness on one case per scale: the default analysis of a rig with every
+torque scaled gives the same bit-speed error (the observer and the auto choice are scale-free)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+
+import robustness
+
+
+def test_scaled_rigs_give_the_same_bit_speed_error():
+    sets = robustness.rig_sets()
+    rows = []
+    for name in ("x0.05", "x3"):
+        tr = robustness.make_log(sets[name], 50.0, 1.0, 20.0)
+        rows.append(robustness.one_row(name, sets[name], (50.0, 1.0, 20.0), "torque", tr))
+    small, large = rows
+    for est in ("auto", "rts", "filter"):
+        assert small[est]["estimated"] and small[est]["finite"]
+        assert small[est]["rms"][0] == pytest.approx(large[est]["rms"][0], rel=1e-3)
+        assert large[est]["rms"][1] == pytest.approx(60.0 * small[est]["rms"][1], rel=1e-3)  # Tob error ×S: 3 / 0.05
+    assert small["auto"]["share"] == large["auto"]["share"]
+    assert not small["flags"] and small["detection"][1] > 0.5
