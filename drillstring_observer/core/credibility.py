@@ -58,6 +58,7 @@ class NoiseModel:
     C: np.ndarray
     S: np.ndarray
     output_names: tuple[str, ...]
+    mode_period: float = math.inf  # s: the period of the design model's fastest oscillatory mode
 
     @property
     def std(self) -> np.ndarray:
@@ -72,7 +73,15 @@ def noise_model(design: ObserverDesign, dt: float) -> NoiseModel:
     R = kalman_model(design, dt)[3]  # the measurement noise the Kalman design assumes
     C = design.system.Cz
     S = C @ Pp @ C.T + R
-    return NoiseModel(dt, Phi, G1[:, 0], G2[:, 0], C, 0.5 * (S + S.T), design.system.output_names)
+    return NoiseModel(dt, Phi, G1[:, 0], G2[:, 0], C, 0.5 * (S + S.T), design.system.output_names, fastest_mode_period(design))
+
+
+def fastest_mode_period(design: ObserverDesign) -> float:
+    """The period [s] of the fastest oscillatory mode of the design's model (a torsional mode
+    of the string, or the drive's: 0.33 s for Table 1's current variant, 3.1 s for its torque
+    variant): inf when it has none."""
+    w = np.abs(np.linalg.eigvals(design.system.Az).imag)
+    return 2.0 * math.pi / float(w.max()) if w.max(initial=0.0) > 0.0 else math.inf
 
 
 def settle_time(design: ObserverDesign, dt: float) -> float:
@@ -176,6 +185,14 @@ def judge(st: NisStats, model: NoiseModel) -> Credibility:
     worst = max(names, key=lambda k: rms[k] / std[k])
     fig = (f"innovation RMS of the {worst.replace('_', ' ')} {rms[worst]:.3g} is {rms[worst] / std[worst]:.1f}x "
            f"the noise model's {std[worst]:.3g}")
+    if model.dt >= model.mode_period:
+        # fewer than one sample per period of a mode the model holds: the samples alias it, and the noise model's own
+        # one-step prediction is then so loose that no innovation looks surprising (a stiff lab string at 10 Hz: the
+        # estimate 9 rad/s off, the NIS test passed). Nyquist (two samples) would be stricter than the estimates need:
+        # the same string at 3.3 samples per period (20 Hz) is estimated to 0.13 rad/s (bench/robustness.py).
+        why = (f"estimate not credible: a sample every {model.dt:.3g} s is longer than the period of the rig model's "
+               f"fastest oscillation ({model.mode_period:.3g} s, string or drive), which the samples alias; {fig}")
+        return Credibility(False, why, m, n_eff, q, bound, rms, std)
     if q > bound:
         why = (f"estimate not credible: {fig}; mean NIS {q:.3g} > {bound:.3g} "
                f"(chi-square bound at false alarm {FALSE_ALARM:g}, {n_eff:.0f} effective samples)")
