@@ -5,6 +5,10 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cat requirements.txt setup.py | cksum | cut -d' ' -f1)
 OUT    ?= out
 PYTEST_FLAGS ?=
+# one BLAS thread per process, as the console scripts do (drillstring_sim/cli/entry.py): OpenBLAS's
+# spinning threads double the CPU time of these few-state matrices on a busy 2-core machine
+export OPENBLAS_NUM_THREADS ?= 1
+export OMP_NUM_THREADS ?= 1
 
 .PHONY: venv demo test test-slow bench bags lint clean
 

@@ -4,16 +4,24 @@ Importing numpy, scipy and rclpy takes a second or two; a Ctrl-C (or a test harn
 SIGINT) in that time would print a traceback from deep inside an import. Here the
 interrupt is a quiet exit until the program's own ``main`` runs, which then handles
 signals itself (the nodes through rclpy: exit 0; the offline tools: exit 130).
+
+BLAS runs on one thread unless the environment says otherwise (set before numpy loads
+OpenBLAS; child processes and Dask workers inherit it): every matrix here is a few states
+wide, and OpenBLAS's threads spinning for work on a busy machine took a 1 h analysis from
+6.4 to 14 CPU-seconds (2 cores at load 3; ``bench/RESULTS.md``, "BLAS threads"). One
+process per core is how the fleet runs anyway.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 import signal
 import sys
 from functools import partial
 
 NODE, TOOL = 0, 130  # exit code of an interrupt: a node stopping is a normal end
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def _launch(target: str, interrupted: int) -> int:
@@ -21,6 +29,8 @@ def _launch(target: str, interrupted: int) -> int:
         raise SystemExit(interrupted)
 
     signal.signal(signal.SIGINT, quiet)
+    for var in BLAS_THREADS:
+        os.environ.setdefault(var, "1")
     module, func = target.split(":")
     main = getattr(importlib.import_module(module), func)
     signal.signal(signal.SIGINT, signal.default_int_handler)
