@@ -17,11 +17,13 @@ A class is left only below ``release`` × its thresholds and reported once it ha
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 from itertools import accumulate
+
+import numpy as np
 
 from drillstring_observer.core.detector_config import DetectorConfig, TimeConstants
 from drillstring_observer.core.detector_records import Event, WindowStats
-from drillstring_observer.core.metrics import ssi as ssi_of
 
 
 class Block:
@@ -59,19 +61,65 @@ class Thresholds:
 
 def thresholds(cfg: DetectorConfig, count: int, ssum: list[float], stop_sq: list[float], stop_n: int) -> Thresholds:
     """From the mean speeds of the last blocks and the speed seen during their confirmed stops
-    (their sample count, Σ|surface speed| per block, Σ stop speed² per block, stop samples)."""
+    (their sample count, Σ|surface speed| per block, Σ stop speed² per block, stop samples).
+    (``b if b > a else a`` is ``max(a, b)`` exactly, NaN and signed zeros alike, at a fraction
+    of the builtin's cost: this runs once a block.)"""
     if not count:
         return Thresholds()
     smean = math.fsum(ssum) / count
     rms = math.sqrt(math.fsum(stop_sq) / stop_n) if stop_n else 0.0
-    enter = max(cfg.floor, cfg.enter_fraction * smean)
-    exit_ = max(2.0 * cfg.floor, cfg.exit_fraction * smean, enter + cfg.exit_noise * rms)
-    exit_ = max(min(exit_, cfg.exit_cap * smean), 1.5 * enter)
+    floor = cfg.floor
+    enter = cfg.enter_fraction * smean
+    enter = enter if enter > floor else floor  # max(floor, enter_fraction * smean)
+    exit_ = 2.0 * floor
+    x = cfg.exit_fraction * smean
+    exit_ = x if x > exit_ else exit_
+    x = enter + cfg.exit_noise * rms
+    exit_ = x if x > exit_ else exit_  # max(2 floor, exit_fraction * smean, enter + exit_noise * rms)
+    x = cfg.exit_cap * smean
+    exit_ = x if x < exit_ else exit_  # min(exit_, exit_cap * smean)
+    x = 1.5 * enter
+    exit_ = x if x > exit_ else exit_  # max(that, 1.5 enter)
     # the crossings are of the mean surface speed: over cycles the bit turns as fast as the top (the twist stays
     # bounded), and a noisy estimate's own mean (or the wind-up's slow bit) would let its wiggles count as cycles
-    return Thresholds(enter, exit_, smean, cfg.crossing_band * max(smean, cfg.floor))
+    return Thresholds(enter, exit_, smean, cfg.crossing_band * (floor if floor > smean else smean))
 
 
+def _window_min(x: np.ndarray, a: np.ndarray, e: np.ndarray, op: np.ufunc) -> np.ndarray:
+    """op (np.minimum or np.maximum) of x over each window [a, e) (e > a), by doubling: the
+    reduction of the window's first 2^k and last 2^k values (k = floor(log2(e - a)))."""
+    w = e - a
+    out = x[a].copy()
+    level, span = x, 1
+    while True:
+        pick = (w >= span) & (w < 2 * span)
+        if pick.any():
+            out[pick] = op(level[a[pick]], level[e[pick] - span])
+        if not (w >= 2 * span).any():
+            return out
+        level, span = op(level[:-span], level[span:]), 2 * span
+
+
+def window_columns(h: tuple[list, ...], starts: list[int], e1: int) -> tuple[list, ...] | None:
+    """The windows' sample counts, stuck shares, stop flags, min and max speeds with numpy (the
+    blocks of hist ``h`` from each start to the block after it, the last ending at e1), as
+    the Python reductions give them; None when a block extreme is a zero (min/max return the
+    first of -0.0 and 0.0, numpy either)."""
+    count, _, _, _, _, stuck, stopped, bmin, bmax = h
+    c0 = starts[0]
+    lo, hi = np.array(bmin[c0:e1]), np.array(bmax[c0:e1])
+    if not (lo.all() and hi.all()):
+        return None
+    a = np.array(starts) - c0
+    e = np.arange(e1 - c0 - a.size + 1, e1 - c0 + 1)
+    pn, ps, pq = (np.concatenate(([0], np.cumsum(f[c0:e1], dtype=np.int64))) for f in (count, stuck, stopped))
+    n = pn[e] - pn[a]
+    return (n.tolist(), ((ps[e] - ps[a]) / n).tolist(), (pq[e] > pq[a]).tolist(),
+            _window_min(lo, a, e, np.minimum).tolist(), _window_min(hi, a, e, np.maximum).tolist())
+
+
+_STAT_FIELDS = tuple(f.name for f in fields(WindowStats))
+_BATCH = 32  # windows classified at once with numpy (fewer: in Python, cheaper for the live node's few)
 _FIELDS = ("count", "bsum", "ssum", "stop_sq", "stop_n", "stuck", "stopped", "bmin", "bmax")
 
 
@@ -129,17 +177,22 @@ class Classifier:
         e1 = len(count)
         ends = range(e1 - len(todo) + 1, e1 + 1)  # end (exclusive) of each block's window in hist
         starts = [e - w[0] for e, w in zip(ends, todo)]
-        c0 = starts[0]  # prefix sums of the integer fields from the first window's start
-        pn, ps, pq = (list(accumulate(f[c0:e1], initial=0)) for f in (count, stuck, stopped))
-        n = [pn[e - c0] - pn[a - c0] for a, e in zip(starts, ends)]
-        share = [(ps[e - c0] - ps[a - c0]) / m for a, e, m in zip(starts, ends, n)]
-        stop = [pq[e - c0] > pq[a - c0] for a, e in zip(starts, ends)]
-        low = [min(bmin[a:e]) for a, e in zip(starts, ends)]
-        top = [max(bmax[a:e]) for a, e in zip(starts, ends)]
-        bmean = [math.fsum(bsum[a:e]) / m for a, e, m in zip(starts, ends, n)]
-        smean = [math.fsum(ssum[a:e]) / m for a, e, m in zip(starts, ends, n)]
+        cols = window_columns(h, starts, e1) if len(todo) >= _BATCH else None
+        if cols is None:
+            c0 = starts[0]  # prefix sums of the integer fields from the first window's start
+            pn, ps, pq = (list(accumulate(f[c0:e1], initial=0)) for f in (count, stuck, stopped))
+            n = [pn[e - c0] - pn[a - c0] for a, e in zip(starts, ends)]
+            share = [(ps[e - c0] - ps[a - c0]) / m for a, e, m in zip(starts, ends, n)]
+            stop = [pq[e - c0] > pq[a - c0] for a, e in zip(starts, ends)]
+            low = [min(bmin[a:e]) for a, e in zip(starts, ends)]
+            top = [max(bmax[a:e]) for a, e in zip(starts, ends)]
+        else:
+            n, share, stop, low, top = cols
+        fsum = math.fsum
+        bmean = [fsum(bsum[a:e]) / m for a, e, m in zip(starts, ends, n)]
+        smean = [fsum(ssum[a:e]) / m for a, e, m in zip(starts, ends, n)]
         floor = self.cfg.floor
-        ssi = [ssi_of(x, y, z, floor) for x, y, z in zip(top, low, bmean)]
+        ssi = [(x - y) / (2.0 * (floor if floor > z else z)) for x, y, z in zip(top, low, bmean)]  # metrics.ssi
         self._severities(todo, ssi, share, low, top, bmean, smean, stop)
         self.todo = []
         keep = max(self.kept, max(w[0] for w in todo)) + 64
@@ -149,24 +202,27 @@ class Classifier:
 
     def _severities(self, todo: list, ssi: list, share: list, low: list, top: list, bmean: list, smean: list, stop: list) -> None:
         """The class of each window in turn (hysteresis and dwell), its statistics and events."""
-        min_speed, append = self.cfg.min_surface_speed, self.stats.append
-        for i, (_, t_end, dur, dwell, period, classify) in enumerate(todo):
-            if classify:
-                sev = self._level(ssi[i], stop[i]) if smean[i] >= min_speed else "none"
-                self.classified_ns += dur
-            else:
-                sev = "none"
-            if sev != self.severity or self.pending is not None:
-                self._event(sev, t_end, dwell, (ssi[i], period, share[i], low[i], top[i]))
-            append(WindowStats(t_end * 1e-9, ssi[i], share[i], period, low[i], top[i], bmean[i], smean[i], self.severity, dur * 1e-9))
-
-    def _level(self, ssi: float, stopped: bool) -> str:
         cfg = self.cfg
-        ks = cfg.release if self.severity == "severe" else 1.0
-        km = cfg.release if self.severity != "none" else 1.0
-        if ssi >= cfg.severe_ssi * ks and stopped:
-            return "severe"
-        return "mild" if ssi >= cfg.mild_ssi * km else "none"
+        min_speed, append, new = cfg.min_surface_speed, self.stats.append, object.__new__
+        severe, mild, release = cfg.severe_ssi, cfg.mild_ssi, cfg.release
+        for i, (_, t_end, dur, dwell, period, classify) in enumerate(todo):
+            x = ssi[i]
+            if not classify or not smean[i] >= min_speed:
+                sev = "none"
+            else:  # _level, inline
+                cur = self.severity
+                if x >= severe * (release if cur == "severe" else 1.0) and stop[i]:
+                    sev = "severe"
+                else:
+                    sev = "mild" if x >= mild * (release if cur != "none" else 1.0) else "none"
+            if classify:
+                self.classified_ns += dur
+            if sev != self.severity or self.pending is not None:
+                self._event(sev, t_end, dwell, (x, period, share[i], low[i], top[i]))
+            st = new(WindowStats)  # WindowStats(...) without the frozen dataclass's per-field setattr
+            st.__dict__.update(zip(_STAT_FIELDS, (t_end * 1e-9, x, share[i], period, low[i], top[i], bmean[i], smean[i],
+                                                  self.severity, dur * 1e-9)))
+            append(st)
 
     def _event(self, sev: str, t_end: int, dwell_ns: int, values: tuple[float, float, float, float, float]) -> None:
         """The window ending at t_end is of class ``sev``: reported once it has lasted the dwell
