@@ -41,7 +41,7 @@ from drillstring_observer.core.detector_config import SEVERITIES, DetectorConfig
 from drillstring_observer.core.detector_records import Cycle, DetectorResult, Event, WindowStats, report_fields, report_values
 from drillstring_observer.core.running_median import causal_median, median_interval
 from drillstring_observer.core.stick_phases import StickPhases, hysteresis, runs_of
-from drillstring_observer.core.window import Block, Classifier, Thresholds
+from drillstring_observer.core.window import Block, Classifier, Thresholds, band_crossings
 
 __all__ = ["SEVERITIES", "BatchDetector", "Cycle", "DetectorConfig", "DetectorResult", "Event", "StreamingDetector",
            "WindowStats", "detect", "report_fields", "report_values"]
@@ -176,31 +176,84 @@ class BatchDetector:
         lo = np.minimum.reduceat(med, edges[:-1]).tolist()
         hi = np.maximum.reduceat(med, edges[:-1]).tolist()
         tl, medl, sl = tw.tolist(), med.tolist(), np.abs(s[p:q]).tolist()
-        for j in range(len(edges) - 1):
+        j, nb, opened = 0, len(edges) - 1, False
+        while j < nb:
             i0, i1 = edges[j], edges[j + 1]
-            if j:
-                self._close(tl[i0])
-                if self.tc is not tc and (self.tc.block_ns, self.tc.median) != (tc.block_ns, tc.median):
-                    return p + i0
-            if not self._steady(tl, medl, sl, i0, i1, lo[j], hi[j], out, p):
+            if not opened:  # (opened: the block before closed by _fused, and this one found not steady)
+                if j:
+                    self._close(tl[i0])
+                    if self.tc is not tc and (self.tc.block_ns, self.tc.median) != (tc.block_ns, tc.median):
+                        return p + i0
+                opened = not self._steady(tl, medl, sl, i0, i1, lo[j], hi[j], out, p)
+            if opened:
                 self._samples(tl[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], lo[j], hi[j], out[p + i0 : p + i1])
+            j, opened = self._fused(tl, medl, sl, edges, lo, hi, j + 1, out, p)
         return q
+
+    def _fused(self, tl: list, medl: list, sl: list, edges: list, lo: list, hi: list, j: int, out: np.ndarray,
+               p: int) -> tuple[int, bool]:
+        """``_close`` and ``_steady`` of blocks j, j+1, ... of the window in one loop, the open
+        block and the thresholds as local values, for as long as each block closes without a
+        band crossing (the period, hence the constants, stay) and the next is steady. Returns
+        the next block and whether it is opened already (the one before closed; not steady)."""
+        blk, nb = self.block, len(edges) - 1
+        if j >= nb or blk.crossings:
+            return j, False
+        sticks, tc, add, period, seg, fsum = self.sticks, self.tc, self.win.add, self.period, self.seg_start, math.fsum
+        size, settle_ns, known = tc.block_ns, tc.settle_ns, self.period == self.period
+        start, end, n, nst, stopped, bmin, bmax = blk.start, blk.end, blk.count, blk.stuck, blk.stopped, blk.bmin, blk.bmax
+        b, s, sq = ([x for part in blk.parts for x in part[k]] for k in range(3)) if len(blk.parts) > 1 else blk.parts[0]
+        high, stuck, slo, shi, cross = self.high, sticks.stuck, sticks.lo, sticks.hi, []
+        free, held = not sticks.in_phase, sticks.stuck and sticks.confirmed and sticks.in_phase
+        while True:  # close the open block, then block j: steady, or the loop ends
+            i0, i1 = edges[j], edges[j + 1]
+            th = add(n, fsum(b), fsum(s), fsum(sq) if sq else 0.0, len(sq), nst, stopped, bmin, bmax, start, end, tc, period,
+                     end - seg >= settle_ns and known)
+            k = (tl[i0] - end) // size
+            start, end = (end + k * size, end + (k + 1) * size) if k > 0 else (end, end + size)
+            enter, exit_, a, z = th[0], th[1], lo[j], hi[j]
+            if not (enter == enter and sticks.turned and a != 0.0 and z != 0.0 and tl[i0] >= seg + settle_ns):
+                break
+            if free and (a > exit_ or (z <= exit_ and not stuck and a >= enter)):
+                b, s, sq, nst, stopped, stuck = medl[i0:i1], sl[i0:i1], (), 0, False, False
+            elif held and z <= exit_ and stuck:
+                b = medl[i0:i1]
+                s, sq, nst, stopped = sl[i0:i1], [x * x for x in b], i1 - i0, True
+                out[p + i0 : p + i1] = True
+            else:
+                break
+            n, bmin, bmax = i1 - i0, a, z  # (a fresh block's extremes: min(inf, a), max(-inf, z))
+            slo, shi = (a if a < slo else slo), (z if z > shi else shi)
+            if (a < th[2] - th[3]) if high else (z > th[2] + th[3]):  # the band state may change
+                high = band_crossings(tl[i0:i1], b, high, th[2] + th[3], th[2] - th[3], cross)
+            sticks.t_last = tl[i1 - 1]
+            j += 1
+            if j >= nb or cross:
+                break
+        opened = j < nb and not cross
+        self.block = blk = Block(start, end)
+        if not opened:  # block j - 1 fed, open
+            blk.count, blk.stuck, blk.stopped, blk.bmin, blk.bmax, blk.crossings = n, nst, stopped, bmin, bmax, cross
+            blk.parts.append((b, s, sq))
+        self.th, self.high, sticks.stuck, sticks.lo, sticks.hi = Thresholds(*th), high, stuck, slo, shi
+        return j, opened
 
     def _steady(self, tl: list, medl: list, sl: list, i0: int, i1: int, a: float, z: float, out: np.ndarray, p: int) -> bool:
         """The common blocks, as ``_samples`` would take them, at a fraction of the cost: settled,
         and either turning (above exit, or never below enter) with no stick phase open, or stuck
         below exit in a confirmed one (samples i0..i1 of the window; a, z their extremes).
-        False: not such a block, nothing done."""
+        False: not such a block, nothing done. (``x if x < y else y`` is ``min(y, x)``.)"""
         th, sticks = self.th, self.sticks
         if not (th.ready and sticks.turned and a != 0.0 and z != 0.0 and tl[i0] >= self.seg_start + self.tc.settle_ns):
             return False  # (a signed zero: as _samples takes it)
         blk = self.block
-        if not sticks.in_phase and (a > th.exit or (z <= th.exit and not sticks.stuck and a >= th.enter)):
-            blk.add(medl[i0:i1], sl[i0:i1], [])
+        exit_ = th.exit
+        if not sticks.in_phase and (a > exit_ or (z <= exit_ and not sticks.stuck and a >= th.enter)):
+            blk.parts.append((medl[i0:i1], sl[i0:i1], ()))
             sticks.stuck = False
-        elif z <= th.exit and sticks.stuck and sticks.confirmed:
+        elif z <= exit_ and sticks.stuck and sticks.confirmed:
             m = medl[i0:i1]
-            blk.add(m, sl[i0:i1], [x * x for x in m])
+            blk.parts.append((m, sl[i0:i1], [x * x for x in m]))
             blk.stuck += i1 - i0
             blk.stopped = True
             out[p + i0 : p + i1] = True
@@ -209,8 +262,14 @@ class BatchDetector:
         if (a < th.bottom) if self.high else (z > th.top):  # the band state may change
             self._crossings(tl[i0:i1], medl[i0:i1])
         blk.count += i1 - i0
-        blk.bmax, blk.bmin = max(blk.bmax, z), min(blk.bmin, a)
-        sticks.lo, sticks.hi = min(sticks.lo, a), max(sticks.hi, z)
+        x = blk.bmax
+        blk.bmax = z if z > x else x
+        x = blk.bmin
+        blk.bmin = a if a < x else x
+        x = sticks.lo
+        sticks.lo = a if a < x else x
+        x = sticks.hi
+        sticks.hi = z if z > x else x
         sticks.t_last = tl[i1 - 1]
         return True
 
@@ -279,17 +338,8 @@ class BatchDetector:
 
     def _crossings(self, t: list[int], medl: list) -> None:
         """Upward crossings of the band around the mean speed in the block's samples."""
-        th, high = self.th, self.high
-        top, bottom = th.top, th.bottom
-        cross = self.block.crossings
-        for i, x in enumerate(medl):
-            if high:
-                if x < bottom:
-                    high = False
-            elif x > top:
-                high = True
-                cross.append(t[i])
-        self.high = high
+        th = self.th
+        self.high = band_crossings(t, medl, self.high, th.top, th.bottom, self.block.crossings)
 
     # ------------------------------------------------------------------ blocks
     def _close(self, t_next: int | None) -> None:
@@ -297,14 +347,13 @@ class BatchDetector:
         blk = self.block
         if blk.crossings:
             self._update_period(blk.crossings)
-        tc = self.tc
-        settled = blk.end - self.seg_start >= tc.settle_ns and not math.isnan(self.period)
-        self.th = self.win.push(blk, tc, self.period, settled)
+        tc, period, end = self.tc, self.period, blk.end
+        self.th = self.win.push(blk, tc, period, end - self.seg_start >= tc.settle_ns and period == period)  # (settled)
         if t_next is None:
             self.block = None
         else:  # the block of the new length from this one's end that holds t_next
-            n = max(0, (t_next - blk.end) // tc.block_ns)
-            self.block = Block(blk.end + n * tc.block_ns, blk.end + (n + 1) * tc.block_ns)
+            n, size = (t_next - end) // tc.block_ns, tc.block_ns
+            self.block = Block(end + n * size, end + (n + 1) * size) if n > 0 else Block(end, end + size)
 
     def _update_period(self, crossings: list[int]) -> None:
         if self.cfg.period > 0 or not crossings:

@@ -59,13 +59,29 @@ class Thresholds:
         self.ready = not math.isnan(enter)
 
 
-def thresholds(cfg: DetectorConfig, count: int, ssum: list[float], stop_sq: list[float], stop_n: int) -> Thresholds:
-    """From the mean speeds of the last blocks and the speed seen during their confirmed stops
+def band_crossings(t: list[int], b: list[float], high: bool, top: float, bottom: float, cross: list[int]) -> bool:
+    """The upward crossings of the band (bottom, top) by the speeds b at times t (ns) appended
+    to ``cross``; ``high``: above the band before the first sample. Returns it after the last."""
+    for i, x in enumerate(b):
+        if high:
+            if x < bottom:
+                high = False
+        elif x > top:
+            high = True
+            cross.append(t[i])
+    return high
+
+
+_NONE = (math.nan, math.nan, math.nan, math.nan)
+
+
+def thresholds(cfg: DetectorConfig, count: int, ssum: list[float], stop_sq: list[float], stop_n: int) -> tuple[float, float, float, float]:
+    """``Thresholds`` (enter, exit, level, band) from the mean speeds of the last blocks and the speed seen during their confirmed stops
     (their sample count, Σ|surface speed| per block, Σ stop speed² per block, stop samples).
     (``b if b > a else a`` is ``max(a, b)`` exactly, NaN and signed zeros alike, at a fraction
     of the builtin's cost: this runs once a block.)"""
     if not count:
-        return Thresholds()
+        return _NONE
     smean = math.fsum(ssum) / count
     rms = math.sqrt(math.fsum(stop_sq) / stop_n) if stop_n else 0.0
     floor = cfg.floor
@@ -82,7 +98,7 @@ def thresholds(cfg: DetectorConfig, count: int, ssum: list[float], stop_sq: list
     exit_ = x if x > exit_ else exit_  # max(that, 1.5 enter)
     # the crossings are of the mean surface speed: over cycles the bit turns as fast as the top (the twist stays
     # bounded), and a noisy estimate's own mean (or the wind-up's slow bit) would let its wiggles count as cycles
-    return Thresholds(enter, exit_, smean, cfg.crossing_band * (floor if floor > smean else smean))
+    return enter, exit_, smean, cfg.crossing_band * (floor if floor > smean else smean)
 
 
 def _window_min(x: np.ndarray, a: np.ndarray, e: np.ndarray, op: np.ufunc) -> np.ndarray:
@@ -136,6 +152,7 @@ class Classifier:
         self.hist: tuple[list, ...] = tuple([] for _ in _FIELDS)
         self.todo: list[tuple[int, int, int, int, float, bool]] = []  # per block to classify: window blocks, end, duration, dwell, period, classify
         self.kept = 0
+        self._k = self._n = self._q = 0  # the thresholds' last blocks: how many, their samples, their stop samples
         self.severity = "none"
         self.pending: tuple[str, int] | None = None
         self.episode_start = math.nan
@@ -151,22 +168,41 @@ class Classifier:
         else:
             b, s, q = ([x for p in parts for x in p[k]] for k in range(3))
         blk.parts = []
+        fsum = math.fsum
+        return Thresholds(*self.add(blk.count, fsum(b), fsum(s), fsum(q) if q else 0.0, len(q), blk.stuck, blk.stopped,
+                                    blk.bmin, blk.bmax, blk.start, blk.end, tc, period, classify))
+
+    def add(self, n: int, bsum: float, ssum: float, sq: float, nq: int, stuck: int, stopped: bool, bmin: float, bmax: float,
+            start: int, end: int, tc: TimeConstants, period: float, classify: bool) -> tuple[float, float, float, float]:
+        """A closed block's figures (``push``: its samples, Σ bit speed, Σ |surface speed|, Σ and
+        number of its stop speeds², stuck samples, stopped, extremes, start and end ns); the next
+        block's (enter, exit, level, band)."""
         h = self.hist
-        count, bsum, ssum, stop_sq, stop_n, stuck, stopped, bmin, bmax = h
-        count.append(blk.count)
-        bsum.append(math.fsum(b))
-        ssum.append(math.fsum(s))
-        stop_sq.append(math.fsum(q) if q else 0.0)
-        stop_n.append(len(q))
-        stuck.append(blk.stuck)
-        stopped.append(blk.stopped)
-        bmin.append(blk.bmin)
-        bmax.append(blk.bmax)
+        count, stop_n, ssums, sqs = h[0], h[4], h[2], h[3]
+        count.append(n)
+        h[1].append(bsum)
+        ssums.append(ssum)
+        sqs.append(sq)
+        stop_n.append(nq)
+        h[5].append(stuck)
+        h[6].append(stopped)
+        h[7].append(bmin)
+        h[8].append(bmax)
         wb, tb = tc.window_blocks, tc.threshold_blocks
-        self.kept = kept = min(self.kept + 1, wb if wb > tb else tb)
-        self.todo.append((wb if wb < kept else kept, blk.end, blk.end - blk.start, tc.dwell_ns, period, classify))
-        k = -(tb if tb < kept else kept)
-        return thresholds(self.cfg, sum(count[k:]), ssum[k:], stop_sq[k:], sum(stop_n[k:]))
+        m, kept = (wb if wb > tb else tb), self.kept + 1
+        self.kept = kept = m if m < kept else kept
+        self.todo.append((wb if wb < kept else kept, end, end - start, tc.dwell_ns, period, classify))
+        k = tb if tb < kept else kept  # the thresholds' blocks: the last k (their integer sums kept running)
+        if k == self._k:
+            self._n += n - count[-k - 1]
+            self._q += nq - stop_n[-k - 1]
+        elif k == self._k + 1:
+            self._n += n
+            self._q += nq
+        else:
+            self._n, self._q = sum(count[-k:]), sum(stop_n[-k:])
+        self._k = k
+        return thresholds(self.cfg, self._n, ssums[-k:], sqs[-k:] if self._q else [], self._q)
 
     def classify(self) -> None:
         """Classify the windows of the blocks closed since the last call, in order."""
