@@ -304,17 +304,20 @@ class BatchDetector:
             else:
                 runs = self._stuck_runs(medl, med)
             if (lo < th.bottom) if self.high else (hi > th.top):  # the band state may change
-                self._crossings(t, medl)
-        blk.stopped |= self.sticks.walk_runs(t, med, runs, exit_, tc.min_stick_ns, tc.min_slip_ns)
+                self.high = band_crossings(t, medl, self.high, th.top, th.bottom, blk.crossings)
+        blk.stopped |= self.sticks.walk_runs(t, med, runs, exit_, tc.min_stick_ns, tc.min_slip_ns, lo, hi)
         sq: list[float] = []  # stop speeds²: the estimate's (or sensor's) noise at rest
         for i0, i1, st, _, _ in runs:
             if st:
                 out[i0:i1] = True
-                sq += (med[i0:i1] * med[i0:i1]).tolist()
-        blk.add(medl, sl, sq)
+                sq += [x * x for x in medl[i0:i1]]
+        blk.parts.append((medl, sl, sq))
         blk.count += n
         blk.stuck += len(sq)
-        blk.bmax, blk.bmin = max(blk.bmax, hi), min(blk.bmin, lo)
+        x = blk.bmax
+        blk.bmax = hi if hi > x else x  # max(bmax, hi)
+        x = blk.bmin
+        blk.bmin = lo if lo < x else x
 
     def _stuck_runs(self, medl: list, med: np.ndarray) -> list[tuple[int, int, bool, float, float]]:
         """The stick hysteresis over a settled block's samples, as runs of equal state (``runs_of``)."""
@@ -333,6 +336,8 @@ class BatchDetector:
         if not cuts:
             return [(0, n, first, float(med.min()), float(med.max()))]
         starts = [0, *cuts]
+        if 0.0 not in medl:  # no signed zero: the runs' extremes as walk_runs needs them, from the block's
+            return [(i0, i1, first ^ (k & 1 == 1), None, None) for k, (i0, i1) in enumerate(zip(starts, [*cuts, n]))]
         lows, highs = np.minimum.reduceat(med, starts).tolist(), np.maximum.reduceat(med, starts).tolist()
         return [(i0, i1, first ^ (k & 1 == 1), a, b) for k, (i0, i1, a, b) in enumerate(zip(starts, [*cuts, n], lows, highs))]
 

@@ -65,20 +65,24 @@ class StickPhases:
         self.lo, self.hi = math.inf, -math.inf
         self.t_last: int | None = None
 
-    def walk_runs(self, t: list[int], b: np.ndarray, runs, exit_: float, min_stick: int, min_slip: int) -> bool:
+    def walk_runs(self, t: list[int], b: np.ndarray, runs, exit_: float, min_stick: int, min_slip: int, lo: float = math.nan,
+                  hi: float = math.nan) -> bool:
         """The samples (t ns, filtered speed b) of one block as runs of equal stick state
         (first index, end index, stuck, min and max of b, in order: ``runs_of``); True if a
-        confirmed phase was open in them (the block counts as stopped)."""
+        confirmed phase was open in them (the block counts as stopped). Runs whose extremes are
+        None (b holds no zero: any grouping gives the same extremes) take them from the block's,
+        lo and hi, or from b at a confirmation."""
         if len(runs) == 1 and self.turned and not self.in_phase and not runs[0][2]:  # turning, no phase: the extremes only
-            self.lo, self.hi = min(self.lo, runs[0][3]), max(self.hi, runs[0][4])
+            self._extend(*(runs[0][3:] if runs[0][3] is not None else (lo, hi)))
             self.stuck, self.t_last = False, t[-1]
             return False
         stopped = self.in_phase and self.confirmed
-        for i0, i1, st, lo, hi in runs:
+        lazy, since = runs[0][3] is None, 0  # lazy: b[since:] not yet in the cycle's extremes
+        for i0, i1, st, a, z in runs:
             edge = i0 > 0 or st != self.stuck
             t0, tl = t[i0], t[i1 - 1]
             if not self.turned:
-                self.turned = not st and hi > exit_
+                self.turned = not st and (float(b[i0:i1].max()) if lazy else z) > exit_
             elif st:
                 if edge:
                     if self.releasing and t0 - self.release_t >= min_slip:
@@ -86,22 +90,30 @@ class StickPhases:
                     self._stick_on(t0)
                 if not self.confirmed and tl - self.cand_start >= min_stick:
                     j = bisect_left(t, self.cand_start + min_stick, i0, i1)
-                    self._extend(float(b[i0 : j + 1].min()), float(b[i0 : j + 1].max()))
+                    k = since if lazy else i0
+                    self._extend(float(b[k : j + 1].min()), float(b[k : j + 1].max()))
                     self._confirm()
-                    lo, hi = (float(b[j + 1 : i1].min()), float(b[j + 1 : i1].max())) if j + 1 < i1 else (math.inf, -math.inf)
+                    since = j + 1
+                    a, z = (float(b[j + 1 : i1].min()), float(b[j + 1 : i1].max())) if j + 1 < i1 and not lazy else (math.inf, -math.inf)
             else:
                 if edge and self.in_phase:
                     self.releasing, self.release_t = True, t0
                 if self.releasing and tl - self.release_t >= min_slip:
                     self._finalize(self.release_t)
-            self._extend(lo, hi)
+            if not lazy:
+                self._extend(a, z)
             stopped |= self.in_phase and self.confirmed
             self.stuck = st
+        if lazy and since < len(t):
+            self._extend(*((lo, hi) if since == 0 else (float(b[since:].min()), float(b[since:].max()))))
         self.t_last = t[-1]
         return stopped
 
     def _extend(self, lo: float, hi: float) -> None:
-        self.lo, self.hi = min(self.lo, lo), max(self.hi, hi)
+        x = self.lo
+        self.lo = lo if lo < x else x  # min(self.lo, lo), without the builtin's cost
+        x = self.hi
+        self.hi = hi if hi > x else x
 
     def _stick_on(self, t: int) -> None:
         if self.releasing:
