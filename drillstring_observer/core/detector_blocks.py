@@ -20,8 +20,8 @@ TAIL = 64  # raw samples kept for the running median across chunks (> MAX_MEDIAN
 
 
 class BlockWalker:
-    """Samples p..q of a stream block by block (``_window``): the steady blocks in a few
-    comparisons (``_fused``, ``_steady``), the others sample by sample (``_samples``)."""
+    """Samples p..q of a stream block by block (``_window``, ``_walk``): the steady blocks in
+    a few comparisons, the others sample by sample (``_samples``)."""
 
     def _window(self, t: np.ndarray, b: np.ndarray, s: np.ndarray, p: int, q: int, out: np.ndarray) -> int:
         """Samples p..q of a stream, block by block: their running medians, block edges and
@@ -38,102 +38,67 @@ class BlockWalker:
         lo = np.minimum.reduceat(med, edges[:-1]).tolist()
         hi = np.maximum.reduceat(med, edges[:-1]).tolist()
         tl, medl, sl = tw.tolist(), med.tolist(), np.abs(s[p:q]).tolist()
-        j, nb, opened = 0, len(edges) - 1, False
-        while j < nb:
-            i0, i1 = edges[j], edges[j + 1]
-            if not opened:  # (opened: the block before closed by _fused, and this one found not steady)
-                if j:
-                    self._close(tl[i0])
-                    if self.tc is not tc and (self.tc.block_ns, self.tc.median) != (tc.block_ns, tc.median):
-                        return p + i0
-                opened = not self._steady(tl, medl, sl, i0, i1, lo[j], hi[j], out, p)
-            if opened:
-                self._samples(tl[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], lo[j], hi[j], out[p + i0 : p + i1])
-            j, opened = self._fused(tl, medl, sl, edges, lo, hi, j + 1, out, p)
-        return q
+        stop = self._walk(tl, med, medl, sl, edges, lo, hi, out, p, tc)
+        return q if stop is None else p + stop
 
-    def _fused(self, tl: list, medl: list, sl: list, edges: list, lo: list, hi: list, j: int, out: np.ndarray,
-               p: int) -> tuple[int, bool]:
-        """``_close`` and ``_steady`` of blocks j, j+1, ... of the window in one loop, the open
-        block and the thresholds as local values, for as long as each block closes without a
-        band crossing (the period, hence the constants, stay) and the next is steady. Returns
-        the next block and whether it is opened already (the one before closed; not steady)."""
-        blk, nb = self.block, len(edges) - 1
-        if j >= nb or blk.crossings:
-            return j, False
-        sticks, tc, add, period, seg, fsum = self.sticks, self.tc, self.win.add, self.period, self.seg_start, math.fsum
-        size, settle_ns, known = tc.block_ns, tc.settle_ns, self.period == self.period
-        start, end, n, nst, stopped, bmin, bmax = blk.start, blk.end, blk.count, blk.stuck, blk.stopped, blk.bmin, blk.bmax
-        b, s, sq = ([x for part in blk.parts for x in part[k]] for k in range(3)) if len(blk.parts) > 1 else blk.parts[0]
-        high, stuck, slo, shi, cross = self.high, sticks.stuck, sticks.lo, sticks.hi, []
-        free, held = not sticks.in_phase, sticks.stuck and sticks.confirmed and sticks.in_phase
-        while True:  # close the open block, then block j: steady, or the loop ends
+    def _walk(self, tl: list, med: np.ndarray, medl: list, sl: list, edges: list, lo: list, hi: list, out: np.ndarray,
+              p: int, tc0: object) -> int | None:
+        """The window's blocks in turn (edges: their first samples; lo, hi: their extremes): each
+        closed (``_close``, in line when no band crossing may change the period), then taken as
+        steady in a few comparisons (``_steady``, in line) or sample by sample (``_samples``).
+        The thresholds stay a tuple (enter, exit, level, band) until ``_samples`` needs them.
+        Returns None, or the first sample of a block with another block length or median width."""
+        sticks, add, fsum, blk, th, fresh = self.sticks, self.win.add, math.fsum, self.block, self.th, False
+        th = (th.enter, th.exit, th.level, th.band)
+        tc, seg, nb = self.tc, self.seg_start, len(edges) - 1
+        for j in range(nb):
             i0, i1 = edges[j], edges[j + 1]
-            th = add(n, fsum(b), fsum(s), fsum(sq) if sq else 0.0, len(sq), nst, stopped, bmin, bmax, start, end, tc, period,
-                     end - seg >= settle_ns and known)
-            k = (tl[i0] - end) // size
-            start, end = (end + k * size, end + (k + 1) * size) if k > 0 else (end, end + size)
-            enter, exit_, a, z = th[0], th[1], lo[j], hi[j]
-            if not (enter == enter and sticks.turned and a != 0.0 and z != 0.0 and tl[i0] >= seg + settle_ns):
-                break
-            if free and (a > exit_ or (z <= exit_ and not stuck and a >= enter)):
-                b, s, sq, nst, stopped, stuck = medl[i0:i1], sl[i0:i1], (), 0, False, False
-            elif held and z <= exit_ and stuck:
-                b = medl[i0:i1]
-                s, sq, nst, stopped = sl[i0:i1], [x * x for x in b], i1 - i0, True
-                out[p + i0 : p + i1] = True
+            if j and blk.crossings:  # the period may change: the full close
+                self._close(tl[i0])
+                tc, blk, t = self.tc, self.block, self.th
+                th, fresh = (t.enter, t.exit, t.level, t.band), False
+                if tc is not tc0 and (tc.block_ns, tc.median) != (tc0.block_ns, tc0.median):
+                    return i0
+            elif j:  # _close, in line
+                parts, end, period, size = blk.parts, blk.end, self.period, tc.block_ns
+                b, s, sq = parts[0] if len(parts) == 1 else ([x for part in parts for x in part[k]] for k in range(3))
+                th = add(blk.count, fsum(b), fsum(s), fsum(sq) if sq else 0.0, len(sq), blk.stuck, blk.stopped, blk.bmin,
+                         blk.bmax, blk.start, end, tc, period, end - seg >= tc.settle_ns and period == period)
+                k, fresh = (tl[i0] - end) // size, True
+                self.block = blk = Block(end + k * size, end + (k + 1) * size) if k > 0 else Block(end, end + size)
+            a, z, enter, exit_ = lo[j], hi[j], th[0], th[1]
+            if enter == enter and sticks.turned and a != 0.0 and z != 0.0 and tl[i0] >= seg + tc.settle_ns:  # _steady
+                if not sticks.in_phase and (a > exit_ or (z <= exit_ and not sticks.stuck and a >= enter)):
+                    blk.parts.append((medl[i0:i1], sl[i0:i1], ()))
+                    sticks.stuck = False
+                elif z <= exit_ and sticks.stuck and sticks.confirmed:
+                    m = medl[i0:i1]
+                    blk.parts.append((m, sl[i0:i1], [x * x for x in m]))
+                    blk.stuck += i1 - i0
+                    blk.stopped = True
+                    out[p + i0 : p + i1] = True
+                else:
+                    enter = None
             else:
-                break
-            n, bmin, bmax = i1 - i0, a, z  # (a fresh block's extremes: min(inf, a), max(-inf, z))
-            slo, shi = (a if a < slo else slo), (z if z > shi else shi)
-            if (a < th[2] - th[3]) if high else (z > th[2] + th[3]):  # the band state may change
-                high = band_crossings(tl[i0:i1], b, high, th[2] + th[3], th[2] - th[3], cross)
+                enter = None
+            if enter is None:  # not steady: sample by sample
+                if fresh:
+                    self.th, fresh = Thresholds(*th), False
+                self._samples(tl[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], a, z, out[p + i0 : p + i1])
+                continue
+            if (a < th[2] - th[3]) if self.high else (z > th[2] + th[3]):  # the band state may change
+                self.high = band_crossings(tl[i0:i1], medl[i0:i1], self.high, th[2] + th[3], th[2] - th[3], blk.crossings)
+            blk.count += i1 - i0
+            x = blk.bmax
+            blk.bmax = z if z > x else x  # max(bmax, z), without the builtin's cost
+            x, y = blk.bmin, sticks.lo
+            blk.bmin, sticks.lo = (a if a < x else x), (a if a < y else y)
+            x = sticks.hi
+            sticks.hi = z if z > x else x
             sticks.t_last = tl[i1 - 1]
-            j += 1
-            if j >= nb or cross:
-                break
-        opened = j < nb and not cross
-        self.block = blk = Block(start, end)
-        if not opened:  # block j - 1 fed, open
-            blk.count, blk.stuck, blk.stopped, blk.bmin, blk.bmax, blk.crossings = n, nst, stopped, bmin, bmax, cross
-            blk.parts.append((b, s, sq))
-        self.th, self.high, sticks.stuck, sticks.lo, sticks.hi = Thresholds(*th), high, stuck, slo, shi
-        return j, opened
-
-    def _steady(self, tl: list, medl: list, sl: list, i0: int, i1: int, a: float, z: float, out: np.ndarray, p: int) -> bool:
-        """The common blocks, as ``_samples`` would take them, at a fraction of the cost: settled,
-        and either turning (above exit, or never below enter) with no stick phase open, or stuck
-        below exit in a confirmed one (samples i0..i1 of the window; a, z their extremes).
-        False: not such a block, nothing done. (``x if x < y else y`` is ``min(y, x)``.)"""
-        th, sticks = self.th, self.sticks
-        if not (th.ready and sticks.turned and a != 0.0 and z != 0.0 and tl[i0] >= self.seg_start + self.tc.settle_ns):
-            return False  # (a signed zero: as _samples takes it)
-        blk = self.block
-        exit_ = th.exit
-        if not sticks.in_phase and (a > exit_ or (z <= exit_ and not sticks.stuck and a >= th.enter)):
-            blk.parts.append((medl[i0:i1], sl[i0:i1], ()))
-            sticks.stuck = False
-        elif z <= exit_ and sticks.stuck and sticks.confirmed:
-            m = medl[i0:i1]
-            blk.parts.append((m, sl[i0:i1], [x * x for x in m]))
-            blk.stuck += i1 - i0
-            blk.stopped = True
-            out[p + i0 : p + i1] = True
-        else:
-            return False
-        if (a < th.bottom) if self.high else (z > th.top):  # the band state may change
-            self._crossings(tl[i0:i1], medl[i0:i1])
-        blk.count += i1 - i0
-        x = blk.bmax
-        blk.bmax = z if z > x else x
-        x = blk.bmin
-        blk.bmin = a if a < x else x
-        x = sticks.lo
-        sticks.lo = a if a < x else x
-        x = sticks.hi
-        sticks.hi = z if z > x else x
-        sticks.t_last = tl[i1 - 1]
-        return True
+        if fresh:
+            self.th = Thresholds(*th)
+        return None
 
     def _medians(self, b: np.ndarray, p: int, q: int) -> np.ndarray:
         """Causal running median of ``tc.median`` samples over b[p:q] (the raw samples before
