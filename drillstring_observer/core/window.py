@@ -75,32 +75,6 @@ def band_crossings(t: list[int], b: list[float], high: bool, top: float, bottom:
 _NONE = (math.nan, math.nan, math.nan, math.nan)
 
 
-def thresholds(cfg: DetectorConfig, count: int, ssum: list[float], stop_sq: list[float], stop_n: int) -> tuple[float, float, float, float]:
-    """``Thresholds`` (enter, exit, level, band) from the mean speeds of the last blocks and the speed seen during their confirmed stops
-    (their sample count, Σ|surface speed| per block, Σ stop speed² per block, stop samples).
-    (``b if b > a else a`` is ``max(a, b)`` exactly, NaN and signed zeros alike, at a fraction
-    of the builtin's cost: this runs once a block.)"""
-    if not count:
-        return _NONE
-    smean = math.fsum(ssum) / count
-    rms = math.sqrt(math.fsum(stop_sq) / stop_n) if stop_n else 0.0
-    floor = cfg.floor
-    enter = cfg.enter_fraction * smean
-    enter = enter if enter > floor else floor  # max(floor, enter_fraction * smean)
-    exit_ = 2.0 * floor
-    x = cfg.exit_fraction * smean
-    exit_ = x if x > exit_ else exit_
-    x = enter + cfg.exit_noise * rms
-    exit_ = x if x > exit_ else exit_  # max(2 floor, exit_fraction * smean, enter + exit_noise * rms)
-    x = cfg.exit_cap * smean
-    exit_ = x if x < exit_ else exit_  # min(exit_, exit_cap * smean)
-    x = 1.5 * enter
-    exit_ = x if x > exit_ else exit_  # max(that, 1.5 enter)
-    # the crossings are of the mean surface speed: over cycles the bit turns as fast as the top (the twist stays
-    # bounded), and a noisy estimate's own mean (or the wind-up's slow bit) would let its wiggles count as cycles
-    return enter, exit_, smean, cfg.crossing_band * (floor if floor > smean else smean)
-
-
 def _window_min(x: np.ndarray, a: np.ndarray, e: np.ndarray, op: np.ufunc) -> np.ndarray:
     """op (np.minimum or np.maximum) of x over each window [a, e) (e > a), by doubling: the
     reduction of the window's first 2^k and last 2^k values (k = floor(log2(e - a)))."""
@@ -153,6 +127,7 @@ class Classifier:
         self.todo: list[tuple[int, int, int, int, float, bool]] = []  # per block to classify: window blocks, end, duration, dwell, period, classify
         self.kept = 0
         self._k = self._n = self._q = 0  # the thresholds' last blocks: how many, their samples, their stop samples
+        self._th_cfg = (cfg.floor, cfg.enter_fraction, cfg.exit_fraction, cfg.exit_noise, cfg.exit_cap, cfg.crossing_band)
         self.severity = "none"
         self.pending: tuple[str, int] | None = None
         self.episode_start = math.nan
@@ -178,7 +153,7 @@ class Classifier:
         number of its stop speeds², stuck samples, stopped, extremes, start and end ns); the next
         block's (enter, exit, level, band)."""
         h = self.hist
-        count, stop_n, ssums, sqs = h[0], h[4], h[2], h[3]
+        count, stop_n, ssums, sqs, fsum = h[0], h[4], h[2], h[3], math.fsum
         count.append(n)
         h[1].append(bsum)
         ssums.append(ssum)
@@ -202,7 +177,29 @@ class Classifier:
         else:
             self._n, self._q = sum(count[-k:]), sum(stop_n[-k:])
         self._k = k
-        return thresholds(self.cfg, self._n, ssums[-k:], sqs[-k:] if self._q else [], self._q)
+        if not self._n:
+            return _NONE
+        # the thresholds from the mean speeds of these blocks and the speed seen during their confirmed stops:
+        # enter = max(floor, enter_fraction Ω̄t), exit = max(min(max(2 floor, exit_fraction Ω̄t, enter + exit_noise
+        # rms), exit_cap Ω̄t), 1.5 enter), band = crossing_band max(Ω̄t, floor); ``b if b > a else a`` is max(a, b)
+        # exactly (NaN and signed zeros alike) at a fraction of the builtin's cost. The crossings are of the mean
+        # surface speed: over cycles the bit turns as fast as the top (the twist stays bounded), and a noisy
+        # estimate's own mean (or the wind-up's slow bit) would let its wiggles count as cycles.
+        floor, ef, xf, noise, cap, band = self._th_cfg
+        smean = fsum(ssums[-k:]) / self._n
+        enter = ef * smean
+        enter = enter if enter > floor else floor  # max(floor, enter_fraction * smean)
+        exit_, x = 2.0 * floor, xf * smean
+        exit_ = x if x > exit_ else exit_
+        if self._q:
+            x = enter + noise * math.sqrt(fsum(sqs[-k:]) / self._q)
+        else:
+            x = enter + noise * 0.0
+        exit_ = x if x > exit_ else exit_
+        x = cap * smean
+        exit_ = x if x < exit_ else exit_
+        x = 1.5 * enter
+        return enter, (x if x > exit_ else exit_), smean, band * (floor if floor > smean else smean)
 
     def classify(self) -> None:
         """Classify the windows of the blocks closed since the last call, in order."""
