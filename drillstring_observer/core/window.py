@@ -90,13 +90,12 @@ def _window_min(x: np.ndarray, a: np.ndarray, e: np.ndarray, op: np.ufunc) -> np
         level, span = op(level[:-span], level[span:]), 2 * span
 
 
-def window_columns(h: tuple[list, ...], starts: list[int], e1: int) -> tuple[list, ...] | None:
+def window_columns(h: tuple[list, ...], starts: list[int], c0: int, e1: int) -> tuple[list, ...] | None:
     """The windows' sample counts, stuck shares, stop flags, min and max speeds with numpy (the
-    blocks of hist ``h`` from each start to the block after it, the last ending at e1), as
-    the Python reductions give them; None when a block extreme is a zero (min/max return the
-    first of -0.0 and 0.0, numpy either)."""
+    blocks of hist ``h`` from each start to the block after it, the last ending at e1; c0 the
+    earliest start), as the Python reductions give them; None when a block extreme is a zero
+    (min/max return the first of -0.0 and 0.0, numpy either)."""
     count, _, _, _, _, stuck, stopped, bmin, bmax = h
-    c0 = starts[0]
     lo, hi = np.array(bmin[c0:e1]), np.array(bmax[c0:e1])
     if not (lo.all() and hi.all()):
         return None
@@ -210,9 +209,10 @@ class Classifier:
         e1 = len(count)
         ends = range(e1 - len(todo) + 1, e1 + 1)  # end (exclusive) of each block's window in hist
         starts = [e - w[0] for e, w in zip(ends, todo)]
-        cols = window_columns(h, starts, e1) if len(todo) >= _BATCH else None
+        c0 = min(starts)  # prefix sums of the integer fields from the earliest window start (a window
+        # that grew with the period reaches further back than the batch's first one)
+        cols = window_columns(h, starts, c0, e1) if len(todo) >= _BATCH else None
         if cols is None:
-            c0 = starts[0]  # prefix sums of the integer fields from the first window's start
             pn, ps, pq = (list(accumulate(f[c0:e1], initial=0)) for f in (count, stuck, stopped))
             n = [pn[e - c0] - pn[a - c0] for a, e in zip(starts, ends)]
             share = [(ps[e - c0] - ps[a - c0]) / m for a, e, m in zip(starts, ends, n)]
