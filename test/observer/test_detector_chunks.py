@@ -66,9 +66,10 @@ def test_a_window_that_grows_within_a_batch_is_classified_as_alone(batch, zeros)
     from drillstring_observer.core.window import Block, Classifier
 
     cfg = DetectorConfig()
-    speeds = (np.random.default_rng(3).random((60, 10)) * 4).tolist()
+    grow = 32 if batch < 32 else 42  # early in a batch: blocks 30-34 (of 5), 40-79 (of 40)
+    speeds = (np.random.default_rng(3).random((2 * batch if batch > 30 else 60, 10)) * 4).tolist()
     if zeros:
-        for k in range(0, 60, 7):
+        for k in range(0, len(speeds), 7):
             speeds[k][k % 10] = -0.0 if k % 2 else 0.0  # a block minimum of either sign
 
     def blocks():
@@ -77,7 +78,7 @@ def test_a_window_that_grows_within_a_batch_is_classified_as_alone(batch, zeros)
             blk.count = len(b)
             blk.add(b, [2.0] * blk.count, [])
             blk.bmin, blk.bmax = min(b), max(b)
-            wb = 4 if k < 32 else 16  # the window grows fourfold at block 32, inside the batch of blocks 30-34
+            wb = 4 if k < grow else 16  # the window grows fourfold
             yield blk, TimeConstants(10**8, wb, 8, 2 * 10**8, 0, 10**7, 10**7, 3)
 
     alone, batched = Classifier(cfg), Classifier(cfg)
