@@ -238,23 +238,21 @@ class Classifier:
         cfg = self.cfg
         min_speed, append, new = cfg.min_surface_speed, self.stats.append, object.__new__
         severe, mild, release = cfg.severe_ssi, cfg.mild_ssi, cfg.release
-        for i, (_, t_end, dur, dwell, period, classify) in enumerate(todo):
-            x = ssi[i]
-            if not classify or not smean[i] >= min_speed:
+        for (_, t_end, dur, dwell, period, classify), x, f, lw, tp, bm, sm, sp in zip(todo, ssi, share, low, top, bmean, smean, stop):
+            if not classify or not sm >= min_speed:
                 sev = "none"
             else:  # _level, inline
                 cur = self.severity
-                if x >= severe * (release if cur == "severe" else 1.0) and stop[i]:
+                if x >= severe * (release if cur == "severe" else 1.0) and sp:
                     sev = "severe"
                 else:
                     sev = "mild" if x >= mild * (release if cur != "none" else 1.0) else "none"
             if classify:
                 self.classified_ns += dur
             if sev != self.severity or self.pending is not None:
-                self._event(sev, t_end, dwell, (x, period, share[i], low[i], top[i]))
+                self._event(sev, t_end, dwell, (x, period, f, lw, tp))
             st = new(WindowStats)  # WindowStats(...) without the frozen dataclass's per-field setattr
-            st.__dict__.update(zip(_STAT_FIELDS, (t_end * 1e-9, x, share[i], period, low[i], top[i], bmean[i], smean[i],
-                                                  self.severity, dur * 1e-9)))
+            st.__dict__.update(zip(_STAT_FIELDS, (t_end * 1e-9, x, f, period, lw, tp, bm, sm, self.severity, dur * 1e-9)))
             append(st)
 
     def _event(self, sev: str, t_end: int, dwell_ns: int, values: tuple[float, float, float, float, float]) -> None:
