@@ -24,11 +24,14 @@ thresholds are learnt again.
 How it runs (the thresholds feed back from block to block, so blocks are taken in turn): a
 window of up to ``_WINDOW`` samples gets its running medians, block edges and per-block
 extremes at once, for as long as the block length and the median width stay (a period that
-changes them ends the window at that block); then each block in turn, the steady ones
-(turning above exit with no phase open, or stuck in a confirmed one: most of them) in a few
-comparisons, the others walked run by run; the windows are classified in batches
-(``Classifier.classify``) after each ``feed``. Every sum is ``math.fsum`` (exact), so the
-grouping changes no bit.
+changes them ends the window at that block); then each block in turn in one loop
+(``detector_blocks.BlockWalker._walk``): the block before it closed in line (its sums into
+``Classifier.add``, which gives the next thresholds) unless a band crossing in it may change
+the period, the steady ones (turning above exit with no phase open, or stuck in a confirmed
+one: most of them) in a few comparisons, the others walked run by run (``_samples``); the
+windows are classified in batches (``Classifier.classify``, with numpy for 32 or more) after
+each ``feed``. Every sum is ``math.fsum`` (exact), every extreme a min/max of values with no
+signed zero (else the per-part reductions as before), so the grouping changes no bit.
 """
 
 from __future__ import annotations
