@@ -132,7 +132,8 @@ class BlockWalker:
                 runs = self._stuck_runs(medl, med)
             if (lo < th.bottom) if self.high else (hi > th.top):  # the band state may change
                 self.high = band_crossings(t, medl, self.high, th.top, th.bottom, blk.crossings)
-        blk.stopped |= self.sticks.walk_runs(t, med, runs, exit_, tc.min_stick_ns, tc.min_slip_ns, lo, hi)
+        bs = medl if runs[0][3] is None else med  # (the runs' extremes left to walk_runs: no zero in the block)
+        blk.stopped |= self.sticks.walk_runs(t, bs, runs, exit_, tc.min_stick_ns, tc.min_slip_ns, lo, hi)
         sq: list[float] = []  # stop speeds²: the estimate's (or sensor's) noise at rest
         for i0, i1, st, _, _ in runs:
             if st:
@@ -160,10 +161,11 @@ class BlockWalker:
                 cuts.append(i)
         if cuts and cuts[0] == 0:
             first, cuts = not first, cuts[1:]
+        lazy = 0.0 not in medl  # no signed zero: the runs' extremes as walk_runs needs them, from the block's
         if not cuts:
-            return [(0, n, first, float(med.min()), float(med.max()))]
+            return [(0, n, first, None, None) if lazy else (0, n, first, float(med.min()), float(med.max()))]
         starts = [0, *cuts]
-        if 0.0 not in medl:  # no signed zero: the runs' extremes as walk_runs needs them, from the block's
+        if lazy:
             return [(i0, i1, first ^ (k & 1 == 1), None, None) for k, (i0, i1) in enumerate(zip(starts, [*cuts, n]))]
         lows, highs = np.minimum.reduceat(med, starts).tolist(), np.maximum.reduceat(med, starts).tolist()
         return [(i0, i1, first ^ (k & 1 == 1), a, b) for k, (i0, i1, a, b) in enumerate(zip(starts, [*cuts, n], lows, highs))]

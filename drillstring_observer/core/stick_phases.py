@@ -47,6 +47,15 @@ def runs_of(stuck: np.ndarray, b: np.ndarray) -> list[tuple[int, int, bool, floa
                     np.minimum.reduceat(b, starts).tolist(), np.maximum.reduceat(b, starts).tolist()))
 
 
+def _extremes(b: np.ndarray | list[float], i: int, j: int) -> tuple[float, float]:
+    """min and max of b[i:j] (a list: one with no zero, whose extremes any reduction gives alike)."""
+    if isinstance(b, list):
+        part = b[i:j]
+        return min(part), max(part)
+    part = b[i:j]
+    return float(part.min()), float(part.max())
+
+
 class StickPhases:
     """The stick-phase state machine, walked run by run of equal stick state."""
 
@@ -70,8 +79,8 @@ class StickPhases:
         """The samples (t ns, filtered speed b) of one block as runs of equal stick state
         (first index, end index, stuck, min and max of b, in order: ``runs_of``); True if a
         confirmed phase was open in them (the block counts as stopped). Runs whose extremes are
-        None (b holds no zero: any grouping gives the same extremes) take them from the block's,
-        lo and hi, or from b at a confirmation."""
+        None (b holds no zero: any grouping gives the same extremes; b may then be a list) take
+        them from the block's, lo and hi, or from b at a confirmation."""
         if len(runs) == 1 and self.turned and not self.in_phase and not runs[0][2]:  # turning, no phase: the extremes only
             self._extend(*(runs[0][3:] if runs[0][3] is not None else (lo, hi)))
             self.stuck, self.t_last = False, t[-1]
@@ -82,7 +91,7 @@ class StickPhases:
             edge = i0 > 0 or st != self.stuck
             t0, tl = t[i0], t[i1 - 1]
             if not self.turned:
-                self.turned = not st and (float(b[i0:i1].max()) if lazy else z) > exit_
+                self.turned = not st and (_extremes(b, i0, i1)[1] if lazy else z) > exit_
             elif st:
                 if edge:
                     if self.releasing and t0 - self.release_t >= min_slip:
@@ -91,10 +100,10 @@ class StickPhases:
                 if not self.confirmed and tl - self.cand_start >= min_stick:
                     j = bisect_left(t, self.cand_start + min_stick, i0, i1)
                     k = since if lazy else i0
-                    self._extend(float(b[k : j + 1].min()), float(b[k : j + 1].max()))
+                    self._extend(*_extremes(b, k, j + 1))
                     self._confirm()
                     since = j + 1
-                    a, z = (float(b[j + 1 : i1].min()), float(b[j + 1 : i1].max())) if j + 1 < i1 and not lazy else (math.inf, -math.inf)
+                    a, z = _extremes(b, j + 1, i1) if j + 1 < i1 and not lazy else (math.inf, -math.inf)
             else:
                 if edge and self.in_phase:
                     self.releasing, self.release_t = True, t0
@@ -105,7 +114,7 @@ class StickPhases:
             stopped |= self.in_phase and self.confirmed
             self.stuck = st
         if lazy and since < len(t):
-            self._extend(*((lo, hi) if since == 0 else (float(b[since:].min()), float(b[since:].max()))))
+            self._extend(*((lo, hi) if since == 0 else _extremes(b, since, len(t))))
         self.t_last = t[-1]
         return stopped
 

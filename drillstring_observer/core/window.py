@@ -126,6 +126,7 @@ class Classifier:
         self.todo: list[tuple[int, int, int, int, float, bool]] = []  # per block to classify: window blocks, end, duration, dwell, period, classify
         self.kept = 0
         self._k = self._n = self._q = 0  # the thresholds' last blocks: how many, their samples, their stop samples
+        self._rms = 0.0  # that of the last call's stop speeds (valid when it had stops)
         self._th_cfg = (cfg.floor, cfg.enter_fraction, cfg.exit_fraction, cfg.exit_noise, cfg.exit_cap, cfg.crossing_band)
         self.severity = "none"
         self.pending: tuple[str, int] | None = None
@@ -167,9 +168,11 @@ class Classifier:
         self.kept = kept = m if m < kept else kept
         self.todo.append((wb if wb < kept else kept, end, end - start, tc.dwell_ns, period, classify))
         k = tb if tb < kept else kept  # the thresholds' blocks: the last k (their integer sums kept running)
+        same = False  # the same stop speeds² as the last call's (a zero in, a zero out): its rms holds
         if k == self._k:
             self._n += n - count[-k - 1]
             self._q += nq - stop_n[-k - 1]
+            same = sq == 0.0 and sqs[-k - 1] == 0.0 and nq == 0 and stop_n[-k - 1] == 0
         elif k == self._k + 1:
             self._n += n
             self._q += nq
@@ -191,7 +194,9 @@ class Classifier:
         exit_, x = 2.0 * floor, xf * smean
         exit_ = x if x > exit_ else exit_
         if self._q:
-            x = enter + noise * math.sqrt(fsum(sqs[-k:]) / self._q)
+            if not same:
+                self._rms = math.sqrt(fsum(sqs[-k:]) / self._q)
+            x = enter + noise * self._rms
         else:
             x = enter + noise * 0.0
         exit_ = x if x > exit_ else exit_
