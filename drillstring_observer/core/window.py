@@ -17,11 +17,13 @@ A class is left only below ``release`` × its thresholds and reported once it ha
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 from itertools import accumulate
+
+import numpy as np
 
 from drillstring_observer.core.detector_config import DetectorConfig, TimeConstants
 from drillstring_observer.core.detector_records import Event, WindowStats
-from drillstring_observer.core.metrics import ssi as ssi_of
 
 
 class Block:
@@ -57,21 +59,56 @@ class Thresholds:
         self.ready = not math.isnan(enter)
 
 
-def thresholds(cfg: DetectorConfig, count: int, ssum: list[float], stop_sq: list[float], stop_n: int) -> Thresholds:
-    """From the mean speeds of the last blocks and the speed seen during their confirmed stops
-    (their sample count, Σ|surface speed| per block, Σ stop speed² per block, stop samples)."""
-    if not count:
-        return Thresholds()
-    smean = math.fsum(ssum) / count
-    rms = math.sqrt(math.fsum(stop_sq) / stop_n) if stop_n else 0.0
-    enter = max(cfg.floor, cfg.enter_fraction * smean)
-    exit_ = max(2.0 * cfg.floor, cfg.exit_fraction * smean, enter + cfg.exit_noise * rms)
-    exit_ = max(min(exit_, cfg.exit_cap * smean), 1.5 * enter)
-    # the crossings are of the mean surface speed: over cycles the bit turns as fast as the top (the twist stays
-    # bounded), and a noisy estimate's own mean (or the wind-up's slow bit) would let its wiggles count as cycles
-    return Thresholds(enter, exit_, smean, cfg.crossing_band * max(smean, cfg.floor))
+def band_crossings(t: list[int], b: list[float], high: bool, top: float, bottom: float, cross: list[int]) -> bool:
+    """The upward crossings of the band (bottom, top) by the speeds b at times t (ns) appended
+    to ``cross``; ``high``: above the band before the first sample. Returns it after the last."""
+    for i, x in enumerate(b):
+        if high:
+            if x < bottom:
+                high = False
+        elif x > top:
+            high = True
+            cross.append(t[i])
+    return high
 
 
+_NONE = (math.nan, math.nan, math.nan, math.nan)
+
+
+def _window_min(x: np.ndarray, a: np.ndarray, e: np.ndarray, op: np.ufunc) -> np.ndarray:
+    """op (np.minimum or np.maximum) of x over each window [a, e) (e > a), by doubling: the
+    reduction of the window's first 2^k and last 2^k values (k = floor(log2(e - a)))."""
+    w = e - a
+    out = x[a].copy()
+    level, span = x, 1
+    while True:
+        pick = (w >= span) & (w < 2 * span)
+        if pick.any():
+            out[pick] = op(level[a[pick]], level[e[pick] - span])
+        if not (w >= 2 * span).any():
+            return out
+        level, span = op(level[:-span], level[span:]), 2 * span
+
+
+def window_columns(h: tuple[list, ...], starts: list[int], c0: int, e1: int) -> tuple[list, ...] | None:
+    """The windows' sample counts, stuck shares, stop flags, min and max speeds with numpy (the
+    blocks of hist ``h`` from each start to the block after it, the last ending at e1; c0 the
+    earliest start), as the Python reductions give them; None when a block extreme is a zero
+    (min/max return the first of -0.0 and 0.0, numpy either)."""
+    count, _, _, _, _, stuck, stopped, bmin, bmax = h
+    lo, hi = np.array(bmin[c0:e1]), np.array(bmax[c0:e1])
+    if not (lo.all() and hi.all()):
+        return None
+    a = np.array(starts) - c0
+    e = np.arange(e1 - c0 - a.size + 1, e1 - c0 + 1)
+    pn, ps, pq = (np.concatenate(([0], np.cumsum(f[c0:e1], dtype=np.int64))) for f in (count, stuck, stopped))
+    n = pn[e] - pn[a]
+    return (n.tolist(), ((ps[e] - ps[a]) / n).tolist(), (pq[e] > pq[a]).tolist(),
+            _window_min(lo, a, e, np.minimum).tolist(), _window_min(hi, a, e, np.maximum).tolist())
+
+
+_STAT_FIELDS = tuple(f.name for f in fields(WindowStats))
+_BATCH = 32  # windows classified at once with numpy (fewer: in Python, cheaper for the live node's few)
 _FIELDS = ("count", "bsum", "ssum", "stop_sq", "stop_n", "stuck", "stopped", "bmin", "bmax")
 
 
@@ -88,6 +125,9 @@ class Classifier:
         self.hist: tuple[list, ...] = tuple([] for _ in _FIELDS)
         self.todo: list[tuple[int, int, int, int, float, bool]] = []  # per block to classify: window blocks, end, duration, dwell, period, classify
         self.kept = 0
+        self._k = self._n = self._q = 0  # the thresholds' last blocks: how many, their samples, their stop samples
+        self._rms = 0.0  # that of the last call's stop speeds (valid when it had stops)
+        self._th_cfg = (cfg.floor, cfg.enter_fraction, cfg.exit_fraction, cfg.exit_noise, cfg.exit_cap, cfg.crossing_band)
         self.severity = "none"
         self.pending: tuple[str, int] | None = None
         self.episode_start = math.nan
@@ -103,22 +143,67 @@ class Classifier:
         else:
             b, s, q = ([x for p in parts for x in p[k]] for k in range(3))
         blk.parts = []
+        fsum = math.fsum
+        return Thresholds(*self.add(blk.count, fsum(b), fsum(s), fsum(q) if q else 0.0, len(q), blk.stuck, blk.stopped,
+                                    blk.bmin, blk.bmax, blk.start, blk.end, tc, period, classify))
+
+    def add(self, n: int, bsum: float, ssum: float, sq: float, nq: int, stuck: int, stopped: bool, bmin: float, bmax: float,
+            start: int, end: int, tc: TimeConstants, period: float, classify: bool) -> tuple[float, float, float, float]:
+        """A closed block's figures (``push``: its samples, Σ bit speed, Σ |surface speed|, Σ and
+        number of its stop speeds², stuck samples, stopped, extremes, start and end ns); the next
+        block's (enter, exit, level, band)."""
         h = self.hist
-        count, bsum, ssum, stop_sq, stop_n, stuck, stopped, bmin, bmax = h
-        count.append(blk.count)
-        bsum.append(math.fsum(b))
-        ssum.append(math.fsum(s))
-        stop_sq.append(math.fsum(q) if q else 0.0)
-        stop_n.append(len(q))
-        stuck.append(blk.stuck)
-        stopped.append(blk.stopped)
-        bmin.append(blk.bmin)
-        bmax.append(blk.bmax)
+        count, stop_n, ssums, sqs, fsum = h[0], h[4], h[2], h[3], math.fsum
+        count.append(n)
+        h[1].append(bsum)
+        ssums.append(ssum)
+        sqs.append(sq)
+        stop_n.append(nq)
+        h[5].append(stuck)
+        h[6].append(stopped)
+        h[7].append(bmin)
+        h[8].append(bmax)
         wb, tb = tc.window_blocks, tc.threshold_blocks
-        self.kept = kept = min(self.kept + 1, wb if wb > tb else tb)
-        self.todo.append((wb if wb < kept else kept, blk.end, blk.end - blk.start, tc.dwell_ns, period, classify))
-        k = -(tb if tb < kept else kept)
-        return thresholds(self.cfg, sum(count[k:]), ssum[k:], stop_sq[k:], sum(stop_n[k:]))
+        m, kept = (wb if wb > tb else tb), self.kept + 1
+        self.kept = kept = m if m < kept else kept
+        self.todo.append((wb if wb < kept else kept, end, end - start, tc.dwell_ns, period, classify))
+        k = tb if tb < kept else kept  # the thresholds' blocks: the last k (their integer sums kept running)
+        same = False  # the same stop speeds² as the last call's (a zero in, a zero out): its rms holds
+        if k == self._k:
+            self._n += n - count[-k - 1]
+            self._q += nq - stop_n[-k - 1]
+            same = sq == 0.0 and sqs[-k - 1] == 0.0 and nq == 0 and stop_n[-k - 1] == 0
+        elif k == self._k + 1:
+            self._n += n
+            self._q += nq
+        else:
+            self._n, self._q = sum(count[-k:]), sum(stop_n[-k:])
+        self._k = k
+        if not self._n:
+            return _NONE
+        # the thresholds from the mean speeds of these blocks and the speed seen during their confirmed stops:
+        # enter = max(floor, enter_fraction Ω̄t), exit = max(min(max(2 floor, exit_fraction Ω̄t, enter + exit_noise
+        # rms), exit_cap Ω̄t), 1.5 enter), band = crossing_band max(Ω̄t, floor); ``b if b > a else a`` is max(a, b)
+        # exactly (NaN and signed zeros alike) at a fraction of the builtin's cost. The crossings are of the mean
+        # surface speed: over cycles the bit turns as fast as the top (the twist stays bounded), and a noisy
+        # estimate's own mean (or the wind-up's slow bit) would let its wiggles count as cycles.
+        floor, ef, xf, noise, cap, band = self._th_cfg
+        smean = fsum(ssums[-k:]) / self._n
+        enter = ef * smean
+        enter = enter if enter > floor else floor  # max(floor, enter_fraction * smean)
+        exit_, x = 2.0 * floor, xf * smean
+        exit_ = x if x > exit_ else exit_
+        if self._q:
+            if not same:
+                self._rms = math.sqrt(fsum(sqs[-k:]) / self._q)
+            x = enter + noise * self._rms
+        else:
+            x = enter + noise * 0.0
+        exit_ = x if x > exit_ else exit_
+        x = cap * smean
+        exit_ = x if x < exit_ else exit_
+        x = 1.5 * enter
+        return enter, (x if x > exit_ else exit_), smean, band * (floor if floor > smean else smean)
 
     def classify(self) -> None:
         """Classify the windows of the blocks closed since the last call, in order."""
@@ -131,16 +216,21 @@ class Classifier:
         starts = [e - w[0] for e, w in zip(ends, todo)]
         c0 = min(starts)  # prefix sums of the integer fields from the earliest window start (a window
         # that grew with the period reaches further back than the batch's first one)
-        pn, ps, pq = (list(accumulate(f[c0:e1], initial=0)) for f in (count, stuck, stopped))
-        n = [pn[e - c0] - pn[a - c0] for a, e in zip(starts, ends)]
-        share = [(ps[e - c0] - ps[a - c0]) / m for a, e, m in zip(starts, ends, n)]
-        stop = [pq[e - c0] > pq[a - c0] for a, e in zip(starts, ends)]
-        low = [min(bmin[a:e]) for a, e in zip(starts, ends)]
-        top = [max(bmax[a:e]) for a, e in zip(starts, ends)]
-        bmean = [math.fsum(bsum[a:e]) / m for a, e, m in zip(starts, ends, n)]
-        smean = [math.fsum(ssum[a:e]) / m for a, e, m in zip(starts, ends, n)]
+        cols = window_columns(h, starts, c0, e1) if len(todo) >= _BATCH else None
+        if cols is None:
+            pn, ps, pq = (list(accumulate(f[c0:e1], initial=0)) for f in (count, stuck, stopped))
+            n = [pn[e - c0] - pn[a - c0] for a, e in zip(starts, ends)]
+            share = [(ps[e - c0] - ps[a - c0]) / m for a, e, m in zip(starts, ends, n)]
+            stop = [pq[e - c0] > pq[a - c0] for a, e in zip(starts, ends)]
+            low = [min(bmin[a:e]) for a, e in zip(starts, ends)]
+            top = [max(bmax[a:e]) for a, e in zip(starts, ends)]
+        else:
+            n, share, stop, low, top = cols
+        fsum = math.fsum
+        bmean = [fsum(bsum[a:e]) / m for a, e, m in zip(starts, ends, n)]
+        smean = [fsum(ssum[a:e]) / m for a, e, m in zip(starts, ends, n)]
         floor = self.cfg.floor
-        ssi = [ssi_of(x, y, z, floor) for x, y, z in zip(top, low, bmean)]
+        ssi = [(x - y) / (2.0 * (floor if floor > z else z)) for x, y, z in zip(top, low, bmean)]  # metrics.ssi
         self._severities(todo, ssi, share, low, top, bmean, smean, stop)
         self.todo = []
         keep = max(self.kept, max(w[0] for w in todo)) + 64
@@ -150,24 +240,25 @@ class Classifier:
 
     def _severities(self, todo: list, ssi: list, share: list, low: list, top: list, bmean: list, smean: list, stop: list) -> None:
         """The class of each window in turn (hysteresis and dwell), its statistics and events."""
-        min_speed, append = self.cfg.min_surface_speed, self.stats.append
-        for i, (_, t_end, dur, dwell, period, classify) in enumerate(todo):
-            if classify:
-                sev = self._level(ssi[i], stop[i]) if smean[i] >= min_speed else "none"
-                self.classified_ns += dur
-            else:
-                sev = "none"
-            if sev != self.severity or self.pending is not None:
-                self._event(sev, t_end, dwell, (ssi[i], period, share[i], low[i], top[i]))
-            append(WindowStats(t_end * 1e-9, ssi[i], share[i], period, low[i], top[i], bmean[i], smean[i], self.severity, dur * 1e-9))
-
-    def _level(self, ssi: float, stopped: bool) -> str:
         cfg = self.cfg
-        ks = cfg.release if self.severity == "severe" else 1.0
-        km = cfg.release if self.severity != "none" else 1.0
-        if ssi >= cfg.severe_ssi * ks and stopped:
-            return "severe"
-        return "mild" if ssi >= cfg.mild_ssi * km else "none"
+        min_speed, append, new = cfg.min_surface_speed, self.stats.append, object.__new__
+        severe, mild, release = cfg.severe_ssi, cfg.mild_ssi, cfg.release
+        for (_, t_end, dur, dwell, period, classify), x, f, lw, tp, bm, sm, sp in zip(todo, ssi, share, low, top, bmean, smean, stop):
+            if not classify or not sm >= min_speed:
+                sev = "none"
+            else:  # _level, inline
+                cur = self.severity
+                if x >= severe * (release if cur == "severe" else 1.0) and sp:
+                    sev = "severe"
+                else:
+                    sev = "mild" if x >= mild * (release if cur != "none" else 1.0) else "none"
+            if classify:
+                self.classified_ns += dur
+            if sev != self.severity or self.pending is not None:
+                self._event(sev, t_end, dwell, (x, period, f, lw, tp))
+            st = new(WindowStats)  # WindowStats(...) without the frozen dataclass's per-field setattr
+            st.__dict__.update(zip(_STAT_FIELDS, (t_end * 1e-9, x, f, period, lw, tp, bm, sm, self.severity, dur * 1e-9)))
+            append(st)
 
     def _event(self, sev: str, t_end: int, dwell_ns: int, values: tuple[float, float, float, float, float]) -> None:
         """The window ending at t_end is of class ``sev``: reported once it has lasted the dwell
