@@ -29,6 +29,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--start", type=float, default=0.0, help="skip this many seconds of the log")
     ap.add_argument("--duration", type=float, default=0.0, help="replay this many seconds (0 = to the end)")
     ap.add_argument("--delay", type=float, default=1.0, help="wall seconds to wait for subscribers before starting")
+    ap.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
+                    help="first wait (as long as it takes) until each replayed topic but /clock has N matched subscribers; "
+                         "then --delay (default 0: do not wait)")
     which = ap.add_mutually_exclusive_group()
     which.add_argument("--topics", nargs="+", default=None, help="only these topics (raw mode)")
     which.add_argument("--all-topics", action="store_true",
@@ -68,8 +71,10 @@ def _main(argv: list[str]) -> int:
     path = paths[0] if len(paths) == 1 else paths
     from drillstring_observer.ros.replay import ReplayOptions, replay
 
+    if args.wait_subscribers < 0:
+        raise ConfigError(f"--wait-subscribers must be >= 0, got {args.wait_subscribers}")
     opts = ReplayOptions(path, args.rate, args.loop, args.map, args.start, args.duration, args.delay,
-                         _topics(args))
+                         _topics(args), args.wait_subscribers)
     return replay(opts, rclpy_args)
 
 

@@ -145,6 +145,7 @@ class ReplayOptions:
     duration: float = 0.0  # 0 = to the end
     delay: float = 1.0  # wall seconds for subscribers to match before the first message
     topics: tuple[str, ...] | None = T.INPUT_TOPICS  # raw mode: only these (None: every topic of the log)
+    wait_subscribers: int = 0  # first wait until each replayed topic (but /clock) has this many matched subscribers
 
 
 def replay(opts: ReplayOptions, rclpy_args: list[str]) -> int:
@@ -162,6 +163,7 @@ def replay(opts: ReplayOptions, rclpy_args: list[str]) -> int:
     signal.signal(signal.SIGTERM, lambda *_: stop.__setitem__("now", True))
     try:
         pubs = _publishers(node, opts, qos)  # publishers first, so subscribers match before the first message is sent
+        _wait_for_subscribers(pubs, opts.wait_subscribers, stop)
         time.sleep(opts.delay)
         if not opts.map and not any(p is not None for p in pubs.values()):
             raise BagError(_nothing_to_replay(opts))
@@ -175,6 +177,15 @@ def replay(opts: ReplayOptions, rclpy_args: list[str]) -> int:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _wait_for_subscribers(pubs: dict, n: int, stop: dict) -> None:
+    """Until each publisher matched ``n`` subscriptions (the publisher's own count: a volatile message
+    sent before a subscriber matched never reaches it, and a fixed delay is too short for DDS
+    discovery on a loaded machine)."""
+    live = [p for p in pubs.values() if p is not None]
+    while n and not stop["now"] and not all(p.get_subscription_count() >= n for p in live):
+        time.sleep(0.05)
 
 
 def _name(log: Path | tuple[Path, ...]) -> str:

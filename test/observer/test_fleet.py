@@ -9,7 +9,6 @@ import os
 import re
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -116,10 +115,16 @@ def test_folder_of_good_cut_and_junk_logs(fleet_dir, tmp_path):
     assert same(pq.read_table(out / "fleet.parquet").to_pylist()) == same(table.values())
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def _scheduler_address(path: Path, proc: subprocess.Popen, timeout: float = 300.0) -> str:
+    """The address a scheduler started with ``--port 0 --scheduler-file PATH`` wrote (it picks its own free port:
+    a port found free here and handed to it could be taken by another process, a DDS participant say, meanwhile)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            return json.loads(path.read_text())["address"]
+        except (OSError, ValueError, KeyError):  # not there yet, or being written
+            time.sleep(0.1)
+    raise AssertionError(f"the scheduler wrote no {path.name} within {timeout:g} s (exit code {proc.poll()})")
 
 
 def _start(cmd: list[str]) -> subprocess.Popen:
@@ -152,22 +157,22 @@ def test_scheduler_and_workers_one_killed_mid_run(fleet_dir, tmp_path):
     logs = tmp_path / "logs" / "rig9" / "wellZ"
     for k in range(6):  # copies of one log: every row must be the same
         shutil.copytree(fleet_dir / "rig1" / "wellA" / "run1", logs / f"copy{k}")
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    procs = [_start([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"])]
+    info = tmp_path / "scheduler.json"
+    procs = [_start([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(info)])]
     try:
-        with Client(address, timeout="30s") as client:
+        address = _scheduler_address(info, procs[0])
+        with Client(address, timeout="120s") as client:
             procs += [_start([str(DASK), "worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
                               "--name", f"w{k}"]) for k in range(2)]
-            client.wait_for_workers(2, timeout=30)
+            client.wait_for_workers(2, timeout=300)
             pids = client.run(os.getpid)
             fleet = subprocess.Popen([*tool("drillstring_fleet"), str(tmp_path / "logs"), "--output", str(tmp_path / "out"),
                                       "--scheduler", address], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env())
             victim = next(a for a, pid in pids.items() if pid == procs[1].pid)
-            assert _processing_on(client, victim, time.monotonic() + 30), "no task reached the worker"
+            assert _processing_on(client, victim, time.monotonic() + 120), "no task reached the worker"
             time.sleep(0.5)  # well inside the analysis of its log
             os.kill(procs[1].pid, signal.SIGKILL)
-            stdout, stderr = fleet.communicate(timeout=60)
+            stdout, stderr = fleet.communicate(timeout=600)
             assert fleet.returncode == 0, stderr
     finally:
         _stop(procs)

@@ -26,14 +26,14 @@ def test_ctrl_c_leaves_nothing_and_a_rerun_works(tmp_path):
     out = tmp_path / "res"
     p = subprocess.Popen([*tool("drillstring_analyze"), str(BAG), "--output", str(out), "--csv"], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True, env=env())
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 600
     while time.monotonic() < deadline and p.poll() is None:  # interrupt once the run is writing its results
         if any((d / "results.mcap").exists() for d in tmp_path.glob(".res.partial-*")):
             break
         time.sleep(0.005)
     assert p.poll() is None, "the run ended before it could be interrupted"
     p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
+    _, err = p.communicate(timeout=300)
     assert p.returncode == 130 and err.endswith("drillstring_analyze: interrupted\n") and "Traceback" not in err, err
     assert list(tmp_path.iterdir()) == [], [x.name for x in tmp_path.iterdir()]  # no result, no partial folder
     r = analyze("--output", str(out))

@@ -2,26 +2,63 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
+import tempfile
 import time
+from pathlib import Path
 
 import pytest
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_STATIC_PEERS", None)
 
+# The test domains: 100..199 less the fixed ones of bench/run.py (149..160, run by
+# test/bench/test_bench_smoke.py) and of test/observer/test_bad_files.py (199).
+DOMAINS = [d for d in range(100, 199) if not 149 <= d <= 160]
+_LOCKS = Path(tempfile.gettempdir()) / "drillstring_monitor-ros-domains"
+_HELD: dict[int, int] = {}  # domain -> the fd of its lock file, held by this process
 _COUNTER = [0]
 
 
+def _try_lock(domain: int) -> bool:
+    _LOCKS.mkdir(exist_ok=True)
+    fd = os.open(_LOCKS / f"{domain}.lock", os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return False
+    _HELD[domain] = fd
+    return True
+
+
+def release_domain(domain: int) -> None:
+    fd = _HELD.pop(domain, None)
+    if fd is not None:
+        os.close(fd)  # closing the file drops the lock
+
+
 def next_domain() -> int:
-    """A fresh domain id in 100..199 for each test of this process."""
-    _COUNTER[0] += 1
-    return 100 + (os.getpid() * 7 + _COUNTER[0]) % 100
+    """A domain id no other test process on this host holds: two pytest runs at once (two people on
+    one machine, or a run and a single file) on one domain see each other's topics. Each domain has
+    a lock file (flock, dropped by the kernel when the process ends, even on a SIGKILL); this takes
+    the next free one after the last this process took, starting from a place set by the pid. The
+    caller holds it until ``release_domain`` (the ``domain`` fixture: until the test ends)."""
+    start = os.getpid() * 7
+    for _ in range(len(DOMAINS)):
+        _COUNTER[0] += 1
+        d = DOMAINS[(start + _COUNTER[0]) % len(DOMAINS)]
+        if d not in _HELD and _try_lock(d):
+            return d
+    raise RuntimeError(f"every test domain in {DOMAINS[0]}..{DOMAINS[-1]} is held by another process ({_LOCKS})")
 
 
 @pytest.fixture
-def domain() -> int:
-    return next_domain()
+def domain():
+    d = next_domain()
+    yield d
+    release_domain(d)
 
 
 @pytest.fixture
@@ -40,4 +77,14 @@ def spin_until(executor, cond, timeout: float) -> bool:
         executor.spin_once(timeout_sec=0.02)
         if cond():
             return True
+    return cond()
+
+
+def wait_for(cond, timeout: float, step: float = 0.05) -> bool:
+    """``cond()`` polled until it holds or ``timeout`` s pass (no executor to spin)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return True
+        time.sleep(step)
     return cond()

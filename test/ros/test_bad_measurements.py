@@ -35,7 +35,7 @@ def make_graph(ctx):
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(obs)
     ex.add_node(feed)
-    assert spin_until(ex, lambda: pj.get_subscription_count() and pp.get_subscription_count() and feed.count_publishers("/drillstring/estimate/bit"), 10.0)
+    assert spin_until(ex, lambda: pj.get_subscription_count() and pp.get_subscription_count() and feed.count_publishers("/drillstring/estimate/bit"), 60.0)
     return ex, obs, feed, pj, pp, got, (JointState, BatteryState, Float64, qos)
 
 
@@ -59,7 +59,7 @@ def send(pj, pp, types, t_ns, speed, current, volt=125.0, name="top_drive", velo
 def drain(ex, obs):
     """Spin until the node has taken every message sent so far (its keep-last depth is 1000:
     an unpaced burst would overwrite samples before they are taken)."""
-    assert spin_until(ex, lambda: obs.received >= SENT["n"], 10.0), (obs.received, SENT["n"])
+    assert spin_until(ex, lambda: obs.received >= SENT["n"], 60.0), (obs.received, SENT["n"])
 
 
 def test_bad_measurements_are_counted_and_estimates_recover(ctx):
@@ -94,8 +94,8 @@ def test_bad_measurements_are_counted_and_estimates_recover(ctx):
         good(500, 1300)
         # forward past the timeout
         good(2000, 2600)
-        assert spin_until(ex, lambda: len(got["est"]) >= 1000 + 500 + 800 + 600 - 5, 30.0), len(got["est"])
-        assert spin_until(ex, lambda: any("rejected" in s.message for s in got["diag"]), 5.0)
+        assert spin_until(ex, lambda: len(got["est"]) >= 1000 + 500 + 800 + 600 - 5, 120.0), len(got["est"])
+        assert spin_until(ex, lambda: any("rejected" in s.message for s in got["diag"]), 30.0)
     finally:
         ex.shutdown()
     est = np.array([e for e in got["est"]])
@@ -132,7 +132,7 @@ def test_missing_power_and_wrong_type_are_reported(ctx, domain):
             if k % 100 == 99:
                 drain(ex, obs)
         drain(ex, obs)
-        assert spin_until(ex, lambda: any("no motor power" in s.message for s in got["diag"]), 6.0)
+        assert spin_until(ex, lambda: any("no motor power" in s.message for s in got["diag"]), 30.0)
         assert obs.published == 0 and obs.unpaired >= 200
         # a rig tool publishing the wrong type on the power topic, from its own DDS participant
         # (one participant refuses two types on one topic)
@@ -143,7 +143,7 @@ def test_missing_power_and_wrong_type_are_reported(ctx, domain):
         try:
             rogue = rclpy.create_node("rogue", context=other)
             wrong = rogue.create_publisher(Float64, "/drillstring/motor/power", qos)
-            assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.ERROR and "wrong message type" in s.message for s in got["diag"]), 8.0), [(s.level, s.message) for s in got["diag"][-3:]]
+            assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.ERROR and "wrong message type" in s.message for s in got["diag"]), 60.0), [(s.level, s.message) for s in got["diag"][-3:]]
             err = [s for s in got["diag"] if s.level == DiagnosticStatus.ERROR][-1]
             assert "std_msgs/msg/Float64" in err.message
             rogue.destroy_publisher(wrong)
@@ -151,6 +151,6 @@ def test_missing_power_and_wrong_type_are_reported(ctx, domain):
         finally:
             rclpy.shutdown(context=other)
         got["diag"].clear()
-        assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.STALE for s in got["diag"]), 6.0)
+        assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.STALE for s in got["diag"]), 30.0)
     finally:
         ex.shutdown()

@@ -53,7 +53,7 @@ def graph(ctx, lag: float, record_to=None, duration: float = 10.0):
     for n in nodes:
         ex.add_node(n)
     assert spin_until(ex, lambda: probe.count_publishers(SMOOTHED) == 1 and sim.count_subscribers("/drillstring/surface/joint_states") >= 1
-                      and sim.count_subscribers("/drillstring/motor/power") >= 1, 10.0)
+                      and sim.count_subscribers("/drillstring/motor/power") >= 1, 60.0)
     return ex, nodes, got
 
 
@@ -68,8 +68,8 @@ def test_lag_publishes_a_delayed_smoothed_estimate(ctx):
     sim, obs = nodes[0], nodes[1]
     try:
         sim.resume()
-        assert spin_until(ex, lambda: sim.finished, 90.0)  # one executor for all: ~1.5 s idle, 60 s at load 13 on 2 cores
-        assert spin_until(ex, lambda: len(got["smoothed"]) >= obs.lagged.published >= sim.k - 52, 20.0), (sim.k, obs.lagged.published)
+        assert spin_until(ex, lambda: sim.finished, 600.0)  # one executor for all: ~1.5 s idle, 60 s at load 13 on 2 cores
+        assert spin_until(ex, lambda: len(got["smoothed"]) >= obs.lagged.published >= sim.k - 52, 120.0), (sim.k, obs.lagged.published)
     finally:
         teardown(ex, nodes)
     sm, est, truth = got["smoothed"], got["est"], got["truth"]
@@ -90,7 +90,7 @@ def test_lag_0_publishes_nothing_there_and_poles_refuse_a_lag(ctx):
     sim, obs = nodes[0], nodes[1]
     try:
         sim.resume()
-        assert spin_until(ex, lambda: len(got["est"]) >= 300, 30.0)
+        assert spin_until(ex, lambda: len(got["est"]) >= 300, 300.0)
         spin_until(ex, lambda: False, 0.2)
         assert got["smoothed"] == {} and obs.lagged.core is None
         res = obs.set_parameters_atomically([Parameter("design", value="poles"), Parameter("lag", value=0.5)])
@@ -109,13 +109,15 @@ def test_smoothed_topic_is_recorded_left_out_by_replay_and_ignored_by_analyze(ct
     ex, nodes, got = graph(ctx, 0.5, record_to=tmp_path / "bag", duration=6.0)
     sim, rec = nodes[0], nodes[3]
     try:
-        assert spin_until(ex, lambda: (rec.discover() or True) and SMOOTHED in {k for k, v in rec.subs.items() if v}, 20.0)
+        # the recorder subscribed, and the observer's publisher matched it (and the probe) before the first message
+        assert spin_until(ex, lambda: (rec.discover() or True) and SMOOTHED in {k for k, v in rec.subs.items() if v}
+                          and nodes[1].pub_smoothed.get_subscription_count() >= 2, 60.0)
         sim.resume()
         obs = nodes[1]
         # the recorder and the probe are separate subscribers: wait until each holds every smoothed
         # message the observer published (CI once stopped with the recorder one message ahead)
         assert spin_until(ex, lambda: sim.finished and obs.lagged.published >= sim.k - 52
-                          and rec.counts.get(SMOOTHED, 0) == len(got["smoothed"]) == obs.lagged.published, 90.0), \
+                          and rec.counts.get(SMOOTHED, 0) == len(got["smoothed"]) == obs.lagged.published, 600.0), \
             (dict(rec.counts), len(got["smoothed"]), obs.lagged.published)
         rec.close()
     finally:

@@ -26,23 +26,36 @@ def test_a_recorder_started_mid_stick_slip_holds_the_current_state(ctx, tmp_path
     sim = SimulatorNode("voltage-step", real_time_factor=8.0, paused=True, context=ctx,
                         parameter_overrides=[Parameter("noise_surface_speed", value=0.01), Parameter("noise_motor_current", value=0.1)])
     obs = ObserverNode(context=ctx, parameter_overrides=sim_time)
+    # a subscriber from the start: how many event messages the observer has published when the recorder joins
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from drillstring_sim.ros.qos import LATCHED
+
+    early = __import__("rclpy").create_node("early", context=ctx)
+    heard: list = []
+    early.create_subscription(DiagnosticArray, T.STICK_SLIP, lambda m: heard.append(len(m.status)), LATCHED)
     ex = SingleThreadedExecutor(context=ctx)
-    for n in (sim, obs):
+    for n in (sim, obs, early):
         ex.add_node(n)
     rec = None
     try:
-        assert spin_until(ex, lambda: sim.count_subscribers(T.SURFACE_JOINT_STATES) >= 1, 10.0)
+        assert spin_until(ex, lambda: sim.count_subscribers(T.SURFACE_JOINT_STATES) >= 1, 60.0)
         sim.resume()
-        # into the stick-slip: the observer has raised its (severe) event
-        assert spin_until(ex, lambda: any(e.severity == "severe" for e in obs.detector.events), 90.0)
-        raised = len(obs.detector.events)
+        # into the stick-slip: the observer has raised its (severe) event, and the early subscriber holds every
+        # event message published so far
+        assert spin_until(ex, lambda: any(e.severity == "severe" for e in obs.detector.events)
+                          and sum(heard) == len(obs.detector.events), 300.0), (sum(heard), obs.detector.events)
+        raised, messages = len(obs.detector.events), len(heard)
         rec = RecorderNode(str(tmp_path / "late"), topics=[T.STICK_SLIP, T.STICK_SLIP_STATUS], context=ctx, parameter_overrides=sim_time)
         ex.add_node(rec)
-        assert spin_until(ex, lambda: rec.counts.get(T.STICK_SLIP, 0) >= 1 and rec.counts.get(T.STICK_SLIP_STATUS, 0) >= 2, 20.0), rec.counts
+        # the transient-local history (up to LATCHED's depth) comes as separate messages, not at once: wait for
+        # all of those published before the recorder joined, not for the first
+        assert spin_until(ex, lambda: rec.counts.get(T.STICK_SLIP, 0) >= min(messages, LATCHED.depth)
+                          and rec.counts.get(T.STICK_SLIP_STATUS, 0) >= 2, 120.0), (rec.counts, messages)
         rec.close()
     finally:
         ex.shutdown()
-        for n in (sim, obs, rec):
+        for n in (sim, obs, early, rec):
             if n is not None:
                 n.destroy_node()
     with AnyReader([tmp_path / "late"], default_typestore=typestore()) as reader:
@@ -78,13 +91,13 @@ def test_a_voltage_set_at_run_time_clears_within_three_periods(ctx):
     for n in (sim, obs):
         ex.add_node(n)
     try:
-        assert spin_until(ex, lambda: sim.count_subscribers(T.SURFACE_JOINT_STATES) >= 1, 10.0)
+        assert spin_until(ex, lambda: sim.count_subscribers(T.SURFACE_JOINT_STATES) >= 1, 60.0)
         sim.resume()
-        assert spin_until(ex, lambda: any(e.severity == "severe" for e in obs.detector.events), 90.0)
-        assert spin_until(ex, lambda: sim.sim.t > 30.0, 60.0)
+        assert spin_until(ex, lambda: any(e.severity == "severe" for e in obs.detector.events), 300.0)
+        assert spin_until(ex, lambda: sim.sim.t > 30.0, 300.0)
         t_set = sim.sim.t
         assert sim.set_parameters([Parameter("motor_voltage", value=250.0)])[0].successful
-        assert spin_until(ex, lambda: any(e.kind == "clear" for e in obs.detector.events), 60.0), obs.detector.events
+        assert spin_until(ex, lambda: any(e.kind == "clear" for e in obs.detector.events), 300.0), obs.detector.events
         period = np.median([c.period for c in obs.detector.cycles])
         clear = next(e for e in obs.detector.events if e.kind == "clear")
         leave = next(e for e in obs.detector.events if e.time > t_set and e.severity != "severe")
@@ -119,7 +132,7 @@ def test_the_driller_follows_the_advice_and_the_stick_slip_ends(ctx):
     for n in (sim, obs, probe):
         ex.add_node(n)
     try:
-        assert spin_until(ex, lambda: sim.count_subscribers(T.SURFACE_JOINT_STATES) >= 1, 10.0)
+        assert spin_until(ex, lambda: sim.count_subscribers(T.SURFACE_JOINT_STATES) >= 1, 60.0)
         sim.resume()
 
         def advised():
@@ -130,15 +143,15 @@ def test_the_driller_follows_the_advice_and_the_stick_slip_ends(ctx):
             adv = obs.advisor.current()
             return adv.motor_voltage if adv is not None and obs.detector.severity == "severe" else None
 
-        assert spin_until(ex, lambda: advised() is not None, 120.0), [(e.message) for e in events]
+        assert spin_until(ex, lambda: advised() is not None, 300.0), [(e.message) for e in events]
         voltage = advised()
         t_set = sim.sim.t
         assert 150.0 < voltage < 400.0 and sim.set_parameters([Parameter("motor_voltage", value=voltage)])[0].successful
-        assert spin_until(ex, lambda: any(e.kind == "clear" for e in obs.detector.events), 120.0), obs.detector.events
+        assert spin_until(ex, lambda: any(e.kind == "clear" for e in obs.detector.events), 300.0), obs.detector.events
         clear = next(e for e in obs.detector.events if e.kind == "clear")
         assert clear.time - t_set <= 75.0, (clear.time, t_set)
         t_clear = sim.sim.t
-        assert spin_until(ex, lambda: sim.sim.t > t_clear + 20.0, 60.0)
+        assert spin_until(ex, lambda: sim.sim.t > t_clear + 20.0, 300.0)
         assert obs.detector.events[-1].kind == "clear"  # no stick-slip follows (a lone near-stop of the decaying
         # oscillation can still count as a stop, but the class stays clear)
     finally:

@@ -24,7 +24,7 @@ def _env(domain: int) -> dict:
     return e
 
 
-def _monitor(args: list[str], domain: int, timeout: float = 60.0) -> subprocess.CompletedProcess:
+def _monitor(args: list[str], domain: int, timeout: float = 300.0) -> subprocess.CompletedProcess:
     return subprocess.run([*tool("drillstring_monitor"), *args], env=_env(domain), capture_output=True, text=True, timeout=timeout)
 
 
@@ -54,7 +54,7 @@ def running(ctx, domain, tmp_path):
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(probe)
     try:
-        assert spin_until(ex, lambda: got["estimates"] > 20, 120.0), f"{got['estimates']} estimates within 120 s"
+        assert spin_until(ex, lambda: got["estimates"] > 20, 600.0), f"{got['estimates']} estimates within 600 s"
         event = Event(12.345, "start", "severe", 1.5, 3.9, 0.4, 0.0, 8.3, 12.345)
         latched.publish(DiagnosticArray(status=[event_status(event)]))
         yield proc, err
@@ -68,7 +68,7 @@ def running(ctx, domain, tmp_path):
 
 def test_status_set_and_a_quiet_sigint(running, domain):
     proc, err = running
-    st = _monitor(["status", "--window", "4"], domain)
+    st = _monitor(["status", "--window", "4", "--discovery", "120"], domain)  # it starts once the first topic is seen
     print(st.stdout)
     assert st.returncode == 0, st.stderr
     lines = st.stdout.splitlines()
@@ -83,20 +83,21 @@ def test_status_set_and_a_quiet_sigint(running, domain):
     assert any("drillstring_observer: observer:" in ln and "input_rate_hz" in ln for ln in lines), st.stdout
 
     # an integer for a double parameter, read back from the node
-    s = _monitor(["set", "drillstring_simulator", "motor_voltage", "250", "--timeout", "20"], domain)
+    s = _monitor(["set", "drillstring_simulator", "motor_voltage", "250", "--timeout", "120"], domain)
     assert s.returncode == 0, s.stderr
     assert s.stdout.strip().endswith("-> 250.0") and "motor_voltage" in s.stdout, s.stdout
 
-    refused = _monitor(["set", "drillstring_observer", "mild_ssi", "-3", "--timeout", "20"], domain)
+    refused = _monitor(["set", "drillstring_observer", "mild_ssi", "-3", "--timeout", "120"], domain)
     assert refused.returncode == 2 and "Traceback" not in refused.stderr
     assert len(refused.stderr.strip().splitlines()) == 1 and "mild_ssi" in refused.stderr and "refused" in refused.stderr, refused.stderr
 
-    missing = _monitor(["set", "no_such_node", "x", "1", "--timeout", "8"], domain)
+    # waits the whole timeout (the node never comes), and must have discovered the others by then
+    missing = _monitor(["set", "no_such_node", "x", "1", "--timeout", "20"], domain)
     assert missing.returncode == 2 and len(missing.stderr.strip().splitlines()) == 1
     assert "/no_such_node not found" in missing.stderr and "/drillstring_observer" in missing.stderr, missing.stderr
 
     proc.send_signal(signal.SIGINT)
-    assert proc.wait(timeout=20) == 0
+    assert proc.wait(timeout=60) == 0
     time.sleep(0.1)
     text = err.read_text()
     assert "exception was never retrieved" not in text and "Traceback" not in text, text

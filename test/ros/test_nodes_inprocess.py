@@ -35,7 +35,7 @@ def graph(ctx, scenario="voltage-step", rtf=8.0, noise=True, **obs_kw):
     for n in (sim, obs, probe):
         ex.add_node(n)
     assert spin_until(ex, lambda: probe.count_publishers("/drillstring/estimate/bit") and obs.count_publishers("/drillstring/motor/power")
-                      and sim.count_subscribers("/drillstring/surface/joint_states") >= 1, 10.0)
+                      and sim.count_subscribers("/drillstring/surface/joint_states") >= 1, 60.0)
     sim.resume()
     return ex, sim, obs, probe, got
 
@@ -51,16 +51,16 @@ def test_estimate_converges_and_events_are_published(ctx):
 
     ex, sim, obs, probe, got = graph(ctx)
     try:
-        assert spin_until(ex, lambda: len(got["est"]) >= 2500, 60.0), len(got["est"])
+        assert spin_until(ex, lambda: len(got["est"]) >= 2500, 300.0), len(got["est"])
         common = sorted(k for k in set(got["est"]) & set(got["truth"]) if k > 5e9)
         err = np.array([got["est"][k][0] - got["truth"][k][0] for k in common])
         assert len(common) > 1500 and np.sqrt(np.mean(err**2)) < 0.3
-        assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.ERROR for s in got["events"]), 20.0)
+        assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.ERROR for s in got["events"]), 120.0)
         st = next(s for s in got["events"] if s.level == DiagnosticStatus.ERROR)
         assert isinstance(st.level, bytes) and st.level == DiagnosticStatus.ERROR
         keys = {kv.key for kv in st.values}
         assert {"ssi", "period_s", "stick_fraction", "min_bit_speed", "max_bit_speed", "start_time"} <= keys
-        assert spin_until(ex, lambda: any(s.name.endswith("observer") for s in got["diag"]), 5.0)
+        assert spin_until(ex, lambda: any(s.name.endswith("observer") for s in got["diag"]), 30.0)
         health = [s for s in got["diag"] if s.name.endswith("observer")][-1]
         assert health.level == DiagnosticStatus.OK and {kv.key for kv in health.values} >= {"input_rate_hz", "last_sample_age_s", "samples_skipped", "design"}
     finally:
@@ -72,7 +72,7 @@ def test_wob_drop_clears_stick_slip(ctx):
 
     ex, sim, obs, probe, got = graph(ctx, "wob-step", rtf=12.0)
     try:
-        assert spin_until(ex, lambda: any(dict((kv.key, kv.value) for kv in s.values).get("kind") == "clear" for s in got["events"]), 40.0)
+        assert spin_until(ex, lambda: any(dict((kv.key, kv.value) for kv in s.values).get("kind") == "clear" for s in got["events"]), 300.0)
         clear = [s for s in got["events"] if dict((kv.key, kv.value) for kv in s.values)["kind"] == "clear"][-1]
         assert clear.level == DiagnosticStatus.OK
         assert float(dict((kv.key, kv.value) for kv in clear.values)["time"]) > 20.0
@@ -83,7 +83,7 @@ def test_wob_drop_clears_stick_slip(ctx):
 def test_runtime_parameters_refused_with_reason_and_node_keeps_running(ctx):
     ex, sim, obs, probe, got = graph(ctx, rtf=4.0)
     try:
-        assert spin_until(ex, lambda: len(got["est"]) > 50, 20.0)
+        assert spin_until(ex, lambda: len(got["est"]) > 50, 120.0)
         bad = sim.set_parameters([Parameter("motor_voltage", value=5000.0)])[0]
         assert not bad.successful and "motor_voltage" in bad.reason
         assert not sim.set_parameters([Parameter("publish_rate", value=10.0)])[0].successful
@@ -96,7 +96,7 @@ def test_runtime_parameters_refused_with_reason_and_node_keeps_running(ctx):
         res = obs.set_parameters_atomically([Parameter("design", value="poles"), Parameter("poles", value="paper-perturbed")])
         assert res.successful and obs.design.label.startswith("poles(-10,-100")
         n = len(got["est"])
-        assert spin_until(ex, lambda: len(got["est"]) > n + 50, 20.0)
+        assert spin_until(ex, lambda: len(got["est"]) > n + 50, 120.0)
     finally:
         teardown(ex, sim, obs, probe)
 
@@ -106,10 +106,10 @@ def test_observer_reports_stale_input(ctx):
 
     ex, sim, obs, probe, got = graph(ctx, rtf=4.0)
     try:
-        assert spin_until(ex, lambda: len(got["est"]) > 50, 20.0)
+        assert spin_until(ex, lambda: len(got["est"]) > 50, 120.0)
         sim.paused = True
         got["diag"].clear()
-        assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.STALE for s in got["diag"] if s.name.endswith("observer")), 6.0)
+        assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.STALE for s in got["diag"] if s.name.endswith("observer")), 60.0)
     finally:
         teardown(ex, sim, obs, probe)
 
@@ -143,9 +143,9 @@ def test_live_noise_equals_offline(ctx):
     for n in (sim, probe):
         ex.add_node(n)
     try:
-        assert spin_until(ex, lambda: sim.count_subscribers("/drillstring/motor/power") >= 1, 10.0)
+        assert spin_until(ex, lambda: sim.count_subscribers("/drillstring/motor/power") >= 1, 60.0)
         sim.resume()
-        assert spin_until(ex, lambda: sim.finished and len(got["speed"]) == len(got["current"]) == sim.k, 30.0), len(got["speed"])
+        assert spin_until(ex, lambda: sim.finished and len(got["speed"]) == len(got["current"]) == sim.k, 120.0), len(got["speed"])
     finally:
         teardown(ex, sim, probe)
     off = simulate(dataclasses.replace(preset("voltage-step"), noise=SensorNoise(0.01, 0.1)), rate=100.0, duration=3.0)

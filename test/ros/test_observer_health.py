@@ -40,7 +40,7 @@ class Feed:
         self.ex.add_node(self.node)
         self.sent = 0
         assert spin_until(self.ex, lambda: self.pj.get_subscription_count() and self.pp.get_subscription_count()
-                          and self.node.count_publishers("/diagnostics"), 10.0)
+                          and self.node.count_publishers("/diagnostics"), 60.0)
 
     def send(self, t_ns: int, speed: float, current: float | None, volt: float = 125.0, torque: float = 0.0) -> None:
         from builtin_interfaces.msg import Time
@@ -53,7 +53,7 @@ class Feed:
             self.pp.publish(self.BatteryState(header=h, voltage=volt, current=current))
             self.sent += 1
 
-    def drain(self, timeout: float = 10.0) -> None:
+    def drain(self, timeout: float = 60.0) -> None:
         assert spin_until(self.ex, lambda: self.obs.received >= self.sent, timeout), (self.obs.received, self.sent)
 
     def paced(self, seconds: float, rate: float, power: bool = True, torque: float = 0.0, until=None) -> bool:
@@ -108,12 +108,12 @@ def test_waiting_for_input_is_ok_until_the_first_sample_then_stale_when_it_stops
 
     f = Feed(ctx)
     try:
-        assert spin_until(f.ex, lambda: len(f.diag) >= 3, 6.0)  # > sensor_timeout (1 s) without input
+        assert spin_until(f.ex, lambda: len(f.diag) >= 3, 60.0)  # > sensor_timeout (1 s) without input
         assert all(s.level == DiagnosticStatus.OK and s.message.startswith("waiting for input on /drillstring/surface/joint_states")
                    for s in f.diag), [(s.level, s.message) for s in f.diag]
         f.paced(1.0, 20.0)
         f.diag.clear()
-        assert spin_until(f.ex, lambda: any(s.level == DiagnosticStatus.STALE for s in f.diag), 6.0)
+        assert spin_until(f.ex, lambda: any(s.level == DiagnosticStatus.STALE for s in f.diag), 60.0)
         assert "no input for" in next(s for s in f.diag if s.level == DiagnosticStatus.STALE).message
     finally:
         f.close()
@@ -145,10 +145,10 @@ def test_live_credibility_of_a_noisy_stream(ctx, design, level, credible):
         for k in range(400):  # 4 s of samples: judged from ~1.2 s after the start (the filter's settling)
             f.send(int(t[k]), float(traj.surface_speed[k]), float(traj.motor_current[k]), float(traj.truth.voltage[k]))
             if k % 100 == 99:
-                f.drain(30.0)
-        f.drain(30.0)
+                f.drain(120.0)
+        f.drain(120.0)
         f.diag.clear()
-        assert spin_until(f.ex, lambda: any(f.values(s).get("estimate_credible") in ("yes", "no") for s in f.diag), 5.0)
+        assert spin_until(f.ex, lambda: any(f.values(s).get("estimate_credible") in ("yes", "no") for s in f.diag), 30.0)
         st = next(s for s in f.diag if f.values(s).get("estimate_credible") in ("yes", "no"))
         v = f.values(st)
         assert st.level == getattr(DiagnosticStatus, level) and v["estimate_credible"] == credible, (st.level, st.message)

@@ -65,13 +65,42 @@ def publisher(ctx, topics: list[str], depth: int = 20000):
     return node, pubs, JointState
 
 
-def wait_matched(pubs, n=1, timeout=20.0):
+def wait_matched(pubs, n=1, timeout=120.0):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if all(p.get_subscription_count() >= n for p in pubs):
             return True
         time.sleep(0.05)
     return False
+
+
+def recorder_counts(node) -> dict[str, int]:
+    """{topic: messages written} as the recorder process says in its /diagnostics (1 Hz, wall time)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    seen: dict[str, int] = {}
+
+    def on_diag(m):
+        for st in m.status:
+            if st.name.endswith(": bag"):
+                seen.update({kv.key[len("count "):]: int(kv.value) for kv in st.values if kv.key.startswith("count ")})
+
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+    return seen
+
+
+def wait_recorded(ctx, node, seen: dict[str, int], topics: list[str], n: int, timeout: float = 120.0) -> bool:
+    """Spin ``node`` until the recorder says it wrote ``n`` messages of each topic: a signal sent
+    before then stops it with messages still queued for it (a loaded 2-core machine runs the
+    recorder seconds behind a 1 kHz publisher)."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    try:
+        return spin_until(ex, lambda: all(seen.get(t, 0) >= n for t in topics), timeout)
+    finally:
+        ex.shutdown()
 
 
 def blast(pubs, JointState, rate: float, seconds: float) -> int:
@@ -106,9 +135,9 @@ def test_live_graph_recorded_and_read_back_by_two_readers(ctx, tmp_path):
     for n in (sim, obs, rec):
         ex.add_node(n)
     wanted = {"/drillstring/surface/joint_states", "/drillstring/motor/power", "/drillstring/truth/bit", "/drillstring/estimate/bit"}
-    assert spin_until(ex, lambda: (rec.discover() or True) and wanted <= {k for k, v in rec.subs.items() if v}, 20.0)
+    assert spin_until(ex, lambda: (rec.discover() or True) and wanted <= {k for k, v in rec.subs.items() if v}, 60.0)
     sim.resume()
-    assert spin_until(ex, lambda: sim.finished and rec.counts.get("/drillstring/truth/bit", 0) >= sim.k, 30.0)
+    assert spin_until(ex, lambda: sim.finished and rec.counts.get("/drillstring/truth/bit", 0) >= sim.k, 300.0)
     rec.close()
     ex.shutdown()
     for n in (sim, obs, rec):
@@ -139,15 +168,16 @@ def test_live_graph_recorded_and_read_back_by_two_readers(ctx, tmp_path):
 def test_no_loss_at_1khz_reliable_and_clean_sigint(ctx, domain, tmp_path):
     topics = ["/drillstring/load/a", "/drillstring/load/b", "/drillstring/load/c"]
     node, pubs, JS = publisher(ctx, topics)
+    seen = recorder_counts(node)
     proc = recorder_proc(tmp_path / "bag", domain)
     try:
         assert wait_matched(pubs), "recorder did not subscribe"
         time.sleep(0.5)
         n = blast(pubs, JS, 1000.0, 5.0)
-        time.sleep(1.5)
+        assert wait_recorded(ctx, node, seen, topics, n), (seen, n)
     finally:
         proc.send_signal(signal.SIGINT)
-        code = proc.wait(timeout=10)
+        code = proc.wait(timeout=60)
         node.destroy_node()
     assert code == 0, proc.stdout.read()[-4000:]
     got = read_rosbags(tmp_path / "bag")
@@ -158,15 +188,16 @@ def test_no_loss_at_1khz_reliable_and_clean_sigint(ctx, domain, tmp_path):
 
 def test_split_by_duration_and_sigterm(ctx, domain, tmp_path):
     node, pubs, JS = publisher(ctx, ["/drillstring/load/a"])
+    seen = recorder_counts(node)
     proc = recorder_proc(tmp_path / "bag", domain, "--max-bag-duration", "1")
     try:
         assert wait_matched(pubs)
         time.sleep(0.3)
         n = blast(pubs, JS, 500.0, 3.5)
-        time.sleep(1.0)
+        assert wait_recorded(ctx, node, seen, ["/drillstring/load/a"], n), (seen, n)
     finally:
         proc.send_signal(signal.SIGTERM)
-        code = proc.wait(timeout=10)
+        code = proc.wait(timeout=60)
         node.destroy_node()
     assert code == 0
     meta = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
@@ -194,7 +225,7 @@ def test_sigkill_then_repair_loses_at_most_the_last_second(ctx, domain, tmp_path
     from drillstring_observer.io.bag_repair import needs_salvage
 
     assert needs_salvage(bag)
-    r = subprocess.run([*tool_cmd("drillstring_record"), "--repair", str(bag)], capture_output=True, text=True, env=env())
+    r = subprocess.run([*tool_cmd("drillstring_record"), "--repair", str(bag)], capture_output=True, text=True, env=env(), timeout=300)
     assert r.returncode == 0, r.stderr
     got = read_rosbags(bag)["/drillstring/load/a"]
     values = [m.position[0] for _, m in got]
@@ -223,13 +254,14 @@ def test_recorder_reports_samples_lost_and_late_from_the_stamps(ctx, tmp_path):
     for n in (src, rec):
         ex.add_node(n)
     try:
-        assert spin_until(ex, lambda: (rec.discover() or True) and rec.subs.get("/drillstring/surface/joint_states"), 10.0)
+        assert spin_until(ex, lambda: (rec.discover() or True) and rec.subs.get("/drillstring/surface/joint_states")
+                          and pub.get_subscription_count() >= 1, 60.0)
         stamps = [k * 10_000_000 for k in range(100) if not 40 <= k < 50] + [45 * 10_000_000]  # 10 missing, 1 late
         for t in stamps:
             pub.publish(JointState(header=M.header(t), name=["top_drive"], position=[0.0], velocity=[1.0], effort=[0.0]))
-        assert spin_until(ex, lambda: rec.counts.get("/drillstring/surface/joint_states", 0) == len(stamps), 10.0)
+        assert spin_until(ex, lambda: rec.counts.get("/drillstring/surface/joint_states", 0) == len(stamps), 60.0)
         assert rec.losses() == {"/drillstring/surface/joint_states": (10, 1)}
-        assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.WARN and "10 lost, 1 late" in s.message for s in diag), 5.0)
+        assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.WARN and "10 lost, 1 late" in s.message for s in diag), 30.0)
     finally:
         rec.close()
         ex.shutdown()

@@ -52,17 +52,23 @@ def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(obs)
     ex.add_node(probe)
+    offline_events = [(r["kind"], r["severity"], r["time_s"]) for r in csv.DictReader((bag / "analysis" / "events.csv").read_text().splitlines())]
     e = env()
     e["ROS_DOMAIN_ID"] = str(domain)
-    replay = subprocess.Popen([*exe("drillstring_replay"), str(bag / "bag"), "--rate", "4", "--delay", "2"], env=e,
+    # the replay starts once its publishers matched the observer's subscriptions (a fixed --delay was too short
+    # for DDS discovery on a loaded machine: samples published before the match never reach the observer)
+    replay = subprocess.Popen([*exe("drillstring_replay"), str(bag / "bag"), "--rate", "4", "--delay", "0", "--wait-subscribers", "1"], env=e,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        assert spin_until(ex, lambda: replay.poll() is not None and len(est) >= 4001, 120.0), (len(est), replay.poll())
+        assert spin_until(ex, lambda: replay.poll() is not None and len(est) >= 4001, 600.0), (len(est), replay.poll())
+        # the detector looks at its last samples in the observer's 1 Hz (wall time) status timer: its last events can
+        # come a second or more after the last estimate
+        assert spin_until(ex, lambda: len(events) >= len(offline_events), 60.0), (len(events), len(offline_events))
         spin_until(ex, lambda: False, 0.5)
     finally:
         if replay.poll() is None:
             replay.send_signal(signal.SIGINT)
-        out, _ = replay.communicate(timeout=10)
+        out, _ = replay.communicate(timeout=60)
         ex.shutdown()
         obs.destroy_node()
         probe.destroy_node()
@@ -73,7 +79,6 @@ def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
     live = np.array([est[k] for k in off])
     assert np.max(np.abs(live[:, 0] - offline[:, 0])) < 1e-6
     assert np.max(np.abs(live[:, 1] - offline[:, 1])) < 1e-3
-    offline_events = [(r["kind"], r["severity"], r["time_s"]) for r in csv.DictReader((bag / "analysis" / "events.csv").read_text().splitlines())]
     live_events = [(kv["kind"], kv["severity"], f"{float(kv['time']):.3f}") for kv in (dict((x.key, x.value) for x in s.values) for s in events)]
     assert live_events == offline_events and len(live_events) >= 1  # voltage-step: severe throughout (issue 12: 200 V still stops the bit)
 
@@ -112,16 +117,19 @@ def test_replay_publishes_only_the_inputs_by_default(ctx, domain, tmp_path, args
         probe.create_subscription(JointState, topic, lambda m, topic=topic: got.__setitem__(topic, got[topic] + 1), qos)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(probe)
-    # --delay: the replay publishes volatile; on a loaded machine discovery took more than 3 s (31 of 100 received)
-    replay = subprocess.Popen([*exe("drillstring_replay"), str(log), "--rate", "0", "--delay", "8", *args],
+    # the replay publishes volatile: it waits until each replayed topic matched the probe (a fixed --delay 3 was too
+    # short for discovery on a loaded machine: 31 of 100 received); with --delay 0 and --rate 0 a replay that did
+    # not wait would send all 100 before discovery ends
+    replay = subprocess.Popen([*exe("drillstring_replay"), str(log), "--rate", "0", "--delay", "0", "--wait-subscribers", "1", *args],
                               env={**env(), "ROS_DOMAIN_ID": str(domain)}, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        assert spin_until(ex, lambda: replay.poll() is not None and got["/drillstring/surface/joint_states"] >= 100, 45.0), got
+        assert spin_until(ex, lambda: replay.poll() is not None and got["/drillstring/surface/joint_states"] >= 100
+                          and got["/drillstring/estimate/bit"] >= estimates, 300.0), got
         spin_until(ex, lambda: False, 0.3)
     finally:
         if replay.poll() is None:
             replay.send_signal(signal.SIGINT)
-        _, err = replay.communicate(timeout=10)
+        _, err = replay.communicate(timeout=60)
         ex.shutdown()
         probe.destroy_node()
     assert replay.returncode == 0, err
