@@ -368,6 +368,7 @@ RECORD_LOAD = r'''
 import sys, time, rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Header
 from builtin_interfaces.msg import Time
 rate, seconds, ntopics = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
@@ -375,7 +376,12 @@ rclpy.init()
 node = rclpy.create_node("load")
 qos = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
 pubs = [node.create_publisher(JointState, f"/drillstring/load/t{i}", qos) for i in range(ntopics)]
-end = time.monotonic() + 20
+written = {}  # the recorder's own counts, from its /diagnostics (1 Hz)
+def on_diag(m):
+    for st in m.status:
+        written.update({kv.key[6:]: int(kv.value) for kv in st.values if kv.key.startswith("count ")})
+node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+end = time.monotonic() + 120
 while time.monotonic() < end and not all(p.get_subscription_count() for p in pubs):
     time.sleep(0.05)
 time.sleep(0.5)
@@ -389,7 +395,11 @@ for k in range(n):
     d = t0 + (k + 1) / rate - time.perf_counter()
     if d > 0:
         time.sleep(d)
-time.sleep(2.0)
+# until the recorder wrote all (a loaded machine runs it seconds behind; a fixed wait counted its lag as a loss),
+# or 60 s: then what is missing is lost
+end = time.monotonic() + 60
+while time.monotonic() < end and not all(written.get(p.topic_name, 0) >= n for p in pubs):
+    rclpy.spin_once(node, timeout_sec=0.1)
 print(n)
 '''
 
@@ -408,7 +418,7 @@ def bench_recorder(quick: bool, workdir: Path) -> dict:
     try:
         t0 = time.perf_counter()
         c0 = _cpu_seconds(rec.pid)
-        r = subprocess.run([sys.executable, "-c", RECORD_LOAD, "1000", str(seconds), "5"], env=env, capture_output=True, text=True, timeout=seconds + 60)
+        r = subprocess.run([sys.executable, "-c", RECORD_LOAD, "1000", str(seconds), "5"], env=env, capture_output=True, text=True, timeout=seconds + 300)
         wall = time.perf_counter() - t0
         cpu = _cpu_seconds(rec.pid) - c0
     finally:

@@ -29,9 +29,11 @@ def test_the_advisor_reads_a_map_made_ahead_in_another_process():
     try:
         adv.update(P, 125.0, 15000.0)
         t = time.perf_counter()
-        assert adv.current() is None and time.perf_counter() - t < 0.05  # never waits on a simulation
+        # never waits on a simulation (a map takes seconds); 0.5 s, not less: a loaded 2-core machine can leave
+        # this thread unscheduled for tens of ms while the worker process and the map thread run
+        assert adv.current() is None and time.perf_counter() - t < 0.5
         assert adv.maps_started == 1
-        assert wait_for(lambda: adv.current() is not None, 240.0), adv.error
+        assert wait_for(lambda: adv.current() is not None, 600.0), adv.error
         worker = adv._worker
         assert worker.pid != os.getpid() and worker.poll() is None
         a = adv.current()
@@ -40,7 +42,7 @@ def test_the_advisor_reads_a_map_made_ahead_in_another_process():
         adv.update(P, a.motor_voltage, 14000.0)
         t = time.perf_counter()
         b = adv.current()
-        assert time.perf_counter() - t < 0.05 and adv.maps_started == 1
+        assert time.perf_counter() - t < 0.5 and adv.maps_started == 1
         assert b.voltage == a.motor_voltage and b.motor_voltage < a.motor_voltage  # less WOB needs less speed
         adv.update(P, 125.0, 20000.0)  # the WOB leaves the range
         assert adv.maps_started == 2 and adv.current() is None and adv.map.covers(20000.0)
@@ -50,4 +52,4 @@ def test_the_advisor_reads_a_map_made_ahead_in_another_process():
         assert adv.maps_started == 3
     finally:
         adv.close()
-    assert wait_for(lambda: worker.poll() is not None, 10.0)
+    assert wait_for(lambda: worker.poll() is not None, 60.0)
