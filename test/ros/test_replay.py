@@ -137,3 +137,10 @@ def test_replay_publishes_only_the_inputs_by_default(ctx, domain, tmp_path, args
     n = 100 + estimates
     tail = " (left out: /drillstring/estimate/bit; --all-topics replays them)" if not estimates else ""
     assert err.splitlines()[-1] == f"drillstring_replay: {n} messages replayed from {log}{tail}", err
+
+
+def test_wait_subscribers_below_0_is_one_line(tmp_path):
+    log = _bag_with_outputs(tmp_path / "log", n=2)
+    r = subprocess.run([*exe("drillstring_replay"), str(log), "--wait-subscribers", "-1"], env=env(), capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 2 and r.stderr == "drillstring_replay: error: --wait-subscribers must be >= 0, got -1\n", r.stderr
