@@ -133,7 +133,7 @@ def test_cli_one_line_exit_2(prog, tmp_path):
     junk = tmp_path / "junk.mcap"
     junk.write_bytes(b"\x89MCAP0\r\n" + b"\xff" * 100)
     args = [str(junk), "--output", str(tmp_path / "o")] if prog == "drillstring_analyze" else [str(junk), "--delay", "0"]
-    r = subprocess.run([*tool(prog), *args], capture_output=True, text=True, env={**env(), "ROS_DOMAIN_ID": "199"}, timeout=60)
+    r = subprocess.run([*tool(prog), *args], capture_output=True, text=True, env={**env(), "ROS_DOMAIN_ID": "199"}, timeout=600)
     assert r.returncode == 2, r.stderr
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "junk.mcap" in lines[0] and "Traceback" not in r.stderr

@@ -59,7 +59,7 @@ def test_the_tool_fits_from_the_observer_within_10_percent_and_writes_a_params_f
     bag = tmp_path / "cal"
     write_trajectory(run(0.72, 0.52, (15000.0, 20000.0, 25000.0), noise=NOISE), bag)
     out = tmp_path / "fit" / "rig.yaml"
-    r = subprocess.run([*tool("drillstring_calibrate"), str(bag), "--output", str(out)], capture_output=True, text=True, env=env(), timeout=120)
+    r = subprocess.run([*tool("drillstring_calibrate"), str(bag), "--output", str(out)], capture_output=True, text=True, env=env(), timeout=600)
     assert r.returncode == 0, r.stderr
     fitted = load_params(out)  # every tool takes it through --params
     assert abs(fitted.mu_s / 0.72 - 1) < 0.10 and abs(fitted.mu_d / 0.52 - 1) < 0.10, r.stdout

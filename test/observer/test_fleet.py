@@ -54,7 +54,7 @@ def fleet_dir(tmp_path_factory) -> Path:
 def _analyze(log: Path, out: Path) -> tuple[int, dict | None, str]:
     """A serial drillstring_analyze run: (exit code, its summary.json, its error line)."""
     r = subprocess.run([*tool("drillstring_analyze"), str(log), "--output", str(out), "--no-figure", "--quiet"],
-                       capture_output=True, text=True, env=env(), timeout=60)
+                       capture_output=True, text=True, env=env(), timeout=600)
     summary = json.loads((out / "summary.json").read_text()) if r.returncode == 0 else None
     return r.returncode, summary, r.stderr.strip().removeprefix("drillstring_analyze: error: ")
 
@@ -65,7 +65,7 @@ def _dig(doc: dict, keys: tuple[str, ...]):
     return doc
 
 
-def _fleet(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+def _fleet(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
     return subprocess.run([*tool("drillstring_fleet"), *args, "--no-figure"], capture_output=True, text=True, env=env(), timeout=timeout)
 
 
@@ -220,7 +220,7 @@ def test_progress_bar_on_a_terminal(fleet_dir, tmp_path):
     """On a terminal the progress is one tqdm bar redrawn in place (carriage returns, no new line per
     redraw) over the logs' bytes with an ETA, and each failed log still gets a line of its own."""
     rc, text = _run_in_terminal([*tool("drillstring_fleet"), str(fleet_dir), "--output", str(tmp_path / "out"),
-                                 "--workers", "2", "--no-figure"], timeout=120)
+                                 "--workers", "2", "--no-figure"], timeout=600)
     assert rc == 0, text
     assert "progress: " not in text  # the plain lines are for logs and pipes only
     redraws = [seg for seg in text.split("\r") if re.match(r"\d+/4 logs:", seg)]

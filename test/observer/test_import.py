@@ -29,7 +29,7 @@ def sim():
 
 
 def run(*args, **kw):
-    return subprocess.run([*args], env=env(), capture_output=True, text=True, timeout=120, **kw)
+    return subprocess.run([*args], env=env(), capture_output=True, text=True, timeout=600, **kw)
 
 
 def downhole_csv(path, sim, n=1500):

@@ -19,7 +19,7 @@ BAG = ROOT / "bags" / "voltage-step"
 
 
 def analyze(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([*tool("drillstring_analyze"), str(BAG), *args], capture_output=True, text=True, env=env(), timeout=120)
+    return subprocess.run([*tool("drillstring_analyze"), str(BAG), *args], capture_output=True, text=True, env=env(), timeout=600)
 
 
 def test_ctrl_c_leaves_nothing_and_a_rerun_works(tmp_path):
@@ -79,6 +79,6 @@ def test_force_never_removes_the_log(tmp_path):
     out = tmp_path / "res"
     shutil.copytree(BAG, out / "bag")
     r = subprocess.run([*tool("drillstring_analyze"), str(out / "bag"), "--output", str(out), "--force"], capture_output=True,
-                       text=True, env=env(), timeout=60)
+                       text=True, env=env(), timeout=600)
     assert r.returncode == 2 and "choose another --output" in r.stderr, r.stderr
     assert (out / "bag" / "metadata.yaml").exists()

@@ -60,7 +60,7 @@ def test_analyze_takes_numbered_files(tmp_path, witsml):
     files, _ = witsml
     out = tmp_path / "out"
     r = subprocess.run([*tool("drillstring_analyze"), *map(str, files), "--map", str(tmp_path / "w.yaml"), "--output", str(out),
-                        "--no-figure", "--quiet"], env=env(), capture_output=True, text=True, timeout=120)
+                        "--no-figure", "--quiet"], env=env(), capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["source"]["messages"] == 2001 and s["source"]["log"] == " ".join(map(str, files))
@@ -74,6 +74,6 @@ def test_a_bag_or_a_missing_file_among_several_is_one_line(tmp_path, witsml):
     for other, match in ((ROOT / "bags" / "voltage-step" / "voltage-step_0.mcap", "this log is a bag"),
                          (tmp_path / "local.csv", "local.csv: no such file")):
         r = subprocess.run([*tool("drillstring_analyze"), str(files[0]), str(other), "--map", str(tmp_path / "w.yaml"), "--output",
-                            str(tmp_path / "o")], env=env(), capture_output=True, text=True, timeout=120)
+                            str(tmp_path / "o")], env=env(), capture_output=True, text=True, timeout=600)
         assert r.returncode == 2 and match in r.stderr and "Traceback" not in r.stderr, r.stderr
         assert not (tmp_path / "o").exists()

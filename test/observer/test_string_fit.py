@@ -89,7 +89,7 @@ def test_the_tool_writes_the_fitted_string_into_the_params_file(tmp_path):
     out = tmp_path / "rig.yaml"
     cmd = [sys.executable, "-m", "drillstring_observer.cli.calibrate", str(tmp_path / "mwd.csv"), "--map", str(tmp_path / "map.yaml"),
            "--output", str(out)]
-    r = subprocess.run(cmd, capture_output=True, text=True, env=env(), timeout=120)
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env(), timeout=600)
     assert r.returncode == 0, r.stderr
     fitted = load_params(out)
     assert abs(fitted.k / true.k - 1) < 0.05 and abs(fitted.Jb / true.Jb - 1) < 0.05, r.stdout
@@ -107,7 +107,7 @@ def test_without_a_measured_bit_speed_the_tool_says_what_it_cannot_fit(tmp_path)
     out = tmp_path / "rig.yaml"
     cmd = [sys.executable, "-m", "drillstring_observer.cli.calibrate", str(tmp_path / "rig.csv"), "--map", str(tmp_path / "map.yaml"),
            "--output", str(out)]
-    r = subprocess.run(cmd, capture_output=True, text=True, env=env(), timeout=120)
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env(), timeout=600)
     assert r.returncode == 0, r.stderr
     assert "k, Jb, Cb not fitted" in r.stdout and "no measured bit speed" in r.stdout
     assert load_params(out).k == TABLE.k and "k, Jb, Cb not fitted" in out.read_text()

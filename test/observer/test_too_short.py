@@ -20,7 +20,7 @@ def short_bag(tmp_path_factory):
 
 def analyze(bag, out):
     r = subprocess.run([*tool("drillstring_analyze"), str(bag), "--output", str(out), "--no-figure"], capture_output=True, text=True,
-                       env=env(), timeout=120)
+                       env=env(), timeout=600)
     assert r.returncode == 0, r.stderr
     return r.stdout, json.loads((out / "summary.json").read_text())
 

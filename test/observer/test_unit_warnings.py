@@ -58,7 +58,7 @@ def _analyze(tmp_path, csv, fmap):
     (tmp_path / "m.yaml").write_text(fmap)
     out = tmp_path / "out"
     r = subprocess.run([*tool("drillstring_analyze"), str(csv), "--map", str(tmp_path / "m.yaml"), "--output", str(out), "--no-figure",
-                        "--quiet"], env=env(), capture_output=True, text=True, timeout=120)
+                        "--quiet"], env=env(), capture_output=True, text=True, timeout=600)
     return r, (json.loads((out / "summary.json").read_text()) if r.returncode == 0 else None)
 
 

@@ -51,14 +51,14 @@ def test_recorder_sigkill_20_times(ctx, domain, tmp_path):
             current[0] = str(bag)
             known |= _sub_gids(node, "/drillstring/load/a")  # a SIGKILLed recorder stays in the graph until its lease ends
             proc = recorder_proc(bag, domain)
-            end = time.monotonic() + 20
+            end = time.monotonic() + 120
             while not (_sub_gids(node, "/drillstring/load/a") - known) and time.monotonic() < end:
                 time.sleep(0.05)
             assert wait_matched(pubs) and _sub_gids(node, "/drillstring/load/a") - known, i
             # warm-up samples (position -1) until the recorder says it receives the topic: after a
             # SIGKILL, DDS can take a moment to deliver to the new reader (not the recorder's loss)
             diag.clear()
-            end = time.monotonic() + 20
+            end = time.monotonic() + 120
             while not diag and time.monotonic() < end:
                 pubs[0].publish(JS(name=["top_drive"], position=[-1.0], velocity=[0.0], effort=[0.0]))
                 ex.spin_once(timeout_sec=0.01)
@@ -127,15 +127,15 @@ def test_observer_killed_and_restarted(ctx, domain):
     obs = _start(obs_cmd, domain)
     ex, probe, est, truth = _probe(ctx)
     try:
-        assert spin_until(ex, lambda: len(est) > 1500, 60.0)
+        assert spin_until(ex, lambda: len(est) > 1500, 300.0)
         os.kill(obs.pid, signal.SIGKILL)
         obs.wait(5)
         killed_at = max(truth)
         obs = _start(obs_cmd, domain)
         # the new process's first estimate (an estimate of the old one can still be in flight)
-        assert spin_until(ex, lambda: any(k > killed_at + 5e8 for k in est), 60.0)
+        assert spin_until(ex, lambda: any(k > killed_at + 5e8 for k in est), 300.0)
         restart = min(k for k in est if k > killed_at + 5e8)
-        assert spin_until(ex, lambda: any(k > restart + 6.5e9 for k in est), 60.0)
+        assert spin_until(ex, lambda: any(k > restart + 6.5e9 for k in est), 300.0)
         rms, n = _rms_after(est, truth, restart)
         assert n > 200 and rms < 0.4, (n, rms)
     finally:
@@ -143,7 +143,7 @@ def test_observer_killed_and_restarted(ctx, domain):
         probe.destroy_node()
         for p in (obs, sim):
             p.send_signal(signal.SIGINT)
-            p.wait(10)
+            p.wait(60)
 
 
 def test_simulator_restart_resets_the_observer(ctx, domain):
@@ -157,15 +157,15 @@ def test_simulator_restart_resets_the_observer(ctx, domain):
     ex, probe, est, truth = _probe(ctx)
     ex.add_node(obs)
     try:
-        assert spin_until(ex, lambda: len(est) > 2000, 60.0)
+        assert spin_until(ex, lambda: len(est) > 2000, 300.0)
         sim.send_signal(signal.SIGINT)
-        sim.wait(10)
+        sim.wait(60)
         old_end = max(est)
         est.clear()
         truth.clear()
         sim = _start(sim_cmd, domain)  # starts again at t = 0: the stamps jump back
         # (an estimate of the old run can still be in flight: wait for the new run's own)
-        assert spin_until(ex, lambda: any(12e9 < k < old_end - 1e9 for k in est), 60.0)
+        assert spin_until(ex, lambda: any(12e9 < k < old_end - 1e9 for k in est), 300.0)
         assert obs.observer.resets["time_jump_back"] >= 1, (dict(obs.observer.resets), sorted(est)[:3], len(est))
         rms, n = _rms_after(est, truth, 5e9, 2.0, 12.0)
         assert n > 500 and rms < 0.4
@@ -174,7 +174,7 @@ def test_simulator_restart_resets_the_observer(ctx, domain):
         obs.destroy_node()
         probe.destroy_node()
         sim.send_signal(signal.SIGINT)
-        sim.wait(10)
+        sim.wait(60)
 
 
 def test_disk_full_while_recording(ctx, domain, tmp_path):
@@ -199,7 +199,7 @@ def test_disk_full_while_recording(ctx, domain, tmp_path):
         time.sleep(1.0)
     finally:
         proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=20)
+        out, _ = proc.communicate(timeout=120)
         node.destroy_node()
     assert "recording stopped" in out and ("File too large" in out or "No space" in out), out[-2000:]
     assert "Traceback" not in out

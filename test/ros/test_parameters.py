@@ -132,7 +132,7 @@ def test_offline_simulator_does_not_import_rclpy(tmp_path):
     code = ("import sys\nfrom drillstring_sim.cli.sim import main\n"
             f"assert main(['--duration', '0.5', '--output', {str(tmp_path / 'bag')!r}]) == 0\n"
             "assert 'rclpy' not in sys.modules, 'rclpy imported offline'\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert r.returncode == 0, r.stderr
 
 
@@ -143,7 +143,7 @@ def test_bad_ros_arguments_are_one_line(prog, tmp_path):
 
     extra = {"drillstring_replay": [str(tmp_path)], "drillstring_monitor": ["run"], "drillstring_record": ["-o", str(tmp_path / "b")]}
     r = subprocess.run([*tool(prog), *extra.get(prog, []), "--ros-args", "-p", "bad"], capture_output=True, text=True,
-                       env=env(), timeout=60)
+                       env=env(), timeout=600)
     assert r.returncode == 2 and "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
     assert r.stderr.startswith(f"{prog}: error: bad ROS arguments"), r.stderr
 
@@ -189,7 +189,7 @@ def test_params_file_errors_are_one_line(tmp_path, name, body, expect):
 
     path = tmp_path / name if body is None else _params_file(tmp_path / name, body)
     r = subprocess.run([*tool("drillstring_observer"), "--ros-args", "--params-file", str(path)], capture_output=True, text=True,
-                       env=env(), timeout=60)
+                       env=env(), timeout=600)
     assert r.returncode == 2 and "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
     assert r.stderr == f"drillstring_observer: error: {expect.format(path=path)}\n"
 

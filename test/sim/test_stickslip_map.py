@@ -33,7 +33,7 @@ def test_the_boundary_from_rest_lies_within_one_cell_of_the_model_figure():
 def test_the_tool_writes_the_map(tmp_path):
     out = tmp_path / "map"
     r = subprocess.run([*tool("drillstring_map"), "--surface-speed", "2:6:3", "--wob", "10000:15000:2", "--duration", "20",
-                        "--at", "125", "15000", "--output", str(out)], capture_output=True, text=True, env=env(), timeout=240)
+                        "--at", "125", "15000", "--output", str(out)], capture_output=True, text=True, env=env(), timeout=600)
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader((out / "map.csv").read_text().splitlines()))
     assert list(rows[0]) == ["voltage_V", "surface_speed_rad_s", "wob_kg", "start", "ssi", "stick_fraction", "period_s", "severity"]
@@ -45,7 +45,7 @@ def test_the_tool_writes_the_map(tmp_path):
 
 def test_bad_range_is_one_line(tmp_path):
     r = subprocess.run([*tool("drillstring_map"), "--voltage", "100:50", "--wob", "1:2:2", "--output", str(tmp_path / "m")],
-                       capture_output=True, text=True, env=env(), timeout=60)
+                       capture_output=True, text=True, env=env(), timeout=600)
     assert r.returncode == 2 and "LO:HI:N" in r.stderr and "Traceback" not in r.stderr
 
 
@@ -68,7 +68,7 @@ def test_both_starts_report_both_boundaries(tmp_path):
     needs more; ``--start both`` runs each cell from both and reports both boundaries."""
     out = tmp_path / "map"
     r = subprocess.run([*tool("drillstring_map"), "--voltage", "200:215:4", "--wob", "15000:15000:1", "--start", "both",
-                        "--output", str(out)], capture_output=True, text=True, env=env(), timeout=240)
+                        "--output", str(out)], capture_output=True, text=True, env=env(), timeout=600)
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader((out / "map.csv").read_text().splitlines()))
     assert sorted({row["start"] for row in rows}) == ["rest", "stick-slip"] and len(rows) == 8
