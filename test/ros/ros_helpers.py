@@ -24,8 +24,18 @@ _COUNTER = [0]
 
 
 def _try_lock(domain: int) -> bool:
-    _LOCKS.mkdir(exist_ok=True)
-    fd = os.open(_LOCKS / f"{domain}.lock", os.O_RDWR | os.O_CREAT, 0o666)
+    if not _LOCKS.is_dir():
+        _LOCKS.mkdir(exist_ok=True)
+        try:
+            os.chmod(_LOCKS, 0o1777)  # shared by every user of the host, like /tmp
+        except PermissionError:  # made by another user meanwhile
+            pass
+    path = _LOCKS / f"{domain}.lock"
+    fd = os.open(path, os.O_RDONLY | os.O_CREAT, 0o666)  # flock needs no write access
+    try:
+        os.fchmod(fd, 0o666)  # not the umask's: another user opens it too
+    except PermissionError:  # another user's file
+        pass
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
