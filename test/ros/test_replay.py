@@ -18,16 +18,34 @@ from ros_helpers import spin_until
 pytestmark = pytest.mark.ros
 
 
+DURATION = 24.0  # s of log: 12 s at 125 V, then 200 V (stick-slip, severe throughout: issue 12)
+SAMPLES = round(DURATION * 100) + 1
+
+
 def exe(name):
     p = Path(sys.executable).parent / name
     return [str(p)] if p.exists() else tool(name)
+
+
+def open_gate(ex, node, subs: list, topics: dict) -> None:
+    """Once every subscription in ``subs`` matched a replay publisher, a second subscriber on each topic of
+    ``topics`` ({name: type}) for a replay started with ``--wait-subscribers 2``. Discovery runs both ways: the
+    replay's writer can match a subscription before that subscription matched the writer, and a volatile
+    reader drops what a writer it does not know yet sends it (with --delay 0 and one subscriber, a run lost the
+    log's first samples). The second subscriber exists only once the first ones matched, so the replay, which
+    waits for it, starts after."""
+    from rclpy.qos import qos_profile_sensor_data
+
+    assert spin_until(ex, lambda: all(s.get_publisher_count() >= 1 for s in subs), 300.0), [s.get_publisher_count() for s in subs]
+    for topic, cls in topics.items():
+        node.create_subscription(cls, topic, lambda m: None, qos_profile_sensor_data)
 
 
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory):
     d = tmp_path_factory.mktemp("replay")
     scen = d / "noisy.yaml"
-    scen.write_text("duration: 40\nvoltage: [[0, 125], [20, 200]]\nnoise: {surface_speed: 0.01, motor_current: 0.1}\n")
+    scen.write_text(f"duration: {DURATION:g}\nvoltage: [[0, 125], [12, 200]]\nnoise: {{surface_speed: 0.01, motor_current: 0.1}}\n")
     subprocess.run([*exe("drillstring_sim"), "--scenario", str(scen), "--output", str(d / "bag")], check=True, env=env(), capture_output=True)
     out = d / "analysis"
     subprocess.run([*exe("drillstring_analyze"), str(d / "bag"), "--output", str(out), "--csv", "--no-figure", "--causal"], check=True, env=env(), capture_output=True)
@@ -36,10 +54,12 @@ def bag(tmp_path_factory):
 
 def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
     from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import WrenchStamped
     from rclpy.executors import SingleThreadedExecutor
-    from sensor_msgs.msg import JointState
+    from sensor_msgs.msg import BatteryState, JointState
 
     from drillstring_observer.ros.observer_node import ObserverNode
+    from drillstring_sim.io import topics as T
 
     obs = ObserverNode(context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True), Parameter("reliable_input", value=True)])
     import rclpy
@@ -55,12 +75,17 @@ def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
     offline_events = [(r["kind"], r["severity"], r["time_s"]) for r in csv.DictReader((bag / "analysis" / "events.csv").read_text().splitlines())]
     e = env()
     e["ROS_DOMAIN_ID"] = str(domain)
-    # the replay starts once its publishers matched the observer's subscriptions (a fixed --delay was too short
+    # the replay starts once the observer's subscriptions matched its publishers (a fixed --delay 2 was too short
     # for DDS discovery on a loaded machine: samples published before the match never reach the observer)
-    replay = subprocess.Popen([*exe("drillstring_replay"), str(bag / "bag"), "--rate", "4", "--delay", "0", "--wait-subscribers", "1"], env=e,
+    # --rate 2, not 4: one executor runs the observer, /clock and the probe in this process, and at 4x (1600
+    # messages/s in) a loaded 2-core machine fell behind by more than the subscriptions' depth of 1000 (2217 of
+    # 4001 estimates once, with the machine at load 5); 2x keeps up at load 5 (and 2 busy loops)
+    replay = subprocess.Popen([*exe("drillstring_replay"), str(bag / "bag"), "--rate", "2", "--delay", "0", "--wait-subscribers", "2"], env=e,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        assert spin_until(ex, lambda: replay.poll() is not None and len(est) >= 4001, 600.0), (len(est), replay.poll())
+        open_gate(ex, probe, [obs.sub_top, obs.sub_power, obs.sub_wob],
+                  {T.SURFACE_JOINT_STATES: JointState, T.MOTOR_POWER: BatteryState, T.WEIGHT_ON_BIT: WrenchStamped})
+        assert spin_until(ex, lambda: replay.poll() is not None and len(est) >= SAMPLES, 600.0), (len(est), replay.poll())
         # the detector looks at its last samples in the observer's 1 Hz (wall time) status timer: its last events can
         # come a second or more after the last estimate
         assert spin_until(ex, lambda: len(events) >= len(offline_events), 60.0), (len(events), len(offline_events))
@@ -113,16 +138,18 @@ def test_replay_publishes_only_the_inputs_by_default(ctx, domain, tmp_path, args
     probe = rclpy.create_node("probe", context=ctx)
     got = {"/drillstring/surface/joint_states": 0, "/drillstring/estimate/bit": 0}
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    for topic in got:
-        probe.create_subscription(JointState, topic, lambda m, topic=topic: got.__setitem__(topic, got[topic] + 1), qos)
+    subs = {topic: probe.create_subscription(JointState, topic, lambda m, topic=topic: got.__setitem__(topic, got[topic] + 1), qos)
+            for topic in got}
+    replayed = [t for t in got if t == "/drillstring/surface/joint_states" or estimates]
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(probe)
-    # the replay publishes volatile: it waits until each replayed topic matched the probe (a fixed --delay 3 was too
+    # the replay publishes volatile: it starts once the probe matched each replayed topic (a fixed --delay 3 was too
     # short for discovery on a loaded machine: 31 of 100 received); with --delay 0 and --rate 0 a replay that did
     # not wait would send all 100 before discovery ends
-    replay = subprocess.Popen([*exe("drillstring_replay"), str(log), "--rate", "0", "--delay", "0", "--wait-subscribers", "1", *args],
+    replay = subprocess.Popen([*exe("drillstring_replay"), str(log), "--rate", "0", "--delay", "0", "--wait-subscribers", "2", *args],
                               env={**env(), "ROS_DOMAIN_ID": str(domain)}, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
+        open_gate(ex, probe, [subs[t] for t in replayed], dict.fromkeys(replayed, JointState))
         assert spin_until(ex, lambda: replay.poll() is not None and got["/drillstring/surface/joint_states"] >= 100
                           and got["/drillstring/estimate/bit"] >= estimates, 300.0), got
         spin_until(ex, lambda: False, 0.3)
