@@ -30,8 +30,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--duration", type=float, default=0.0, help="replay this many seconds (0 = to the end)")
     ap.add_argument("--delay", type=float, default=1.0, help="wall seconds to wait for subscribers before starting")
     ap.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
-                    help="first wait (as long as it takes) until each replayed topic but /clock has N matched subscribers; "
-                         "then --delay (default 0: do not wait)")
+                    help="first wait (as long as it takes) until each replayed topic but /clock has N matched subscribers, "
+                         "then --delay (for them to match the replay in turn; default 0: do not wait)")
     which = ap.add_mutually_exclusive_group()
     which.add_argument("--topics", nargs="+", default=None, help="only these topics (raw mode)")
     which.add_argument("--all-topics", action="store_true",
