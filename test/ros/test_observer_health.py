@@ -34,13 +34,20 @@ class Feed:
         self.pj = self.node.create_publisher(JointState, "/drillstring/surface/joint_states", qos)
         self.pp = self.node.create_publisher(BatteryState, "/drillstring/motor/power", qos)
         self.diag = []
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: self.diag.extend(s for s in m.status if s.name.endswith("observer")), 100)
+        self.diag_at = []  # (the status's header stamp [s], status)
+        self.first_sent: float | None = None  # time.time() of the first sample paced() sent
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)
         self.ex = SingleThreadedExecutor(context=ctx)
         self.ex.add_node(self.obs)
         self.ex.add_node(self.node)
         self.sent = 0
         assert spin_until(self.ex, lambda: self.pj.get_subscription_count() and self.pp.get_subscription_count()
                           and self.node.count_publishers("/diagnostics"), 60.0)
+
+    def _on_diag(self, m) -> None:
+        ours = [s for s in m.status if s.name.endswith("observer")]
+        self.diag.extend(ours)
+        self.diag_at.extend((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, s) for s in ours)
 
     def send(self, t_ns: int, speed: float, current: float | None, volt: float = 125.0, torque: float = 0.0) -> None:
         from builtin_interfaces.msg import Time
@@ -69,6 +76,8 @@ class Feed:
             while time.monotonic() < due:
                 self.ex.spin_once(timeout_sec=max(0.0, due - time.monotonic()))
             i = k % traj.t.size
+            if self.first_sent is None:
+                self.first_sent = time.time()
             self.send(int(round(k * 1e9 / rate)), float(traj.surface_speed[i]), float(traj.motor_current[i]) if power else None,
                       torque=torque)
             k += 1
@@ -85,11 +94,16 @@ class Feed:
 
 
 def test_input_rate_is_surface_samples_per_second(ctx):
+    from drillstring_observer.ros.observer_health import RATE_WINDOW
+
     f = Feed(ctx, sample_period=0.05)
     streaming = []
 
     def two_while_streaming():
-        streaming[:] = [v for v in map(f.values, f.diag) if v["sample_rate_hz"] != "-" and float(v["last_sample_age_s"]) < 0.3]
+        # statuses whose rate window (RATE_WINDOW, the last second of wall time) lies wholly in the stream: the
+        # first status after the start can count 7 arrivals of a stream that began 0.35 s before it (7 Hz)
+        full = [s for t, s in f.diag_at if f.first_sent is not None and t >= f.first_sent + RATE_WINDOW + 0.05]
+        streaming[:] = [v for v in map(f.values, full) if v["sample_rate_hz"] != "-" and float(v["last_sample_age_s"]) < 0.3]
         return len(streaming) >= 2
 
     try:
