@@ -171,8 +171,8 @@ def test_simulator_behind_publishes_one_sample_a_tick(ctx):
         import time
 
         for n in range(1, 4):
-            sim._tick()
-            t_tick = time.monotonic()
+            t_tick = time.monotonic()  # before the tick: it restarts the schedule as it begins, then integrates and
+            sim._tick()  # publishes (9 ms once at load 4: 7 samples of 1.25 ms)
             assert sim.k == n * BURST == n
         # the schedule restarted at the last tick: due now is k plus the samples of the wall time since
         # (a loaded machine takes a few ms to get here), not the 8000 of the lost 10 s

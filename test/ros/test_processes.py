@@ -39,7 +39,9 @@ def test_sim_and_observer_processes(ctx, domain):
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
-    sim = start([*tool("drillstring_sim"), "--ros-args", "-p", "real_time_factor:=4.0", "-p", "noise_surface_speed:=0.01",
+    # real time x2, not x4: at x4 (1600 messages/s into the observer process) a machine at load 4 overflowed the
+    # observer's 1000-deep input queue, and the re-initialisation on the gap spoiled the last 800 samples (RMS 1.8)
+    sim = start([*tool("drillstring_sim"), "--ros-args", "-p", "real_time_factor:=2.0", "-p", "noise_surface_speed:=0.01",
                  "-p", "noise_motor_current:=0.1"], domain)
     # reliable input: this test is about the processes (start, estimates against deadlines, SIGINT);
     # a best-effort subscription on a loaded 2-core machine drops samples at the observer's start-up
