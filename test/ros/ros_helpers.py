@@ -15,8 +15,8 @@ os.environ.pop("ROS_STATIC_PEERS", None)
 
 # The test domains: 200..232 (232 is the highest whose ports fit Fast DDS's port formula), apart from the
 # fixed ones of bench/run.py (149..160, run by test/bench/test_bench_smoke.py), test/observer/test_bad_files.py
-# (199) and the 100..199 of checkouts from before these locks (a run of one of those next to a run of this one
-# saw the other's replay: two logs interleaved on one topic).
+# (199) and the 100..199 of checkouts from before these locks (which take theirs without asking: a run of one
+# next to a run of this one could share a domain and see each other's topics).
 DOMAINS = list(range(200, 233))
 _LOCKS = Path(tempfile.gettempdir()) / "drillstring_monitor-ros-domains"
 _HELD: dict[int, int] = {}  # domain -> the fd of its lock file, held by this process
