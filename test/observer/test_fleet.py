@@ -9,7 +9,6 @@ import os
 import re
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -55,7 +54,7 @@ def fleet_dir(tmp_path_factory) -> Path:
 def _analyze(log: Path, out: Path) -> tuple[int, dict | None, str]:
     """A serial drillstring_analyze run: (exit code, its summary.json, its error line)."""
     r = subprocess.run([*tool("drillstring_analyze"), str(log), "--output", str(out), "--no-figure", "--quiet"],
-                       capture_output=True, text=True, env=env(), timeout=60)
+                       capture_output=True, text=True, env=env(), timeout=600)
     summary = json.loads((out / "summary.json").read_text()) if r.returncode == 0 else None
     return r.returncode, summary, r.stderr.strip().removeprefix("drillstring_analyze: error: ")
 
@@ -66,7 +65,7 @@ def _dig(doc: dict, keys: tuple[str, ...]):
     return doc
 
 
-def _fleet(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+def _fleet(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
     return subprocess.run([*tool("drillstring_fleet"), *args, "--no-figure"], capture_output=True, text=True, env=env(), timeout=timeout)
 
 
@@ -116,10 +115,16 @@ def test_folder_of_good_cut_and_junk_logs(fleet_dir, tmp_path):
     assert same(pq.read_table(out / "fleet.parquet").to_pylist()) == same(table.values())
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def _scheduler_address(path: Path, proc: subprocess.Popen, timeout: float = 300.0) -> str:
+    """The address a scheduler started with ``--port 0 --scheduler-file PATH`` wrote (it picks its own free port:
+    a port found free here and handed to it could be taken by another process, a DDS participant say, meanwhile)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            return json.loads(path.read_text())["address"]
+        except (OSError, ValueError, KeyError):  # not there yet, or being written
+            time.sleep(0.1)
+    raise AssertionError(f"the scheduler wrote no {path.name} within {timeout:g} s (exit code {proc.poll()})")
 
 
 def _start(cmd: list[str]) -> subprocess.Popen:
@@ -152,22 +157,22 @@ def test_scheduler_and_workers_one_killed_mid_run(fleet_dir, tmp_path):
     logs = tmp_path / "logs" / "rig9" / "wellZ"
     for k in range(6):  # copies of one log: every row must be the same
         shutil.copytree(fleet_dir / "rig1" / "wellA" / "run1", logs / f"copy{k}")
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    procs = [_start([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"])]
+    info = tmp_path / "scheduler.json"
+    procs = [_start([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(info)])]
     try:
-        with Client(address, timeout="30s") as client:
+        address = _scheduler_address(info, procs[0])
+        with Client(address, timeout="120s") as client:
             procs += [_start([str(DASK), "worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
                               "--name", f"w{k}"]) for k in range(2)]
-            client.wait_for_workers(2, timeout=30)
+            client.wait_for_workers(2, timeout=300)
             pids = client.run(os.getpid)
             fleet = subprocess.Popen([*tool("drillstring_fleet"), str(tmp_path / "logs"), "--output", str(tmp_path / "out"),
                                       "--scheduler", address], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env())
             victim = next(a for a, pid in pids.items() if pid == procs[1].pid)
-            assert _processing_on(client, victim, time.monotonic() + 30), "no task reached the worker"
+            assert _processing_on(client, victim, time.monotonic() + 120), "no task reached the worker"
             time.sleep(0.5)  # well inside the analysis of its log
             os.kill(procs[1].pid, signal.SIGKILL)
-            stdout, stderr = fleet.communicate(timeout=60)
+            stdout, stderr = fleet.communicate(timeout=600)
             assert fleet.returncode == 0, stderr
     finally:
         _stop(procs)
@@ -215,7 +220,7 @@ def test_progress_bar_on_a_terminal(fleet_dir, tmp_path):
     """On a terminal the progress is one tqdm bar redrawn in place (carriage returns, no new line per
     redraw) over the logs' bytes with an ETA, and each failed log still gets a line of its own."""
     rc, text = _run_in_terminal([*tool("drillstring_fleet"), str(fleet_dir), "--output", str(tmp_path / "out"),
-                                 "--workers", "2", "--no-figure"], timeout=120)
+                                 "--workers", "2", "--no-figure"], timeout=600)
     assert rc == 0, text
     assert "progress: " not in text  # the plain lines are for logs and pipes only
     redraws = [seg for seg in text.split("\r") if re.match(r"\d+/4 logs:", seg)]

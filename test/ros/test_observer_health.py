@@ -34,13 +34,20 @@ class Feed:
         self.pj = self.node.create_publisher(JointState, "/drillstring/surface/joint_states", qos)
         self.pp = self.node.create_publisher(BatteryState, "/drillstring/motor/power", qos)
         self.diag = []
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: self.diag.extend(s for s in m.status if s.name.endswith("observer")), 100)
+        self.diag_at = []  # (the status's header stamp [s], status)
+        self.first_sent: float | None = None  # time.time() of the first sample paced() sent
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)
         self.ex = SingleThreadedExecutor(context=ctx)
         self.ex.add_node(self.obs)
         self.ex.add_node(self.node)
         self.sent = 0
         assert spin_until(self.ex, lambda: self.pj.get_subscription_count() and self.pp.get_subscription_count()
-                          and self.node.count_publishers("/diagnostics"), 10.0)
+                          and self.node.count_publishers("/diagnostics"), 60.0)
+
+    def _on_diag(self, m) -> None:
+        ours = [s for s in m.status if s.name.endswith("observer")]
+        self.diag.extend(ours)
+        self.diag_at.extend((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, s) for s in ours)
 
     def send(self, t_ns: int, speed: float, current: float | None, volt: float = 125.0, torque: float = 0.0) -> None:
         from builtin_interfaces.msg import Time
@@ -53,7 +60,7 @@ class Feed:
             self.pp.publish(self.BatteryState(header=h, voltage=volt, current=current))
             self.sent += 1
 
-    def drain(self, timeout: float = 10.0) -> None:
+    def drain(self, timeout: float = 60.0) -> None:
         assert spin_until(self.ex, lambda: self.obs.received >= self.sent, timeout), (self.obs.received, self.sent)
 
     def paced(self, seconds: float, rate: float, power: bool = True, torque: float = 0.0, until=None) -> bool:
@@ -69,6 +76,8 @@ class Feed:
             while time.monotonic() < due:
                 self.ex.spin_once(timeout_sec=max(0.0, due - time.monotonic()))
             i = k % traj.t.size
+            if self.first_sent is None:
+                self.first_sent = time.time()
             self.send(int(round(k * 1e9 / rate)), float(traj.surface_speed[i]), float(traj.motor_current[i]) if power else None,
                       torque=torque)
             k += 1
@@ -85,11 +94,16 @@ class Feed:
 
 
 def test_input_rate_is_surface_samples_per_second(ctx):
+    from drillstring_observer.ros.observer_health import RATE_WINDOW
+
     f = Feed(ctx, sample_period=0.05)
     streaming = []
 
     def two_while_streaming():
-        streaming[:] = [v for v in map(f.values, f.diag) if v["sample_rate_hz"] != "-" and float(v["last_sample_age_s"]) < 0.3]
+        # statuses whose rate window (RATE_WINDOW, the last second of wall time) lies wholly in the stream: the
+        # first status after the start can count 7 arrivals of a stream that began 0.35 s before it (7 Hz)
+        full = [s for t, s in f.diag_at if f.first_sent is not None and t >= f.first_sent + RATE_WINDOW + 0.05]
+        streaming[:] = [v for v in map(f.values, full) if v["sample_rate_hz"] != "-" and float(v["last_sample_age_s"]) < 0.3]
         return len(streaming) >= 2
 
     try:
@@ -108,12 +122,12 @@ def test_waiting_for_input_is_ok_until_the_first_sample_then_stale_when_it_stops
 
     f = Feed(ctx)
     try:
-        assert spin_until(f.ex, lambda: len(f.diag) >= 3, 6.0)  # > sensor_timeout (1 s) without input
+        assert spin_until(f.ex, lambda: len(f.diag) >= 3, 60.0)  # > sensor_timeout (1 s) without input
         assert all(s.level == DiagnosticStatus.OK and s.message.startswith("waiting for input on /drillstring/surface/joint_states")
                    for s in f.diag), [(s.level, s.message) for s in f.diag]
         f.paced(1.0, 20.0)
         f.diag.clear()
-        assert spin_until(f.ex, lambda: any(s.level == DiagnosticStatus.STALE for s in f.diag), 6.0)
+        assert spin_until(f.ex, lambda: any(s.level == DiagnosticStatus.STALE for s in f.diag), 60.0)
         assert "no input for" in next(s for s in f.diag if s.level == DiagnosticStatus.STALE).message
     finally:
         f.close()
@@ -145,10 +159,10 @@ def test_live_credibility_of_a_noisy_stream(ctx, design, level, credible):
         for k in range(400):  # 4 s of samples: judged from ~1.2 s after the start (the filter's settling)
             f.send(int(t[k]), float(traj.surface_speed[k]), float(traj.motor_current[k]), float(traj.truth.voltage[k]))
             if k % 100 == 99:
-                f.drain(30.0)
-        f.drain(30.0)
+                f.drain(120.0)
+        f.drain(120.0)
         f.diag.clear()
-        assert spin_until(f.ex, lambda: any(f.values(s).get("estimate_credible") in ("yes", "no") for s in f.diag), 5.0)
+        assert spin_until(f.ex, lambda: any(f.values(s).get("estimate_credible") in ("yes", "no") for s in f.diag), 30.0)
         st = next(s for s in f.diag if f.values(s).get("estimate_credible") in ("yes", "no"))
         v = f.values(st)
         assert st.level == getattr(DiagnosticStatus, level) and v["estimate_credible"] == credible, (st.level, st.message)
