@@ -41,6 +41,10 @@ STATE_DOC = "position[] holds, in order: twist ϕ [rad], top speed Ωt [rad/s], 
 
 
 class ObserverNode(Node):
+    # window statistics the node keeps: it reads only the newest (a block's, every 1/8 period or 32 samples),
+    # and a detector that kept them all grew by ~30 a second at 1 kHz, ~500 MB a day
+    KEPT_STATS = 4096
+
     def __init__(self, design: str = PARAMS.default("design"), poles: str = PARAMS.default("poles"),
                  variant: str = PARAMS.default("variant"), params_file: str = PARAMS.default("params_file"), **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
@@ -224,6 +228,8 @@ class ObserverNode(Node):
     def _status(self) -> None:
         """The stick-slip status at 1 Hz of wall time (numbers Foxglove can plot; NaN while unknown)."""
         self.detector.flush()  # the detector gathers a few samples before it looks at them
+        if len(self.detector.stats) > 2 * self.KEPT_STATS:
+            del self.detector.stats[: -self.KEPT_STATS]  # in place: the detector appends to this list
         if self.variant == "current" and self.get_parameter("advice").value:
             self.advisor.update(self.params, self._voltage, self._wob)  # computed ahead, in the background
         self._publish_events()

@@ -157,18 +157,23 @@ def test_simulator_restart_resets_the_observer(ctx, domain):
     ex, probe, est, truth = _probe(ctx)
     ex.add_node(obs)
     try:
-        assert spin_until(ex, lambda: len(est) > 2000, 300.0)
+        assert spin_until(ex, lambda: len(est) > 4000, 300.0)  # 40 s: room below old_end for the new run's 12 s
         sim.send_signal(signal.SIGINT)
         sim.wait(60)
         old_end = max(est)
         est.clear()
         truth.clear()
         sim = _start(sim_cmd, domain)  # starts again at t = 0: the stamps jump back
-        # (an estimate of the old run can still be in flight: wait for the new run's own)
-        assert spin_until(ex, lambda: any(12e9 < k < old_end - 1e9 for k in est), 300.0)
-        assert obs.observer.resets["time_jump_back"] >= 1, (dict(obs.observer.resets), sorted(est)[:3], len(est))
-        rms, n = _rms_after(est, truth, 5e9, 2.0, 12.0)
-        assert n > 500 and rms < 0.4
+
+        def new_run() -> list[int]:  # (an estimate of the old run can still be in flight: later than old_end)
+            return sorted(k for k in est if k < old_end - 1e9)
+
+        # judged from the new run's first estimate: the new process publishes from its start, and what it
+        # sends before discovery matched it to this observer is never seen (in a loaded suite, its first 8 s)
+        assert spin_until(ex, lambda: len(ks := new_run()) > 1 and ks[-1] - ks[0] > 12e9, 300.0)
+        assert obs.observer.resets["time_jump_back"] >= 1, (dict(obs.observer.resets), new_run()[:3], len(est))
+        rms, n = _rms_after(est, truth, new_run()[0], 2.0, 12.0)
+        assert n > 500 and rms < 0.4, (rms, n, new_run()[0])
     finally:
         ex.shutdown()
         obs.destroy_node()
