@@ -7,7 +7,9 @@ PACKAGE = "drillstring_monitor"
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=find_packages(include=["drillstring_sim", "drillstring_sim.*", "drillstring_observer", "drillstring_observer.*"]),
+    packages=find_packages(
+        include=["drillstring_sim", "drillstring_sim.*", "drillstring_observer", "drillstring_observer.*"]
+    ),
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

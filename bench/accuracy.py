@@ -23,7 +23,9 @@ from drillstring_sim.core.scenarios import Scenario, SensorNoise, preset, simula
 
 
 def metrics(v, wob, params=None, duration=160.0):
-    sc = Scenario(duration=duration, voltage=((0.0, v),), weight_on_bit=((0.0, wob),), parameters=params or DrillStringParams())
+    sc = Scenario(
+        duration=duration, voltage=((0.0, v),), weight_on_bit=((0.0, wob),), parameters=params or DrillStringParams()
+    )
     tr = simulate(sc, rate=1000.0)
     m = tr.t >= duration - 100.0
     wb, st, t = tr.truth.bit_speed[m], tr.truth.stuck[m], tr.t[m]
@@ -36,8 +38,12 @@ def model_table():
     print("## Stick-slip of the model (last 100 s of 160 s from rest, 1 kHz output)\n")
     print("| case | SSI | period [s] | bit stuck | max bit speed [rad/s] |")
     print("|---|---|---|---|---|")
-    for label, args in [("125 V, 15 t (Table 1)", (125, 15000)), ("200 V, 15 t", (200, 15000)), ("125 V, 8 t", (125, 8000)),
-                        ("125 V, 15 t, Ct 63.54, Cb 56.85", (125, 15000, DrillStringParams(Ct=63.54, Cb=56.85)))]:
+    for label, args in [
+        ("125 V, 15 t (Table 1)", (125, 15000)),
+        ("200 V, 15 t", (200, 15000)),
+        ("125 V, 8 t", (125, 8000)),
+        ("125 V, 15 t, Ct 63.54, Cb 56.85", (125, 15000, DrillStringParams(Ct=63.54, Cb=56.85))),
+    ]:
         ssi, per, st, mx = metrics(*args)
         print(f"| {label} | {ssi:.3f} | {per:.2f} | {100 * st:.1f} % | {mx:.2f} |")
     lo, hi = 200.0, 225.0
@@ -47,13 +53,18 @@ def model_table():
             lo = mid
         else:
             hi = mid
-    print(f"\nAt 15 t, starting from rest, stick-slip disappears between {lo:.2f} V and {hi:.2f} V "
-          f"(surface speed {hi / DrillStringParams().K:.2f} rad/s).\n")
+    print(
+        f"\nAt 15 t, starting from rest, stick-slip disappears between {lo:.2f} V and {hi:.2f} V "
+        f"(surface speed {hi / DrillStringParams().K:.2f} rad/s).\n"
+    )
 
 
 def rms(tr, z):
     m = tr.t > 5.0
-    return (float(np.sqrt(np.mean((z[m, 2] - tr.truth.bit_speed[m]) ** 2))), float(np.sqrt(np.mean((z[m, -1] - tr.truth.tob[m]) ** 2))))
+    return (
+        float(np.sqrt(np.mean((z[m, 2] - tr.truth.bit_speed[m]) ** 2))),
+        float(np.sqrt(np.mean((z[m, -1] - tr.truth.tob[m]) ** 2))),
+    )
 
 
 def observer_table():
@@ -61,11 +72,17 @@ def observer_table():
     print("## Observer accuracy on voltage-step (RMS error after 5 s)\n")
     print("| rate | noise σ(Ωt), σ(i) | design | variant | bit speed [rad/s] | Tob [N·m] |")
     print("|---|---|---|---|---|---|")
-    for rate, noisy, design, variant in [(1000, False, "poles", "current"), (1000, False, "kalman", "current"),
-                                         (100, True, "kalman", "current"), (100, True, "poles", "current"),
-                                         (10, True, "kalman", "current"), (10, True, "poles", "current"),
-                                         (100, False, "kalman", "torque"), (100, True, "kalman", "torque"),
-                                         (10, True, "kalman", "torque")]:
+    for rate, noisy, design, variant in [
+        (1000, False, "poles", "current"),
+        (1000, False, "kalman", "current"),
+        (100, True, "kalman", "current"),
+        (100, True, "poles", "current"),
+        (10, True, "kalman", "current"),
+        (10, True, "poles", "current"),
+        (100, False, "kalman", "torque"),
+        (100, True, "kalman", "torque"),
+        (10, True, "kalman", "torque"),
+    ]:
         sc = preset("voltage-step")
         if noisy:
             sc = dataclasses.replace(sc, noise=SensorNoise(0.01, 0.1))
@@ -88,8 +105,10 @@ def observer_table():
     so = StreamingObserver(d, p)
     zs = np.array([so.step(int(a), float(b), c) for a, b, c in zip(t_ns, tr.truth.voltage, y)])
     rel = np.max(np.abs(zs - res.z), axis=0) / np.max(np.abs(zs), axis=0)
-    print(f"\nStreaming `step` vs batch `run` (voltage-step, 100 Hz, noisy, kalman): max difference "
-          f"{rel.max():.1e} of each state's range.\n")
+    print(
+        f"\nStreaming `step` vs batch `run` (voltage-step, 100 Hz, noisy, kalman): max difference "
+        f"{rel.max():.1e} of each state's range.\n"
+    )
 
 
 if __name__ == "__main__":

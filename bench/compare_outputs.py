@@ -50,8 +50,19 @@ def produce(tree: Path, out: Path) -> None:
     jobs = []
     for name in PRESETS:
         jobs.append((f"bag-{name}", ["drillstring_analyze", str(ROOT / "bags" / name), "--csv", "--no-figure"]))
-    jobs.append(("field_hf", ["drillstring_analyze", str(ROOT / "bags" / "field_hf.bag"), "--map", str(ROOT / "bags" / "field_map.yaml"),
-                              "--csv", "--no-figure"]))
+    jobs.append(
+        (
+            "field_hf",
+            [
+                "drillstring_analyze",
+                str(ROOT / "bags" / "field_hf.bag"),
+                "--map",
+                str(ROOT / "bags" / "field_map.yaml"),
+                "--csv",
+                "--no-figure",
+            ],
+        )
+    )
     for name in PRESETS:
         sim = out / f"sim-{name}"
         r = run_tool(tree, "drillstring_sim", ["--scenario", name, "--duration", "20", "--output", str(sim)])
@@ -68,7 +79,10 @@ def mcap_messages(path: Path) -> list[tuple]:
     from mcap.reader import make_reader
 
     with open(path, "rb") as fh:
-        return [(ch.topic, m.log_time, m.publish_time, bytes(m.data)) for _, ch, m in make_reader(fh).iter_messages(log_time_order=False)]
+        return [
+            (ch.topic, m.log_time, m.publish_time, bytes(m.data))
+            for _, ch, m in make_reader(fh).iter_messages(log_time_order=False)
+        ]
 
 
 def _strip_timing(obj):
@@ -100,7 +114,9 @@ def compare(a: Path, b: Path) -> list[str]:
             jb.get("source", {}).pop("log", None)
             if ja != jb:
                 keys = sorted(k for k in set(ja) | set(jb) if ja.get(k) != jb.get(k))
-                diffs.append(f"{rel}: differs in {', '.join(keys)}: {json.dumps({k: (ja.get(k), jb.get(k)) for k in keys})[:600]}")
+                diffs.append(
+                    f"{rel}: differs in {', '.join(keys)}: {json.dumps({k: (ja.get(k), jb.get(k)) for k in keys})[:600]}"
+                )
         elif fa.suffix in (".csv",):
             if fa.read_bytes() != fb.read_bytes():
                 diffs.append(f"{rel}: contents differ")
@@ -113,7 +129,9 @@ def compare(a: Path, b: Path) -> list[str]:
 
 
 def worktree(rev: str, where: Path) -> Path:
-    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(where), rev], check=True, capture_output=True)
+    subprocess.run(
+        ["git", "-C", str(ROOT), "worktree", "add", "--detach", str(where), rev], check=True, capture_output=True
+    )
     return where
 
 
@@ -135,14 +153,18 @@ def main() -> int:
         finally:
             for t in trees:
                 if t != ROOT:
-                    subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(t)], capture_output=True)
+                    subprocess.run(
+                        ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(t)], capture_output=True
+                    )
     if diffs:
         print(f"{len(diffs)} difference(s) between {args.base} and {args.head or 'the working tree'}:")
         for d in diffs:
             print("  " + d)
         return 1
-    print(f"identical: every output of {args.base} and {args.head or 'the working tree'} "
-          f"({len(PRESETS) + 1} sample logs, {len(PRESETS)} simulated presets; timing aside)")
+    print(
+        f"identical: every output of {args.base} and {args.head or 'the working tree'} "
+        f"({len(PRESETS) + 1} sample logs, {len(PRESETS)} simulated presets; timing aside)"
+    )
     return 0
 
 

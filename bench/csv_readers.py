@@ -37,13 +37,17 @@ from drillstring_sim.io.sim_bag import write_trajectory
 
 HEADER = "Time,SURF_RPM,TORQUE_AVG,MOTOR_I,MOTOR_V,WOB_AVG\ns,rpm,kN.m,A,V,klbf\n"
 DECIMALS = (3, 4, 5, 3, 3, 5)  # time s, rpm, kN·m, A, V, klbf: what a recorder prints
-CHILD = ("import resource, subprocess, sys, time; t0 = time.perf_counter(); "
-         "r = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
-         "print(json.dumps({'rc': r.returncode, 'err': r.stderr[-500:], 'out': r.stdout[-500:], 'wall': time.perf_counter() - t0, "
-         "'rss_mb': resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024}))")
-READ_PYARROW = ("import sys, pyarrow.csv as c; n = 0\n"
-                "for b in c.open_csv(sys.argv[1], read_options=c.ReadOptions(skip_rows_after_names=1)): n += b.num_rows\n"
-                "print(n)")
+CHILD = (
+    "import resource, subprocess, sys, time; t0 = time.perf_counter(); "
+    "r = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
+    "print(json.dumps({'rc': r.returncode, 'err': r.stderr[-500:], 'out': r.stdout[-500:], 'wall': time.perf_counter() - t0, "
+    "'rss_mb': resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024}))"
+)
+READ_PYARROW = (
+    "import sys, pyarrow.csv as c; n = 0\n"
+    "for b in c.open_csv(sys.argv[1], read_options=c.ReadOptions(skip_rows_after_names=1)): n += b.num_rows\n"
+    "print(n)"
+)
 READ_PANDAS = "import sys, pandas as pd; print(len(pd.read_csv(sys.argv[1], skiprows=[1])))"
 
 
@@ -54,7 +58,14 @@ def _csv_piece(traj, offset: float = 0.0, rows: int | None = None) -> bytes:
     import pyarrow.csv as pcsv
 
     tr = traj.truth
-    cols = [traj.t + offset, traj.surface_speed / RPM, traj.motor_torque / 1000.0, traj.motor_current, tr.voltage, tr.wob / KLBF]
+    cols = [
+        traj.t + offset,
+        traj.surface_speed / RPM,
+        traj.motor_torque / 1000.0,
+        traj.motor_current,
+        tr.voltage,
+        tr.wob / KLBF,
+    ]
     names = HEADER.splitlines()[0].split(",")
     table = pa.table({n: np.round(c[:rows], d) for n, c, d in zip(names, cols, DECIMALS)})
     sink = pa.BufferOutputStream()
@@ -111,7 +122,9 @@ def make_tiled_csv(hours: float, work: Path) -> Path:
 def child(cmd: list[str]) -> dict:
     """Wall time and peak RSS of ``cmd`` run in a child of a child (nothing else counted)."""
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    r = subprocess.run([sys.executable, "-c", "import json; " + CHILD, *cmd], capture_output=True, text=True, env=env, check=True)
+    r = subprocess.run(
+        [sys.executable, "-c", "import json; " + CHILD, *cmd], capture_output=True, text=True, env=env, check=True
+    )
     out = json.loads(r.stdout)
     if out["rc"] != 0:
         raise SystemExit(f"{' '.join(cmd)} failed: {out['err']}")
@@ -119,8 +132,18 @@ def child(cmd: list[str]) -> dict:
 
 
 def analyse(log: Path, out: Path, extra: list[str]) -> dict:
-    cmd = [sys.executable, "-m", "drillstring_observer.cli.analyze", str(log), "--output", str(out), "--force", "--no-figure", "--quiet",
-           *extra]
+    cmd = [
+        sys.executable,
+        "-m",
+        "drillstring_observer.cli.analyze",
+        str(log),
+        "--output",
+        str(out),
+        "--force",
+        "--no-figure",
+        "--quiet",
+        *extra,
+    ]
     res = child(cmd)
     res["summary"] = json.loads((out / "summary.json").read_text())
     return res
@@ -132,17 +155,22 @@ def main() -> None:
     ap.add_argument("--work", default="/tmp/csv_bench")
     ap.add_argument("--runs", type=int, default=1, help="runs of each analysis (the fastest is kept)")
     ap.add_argument("--no-pandas", action="store_true", help="skip pandas.read_csv (it holds the whole file in memory)")
-    ap.add_argument("--tiled", action="store_true",
-                    help="CSV only, made of copies of one simulated hour (memory of a long CSV; no bag, no ratio)")
+    ap.add_argument(
+        "--tiled",
+        action="store_true",
+        help="CSV only, made of copies of one simulated hour (memory of a long CSV; no bag, no ratio)",
+    )
     args = ap.parse_args()
     work = Path(args.work)
     if args.tiled:
         csv = make_tiled_csv(args.hours, work)
         res = analyse(csv, work / "out_tiled", ["--map", str(work / "map.yaml")])
         s = res["summary"]
-        print(f"{args.hours:g} h tiled CSV ({csv.stat().st_size / 1e6:.0f} MB): drillstring_analyze {res['wall']:.1f} s, "
-              f"peak RSS {res['rss_mb']:.0f} MB, {s['samples']} samples, skipped rows {s['source'].get('skipped_rows')}, "
-              f"timing {s['timing_s']}")
+        print(
+            f"{args.hours:g} h tiled CSV ({csv.stat().st_size / 1e6:.0f} MB): drillstring_analyze {res['wall']:.1f} s, "
+            f"peak RSS {res['rss_mb']:.0f} MB, {s['samples']} samples, skipped rows {s['source'].get('skipped_rows')}, "
+            f"timing {s['timing_s']}"
+        )
         return
     bag, csv = make_logs(args.hours, work)
     bag_mb = sum(f.stat().st_size for f in bag.iterdir()) / 1e6
@@ -152,11 +180,15 @@ def main() -> None:
         best = min((analyse(log, work / f"out_{name}", extra) for _ in range(args.runs)), key=lambda r: r["wall"])
         runs[name] = best
         s = best["summary"]
-        print(f"drillstring_analyze {name}: {best['wall']:.2f} s, peak RSS {best['rss_mb']:.0f} MB, {s['samples']} samples, "
-              f"SSI mean {s['ssi']['mean']}, timing {s['timing_s']}")
+        print(
+            f"drillstring_analyze {name}: {best['wall']:.2f} s, peak RSS {best['rss_mb']:.0f} MB, {s['samples']} samples, "
+            f"SSI mean {s['ssi']['mean']}, timing {s['timing_s']}"
+        )
     print(f"CSV/bag wall = {runs['csv']['wall'] / runs['bag']['wall']:.2f}")
     pa_res = child([sys.executable, "-c", READ_PYARROW, str(csv)])
-    print(f"pyarrow streaming read: {pa_res['wall']:.2f} s, peak RSS {pa_res['rss_mb']:.0f} MB, {pa_res['out'].strip()} rows")
+    print(
+        f"pyarrow streaming read: {pa_res['wall']:.2f} s, peak RSS {pa_res['rss_mb']:.0f} MB, {pa_res['out'].strip()} rows"
+    )
     if args.no_pandas:
         return
     try:

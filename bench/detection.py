@@ -36,8 +36,11 @@ def estimate(traj, variant, estimator="filter"):
     default, ``rts``) or the stick/slip-aware smoother (``smoother``)."""
     p = traj.scenario.parameters
     d = design_observer(p, "kalman", variant=variant)
-    u, y = (traj.truth.voltage, np.column_stack([traj.surface_speed, traj.motor_current])) if variant == "current" else \
-        (traj.motor_torque, traj.surface_speed[:, None])
+    u, y = (
+        (traj.truth.voltage, np.column_stack([traj.surface_speed, traj.motor_current]))
+        if variant == "current"
+        else (traj.motor_torque, traj.surface_speed[:, None])
+    )
     if estimator == "filter":
         return run(d, p, stamps(traj), u, y).z[:, 2]
     sm = make_smoother(estimator, d, p, ObserverOptions())
@@ -57,7 +60,11 @@ def true_phases(traj, after):
     st, t = traj.truth.stuck, traj.t
     on = np.flatnonzero(st & ~np.r_[False, st[:-1]])
     off = np.flatnonzero(~st & np.r_[False, st[:-1]])
-    return [(t[a], t[off[np.searchsorted(off, a)]] if np.searchsorted(off, a) < off.size else t[-1]) for a in on if t[a] >= after]
+    return [
+        (t[a], t[off[np.searchsorted(off, a)]] if np.searchsorted(off, a) < off.size else t[-1])
+        for a in on
+        if t[a] >= after
+    ]
 
 
 def score(traj, bit, after):
@@ -82,12 +89,21 @@ def main() -> None:
         after = 30.0 if name == "deep-well" else 5.0
         for variant in ("current", "torque"):
             for estimator in ("filter", "rts"):
-                rows.append((name, f"{variant} variant, {'live filter' if estimator == 'filter' else 'RTS (analyze)'}", traj,
-                             estimate(traj, variant, estimator), after))
+                rows.append(
+                    (
+                        name,
+                        f"{variant} variant, {'live filter' if estimator == 'filter' else 'RTS (analyze)'}",
+                        traj,
+                        estimate(traj, variant, estimator),
+                        after,
+                    )
+                )
     for name, what, traj, bit, after in rows:
         n, recall, false, period, true_period, first = score(traj, bit, after)
         ev = f"{first.kind} {first.severity} at {first.time:.1f} s" if first else "-"
-        print(f"| {name} | {what} | {n} | {recall:.2f} | {100 * false:.0f} % | {period:.3f} s ({true_period:.3f} s, {100 * (period / true_period - 1):+.1f} %) | {ev} |")
+        print(
+            f"| {name} | {what} | {n} | {recall:.2f} | {100 * false:.0f} % | {period:.3f} s ({true_period:.3f} s, {100 * (period / true_period - 1):+.1f} %) | {ev} |"
+        )
 
 
 def one_period_ssi(traj, period):
@@ -99,14 +115,34 @@ def one_period_ssi(traj, period):
 def responses() -> None:
     """How soon the class follows a change of the true bit speed, in periods."""
     print()
-    print("| change | signal | period | severe left | after the last stop | clear | after the true one-period SSI < 0.5 |")
+    print(
+        "| change | signal | period | severe left | after the last stop | clear | after the true one-period SSI < 0.5 |"
+    )
     print("|---|---|---|---|---|---|---|")
     cases = [
-        ("wob-step: 15 t -> 8 t at 20 s", dataclasses.replace(preset("wob-step"), noise=NOISE), 100.0, 20.0, "estimate"),
-        ("voltage set to 250 V at 30 s", dataclasses.replace(preset("voltage-step"), voltage=((0.0, 125.0), (30.0, 250.0)),
-                                                             duration=90.0, noise=NOISE), 100.0, 30.0, "estimate"),
-        ("lab rig 20 V -> 30 V at 20 s", dataclasses.replace(preset("lab-rig"), voltage=((0.0, 20.0), (20.0, 30.0)), duration=30.0),
-         1000.0, 20.0, "measured"),
+        (
+            "wob-step: 15 t -> 8 t at 20 s",
+            dataclasses.replace(preset("wob-step"), noise=NOISE),
+            100.0,
+            20.0,
+            "estimate",
+        ),
+        (
+            "voltage set to 250 V at 30 s",
+            dataclasses.replace(
+                preset("voltage-step"), voltage=((0.0, 125.0), (30.0, 250.0)), duration=90.0, noise=NOISE
+            ),
+            100.0,
+            30.0,
+            "estimate",
+        ),
+        (
+            "lab rig 20 V -> 30 V at 20 s",
+            dataclasses.replace(preset("lab-rig"), voltage=((0.0, 20.0), (20.0, 30.0)), duration=30.0),
+            1000.0,
+            20.0,
+            "measured",
+        ),
     ]
     for label, sc, rate, change, source in cases:
         traj = simulate(sc, rate=rate)
@@ -119,8 +155,10 @@ def responses() -> None:
         quiet = t[(t > change) & (ssi < 0.5)].min()
         leave = next(e for e in res.events if e.time > change and e.severity != "severe")
         clear = next(e for e in res.events if e.kind == "clear")
-        print(f"| {label} | {source} | {period:.2f} s | {leave.time:.1f} s ({leave.kind} {leave.severity}) | "
-              f"{(leave.time - last_stop) / period:.1f} periods | {clear.time:.1f} s | {(clear.time - quiet) / period:.1f} periods |")
+        print(
+            f"| {label} | {source} | {period:.2f} s | {leave.time:.1f} s ({leave.kind} {leave.severity}) | "
+            f"{(leave.time - last_stop) / period:.1f} periods | {clear.time:.1f} s | {(clear.time - quiet) / period:.1f} periods |"
+        )
 
 
 def timeline(res) -> list[tuple[str, str]]:
@@ -142,8 +180,11 @@ def torque_timelines() -> None:
             _, recall, false, _, _, _ = score(traj, bit, after)
             got = timeline(detect(stamps(traj), bit, traj.surface_speed))
             ev = "; ".join(f"{k} {s}" for k, s in got)
-            print(f"| {name} | {estimator} | {recall:.2f} | {100 * false:.0f} % | {'yes' if got == true else 'no'} | {ev} / "
-                  f"{'; '.join(f'{k} {s}' for k, s in true)} |", flush=True)
+            print(
+                f"| {name} | {estimator} | {recall:.2f} | {100 * false:.0f} % | {'yes' if got == true else 'no'} | {ev} / "
+                f"{'; '.join(f'{k} {s}' for k, s in true)} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

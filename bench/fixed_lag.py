@@ -48,7 +48,10 @@ def accuracy(rates) -> None:
                 for lag in LAGS:
                     e = rms(tr, fixed_lag_run(d, p, t_ns, u, y, lag, ObserverOptions(sample_period=1 / rate)))
                     cells.append(f"{e[0]:.3f}, {e[1]:.0f} ({max(e[0] / ref[0], e[1] / ref[1]):.2f}x)")
-                print(f"| {name} | {variant} {rate:g} Hz | {ref[0]:.3f}, {ref[1]:.0f} | " + " | ".join(cells) + " |", flush=True)
+                print(
+                    f"| {name} | {variant} {rate:g} Hz | {ref[0]:.3f}, {ref[1]:.0f} | " + " | ".join(cells) + " |",
+                    flush=True,
+                )
 
 
 def per_sample(d, p, rate, t_ns, u, y, lag, runs=5) -> tuple[float, FixedLagSmoother | None]:
@@ -70,8 +73,14 @@ def cost(rate: float = 100.0, lags=(0.0, 0.5, 1.0)) -> None:
     sc = SCENARIOS["voltage-step"]
     tr = simulate(sc, rate=rate)
     p = sc.parameters
-    print(f"\n## Cost per sample ({rate:g} Hz, {tr.t.size} samples, CPU time, best of 5; load average {os.getloadavg()[0]:.1f})\n")
-    print("| variant | stamps | " + " | ".join(f"lag {lag:g} s" for lag in lags) + " | rows held (lag 1 s) | rows: one product / runs and steps / smooth_segment |")
+    print(
+        f"\n## Cost per sample ({rate:g} Hz, {tr.t.size} samples, CPU time, best of 5; load average {os.getloadavg()[0]:.1f})\n"
+    )
+    print(
+        "| variant | stamps | "
+        + " | ".join(f"lag {lag:g} s" for lag in lags)
+        + " | rows held (lag 1 s) | rows: one product / runs and steps / smooth_segment |"
+    )
     print("|---|---|" + "---|" * len(lags) + "---|---|")
     for variant in ("current", "torque"):
         d = design_observer(p, "kalman", "paper", variant)
@@ -83,7 +92,12 @@ def cost(rate: float = 100.0, lags=(0.0, 0.5, 1.0)) -> None:
             for lag in lags:
                 sec, fl = per_sample(d, p, rate, t_ns, uk, yk, lag)
                 cells.append(f"{sec * 1e6:.1f} µs")
-            print(f"| {variant} | {stamps} | " + " | ".join(cells) + f" | {fl.held} | {fl.fast} / {fl.mixed} / {fl.slow} |", flush=True)
+            print(
+                f"| {variant} | {stamps} | "
+                + " | ".join(cells)
+                + f" | {fl.held} | {fl.fast} / {fl.mixed} / {fl.slow} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

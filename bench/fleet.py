@@ -80,13 +80,39 @@ def main() -> None:
     data = Path(tempfile.gettempdir()) / "fleet_bench_logs" / f"{args.logs}x{args.minutes:g}min"
     t0 = time.perf_counter()
     logs = make_logs(data, args.logs, args.minutes)
-    print(f"{len(logs)} logs of {args.minutes:g} min at 100 Hz in {data} ({time.perf_counter() - t0:.0f} s to make or find)")
+    print(
+        f"{len(logs)} logs of {args.minutes:g} min at 100 Hz in {data} ({time.perf_counter() - t0:.0f} s to make or find)"
+    )
     work = Path(tempfile.mkdtemp(prefix="fleet_bench_"))
     try:
-        serial = sum(timed([PY, "-m", "drillstring_observer.cli.analyze", str(log), "--output", str(work / "serial" / log.name),
-                            "--quiet"]) for log in logs)
-        fleet = timed([PY, "-m", "drillstring_observer.cli.fleet", str(data), "--output", str(work / "fleet"), "--workers", "2",
-                       "--force", "--quiet"])
+        serial = sum(
+            timed(
+                [
+                    PY,
+                    "-m",
+                    "drillstring_observer.cli.analyze",
+                    str(log),
+                    "--output",
+                    str(work / "serial" / log.name),
+                    "--quiet",
+                ]
+            )
+            for log in logs
+        )
+        fleet = timed(
+            [
+                PY,
+                "-m",
+                "drillstring_observer.cli.fleet",
+                str(data),
+                "--output",
+                str(work / "fleet"),
+                "--workers",
+                "2",
+                "--force",
+                "--quiet",
+            ]
+        )
         rows = pq.read_table(work / "fleet" / "fleet.parquet").to_pylist()
         timings = [json.loads((work / "fleet" / r["output"] / "summary.json").read_text())["timing_s"] for r in rows]
     finally:
@@ -95,21 +121,31 @@ def main() -> None:
     start, per_task = dask_overhead()
     busy = sum(r["elapsed_s"] for r in rows)
     per_log = busy / len(rows)
-    print(f"serial loop of drillstring_analyze: {serial:.1f} s ({serial / len(logs):.2f} s per log, process start-up included)")
+    print(
+        f"serial loop of drillstring_analyze: {serial:.1f} s ({serial / len(logs):.2f} s per log, process start-up included)"
+    )
     print(f"drillstring_fleet --workers 2:      {fleet:.1f} s = {fleet / serial:.2f}x the serial loop (target <= 0.6x)")
-    print(f"  tasks' own analysis time: {busy:.1f} s in all, {per_log:.2f} s per log on a worker; "
-          f"fleet wall - busy/2 = {fleet - busy / 2:.1f} s of start-up, imports, tables and fleet.png")
+    print(
+        f"  tasks' own analysis time: {busy:.1f} s in all, {per_log:.2f} s per log on a worker; "
+        f"fleet wall - busy/2 = {fleet - busy / 2:.1f} s of start-up, imports, tables and fleet.png"
+    )
     print(f"Dask: LocalCluster of 2 processes up in {start:.2f} s; {per_task:.2f} ms per no-op task (submit to result)")
     figure = sum(t["figure"] for t in timings) / len(timings)
     linear = sum(t["total"] - t["figure"] for t in timings) / len(timings)  # grows with the samples
     day = linear * (86400.0 / (60.0 * args.minutes)) + figure
-    print(f"  per log (summary.json timing_s): {linear:.2f} s that grows with the log + {figure:.2f} s report.png; "
-          f"load average during the run {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (shared machine)")
+    print(
+        f"  per log (summary.json timing_s): {linear:.2f} s that grows with the log + {figure:.2f} s report.png; "
+        f"load average during the run {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (shared machine)"
+    )
     month = 100 * 30 * day
-    print(f"24 h log at this per-log cost (linear part x {86400 / (60 * args.minutes):.0f} + figure): {day:.0f} s; 100 rigs x 30 days = 3000 logs = {month / 3600:.0f} CPU-hours")
+    print(
+        f"24 h log at this per-log cost (linear part x {86400 / (60 * args.minutes):.0f} + figure): {day:.0f} s; 100 rigs x 30 days = 3000 logs = {month / 3600:.0f} CPU-hours"
+    )
     for n in (2, 16, 64, 256):
-        print(f"  on {n:>3} workers: {month / n / 3600:7.2f} h wall (perfect packing; 3000 tasks, Dask's own cost "
-              f"{3000 * per_task / 1e3:.0f} s in all)")
+        print(
+            f"  on {n:>3} workers: {month / n / 3600:7.2f} h wall (perfect packing; 3000 tasks, Dask's own cost "
+            f"{3000 * per_task / 1e3:.0f} s in all)"
+        )
 
 
 if __name__ == "__main__":

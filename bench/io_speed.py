@@ -43,9 +43,13 @@ def split(log: Path, trees: list[Path], runs: int, csv: bool, cpu: bool = False)
                 out = Path(tmp) / f"{i}-{k}"
                 # --cpu: timing_s in CPU seconds of the process (perf_counter read as process_time), a figure
                 # a busy shared machine moves less than wall seconds
-                run = ("import runpy, sys, time; time.perf_counter = time.process_time; "
-                       "sys.argv = ['drillstring_analyze'] + sys.argv[1:]; runpy.run_module('drillstring_observer.cli.analyze', run_name='__main__')")
-                head = [sys.executable, "-c", run] if cpu else [sys.executable, "-m", "drillstring_observer.cli.analyze"]
+                run = (
+                    "import runpy, sys, time; time.perf_counter = time.process_time; "
+                    "sys.argv = ['drillstring_analyze'] + sys.argv[1:]; runpy.run_module('drillstring_observer.cli.analyze', run_name='__main__')"
+                )
+                head = (
+                    [sys.executable, "-c", run] if cpu else [sys.executable, "-m", "drillstring_observer.cli.analyze"]
+                )
                 cmd = head + [str(log), "--output", str(out), "--no-figure", "--quiet"]
                 env = dict(os.environ, PYTHONPATH=str(tree), OPENBLAS_NUM_THREADS="1")
                 subprocess.run(cmd + (["--csv"] if csv else []), env=env, check=True, cwd=tmp)
@@ -97,8 +101,10 @@ def read_stages(log: Path, n_messages: int) -> None:
     t2, t3, t4 = 0.0, parse, 0.0
     t5, _ = best_of(decode)
     mb = sum(len(r) for r in raws) / 1e6
-    print(f"{n} messages in {len(raws)} chunks ({mb:.0f} MB uncompressed): read + decompress + CRC {t1 - t0:.3f} s, "
-          f"record parse {t3 - t2:.3f} s, CDR decode {t5 - t4:.3f} s; our reader {1e6 * (t5 - t4 + t3 - t2 + t1 - t0) / n:.2f} us/message")
+    print(
+        f"{n} messages in {len(raws)} chunks ({mb:.0f} MB uncompressed): read + decompress + CRC {t1 - t0:.3f} s, "
+        f"record parse {t3 - t2:.3f} s, CDR decode {t5 - t4:.3f} s; our reader {1e6 * (t5 - t4 + t3 - t2 + t1 - t0) / n:.2f} us/message"
+    )
     reader.close()
     from mcap.reader import make_reader
 
@@ -123,10 +129,14 @@ def write_stages(out: Path) -> None:
 
     with open(out / "results.mcap", "rb") as fh:
         summary = make_reader(fh).get_summary()
-        raws = [mcap_chunks._read_chunk(fh, c) for c in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)]
+        raws = [
+            mcap_chunks._read_chunk(fh, c) for c in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+        ]
     print(f"results.mcap: {len(raws)} chunks, {sum(map(len, raws)) / 1e6:.0f} MB uncompressed")
-    for name, compress in [*((f"zstd {lvl}", zstandard.ZstdCompressor(level=lvl).compress) for lvl in (3, 1, -1, -3)),
-                           ("lz4", lz4.frame.compress)]:
+    for name, compress in [
+        *((f"zstd {lvl}", zstandard.ZstdCompressor(level=lvl).compress) for lvl in (3, 1, -1, -3)),
+        ("lz4", lz4.frame.compress),
+    ]:
         best, size = best_of(lambda compress=compress: sum(len(compress(r)) for r in raws))
         print(f"  {name}: {best:.3f} s, {size / 1e6:.1f} MB")
     rng = np.random.default_rng(0)

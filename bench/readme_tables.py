@@ -1,6 +1,6 @@
 """Rewrite the README's parameter tables from the nodes' parameter tables (the test checks they agree).
 
-    python bench/readme_tables.py
+python bench/readme_tables.py
 """
 
 from __future__ import annotations

@@ -63,8 +63,18 @@ def scaled(s: float) -> tuple[DrillStringParams, float, float]:
     """(Table 1 with every torque ×s, voltage ×a, current ×b) for ``s`` (module docstring)."""
     a = min(s, 5.0)
     b = s / a
-    p = T1.replace(Jt=T1.Jt * s, Jb=T1.Jb * s, Ct=T1.Ct * s, Cb=T1.Cb * s, k=T1.k * s, Rbit=T1.Rbit * s, epsilon=T1.epsilon / s,
-                   Km=T1.Km * a, r=T1.r * a / b, l=T1.l * a / b)
+    p = T1.replace(
+        Jt=T1.Jt * s,
+        Jb=T1.Jb * s,
+        Ct=T1.Ct * s,
+        Cb=T1.Cb * s,
+        k=T1.k * s,
+        Rbit=T1.Rbit * s,
+        epsilon=T1.epsilon / s,
+        Km=T1.Km * a,
+        r=T1.r * a / b,
+        l=T1.l * a / b,
+    )
     return p, a, b
 
 
@@ -83,8 +93,26 @@ def rig_sets() -> dict[str, RigSet]:
         sets[f"x{s:g}"] = RigSet(p, 125.0 * a, 15000.0, b)
     sets["soft-long"] = RigSet(T1.replace(Jt=400.0, Jb=500.0, Ct=20.0, Cb=20.0, k=100.0, Km=2.0), 45.0, 15000.0)
     sets["very-soft"] = RigSet(T1.replace(Jt=400.0, Jb=2000.0, Ct=20.0, Cb=20.0, k=60.0, Km=2.0), 45.0, 15000.0)
-    sets["stiff-lab"] = RigSet(DrillStringParams(Jt=0.05, Jb=0.005, Ct=0.01, Cb=0.002, k=20.0, r=2.0, l=0.001, Km=0.2, n=2.0,
-                                                 epsilon=1e6, depth_of_cut=1e-4, mu_s=0.6, mu_d=0.35, Rbit=0.02), 8.0, 30.0)
+    sets["stiff-lab"] = RigSet(
+        DrillStringParams(
+            Jt=0.05,
+            Jb=0.005,
+            Ct=0.01,
+            Cb=0.002,
+            k=20.0,
+            r=2.0,
+            l=0.001,
+            Km=0.2,
+            n=2.0,
+            epsilon=1e6,
+            depth_of_cut=1e-4,
+            mu_s=0.6,
+            mu_d=0.35,
+            Rbit=0.02,
+        ),
+        8.0,
+        30.0,
+    )
     sets["no-stick"] = RigSet(T1, 300.0, 15000.0)
     p, a, b = scaled(0.3)
     sets["x0.3 no-stick"] = RigSet(p, 300.0 * a, 15000.0, b)
@@ -94,8 +122,14 @@ def rig_sets() -> dict[str, RigSet]:
 
 
 # (rate Hz, noise ×default, duration s): every set gets all of these, both variants
-FULL_CASES = [(r, 1.0, 60.0) for r in (5.0, 10.0, 20.0, 50.0, 100.0, 200.0)] + \
-             [(100.0, 0.0, 60.0), (100.0, 5.0, 60.0), (10.0, 0.0, 60.0), (10.0, 5.0, 60.0), (100.0, 1.0, 20.0), (20.0, 1.0, 120.0)]
+FULL_CASES = [(r, 1.0, 60.0) for r in (5.0, 10.0, 20.0, 50.0, 100.0, 200.0)] + [
+    (100.0, 0.0, 60.0),
+    (100.0, 5.0, 60.0),
+    (10.0, 0.0, 60.0),
+    (10.0, 5.0, 60.0),
+    (100.0, 1.0, 20.0),
+    (20.0, 1.0, 120.0),
+]
 QUICK_CASES = [(10.0, 1.0, 40.0), (100.0, 1.0, 40.0), (100.0, 5.0, 40.0)]
 QUICK_SETS = ("x0.05", "x20", "soft-long", "stiff-lab", "no-stick", "stalled")
 REF_US = [0.0]  # µs per sample of auto on the reference (set by the sweep's first row)
@@ -103,9 +137,15 @@ REFERENCE = ("Table 1", RigSet(T1, 125.0, 15000.0), (100.0, 1.0, 60.0))  # the p
 
 
 def make_log(rig: RigSet, rate: float, noise: float, duration: float, seed: int = 1):
-    sc = Scenario(name="robustness", duration=duration, voltage=((0.0, rig.voltage),), weight_on_bit=((0.0, rig.wob),),
-                  parameters=rig.params, seed=seed,
-                  noise=SensorNoise(NOISE.surface_speed * noise, NOISE.motor_current * noise * rig.current_scale))
+    sc = Scenario(
+        name="robustness",
+        duration=duration,
+        voltage=((0.0, rig.voltage),),
+        weight_on_bit=((0.0, rig.wob),),
+        parameters=rig.params,
+        seed=seed,
+        noise=SensorNoise(NOISE.surface_speed * noise, NOISE.motor_current * noise * rig.current_scale),
+    )
     return simulate(sc, rate=rate)
 
 
@@ -113,7 +153,9 @@ def signals(tr, variant: str) -> Signals:
     """The Signals a log reader hands out: current variant with voltage + current, torque variant
     with the surface torque only (K·i measured, as the simulator's bag publishes it)."""
     t_ns = np.round(tr.t * 1e9).astype(np.int64)
-    common = dict(t_ns=t_ns, surface_speed=tr.surface_speed, bit_speed_true=tr.truth.bit_speed, torque_on_bit_true=tr.truth.tob)
+    common = dict(
+        t_ns=t_ns, surface_speed=tr.surface_speed, bit_speed_true=tr.truth.bit_speed, torque_on_bit_true=tr.truth.tob
+    )
     if variant == "current":
         return Signals(motor_current=tr.motor_current, motor_voltage=tr.truth.voltage, **common)
     return Signals(surface_torque=tr.motor_torque, **common)
@@ -142,7 +184,10 @@ def rms(tr, z) -> tuple[float, float]:
         return math.nan, math.nan
     m = tr.t > 5.0
     with np.errstate(all="ignore"):
-        return (float(np.sqrt(np.mean((z[m, 2] - tr.truth.bit_speed[m]) ** 2))), float(np.sqrt(np.mean((z[m, -1] - tr.truth.tob[m]) ** 2))))
+        return (
+            float(np.sqrt(np.mean((z[m, 2] - tr.truth.bit_speed[m]) ** 2))),
+            float(np.sqrt(np.mean((z[m, -1] - tr.truth.tob[m]) ** 2))),
+        )
 
 
 def true_phases(tr) -> list[tuple[float, float]]:
@@ -166,8 +211,15 @@ def detection_score(tr, phases, after: float = 5.0) -> tuple[int, float, float]:
 
 def one_row(name: str, rig: RigSet, case, variant: str, tr) -> dict:
     rate, noise, duration = case
-    row = {"set": name, "rate": rate, "noise": noise, "duration": duration, "variant": variant,
-           "true_stuck": float(tr.truth.stuck[tr.t > 5.0].mean()), "flags": []}
+    row = {
+        "set": name,
+        "rate": rate,
+        "noise": noise,
+        "duration": duration,
+        "variant": variant,
+        "true_stuck": float(tr.truth.stuck[tr.t > 5.0].mean()),
+        "flags": [],
+    }
     sig = signals(tr, variant)
     for est in ("auto", "rts", "filter"):
         try:
@@ -180,10 +232,17 @@ def one_row(name: str, rig: RigSet, case, variant: str, tr) -> dict:
         obs = summary["observer"]
         used = reason == 0 if z is not None else None
         finite = z is not None and bool(np.isfinite(z[used]).all())  # skipped samples are NaN rows by design
-        row[est] = {"rms": rms(tr, z), "finite": finite, "estimated": obs["estimated"], "share": obs.get("stick_share"),
-                    "credible": summary.get("estimate_credible"), "us_per_sample": 1e6 * secs / tr.t.size,
-                    "ms_per_s": 1e3 * secs / duration, "skipped": obs.get("samples_skipped", {}),
-                    "reason": obs.get("reason") or summary.get("credibility", {}).get("reason")}
+        row[est] = {
+            "rms": rms(tr, z),
+            "finite": finite,
+            "estimated": obs["estimated"],
+            "share": obs.get("stick_share"),
+            "credible": summary.get("estimate_credible"),
+            "us_per_sample": 1e6 * secs / tr.t.size,
+            "ms_per_s": 1e3 * secs / duration,
+            "skipped": obs.get("samples_skipped", {}),
+            "reason": obs.get("reason") or summary.get("credibility", {}).get("reason"),
+        }
         if est == "auto":
             row["detection"] = detection_score(tr, phases)
             if row[est]["skipped"]:
@@ -227,20 +286,26 @@ def fmt_row(row: dict) -> str:
     n, rec, false = row.get("detection", (0, math.nan, math.nan))
     det = f"{n}: {rec:.2f} / {false:.2f}" if n else f"0 / {false:.2f}"
     cred = {True: "yes", False: "no", None: "-"}[a.get("credible")]
-    return (f"| {row['set']} | {row['variant']} {row['rate']:g} Hz, {row['noise']:g}x, {row['duration']:g} s | {100 * row['true_stuck']:.0f} % | "
-            f"{'-' if share is None else f'{100 * share:.0f} %'} | {cell('auto')} | {cell('rts')} | {cell('filter')} | {det} | {cred} | "
-            f"{a.get('ms_per_s', math.nan):.1f}, {a.get('us_per_sample', math.nan):.0f} | {'; '.join(row['flags'])} |")
+    return (
+        f"| {row['set']} | {row['variant']} {row['rate']:g} Hz, {row['noise']:g}x, {row['duration']:g} s | {100 * row['true_stuck']:.0f} % | "
+        f"{'-' if share is None else f'{100 * share:.0f} %'} | {cell('auto')} | {cell('rts')} | {cell('filter')} | {det} | {cred} | "
+        f"{a.get('ms_per_s', math.nan):.1f}, {a.get('us_per_sample', math.nan):.0f} | {'; '.join(row['flags'])} |"
+    )
 
 
-HEADER = ("| set | case | true stuck | auto: stick share | auto: Ωb, Tob RMS | RTS | filter | detection: phases: recall / false | "
-          "credible | auto: ms per simulated s, µs per sample | red flags |\n|---|---|---|---|---|---|---|---|---|---|---|")
+HEADER = (
+    "| set | case | true stuck | auto: stick share | auto: Ωb, Tob RMS | RTS | filter | detection: phases: recall / false | "
+    "credible | auto: ms per simulated s, µs per sample | red flags |\n|---|---|---|---|---|---|---|---|---|---|---|"
+)
 
 
 def compact(rows: list[dict]) -> None:
     """One line per set and variant: the 100 Hz and 10 Hz rows at the default noise, the worst
     auto / RTS ratio, the credible verdicts, detection recall at 100 Hz and the red-flag count."""
-    print("\n| set | variant | 100 Hz 1x: auto / RTS / filter Ωb RMS | 10 Hz 1x: auto / RTS / filter | worst auto / RTS (case) | "
-          "credible | recall at 100 Hz 1x | max ms per simulated s | rows flagged |\n|---|---|---|---|---|---|---|---|---|")
+    print(
+        "\n| set | variant | 100 Hz 1x: auto / RTS / filter Ωb RMS | 10 Hz 1x: auto / RTS / filter | worst auto / RTS (case) | "
+        "credible | recall at 100 Hz 1x | max ms per simulated s | rows flagged |\n|---|---|---|---|---|---|---|---|---|"
+    )
     groups: dict[tuple[str, str], list[dict]] = {}
     for r in rows:
         groups.setdefault((r["set"], r["variant"]), []).append(r)
@@ -248,25 +313,38 @@ def compact(rows: list[dict]) -> None:
         ok = [r for r in rs if r.get("auto") and r["auto"]["estimated"] and r.get("rts")]
 
         def at(rate, rs=rs):
-            r = next((r for r in rs if r["rate"] == rate and r["noise"] == 1.0 and r.get("auto") and r["auto"]["estimated"]), None)
+            r = next(
+                (r for r in rs if r["rate"] == rate and r["noise"] == 1.0 and r.get("auto") and r["auto"]["estimated"]),
+                None,
+            )
             return "-" if r is None else " / ".join(f"{r[e]['rms'][0]:.3f}" for e in ("auto", "rts", "filter"))
 
         worst = max(ok, key=lambda r: r["auto"]["rms"][0] / max(r["rts"]["rms"][0], 1e-12), default=None)
-        wtxt = "-" if worst is None else (f"{worst['auto']['rms'][0] / max(worst['rts']['rms'][0], 1e-12):.2f} "
-                                          f"({worst['rate']:g} Hz, {worst['noise']:g}x, {worst['duration']:g} s)")
+        wtxt = (
+            "-"
+            if worst is None
+            else (
+                f"{worst['auto']['rms'][0] / max(worst['rts']['rms'][0], 1e-12):.2f} "
+                f"({worst['rate']:g} Hz, {worst['noise']:g}x, {worst['duration']:g} s)"
+            )
+        )
         cred = sum(r["auto"]["credible"] is True for r in ok)
         rec = next((r["detection"] for r in rs if r["rate"] == 100.0 and r["noise"] == 1.0 and "detection" in r), None)
         rtxt = "-" if rec is None or not rec[0] else f"{rec[1]:.2f} of {rec[0]}"
         slow = max((r["auto"]["ms_per_s"] for r in ok), default=math.nan)
-        print(f"| {name} | {variant} | {at(100.0)} | {at(10.0)} | {wtxt} | {cred} of {len(ok)} | {rtxt} | {slow:.0f} | "
-              f"{sum(bool(r['flags']) for r in rs)} of {len(rs)} |")
+        print(
+            f"| {name} | {variant} | {at(100.0)} | {at(10.0)} | {wtxt} | {cred} of {len(ok)} | {rtxt} | {slow:.0f} | "
+            f"{sum(bool(r['flags']) for r in rs)} of {len(rs)} |"
+        )
 
 
 def sweep(names, cases) -> list[dict]:
     sets = rig_sets()
     rows = []
     print(HEADER, flush=True)
-    for name, rig, case in [(REFERENCE[0], REFERENCE[1], REFERENCE[2])] + [(n, sets[n], c) for n in names for c in cases]:
+    for name, rig, case in [(REFERENCE[0], REFERENCE[1], REFERENCE[2])] + [
+        (n, sets[n], c) for n in names for c in cases
+    ]:
         try:
             tr = make_log(rig, *case)
         except Exception as err:  # the simulator cannot make this combination
@@ -296,19 +374,37 @@ def cli_check(names) -> None:
             bag, par, out = Path(tmp) / f"{name}-bag", Path(tmp) / f"{name}.yaml", Path(tmp) / f"{name}.out"
             write_trajectory(tr, bag)
             par.write_text(yaml.safe_dump(rig.params.as_dict()))
-            cmd = [sys.executable, "-m", "drillstring_observer.cli.analyze", str(bag), "--params", str(par), "--output", str(out),
-                   "--quiet", "--no-figure"]
-            r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env={"PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"})
+            cmd = [
+                sys.executable,
+                "-m",
+                "drillstring_observer.cli.analyze",
+                str(bag),
+                "--params",
+                str(par),
+                "--output",
+                str(out),
+                "--quiet",
+                "--no-figure",
+            ]
+            r = subprocess.run(
+                cmd, cwd=ROOT, capture_output=True, text=True, env={"PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
+            )
             import json
 
-            got = json.loads((out / "summary.json").read_text())["estimation_error"] if r.returncode == 0 else r.stderr[-300:]
+            got = (
+                json.loads((out / "summary.json").read_text())["estimation_error"]
+                if r.returncode == 0
+                else r.stderr[-300:]
+            )
             mine = run_default(signals(tr, "current"), rig.params)[2]["estimation_error"]
             print(f"CLI {name}: exit {r.returncode}; CLI {got}; in-process {mine}", flush=True)
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true", help=f"sets {', '.join(QUICK_SETS)} at {QUICK_CASES} (rate, noise, s) only")
+    ap.add_argument(
+        "--quick", action="store_true", help=f"sets {', '.join(QUICK_SETS)} at {QUICK_CASES} (rate, noise, s) only"
+    )
     ap.add_argument("--sets", default=None, help=f"comma list of sets (default all: {', '.join(rig_sets())})")
     ap.add_argument("--cli", action="store_true", help="also check the CLI against the in-process run on a few sets")
     args = ap.parse_args(argv)

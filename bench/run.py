@@ -62,12 +62,22 @@ def bench_simulator(quick: bool) -> dict:
     sc = dataclasses.replace(preset("voltage-step"), parameters=params)
     v_of = lambda t: 125.0 if t < 20.0 else 200.0
     ours_min, ours_med, traj = timed(lambda: simulate(sc, rate=100.0, step=1e-3, duration=peer_T))
-    long_min, long_med, _ = timed(lambda: simulate(sc, rate=100.0, step=1e-3, duration=long_T), repeat=1 if not quick else 2)
+    long_min, long_med, _ = timed(
+        lambda: simulate(sc, rate=100.0, step=1e-3, duration=long_T), repeat=1 if not quick else 2
+    )
     t_out = traj.t
 
     def ivp():
-        return solve_ivp(lambda t, x: rhs(params, x, v_of(t), 15000.0), (0.0, peer_T), np.zeros(4), method="RK45",
-                         max_step=1e-3, t_eval=t_out, rtol=1e-6, atol=1e-9)
+        return solve_ivp(
+            lambda t, x: rhs(params, x, v_of(t), 15000.0),
+            (0.0, peer_T),
+            np.zeros(4),
+            method="RK45",
+            max_step=1e-3,
+            t_eval=t_out,
+            rtol=1e-6,
+            atol=1e-9,
+        )
 
     ivp_min, ivp_med, sol = timed(ivp, repeat=1)
 
@@ -118,7 +128,13 @@ def bench_observer(quick: bool) -> dict:
     n = 200_000 if quick else 10_000_000
     n_stream = 20_000 if quick else 1_000_000
     p = DrillStringParams()
-    base = simulate(dataclasses.replace(preset("voltage-step"), noise=dataclasses.replace(preset("voltage-step").noise, surface_speed=0.01, motor_current=0.1)), rate=100.0)
+    base = simulate(
+        dataclasses.replace(
+            preset("voltage-step"),
+            noise=dataclasses.replace(preset("voltage-step").noise, surface_speed=0.01, motor_current=0.1),
+        ),
+        rate=100.0,
+    )
     reps = int(np.ceil(n / base.t.size))
     t_ns = np.arange(n, dtype=np.int64) * 10_000_000
     u = np.tile(base.truth.voltage, reps)[:n]
@@ -166,8 +182,19 @@ def bench_observer(quick: bool) -> dict:
 # ----------------------------------------------------------------------------- analyze
 def _log(path: Path, duration: float) -> Path:
     if not path.exists():
-        subprocess.run([str(BIN / "drillstring_sim"), "--scenario", "voltage-step", "--duration", str(duration), "--output", str(path)],
-                       check=True, capture_output=True)
+        subprocess.run(
+            [
+                str(BIN / "drillstring_sim"),
+                "--scenario",
+                "voltage-step",
+                "--duration",
+                str(duration),
+                "--output",
+                str(path),
+            ],
+            check=True,
+            capture_output=True,
+        )
     return path
 
 
@@ -181,7 +208,7 @@ def _child(cmd: list[str]) -> tuple[float, float, str]:
     return wall, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0, r.stdout
 
 
-PLAIN_LOOP = r'''
+PLAIN_LOOP = r"""
 import sys, time
 from pathlib import Path
 from rosbags.highlevel import AnyReader
@@ -198,7 +225,7 @@ with AnyReader([Path(sys.argv[1])], default_typestore=get_typestore(Stores.ROS2_
         else:
             out[c.topic].append((m.header.stamp.sec, m.header.stamp.nanosec, m.velocity[0], m.effort[0]))
 print(sum(len(v) for v in out.values()), time.perf_counter() - t0)
-'''
+"""
 
 
 def bench_analyze(quick: bool, workdir: Path) -> dict:
@@ -221,20 +248,42 @@ def bench_memory(quick: bool, workdir: Path) -> dict:
     out = {}
     for label, dur in (("1 h", 120.0 if quick else 3600.0), ("24 h", 240.0 if quick else 86400.0)):
         log = _log(workdir / f"log_{int(dur)}s", dur)
-        code = ("import resource, subprocess, sys, time; t0 = time.perf_counter(); "
-                "subprocess.run(sys.argv[1:], check=True, capture_output=True); "
-                "print(time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024)")
-        r = subprocess.run([sys.executable, "-c", code, str(BIN / "drillstring_analyze"), str(log), "--output", str(workdir / f"mem_{int(dur)}"),
-                            "--force", "--quiet"], capture_output=True, text=True, check=True)
+        code = (
+            "import resource, subprocess, sys, time; t0 = time.perf_counter(); "
+            "subprocess.run(sys.argv[1:], check=True, capture_output=True); "
+            "print(time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024)"
+        )
+        r = subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                code,
+                str(BIN / "drillstring_analyze"),
+                str(log),
+                "--output",
+                str(workdir / f"mem_{int(dur)}"),
+                "--force",
+                "--quiet",
+            ],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
         wall, rss = (float(x) for x in r.stdout.split())
         summary = json.loads((workdir / f"mem_{int(dur)}" / "summary.json").read_text())
-        out[label] = {"duration_s": dur, "samples": summary["samples"], "wall_s": wall, "peak_rss_mb": rss,
-                      "bag_mb": sum(f.stat().st_size for f in log.iterdir()) / 1e6, "timing": summary["timing_s"]}
+        out[label] = {
+            "duration_s": dur,
+            "samples": summary["samples"],
+            "wall_s": wall,
+            "peak_rss_mb": rss,
+            "bag_mb": sum(f.stat().st_size for f in log.iterdir()) / 1e6,
+            "timing": summary["timing_s"],
+        }
     return out
 
 
 # ----------------------------------------------------------------------------- live
-FEED_PROBE = r'''
+FEED_PROBE = r"""
 # Feeds the observer's inputs at RATE Hz for SECONDS (stamp = wall clock at publish), takes
 # what comes back on OUT_TOPIC and saves (s since the first sample, latency ms) rows to OUT.
 import sys, time, numpy as np, rclpy
@@ -276,9 +325,9 @@ while time.monotonic() < end and len(lat) < n:
     rclpy.spin_once(node, timeout_sec=0.01)
 np.save(out, np.array(lat).reshape(-1, 2))
 print(n, len(lat))
-'''
+"""
 
-ECHO = r'''
+ECHO = r"""
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -291,7 +340,7 @@ try:
     rclpy.spin(node)
 except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
     pass
-'''
+"""
 
 
 def _ros_env(domain: int) -> dict:
@@ -306,27 +355,54 @@ def bench_latency(quick: bool) -> dict:
     out = {}
     for i, rate in enumerate((100.0, 1000.0)):
         row = {}
-        for j, (label, cmd, topic) in enumerate((
-            ("observer", [str(BIN / "drillstring_observer"), "--ros-args", "-p", "reliable_input:=true", "-p", "sample_period:=" + str(1 / rate)],
-             "/drillstring/estimate/bit"),
-            ("echo", [sys.executable, "-c", ECHO], "/echo/joint_states"),
-        )):
+        for j, (label, cmd, topic) in enumerate(
+            (
+                (
+                    "observer",
+                    [
+                        str(BIN / "drillstring_observer"),
+                        "--ros-args",
+                        "-p",
+                        "reliable_input:=true",
+                        "-p",
+                        "sample_period:=" + str(1 / rate),
+                    ],
+                    "/drillstring/estimate/bit",
+                ),
+                ("echo", [sys.executable, "-c", ECHO], "/echo/joint_states"),
+            )
+        ):
             env = _ros_env(150 + 2 * i + j)
             server = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             with tempfile.TemporaryDirectory() as tmp:
                 try:
-                    r = subprocess.run([sys.executable, "-c", FEED_PROBE, str(rate), str(seconds), topic, f"{tmp}/lat.npy"], env=env,
-                                       capture_output=True, text=True, timeout=120)
+                    r = subprocess.run(
+                        [sys.executable, "-c", FEED_PROBE, str(rate), str(seconds), topic, f"{tmp}/lat.npy"],
+                        env=env,
+                        capture_output=True,
+                        text=True,
+                        timeout=120,
+                    )
                 finally:
                     server.send_signal(signal.SIGINT)
                     server.wait(timeout=10)
                 if r.returncode != 0 or len(r.stdout.split()) != 2:
                     raise RuntimeError(f"latency probe failed for {label} at {rate} Hz: {r.stdout} {r.stderr[-2000:]}")
-                lat = np.load(f"{tmp}/lat.npy")[:, 1][int(rate):]  # the first second warms up
-            row[label] = {"n": int(lat.size), "p50_ms": float(np.percentile(lat, 50)), "p99_ms": float(np.percentile(lat, 99)),
-                          "max_ms": float(np.max(lat))}
+                lat = np.load(f"{tmp}/lat.npy")[:, 1][int(rate) :]  # the first second warms up
+            row[label] = {
+                "n": int(lat.size),
+                "p50_ms": float(np.percentile(lat, 50)),
+                "p99_ms": float(np.percentile(lat, 99)),
+                "max_ms": float(np.max(lat)),
+            }
         out[f"{int(rate)} Hz"] = row
-    r = subprocess.run([sys.executable, "-c", NODE_WORK, str(2000 if quick else 20000)], env=_ros_env(149), capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [sys.executable, "-c", NODE_WORK, str(2000 if quick else 20000)],
+        env=_ros_env(149),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     if r.returncode != 0:
         raise RuntimeError(f"node work probe failed: {r.stderr[-2000:]}")
     p50, p99, mx = (float(x) for x in r.stdout.split()[-3:])
@@ -334,7 +410,7 @@ def bench_latency(quick: bool) -> dict:
     return out
 
 
-NODE_WORK = r'''
+NODE_WORK = r"""
 # The observer node's own work per sample (both callbacks, pairing, observer, detector,
 # publish), called in-process without the executor or the network: what of the latency is ours.
 import sys, time, numpy as np, rclpy
@@ -361,10 +437,10 @@ d = durs[n // 10:] * 1e3
 print(np.percentile(d, 50), np.percentile(d, 99), d.max())
 node.destroy_node()
 rclpy.shutdown()
-'''
+"""
 
 
-RECORD_LOAD = r'''
+RECORD_LOAD = r"""
 import sys, time, rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -401,7 +477,7 @@ end = time.monotonic() + 60
 while time.monotonic() < end and not all(written.get(p.topic_name, 0) >= n for p in pubs):
     rclpy.spin_once(node, timeout_sec=0.1)
 print(n)
-'''
+"""
 
 
 def _cpu_seconds(pid: int) -> float:
@@ -413,12 +489,22 @@ def bench_recorder(quick: bool, workdir: Path) -> dict:
     seconds = 5.0 if quick else 60.0
     env = _ros_env(160)
     bag = workdir / "rec_bag"
-    rec = subprocess.Popen([str(BIN / "drillstring_record"), "--output", str(bag), "--force"], env=env,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rec = subprocess.Popen(
+        [str(BIN / "drillstring_record"), "--output", str(bag), "--force"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         t0 = time.perf_counter()
         c0 = _cpu_seconds(rec.pid)
-        r = subprocess.run([sys.executable, "-c", RECORD_LOAD, "1000", str(seconds), "5"], env=env, capture_output=True, text=True, timeout=seconds + 300)
+        r = subprocess.run(
+            [sys.executable, "-c", RECORD_LOAD, "1000", str(seconds), "5"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=seconds + 300,
+        )
         wall = time.perf_counter() - t0
         cpu = _cpu_seconds(rec.pid) - c0
     finally:
@@ -429,15 +515,24 @@ def bench_recorder(quick: bool, workdir: Path) -> dict:
 
     with AnyReader([bag]) as rd:
         counts = {c.topic: c.msgcount for c in rd.connections if c.topic.startswith("/drillstring/load/")}
-    return {"seconds": seconds, "published_per_topic": published, "recorded": counts, "lost": sum(published - v for v in counts.values()),
-            "cpu_share": cpu / wall}
+    return {
+        "seconds": seconds,
+        "published_per_topic": published,
+        "recorded": counts,
+        "lost": sum(published - v for v in counts.values()),
+        "cpu_share": cpu / wall,
+    }
 
 
 # ----------------------------------------------------------------------------- report
 def machine() -> str:
     cpu = "unknown CPU"
     try:
-        cpu = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name"))
+        cpu = next(
+            line.split(":", 1)[1].strip()
+            for line in Path("/proc/cpuinfo").read_text().splitlines()
+            if line.startswith("model name")
+        )
     except (OSError, StopIteration):
         pass
     return f"{platform.node() or 'host'}: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}"
@@ -446,95 +541,143 @@ def machine() -> str:
 def report(res: dict, quick: bool) -> str:
     stamps = res.get("measured_at", {})
     when = ", ".join(f"{k} {stamps.get(k, 'in an earlier run')}" for k in res if k != "measured_at")
-    L = ["# Benchmark results\n", f"{'QUICK SMOKE RUN (tiny sizes, not the figures)' if quick else 'Written'}: "
-         f"{datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}. Measured: {when}.",
-         "Reproduce: `make bench` (or `python bench/run.py`). Every ratio is against a peer measured in the same run on the same data.\n"]
+    L = [
+        "# Benchmark results\n",
+        f"{'QUICK SMOKE RUN (tiny sizes, not the figures)' if quick else 'Written'}: "
+        f"{datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}. Measured: {when}.",
+        "Reproduce: `make bench` (or `python bench/run.py`). Every ratio is against a peer measured in the same run on the same data.\n",
+    ]
     if "simulator" in res:
         s = res["simulator"]
         m = s["metrics"]
-        L += ["## Simulator (voltage-step, 1 ms step, 100 Hz output)\n",
-              "| implementation | simulated | wall (min of runs) | real-time factor | SSI | period |", "|---|---|---|---|---|---|",
-              f"| hybrid exact (ours) | {s['long_duration_s']:.0f} s | {s['ours_long_s']:.2f} s | {s['rt_factor_long']:.0f}x | | |",
-              f"| hybrid exact (ours) | {s['peer_duration_s']:.0f} s | {s['ours_s']:.3f} s | {s['peer_duration_s'] / s['ours_s']:.0f}x | {m['hybrid'][0]:.3f} | {m['hybrid'][1]:.2f} s |",
-              f"| solve_ivp RK45, max_step 1 ms | {s['peer_duration_s']:.0f} s | {s['ivp_s']:.1f} s | {s['peer_duration_s'] / s['ivp_s']:.1f}x | {m['solve_ivp'][0]:.3f} | {m['solve_ivp'][1]:.2f} s |",
-              f"| fixed-step RK4 loop, 1 ms | {s['peer_duration_s']:.0f} s | {s['rk4_s']:.1f} s | {s['peer_duration_s'] / s['rk4_s']:.1f}x | {m['rk4'][0]:.3f} | {m['rk4'][1]:.2f} s |",
-              "", f"Ours is **{s['speedup_vs_ivp']:.0f}x** faster than solve_ivp (target ≥ 20x) and {s['speedup_vs_rk4']:.0f}x faster than RK4 on the same "
-              f"{s['peer_duration_s']:.0f} s; {s['rt_factor_long']:.0f}x real time over {s['long_duration_s']:.0f} s (target ≥ 500x). The peers run on "
-              f"{s['peer_duration_s']:.0f} s, not 1 h: at their speed 1 h would take {3600 / s['peer_duration_s'] * s['ivp_s'] / 60:.0f} min (solve_ivp). "
-              "All three use Dv = 0.02 rad/s so a fixed 1 ms step can stick.\n"]
+        L += [
+            "## Simulator (voltage-step, 1 ms step, 100 Hz output)\n",
+            "| implementation | simulated | wall (min of runs) | real-time factor | SSI | period |",
+            "|---|---|---|---|---|---|",
+            f"| hybrid exact (ours) | {s['long_duration_s']:.0f} s | {s['ours_long_s']:.2f} s | {s['rt_factor_long']:.0f}x | | |",
+            f"| hybrid exact (ours) | {s['peer_duration_s']:.0f} s | {s['ours_s']:.3f} s | {s['peer_duration_s'] / s['ours_s']:.0f}x | {m['hybrid'][0]:.3f} | {m['hybrid'][1]:.2f} s |",
+            f"| solve_ivp RK45, max_step 1 ms | {s['peer_duration_s']:.0f} s | {s['ivp_s']:.1f} s | {s['peer_duration_s'] / s['ivp_s']:.1f}x | {m['solve_ivp'][0]:.3f} | {m['solve_ivp'][1]:.2f} s |",
+            f"| fixed-step RK4 loop, 1 ms | {s['peer_duration_s']:.0f} s | {s['rk4_s']:.1f} s | {s['peer_duration_s'] / s['rk4_s']:.1f}x | {m['rk4'][0]:.3f} | {m['rk4'][1]:.2f} s |",
+            "",
+            f"Ours is **{s['speedup_vs_ivp']:.0f}x** faster than solve_ivp (target ≥ 20x) and {s['speedup_vs_rk4']:.0f}x faster than RK4 on the same "
+            f"{s['peer_duration_s']:.0f} s; {s['rt_factor_long']:.0f}x real time over {s['long_duration_s']:.0f} s (target ≥ 500x). The peers run on "
+            f"{s['peer_duration_s']:.0f} s, not 1 h: at their speed 1 h would take {3600 / s['peer_duration_s'] * s['ivp_s'] / 60:.0f} min (solve_ivp). "
+            "All three use Dv = 0.02 rad/s so a fixed 1 ms step can stick.\n",
+        ]
     if "observer" in res:
         o = res["observer"]
-        L += ["## Batch observer (kalman, 100 Hz samples)\n", "| implementation | samples | wall | samples/s | max difference vs ours |", "|---|---|---|---|---|",
-              f"| ours: modal form + lfilter (min of 3; median {o.get('ours_median_s', o['ours_s']):.2f} s) | {o['samples']:,} | {o['ours_s']:.2f} s | {o['ours_rate'] / 1e6:.1f} M/s | - |",
-              f"| scipy.signal.dlsim, same discrete system | {o['samples']:,} | {o['dlsim_s']:.1f} s | {o['dlsim_rate'] / 1e6:.2f} M/s | {o['max_rel_diff_dlsim']:.1e} |",
-              f"| streaming `step` loop | {o['stream_samples']:,} | {o['stream_s']:.1f} s | {o['stream_rate'] / 1e3:.0f} k/s | {o['max_rel_diff_stream']:.1e} |",
-              "", f"Differences are the largest over the run of |Δz| / max|z| per state (target ≤ 1e-9). Target ≥ 5 M samples/s: "
-              f"**{o['ours_rate'] / 1e6:.1f} M/s**, {o['ours_rate'] / o['dlsim_rate']:.0f}x dlsim. The first of the 3 runs in a fresh process is the slowest: on this VM, "
-              "first-touching the 400 MB output costs up to ~1 s (page faults), which the later runs reuse.\n"]
+        L += [
+            "## Batch observer (kalman, 100 Hz samples)\n",
+            "| implementation | samples | wall | samples/s | max difference vs ours |",
+            "|---|---|---|---|---|",
+            f"| ours: modal form + lfilter (min of 3; median {o.get('ours_median_s', o['ours_s']):.2f} s) | {o['samples']:,} | {o['ours_s']:.2f} s | {o['ours_rate'] / 1e6:.1f} M/s | - |",
+            f"| scipy.signal.dlsim, same discrete system | {o['samples']:,} | {o['dlsim_s']:.1f} s | {o['dlsim_rate'] / 1e6:.2f} M/s | {o['max_rel_diff_dlsim']:.1e} |",
+            f"| streaming `step` loop | {o['stream_samples']:,} | {o['stream_s']:.1f} s | {o['stream_rate'] / 1e3:.0f} k/s | {o['max_rel_diff_stream']:.1e} |",
+            "",
+            f"Differences are the largest over the run of |Δz| / max|z| per state (target ≤ 1e-9). Target ≥ 5 M samples/s: "
+            f"**{o['ours_rate'] / 1e6:.1f} M/s**, {o['ours_rate'] / o['dlsim_rate']:.0f}x dlsim. The first of the 3 runs in a fresh process is the slowest: on this VM, "
+            "first-touching the 400 MB output costs up to ~1 s (page faults), which the later runs reuse.\n",
+        ]
     if "analyze" in res:
         a = res["analyze"]
         b = a["breakdown"]
-        L += [f"## drillstring_analyze on a {a['duration_s'] / 3600:.3g} h log at 100 Hz (made by the simulator)\n",
-              "| what | wall |", "|---|---|",
-              f"| drillstring_analyze, whole process (min of runs) | **{a['ours_s']:.2f} s** (target ≤ 10 s) |",
-              f"| plain loop: rosbags AnyReader + deserialize of the same 3 topics (no analysis) | {a['plain_loop_s']:.2f} s |",
-              "", "Where the time goes (inside the process, from summary.json `timing_s`): " + ", ".join(f"{k} {v:.2f} s" for k, v in b.items())
-              + f"; process start-up, imports and exit {a['ours_s'] - b.get('total', 0.0):.2f} s. "
-              "`read` is reading the bag (indexed MCAP: chunks read, CRC-checked, decompressed and walked; rosbags for other logs), `decode` our CDR-to-array extraction, `align` putting "
-              "the signals on the surface speed's stamps; `write` is results.mcap (two messages per sample), events.csv and stick_phases.csv; "
-              "`figure` is report.png. The log goes through in chunks of 2^17 samples, so these phases interleave.\n"]
+        L += [
+            f"## drillstring_analyze on a {a['duration_s'] / 3600:.3g} h log at 100 Hz (made by the simulator)\n",
+            "| what | wall |",
+            "|---|---|",
+            f"| drillstring_analyze, whole process (min of runs) | **{a['ours_s']:.2f} s** (target ≤ 10 s) |",
+            f"| plain loop: rosbags AnyReader + deserialize of the same 3 topics (no analysis) | {a['plain_loop_s']:.2f} s |",
+            "",
+            "Where the time goes (inside the process, from summary.json `timing_s`): "
+            + ", ".join(f"{k} {v:.2f} s" for k, v in b.items())
+            + f"; process start-up, imports and exit {a['ours_s'] - b.get('total', 0.0):.2f} s. "
+            "`read` is reading the bag (indexed MCAP: chunks read, CRC-checked, decompressed and walked; rosbags for other logs), `decode` our CDR-to-array extraction, `align` putting "
+            "the signals on the surface speed's stamps; `write` is results.mcap (two messages per sample), events.csv and stick_phases.csv; "
+            "`figure` is report.png. The log goes through in chunks of 2^17 samples, so these phases interleave.\n",
+        ]
     if "memory" in res:
         mm = res["memory"]
         L += ["## Scale and memory\n", "| log | samples per signal | bag | wall | peak RSS |", "|---|---|---|---|---|"]
         for k, v in mm.items():
-            L.append(f"| {k} ({v['duration_s']:.0f} s) | {v['samples']:,} | {v['bag_mb']:.0f} MB | {v['wall_s']:.1f} s | {v['peak_rss_mb']:.0f} MB |")
+            L.append(
+                f"| {k} ({v['duration_s']:.0f} s) | {v['samples']:,} | {v['bag_mb']:.0f} MB | {v['wall_s']:.1f} s | {v['peak_rss_mb']:.0f} MB |"
+            )
         ks = list(mm)
         if len(ks) == 2:
             a, b = mm[ks[0]], mm[ks[1]]
+
             def per_sample(v):  # µs per sample of the work that scales: the process minus start-up and figure
                 return (v["timing"]["total"] - v["timing"].get("figure", 0.0)) / v["samples"] * 1e6
 
-            L += ["", f"Time grows {b['wall_s'] / a['wall_s']:.1f}x for {b['samples'] / a['samples']:.1f}x the samples: linear in the "
-                  f"samples ({per_sample(b):.2f} vs {per_sample(a):.2f} µs per sample without start-up and figure) plus a fixed "
-                  f"{a['wall_s'] - a['timing']['total'] + a['timing'].get('figure', 0.0):.1f} s (process start-up and exit, report.png). "
-                  f"Peak RSS grows {b['peak_rss_mb'] / a['peak_rss_mb']:.2f}x: memory is bounded by the chunk (2^17 samples read, "
-                  "observed, detected and written at a time), not by the log. What does grow with the log is the result itself: events, stick "
-                  "phases and cycles (one each per stick-slip cycle, ~25 000 a day of continuous stick-slip) and one 8-byte SSI per 0.5 s "
-                  "block for the percentile: a few MB a day. 24 h split: " + ", ".join(f"{k} {v:.0f} s" for k, v in b["timing"].items()) + ".\n"]
+            L += [
+                "",
+                f"Time grows {b['wall_s'] / a['wall_s']:.1f}x for {b['samples'] / a['samples']:.1f}x the samples: linear in the "
+                f"samples ({per_sample(b):.2f} vs {per_sample(a):.2f} µs per sample without start-up and figure) plus a fixed "
+                f"{a['wall_s'] - a['timing']['total'] + a['timing'].get('figure', 0.0):.1f} s (process start-up and exit, report.png). "
+                f"Peak RSS grows {b['peak_rss_mb'] / a['peak_rss_mb']:.2f}x: memory is bounded by the chunk (2^17 samples read, "
+                "observed, detected and written at a time), not by the log. What does grow with the log is the result itself: events, stick "
+                "phases and cycles (one each per stick-slip cycle, ~25 000 a day of continuous stick-slip) and one 8-byte SSI per 0.5 s "
+                "block for the percentile: a few MB a day. 24 h split: "
+                + ", ".join(f"{k} {v:.0f} s" for k, v in b["timing"].items())
+                + ".\n",
+            ]
     if "latency" in res:
-        L += ["## Live latency: measurement stamp → estimate received (separate processes, loopback DDS)\n",
-              "| input rate | observer p50 | observer p99 | echo p50 | echo p99 | p99 ratio |", "|---|---|---|---|---|---|"]
+        L += [
+            "## Live latency: measurement stamp → estimate received (separate processes, loopback DDS)\n",
+            "| input rate | observer p50 | observer p99 | echo p50 | echo p99 | p99 ratio |",
+            "|---|---|---|---|---|---|",
+        ]
         for k, v in res["latency"].items():
             if k == "node_work":
                 continue
             o, e = v["observer"], v["echo"]
-            L.append(f"| {k} | {o['p50_ms']:.3f} ms | {o['p99_ms']:.3f} ms | {e['p50_ms']:.3f} ms | {e['p99_ms']:.3f} ms | {o['p99_ms'] / e['p99_ms']:.1f}x |")
+            L.append(
+                f"| {k} | {o['p50_ms']:.3f} ms | {o['p99_ms']:.3f} ms | {e['p50_ms']:.3f} ms | {e['p99_ms']:.3f} ms | {o['p99_ms'] / e['p99_ms']:.1f}x |"
+            )
         verdicts = []
         for k, v in res["latency"].items():
             if k == "node_work":
                 continue
             o, e = v["observer"]["p99_ms"], v["echo"]["p99_ms"]
-            verdicts.append(f"{k}: p99 {o:.2f} ms, {'met' if o <= 2.0 else '**missed**'} (≤ 2 ms); {o / e:.1f}x echo, "
-                            f"{'met' if o <= 3 * e else '**missed**'} (≤ 3x)")
-        L.append("\n" + "; ".join(verdicts) + ". The 1 kHz p99 varies between runs on this VM, the echo's too: one run is not the verdict (the README gives the spread of a day's runs).")
-        L.append("\nTargets: p99 ≤ 2 ms and ≤ 3x the echo. The echo node relays the joint state unchanged; the observer pairs it with the "
-                 "power message, runs the streaming observer and detector and publishes the estimate (the full state only when subscribed).\n")
+            verdicts.append(
+                f"{k}: p99 {o:.2f} ms, {'met' if o <= 2.0 else '**missed**'} (≤ 2 ms); {o / e:.1f}x echo, "
+                f"{'met' if o <= 3 * e else '**missed**'} (≤ 3x)"
+            )
+        L.append(
+            "\n"
+            + "; ".join(verdicts)
+            + ". The 1 kHz p99 varies between runs on this VM, the echo's too: one run is not the verdict (the README gives the spread of a day's runs)."
+        )
+        L.append(
+            "\nTargets: p99 ≤ 2 ms and ≤ 3x the echo. The echo node relays the joint state unchanged; the observer pairs it with the "
+            "power message, runs the streaming observer and detector and publishes the estimate (the full state only when subscribed).\n"
+        )
         w = res["latency"].get("node_work")
         if w:
-            L.append(f"The node's own work per sample (both callbacks, pairing, observer, detector, publish; called in-process, no executor, "
-                     f"no network): p50 {w['p50_ms']:.3f} ms, p99 {w['p99_ms']:.3f} ms. The rest of the latency is the rclpy executor waking "
-                     "for two messages per sample and loopback DDS, shared with the probe on 2 cores; the echo's own p99 is the floor.\n")
+            L.append(
+                f"The node's own work per sample (both callbacks, pairing, observer, detector, publish; called in-process, no executor, "
+                f"no network): p50 {w['p50_ms']:.3f} ms, p99 {w['p99_ms']:.3f} ms. The rest of the latency is the rclpy executor waking "
+                "for two messages per sample and loopback DDS, shared with the probe on 2 cores; the echo's own p99 is the floor.\n"
+            )
     if "recorder" in res:
         r = res["recorder"]
-        L += ["## Recorder: 5 topics × 1 kHz, reliable\n", f"{r['seconds']:.0f} s: {r['published_per_topic']:,} messages published per topic, "
-              f"lost {r['lost']} (target 0); recorder CPU {100 * r['cpu_share']:.0f} % of one core.\n"]
+        L += [
+            "## Recorder: 5 topics × 1 kHz, reliable\n",
+            f"{r['seconds']:.0f} s: {r['published_per_topic']:,} messages published per topic, "
+            f"lost {r['lost']} (target 0); recorder CPU {100 * r['cpu_share']:.0f} % of one core.\n",
+        ]
     return "\n".join(L) + "\n"
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--only", action="append", default=None, help="run only this benchmark (repeatable); the others are kept from RESULTS.json")
+    ap.add_argument(
+        "--only",
+        action="append",
+        default=None,
+        help="run only this benchmark (repeatable); the others are kept from RESULTS.json",
+    )
     ap.add_argument("--output", default=str(ROOT / "bench" / "RESULTS.md"))
     ap.add_argument("--workdir", default=None, help="where logs are made (kept between runs)")
     args = ap.parse_args(argv)
@@ -550,7 +693,9 @@ def main(argv=None) -> int:
         fn = globals()[f"bench_{name}"]
         res[name] = fn(args.quick, work) if name in ("analyze", "memory", "recorder") else fn(args.quick)
         res.setdefault("measured_at", {})[name] = datetime.datetime.now().isoformat(timespec="seconds")
-        print(f"{name}: done in {time.perf_counter() - t0:.0f} s: {json.dumps(res[name], default=str)[:400]}", flush=True)
+        print(
+            f"{name}: done in {time.perf_counter() - t0:.0f} s: {json.dumps(res[name], default=str)[:400]}", flush=True
+        )
     text = report(res, args.quick)
     Path(args.output).write_text(text)
     (Path(args.output).with_suffix(".json")).write_text(json.dumps(res, indent=1, default=str))

@@ -43,8 +43,14 @@ SCENARIOS = {
     "voltage-step seed 2": dataclasses.replace(preset("voltage-step"), noise=NOISE, seed=2),
     "voltage-step seed 3": dataclasses.replace(preset("voltage-step"), noise=NOISE, seed=3),
     "perturbed-wob": dataclasses.replace(preset("perturbed-wob"), noise=NOISE),
-    "deep-well-wob": Scenario(name="deep-well-wob", duration=60.0, parameters=DEEP_WELL, seed=2, noise=NOISE,
-                              weight_on_bit=((0.0, 15000.0), (20.0, 20000.0))),
+    "deep-well-wob": Scenario(
+        name="deep-well-wob",
+        duration=60.0,
+        parameters=DEEP_WELL,
+        seed=2,
+        noise=NOISE,
+        weight_on_bit=((0.0, 15000.0), (20.0, 20000.0)),
+    ),
     "lab-rig": dataclasses.replace(preset("lab-rig"), noise=NOISE),
 }
 
@@ -67,13 +73,18 @@ def smooth(d, p, t_ns, u, y, rate, chunk=1 << 17, estimator="rts", keep=None):
 def rms(tr, z):
     m = tr.t > 5.0
     with np.errstate(all="ignore"):
-        return (float(np.sqrt(np.mean((z[m, 2] - tr.truth.bit_speed[m]) ** 2))), float(np.sqrt(np.mean((z[m, -1] - tr.truth.tob[m]) ** 2))))
+        return (
+            float(np.sqrt(np.mean((z[m, 2] - tr.truth.bit_speed[m]) ** 2))),
+            float(np.sqrt(np.mean((z[m, -1] - tr.truth.tob[m]) ** 2))),
+        )
 
 
 def accuracy(sets=None, rates=(100.0, 10.0), table=None):
     """RMS after 5 s per set, rate and variant: filter, RTS, stick/slip-aware, auto (as
     drillstring_analyze runs them), with auto's share of stick/slip-aware rows and edge jump J."""
-    print("| scenario | case | filter | RTS | stick/slip-aware | auto | auto: stick share, J | auto / min(RTS, stick) |")
+    print(
+        "| scenario | case | filter | RTS | stick/slip-aware | auto | auto: stick share, J | auto / min(RTS, stick) |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     table = table or SCENARIOS
     for name in sets or table:
@@ -92,8 +103,11 @@ def accuracy(sets=None, rates=(100.0, 10.0), table=None):
                 cells = " | ".join("{:.3f}, {:.{}f}".format(*x, 0 if x[1] > 20 else 2) for x in r)
                 jumps = ", ".join(f"{c.jump:.2f}" for c in sm[2].choices)
                 ratio = r[3][0] / min(r[1][0], r[2][0])
-                print(f"| {name} | {variant} {rate:g} Hz | {cells} | {100 * sm[2].rows[0] / sm[2].rows[1]:.0f} %, {jumps} | "
-                      f"{ratio:.2f} |", flush=True)
+                print(
+                    f"| {name} | {variant} {rate:g} Hz | {cells} | {100 * sm[2].rows[0] / sm[2].rows[1]:.0f} %, {jumps} | "
+                    f"{ratio:.2f} |",
+                    flush=True,
+                )
 
 
 def loglik(sets=None):
@@ -117,12 +131,20 @@ def loglik(sets=None):
                 st = stuck_mask(zs[:, 2], y[:, 0], h, cfg)[0]
                 P0, x0 = steady(d, h)[4] / np.outer(s, s), zs[0] / s
                 with np.errstate(all="ignore"):
-                    ll = [filter_states(stick_model(d, p, h, c, u, y, zs), x0, u, y, P0, m, None, True)[4]
-                          for c, m in ((cfg, st), (dataclasses.replace(cfg, slide_walk=1.0, stuck_walk=1.0), np.zeros_like(st)))]
+                    ll = [
+                        filter_states(stick_model(d, p, h, c, u, y, zs), x0, u, y, P0, m, None, True)[4]
+                        for c, m in (
+                            (cfg, st),
+                            (dataclasses.replace(cfg, slide_walk=1.0, stuck_walk=1.0), np.zeros_like(st)),
+                        )
+                    ]
                 r = [rms(tr, z) for z in (zs, zk)]
                 better = "stick" if r[1][0] < r[0][0] else "RTS"
-                print(f"| {name} | {variant} {rate:g} Hz | {r[0][0]:.3f} | {r[1][0]:.3f} | {better} | "
-                      f"{ll[0] - ll[1]:.1f} ({(ll[0] - ll[1]) / y.shape[0]:.3f}) |", flush=True)
+                print(
+                    f"| {name} | {variant} {rate:g} Hz | {r[0][0]:.3f} | {r[1][0]:.3f} | {better} | "
+                    f"{ll[0] - ll[1]:.1f} ({(ll[0] - ll[1]) / y.shape[0]:.3f}) |",
+                    flush=True,
+                )
 
 
 # sets and rates the auto choice's limit was not placed on (``--unseen``)
@@ -155,10 +177,14 @@ def timing(hours=1.0, rate=100.0):
     """Wall / CPU s of each estimator on a log of ``hours`` at ``rate`` Hz (auto: the default)."""
     p, tr, t_ns = hour_log(hours, rate)
     opts = ObserverOptions(sample_period=1 / rate)
-    print(f"\n## Cost on a {hours:g} h, {rate:g} Hz log (voltage-step simulated; chunks of 131072 samples; best of 3, "
-          f"wall / CPU s; load average {os.getloadavg()[0]:.2f})\n")
-    print("| variant | filter (batch) | RTS smoother (filter + backward) | ratio | RTS adds | stick/slip-aware | it adds | "
-          "over RTS | auto (default) |")
+    print(
+        f"\n## Cost on a {hours:g} h, {rate:g} Hz log (voltage-step simulated; chunks of 131072 samples; best of 3, "
+        f"wall / CPU s; load average {os.getloadavg()[0]:.2f})\n"
+    )
+    print(
+        "| variant | filter (batch) | RTS smoother (filter + backward) | ratio | RTS adds | stick/slip-aware | it adds | "
+        "over RTS | auto (default) |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for variant in ("current", "torque"):
         d = design_observer(p, "kalman", "paper", variant)
@@ -168,10 +194,13 @@ def timing(hours=1.0, rate=100.0):
         tk = best_of(3, smooth, d, p, t_ns, u, y, rate, estimator="smoother")
         ta = best_of(3, smooth, d, p, t_ns, u, y, rate, estimator="auto")
         cells = [f"{a[0]:.3f} / {a[1]:.3f}" for a in (tf, ts)]
-        print(f"| {variant} | {cells[0]} | {cells[1]} | {ts[0] / tf[0]:.2f} / {ts[1] / tf[1]:.2f} | "
-              f"{ts[0] - tf[0]:.3f} / {ts[1] - tf[1]:.3f} | {tk[0]:.2f} / {tk[1]:.2f} | "
-              f"{tk[0] - tf[0]:.2f} / {tk[1] - tf[1]:.2f} | {tk[0] - ts[0]:.2f} / {tk[1] - ts[1]:.2f} | "
-              f"{ta[0]:.2f} / {ta[1]:.2f} |", flush=True)
+        print(
+            f"| {variant} | {cells[0]} | {cells[1]} | {ts[0] / tf[0]:.2f} / {ts[1] / tf[1]:.2f} | "
+            f"{ts[0] - tf[0]:.3f} / {ts[1] - tf[1]:.3f} | {tk[0]:.2f} / {tk[1]:.2f} | "
+            f"{tk[0] - tf[0]:.2f} / {tk[1] - tf[1]:.2f} | {tk[0] - ts[0]:.2f} / {tk[1] - ts[1]:.2f} | "
+            f"{ta[0]:.2f} / {ta[1]:.2f} |",
+            flush=True,
+        )
 
 
 def main(argv=None) -> None:
@@ -179,9 +208,15 @@ def main(argv=None) -> None:
     ap.add_argument("--quick", action="store_true", help="the timing only")
     ap.add_argument("--accuracy", action="store_true", help="the accuracy only")
     ap.add_argument("--sets", default=None, help=f"comma list of accuracy sets (default all: {', '.join(SCENARIOS)})")
-    ap.add_argument("--unseen", action="store_true", help="accuracy on sets and rates auto's limit was not placed on, "
-                    f"at {', '.join(f'{r:g}' for r in UNSEEN_RATES)} Hz: {', '.join(UNSEEN)}")
-    ap.add_argument("--loglik", action="store_true", help="the log-likelihood comparison auto does not use (what did not work)")
+    ap.add_argument(
+        "--unseen",
+        action="store_true",
+        help="accuracy on sets and rates auto's limit was not placed on, "
+        f"at {', '.join(f'{r:g}' for r in UNSEEN_RATES)} Hz: {', '.join(UNSEEN)}",
+    )
+    ap.add_argument(
+        "--loglik", action="store_true", help="the log-likelihood comparison auto does not use (what did not work)"
+    )
     ap.add_argument("--hours", type=float, default=1.0, help="length of the timing log (h)")
     ap.add_argument("--rate", type=float, default=100.0, help="sample rate of the timing log (Hz)")
     args = ap.parse_args(argv)

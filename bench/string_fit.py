@@ -31,9 +31,14 @@ def one(rig: str, seed: int) -> tuple[list[float], list[float], list[float]]:
     cal = fit_bit_rock(tr.t, bit, tob, tr.truth.wob, top, det.phases, np.median([c.period for c in det.cycles]), base)
     law = BitRockLaw(cal.mu_s, cal.mu_d, cal.cutting_torque, cal.ci["mu_s"], cal.ci["mu_d"])
     fit = fit_string(tr.t, bit, top, tr.truth.wob, det.phases, law, base)
-    jack = fit_string(tr.t, bit, top, tr.truth.wob, det.phases, BitRockLaw(cal.mu_s, cal.mu_d, cal.cutting_torque), base)
-    return ([getattr(fit, n) / getattr(true, n) - 1 for n in NAMES], [fit.ci_rel[n] for n in NAMES],
-            [jack.ci_rel[n] for n in NAMES])
+    jack = fit_string(
+        tr.t, bit, top, tr.truth.wob, det.phases, BitRockLaw(cal.mu_s, cal.mu_d, cal.cutting_torque), base
+    )
+    return (
+        [getattr(fit, n) / getattr(true, n) - 1 for n in NAMES],
+        [fit.ci_rel[n] for n in NAMES],
+        [jack.ci_rel[n] for n in NAMES],
+    )
 
 
 def main() -> None:
@@ -41,8 +46,10 @@ def main() -> None:
         err, ci, jack = (100 * np.array(a) for a in zip(*[one(rig, seed) for seed in range(10)]))
         for j, n in enumerate(NAMES):
             inside = np.mean(np.abs(err[:, j]) <= ci[:, j])
-            print(f"{rig:8s} {n:3s} error max|.| {np.abs(err[:, j]).max():5.2f} %  mean {err[:, j].mean():+5.2f} %  "
-                  f"95% CI {ci[:, j].mean():5.2f} % (jackknife alone {jack[:, j].mean():5.2f} %)  truth inside {100 * inside:.0f} %")
+            print(
+                f"{rig:8s} {n:3s} error max|.| {np.abs(err[:, j]).max():5.2f} %  mean {err[:, j].mean():+5.2f} %  "
+                f"95% CI {ci[:, j].mean():5.2f} % (jackknife alone {jack[:, j].mean():5.2f} %)  truth inside {100 * inside:.0f} %"
+            )
 
 
 if __name__ == "__main__":

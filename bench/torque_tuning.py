@@ -68,8 +68,12 @@ def best_linear(case: Case, x0: dict, names=NAMES):
     def cost(x):
         return rms(case.tr, case.rts(KalmanTuning(**dict(zip(names, np.exp(x)))))[1])[0]
 
-    res = minimize(cost, np.log([x0[n] for n in names]), method="Nelder-Mead",
-                   options={"maxfev": 150, "xatol": 0.05, "fatol": 1e-4})
+    res = minimize(
+        cost,
+        np.log([x0[n] for n in names]),
+        method="Nelder-Mead",
+        options={"maxfev": 150, "xatol": 0.05, "fatol": 1e-4},
+    )
     best = dict(zip(names, np.exp(res.x)))
     return best, rms(case.tr, case.rts(KalmanTuning(**best))[1]), res.nfev
 
@@ -79,8 +83,10 @@ def linear(case: Case) -> None:
     print("## 1. Linear RTS, torque 100 Hz, voltage-step seed 1\n")
     print(f"default tuning: {rms(case.tr, case.rts()[1])[0]:.4f} rad/s, {rms(case.tr, case.rts()[1])[1]:.0f} N·m")
     best, r, nfev = best_linear(case, d)
-    print(f"Nelder-Mead over {', '.join(NAMES)} ({nfev} runs): {r[0]:.4f} rad/s, {r[1]:.0f} N·m at "
-          + ", ".join(f"{k} {v:.3g}" for k, v in best.items()))
+    print(
+        f"Nelder-Mead over {', '.join(NAMES)} ({nfev} runs): {r[0]:.4f} rad/s, {r[1]:.0f} N·m at "
+        + ", ".join(f"{k} {v:.3g}" for k, v in best.items())
+    )
     print("\n| parameter | × default | bit speed | Tob |\n|---|---|---|---|")
     for name in NAMES:
         for f in (0.1, 0.3, 3.0, 10.0):
@@ -112,16 +118,25 @@ def error_where(case: Case) -> None:
     print("| samples | share of time | RMS rad/s | share of squared error |\n|---|---|---|---|")
     for name, s in (("stuck", stuck & ~near), ("sliding", ~stuck & ~near), ("within 0.2 s of an edge", near)):
         s = s & m
-        print(f"| {name} | {s.sum() / m.sum():.2f} | {np.sqrt(np.mean(e[s] ** 2)):.4f} | {np.sum(e[s] ** 2) / np.sum(e[m] ** 2):.2f} |")
+        print(
+            f"| {name} | {s.sum() / m.sum():.2f} | {np.sqrt(np.mean(e[s] ** 2)):.4f} | {np.sum(e[s] ** 2) / np.sum(e[m] ** 2):.2f} |"
+        )
 
 
 def stick(case: Case) -> None:
     print("\n## 4. Stick/slip-aware pass, torque 100 Hz, voltage-step seed 1\n")
     print(f"StickConfig(): {case.stick(StickConfig())[0]:.4f}, {case.stick(StickConfig())[1]:.0f}\n")
     print("| parameter | value | bit speed | Tob |\n|---|---|---|---|")
-    for k, vals in (("speed_fraction", (0.02, 0.1)), ("min_fraction", (0.02, 0.08)), ("slide_walk", (0.01, 0.03, 0.1, 1.0)),
-                    ("stuck_walk", (3.0, 300.0)), ("jump_fraction", (0.1, 1.0)), ("pseudo_fraction", (1e-4, 1e-2)),
-                    ("shift_fraction", (0.0, 0.03, 0.1)), ("refinements", (0, 2))):
+    for k, vals in (
+        ("speed_fraction", (0.02, 0.1)),
+        ("min_fraction", (0.02, 0.08)),
+        ("slide_walk", (0.01, 0.03, 0.1, 1.0)),
+        ("stuck_walk", (3.0, 300.0)),
+        ("jump_fraction", (0.1, 1.0)),
+        ("pseudo_fraction", (1e-4, 1e-2)),
+        ("shift_fraction", (0.0, 0.03, 0.1)),
+        ("refinements", (0, 2)),
+    ):
         for v in vals:
             r = case.stick(StickConfig(**{k: v}))
             print(f"| {k} | {v:g} | {r[0]:.4f} | {r[1]:.0f} |", flush=True)
@@ -135,25 +150,35 @@ def stick(case: Case) -> None:
 
 def between_rates() -> None:
     print("\n## 5. Torque variant between 100 and 10 Hz: RTS | StickConfig() | default_config\n")
-    print("| scenario | rate | default_config slide_walk, shift | RTS | StickConfig() | default_config |\n|---|---|---|---|---|---|")
+    print(
+        "| scenario | rate | default_config slide_walk, shift | RTS | StickConfig() | default_config |\n|---|---|---|---|---|---|"
+    )
     for name in ("voltage-step", "deep-well-wob", "perturbed-wob"):
         for rate in (50.0, 20.0):
             case = Case(SCENARIOS[name], rate)
             d, zs = case.rts()
             c = default_config(d, 1 / rate)
-            cells = " | ".join("{:.3f}, {:.0f}".format(*r) for r in (rms(case.tr, zs), case.stick(StickConfig()), case.stick(None)))
+            cells = " | ".join(
+                "{:.3f}, {:.0f}".format(*r) for r in (rms(case.tr, zs), case.stick(StickConfig()), case.stick(None))
+            )
             print(f"| {name} | {rate:g} Hz | {c.slide_walk:.3f}, {c.shift_fraction:.3f} | {cells} |", flush=True)
 
 
 def lab_rig() -> None:
-    print("\n## 6. lab-rig, torque variant (same sensor noise): Table 1's tuning | the rig default | rig-scaled by hand\n")
+    print(
+        "\n## 6. lab-rig, torque variant (same sensor noise): Table 1's tuning | the rig default | rig-scaled by hand\n"
+    )
     ref = max(KALMAN_RIG.cutting_torque, KALMAN_RIG.k, 1.0)
     print("| rate | tuning | RTS | StickConfig() | default_config |\n|---|---|---|---|---|")
     for rate in (100.0, 10.0):
         case = Case(SCENARIOS["lab-rig"], rate)
         p = case.p
         scaled = KalmanTuning(tob_walk=1e7 * (max(p.cutting_torque, p.k, 1.0) / ref) ** 2, torque_std=0.3 * p.K)
-        for label, tun in (("Table 1's", KalmanTuning(**TABLE1_TUNING)), ("rig default", KalmanTuning()), (f"tob_walk {scaled.tob_walk:.3g}, torque_std {scaled.torque_std:.3g}", scaled)):
+        for label, tun in (
+            ("Table 1's", KalmanTuning(**TABLE1_TUNING)),
+            ("rig default", KalmanTuning()),
+            (f"tob_walk {scaled.tob_walk:.3g}, torque_std {scaled.torque_std:.3g}", scaled),
+        ):
             r = (rms(case.tr, case.rts(tun)[1]), case.stick(StickConfig(), tun), case.stick(None, tun))
             print(f"| {rate:g} Hz | {label} | " + " | ".join("{:.3f}, {:.2f}".format(*x) for x in r) + " |", flush=True)
 
@@ -167,13 +192,22 @@ def unseen() -> None:
     for name, sc in sets.items():
         c = Case(sc)
         r = (rms(c.tr, c.rts()[1]), c.stick(StickConfig()), c.stick(None))
-        print(f"| {name} | {sc.duration:g} s | " + " | ".join("{:.3f}, {:.0f}".format(*x) for x in r) + " |", flush=True)
+        print(
+            f"| {name} | {sc.duration:g} s | " + " | ".join("{:.3f}, {:.0f}".format(*x) for x in r) + " |", flush=True
+        )
 
 
 if __name__ == "__main__":
     parts = [int(sys.argv[sys.argv.index("--part") + 1])] if "--part" in sys.argv else [1, 2, 3, 4, 5, 6, 7]
     seed1 = Case(SCENARIOS["voltage-step"]) if {1, 3, 4} & set(parts) else None
-    for k, fn in ((1, lambda: linear(seed1)), (2, noise_floor), (3, lambda: error_where(seed1)), (4, lambda: stick(seed1)),
-                  (5, between_rates), (6, lab_rig), (7, unseen)):
+    for k, fn in (
+        (1, lambda: linear(seed1)),
+        (2, noise_floor),
+        (3, lambda: error_where(seed1)),
+        (4, lambda: stick(seed1)),
+        (5, between_rates),
+        (6, lab_rig),
+        (7, unseen),
+    ):
         if k in parts:
             fn()

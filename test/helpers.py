@@ -1,4 +1,5 @@
 """Shared test helpers (imported as `helpers`)."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -16,7 +17,9 @@ NOISE = SensorNoise(surface_speed=0.01, motor_current=0.1)
 _CACHE: dict = {}
 
 
-def trajectory(name: str = "voltage-step", rate: float = 100.0, noise: bool = False, duration: float | None = None) -> Trajectory:
+def trajectory(
+    name: str = "voltage-step", rate: float = 100.0, noise: bool = False, duration: float | None = None
+) -> Trajectory:
     key = (name, rate, noise, duration)
     if key not in _CACHE:
         sc = preset(name)
@@ -49,12 +52,18 @@ def tool(name: str) -> list[str]:
     exe = Path(sys.executable).parent / name
     if exe.exists():
         return [str(exe)]
-    module = {"drillstring_sim": "drillstring_sim.cli.sim", "drillstring_analyze": "drillstring_observer.cli.analyze",
-              "drillstring_replay": "drillstring_observer.cli.replay", "drillstring_record": "drillstring_observer.cli.record",
-              "drillstring_observer": "drillstring_observer.cli.observer", "drillstring_monitor": "drillstring_observer.cli.monitor",
-              "drillstring_fleet": "drillstring_observer.cli.fleet", "drillstring_map": "drillstring_sim.cli.map",
-              "drillstring_calibrate": "drillstring_observer.cli.calibrate",
-              "drillstring_import": "drillstring_observer.cli.import"}[name]
+    module = {
+        "drillstring_sim": "drillstring_sim.cli.sim",
+        "drillstring_analyze": "drillstring_observer.cli.analyze",
+        "drillstring_replay": "drillstring_observer.cli.replay",
+        "drillstring_record": "drillstring_observer.cli.record",
+        "drillstring_observer": "drillstring_observer.cli.observer",
+        "drillstring_monitor": "drillstring_observer.cli.monitor",
+        "drillstring_fleet": "drillstring_observer.cli.fleet",
+        "drillstring_map": "drillstring_sim.cli.map",
+        "drillstring_calibrate": "drillstring_observer.cli.calibrate",
+        "drillstring_import": "drillstring_observer.cli.import",
+    }[name]
     return [sys.executable, "-m", module]
 
 

@@ -29,7 +29,11 @@ def filter_pass(M, x0, P0, u, y, modes, bumps, store=True, meas=None):
     B, N = modes.shape
     x, P = x0.copy(), P0.copy()
     ll = np.zeros(B)
-    out = (np.empty((N, B, M.n)), np.empty((N, B, M.n, M.n)), np.empty((N, B, M.n)), np.empty((N, B, M.n, M.n))) if store else None
+    out = (
+        (np.empty((N, B, M.n)), np.empty((N, B, M.n, M.n)), np.empty((N, B, M.n)), np.empty((N, B, M.n, M.n)))
+        if store
+        else None
+    )
     if store:
         out[0][0], out[1][0], out[2][0], out[3][0] = x, P, x, P
     Q0, Q1 = M.Q
@@ -60,6 +64,7 @@ def rts_pass(M, xf, Pf, xp, Pp):
     for k in range(xf.shape[0] - 2, -1, -1):
         xs[k] = xf[k] + A[k] @ (xs[k + 1] - xp[k + 1])
     return xs
+
 
 def bumps(st: np.ndarray) -> np.ndarray:
     """The samples with a Tob variance bump: each stick entry and each breakaway, (B, N)."""

@@ -7,14 +7,20 @@ import os
 import subprocess
 import sys
 
-CODE = ("import os, sys; from drillstring_sim.cli import entry; loaded = 'numpy' in sys.modules; "
-        "entry._launch('numpy:show_config', 130); "
-        "print(loaded, os.environ['OPENBLAS_NUM_THREADS'], os.environ['OMP_NUM_THREADS'])")
+CODE = (
+    "import os, sys; from drillstring_sim.cli import entry; loaded = 'numpy' in sys.modules; "
+    "entry._launch('numpy:show_config', 130); "
+    "print(loaded, os.environ['OPENBLAS_NUM_THREADS'], os.environ['OMP_NUM_THREADS'])"
+)
 
 
 def run(**env: str) -> str:
-    base = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
-    out = subprocess.run([sys.executable, "-c", CODE], env={**base, **env}, capture_output=True, text=True, timeout=60, check=True)
+    base = {
+        k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    }
+    out = subprocess.run(
+        [sys.executable, "-c", CODE], env={**base, **env}, capture_output=True, text=True, timeout=60, check=True
+    )
     return out.stdout.strip().splitlines()[-1]
 
 

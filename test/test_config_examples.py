@@ -19,10 +19,16 @@ CONFIG = ROOT / "config"
 FILES = sorted(p.name for p in CONFIG.iterdir() if p.is_file())
 
 PARAMS = ("rig_parameters.yaml", "rig_geometry.yaml", "lab_rig.yaml", "deep_well.yaml")
-MAPS = {"map_bag.yaml": "bags/field_hf.bag", "map_csv.yaml": "bags/rig_export.csv",
-        "map_witsml.yaml": "bags/rig_export_witsml", "map_las.yaml": "bags/rig_export.las"}
-ROS = {"observer.yaml": "drillstring_observer.ros.observer_params:OBSERVER_PARAMS",
-       "simulator.yaml": "drillstring_sim.ros.simulator_params:SIMULATOR_PARAMS"}
+MAPS = {
+    "map_bag.yaml": "bags/field_hf.bag",
+    "map_csv.yaml": "bags/rig_export.csv",
+    "map_witsml.yaml": "bags/rig_export_witsml",
+    "map_las.yaml": "bags/rig_export.las",
+}
+ROS = {
+    "observer.yaml": "drillstring_observer.ros.observer_params:OBSERVER_PARAMS",
+    "simulator.yaml": "drillstring_sim.ros.simulator_params:SIMULATOR_PARAMS",
+}
 OTHER = ("scenario.yaml", "foxglove_layout.json")
 
 
@@ -38,8 +44,9 @@ def test_documented(name):
     assert lines[0].startswith("#"), f"{name}: starts without a comment saying what it is and how it is used"
     keyed = [ln for ln in lines if ":" in ln and not ln.lstrip().startswith("#") and not ln.rstrip().endswith(":")]
     if name in (*PARAMS, "scenario.yaml"):  # a key, its unit and range on its line (a map's keys: in its header block)
-        assert all("#" in ln for ln in keyed if not ln.lstrip().startswith("-")), \
+        assert all("#" in ln for ln in keyed if not ln.lstrip().startswith("-")), (
             f"{name}: keys without a comment: {[ln for ln in keyed if '#' not in ln]}"
+        )
 
 
 @pytest.mark.parametrize("name", PARAMS)
@@ -61,7 +68,12 @@ def test_scenario_has_every_key():
     data = yaml.safe_load((CONFIG / "scenario.yaml").read_text())
     assert set(data) == {k.name for k in SCENARIO_SPEC}
     sc = load_scenario(str(CONFIG / "scenario.yaml"))
-    assert sc.name == "my-step" and sc.voltage[1] == (20.0, 200.0) and len(sc.wob_perturbation) == 2 and sc.noise.motor_current == 0.1
+    assert (
+        sc.name == "my-step"
+        and sc.voltage[1] == (20.0, 200.0)
+        and len(sc.wob_perturbation) == 2
+        and sc.noise.motor_current == 0.1
+    )
 
 
 @pytest.mark.parametrize("name", sorted(MAPS))
@@ -89,7 +101,9 @@ def test_ros_parameter_file(name):
             continue
         assert key in table.specs, f"{name}: {key} is not a parameter of {table.node_name}"
         spec = table[key]
-        if spec.type is float:  # rcl reads 1.0e7 as a double, PyYAML as a string: the project's number reader takes both
+        if (
+            spec.type is float
+        ):  # rcl reads 1.0e7 as a double, PyYAML as a string: the project's number reader takes both
             value = number(f"{name}: {key}", value)
         assert isinstance(value, spec.type) and not (spec.type is not bool and isinstance(value, bool)), (key, value)
         assert spec.problem(value) is None, spec.problem(value)

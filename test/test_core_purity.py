@@ -21,8 +21,17 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("drillstring_sim", "drillstring_observer")
 STDLIB = set(sys.stdlib_module_names)
 CORE_THIRD_PARTY = {"numpy", "scipy"}
-ROS_ONLY = {"rclpy", "rcl_interfaces", "builtin_interfaces", "std_msgs", "sensor_msgs", "geometry_msgs", "diagnostic_msgs",
-            "rosgraph_msgs", "lifecycle_msgs"}
+ROS_ONLY = {
+    "rclpy",
+    "rcl_interfaces",
+    "builtin_interfaces",
+    "std_msgs",
+    "sensor_msgs",
+    "geometry_msgs",
+    "diagnostic_msgs",
+    "rosgraph_msgs",
+    "lifecycle_msgs",
+}
 LAYERS = ("core", "io", "ros", "cli")
 
 
@@ -65,9 +74,13 @@ def test_core_imports_numbers_only(path):
     for name in imports(path):
         top = name.split(".")[0]
         if top in PACKAGES:
-            assert layer_of(name) in ("core", "top") and name.split(".")[-1] != "__init__", f"{path.name} imports {name}"
+            assert layer_of(name) in ("core", "top") and name.split(".")[-1] != "__init__", (
+                f"{path.name} imports {name}"
+            )
             if layer_of(name) == "top":
-                assert name in (f"{top}.errors", top), f"{path.name} imports {name} (only the errors sit at a package's top)"
+                assert name in (f"{top}.errors", top), (
+                    f"{path.name} imports {name} (only the errors sit at a package's top)"
+                )
         else:
             assert top in STDLIB or top in CORE_THIRD_PARTY, f"{path.name} imports {name}"
 

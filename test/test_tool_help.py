@@ -71,15 +71,22 @@ def test_every_option_has_help_and_every_parser_an_example(script):
     for p in parsers(ap):
         assert p.epilog and "example" in p.epilog and script in p.epilog, f"{p.prog}: no example in the epilog"
         for action in p._actions:
-            assert action.help and action.help.strip() and action.help != argparse.SUPPRESS, \
+            assert action.help and action.help.strip() and action.help != argparse.SUPPRESS, (
                 f"{p.prog}: {action.option_strings or action.dest} has no help"
+            )
             if "--scenario" in action.option_strings:
                 assert all(name in action.help for name in presets()), f"{p.prog} --scenario: {action.help}"
         p.format_help()  # the help renders (no bad % in a help text)
 
 
-@pytest.mark.parametrize("script, required", [("drillstring_analyze", "--output OUTPUT"), ("drillstring_map", "--wob LO:HI:N"),
-                                              ("drillstring_record", "(--output OUTPUT | --repair DIR)")])
+@pytest.mark.parametrize(
+    "script, required",
+    [
+        ("drillstring_analyze", "--output OUTPUT"),
+        ("drillstring_map", "--wob LO:HI:N"),
+        ("drillstring_record", "(--output OUTPUT | --repair DIR)"),
+    ],
+)
 def test_usage_shows_required_options(script, required):
     module, _ = tool_module(SCRIPTS[script])
     usage = " ".join(module.build_parser().format_usage().split())

@@ -21,20 +21,30 @@ def build_parser() -> argparse.ArgumentParser:
     ap = tool_parser(
         "drillstring_analyze",
         "Estimate bit speed and torque-on-bit from a log's surface signals and report stick-slip.",
-        ["drillstring_analyze bags/voltage-step --output out/voltage-step --csv",
-         "drillstring_analyze bags/rig_export.csv --map config/map_csv.yaml --units field --output out/rig"],
+        [
+            "drillstring_analyze bags/voltage-step --output out/voltage-step --csv",
+            "drillstring_analyze bags/rig_export.csv --map config/map_csv.yaml --units field --output out/rig",
+        ],
     )
-    ap.add_argument("log", nargs="+", help="bag directory, .mcap, .db3, ROS 1 .bag, or a rig export: CSV, WITSML 1.4.1.1 (file or folder), "
-                    "LAS 2.0; several files (a WITSML log's numbered files, CSVs that continue one another) are one log")
+    ap.add_argument(
+        "log",
+        nargs="+",
+        help="bag directory, .mcap, .db3, ROS 1 .bag, or a rig export: CSV, WITSML 1.4.1.1 (file or folder), "
+        "LAS 2.0; several files (a WITSML log's numbered files, CSVs that continue one another) are one log",
+    )
     ap.add_argument("--output", required=True, help="directory for the results")
     ap.add_argument("--map", default=None, help="field map YAML: where each signal is in the log")
     ap.add_argument("--csv", action="store_true", help="also write estimates.csv (every sample)")
     ap.add_argument("--no-figure", action="store_true", help="skip report.png")
     ap.add_argument("--force", action="store_true", help="replace an earlier result in the output directory, whole")
     ap.add_argument("--quiet", action="store_true", help="no console report (the files are written all the same)")
-    ap.add_argument("--units", choices=UNIT_SYSTEMS, default="si",
-                    help="units of the console, CSVs and figure: si (rad/s, N·m, kg) or field (rpm, kN·m, t, UTC time of day); "
-                         "summary.json stays SI (default: si)")
+    ap.add_argument(
+        "--units",
+        choices=UNIT_SYSTEMS,
+        default="si",
+        help="units of the console, CSVs and figure: si (rad/s, N·m, kg) or field (rpm, kN·m, t, UTC time of day); "
+        "summary.json stays SI (default: si)",
+    )
     add_observer_args(ap)
     add_detector_args(ap)
     return ap
@@ -42,7 +52,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _progress(done: int, total: int) -> None:
     if total >= 200_000 and sys.stderr.isatty():
-        print(f"\r  reading {done}/{total} messages ({100 * done / total:.0f} %)", end="" if done < total else "\n", file=sys.stderr, flush=True)
+        print(
+            f"\r  reading {done}/{total} messages ({100 * done / total:.0f} %)",
+            end="" if done < total else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
     elif total >= 200_000 and done == total:
         print(f"  read {total} messages", file=sys.stderr)
 
@@ -57,8 +72,9 @@ def _main(argv) -> int:
     inputs = tuple(Path(p) for p in (*args.log, args.map, args.params) if p)
     with staged_output(args.output, args.force, keep=inputs) as tmp:  # moved into place only when complete
         progress = None if args.quiet else _progress
-        res, stats, t_start, n_results = analyze_log(log, tmp, params, analysis_config(args), fmap, args.csv,
-                                                     not args.no_figure, progress, units=units)
+        res, stats, t_start, n_results = analyze_log(
+            log, tmp, params, analysis_config(args), fmap, args.csv, not args.no_figure, progress, units=units
+        )
     for w in stats.get("warnings", []):  # even with --quiet: a unit the analysis assumed is worth a line
         print(f"drillstring_analyze: warning: {w}", file=sys.stderr)
     if not args.quiet:
@@ -77,9 +93,11 @@ def _report(args, res, stats: dict, t_start: float, units: OutputUnits, t0: floa
     print_events(res, t0=t_start, units=units)
     if "salvaged" in stats:
         print(f"  the log was damaged or cut short; read what was readable: {stats['salvaged']}")
-    print(f"  results in {Path(args.output)}/ (summary.json, events.csv, stick_phases.csv{', results.mcap' if n_results else ''}"
-          f"{', estimates.csv' if args.csv else ''}"
-          f"{', report.png' if not args.no_figure else ''}) in {time.perf_counter() - t0:.2f} s")
+    print(
+        f"  results in {Path(args.output)}/ (summary.json, events.csv, stick_phases.csv{', results.mcap' if n_results else ''}"
+        f"{', estimates.csv' if args.csv else ''}"
+        f"{', report.png' if not args.no_figure else ''}) in {time.perf_counter() - t0:.2f} s"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

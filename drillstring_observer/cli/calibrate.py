@@ -19,9 +19,13 @@ EXAMPLE = "drillstring_calibrate run1 --output rig7.yaml   (then: drillstring_an
 
 def build_parser() -> argparse.ArgumentParser:
     ap = tool_parser("drillstring_calibrate", __doc__.split("\n\n")[0], EXAMPLE)
-    ap.add_argument("log", help="a log with weight on bit, and surface signals (or a measured bit speed and torque-on-bit)")
+    ap.add_argument(
+        "log", help="a log with weight on bit, and surface signals (or a measured bit speed and torque-on-bit)"
+    )
     ap.add_argument("--output", required=True, help="the fitted parameters YAML to write (calibration.png beside it)")
-    ap.add_argument("--map", default=None, help="field map YAML (weight_on_bit, and bit_speed/torque_on_bit when measured)")
+    ap.add_argument(
+        "--map", default=None, help="field map YAML (weight_on_bit, and bit_speed/torque_on_bit when measured)"
+    )
     ap.add_argument("--force", action="store_true", help="overwrite an existing output")
     add_observer_args(ap)
     return ap
@@ -35,8 +39,10 @@ def _fit_string(sig, cal, params):
 
     bit = sig.bit_speed_measured
     if bit is None or not np.isfinite(bit).any():
-        return None, ("the log has no measured bit speed (map a bit_speed signal); the observer's bit speed is "
-                      "computed from k, Jb and Cb, so it cannot fit them")
+        return None, (
+            "the log has no measured bit speed (map a bit_speed signal); the observer's bit speed is "
+            "computed from k, Jb and Cb, so it cannot fit them"
+        )
     top = sig.surface_speed
     if top is None or np.isfinite(top).sum() < 10:
         return None, "the log has no surface speed: the string's twist is built from the top and bit speeds"
@@ -49,24 +55,32 @@ def _fit_string(sig, cal, params):
     except ParameterError as err:
         return None, str(err)
     if sig.torque_on_bit is None:
-        fit.notes.append("the law (its mu_s - mu_d sets the scale of k, Jb, Cb) was fitted from the observer's torque-on-bit, "
-                         "which assumes the given k, Jb, Cb: map a measured torque_on_bit, or run again with --params of this fit")
+        fit.notes.append(
+            "the law (its mu_s - mu_d sets the scale of k, Jb, Cb) was fitted from the observer's torque-on-bit, "
+            "which assumes the given k, Jb, Cb: map a measured torque_on_bit, or run again with --params of this fit"
+        )
     return fit, ""
 
 
 def _report(log, source, cal, fit, why, out) -> None:
     ci = {k: ("held" if not np.isfinite(v) else f"± {v:.3g}") for k, v in cal.ci.items()}
     print(f"{log}: fitted from {source}; {cal.wob_levels}")
-    print(f"  mu_s {cal.mu_s:.4f} {ci['mu_s']}, mu_d {cal.mu_d:.4f} {ci['mu_d']}, cutting torque {cal.cutting_torque:.4g} N·m {ci['cutting_torque']}")
-    print(f"  residual RMS: sliding {cal.residual_rms['sliding']:.3g} N·m, breakaways {cal.residual_rms['breakaway']:.3g} N·m "
-          f"({cal.breakaways} breakaways)")
+    print(
+        f"  mu_s {cal.mu_s:.4f} {ci['mu_s']}, mu_d {cal.mu_d:.4f} {ci['mu_d']}, cutting torque {cal.cutting_torque:.4g} N·m {ci['cutting_torque']}"
+    )
+    print(
+        f"  residual RMS: sliding {cal.residual_rms['sliding']:.3g} N·m, breakaways {cal.residual_rms['breakaway']:.3g} N·m "
+        f"({cal.breakaways} breakaways)"
+    )
     for n in cal.notes:
         print(f"  note: {n}")
     if fit is None:
         print(f"  k, Jb, Cb not fitted (kept from the parameters): {why}")
     else:
-        print(f"  string from the measured bit speed ({fit.slips} slides, residual {100 * fit.residual_rel:.2f} %): "
-              + ", ".join(f"{n} {getattr(fit, n):.4g} ± {fit.ci[n]:.2g}" for n in ("k", "Jb", "Cb")))
+        print(
+            f"  string from the measured bit speed ({fit.slips} slides, residual {100 * fit.residual_rel:.2f} %): "
+            + ", ".join(f"{n} {getattr(fit, n):.4g} ± {fit.ci[n]:.2g}" for n in ("k", "Jb", "Cb"))
+        )
         for n in fit.notes:
             print(f"  note: {n}")
     print(f"  parameters in {out} (use --params {out}), figure {out.with_name('calibration.png')}")
@@ -86,22 +100,32 @@ def _main(argv: list[str]) -> int:
     params = load_params(args.params)
     sig, _ = read_signals(args.log, load_map(args.map))
     if sig.weight_on_bit is None or not np.isfinite(sig.weight_on_bit).any():
-        raise ConfigError(f"{args.log}: no weight on bit in the log (map a weight_on_bit signal): the law's friction is per WOB")
+        raise ConfigError(
+            f"{args.log}: no weight on bit in the log (map a weight_on_bit signal): the law's friction is per WOB"
+        )
     res = analyze(sig, params, analysis_config(args))
     measured = sig.bit_speed_measured is not None and sig.torque_on_bit is not None
     if measured:
         bit, tob, source = sig.bit_speed_measured, sig.torque_on_bit, "measured bit speed and torque-on-bit"
     elif res.z is not None:
-        bit, tob, source = res.bit_speed_est, res.torque_on_bit_est, f"the observer's estimates ({res.summary['observer'].get('estimator')})"
+        bit, tob, source = (
+            res.bit_speed_est,
+            res.torque_on_bit_est,
+            f"the observer's estimates ({res.summary['observer'].get('estimator')})",
+        )
     else:
-        raise ConfigError(f"{args.log}: neither a measured bit speed and torque-on-bit nor an estimate: {res.summary['observer'].get('reason')}")
+        raise ConfigError(
+            f"{args.log}: neither a measured bit speed and torque-on-bit nor an estimate: {res.summary['observer'].get('reason')}"
+        )
     wob = sig.weight_on_bit / params.g  # N -> kg
     period = float(np.median([c.period for c in res.detection.cycles])) if res.detection.cycles else float("nan")
     cal = fit_bit_rock(sig.t, bit, tob, wob, sig.surface_speed, res.detection.phases, period, params)
     fit, why = _fit_string(sig, cal, params)
     fitted = cal.params(params) if fit is None else fit.params(cal.params(params))
     out.parent.mkdir(parents=True, exist_ok=True)
-    write_params_yaml(cal, fitted, out, str(args.log), string_lines(fit, why) + [f"# note: {n}" for n in (fit.notes if fit else [])])
+    write_params_yaml(
+        cal, fitted, out, str(args.log), string_lines(fit, why) + [f"# note: {n}" for n in (fit.notes if fit else [])]
+    )
     draw_calibration(bit, tob, wob, cal, params, out.with_name("calibration.png"))
     _report(args.log, source, cal, fit, why, out)
     return 0

@@ -42,26 +42,44 @@ def build_parser() -> argparse.ArgumentParser:
     ap = tool_parser(
         "drillstring_fleet",
         "Analyse many logs on a Dask cluster (each as drillstring_analyze would) into one table of stick-slip per rig.",
-        ["drillstring_fleet logs/ --output out/fleet --workers 2 --no-figure",
-         "drillstring_fleet logs.txt --scheduler tcp://host:8786 --output out/fleet"],
+        [
+            "drillstring_fleet logs/ --output out/fleet --workers 2 --no-figure",
+            "drillstring_fleet logs.txt --scheduler tcp://host:8786 --output out/fleet",
+        ],
     )
-    ap.add_argument("logs", nargs="+", metavar="LOGS",
-                    help="logs (bag directories, .mcap, .db3, ROS 1 .bag), folders searched for logs, globs, or text files listing them")
-    ap.add_argument("--output", required=True, help="directory for the tables and each log's outputs (DIR/<rig>/<log>/)")
+    ap.add_argument(
+        "logs",
+        nargs="+",
+        metavar="LOGS",
+        help="logs (bag directories, .mcap, .db3, ROS 1 .bag), folders searched for logs, globs, or text files listing them",
+    )
+    ap.add_argument(
+        "--output", required=True, help="directory for the tables and each log's outputs (DIR/<rig>/<log>/)"
+    )
     ap.add_argument("--map", default=None, help="field map YAML: where each signal is in the logs")
-    ap.add_argument("--pattern", default=None,
-                    help="regex with named groups rig (and well) searched in each log's path "
-                         "(default: the map's fleet.path_pattern, else the log's folder is the well, its parent the rig)")
+    ap.add_argument(
+        "--pattern",
+        default=None,
+        help="regex with named groups rig (and well) searched in each log's path "
+        "(default: the map's fleet.path_pattern, else the log's folder is the well, its parent the rig)",
+    )
     where = ap.add_mutually_exclusive_group()
     where.add_argument("--workers", type=_workers, default=None, help="local worker processes (default: one per core)")
-    where.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786")
+    where.add_argument(
+        "--scheduler", default=None, metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786"
+    )
     ap.add_argument("--csv", action="store_true", help="also write each log's estimates.csv")
     ap.add_argument("--no-figure", action="store_true", help="skip each log's report.png (fleet.png is always drawn)")
     ap.add_argument("--force", action="store_true", help="analyse every log again, even those done before")
     ap.add_argument("--quiet", action="store_true", help="no progress: only a line per failed log and the last line")
     ap.add_argument("--verbose", action="store_true", help="a line per log, not only per failed log")
-    ap.add_argument("--progress-every", type=float, default=EVERY_S, metavar="S",
-                    help=f"seconds between two progress lines when stderr is not a terminal (default {EVERY_S:g})")
+    ap.add_argument(
+        "--progress-every",
+        type=float,
+        default=EVERY_S,
+        metavar="S",
+        help=f"seconds between two progress lines when stderr is not a terminal (default {EVERY_S:g})",
+    )
     add_observer_args(ap)
     add_detector_args(ap)
     return ap
@@ -81,7 +99,11 @@ def progress_line(d: Done) -> str:
         return f"{head}: FAILED: {row['reason']}"
     how = "done before, kept" if d.skipped else f"{row['elapsed_s']:.1f} s"
     share = row["stick_slip_share"]
-    what = f"{row['duration_s']:.0f} s of log, stick-slip {100 * share:.0f} %" if share is not None else f"{row['duration_s']:.0f} s of log"
+    what = (
+        f"{row['duration_s']:.0f} s of log, stick-slip {100 * share:.0f} %"
+        if share is not None
+        else f"{row['duration_s']:.0f} s of log"
+    )
     return f"{head}: ok ({what}; {how})" + ("" if d.skipped else f"  ETA {_clock(d.eta_s)}")
 
 
@@ -129,7 +151,9 @@ def _output(path: str) -> Path:
 
 def _main(argv) -> int:
     args = build_parser().parse_args(argv)
-    settings = Settings(load_params(args.params), analysis_config(args), load_map(args.map), args.csv, not args.no_figure)
+    settings = Settings(
+        load_params(args.params), analysis_config(args), load_map(args.map), args.csv, not args.no_figure
+    )
     logs = find_logs(args.logs, args.pattern, settings.fmap.path_pattern)
     out = _output(args.output)
     t0 = time.perf_counter()
@@ -144,8 +168,10 @@ def _main(argv) -> int:
     write_tables(rows, [e for r in records for e in r["events"]], out)
     draw_fleet(rows, out / "fleet.png")
     bad = failed(records)
-    print(f"{len(rows)} logs: {len(rows) - len(bad)} ok, {len(bad)} failed, in {time.perf_counter() - t0:.1f} s; "
-          f"{out}/fleet.parquet, fleet.csv, fleet_events.parquet, fleet.png")
+    print(
+        f"{len(rows)} logs: {len(rows) - len(bad)} ok, {len(bad)} failed, in {time.perf_counter() - t0:.1f} s; "
+        f"{out}/fleet.parquet, fleet.csv, fleet_events.parquet, fleet.png"
+    )
     return 0
 
 

@@ -20,11 +20,20 @@ PROG = "drillstring_import"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = tool_parser(PROG, __doc__.split("\n\n")[0],
-                     ["drillstring_import bags/rig_export.csv --map bags/rig_export_csv.yaml --output out/rig_bag",
-                      "drillstring_import bags/rig_export_witsml --map bags/rig_export_witsml.yaml --output out/witsml_bag"])
-    ap.add_argument("files", nargs="+", metavar="FILE",
-                    help="CSV, WITSML 1.4.1.1 (a file, its numbered files, or their folder) or LAS 2.0; several files are one log")
+    ap = tool_parser(
+        PROG,
+        __doc__.split("\n\n")[0],
+        [
+            "drillstring_import bags/rig_export.csv --map bags/rig_export_csv.yaml --output out/rig_bag",
+            "drillstring_import bags/rig_export_witsml --map bags/rig_export_witsml.yaml --output out/witsml_bag",
+        ],
+    )
+    ap.add_argument(
+        "files",
+        nargs="+",
+        metavar="FILE",
+        help="CSV, WITSML 1.4.1.1 (a file, its numbered files, or their folder) or LAS 2.0; several files are one log",
+    )
     ap.add_argument("--map", required=True, help="field map YAML: the time column and the signal columns")
     ap.add_argument("--output", required=True, help="the bag directory to write (rosbag2, MCAP storage)")
     ap.add_argument("--force", action="store_true", help="replace an earlier bag at --output, whole")
@@ -38,8 +47,10 @@ def _main(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
     fmap = load_map(args.map)
     if not fmap.tabular:
-        raise ConfigError(f"{args.map}: drillstring_import needs a map of columns (time: {{column: ...}}); "
-                          "a bag is read as it is by every tool")
+        raise ConfigError(
+            f"{args.map}: drillstring_import needs a map of columns (time: {{column: ...}}); "
+            "a bag is read as it is by every tool"
+        )
     t0 = time.perf_counter()
     rep = import_log(args.files if len(args.files) > 1 else args.files[0], fmap, args.output, args.force)
     for w in rep.stats.get("warnings", []):
@@ -48,9 +59,11 @@ def _main(argv: list[str]) -> int:
         skipped = rep.stats.get("skipped_rows") or {}
         topics = ", ".join(f"{name} ({n})" for name, n in rep.topics.items())
         span = (rep.last_ns - rep.first_ns) * 1e-9
-        print(f"{PROG}: {rep.samples} samples over {span:.3f} s from {' '.join(args.files)} to {rep.output}/ "
-              f"in {time.perf_counter() - t0:.2f} s: {topics}"
-              + (f"; skipped rows: {', '.join(f'{k} {v}' for k, v in skipped.items())}" if skipped else ""))
+        print(
+            f"{PROG}: {rep.samples} samples over {span:.3f} s from {' '.join(args.files)} to {rep.output}/ "
+            f"in {time.perf_counter() - t0:.2f} s: {topics}"
+            + (f"; skipped rows: {', '.join(f'{k} {v}' for k, v in skipped.items())}" if skipped else "")
+        )
     return 0
 
 

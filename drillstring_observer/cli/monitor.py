@@ -26,28 +26,59 @@ PROG = "drillstring_monitor"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = tool_parser(PROG, "Several nodes in one process, the demo, and a look at (or a change to) the running graph. "
-                     "ROS arguments after --ros-args.",
-                     ["drillstring_monitor demo --output out", "drillstring_monitor status",
-                      "drillstring_monitor set drillstring_simulator motor_voltage 250"])
+    ap = tool_parser(
+        PROG,
+        "Several nodes in one process, the demo, and a look at (or a change to) the running graph. "
+        "ROS arguments after --ros-args.",
+        [
+            "drillstring_monitor demo --output out",
+            "drillstring_monitor status",
+            "drillstring_monitor set drillstring_simulator motor_voltage 250",
+        ],
+    )
     sub = ap.add_subparsers(dest="cmd", required=True, metavar="{demo,run,status,set}", help="what to do")
-    d = sub_parser(sub, "demo", "simulate, observe and record a scenario, then analyse the bag",
-                   "drillstring_monitor demo --output out --duration 30")
-    d.add_argument("--output", default="out", help="output directory, written without asking: its demo_bag/ and analysis/ are overwritten (default out/)")
+    d = sub_parser(
+        sub,
+        "demo",
+        "simulate, observe and record a scenario, then analyse the bag",
+        "drillstring_monitor demo --output out --duration 30",
+    )
+    d.add_argument(
+        "--output",
+        default="out",
+        help="output directory, written without asking: its demo_bag/ and analysis/ are overwritten (default out/)",
+    )
     d.add_argument("--scenario", default="voltage-step", help=scenario_help())
     d.add_argument("--duration", type=float, default=60.0, help="simulated seconds (default 60)")
     d.add_argument("--real-time-factor", type=float, default=6.0, help="simulated s per wall s (default 6)")
-    r = sub_parser(sub, "run", "simulator and observer live in one process, until Ctrl-C",
-                   "drillstring_monitor run --scenario wob-step --ros-args -p use_sim_time:=true")
+    r = sub_parser(
+        sub,
+        "run",
+        "simulator and observer live in one process, until Ctrl-C",
+        "drillstring_monitor run --scenario wob-step --ros-args -p use_sim_time:=true",
+    )
     r.add_argument("--scenario", default="voltage-step", help=scenario_help())
     r.add_argument("--real-time-factor", type=float, default=1.0, help="simulated s per wall s (default 1)")
-    s = sub_parser(sub, "status", "the graph's drillstring topics and rates, the latest stick-slip event and status, "
-                   "the nodes' health from /diagnostics", "ROS_DOMAIN_ID=7 drillstring_monitor status --window 3")
+    s = sub_parser(
+        sub,
+        "status",
+        "the graph's drillstring topics and rates, the latest stick-slip event and status, "
+        "the nodes' health from /diagnostics",
+        "ROS_DOMAIN_ID=7 drillstring_monitor status --window 3",
+    )
     s.add_argument("--window", type=float, default=2.0, help="seconds over which the rates are measured (default 2)")
-    s.add_argument("--discovery", type=float, default=8.0, help="seconds to wait for the first drillstring topic (default 8)")
-    p = sub_parser(sub, "set", "set a node's parameter (rcl_interfaces SetParameters), the value read as YAML",
-                   ["drillstring_monitor set drillstring_simulator motor_voltage 250",
-                    "drillstring_monitor set drillstring_observer mild_ssi 0.4"])
+    s.add_argument(
+        "--discovery", type=float, default=8.0, help="seconds to wait for the first drillstring topic (default 8)"
+    )
+    p = sub_parser(
+        sub,
+        "set",
+        "set a node's parameter (rcl_interfaces SetParameters), the value read as YAML",
+        [
+            "drillstring_monitor set drillstring_simulator motor_voltage 250",
+            "drillstring_monitor set drillstring_observer mild_ssi 0.4",
+        ],
+    )
     p.add_argument("node", help="node name, e.g. drillstring_observer or /ns/drillstring_simulator")
     p.add_argument("param", help="parameter name, e.g. motor_voltage")
     p.add_argument("value", help="new value as YAML: 250 (int), 250.0 (float), true (bool), kalman (string)")
@@ -62,8 +93,11 @@ def recording_line(published: dict[str, int], recorded: dict[str, int]) -> str:
     lost = {t: n - recorded.get(t, 0) for t, n in published.items() if recorded.get(t, 0) < n}
     if not lost:
         return f"every sample kept: {kept}"
-    return ("LOST: " + ", ".join(f"{k} of {published[t]} on {t}" for t, k in lost.items())
-            + f" (the recording is incomplete); kept: {kept}")
+    return (
+        "LOST: "
+        + ", ".join(f"{k} of {published[t]} on {t}" for t, k in lost.items())
+        + f" (the recording is incomplete); kept: {kept}"
+    )
 
 
 def demo(args: argparse.Namespace, rclpy_args: list[str]) -> int:
@@ -73,14 +107,20 @@ def demo(args: argparse.Namespace, rclpy_args: list[str]) -> int:
     out = prepare_output(args.output, force=True)
     bag_dir = out / "demo_bag"
     t_start = time.monotonic()
-    live_events, published, recorded, simulated = record_demo(bag_dir, args.scenario, args.duration, args.real_time_factor, rclpy_args)
+    live_events, published, recorded, simulated = record_demo(
+        bag_dir, args.scenario, args.duration, args.real_time_factor, rclpy_args
+    )
     t_live = time.monotonic() - t_start
     res, _ = analyse_bag(bag_dir, out / "analysis")
-    print(f"live run took {t_live:.1f} s; the live observer raised {plural(len(live_events), 'stick-slip event')}; "
-          f"recorded {sum(recorded.values())} messages")
+    print(
+        f"live run took {t_live:.1f} s; the live observer raised {plural(len(live_events), 'stick-slip event')}; "
+        f"recorded {sum(recorded.values())} messages"
+    )
     if simulated < args.duration:
-        print(f"  CUT SHORT: {simulated:.2f} s of {args.duration:g} s simulated (the simulator made no progress for "
-              f"{STALL_S:g} s, or {CAP_S:g} s passed: the machine is too loaded); the bag and the analysis cover only that")
+        print(
+            f"  CUT SHORT: {simulated:.2f} s of {args.duration:g} s simulated (the simulator made no progress for "
+            f"{STALL_S:g} s, or {CAP_S:g} s passed: the machine is too loaded); the bag and the analysis cover only that"
+        )
     print("  " + recording_line(published, recorded))
     print_demo_results(res, out / "analysis", bag_dir)
     print(advice_line(args.scenario))
@@ -102,7 +142,14 @@ def analyse_bag(bag_dir: Path, analysis: Path):
     """The offline analysis of the demo's bag, written to ``analysis``: (result, read statistics)."""
     from drillstring_observer.core.analysis import analyze
     from drillstring_observer.io.log_reader import read_signals
-    from drillstring_observer.io.report import write_estimates_csv, write_events_csv, write_phases_csv, write_report_png, write_results_mcap, write_summary
+    from drillstring_observer.io.report import (
+        write_estimates_csv,
+        write_events_csv,
+        write_phases_csv,
+        write_report_png,
+        write_results_mcap,
+        write_summary,
+    )
     from drillstring_sim.core.params import DrillStringParams
 
     sig, stats = read_signals(bag_dir)
@@ -121,17 +168,25 @@ def print_demo_results(res, analysis: Path, bag_dir: Path) -> None:
     from drillstring_observer.io.console import print_events
 
     s = res.summary
-    print(f"offline analysis of the bag ({s['duration_s']:.0f} s at {s['sample_rate_hz']:.0f} Hz, observer {s['observer']['design']}):")
+    print(
+        f"offline analysis of the bag ({s['duration_s']:.0f} s at {s['sample_rate_hz']:.0f} Hz, observer {s['observer']['design']}):"
+    )
     print_events(res, t0=float(res.signals.t[0]) if res.signals.t_ns.size else 0.0)
     err = s.get("estimation_error")
-    if err and err.get("bit_speed_rms") is not None and err.get("torque_on_bit_rms") is not None:  # None: no estimate after 5 s
-        print(f"  estimate vs simulator truth after 5 s: bit speed {err['bit_speed_rms']:.2f} rad/s RMS, "
-              f"torque-on-bit {err['torque_on_bit_rms']:.0f} N·m RMS")
+    if (
+        err and err.get("bit_speed_rms") is not None and err.get("torque_on_bit_rms") is not None
+    ):  # None: no estimate after 5 s
+        print(
+            f"  estimate vs simulator truth after 5 s: bit speed {err['bit_speed_rms']:.2f} rad/s RMS, "
+            f"torque-on-bit {err['torque_on_bit_rms']:.0f} N·m RMS"
+        )
     for label, a, b in (("first voltage", 8.0, 20.0), ("second voltage", 40.0, s["duration_s"])):
         line = interval_summary(res, a, b)
         if line:
             print(f"  {label} ({a:g}-{b:g} s): {line}")
-    print(f"bag: {bag_dir}/   report: {analysis / 'report.png'}   (summary.json, events.csv, stick_phases.csv, estimates.csv, results.mcap)")
+    print(
+        f"bag: {bag_dir}/   report: {analysis / 'report.png'}   (summary.json, events.csv, stick_phases.csv, estimates.csv, results.mcap)"
+    )
 
 
 def interval_summary(res, a: float, b: float) -> str:

@@ -14,16 +14,30 @@ PROG = "drillstring_observer"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = tool_parser(PROG, "Live PI observer and stick-slip detector node. "
-                     "ROS parameters after --ros-args (e.g. -p use_sim_time:=true --params-file config/observer.yaml).",
-                     ["drillstring_observer --variant torque --ros-args -p use_sim_time:=true",
-                      "drillstring_observer --ros-args --params-file config/observer.yaml"])
+    ap = tool_parser(
+        PROG,
+        "Live PI observer and stick-slip detector node. "
+        "ROS parameters after --ros-args (e.g. -p use_sim_time:=true --params-file config/observer.yaml).",
+        [
+            "drillstring_observer --variant torque --ros-args -p use_sim_time:=true",
+            "drillstring_observer --ros-args --params-file config/observer.yaml",
+        ],
+    )
     ap.add_argument("--design", choices=design_names(), default="kalman", help="gain design (default kalman)")
-    ap.add_argument("--poles", default="paper",
-                    help=f"pole set for --design poles: {' | '.join(POLE_PRESETS)} | p1,p2,... (rad/s, negative) (default paper)")
-    ap.add_argument("--variant", choices=tuple(v.value for v in Variant), default="current",
-                    help="current: voltage in, speed+current out; torque: surface torque in, speed out (default current)")
-    ap.add_argument("--params", default="", help="rig parameters YAML, e.g. config/rig_parameters.yaml (default Table 1-2)")
+    ap.add_argument(
+        "--poles",
+        default="paper",
+        help=f"pole set for --design poles: {' | '.join(POLE_PRESETS)} | p1,p2,... (rad/s, negative) (default paper)",
+    )
+    ap.add_argument(
+        "--variant",
+        choices=tuple(v.value for v in Variant),
+        default="current",
+        help="current: voltage in, speed+current out; torque: surface torque in, speed out (default current)",
+    )
+    ap.add_argument(
+        "--params", default="", help="rig parameters YAML, e.g. config/rig_parameters.yaml (default Table 1-2)"
+    )
     return ap
 
 

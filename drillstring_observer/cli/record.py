@@ -16,18 +16,32 @@ PROG = "drillstring_record"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = tool_parser(PROG, "Record drillstring topics to a rosbag2 (MCAP) bag directory, or repair one cut short. "
-                     "ROS arguments after --ros-args. Needs --output DIR (record) or --repair DIR.",
-                     ["drillstring_record --output bags/run1 --ros-args -p use_sim_time:=true",
-                      "drillstring_record --repair bags/run1"])
+    ap = tool_parser(
+        PROG,
+        "Record drillstring topics to a rosbag2 (MCAP) bag directory, or repair one cut short. "
+        "ROS arguments after --ros-args. Needs --output DIR (record) or --repair DIR.",
+        [
+            "drillstring_record --output bags/run1 --ros-args -p use_sim_time:=true",
+            "drillstring_record --repair bags/run1",
+        ],
+    )
     what = ap.add_mutually_exclusive_group(required=True)
     what.add_argument("--output", "-o", help="bag directory to create (record)")
-    what.add_argument("--repair", metavar="DIR", default=None, help="turn a cut-short bag directory back into a complete bag "
-                    "(originals kept as *.mcap.orig); a healthy bag is left as it is")
-    ap.add_argument("--topics", nargs="+", default=None, help="topics to record (default: /drillstring/* and /diagnostics)")
+    what.add_argument(
+        "--repair",
+        metavar="DIR",
+        default=None,
+        help="turn a cut-short bag directory back into a complete bag "
+        "(originals kept as *.mcap.orig); a healthy bag is left as it is",
+    )
+    ap.add_argument(
+        "--topics", nargs="+", default=None, help="topics to record (default: /drillstring/* and /diagnostics)"
+    )
     ap.add_argument("--regex", default=None, help="record topics matching this regular expression")
     ap.add_argument("--max-bag-size", type=int, default=0, help="split files at this size in bytes (0: never)")
-    ap.add_argument("--max-bag-duration", type=float, default=0.0, help="split files after this many seconds (0: never)")
+    ap.add_argument(
+        "--max-bag-duration", type=float, default=0.0, help="split files after this many seconds (0: never)"
+    )
     ap.add_argument("--force", action="store_true", help="overwrite an existing bag directory")
     return ap
 
@@ -40,7 +54,9 @@ def repair(path: str) -> int:
     try:
         healthy = check_healthy(path)
         if healthy is not None:
-            print(f"{path}: nothing to repair (complete, every chunk intact, metadata.yaml agrees): {healthy.describe()}")
+            print(
+                f"{path}: nothing to repair (complete, every chunk intact, metadata.yaml agrees): {healthy.describe()}"
+            )
             return 0
         rep = repair_bag(path)
     except OSError as err:
@@ -60,7 +76,9 @@ def _main(argv: list[str]) -> int:
     def make():
         from drillstring_observer.ros.recorder import RecorderNode
 
-        return [RecorderNode(args.output, args.topics, args.regex, args.force, args.max_bag_size, args.max_bag_duration)]
+        return [
+            RecorderNode(args.output, args.topics, args.regex, args.force, args.max_bag_size, args.max_bag_duration)
+        ]
 
     return spin_main(PROG, make, rclpy_args)
 

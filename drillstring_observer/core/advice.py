@@ -56,8 +56,12 @@ class Advice:
 
     def values(self) -> dict[str, str]:
         """The keys an event carries."""
-        return {"advice_surface_speed": f"{self.surface_speed:.3f}", "advice_motor_voltage": f"{self.motor_voltage:.1f}",
-                "advice_weight_on_bit": f"{self.weight_on_bit:.0f}", "advice": self.text()}
+        return {
+            "advice_surface_speed": f"{self.surface_speed:.3f}",
+            "advice_motor_voltage": f"{self.motor_voltage:.1f}",
+            "advice_weight_on_bit": f"{self.weight_on_bit:.0f}",
+            "advice": self.text(),
+        }
 
 
 def _states_in_cycle(params: DrillStringParams, voltage: float, wob: float, cfg: AdviceConfig) -> list[HybridSimulator]:

@@ -78,8 +78,14 @@ def _start(params: DrillStringParams, voltage: float, wob: float, cfg: AdviceCon
     return math.nan, []
 
 
-def boundary_row(params: DrillStringParams, wob: float, voltage: float, cfg: AdviceConfig | None = None,
-                 hint: float | None = None, tries: int = 5) -> BoundaryRow:
+def boundary_row(
+    params: DrillStringParams,
+    wob: float,
+    voltage: float,
+    cfg: AdviceConfig | None = None,
+    hint: float | None = None,
+    tries: int = 5,
+) -> BoundaryRow:
     """The smallest voltage [V] leaving stick-slip at ``wob`` [kg] from a stick-slip start developed
     at ``voltage`` (or lower, see the module); ``hint`` is a guess of it (a neighbour row's)."""
     cfg = cfg or AdviceConfig()
@@ -100,6 +106,7 @@ def _bracket(stops, v0: float, hint: float | None, cfg: AdviceConfig, width: flo
     """(lo, hi) with stops(lo) and not stops(hi), lo >= v0 (where the bit stops by construction):
     within ``width`` of a good hint (two runs), else by widening steps from v0; (None, None) when
     the bit still stops at max_voltage."""
+
     def wider(v: float) -> float:
         return min(cfg.max_voltage, v * 1.25 + 1.0)
 
@@ -145,7 +152,7 @@ class AdviceMap:
         return cls(params, wobs, (None,) * len(wobs), cfg.margin, cfg.max_voltage)
 
     def with_row(self, i: int, row: BoundaryRow) -> AdviceMap:
-        return replace(self, rows=self.rows[:i] + (row,) + self.rows[i + 1:])
+        return replace(self, rows=self.rows[:i] + (row,) + self.rows[i + 1 :])
 
     @property
     def complete(self) -> bool:

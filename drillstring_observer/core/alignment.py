@@ -16,12 +16,28 @@ import numpy as np
 from drillstring_observer.core.analysis import Signals
 from drillstring_sim.errors import BagError
 
-SIGNAL_FIELDS = ("surface_speed", "motor_current", "motor_voltage", "surface_torque", "bit_speed_measured",
-                 "bit_speed_true", "torque_on_bit_true", "weight_on_bit", "torque_on_bit")
-FIELD_OF = {"surface_speed": "surface_speed", "motor_current": "motor_current", "motor_voltage": "motor_voltage",
-            "surface_torque": "surface_torque", "bit_speed": "bit_speed_measured", "bit_speed_true": "bit_speed_true",
-            "torque_on_bit_true": "torque_on_bit_true", "weight_on_bit": "weight_on_bit",
-            "torque_on_bit": "torque_on_bit"}  # signal name -> Signals field
+SIGNAL_FIELDS = (
+    "surface_speed",
+    "motor_current",
+    "motor_voltage",
+    "surface_torque",
+    "bit_speed_measured",
+    "bit_speed_true",
+    "torque_on_bit_true",
+    "weight_on_bit",
+    "torque_on_bit",
+)
+FIELD_OF = {
+    "surface_speed": "surface_speed",
+    "motor_current": "motor_current",
+    "motor_voltage": "motor_voltage",
+    "surface_torque": "surface_torque",
+    "bit_speed": "bit_speed_measured",
+    "bit_speed_true": "bit_speed_true",
+    "torque_on_bit_true": "torque_on_bit_true",
+    "weight_on_bit": "weight_on_bit",
+    "torque_on_bit": "torque_on_bit",
+}  # signal name -> Signals field
 BACKLOG = 4  # chunks of base samples held while waiting for a lagging signal, at most
 
 _EMPTY_T = np.zeros(0, dtype=np.int64)
@@ -112,7 +128,9 @@ class Track:
         """The base samples up to tb are aligned: drop what no later one can need."""
         if tb.size:
             self.done = max(self.done, int(tb.max()))
-            keep_from = max(int(np.searchsorted(self.t, self.done - 2 * (self.limit or self.max_gap), side="left")) - 1, 0)
+            keep_from = max(
+                int(np.searchsorted(self.t, self.done - 2 * (self.limit or self.max_gap), side="left")) - 1, 0
+            )
             if keep_from > 0:
                 self.t, self.v = self.t[keep_from:], self.v[keep_from:]
 
@@ -127,8 +145,16 @@ class Aligner:
     check that may raise); ``missing`` is the error when the log ends without a base sample.
     ``stats`` gets ``late_samples`` and ``align_s`` added up."""
 
-    def __init__(self, base: str, has: set[str], max_gap_ns: int, size: int, stats: dict,
-                 check: Callable[[dict[str, np.ndarray]], None], missing: str) -> None:
+    def __init__(
+        self,
+        base: str,
+        has: set[str],
+        max_gap_ns: int,
+        size: int,
+        stats: dict,
+        check: Callable[[dict[str, np.ndarray]], None],
+        missing: str,
+    ) -> None:
         self.base = base
         self.size = size
         self.stats = stats
@@ -154,8 +180,10 @@ class Aligner:
             t, v = batch.get(name, (_EMPTY_T, _EMPTY_V))
             same = t.size == tb.size and tb.size > 0 and np.array_equal(t, tb)
             dv, dm = self.direct.get(name, (_EMPTY_V, np.zeros(0, dtype=bool)))
-            self.direct[name] = (np.concatenate([dv, v if same else np.full(tb.size, np.nan)]),
-                                 np.concatenate([dm, np.full(tb.size, same)]))
+            self.direct[name] = (
+                np.concatenate([dv, v if same else np.full(tb.size, np.nan)]),
+                np.concatenate([dm, np.full(tb.size, same)]),
+            )
             self.stats["late_samples"] += tr.add(t, v)
         self.t = np.concatenate([self.t, tb])
         self.v = np.concatenate([self.v, vb])
@@ -179,8 +207,10 @@ class Aligner:
 
     def _ready(self, big: bool) -> int | None:
         """How many base samples to hand out now, or None to wait for more of the log."""
-        horizon = min((tr.horizon for name, tr in self.tracks.items() if not self.direct[name][1][: self.size].all()),
-                      default=np.iinfo(np.int64).max)
+        horizon = min(
+            (tr.horizon for name, tr in self.tracks.items() if not self.direct[name][1][: self.size].all()),
+            default=np.iinfo(np.int64).max,
+        )
         ready = self.t[: self.size] < horizon
         k = ready.size if ready.all() else int(np.argmax(~ready))  # ready prefix
         if k == self.size:

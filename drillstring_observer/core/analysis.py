@@ -48,7 +48,9 @@ class Signals:
 
     def concat(self, other: Signals) -> Signals:
         """These samples followed by ``other``'s (the same signals present in both)."""
-        return Signals(**{k: (None if v is None else np.concatenate((v, getattr(other, k)))) for k, v in vars(self).items()})
+        return Signals(
+            **{k: (None if v is None else np.concatenate((v, getattr(other, k)))) for k, v in vars(self).items()}
+        )
 
     def select(self, rows) -> Signals:
         """The same signals at some samples (a slice gives views, a mask copies)."""
@@ -82,12 +84,20 @@ class AnalysisConfig:
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS or not (isinstance(self.fine_grid, int) and 1 <= self.fine_grid <= 100):
-            raise ObserverDesignError(f"estimator must be {' or '.join(map(repr, ESTIMATORS))}, got {self.estimator!r}"
-                                      if self.estimator not in ESTIMATORS else f"fine grid must be an integer 1-100, got {self.fine_grid!r}")
+            raise ObserverDesignError(
+                f"estimator must be {' or '.join(map(repr, ESTIMATORS))}, got {self.estimator!r}"
+                if self.estimator not in ESTIMATORS
+                else f"fine grid must be an integer 1-100, got {self.fine_grid!r}"
+            )
 
 
 ESTIMATORS = ("auto", "smoother", "rts", "filter")
-ESTIMATOR_LABELS = {"auto": "auto smoother", "smoother": "stick/slip-aware smoother", "rts": "RTS smoother", "filter": "causal filter"}
+ESTIMATOR_LABELS = {
+    "auto": "auto smoother",
+    "smoother": "stick/slip-aware smoother",
+    "rts": "RTS smoother",
+    "filter": "causal filter",
+}
 
 
 @dataclass
@@ -158,7 +168,9 @@ class Analyzer:
         reasons = []
         variant = choose_variant(sig, cfg.variant)
         if variant is None:
-            need = {"current": "motor current and voltage", "torque": "surface torque"}.get(cfg.variant, "motor current and voltage, or surface torque")
+            need = {"current": "motor current and voltage", "torque": "surface torque"}.get(
+                cfg.variant, "motor current and voltage, or surface torque"
+            )
             reasons.append(f"the log has no {need}")
         if not (period <= MAX_OBSERVER_PERIOD):
             reasons.append(
@@ -239,7 +251,11 @@ class Analyzer:
         """The k oldest samples held for the smoother (and why any got no estimate), ``sig``
         (new) held after them."""
         held = sig if self.pending is None else (self.pending if sig is None else self.pending.concat(sig))
-        why = reason if self.pending_reason is None else (self.pending_reason if reason is None else np.concatenate([self.pending_reason, reason]))
+        why = (
+            reason
+            if self.pending_reason is None
+            else (self.pending_reason if reason is None else np.concatenate([self.pending_reason, reason]))
+        )
         self.pending, self.pending_reason = held.select(slice(k, None)), why[k:]
         return held.select(slice(0, k)), why[:k]
 
@@ -264,7 +280,9 @@ class Analyzer:
         else:
             bit = None
         t0 = time.perf_counter()
-        stuck = self.detector.feed(sig.t_ns, bit, sig.surface_speed) if bit is not None else np.zeros(sig.t_ns.size, bool)
+        stuck = (
+            self.detector.feed(sig.t_ns, bit, sig.surface_speed) if bit is not None else np.zeros(sig.t_ns.size, bool)
+        )
         if bit is not None:
             self.stuck_samples += int(stuck.sum())
             self.detected_samples += int(np.count_nonzero(np.isfinite(bit)))
@@ -275,7 +293,9 @@ class Analyzer:
             self.t_last = int(sig.t_ns[-1])
             if self.truth:
                 m = sig.t >= self.t_first * 1e-9 + ERROR_SETTLE
-                for k, (name, true) in enumerate((("bit_speed", sig.bit_speed_true), ("torque_on_bit", sig.torque_on_bit_true))):
+                for k, (name, true) in enumerate(
+                    (("bit_speed", sig.bit_speed_true), ("torque_on_bit", sig.torque_on_bit_true))
+                ):
                     if true is None:
                         continue
                     e = z[m, self.names.index(name)] - true[m]
@@ -317,10 +337,15 @@ class Analyzer:
         classified = self.detector.classified_time
         unclassified = max(0.0, float(sum(sev_time.values())) - classified)
         by_sev = {s: float(sev_time.get(s, 0.0)) for s in SEVERITIES}
-        by_sev["none"] = max(0.0, by_sev["none"] - unclassified)  # windows not classified are reported "none": not a verdict
-        return {"time_by_severity_s": {s: round(v, 3) for s, v in by_sev.items()}, "unclassified_s": round(unclassified, 3),
-                # stops seen but no period measured: a log without a stop and without a period is not stick-slip
-                "too_short_to_classify": bool(self.source != "none" and classified == 0.0 and det.phases)}
+        by_sev["none"] = max(
+            0.0, by_sev["none"] - unclassified
+        )  # windows not classified are reported "none": not a verdict
+        return {
+            "time_by_severity_s": {s: round(v, 3) for s, v in by_sev.items()},
+            "unclassified_s": round(unclassified, 3),
+            # stops seen but no period measured: a log without a stop and without a period is not stick-slip
+            "too_short_to_classify": bool(self.source != "none" and classified == 0.0 and det.phases),
+        }
 
     def _summary(self, obs_info: dict, det: DetectorResult) -> dict:
         period = self.period
@@ -361,11 +386,14 @@ class Analyzer:
         return summary
 
 
-def make_smoother(estimator: str, design: ObserverDesign, params: DrillStringParams, opts: ObserverOptions, fine_grid: int = 1):
+def make_smoother(
+    estimator: str, design: ObserverDesign, params: DrillStringParams, opts: ObserverOptions, fine_grid: int = 1
+):
     """The smoother named by ``estimator`` (``rts``, ``smoother`` or ``auto``), fed like ``RtsSmoother``."""
     rts = RtsSmoother(design, params, opts)
-    return rts if estimator == "rts" else StickAwareSmoother(rts, params, choose=estimator == "auto", fine_max=fine_grid)
-
+    return (
+        rts if estimator == "rts" else StickAwareSmoother(rts, params, choose=estimator == "auto", fine_max=fine_grid)
+    )
 
 
 def chunks_of(sig: Signals, size: int = CHUNK):

@@ -60,8 +60,16 @@ def _gaps(tv: np.ndarray, tmo: int) -> np.ndarray:
     return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
 
 
-def _classify_each(t_ns: np.ndarray, idx: np.ndarray, tmo: int, accepted: np.ndarray, starts: np.ndarray,
-                   skipped: Counter, resets: Counter, reason: np.ndarray | None = None) -> None:
+def _classify_each(
+    t_ns: np.ndarray,
+    idx: np.ndarray,
+    tmo: int,
+    accepted: np.ndarray,
+    starts: np.ndarray,
+    skipped: Counter,
+    resets: Counter,
+    reason: np.ndarray | None = None,
+) -> None:
     """``classify`` sample by sample (stamps with duplicates or out of order); ``reason``
     (if given) gets DUPLICATE or OUT_OF_ORDER at the samples skipped."""
     prev = None
@@ -88,8 +96,9 @@ def _classify_each(t_ns: np.ndarray, idx: np.ndarray, tmo: int, accepted: np.nda
         prev = t
 
 
-def classify(t_ns: np.ndarray, ok: np.ndarray, timeout: float,
-             reason: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, Counter, Counter]:
+def classify(
+    t_ns: np.ndarray, ok: np.ndarray, timeout: float, reason: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, Counter, Counter]:
     """Which samples are used and which start a new segment, exactly as ``step`` decides
     (``reason``, if given, marks the samples skipped for their stamps)."""
     n = t_ns.size
@@ -121,7 +130,9 @@ class BatchObserver:
     counts carry from one chunk to the next, so any chunking gives the same estimates as
     one whole-array ``run`` (and as ``StreamingObserver.step``)."""
 
-    def __init__(self, design: ObserverDesign, params: DrillStringParams, options: ObserverOptions | None = None) -> None:
+    def __init__(
+        self, design: ObserverDesign, params: DrillStringParams, options: ObserverOptions | None = None
+    ) -> None:
         self.design = design
         self.params = params
         self.opts = options or ObserverOptions()

@@ -55,7 +55,9 @@ class Calibration:
         return base.replace(mu_s=self.mu_s, mu_d=min(self.mu_d, self.mu_s), epsilon=max(eps, 0.0))
 
 
-def _breakaways(t: np.ndarray, tob: np.ndarray, wob: np.ndarray, phases: list[tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:
+def _breakaways(
+    t: np.ndarray, tob: np.ndarray, wob: np.ndarray, phases: list[tuple[float, float]]
+) -> tuple[np.ndarray, np.ndarray]:
     """(WOB, |Tob|) at the largest |Tob| of each stick phase (its end: the string's torque at breakaway)."""
     ws, ys = [], []
     for a, b in phases:
@@ -77,22 +79,34 @@ def _sliding(t, bit, tob, wob, surface, phases, period, cfg) -> tuple[np.ndarray
     edges = np.sort(np.array([e for p in phases for e in p]))
     if edges.size and margin > 0:
         i = np.searchsorted(edges, t)
-        dist = np.minimum(np.abs(t - edges[np.clip(i - 1, 0, edges.size - 1)]), np.abs(edges[np.clip(i, 0, edges.size - 1)] - t))
+        dist = np.minimum(
+            np.abs(t - edges[np.clip(i - 1, 0, edges.size - 1)]), np.abs(edges[np.clip(i, 0, edges.size - 1)] - t)
+        )
         ok &= dist >= margin
     return wob[ok], tob[ok] * np.sign(bit[ok])
 
 
-def fit_bit_rock(t: np.ndarray, bit_speed: np.ndarray, tob: np.ndarray, wob_kg: np.ndarray, surface_speed: np.ndarray,
-                 phases: list[tuple[float, float]], period: float, base: DrillStringParams,
-                 cfg: CalibrationConfig | None = None) -> Calibration:
+def fit_bit_rock(
+    t: np.ndarray,
+    bit_speed: np.ndarray,
+    tob: np.ndarray,
+    wob_kg: np.ndarray,
+    surface_speed: np.ndarray,
+    phases: list[tuple[float, float]],
+    period: float,
+    base: DrillStringParams,
+    cfg: CalibrationConfig | None = None,
+) -> Calibration:
     """Fit μs, μd and Tc; arrays (N,) in SI (t in s), ``phases`` the detector's stick phases (s)."""
     cfg = cfg or CalibrationConfig()
     g_r = 0.5 * base.g * base.Rbit
     wb, yb = _breakaways(t, tob, wob_kg, phases)
     wsl, ysl = _sliding(t, bit_speed, tob, wob_kg, surface_speed, phases, period, cfg)
     if wb.size < 3 or wsl.size < 10:
-        raise ParameterError(f"not enough stick-slip to fit the bit-rock law: {wb.size} breakaways, {wsl.size} sliding samples "
-                             "(need >= 3 and >= 10)")
+        raise ParameterError(
+            f"not enough stick-slip to fit the bit-rock law: {wb.size} breakaways, {wsl.size} sliding samples "
+            "(need >= 3 and >= 10)"
+        )
     allw = np.concatenate([wb, wsl])
     spread = float(np.std(allw) / max(np.mean(allw), 1e-9))
     cycles = max(wb.size, 1)
@@ -110,8 +124,10 @@ def fit_bit_rock(t: np.ndarray, bit_speed: np.ndarray, tob: np.ndarray, wob_kg: 
         X[: wb.size, 1] = wb
         X[wb.size :, 0] = wsl
         levels = f"one WOB level ({np.mean(allw):.0f} kg): Tc held at the parameters' {base.cutting_torque:.0f} N·m"
-        notes.append("with one WOB level the cutting torque cannot be told apart from the WOB-proportional friction: "
-                     "Tc is held at the parameters' value and only μs and μd are fitted; log several WOB levels to fit it")
+        notes.append(
+            "with one WOB level the cutting torque cannot be told apart from the WOB-proportional friction: "
+            "Tc is held at the parameters' value and only μs and μd are fitted; log several WOB levels to fit it"
+        )
     y = np.concatenate([yb, ysl]) - (0.0 if X.shape[1] == 3 else base.cutting_torque)
     sw = np.sqrt(wt)
     coef, *_ = np.linalg.lstsq(X * sw[:, None], y * sw, rcond=None)
@@ -130,5 +146,14 @@ def fit_bit_rock(t: np.ndarray, bit_speed: np.ndarray, tob: np.ndarray, wob_kg: 
     else:
         tc, (ad, as_) = base.cutting_torque, coef
         ci = {"cutting_torque": math.nan, "mu_d": 1.96 * se[0] / g_r, "mu_s": 1.96 * se[1] / g_r}
-    return Calibration(float(as_ / g_r), float(ad / g_r), float(tc), {k: float(v) for k, v in ci.items()},
-                       {"sliding": rms_s, "breakaway": rms_b}, int(wb.size), int(wsl.size), levels, notes)
+    return Calibration(
+        float(as_ / g_r),
+        float(ad / g_r),
+        float(tc),
+        {k: float(v) for k, v in ci.items()},
+        {"sliding": rms_s, "breakaway": rms_b},
+        int(wb.size),
+        int(wsl.size),
+        levels,
+        notes,
+    )

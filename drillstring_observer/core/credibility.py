@@ -73,7 +73,9 @@ def noise_model(design: ObserverDesign, dt: float) -> NoiseModel:
     R = kalman_model(design, dt)[3]  # the measurement noise the Kalman design assumes
     C = design.system.Cz
     S = C @ Pp @ C.T + R
-    return NoiseModel(dt, Phi, G1[:, 0], G2[:, 0], C, 0.5 * (S + S.T), design.system.output_names, fastest_mode_period(design))
+    return NoiseModel(
+        dt, Phi, G1[:, 0], G2[:, 0], C, 0.5 * (S + S.T), design.system.output_names, fastest_mode_period(design)
+    )
 
 
 def fastest_mode_period(design: ObserverDesign) -> float:
@@ -108,10 +110,19 @@ class Credibility:
 
     def values(self) -> dict:
         """The figures for summary.json (``estimate_credible``, ``credibility_reason``, ``innovations``)."""
-        return {"estimate_credible": self.credible, "credibility_reason": self.reason,
-                "innovations": {"samples": self.samples, "effective_samples": round(self.effective_samples, 1), "nis": self.nis,
-                                "nis_bound": self.nis_bound, "false_alarm": FALSE_ALARM,
-                                "rms": self.innovation_rms, "model_std": self.model_std}}
+        return {
+            "estimate_credible": self.credible,
+            "credibility_reason": self.reason,
+            "innovations": {
+                "samples": self.samples,
+                "effective_samples": round(self.effective_samples, 1),
+                "nis": self.nis,
+                "nis_bound": self.nis_bound,
+                "false_alarm": FALSE_ALARM,
+                "rms": self.innovation_rms,
+                "model_std": self.model_std,
+            },
+        }
 
 
 def _tau(rho: np.ndarray) -> float:
@@ -175,30 +186,52 @@ def judge(st: NisStats, model: NoiseModel) -> Credibility:
     std = {k: float(v) for k, v in zip(names, model.std)}
     m = st.n
     if m < MIN_SAMPLES:
-        return Credibility(None, f"not judged: {m} innovations (need {MIN_SAMPLES})", m, float(m), math.nan, math.nan,
-                           {k: math.nan for k in names}, std)
+        return Credibility(
+            None,
+            f"not judged: {m} innovations (need {MIN_SAMPLES})",
+            m,
+            float(m),
+            math.nan,
+            math.nan,
+            {k: math.nan for k in names},
+            std,
+        )
     rms = {k: float(v) for k, v in zip(names, np.sqrt(st.sq / m))}
     n_eff = st.effective_samples()
     dof = len(names) * n_eff
     q = st.s1 / m
     bound = float(chi2.ppf(1.0 - FALSE_ALARM, dof) / dof)
     worst = max(names, key=lambda k: rms[k] / std[k])
-    fig = (f"innovation RMS of the {worst.replace('_', ' ')} {rms[worst]:.3g} is {rms[worst] / std[worst]:.1f}x "
-           f"the noise model's {std[worst]:.3g}")
+    fig = (
+        f"innovation RMS of the {worst.replace('_', ' ')} {rms[worst]:.3g} is {rms[worst] / std[worst]:.1f}x "
+        f"the noise model's {std[worst]:.3g}"
+    )
     if model.dt >= model.mode_period:
         # fewer than one sample per period of a mode the model holds: the samples alias it, and the noise model's own
         # one-step prediction is then so loose that no innovation looks surprising (a stiff lab string at 10 Hz: the
         # estimate 9 rad/s off, the NIS test passed). Nyquist (two samples) would be stricter than the estimates need:
         # the same string at 3.3 samples per period (20 Hz) is estimated to 0.13 rad/s (bench/robustness.py).
-        why = (f"estimate not credible: a sample every {model.dt:.3g} s is longer than the period of the rig model's "
-               f"fastest oscillation ({model.mode_period:.3g} s, string or drive), which the samples alias; {fig}")
+        why = (
+            f"estimate not credible: a sample every {model.dt:.3g} s is longer than the period of the rig model's "
+            f"fastest oscillation ({model.mode_period:.3g} s, string or drive), which the samples alias; {fig}"
+        )
         return Credibility(False, why, m, n_eff, q, bound, rms, std)
     if q > bound:
-        why = (f"estimate not credible: {fig}; mean NIS {q:.3g} > {bound:.3g} "
-               f"(chi-square bound at false alarm {FALSE_ALARM:g}, {n_eff:.0f} effective samples)")
+        why = (
+            f"estimate not credible: {fig}; mean NIS {q:.3g} > {bound:.3g} "
+            f"(chi-square bound at false alarm {FALSE_ALARM:g}, {n_eff:.0f} effective samples)"
+        )
         return Credibility(False, why, m, n_eff, q, bound, rms, std)
-    return Credibility(True, f"innovations consistent with the noise model: {fig}; mean NIS {q:.3g} <= {bound:.3g}",
-                       m, n_eff, q, bound, rms, std)
+    return Credibility(
+        True,
+        f"innovations consistent with the noise model: {fig}; mean NIS {q:.3g} <= {bound:.3g}",
+        m,
+        n_eff,
+        q,
+        bound,
+        rms,
+        std,
+    )
 
 
 class InnovationMonitor:
@@ -208,8 +241,14 @@ class InnovationMonitor:
     from one call to the next. ``window`` [s]: judge only the newest innovations (live);
     None: the whole log (running statistics, bounded memory)."""
 
-    def __init__(self, design: ObserverDesign, nominal: float, timeout: float = 1.0, jitter: float = 0.05,
-                 window: float | None = None) -> None:
+    def __init__(
+        self,
+        design: ObserverDesign,
+        nominal: float,
+        timeout: float = 1.0,
+        jitter: float = 0.05,
+        window: float | None = None,
+    ) -> None:
         self.model = noise_model(design, nominal)
         self.settle = settle_time(design, nominal)
         self.Sinv = np.linalg.inv(self.model.S)
@@ -221,7 +260,9 @@ class InnovationMonitor:
         keep = None if window is None else max(MIN_SAMPLES, int(round(window / nominal)))
         self.recent: deque[tuple[float, np.ndarray]] | None = None if keep is None else deque(maxlen=keep)
         self.stats = NisStats(self.ny)
-        self.pending: deque[tuple] = deque(maxlen=None if keep is None else keep + 1)  # ``step``'s samples, not yet judged
+        self.pending: deque[tuple] = deque(
+            maxlen=None if keep is None else keep + 1
+        )  # ``step``'s samples, not yet judged
 
     def feed(self, t_ns, u, y, z) -> int:
         """Take the next samples; the number of innovations judged among them."""
@@ -272,8 +313,12 @@ class InnovationMonitor:
             return
         rows = list(self.pending)
         self.pending.clear()
-        self.feed(np.array([r[0] for r in rows], dtype=np.int64), np.array([r[1] for r in rows], dtype=float),
-                  np.array([r[2] for r in rows], dtype=float), np.array([r[3] for r in rows], dtype=float))
+        self.feed(
+            np.array([r[0] for r in rows], dtype=np.int64),
+            np.array([r[1] for r in rows], dtype=float),
+            np.array([r[2] for r in rows], dtype=float),
+            np.array([r[3] for r in rows], dtype=float),
+        )
 
     def judge(self) -> Credibility:
         """The verdict on the innovations (the whole log, or the newest ``window`` s)."""
@@ -320,4 +365,7 @@ class LogCredibility:
         if self.monitor is None:
             return {}
         v = self.monitor.judge().values()
-        return {"estimate_credible": v["estimate_credible"], "credibility": {"reason": v["credibility_reason"], **v["innovations"]}}
+        return {
+            "estimate_credible": v["estimate_credible"],
+            "credibility": {"reason": v["credibility_reason"], **v["innovations"]},
+        }

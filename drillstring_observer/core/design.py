@@ -16,7 +16,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drillstring_observer.core.augmented import POLE_PRESETS, AugmentedSystem, Variant, augmented_system, check_observable, parse_poles
+from drillstring_observer.core.augmented import (
+    POLE_PRESETS,
+    AugmentedSystem,
+    Variant,
+    augmented_system,
+    check_observable,
+    parse_poles,
+)
 from drillstring_observer.core.discretise import DiscreteObserver, input_foh
 from drillstring_observer.core.gains import (
     DESIGNS,
@@ -108,7 +115,9 @@ def design_observer(
     hit = _MEMO.get(key)
     if hit is not None:
         return hit
-    made = ObserverDesign(system, spec.name, pl or (), spec.continuous_gain(system, pl), tuning or KalmanTuning().for_rig(params))
+    made = ObserverDesign(
+        system, spec.name, pl or (), spec.continuous_gain(system, pl), tuning or KalmanTuning().for_rig(params)
+    )
     if len(_MEMO) >= 32:
         _MEMO.clear()
     _MEMO[key] = made

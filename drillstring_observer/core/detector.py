@@ -42,13 +42,31 @@ import numpy as np
 
 from drillstring_observer.core.detector_blocks import TAIL, BlockWalker
 from drillstring_observer.core.detector_config import SEVERITIES, DetectorConfig, TimeConstants
-from drillstring_observer.core.detector_records import Cycle, DetectorResult, Event, WindowStats, report_fields, report_values
+from drillstring_observer.core.detector_records import (
+    Cycle,
+    DetectorResult,
+    Event,
+    WindowStats,
+    report_fields,
+    report_values,
+)
 from drillstring_observer.core.running_median import median_interval
 from drillstring_observer.core.stick_phases import StickPhases
 from drillstring_observer.core.window import Block, Classifier, Thresholds
 
-__all__ = ["SEVERITIES", "BatchDetector", "Cycle", "DetectorConfig", "DetectorResult", "Event", "StreamingDetector",
-           "WindowStats", "detect", "report_fields", "report_values"]
+__all__ = [
+    "SEVERITIES",
+    "BatchDetector",
+    "Cycle",
+    "DetectorConfig",
+    "DetectorResult",
+    "Event",
+    "StreamingDetector",
+    "WindowStats",
+    "detect",
+    "report_fields",
+    "report_values",
+]
 
 _WINDOW = 16384  # samples whose medians and block statistics are computed at once (bounded memory)
 
@@ -211,8 +229,13 @@ class BatchDetector(BlockWalker):
     def finish(self, stuck: np.ndarray | None = None) -> DetectorResult:
         """Close the last block and an open stick phase; everything found."""
         self._end_stream()
-        return DetectorResult(np.zeros(0, bool) if stuck is None else stuck, list(self.phases), list(self.cycles),
-                              list(self.events), list(self.stats))
+        return DetectorResult(
+            np.zeros(0, bool) if stuck is None else stuck,
+            list(self.phases),
+            list(self.cycles),
+            list(self.events),
+            list(self.stats),
+        )
 
 
 class StreamingDetector(BatchDetector):
@@ -247,11 +270,18 @@ class StreamingDetector(BatchDetector):
 
     def result(self, stuck: np.ndarray | None = None) -> DetectorResult:
         self.flush()
-        return DetectorResult(np.zeros(0, bool) if stuck is None else stuck, list(self.phases), list(self.cycles),
-                              list(self.events), list(self.stats))
+        return DetectorResult(
+            np.zeros(0, bool) if stuck is None else stuck,
+            list(self.phases),
+            list(self.cycles),
+            list(self.events),
+            list(self.stats),
+        )
 
 
-def detect(t_ns: np.ndarray, bit_speed: np.ndarray, surface_speed: np.ndarray, cfg: DetectorConfig | None = None) -> DetectorResult:
+def detect(
+    t_ns: np.ndarray, bit_speed: np.ndarray, surface_speed: np.ndarray, cfg: DetectorConfig | None = None
+) -> DetectorResult:
     """The detector over whole arrays (NaN samples ignored)."""
     det = BatchDetector(cfg)
     stuck = det.feed(t_ns, bit_speed, surface_speed)

@@ -41,8 +41,19 @@ class BlockWalker:
         stop = self._walk(tl, med, medl, sl, edges, lo, hi, out, p, tc)
         return q if stop is None else p + stop
 
-    def _walk(self, tl: list, med: np.ndarray, medl: list, sl: list, edges: list, lo: list, hi: list, out: np.ndarray,
-              p: int, tc0: object) -> int | None:
+    def _walk(
+        self,
+        tl: list,
+        med: np.ndarray,
+        medl: list,
+        sl: list,
+        edges: list,
+        lo: list,
+        hi: list,
+        out: np.ndarray,
+        p: int,
+        tc0: object,
+    ) -> int | None:
         """The window's blocks in turn (edges: their first samples; lo, hi: their extremes): each
         closed (``_close``, in line when no band crossing may change the period), then taken as
         steady in a few comparisons (``_steady``, in line) or sample by sample (``_samples``).
@@ -62,8 +73,22 @@ class BlockWalker:
             elif j:  # _close, in line
                 parts, end, period, size = blk.parts, blk.end, self.period, tc.block_ns
                 b, s, sq = parts[0] if len(parts) == 1 else ([x for part in parts for x in part[k]] for k in range(3))
-                th = add(blk.count, fsum(b), fsum(s), fsum(sq) if sq else 0.0, len(sq), blk.stuck, blk.stopped, blk.bmin,
-                         blk.bmax, blk.start, end, tc, period, end - seg >= tc.settle_ns and period == period)
+                th = add(
+                    blk.count,
+                    fsum(b),
+                    fsum(s),
+                    fsum(sq) if sq else 0.0,
+                    len(sq),
+                    blk.stuck,
+                    blk.stopped,
+                    blk.bmin,
+                    blk.bmax,
+                    blk.start,
+                    end,
+                    tc,
+                    period,
+                    end - seg >= tc.settle_ns and period == period,
+                )
                 k, fresh = (tl[i0] - end) // size, True
                 self.block = blk = Block(end + k * size, end + (k + 1) * size) if k > 0 else Block(end, end + size)
             a, z, enter, exit_ = lo[j], hi[j], th[0], th[1]
@@ -87,7 +112,9 @@ class BlockWalker:
                 self._samples(tl[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], a, z, out[p + i0 : p + i1])
                 continue
             if (a < th[2] - th[3]) if self.high else (z > th[2] + th[3]):  # the band state may change
-                self.high = band_crossings(tl[i0:i1], medl[i0:i1], self.high, th[2] + th[3], th[2] - th[3], blk.crossings)
+                self.high = band_crossings(
+                    tl[i0:i1], medl[i0:i1], self.high, th[2] + th[3], th[2] - th[3], blk.crossings
+                )
             blk.count += i1 - i0
             x = blk.bmax
             blk.bmax = z if z > x else x  # max(bmax, z), without the builtin's cost
@@ -110,7 +137,9 @@ class BlockWalker:
             prev = np.concatenate([self.tail, prev])[-TAIL:]
         return causal_median(prev, b[p:q], self.tc.median)
 
-    def _samples(self, t: list[int], med: np.ndarray, medl: list, sl: list, lo: float, hi: float, out: np.ndarray) -> None:
+    def _samples(
+        self, t: list[int], med: np.ndarray, medl: list, sl: list, lo: float, hi: float, out: np.ndarray
+    ) -> None:
         """Samples inside the current block, in order (t ns; ``med``: their running median, also
         as the list ``medl``; ``sl``: |surface speed|; lo, hi: the extremes of med); their stick
         state into ``out``."""
@@ -123,7 +152,9 @@ class BlockWalker:
             exit_ = th.exit
             if t[0] < self.seg_start + tc.settle_ns:
                 settling = np.asarray(t) < self.seg_start + tc.settle_ns  # (while the period is unknown, revised later)
-                runs = runs_of(hysteresis((med < th.enter) & ~settling, (med > th.exit) | settling, self.sticks.stuck), med)
+                runs = runs_of(
+                    hysteresis((med < th.enter) & ~settling, (med > th.exit) | settling, self.sticks.stuck), med
+                )
             elif lo > exit_ or (hi <= exit_ and not self.sticks.stuck and lo >= th.enter):  # settled (the common case)
                 runs = [(0, n, False, lo, hi)]  # above exit, or below it and never below enter
             elif hi <= exit_ and self.sticks.stuck:
@@ -168,7 +199,10 @@ class BlockWalker:
         if lazy:
             return [(i0, i1, first ^ (k & 1 == 1), None, None) for k, (i0, i1) in enumerate(zip(starts, [*cuts, n]))]
         lows, highs = np.minimum.reduceat(med, starts).tolist(), np.maximum.reduceat(med, starts).tolist()
-        return [(i0, i1, first ^ (k & 1 == 1), a, b) for k, (i0, i1, a, b) in enumerate(zip(starts, [*cuts, n], lows, highs))]
+        return [
+            (i0, i1, first ^ (k & 1 == 1), a, b)
+            for k, (i0, i1, a, b) in enumerate(zip(starts, [*cuts, n], lows, highs))
+        ]
 
     def _crossings(self, t: list[int], medl: list) -> None:
         """Upward crossings of the band around the mean speed in the block's samples."""

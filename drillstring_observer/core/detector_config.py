@@ -59,7 +59,9 @@ class DetectorConfig:
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
                 raise ParameterError(f"detector {f.name} must be a finite number >= 0, got {v!r}")
         if not self.enter_fraction < self.exit_fraction:
-            raise ParameterError(f"detector enter_fraction must be < exit_fraction, got {self.enter_fraction} >= {self.exit_fraction}")
+            raise ParameterError(
+                f"detector enter_fraction must be < exit_fraction, got {self.enter_fraction} >= {self.exit_fraction}"
+            )
         if not self.mild_ssi <= self.severe_ssi:
             raise ParameterError(f"detector mild_ssi must be <= severe_ssi, got {self.mild_ssi} > {self.severe_ssi}")
         for name in ("floor", "window_periods", "blocks_per_period", "min_block_samples", "initial_block", "timeout"):
@@ -105,7 +107,11 @@ SETTABLE = {
     "window": ("s", "classification window; 0 = window_periods × the period", 3600.0),
     "dwell": ("s", "a new class is reported once it has lasted this; 0 = dwell_periods × the period", 3600.0),
     "min_stick": ("s", "shortest stop counted as a stick phase; 0 = min_stick_periods × the period", 600.0),
-    "min_slip": ("s", "a rise above the exit threshold shorter than this does not end a stick phase; 0 = from the period", 600.0),
+    "min_slip": (
+        "s",
+        "a rise above the exit threshold shorter than this does not end a stick phase; 0 = from the period",
+        600.0,
+    ),
     "settle": ("s", "time after a stream starts or resumes without a class; 0 = settle_periods × the period", 3600.0),
     "window_periods": ("periods", "classification window", 100.0),
     "dwell_periods": ("periods", "dwell before a new class is reported", 100.0),

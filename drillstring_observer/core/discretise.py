@@ -85,8 +85,9 @@ def scaled_discrete(system: AugmentedSystem, dt: float):
     return S, Phi, (Gam1, Gam2), Phis, Cs
 
 
-def filter_form(system: AugmentedSystem, L: np.ndarray, Phi: np.ndarray, Gam: tuple[np.ndarray, np.ndarray],
-                dt: float) -> DiscreteObserver:
+def filter_form(
+    system: AugmentedSystem, L: np.ndarray, Phi: np.ndarray, Gam: tuple[np.ndarray, np.ndarray], dt: float
+) -> DiscreteObserver:
     """Predict with the exact discretised model, correct with the current sample: ẑ_k|k."""
     n = system.n
     IKC = np.eye(n) - L @ system.Cz

@@ -78,8 +78,16 @@ def edge_jump(bit: np.ndarray, surface: np.ndarray, stuck: np.ndarray, speed_fra
     return float(np.mean(np.abs(bit[edges] - bit[edges - 1]))) / thr
 
 
-def choose(z_lin: np.ndarray, stick_pass: Callable[[], np.ndarray], stuck: np.ndarray, surface: np.ndarray,
-           speed_fraction: float, design, gate: bool = True, steps: int = 1) -> tuple[Choice, np.ndarray]:
+def choose(
+    z_lin: np.ndarray,
+    stick_pass: Callable[[], np.ndarray],
+    stuck: np.ndarray,
+    surface: np.ndarray,
+    speed_fraction: float,
+    design,
+    gate: bool = True,
+    steps: int = 1,
+) -> tuple[Choice, np.ndarray]:
     """(the choice, the estimate kept) for a stretch with the linear estimate z_lin (N, n) of
     ``design`` (an ``ObserverDesign``): ``stick_pass()`` gives its stick/slip-aware estimate
     (N, n; run only when the edges pass); ``stuck`` (N,) the pass's starting stuck mask,
@@ -98,7 +106,9 @@ def choose(z_lin: np.ndarray, stick_pass: Callable[[], np.ndarray], stuck: np.nd
         return Choice(False, jump, "no stick-slip found", steps), z_lin
     if gate and not np.isfinite(z[np.isfinite(z_lin)]).all():
         return Choice(False, jump, "non-finite stick/slip-aware estimate", steps), z_lin
-    return Choice(True, jump, f"edges resolved by the {grid} (J {jump:.2f} <= {limit:g})" if gate else "not gated", steps), z
+    return Choice(
+        True, jump, f"edges resolved by the {grid} (J {jump:.2f} <= {limit:g})" if gate else "not gated", steps
+    ), z
 
 
 def stick_share(smoother) -> dict:

@@ -79,8 +79,13 @@ class FixedLagSmoother:
         self.nominal: float | None = None  # s: the first interval (as the filter learns it)
         self._unrolled: dict[int, np.ndarray] = {}  # window rows -> C
         self._alloc(64)
-        self.fast = self.mixed = self.slow = 0  # rows handed out: one unrolled product / runs and steps / smooth_segment
-        self._resets, self._t_prev = 0, None  # of the observer that ``follow`` follows  # rows handed out by the unrolled product / by smooth_segment
+        self.fast = self.mixed = self.slow = (
+            0  # rows handed out: one unrolled product / runs and steps / smooth_segment
+        )
+        self._resets, self._t_prev = (
+            0,
+            None,
+        )  # of the observer that ``follow`` follows  # rows handed out by the unrolled product / by smooth_segment
 
     def _alloc(self, cap: int) -> None:
         n = self.design.system.n
@@ -181,7 +186,9 @@ class FixedLagSmoother:
             if s < j:
                 x, j = self._run(s, j + 1, x), s
             if j > a:
-                kin = self.h[j - 1] if math.isfinite(self.h[j - 1]) else self.h[j]  # a segment's first row: as smooth_segment
+                kin = (
+                    self.h[j - 1] if math.isfinite(self.h[j - 1]) else self.h[j]
+                )  # a segment's first row: as smooth_segment
                 obs = backward_observer(self.design, float(kin), float(self.h[j]))
                 end = self.w[j, 1:] if x is None else x
                 x = obs.F @ end + obs.G0 @ self.w[j - 1] + obs.G1 @ self.w[j]
@@ -200,8 +207,16 @@ class FixedLagSmoother:
             v[nw * (e - s - 1) + 1 :] = x
         return c @ v
 
-def fixed_lag_run(design: ObserverDesign, params, t_ns: np.ndarray, u: np.ndarray, y: np.ndarray, lag: float,
-                  options: ObserverOptions | None = None) -> np.ndarray:
+
+def fixed_lag_run(
+    design: ObserverDesign,
+    params,
+    t_ns: np.ndarray,
+    u: np.ndarray,
+    y: np.ndarray,
+    lag: float,
+    options: ObserverOptions | None = None,
+) -> np.ndarray:
     """The live node's two estimates over a log, sample by sample: the streaming filter and
     this smoother behind it; the smoothed states (N, n) at their own stamps' rows (NaN where
     the filter skipped a sample), the last ``lag`` seconds flushed at the end of the log."""

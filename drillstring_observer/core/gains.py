@@ -77,10 +77,22 @@ def design_spec(name: str) -> GainDesign:
 
 # The defaults on Table 1's rig (tuned on voltage-step, σ(Ωt) 0.01 rad/s, σ(i) 0.1 A), and
 # the power of each rig scale (torque, current, speed) that carries them to another rig.
-TABLE1_TUNING = {"speed_std": 0.03, "current_std": 0.3, "torque_std": 15.0, "tob_walk": 1e7, "bit_accel": 1.0,
-                 "top_accel": 1e-7}
-TUNING_SCALING = {"speed_std": ("speed", 0), "current_std": ("current", 0), "torque_std": ("torque", 1),
-                  "tob_walk": ("torque", 2), "bit_accel": ("speed", 2), "top_accel": ("speed", 2)}
+TABLE1_TUNING = {
+    "speed_std": 0.03,
+    "current_std": 0.3,
+    "torque_std": 15.0,
+    "tob_walk": 1e7,
+    "bit_accel": 1.0,
+    "top_accel": 1e-7,
+}
+TUNING_SCALING = {
+    "speed_std": ("speed", 0),
+    "current_std": ("current", 0),
+    "torque_std": ("torque", 1),
+    "tob_walk": ("torque", 2),
+    "bit_accel": ("speed", 2),
+    "top_accel": ("speed", 2),
+}
 
 
 @dataclass(frozen=True)
@@ -147,7 +159,9 @@ class KalmanDesign(GainDesign):
         return filter_form(design.system, L, Phi, Gam, dt)
 
 
-def kalman_model(design: ObserverDesign, dt: float) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray, np.ndarray]:
+def kalman_model(
+    design: ObserverDesign, dt: float
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray, np.ndarray]:
     """The discrete stochastic model of the Kalman design over ``dt`` (s): Φ (n × n),
     (Γ1, Γ2) (n × 1 each), Qd (n × n, Van Loan, plus the held surface-torque noise for the
     torque variant) and R (ny × ny), unscaled SI."""

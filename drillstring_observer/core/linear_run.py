@@ -72,8 +72,14 @@ _MODAL: WeakKeyDictionary[DiscreteObserver, _Modal] = WeakKeyDictionary()
 _BLOCK = 1 << 18
 
 
-def _run_linear(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, u: np.ndarray, y: np.ndarray,
-                out: np.ndarray | None = None) -> np.ndarray:
+def _run_linear(
+    obs: DiscreteObserver,
+    scale: np.ndarray,
+    z0: np.ndarray,
+    u: np.ndarray,
+    y: np.ndarray,
+    out: np.ndarray | None = None,
+) -> np.ndarray:
     """z_k for k = 1..N−1 of z_k = F z_{k−1} + G1 w_{k−1} + G0 w_k, z_0 = z0, w_k = (u_k, y_k);
     u (N,), y (N, ny); written into ``out`` (N−1, nz) when given.
 
@@ -123,9 +129,13 @@ class _RealModal:
             return np.ascontiguousarray(np.concatenate([M.real, M.imag]).reshape(2 * M.shape[0], -1))
 
         self.m = mod.lam.size
-        self.parts = [(k, stack(M[:, sl])) for k, (M, sl) in
-                      enumerate(((mod.M1, slice(1, None)), (mod.M1, slice(0, 1)), (mod.M0, slice(1, None)), (mod.M0, slice(0, 1))))
-                      if np.any(M[:, sl]) and (k < 2 or mod.has0)]
+        self.parts = [
+            (k, stack(M[:, sl]))
+            for k, (M, sl) in enumerate(
+                ((mod.M1, slice(1, None)), (mod.M1, slice(0, 1)), (mod.M0, slice(1, None)), (mod.M0, slice(0, 1)))
+            )
+            if np.any(M[:, sl]) and (k < 2 or mod.has0)
+        ]
         self.out = np.ascontiguousarray(np.vstack([mod.out.T.real, -mod.out.T.imag]))  # (2m, nz)
 
 
@@ -133,8 +143,14 @@ _REAL: WeakKeyDictionary[DiscreteObserver, _RealModal] = WeakKeyDictionary()
 _REAL_BLOCK = 1 << 13
 
 
-def _run_real(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, u: np.ndarray, y: np.ndarray,
-              out: np.ndarray | None = None) -> np.ndarray:
+def _run_real(
+    obs: DiscreteObserver,
+    scale: np.ndarray,
+    z0: np.ndarray,
+    u: np.ndarray,
+    y: np.ndarray,
+    out: np.ndarray | None = None,
+) -> np.ndarray:
     """``_run_linear`` with real matrix products for the drive and the output, in blocks that
     stay in cache (the smoother's backward pass; equal to ``_run_linear`` to rounding, not
     bitwise: the batch filter keeps ``_run_linear``)."""

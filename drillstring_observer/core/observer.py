@@ -119,7 +119,10 @@ def off_nominal_array(dts: np.ndarray, nominal: float) -> np.ndarray:
 
 
 def _grid(step: float, lo: float, hi: float) -> list[float]:
-    return [_quantise_us(math.exp(k * step)) for k in range(math.ceil(math.log(lo) / step), math.floor(math.log(hi) / step) + 1)]
+    return [
+        _quantise_us(math.exp(k * step))
+        for k in range(math.ceil(math.log(lo) / step), math.floor(math.log(hi) / step) + 1)
+    ]
 
 
 def off_nominal_periods(nominal: float, timeout: float) -> tuple[list[float], list[float]]:
@@ -162,8 +165,13 @@ class StreamingObserver:
     ``warm=True`` computes the off-nominal recursions once the nominal period is known
     (~0.3 s, once), so later irregular intervals cost a dictionary look-up."""
 
-    def __init__(self, design: ObserverDesign, params: DrillStringParams, options: ObserverOptions | None = None,
-                 warm: bool = False) -> None:
+    def __init__(
+        self,
+        design: ObserverDesign,
+        params: DrillStringParams,
+        options: ObserverOptions | None = None,
+        warm: bool = False,
+    ) -> None:
         self.design = design
         self.params = params
         self.options = options or ObserverOptions()

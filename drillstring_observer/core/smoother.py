@@ -99,8 +99,9 @@ def snapped_intervals(tv: np.ndarray, nominal: float, jitter: float) -> np.ndarr
     return used
 
 
-def smooth_segment(design: ObserverDesign, used: np.ndarray, u: np.ndarray, xf: np.ndarray,
-                   out: np.ndarray | None = None) -> np.ndarray:
+def smooth_segment(
+    design: ObserverDesign, used: np.ndarray, u: np.ndarray, xf: np.ndarray, out: np.ndarray | None = None
+) -> np.ndarray:
     """The backward pass over one segment: intervals ``used`` (N−1,) s, inputs u (N,),
     filtered states xf (N, n); the smoothed states (N, n), into ``out`` when given."""
     N = xf.shape[0]
@@ -143,8 +144,13 @@ class RtsSmoother:
     the oldest rows held back (in input order, NaN where the filter skipped a sample);
     ``finish`` those of the rest. Rows out = rows in, in order, whatever the chunking."""
 
-    def __init__(self, design: ObserverDesign, params: DrillStringParams, options: ObserverOptions | None = None,
-                 lag: float | None = None) -> None:
+    def __init__(
+        self,
+        design: ObserverDesign,
+        params: DrillStringParams,
+        options: ObserverOptions | None = None,
+        lag: float | None = None,
+    ) -> None:
         self.design = design
         self.filter = BatchObserver(design, params, options)
         self.opts = self.filter.opts
@@ -198,7 +204,7 @@ class RtsSmoother:
         elif self.lag is None:
             cut = 0
         else:
-            last = acc[seg[-1]:]
+            last = acc[seg[-1] :]
             late = np.flatnonzero(self.t[last] > self.t[acc[-1]] - int(self.lag * 1e9))
             cut = int(last[late[0]])
         if every and seg.size == 1:  # one segment, every row estimated: no gathering, no NaN fill

@@ -144,7 +144,11 @@ class ModeRiccati:
         Fb = Phi - Kbar @ H
         G = H.T @ np.linalg.solve(S, H)
         rho = float(np.max(np.abs(np.linalg.eigvals(Fb))))
-        L = TABLE_MAX if rho >= 1.0 else int(min(TABLE_MAX, max(2, math.log(TABLE_TOL) / math.log(max(rho, 1e-300)) + 2)))
+        L = (
+            TABLE_MAX
+            if rho >= 1.0
+            else int(min(TABLE_MAX, max(2, math.log(TABLE_TOL) / math.log(max(rho, 1e-300)) + 2)))
+        )
         B = max(2, int(math.ceil(math.sqrt(L))))
         Fp, W = [np.eye(n)], [np.zeros((n, n))]
         for _ in range(B - 1):  # j < B by the recursion, then j = i·B + r from the blocks
@@ -168,7 +172,9 @@ class ModeRiccati:
         called directly: a third of ``np.linalg.solve``'s cost on matrices this small)."""
         if j >= self.L:
             P = self.Pbar.copy()
-        elif j == 0:  # Δ_0 itself (F̄⁰ = I, W_0 = 0; the same numbers, without the solve: runs of one row on a fine grid)
+        elif (
+            j == 0
+        ):  # Δ_0 itself (F̄⁰ = I, W_0 = 0; the same numbers, without the solve: runs of one row on a fine grid)
             P = self.Pbar + D0
         else:
             Fp = self.Fp[j]
@@ -264,8 +270,14 @@ def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray, gains: b
     a = np.concatenate(([1], edge))
     b = np.append(edge, N)
     a, b = a[a < b], b[a < b]
-    out = (np.empty((N, n, n)), np.empty((N, n, n)), np.zeros((N, n, ny)), np.empty((N, ny, ny)),
-           np.empty((N, n, 2)), np.empty((N, n, n)))
+    out = (
+        np.empty((N, n, n)),
+        np.empty((N, n, n)),
+        np.zeros((N, n, ny)),
+        np.empty((N, ny, ny)),
+        np.empty((N, n, 2)),
+        np.empty((N, n, n)),
+    )
     Pp, Pf, Ky, Sy, G, F = out
     K = np.zeros((N, n, ny + 2))  # all gains, of the samples computed here
     Pp[0] = Pf[0] = P0
@@ -327,8 +339,17 @@ def _rts_gains(M, Pf, Pp, a, b, found) -> np.ndarray:
     return A
 
 
-def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarray, modes: np.ndarray,
-                  meas: np.ndarray | None = None, loglik: bool = True, gains: bool = False):
+def filter_states(
+    M,
+    x0: np.ndarray,
+    u: np.ndarray,
+    y: np.ndarray,
+    Pf0: np.ndarray,
+    modes: np.ndarray,
+    meas: np.ndarray | None = None,
+    loglik: bool = True,
+    gains: bool = False,
+):
     """The time-varying filter over a segment (scaled states): (x filtered, P filtered,
     x predicted, P predicted, loglik of the real measurements, None unless ``loglik``), and
     with ``gains`` the RTS gains (``covariances``) for ``rts_states`` as a sixth item;
@@ -355,7 +376,9 @@ def filter_states(M, x0: np.ndarray, u: np.ndarray, y: np.ndarray, Pf0: np.ndarr
     return (xf, Pf, xp, Pp, ll, A) if gains else (xf, Pf, xp, Pp, ll)
 
 
-def rts_states(M, xf: np.ndarray, Pf: np.ndarray, xp: np.ndarray, Pp: np.ndarray, A: np.ndarray | None = None) -> np.ndarray:
+def rts_states(
+    M, xf: np.ndarray, Pf: np.ndarray, xp: np.ndarray, Pp: np.ndarray, A: np.ndarray | None = None
+) -> np.ndarray:
     """The time-varying RTS pass (N, n) from the filter's states and covariances (and its
     gains A from ``filter_states(..., gains=True)``, computed here if not given)."""
     A = _rsolve(_rmul(Pf[:-1], M.Phi.T), Pp[1:]) if A is None else A[:-1]  # A = P·Φᵀ·P⁻⁻¹

@@ -43,8 +43,15 @@ def runs_of(stuck: np.ndarray, b: np.ndarray) -> list[tuple[int, int, bool, floa
     if not change.size:  # one run: the whole block
         return [(0, stuck.size, bool(stuck[0]), float(b.min()), float(b.max()))]
     starts = np.concatenate(([0], change + 1))
-    return list(zip(starts.tolist(), [*starts[1:].tolist(), stuck.size], stuck[starts].tolist(),
-                    np.minimum.reduceat(b, starts).tolist(), np.maximum.reduceat(b, starts).tolist()))
+    return list(
+        zip(
+            starts.tolist(),
+            [*starts[1:].tolist(), stuck.size],
+            stuck[starts].tolist(),
+            np.minimum.reduceat(b, starts).tolist(),
+            np.maximum.reduceat(b, starts).tolist(),
+        )
+    )
 
 
 def _extremes(b: np.ndarray | list[float], i: int, j: int) -> tuple[float, float]:
@@ -74,14 +81,25 @@ class StickPhases:
         self.lo, self.hi = math.inf, -math.inf
         self.t_last: int | None = None
 
-    def walk_runs(self, t: list[int], b: np.ndarray, runs, exit_: float, min_stick: int, min_slip: int, lo: float = math.nan,
-                  hi: float = math.nan) -> bool:
+    def walk_runs(
+        self,
+        t: list[int],
+        b: np.ndarray,
+        runs,
+        exit_: float,
+        min_stick: int,
+        min_slip: int,
+        lo: float = math.nan,
+        hi: float = math.nan,
+    ) -> bool:
         """The samples (t ns, filtered speed b) of one block as runs of equal stick state
         (first index, end index, stuck, min and max of b, in order: ``runs_of``); True if a
         confirmed phase was open in them (the block counts as stopped). Runs whose extremes are
         None (b holds no zero: any grouping gives the same extremes; b may then be a list) take
         them from the block's, lo and hi, or from b at a confirmation."""
-        if len(runs) == 1 and self.turned and not self.in_phase and not runs[0][2]:  # turning, no phase: the extremes only
+        if (
+            len(runs) == 1 and self.turned and not self.in_phase and not runs[0][2]
+        ):  # turning, no phase: the extremes only
             self._extend(*(runs[0][3:] if runs[0][3] is not None else (lo, hi)))
             self.stuck, self.t_last = False, t[-1]
             return False
@@ -133,7 +151,9 @@ class StickPhases:
     def _confirm(self) -> None:
         self.confirmed = True
         if self.cycle_start is not None:
-            self.cycles.append(Cycle(self.cycle_start * 1e-9, (self.cand_start - self.cycle_start) * 1e-9, self.lo, self.hi))
+            self.cycles.append(
+                Cycle(self.cycle_start * 1e-9, (self.cand_start - self.cycle_start) * 1e-9, self.lo, self.hi)
+            )
         self.cycle_start = self.cand_start
         self.lo, self.hi = math.inf, -math.inf
 

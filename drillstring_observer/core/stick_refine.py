@@ -211,8 +211,21 @@ def _refine(M, st: np.ndarray, xf: np.ndarray, Pf: np.ndarray, u, y, D: int, mea
         pats = meas[(e - 2 * D - 1)[:, None] + np.arange(W)[None, :]]
         uniq, inv = np.unique(pats, axis=0, return_inverse=True)
         for g, pat in enumerate(uniq):
-            _move(M, new, e[inv.reshape(-1) == g], (ent, D, pat.tobytes()), pat, after if ent else ~after, first, shifts,
-                  xf, Pf, u, y, ent)
+            _move(
+                M,
+                new,
+                e[inv.reshape(-1) == g],
+                (ent, D, pat.tobytes()),
+                pat,
+                after if ent else ~after,
+                first,
+                shifts,
+                xf,
+                Pf,
+                u,
+                y,
+                ent,
+            )
     return new
 
 

@@ -62,7 +62,10 @@ class Schedules:
         for key, g in self.groups.items():
             used = [i for i in range(g.hi) if g.lengths[i] > 0]
             if used:
-                out[key] = [(int(g.serials[i]), g.entries[i], int(g.lengths[i])) for i in sorted(used, key=lambda i: g.serials[i])]
+                out[key] = [
+                    (int(g.serials[i]), g.entries[i], int(g.lengths[i]))
+                    for i in sorted(used, key=lambda i: g.serials[i])
+                ]
         return out
 
     def entries(self) -> list[tuple]:

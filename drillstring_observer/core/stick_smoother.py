@@ -119,8 +119,11 @@ def default_config(design: ObserverDesign, h: float) -> StickConfig:
         return base
     a = min(1.0, max(0.0, math.log10(h / TORQUE_FINE)))  # 0 at ≤ 100 Hz, 1 at ≤ 10 Hz
     fine = TORQUE_STICK
-    return replace(base, slide_walk=fine.slide_walk ** (1 - a) * base.slide_walk ** a,
-                   shift_fraction=fine.shift_fraction ** (1 - a) * base.shift_fraction ** a)
+    return replace(
+        base,
+        slide_walk=fine.slide_walk ** (1 - a) * base.slide_walk**a,
+        shift_fraction=fine.shift_fraction ** (1 - a) * base.shift_fraction**a,
+    )
 
 
 def runs_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -153,8 +156,15 @@ def stuck_mask(bit: np.ndarray, surface: np.ndarray, h: float, cfg: StickConfig)
 class StickModel:
     """The discrete model of the stick/slip-aware pass for one interval, scaled coordinates."""
 
-    def __init__(self, design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig,
-                 mean_speed: float, mean_tob: float) -> None:
+    def __init__(
+        self,
+        design: ObserverDesign,
+        params: DrillStringParams,
+        h: float,
+        cfg: StickConfig,
+        mean_speed: float,
+        mean_tob: float,
+    ) -> None:
         sys_ = design.system
         s = sys_.state_scale
         self.n, self.ny = sys_.n, sys_.ny
@@ -190,7 +200,9 @@ class StickModel:
         self.fine: dict = {}  # the models of the finer grids, by rows per interval (``stick_fine.fine_model``)
 
 
-def stick_model(design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin) -> StickModel:
+def stick_model(
+    design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin
+) -> StickModel:
     """The model of a uniform segment, scaled to its mean surface speed and mean |T̂ob|."""
     it = design.system.state_names.index("torque_on_bit")
     return StickModel(design, params, h, cfg, float(np.mean(np.abs(y[:, 0]))), float(np.mean(np.abs(xs_lin[:, it]))))
@@ -206,9 +218,18 @@ def filled(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def stick_smooth_segment(design: ObserverDesign, params: DrillStringParams, h: float, u: np.ndarray, y: np.ndarray,
-                         xs_lin: np.ndarray, P0: np.ndarray, cfg: StickConfig, model: StickModel | None = None,
-                         meas: np.ndarray | None = None) -> np.ndarray:
+def stick_smooth_segment(
+    design: ObserverDesign,
+    params: DrillStringParams,
+    h: float,
+    u: np.ndarray,
+    y: np.ndarray,
+    xs_lin: np.ndarray,
+    P0: np.ndarray,
+    cfg: StickConfig,
+    model: StickModel | None = None,
+    meas: np.ndarray | None = None,
+) -> np.ndarray:
     """The stick/slip-aware estimate (N, n) of a uniform segment (interval h [s]) from its
     inputs u (N,), outputs y (N, ny), the linear smoother's states xs_lin (N, n) and the
     filtered covariance P0 (n × n, SI) at its first sample; xs_lin itself without stick-slip.
@@ -249,9 +270,21 @@ class StickAwareSmoother:
     with ``overlap`` s of lead-in and of look-ahead whose estimates are discarded. A window
     with skipped samples or irregular intervals keeps the linear estimate."""
 
-    def __init__(self, rts, params: DrillStringParams, cfg: StickConfig | None = None, window: float = 120.0,
-                 overlap: float = 10.0, choose: bool = False, fine_max: int = 1) -> None:
-        self.rts, self.params, self.cfg = rts, params, cfg  # None: default_config (with ``fine_max``) at the first window
+    def __init__(
+        self,
+        rts,
+        params: DrillStringParams,
+        cfg: StickConfig | None = None,
+        window: float = 120.0,
+        overlap: float = 10.0,
+        choose: bool = False,
+        fine_max: int = 1,
+    ) -> None:
+        self.rts, self.params, self.cfg = (
+            rts,
+            params,
+            cfg,
+        )  # None: default_config (with ``fine_max``) at the first window
         self.fine_max = fine_max
         self.filter = rts.filter
         self.window, self.overlap = window, overlap
@@ -259,7 +292,10 @@ class StickAwareSmoother:
         self.buf = None  # (t, u, y, z_lin) out of rts, not yet out of this pass
         self.lead = 0  # rows at the head of buf already handed out
         self.model: StickModel | None = None
-        self.choose, self.choices = choose, []  # auto: the pass only where estimator_choice says so; a Choice per stretch
+        self.choose, self.choices = (
+            choose,
+            [],
+        )  # auto: the pass only where estimator_choice says so; a Choice per stretch
         self.rows = [0, 0]  # rows handed out with the stick/slip-aware estimate, rows handed out
 
     @property
@@ -268,7 +304,9 @@ class StickAwareSmoother:
         return self.rts.last_reason
 
     def feed(self, t_ns, u, y) -> np.ndarray:
-        self.queue.append((np.asarray(t_ns, np.int64), np.asarray(u, float), np.asarray(y, float).reshape(len(t_ns), -1)))
+        self.queue.append(
+            (np.asarray(t_ns, np.int64), np.asarray(u, float), np.asarray(y, float).reshape(len(t_ns), -1))
+        )
         return self._push(self.rts.feed(t_ns, u, y), final=False)
 
     def finish(self) -> np.ndarray:
@@ -303,7 +341,10 @@ class StickAwareSmoother:
 
     def _count(self, zs: np.ndarray, a: int, b: int | None) -> np.ndarray:
         """The rows a:b of a window, handed out and counted in ``rows``."""
-        self.rows = [self.rows[0] + int(self.window_kept[a:b].sum()), self.rows[1] + int(np.isfinite(zs[a:b]).all(axis=1).sum())]
+        self.rows = [
+            self.rows[0] + int(self.window_kept[a:b].sum()),
+            self.rows[1] + int(np.isfinite(zs[a:b]).all(axis=1).sum()),
+        ]
         return zs[a:b]
 
     def _rest(self) -> np.ndarray:
@@ -338,7 +379,19 @@ class StickAwareSmoother:
                     continue
                 self.model = stick_model(d, self.params, nom, self.cfg, uf, filled(y[sl]), filled(z[sl]))
             zl, surf = z[sl], filled(y[sl, 0])
-            run = partial(stick_smooth_segment, d, self.params, nom, uf, y[sl], zl, steady(d, nom)[4], self.cfg, self.model, ok[sl])
+            run = partial(
+                stick_smooth_segment,
+                d,
+                self.params,
+                nom,
+                uf,
+                y[sl],
+                zl,
+                steady(d, nom)[4],
+                self.cfg,
+                self.model,
+                ok[sl],
+            )
             st, period = stuck_mask(filled(zl[:, ib]), surf, nom, self.cfg)
             m = grid_steps(d, nom, filled(zl[:, ib]), surf, st, period, self.cfg)
             pick, zs = choose(zl, run, st, surf, self.cfg.speed_fraction, d, self.choose, m)

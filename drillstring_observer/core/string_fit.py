@@ -96,7 +96,7 @@ def _slip_windows(bit: np.ndarray, phases_idx: list[tuple[int, int]], lo: float)
         if rest.size == 0 or bit[peak] < 4 * lo:
             continue
         i0 = a0 + int(rest[-1])
-        after = np.flatnonzero(bit[peak:b0 + 1] < lo)
+        after = np.flatnonzero(bit[peak : b0 + 1] < lo)
         i1 = peak + (int(after[0]) if after.size else b0 - peak)
         if i1 - i0 >= 6:
             out.append((i0, i1))
@@ -147,8 +147,15 @@ def _solve(blocks: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, flo
     return coef, rel
 
 
-def fit_string(t: np.ndarray, bit_speed: np.ndarray, top_speed: np.ndarray, wob_kg: np.ndarray,
-               phases: list[tuple[float, float]], law: BitRockLaw, base: DrillStringParams) -> StringFit:
+def fit_string(
+    t: np.ndarray,
+    bit_speed: np.ndarray,
+    top_speed: np.ndarray,
+    wob_kg: np.ndarray,
+    phases: list[tuple[float, float]],
+    law: BitRockLaw,
+    base: DrillStringParams,
+) -> StringFit:
     """Fit Jb, Cb, k from a measured bit speed and top speed [rad/s], WOB [kg] (arrays (N,), t in s),
     the stick phases [s] (a detector's on the measured bit speed) and the bit-rock law."""
     t, bit, top, wob = (np.asarray(a, dtype=float) for a in (t, bit_speed, top_speed, wob_kg))
@@ -156,7 +163,9 @@ def fit_string(t: np.ndarray, bit_speed: np.ndarray, top_speed: np.ndarray, wob_
     if not ok.all():  # short gaps: carried over linearly (a slide across a long gap is dropped below)
         idx = np.flatnonzero(ok)
         if idx.size < 10:
-            raise ParameterError("the bit speed, top speed or WOB is missing almost everywhere: k, Jb, Cb cannot be fitted")
+            raise ParameterError(
+                "the bit speed, top speed or WOB is missing almost everywhere: k, Jb, Cb cannot be fitted"
+            )
         bit, top, wob = (np.interp(t, t[idx], a[idx]) for a in (bit, top, wob))
     idx = [(int(np.searchsorted(t, a)), int(np.searchsorted(t, b))) for a, b in phases]
     rest = np.concatenate([bit[a:b] for a, b in idx]) if idx else np.zeros(0)
@@ -165,20 +174,28 @@ def fit_string(t: np.ndarray, bit_speed: np.ndarray, top_speed: np.ndarray, wob_
     g_r = 0.5 * base.g * base.Rbit
     windows = [w for w in _slip_windows(bit, idx, lo) if np.all(ok[w[0] : w[1]]) or np.mean(ok[w[0] : w[1]]) > 0.95]
     if len(windows) < 3:
-        raise ParameterError(f"k, Jb, Cb need at least 3 slides from a breakaway to the next stick, got {len(windows)} "
-                             f"({len(phases)} stick phases)")
+        raise ParameterError(
+            f"k, Jb, Cb need at least 3 slides from a breakaway to the next stick, got {len(windows)} "
+            f"({len(phases)} stick phases)"
+        )
     if law.mu_s - law.mu_d <= 0.02 * law.mu_s:
-        raise ParameterError(f"k, Jb, Cb take their scale from mu_s - mu_d, which is {law.mu_s - law.mu_d:.3g}: too small to fit")
+        raise ParameterError(
+            f"k, Jb, Cb take their scale from mu_s - mu_d, which is {law.mu_s - law.mu_d:.3g}: too small to fit"
+        )
     blocks = [_slip_rows(t, bit, top, wob, i0, i1, law, g_r, max(2.0 * sigma, base.Dv)) for i0, i1 in windows]
     coef, rel = _solve(blocks)
     jack = np.array([_solve(blocks[:i] + blocks[i + 1 :])[0] for i in range(len(blocks))])
     n = len(blocks)
     se = np.sqrt((n - 1) / n * np.sum((jack - jack.mean(axis=0)) ** 2, axis=0))
     scale = law.scale_ci()
-    ci = {name: float(math.hypot(1.96 * se[j], (scale if math.isfinite(scale) else 0.0) * abs(coef[j])))
-          for j, name in enumerate(NAMES)}
+    ci = {
+        name: float(math.hypot(1.96 * se[j], (scale if math.isfinite(scale) else 0.0) * abs(coef[j])))
+        for j, name in enumerate(NAMES)
+    }
     notes = _notes(coef, ci, scale)
-    return StringFit(float(coef[0]), float(coef[1]), float(coef[2]), ci, rel, n, int(sum(b[1].size for b in blocks)), notes)
+    return StringFit(
+        float(coef[0]), float(coef[1]), float(coef[2]), ci, rel, n, int(sum(b[1].size for b in blocks)), notes
+    )
 
 
 def _notes(coef: np.ndarray, ci: dict[str, float], scale: float) -> list[str]:
@@ -189,6 +206,8 @@ def _notes(coef: np.ndarray, ci: dict[str, float], scale: float) -> list[str]:
         notes.append(f"Jb {coef[0]:.3g} or k {coef[2]:.3g} came out <= 0: the slides do not identify the string")
     cb = coef[1]
     if cb - ci["Cb"] <= 0 or ci["Cb"] > 0.5 * abs(cb):
-        notes.append(f"Cb is poorly identified ({cb:.3g} ± {ci['Cb']:.2g} N·m·s/rad): the viscous torque is small "
-                     "beside the string's and the bit's inertia over a slide")
+        notes.append(
+            f"Cb is poorly identified ({cb:.3g} ± {ci['Cb']:.2g} N·m·s/rad): the viscous torque is small "
+            "beside the string's and the bit's inertia over a slide"
+        )
     return notes

@@ -53,7 +53,9 @@ class Thresholds:
 
     __slots__ = ("band", "bottom", "enter", "exit", "level", "ready", "top")
 
-    def __init__(self, enter: float = math.nan, exit: float = math.nan, level: float = math.nan, band: float = math.nan) -> None:
+    def __init__(
+        self, enter: float = math.nan, exit: float = math.nan, level: float = math.nan, band: float = math.nan
+    ) -> None:
         self.enter, self.exit, self.level, self.band = enter, exit, level, band
         self.top, self.bottom = level + band, level - band
         self.ready = not math.isnan(enter)
@@ -103,8 +105,13 @@ def window_columns(h: tuple[list, ...], starts: list[int], c0: int, e1: int) -> 
     e = np.arange(e1 - c0 - a.size + 1, e1 - c0 + 1)
     pn, ps, pq = (np.concatenate(([0], np.cumsum(f[c0:e1], dtype=np.int64))) for f in (count, stuck, stopped))
     n = pn[e] - pn[a]
-    return (n.tolist(), ((ps[e] - ps[a]) / n).tolist(), (pq[e] > pq[a]).tolist(),
-            _window_min(lo, a, e, np.minimum).tolist(), _window_min(hi, a, e, np.maximum).tolist())
+    return (
+        n.tolist(),
+        ((ps[e] - ps[a]) / n).tolist(),
+        (pq[e] > pq[a]).tolist(),
+        _window_min(lo, a, e, np.minimum).tolist(),
+        _window_min(hi, a, e, np.maximum).tolist(),
+    )
 
 
 _STAT_FIELDS = tuple(f.name for f in fields(WindowStats))
@@ -123,11 +130,20 @@ class Classifier:
     def __init__(self, cfg: DetectorConfig) -> None:
         self.cfg = cfg
         self.hist: tuple[list, ...] = tuple([] for _ in _FIELDS)
-        self.todo: list[tuple[int, int, int, int, float, bool]] = []  # per block to classify: window blocks, end, duration, dwell, period, classify
+        self.todo: list[
+            tuple[int, int, int, int, float, bool]
+        ] = []  # per block to classify: window blocks, end, duration, dwell, period, classify
         self.kept = 0
         self._k = self._n = self._q = 0  # the thresholds' last blocks: how many, their samples, their stop samples
         self._rms = 0.0  # that of the last call's stop speeds (valid when it had stops)
-        self._th_cfg = (cfg.floor, cfg.enter_fraction, cfg.exit_fraction, cfg.exit_noise, cfg.exit_cap, cfg.crossing_band)
+        self._th_cfg = (
+            cfg.floor,
+            cfg.enter_fraction,
+            cfg.exit_fraction,
+            cfg.exit_noise,
+            cfg.exit_cap,
+            cfg.crossing_band,
+        )
         self.severity = "none"
         self.pending: tuple[str, int] | None = None
         self.episode_start = math.nan
@@ -144,11 +160,42 @@ class Classifier:
             b, s, q = ([x for p in parts for x in p[k]] for k in range(3))
         blk.parts = []
         fsum = math.fsum
-        return Thresholds(*self.add(blk.count, fsum(b), fsum(s), fsum(q) if q else 0.0, len(q), blk.stuck, blk.stopped,
-                                    blk.bmin, blk.bmax, blk.start, blk.end, tc, period, classify))
+        return Thresholds(
+            *self.add(
+                blk.count,
+                fsum(b),
+                fsum(s),
+                fsum(q) if q else 0.0,
+                len(q),
+                blk.stuck,
+                blk.stopped,
+                blk.bmin,
+                blk.bmax,
+                blk.start,
+                blk.end,
+                tc,
+                period,
+                classify,
+            )
+        )
 
-    def add(self, n: int, bsum: float, ssum: float, sq: float, nq: int, stuck: int, stopped: bool, bmin: float, bmax: float,
-            start: int, end: int, tc: TimeConstants, period: float, classify: bool) -> tuple[float, float, float, float]:
+    def add(
+        self,
+        n: int,
+        bsum: float,
+        ssum: float,
+        sq: float,
+        nq: int,
+        stuck: int,
+        stopped: bool,
+        bmin: float,
+        bmax: float,
+        start: int,
+        end: int,
+        tc: TimeConstants,
+        period: float,
+        classify: bool,
+    ) -> tuple[float, float, float, float]:
         """A closed block's figures (``push``: its samples, Σ bit speed, Σ |surface speed|, Σ and
         number of its stop speeds², stuck samples, stopped, extremes, start and end ns); the next
         block's (enter, exit, level, band)."""
@@ -238,12 +285,16 @@ class Classifier:
             for f in h:
                 del f[:-keep]
 
-    def _severities(self, todo: list, ssi: list, share: list, low: list, top: list, bmean: list, smean: list, stop: list) -> None:
+    def _severities(
+        self, todo: list, ssi: list, share: list, low: list, top: list, bmean: list, smean: list, stop: list
+    ) -> None:
         """The class of each window in turn (hysteresis and dwell), its statistics and events."""
         cfg = self.cfg
         min_speed, append, new = cfg.min_surface_speed, self.stats.append, object.__new__
         severe, mild, release = cfg.severe_ssi, cfg.mild_ssi, cfg.release
-        for (_, t_end, dur, dwell, period, classify), x, f, lw, tp, bm, sm, sp in zip(todo, ssi, share, low, top, bmean, smean, stop):
+        for (_, t_end, dur, dwell, period, classify), x, f, lw, tp, bm, sm, sp in zip(
+            todo, ssi, share, low, top, bmean, smean, stop
+        ):
             if not classify or not sm >= min_speed:
                 sev = "none"
             else:  # _level, inline
@@ -257,7 +308,9 @@ class Classifier:
             if sev != self.severity or self.pending is not None:
                 self._event(sev, t_end, dwell, (x, period, f, lw, tp))
             st = new(WindowStats)  # WindowStats(...) without the frozen dataclass's per-field setattr
-            st.__dict__.update(zip(_STAT_FIELDS, (t_end * 1e-9, x, f, period, lw, tp, bm, sm, self.severity, dur * 1e-9)))
+            st.__dict__.update(
+                zip(_STAT_FIELDS, (t_end * 1e-9, x, f, period, lw, tp, bm, sm, self.severity, dur * 1e-9))
+            )
             append(st)
 
     def _event(self, sev: str, t_end: int, dwell_ns: int, values: tuple[float, float, float, float, float]) -> None:

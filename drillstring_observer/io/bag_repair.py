@@ -137,8 +137,12 @@ def salvage_file(src: Path, dst: Path, topics: dict) -> FileReport:
                         continue
                     if sc.id not in new_schema:
                         new_schema[sc.id] = w.register_schema(sc.name, sc.encoding, sc.data)
-                    new_channel[rec.channel_id] = w.register_channel(ch.topic, ch.message_encoding, new_schema[sc.id], ch.metadata)
-                    topics.setdefault(ch.topic, {"type": sc.name, "qos": ch.metadata.get("offered_qos_profiles", ""), "count": 0})
+                    new_channel[rec.channel_id] = w.register_channel(
+                        ch.topic, ch.message_encoding, new_schema[sc.id], ch.metadata
+                    )
+                    topics.setdefault(
+                        ch.topic, {"type": sc.name, "qos": ch.metadata.get("offered_qos_profiles", ""), "count": 0}
+                    )
                 w.add_message(new_channel[rec.channel_id], rec.log_time, rec.data, rec.publish_time, rec.sequence)
                 topics[ch.topic]["count"] += 1
                 report.messages += 1

@@ -14,7 +14,11 @@ from pathlib import Path
 from drillstring_observer.io.out_units import SI, OutputUnits, is_wall_clock, iso_utc, time_of_day
 from drillstring_sim.errors import ConfigError
 
-SOURCES = {"estimate": "the estimated bit speed", "measured": "the measured bit speed", "none": "no bit speed (nothing to detect on)"}
+SOURCES = {
+    "estimate": "the estimated bit speed",
+    "measured": "the measured bit speed",
+    "none": "no bit speed (nothing to detect on)",
+}
 
 
 def plural(n: int, word: str, many: str | None = None) -> str:
@@ -45,13 +49,19 @@ def print_events(res, out=sys.stdout, t0: float = 0.0, units: OutputUnits = SI) 
         t0 = 0.0
     head = "time [UTC]" if tod else "time [s]"
     su, ks = units.speed_unit, units.speed_scale
-    print(f"  {head:>10}  {'event':<6} {'severity':<8} {'SSI':>5} {'stuck':>6} {'period [s]':>10} "
-          f"{f'bit speed min..max [{su}]':>27}", file=out)
+    print(
+        f"  {head:>10}  {'event':<6} {'severity':<8} {'SSI':>5} {'stuck':>6} {'period [s]':>10} "
+        f"{f'bit speed min..max [{su}]':>27}",
+        file=out,
+    )
     for e in ev:
         when = time_of_day(e.time) if tod else f"{e.time - t0:10.1f}"
         stuck = number(100 * e.stick_fraction, ".0f") + " %" if math.isfinite(e.stick_fraction) else "-"
-        print(f"  {when:>10}  {e.kind:<6} {e.severity:<8} {number(e.ssi):>5} {stuck:>6} {number(e.period):>10} "
-              f"{number(e.min_bit_speed * ks):>12} .. {number(e.max_bit_speed * ks):<6}", file=out)
+        print(
+            f"  {when:>10}  {e.kind:<6} {e.severity:<8} {number(e.ssi):>5} {stuck:>6} {number(e.period):>10} "
+            f"{number(e.min_bit_speed * ks):>12} .. {number(e.max_bit_speed * ks):<6}",
+            file=out,
+        )
 
 
 def too_short_line(s: dict) -> str | None:
@@ -63,16 +73,21 @@ def too_short_line(s: dict) -> str | None:
         return None
     share = ss.get("stuck_share")
     stuck = f"bit stuck {number(100 * share, '.0f')} % of the time" if share is not None else "stuck share -"
-    return (f"  too short to classify: no stick-slip period could be measured in {s['duration_s']:.1f} s "
-            f"(no severity given); seen: SSI max {number(s['ssi']['max'])}, {stuck}, {plural(ss['stick_phases'], 'stick phase')}")
+    return (
+        f"  too short to classify: no stick-slip period could be measured in {s['duration_s']:.1f} s "
+        f"(no severity given); seen: SSI max {number(s['ssi']['max'])}, {stuck}, {plural(ss['stick_phases'], 'stick phase')}"
+    )
 
 
 def headline(res, log, units: OutputUnits = SI) -> str:
     """The first line of the console report."""
     s = res.summary
     obs = s["observer"]
-    how = (f"observer {obs['design']}, {obs.get('estimator', 'filter')} ({obs['variant']})" if obs["estimated"]
-           else f"no observer estimate: {obs['reason']}")
+    how = (
+        f"observer {obs['design']}, {obs.get('estimator', 'filter')} ({obs['variant']})"
+        if obs["estimated"]
+        else f"no observer estimate: {obs['reason']}"
+    )
     rate = s.get("sample_rate_hz")
     at = f" at {rate:.0f} Hz" if rate else ""
     phases = plural(s["stick_slip"]["stick_phases"], "stick phase")
@@ -86,8 +101,11 @@ def estimation_line(s: dict, units: OutputUnits = SI) -> str | None:
         return None
     ks, kt = units.speed_scale, units.torque_scale
     bit = number(e["bit_speed_rms"] * ks if e["bit_speed_rms"] is not None else None, ".3f", units.speed_unit)
-    tob = number(e["torque_on_bit_rms"] * kt if e["torque_on_bit_rms"] is not None else None, ".0f" if not units.field else ".2f",
-                 units.torque_unit)
+    tob = number(
+        e["torque_on_bit_rms"] * kt if e["torque_on_bit_rms"] is not None else None,
+        ".0f" if not units.field else ".2f",
+        units.torque_unit,
+    )
     return f"  estimation error vs truth (after {e['after_s']:g} s): bit speed {bit} RMS, torque-on-bit {tob} RMS"
 
 
@@ -96,9 +114,11 @@ def credibility_warning(s: dict) -> str | None:
     if s.get("estimate_credible") is not False:
         return None
     design = s["observer"]["design"]
-    return (f"WARNING: {s['credibility']['reason']}; the bit-speed estimate of observer {design} and the stick-slip "
-            "figures from it are not to be trusted (a design that amplifies the sensor noise, or a log that does not fit "
-            "the rig parameters)")
+    return (
+        f"WARNING: {s['credibility']['reason']}; the bit-speed estimate of observer {design} and the stick-slip "
+        "figures from it are not to be trusted (a design that amplifies the sensor noise, or a log that does not fit "
+        "the rig parameters)"
+    )
 
 
 def prepare_output(path: str, force: bool) -> Path:

@@ -78,10 +78,16 @@ class Decoder:
                 if not length or not self.reader.is2:
                     slow.extend((int(idxs[i]), datas[i], int(logs[i])) for i in rows.tolist())
                     continue
-                arr = np.frombuffer(b"".join([bytes(datas[i]) for i in rows.tolist()]), dtype=np.uint8).reshape(rows.size, length)
+                arr = np.frombuffer(b"".join([bytes(datas[i]) for i in rows.tolist()]), dtype=np.uint8).reshape(
+                    rows.size, length
+                )
                 groups[length].append((arr, logs[rows], idxs[rows]))
         for pieces in groups.values():
-            for arr, lg, ix in pieces:  # each piece on its own: a chunk's rows may be a view of it, only its fields are copied
+            for (
+                arr,
+                lg,
+                ix,
+            ) in pieces:  # each piece on its own: a chunk's rows may be a view of it, only its fields are copied
                 done = self._fast(conn, arr, lg, ix, specs, parts) if self.reader.is2 else None
                 left = np.ones(arr.shape[0], dtype=bool)
                 if done is not None:
@@ -122,7 +128,11 @@ class Decoder:
         vals, ok = extract_rows(arr, layout, template, paths)
         if not ok.any():
             return None
-        t = vals["__sec"].astype(np.int64) * _NS + vals["__nsec"].astype(np.int64) if self.fmap.time == "header" else logs
+        t = (
+            vals["__sec"].astype(np.int64) * _NS + vals["__nsec"].astype(np.int64)
+            if self.fmap.time == "header"
+            else logs
+        )
         for spec in specs:
             v = vals[spec.name][ok]
             if spec.null:
@@ -141,7 +151,9 @@ class Decoder:
         if self.fmap.time == "header":
             hdr = getattr(msg, "header", None)
             if hdr is None:
-                raise BagError(f"{self.label}: topic {conn.topic} ({conn.msgtype}) has no header: use 'time: log' in the map")
+                raise BagError(
+                    f"{self.label}: topic {conn.topic} ({conn.msgtype}) has no header: use 'time: log' in the map"
+                )
             t_ns = int(hdr.stamp.sec) * _NS + int(hdr.stamp.nanosec)
         else:
             t_ns = log_ns
@@ -153,12 +165,16 @@ class Decoder:
                 self.stats["skipped_messages"] += 1
                 continue
             if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
-                raise BagError(f"{self.label}: signal {spec.name}: field {spec.field} of {conn.topic} is {type(v).__name__}, not a number")
+                raise BagError(
+                    f"{self.label}: signal {spec.name}: field {spec.field} of {conn.topic} is {type(v).__name__}, not a number"
+                )
             self.checked.add(spec.name)
             v = float(v)
             if spec.null and any(v == nv for nv in spec.null):
                 v = math.nan
-            parts[spec.name].append((np.array([index]), np.array([t_ns], dtype=np.int64), np.array([v * spec.scale + spec.offset])))
+            parts[spec.name].append(
+                (np.array([index]), np.array([t_ns], dtype=np.int64), np.array([v * spec.scale + spec.offset]))
+            )
 
     def _explain_missing(self, conn, msg, spec: SignalSpec) -> None:
         """A field the message type does not have is an error in the map (until the signal
@@ -177,7 +193,9 @@ class Decoder:
             pass
 
 
-def decode_all(dec: Decoder, buckets: dict[int, Bucket], by_topic: dict[str, list[SignalSpec]]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def decode_all(
+    dec: Decoder, buckets: dict[int, Bucket], by_topic: dict[str, list[SignalSpec]]
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Decode every held message and empty the buckets; per signal (times, values) in the
     log's read order."""
     t0 = time.perf_counter()

@@ -74,8 +74,11 @@ class EstimatesCsv:
         row = ",".join(lead + ["%.6f"] + ["%.9g"] * (len(cols) - 1) + ["%s"]) + "\n"
         for lo in range(0, sig.t_ns.size, ROWS):
             hi = min(sig.t_ns.size, lo + ROWS)
-            self.fh.write(_format_rows(row, [iso_utc_array(sig.t[lo:hi])] if utc else [],
-                                       [c[lo:hi] for c in cols.values()], code[lo:hi]))
+            self.fh.write(
+                _format_rows(
+                    row, [iso_utc_array(sig.t[lo:hi])] if utc else [], [c[lo:hi] for c in cols.values()], code[lo:hi]
+                )
+            )
 
     def close(self) -> None:
         if self.fh is not None:

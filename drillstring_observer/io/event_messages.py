@@ -29,7 +29,10 @@ def event_message(e: Event) -> tuple[int, str]:
     """(level, message) of an event: OK when cleared, WARN mild, ERROR severe."""
     level = 0 if e.kind == "clear" else LEVELS[e.severity]
     period = "nan" if math.isnan(e.period) else f"{e.period:.3f}"
-    return level, f"stick-slip {e.kind}: {e.severity} (SSI {e.ssi:.2f}, period {period} s, stuck {100 * e.stick_fraction:.0f} %)"
+    return (
+        level,
+        f"stick-slip {e.kind}: {e.severity} (SSI {e.ssi:.2f}, period {period} s, stuck {100 * e.stick_fraction:.0f} %)",
+    )
 
 
 def event_array_cdr(e: Event, t_ns: int) -> bytes:
@@ -37,9 +40,14 @@ def event_array_cdr(e: Event, t_ns: int) -> bytes:
     ty = ts.types
     level, msg = event_message(e)
     status = ty["diagnostic_msgs/msg/DiagnosticStatus"](
-        level=level, name="drillstring_observer: stick-slip", message=msg, hardware_id="drill_string",
+        level=level,
+        name="drillstring_observer: stick-slip",
+        message=msg,
+        hardware_id="drill_string",
         values=[ty["diagnostic_msgs/msg/KeyValue"](key=k, value=v) for k, v in event_values(e).items()],
     )
-    hdr = ty["std_msgs/msg/Header"](stamp=ty["builtin_interfaces/msg/Time"](sec=t_ns // 10**9, nanosec=t_ns % 10**9), frame_id="drillstring")
+    hdr = ty["std_msgs/msg/Header"](
+        stamp=ty["builtin_interfaces/msg/Time"](sec=t_ns // 10**9, nanosec=t_ns % 10**9), frame_id="drillstring"
+    )
     arr = ty["diagnostic_msgs/msg/DiagnosticArray"](header=hdr, status=[status])
     return bytes(ts.serialize_cdr(arr, "diagnostic_msgs/msg/DiagnosticArray"))

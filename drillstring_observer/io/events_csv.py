@@ -42,11 +42,33 @@ def write_events_csv(res: AnalysisResult, path: Path, units: OutputUnits = SI) -
     ks = units.speed_scale
     with open_output(path, "w") as fh:
         w = csv.writer(fh)
-        w.writerow(["time_s", *(["time_utc"] if utc else []), "kind", "severity", "ssi", "stuck_share", "period_s",
-                    units.column("min_bit_speed", "speed"), units.column("max_bit_speed", "speed")])
+        w.writerow(
+            [
+                "time_s",
+                *(["time_utc"] if utc else []),
+                "kind",
+                "severity",
+                "ssi",
+                "stuck_share",
+                "period_s",
+                units.column("min_bit_speed", "speed"),
+                units.column("max_bit_speed", "speed"),
+            ]
+        )
         for e in res.detection.events:
-            w.writerow([fmt_time(e.time - t0), *([iso_utc(e.time)] if utc else []), e.kind, e.severity, fmt(e.ssi),
-                        fmt(e.stick_fraction), fmt(e.period), fmt(e.min_bit_speed * ks), fmt(e.max_bit_speed * ks)])
+            w.writerow(
+                [
+                    fmt_time(e.time - t0),
+                    *([iso_utc(e.time)] if utc else []),
+                    e.kind,
+                    e.severity,
+                    fmt(e.ssi),
+                    fmt(e.stick_fraction),
+                    fmt(e.period),
+                    fmt(e.min_bit_speed * ks),
+                    fmt(e.max_bit_speed * ks),
+                ]
+            )
 
 
 def write_phases_csv(res: AnalysisResult, path: Path, units: OutputUnits = SI) -> None:
@@ -56,4 +78,6 @@ def write_phases_csv(res: AnalysisResult, path: Path, units: OutputUnits = SI) -
         w = csv.writer(fh)
         w.writerow(["start_s", "end_s", "duration_s", *(["start_utc", "end_utc"] if utc else [])])
         for a, b in res.detection.phases:
-            w.writerow([fmt_time(a - t0), fmt_time(b - t0), fmt_time(b - a), *([iso_utc(a), iso_utc(b)] if utc else [])])
+            w.writerow(
+                [fmt_time(a - t0), fmt_time(b - t0), fmt_time(b - a), *([iso_utc(a), iso_utc(b)] if utc else [])]
+            )

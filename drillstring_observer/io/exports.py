@@ -59,8 +59,14 @@ def _rows(traj: Trajectory, rate: float, duration: float | None):
     return idx
 
 
-def write_csv(path: str | Path, traj: Trajectory, rate: float = 100.0, iso: bool = False, null_every: int = 0,
-              duration: float | None = None) -> Path:
+def write_csv(
+    path: str | Path,
+    traj: Trajectory,
+    rate: float = 100.0,
+    iso: bool = False,
+    null_every: int = 0,
+    duration: float | None = None,
+) -> Path:
     """The recorder CSV: header, units row, one row per sample."""
     path = Path(path)
     idx = _rows(traj, rate, duration)
@@ -68,8 +74,8 @@ def write_csv(path: str | Path, traj: Trajectory, rate: float = 100.0, iso: bool
     rpm = traj.surface_speed[idx] / RPM
     knm = traj.motor_torque[idx] / 1000.0
     if null_every:
-        rpm[null_every // 2:: null_every] = NULL
-        knm[null_every // 3:: null_every] = NULL
+        rpm[null_every // 2 :: null_every] = NULL
+        knm[null_every // 3 :: null_every] = NULL
     cols = [rpm, knm, traj.motor_current[idx], tr.voltage[idx], tr.wob[idx] / KLBF]
     body = np.column_stack(cols)
     t = traj.t[idx]
@@ -88,36 +94,60 @@ def write_csv(path: str | Path, traj: Trajectory, rate: float = 100.0, iso: bool
 
 
 def _witsml_header(n_rows: int, first: str, last: str) -> str:
-    curves = [("TIME", "s", "date time"), ("RPM_SURF", "c/s", "double"), ("TQ_SURF", "N.m", "double"),
-              ("MTR_I", "A", "double"), ("MTR_V", "V", "double"), ("WOB", "kN", "double")]
-    info = "".join(f'<logCurveInfo uid="{m}"><mnemonic>{m}</mnemonic><unit>{u}</unit><typeLogData>{d}</typeLogData>'
-                   "</logCurveInfo>" for m, u, d in curves)
-    return (f'<?xml version="1.0" encoding="UTF-8"?>\n<logs xmlns="{WITSML_NS}" version="1.4.1.1">'
-            '<log uidWell="W1" uidWellbore="WB1" uid="L1"><nameWell>Sim</nameWell><nameWellbore>Sim</nameWellbore>'
-            f"<name>surface</name><indexType>date time</indexType><startDateTimeIndex>{first}</startDateTimeIndex>"
-            f"<endDateTimeIndex>{last}</endDateTimeIndex><indexCurve>TIME</indexCurve><nullValue>{NULL}</nullValue>"
-            f"{info}<logData><mnemonicList>{','.join(c[0] for c in curves)}</mnemonicList>"
-            f"<unitList>{','.join(c[1] for c in curves)}</unitList>")
+    curves = [
+        ("TIME", "s", "date time"),
+        ("RPM_SURF", "c/s", "double"),
+        ("TQ_SURF", "N.m", "double"),
+        ("MTR_I", "A", "double"),
+        ("MTR_V", "V", "double"),
+        ("WOB", "kN", "double"),
+    ]
+    info = "".join(
+        f'<logCurveInfo uid="{m}"><mnemonic>{m}</mnemonic><unit>{u}</unit><typeLogData>{d}</typeLogData></logCurveInfo>'
+        for m, u, d in curves
+    )
+    return (
+        f'<?xml version="1.0" encoding="UTF-8"?>\n<logs xmlns="{WITSML_NS}" version="1.4.1.1">'
+        '<log uidWell="W1" uidWellbore="WB1" uid="L1"><nameWell>Sim</nameWell><nameWellbore>Sim</nameWellbore>'
+        f"<name>surface</name><indexType>date time</indexType><startDateTimeIndex>{first}</startDateTimeIndex>"
+        f"<endDateTimeIndex>{last}</endDateTimeIndex><indexCurve>TIME</indexCurve><nullValue>{NULL}</nullValue>"
+        f"{info}<logData><mnemonicList>{','.join(c[0] for c in curves)}</mnemonicList>"
+        f"<unitList>{','.join(c[1] for c in curves)}</unitList>"
+    )
 
 
-def write_witsml(folder: str | Path, traj: Trajectory, rate: float = 100.0, rows_per_file: int = 10_000,
-                 duration: float | None = None) -> list[Path]:
+def write_witsml(
+    folder: str | Path,
+    traj: Trajectory,
+    rate: float = 100.0,
+    rows_per_file: int = 10_000,
+    duration: float | None = None,
+) -> list[Path]:
     """The log as numbered WITSML files ``log_0001.xml``.. that continue one another."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     idx = _rows(traj, rate, duration)
     tr = traj.truth
     stamps = (np.datetime64(EPOCH_S, "s") + np.round(traj.t[idx] * 1e3).astype("timedelta64[ms]")).astype(str)
-    body = np.column_stack([traj.surface_speed[idx] / (2 * np.pi), traj.motor_torque[idx], traj.motor_current[idx],
-                            tr.voltage[idx], tr.wob[idx] / 1000.0])
+    body = np.column_stack(
+        [
+            traj.surface_speed[idx] / (2 * np.pi),
+            traj.motor_torque[idx],
+            traj.motor_current[idx],
+            tr.voltage[idx],
+            tr.wob[idx] / 1000.0,
+        ]
+    )
     num = [",".join(r) for r in np.char.mod("%.6g", body)]
     out = []
     for k, a in enumerate(range(0, idx.size, rows_per_file), start=1):
         b = min(a + rows_per_file, idx.size)
         p = folder / f"log_{k:04d}.xml"
         rows = "".join(f"<data>{s}Z,{v}</data>" for s, v in zip(stamps[a:b], num[a:b]))
-        p.write_text(_witsml_header(b - a, stamps[a] + "Z", stamps[b - 1] + "Z") + rows + "</logData></log></logs>\n",
-                     encoding="utf8")
+        p.write_text(
+            _witsml_header(b - a, stamps[a] + "Z", stamps[b - 1] + "Z") + rows + "</logData></log></logs>\n",
+            encoding="utf8",
+        )
         out.append(p)
     return out
 
@@ -128,14 +158,24 @@ def write_las(path: str | Path, traj: Trajectory, rate: float = 100.0, duration:
     idx = _rows(traj, rate, duration)
     tr = traj.truth
     t = traj.t[idx]
-    body = np.column_stack([t, traj.surface_speed[idx] / RPM, traj.motor_torque[idx] / 1000.0, traj.motor_current[idx],
-                            tr.voltage[idx], tr.wob[idx] / 9806.65])
-    head = ("~Version Information\n VERS.   2.0 : CWLS LOG ASCII STANDARD - VERSION 2.0\n WRAP.   NO  : ONE LINE PER STEP\n"
-            "~Well Information\n"
-            f" STRT.s   {t[0]:.3f} : START\n STOP.s   {t[-1]:.3f} : STOP\n STEP.s   {t[1] - t[0]:.3f} : STEP\n"
-            f" NULL.    {NULL} : NULL VALUE\n WELL.    SIM : WELL\n"
-            "~Curve Information\n TIME.s : elapsed time\n RPM.rpm : surface rotary speed\n TORQUE.kN.m : surface torque\n"
-            " CURRENT.A : motor current\n VOLTAGE.V : motor voltage\n WOB.t : weight on bit\n~A\n")
+    body = np.column_stack(
+        [
+            t,
+            traj.surface_speed[idx] / RPM,
+            traj.motor_torque[idx] / 1000.0,
+            traj.motor_current[idx],
+            tr.voltage[idx],
+            tr.wob[idx] / 9806.65,
+        ]
+    )
+    head = (
+        "~Version Information\n VERS.   2.0 : CWLS LOG ASCII STANDARD - VERSION 2.0\n WRAP.   NO  : ONE LINE PER STEP\n"
+        "~Well Information\n"
+        f" STRT.s   {t[0]:.3f} : START\n STOP.s   {t[-1]:.3f} : STOP\n STEP.s   {t[1] - t[0]:.3f} : STEP\n"
+        f" NULL.    {NULL} : NULL VALUE\n WELL.    SIM : WELL\n"
+        "~Curve Information\n TIME.s : elapsed time\n RPM.rpm : surface rotary speed\n TORQUE.kN.m : surface torque\n"
+        " CURRENT.A : motor current\n VOLTAGE.V : motor voltage\n WOB.t : weight on bit\n~A\n"
+    )
     lines = [" ".join(r) for r in np.char.mod("%.6g", body[:, 1:])]
     with open(path, "w", encoding="utf8") as fh:
         fh.write(head)

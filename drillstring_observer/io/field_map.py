@@ -18,7 +18,15 @@ from drillstring_sim.errors import ConfigError
 from drillstring_sim.io import topics as T
 from drillstring_sim.io.config import check_keys, load_yaml
 
-SIGNALS = ("surface_speed", "surface_torque", "motor_current", "motor_voltage", "bit_speed", "weight_on_bit", "torque_on_bit")
+SIGNALS = (
+    "surface_speed",
+    "surface_torque",
+    "motor_current",
+    "motor_voltage",
+    "bit_speed",
+    "weight_on_bit",
+    "torque_on_bit",
+)
 SIGNAL_KEYS = ("topic", "field", "column", "unit", "scale", "offset", "null")
 TIME_KEYS = ("column", "date", "unit")
 FLEET_KEYS = ("path_pattern",)  # the map's `fleet:` section (drillstring_fleet)
@@ -93,8 +101,17 @@ class FieldMap:
 
 def default_map() -> FieldMap:
     """Our own topic table (what drillstring_sim and the recorder write)."""
-    si = {"surface_speed": "rad/s", "surface_torque": "N.m", "motor_current": "A", "motor_voltage": "V", "weight_on_bit": "N",
-          "bit_speed": "rad/s", "torque_on_bit": "N.m", "bit_speed_true": "rad/s", "torque_on_bit_true": "N.m"}
+    si = {
+        "surface_speed": "rad/s",
+        "surface_torque": "N.m",
+        "motor_current": "A",
+        "motor_voltage": "V",
+        "weight_on_bit": "N",
+        "bit_speed": "rad/s",
+        "torque_on_bit": "N.m",
+        "bit_speed_true": "rad/s",
+        "torque_on_bit_true": "N.m",
+    }
     where = {
         "surface_speed": (T.SURFACE_JOINT_STATES, "velocity[0]"),
         "surface_torque": (T.SURFACE_JOINT_STATES, "effort[0]"),
@@ -121,7 +138,9 @@ def parse_map(data, where: str) -> FieldMap:
     if isinstance(time_mode, dict):
         index, time_mode = _parse_time(time_mode, f"{where}: time"), "index"
     elif time_mode not in ("header", "log"):
-        raise ConfigError(f"{where}: time must be 'header' or 'log' (a bag) or {{column: ...}} (a table), got {time_mode!r}")
+        raise ConfigError(
+            f"{where}: time must be 'header' or 'log' (a bag) or {{column: ...}} (a table), got {time_mode!r}"
+        )
     sigs = data.get("signals")
     if not isinstance(sigs, dict) or not sigs:
         raise ConfigError(f"{where}: signals: expected a mapping of signal name to {{topic, field}}")
@@ -145,7 +164,7 @@ def _parse_fleet(spec, w: str) -> str | None:
     if spec is None:
         return None
     if not isinstance(spec, dict):
-        raise ConfigError(f"{w}: expected a mapping like {{path_pattern: \"{{rig}}/{{well}}/*\"}}, got {spec!r}")
+        raise ConfigError(f'{w}: expected a mapping like {{path_pattern: "{{rig}}/{{well}}/*"}}, got {spec!r}')
     check_keys(w, spec, FLEET_KEYS)
     text = spec.get("path_pattern")
     if text is not None:
@@ -203,7 +222,9 @@ def _parse_signal(name: str, spec, w: str) -> SignalSpec:
     if topic is not None and not topic.startswith("/"):
         topic = "/" + topic
     scaled = "scale" in spec or "offset" in spec
-    out = SignalSpec(name, topic, field, nums["scale"], nums["offset"], tuple(float(v) for v in null), column, unit, scaled)
+    out = SignalSpec(
+        name, topic, field, nums["scale"], nums["offset"], tuple(float(v) for v in null), column, unit, scaled
+    )
     return out.resolved(None, w.split(": signals.")[0]) if column is None else out
 
 

@@ -51,7 +51,9 @@ def channels(traj: Trajectory, rate: float, bit_rate: float = 1.0, null_every: i
     }
 
 
-def write_field_log(path: str | Path, traj: Trajectory, rate: float = 50.0, bit_rate: float = 1.0, null_every: int = 0) -> Path:
+def write_field_log(
+    path: str | Path, traj: Trajectory, rate: float = 50.0, bit_rate: float = 1.0, null_every: int = 0
+) -> Path:
     """A ROS 1 ``.bag`` (path ending in .bag) or a ROS 2 MCAP bag directory."""
     from rosbags.typesys import Stores, get_typestore
 

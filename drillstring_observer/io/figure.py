@@ -39,7 +39,9 @@ STYLE = {
 }
 
 
-def robust_limits(arrays, include_zero: bool = False, q: float = 0.2, margin: float = 0.1) -> tuple[float, float] | None:
+def robust_limits(
+    arrays, include_zero: bool = False, q: float = 0.2, margin: float = 0.1
+) -> tuple[float, float] | None:
     """y-limits from the ``q`` and ``100 - q`` percentiles of the finite values, widened by
     ``margin`` of the range: a few spikes do not set the scale."""
     parts = [np.asarray(a, dtype=float).ravel() for a in arrays if a is not None]
@@ -109,7 +111,9 @@ def _limits(ax, drawn, include_zero: bool = False) -> None:
 
 def _stats(plot: Plot) -> dict[str, np.ndarray]:
     if plot.stats is None:
-        return {k: np.zeros(0) for k in ("t", "t0", "t1", "ssi", "ssi_lo", "ssi_hi", "sf", "bmin", "bmax", "bmean", "smean")}
+        return {
+            k: np.zeros(0) for k in ("t", "t0", "t1", "ssi", "ssi_lo", "ssi_hi", "sf", "bmin", "bmax", "bmean", "smean")
+        }
     return plot.stats.series()
 
 
@@ -119,8 +123,16 @@ def _overview(ax, tx: TimeAxis, plot: Plot, res: AnalysisResult) -> None:
     top = max(1.4, 1.2 * float(np.percentile(finite, 95))) if finite.size else 1.4  # the wind-up's SSI is off the scale
     for a, b, name in SSI_BANDS:
         ax.axhspan(a, min(b, top), color=SEVERITY_COLORS[name], alpha=0.10, lw=0)
-        ax.text(0.998, (a + min(b, top)) / 2, name, transform=ax.get_yaxis_transform(), fontsize=7, va="center", ha="right",
-                color=SEVERITY_COLORS[name])
+        ax.text(
+            0.998,
+            (a + min(b, top)) / 2,
+            name,
+            transform=ax.get_yaxis_transform(),
+            fontsize=7,
+            va="center",
+            ha="right",
+            color=SEVERITY_COLORS[name],
+        )
     if s["t"].size:
         x = tx.x(s["t"])
         ax.fill_between(x, s["ssi_lo"], s["ssi_hi"], color="k", alpha=0.15, lw=0)
@@ -158,8 +170,16 @@ def _event_marks(ax, tx: TimeAxis, res: AnalysisResult, top: float) -> None:
         if level is None:
             continue
         last[level] = x
-        ax.text(x, top * (0.90 - 0.09 * level), f"{k + 1}", fontsize=7, ha="center", va="center", color="k",
-                bbox=dict(boxstyle="round,pad=0.15", fc="white", ec=SEVERITY_COLORS.get(e.severity, "k"), lw=0.8))
+        ax.text(
+            x,
+            top * (0.90 - 0.09 * level),
+            f"{k + 1}",
+            fontsize=7,
+            ha="center",
+            va="center",
+            color="k",
+            bbox=dict(boxstyle="round,pad=0.15", fc="white", ec=SEVERITY_COLORS.get(e.severity, "k"), lw=0.8),
+        )
 
 
 def _event_table(fig, tx: TimeAxis, res: AnalysisResult, rect) -> None:
@@ -191,8 +211,15 @@ def _speeds(ax, tx: TimeAxis, plot: Plot, units: OutputUnits, source: str) -> No
     else:
         x = tx.x(s["t"])
         which = {"estimate": "estimate", "measured": "measured"}.get(source, source)
-        ax.fill_between(x, s["bmin"] * k, s["bmax"] * k, color="tab:blue", alpha=0.25, lw=0.5,
-                        label=f"bit speed ({which}): lowest..highest in the window")
+        ax.fill_between(
+            x,
+            s["bmin"] * k,
+            s["bmax"] * k,
+            color="tab:blue",
+            alpha=0.25,
+            lw=0.5,
+            label=f"bit speed ({which}): lowest..highest in the window",
+        )
         ax.plot(x, s["bmean"] * k, color="tab:blue", lw=1.2, label=f"bit speed ({which}): window mean")
         ax.plot(x, s["smean"] * k, color="0.35", lw=1.2, label="surface speed: window mean")
         drawn = [s["bmin"] * k, s["bmax"] * k, s["smean"] * k]
@@ -216,8 +243,12 @@ def _inputs(ax, tx: TimeAxis, plot: Plot, units: OutputUnits) -> None:
         d2 = _curve(ax2, tx, plot.series[right], scale, color="tab:brown", label=label)
         _limits(ax2, d2, include_zero=right == "voltage")
         ax2.set_ylabel(label, color="tab:brown")
-    ax.set_title("operating inputs" + (f": surface speed and {label.split(' [')[0]}" if right else ": surface speed"),
-                 fontsize=9, loc="left", y=1.0)
+    ax.set_title(
+        "operating inputs" + (f": surface speed and {label.split(' [')[0]}" if right else ": surface speed"),
+        fontsize=9,
+        loc="left",
+        y=1.0,
+    )
 
 
 def _zoom(axs, tx: TimeAxis, plot: Plot, res: AnalysisResult, units: OutputUnits) -> None:
@@ -243,12 +274,21 @@ def _zoom(axs, tx: TimeAxis, plot: Plot, res: AnalysisResult, units: OutputUnits
     a, b = z.span
     ph = [(p, q - p) for p, q in res.detection.phases if q >= a and p <= b]
     for ax in axs:
-        ax.broken_barh([(tx.x(p), tx.width(w)) for p, w in ph], (0, 1), transform=ax.get_xaxis_transform(),
-                       color="tab:red", alpha=0.12, lw=0)
+        ax.broken_barh(
+            [(tx.x(p), tx.width(w)) for p, w in ph],
+            (0, 1),
+            transform=ax.get_xaxis_transform(),
+            color="tab:red",
+            alpha=0.12,
+            lw=0,
+        )
         ax.set_xlim(tx.x(a), tx.x(b))
     st = z.stat
-    what = (f"window of highest SSI ({st.ssi:.2f}, stuck {100 * st.stick_fraction:.0f} %, ending {tx.label(st.time)})"
-            if st is not None else "the log's start")
+    what = (
+        f"window of highest SSI ({st.ssi:.2f}, stuck {100 * st.stick_fraction:.0f} %, ending {tx.label(st.time)})"
+        if st is not None
+        else "the log's start"
+    )
     ax_w.set_title(f"zoom on the worst stretch: {what}; shaded: stick phases", fontsize=9, loc="left", y=1.0)
     ax_w.set_ylabel(f"speed [{units.speed_unit}]")
     ax_t.set_ylabel("torque-on-bit [kN·m]")
@@ -260,13 +300,20 @@ def _zoom(axs, tx: TimeAxis, plot: Plot, res: AnalysisResult, units: OutputUnits
 def _headline(res: AnalysisResult, title: str) -> str:
     obs = res.summary["observer"]
     share = f", stick/slip-aware on {100 * obs['stick_share']:.0f} %" if obs.get("stick_share") is not None else ""
-    how = (f"estimator: {obs.get('design', '?')} {obs.get('estimator', '')}{share} ({obs.get('variant', '?')} variant)" if obs.get("estimated")
-           else f"no observer estimate: {obs.get('reason', '')}")
-    on = {"estimate": "the estimated bit speed", "measured": "the measured bit speed"}.get(res.detector_source, "no bit speed")
+    how = (
+        f"estimator: {obs.get('design', '?')} {obs.get('estimator', '')}{share} ({obs.get('variant', '?')} variant)"
+        if obs.get("estimated")
+        else f"no observer estimate: {obs.get('reason', '')}"
+    )
+    on = {"estimate": "the estimated bit speed", "measured": "the measured bit speed"}.get(
+        res.detector_source, "no bit speed"
+    )
     return f"{title or 'stick-slip analysis'}    {how}    detector on {on}"
 
 
-def draw_report(plot: Plot, res: AnalysisResult, path: Path, title: str = "", units: OutputUnits = SI) -> dict[str, tuple[float, float]]:
+def draw_report(
+    plot: Plot, res: AnalysisResult, path: Path, title: str = "", units: OutputUnits = SI
+) -> dict[str, tuple[float, float]]:
     """report.png from the gathered ``Plot`` (see the module docstring); returns the y-limits
     of the speed panels (``speeds``, ``zoom_speeds``, in the shown unit) and of the
     zoomed torque-on-bit (``zoom_torque`` [kN·m])."""
@@ -278,8 +325,18 @@ def draw_report(plot: Plot, res: AnalysisResult, path: Path, title: str = "", un
     plot.add_stats(res.detection.stats if res.signals is None else [])
     tx = TimeAxis(plot.t0 if plot.t0 is not None else 0.0)
     fig = plt.figure(figsize=(15, 13))
-    gs = fig.add_gridspec(6, 2, width_ratios=(4.0, 1.15), height_ratios=(1.3, 1.1, 0.75, 0.12, 1.3, 1.0),
-                          hspace=0.35, wspace=0.12, left=0.06, right=0.98, top=0.95, bottom=0.05)
+    gs = fig.add_gridspec(
+        6,
+        2,
+        width_ratios=(4.0, 1.15),
+        height_ratios=(1.3, 1.1, 0.75, 0.12, 1.3, 1.0),
+        hspace=0.35,
+        wspace=0.12,
+        left=0.06,
+        right=0.98,
+        top=0.95,
+        bottom=0.05,
+    )
     ax_o = fig.add_subplot(gs[0, 0])
     ax_s = fig.add_subplot(gs[1, 0], sharex=ax_o)
     ax_i = fig.add_subplot(gs[2, 0], sharex=ax_o)
@@ -302,11 +359,23 @@ def draw_report(plot: Plot, res: AnalysisResult, path: Path, title: str = "", un
     for ax in (ax_o, ax_s, ax_w):
         ax.tick_params(labelbottom=False)
         ax.set_xlabel("")
-    ax_o.set_title("overview: stick-slip severity index over the whole log (bands: SSI < 0.5 none, 0.5-1 mild, >= 1 severe)",
-                   fontsize=9, loc="left", y=1.0)
+    ax_o.set_title(
+        "overview: stick-slip severity index over the whole log (bands: SSI < 0.5 none, 0.5-1 mild, >= 1 severe)",
+        fontsize=9,
+        loc="left",
+        y=1.0,
+    )
     if not res.summary["observer"].get("estimated"):
-        ax_t.text(0.5, 0.5, "no observer estimate:\n" + res.summary["observer"].get("reason", ""), transform=ax_t.transAxes,
-                  ha="center", va="center", fontsize=9, wrap=True)
+        ax_t.text(
+            0.5,
+            0.5,
+            "no observer estimate:\n" + res.summary["observer"].get("reason", ""),
+            transform=ax_t.transAxes,
+            ha="center",
+            va="center",
+            fontsize=9,
+            wrap=True,
+        )
     _event_table(fig, tx, res, (0.80, 0.95))
     fig.suptitle(_headline(res, title), fontsize=11, x=0.06, ha="left")
     limits = {"speeds": ax_s.get_ylim(), "zoom_speeds": ax_w.get_ylim(), "zoom_torque": ax_t.get_ylim()}

@@ -20,7 +20,14 @@ from typing import Protocol
 
 from drillstring_observer.io.fleet_inputs import FleetLog
 from drillstring_observer.io.fleet_table import FAILED, failed_row
-from drillstring_observer.io.fleet_task import Settings, analyze_one, done_before, input_stamp, log_bytes, remove_partials
+from drillstring_observer.io.fleet_task import (
+    Settings,
+    analyze_one,
+    done_before,
+    input_stamp,
+    log_bytes,
+    remove_partials,
+)
 from drillstring_sim.errors import ConfigError
 
 RETRIES = 1  # reruns of a task that raised something other than a DrillstringError
@@ -94,8 +101,9 @@ def _pending(logs: list[FleetLog], root: Path, settings: Settings, force: bool):
     return done, todo
 
 
-def run_fleet(client, logs: list[FleetLog], root: Path, settings: Settings, force: bool = False,
-              watch: Watch | None = None) -> list[dict]:
+def run_fleet(
+    client, logs: list[FleetLog], root: Path, settings: Settings, force: bool = False, watch: Watch | None = None
+) -> list[dict]:
     """Every log's record ({"row", "events"}), in the order of ``logs``."""
     from dask.distributed import as_completed
 
@@ -107,8 +115,12 @@ def run_fleet(client, logs: list[FleetLog], root: Path, settings: Settings, forc
     for n, (i, rec) in enumerate(sorted(done.items()), 1):
         if watch:
             watch.report(Done(n, total, logs[i], rec, True, None))
-    futures = {client.submit(analyze_one, logs[i], root, settings, key=f"analyze-{i}-{logs[i].label}", retries=RETRIES,
-                             pure=False): i for i in todo}
+    futures = {
+        client.submit(
+            analyze_one, logs[i], root, settings, key=f"analyze-{i}-{logs[i].label}", retries=RETRIES, pure=False
+        ): i
+        for i in todo
+    }
     t0, n = time.perf_counter(), len(done)
     ready = as_completed(futures)
     while not ready.is_empty():

@@ -81,7 +81,9 @@ def draw_fleet(rows: list[dict], path: Path) -> None:
         ax_t.set_xlabel("time [UTC]")
     else:
         ax_t.set_xlabel("hours of log, each rig's logs one after another (simulated time, no dates)")
-    ax_t.set_title(f"stick-slip per rig: {len(rows)} logs, {len(ok)} read, {len(rows) - len([r for r in rows if r['status'] == OK])} failed")
+    ax_t.set_title(
+        f"stick-slip per rig: {len(rows)} logs, {len(ok)} read, {len(rows) - len([r for r in rows if r['status'] == OK])} failed"
+    )
     if ok:
         ax_t.legend(loc="upper left", ncols=min(len(rigs), 6), fontsize="small")
     mild, severe, labels = _per_rig(rows, rigs)
@@ -89,7 +91,9 @@ def draw_fleet(rows: list[dict], path: Path) -> None:
     ax_r.bar(x, mild, color="tab:orange", label="mild")
     ax_r.bar(x, severe, bottom=mild, color="tab:red", label="severe")
     for k, text in enumerate(labels):
-        ax_r.annotate(text, (x[k], mild[k] + severe[k]), xytext=(0, 3), textcoords="offset points", ha="center", fontsize="small")
+        ax_r.annotate(
+            text, (x[k], mild[k] + severe[k]), xytext=(0, 3), textcoords="offset points", ha="center", fontsize="small"
+        )
     ax_r.set_xticks(x, rigs, rotation=30 if len(rigs) > 8 else 0)
     ax_r.set_ylabel("share of the rig's logged time [%]")
     ax_r.set_ylim(0, max(10.0, float(np.max(mild + severe, initial=0.0)) * 1.2))

@@ -126,7 +126,7 @@ def path_template(text, where: str = "fleet.path_pattern") -> re.Pattern:
     """The regex of a path template like ``{rig}/{well}/*.mcap``, matched against the end of
     a log's path (``/`` separated); ``where`` names it in an error."""
     if not isinstance(text, str) or not text.strip("/"):
-        raise ConfigError(f"{where}: expected a path template like \"{{rig}}/{{well}}/*.mcap\", got {text!r}")
+        raise ConfigError(f'{where}: expected a path template like "{{rig}}/{{well}}/*.mcap", got {text!r}')
     out, pos, seen = [], 0, set()
     for m in _TEMPLATE.finditer(text):
         out.append(re.escape(text[pos : m.start()]))
@@ -157,7 +157,9 @@ def find_logs(args: list[str], pattern: str | None = None, template: str | None 
     """The fleet's logs, each once (in the order named), with unique output folders: a name
     taken in its rig gets the well in front, then a number. Rig and well from the ``pattern``
     regex, else the path ``template`` (the map's fleet.path_pattern), else the folders."""
-    pat = compile_pattern(pattern) if pattern is not None else (path_template(template) if template is not None else None)
+    pat = (
+        compile_pattern(pattern) if pattern is not None else (path_template(template) if template is not None else None)
+    )
     seen, logs, taken = set(), [], set()
     for arg in args:
         for p in _expand(arg):

@@ -31,8 +31,15 @@ class FleetProgress:
     """Logs and bytes done of a fleet run; ``done(line, ok, nbytes)`` per finished log, ``tick()``
     while waiting, ``close()`` at the end."""
 
-    def __init__(self, logs: int, nbytes: int, stream: TextIO | None = None, tty: bool | None = None,
-                 every_s: float = EVERY_S, verbose: bool = False) -> None:
+    def __init__(
+        self,
+        logs: int,
+        nbytes: int,
+        stream: TextIO | None = None,
+        tty: bool | None = None,
+        every_s: float = EVERY_S,
+        verbose: bool = False,
+    ) -> None:
         from tqdm import tqdm
 
         self.stream = stream or sys.stderr
@@ -44,16 +51,27 @@ class FleetProgress:
         self._meter = tqdm.format_meter
         # tqdm sizes its bar to the terminal; one that reports 0 x 0 would get no bar at all
         size = {"dynamic_ncols": True} if _sized(self.stream) else dict(zip(("ncols", "nrows"), SIZE))
-        self.bar = tqdm(total=self.total, unit="B", unit_scale=True, file=self.stream, desc=self._desc(),
-                        leave=True, **size) if self.tty and self.total else None
+        self.bar = (
+            tqdm(total=self.total, unit="B", unit_scale=True, file=self.stream, desc=self._desc(), leave=True, **size)
+            if self.tty and self.total
+            else None
+        )
 
     def _desc(self) -> str:
         return f"{self.n}/{self.logs} logs"
 
     def line(self) -> str:
         """The meter as one plain line: logs, bytes, elapsed < ETA, rate."""
-        return "progress: " + self._meter(self.bytes, self.total or None, time.monotonic() - self.t0, unit="B", unit_scale=True,
-                                          prefix=self._desc(), ascii=True, ncols=100)
+        return "progress: " + self._meter(
+            self.bytes,
+            self.total or None,
+            time.monotonic() - self.t0,
+            unit="B",
+            unit_scale=True,
+            prefix=self._desc(),
+            ascii=True,
+            ncols=100,
+        )
 
     def _print(self, text: str) -> None:
         if self.bar is not None:

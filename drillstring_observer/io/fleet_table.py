@@ -96,22 +96,51 @@ def ok_row(log: FleetLog, doc: dict, output: str, log_bytes: int, elapsed: float
     ss, ssi, err = doc["stick_slip"], doc.get("ssi") or {}, doc.get("estimation_error") or {}
     sev = ss["time_by_severity_s"]
     row = base_row(log, OK, doc.get("source", {}).get("salvaged"), log_bytes)
-    row.update(output=output, start_time_s=doc.get("start_time_s"), start_time_utc=doc.get("start_time_utc"),
-               duration_s=doc.get("duration_s"), sample_rate_hz=doc.get("sample_rate_hz"), samples=doc.get("samples"),
-               observer=_observer(doc), detector_input=doc.get("detector_input"), time_none_s=sev.get("none"),
-               time_mild_s=sev.get("mild"), time_severe_s=sev.get("severe"), stick_slip_share=_share(sev),
-               stuck_share=ss.get("stuck_share"), ssi_mean=ssi.get("mean"), ssi_p95=ssi.get("p95"), events=ss.get("events"),
-               stick_phases=ss.get("stick_phases"), bit_speed_rms_error=err.get("bit_speed_rms"),
-               torque_on_bit_rms_error=err.get("torque_on_bit_rms"), elapsed_s=round(elapsed, 3))
+    row.update(
+        output=output,
+        start_time_s=doc.get("start_time_s"),
+        start_time_utc=doc.get("start_time_utc"),
+        duration_s=doc.get("duration_s"),
+        sample_rate_hz=doc.get("sample_rate_hz"),
+        samples=doc.get("samples"),
+        observer=_observer(doc),
+        detector_input=doc.get("detector_input"),
+        time_none_s=sev.get("none"),
+        time_mild_s=sev.get("mild"),
+        time_severe_s=sev.get("severe"),
+        stick_slip_share=_share(sev),
+        stuck_share=ss.get("stuck_share"),
+        ssi_mean=ssi.get("mean"),
+        ssi_p95=ssi.get("p95"),
+        events=ss.get("events"),
+        stick_phases=ss.get("stick_phases"),
+        bit_speed_rms_error=err.get("bit_speed_rms"),
+        torque_on_bit_rms_error=err.get("torque_on_bit_rms"),
+        elapsed_s=round(elapsed, 3),
+    )
     return row
 
 
 def event_rows(log: FleetLog, events, t_start: float) -> list[dict]:
     """The detector's events of one log (``core.detector_records.Event``) as table rows."""
-    return [{"log": log.path, "rig": log.rig, "well": log.well, "time_s": e.time, "time_from_start_s": e.time - t_start,
-             "kind": e.kind, "severity": e.severity, "ssi": e.ssi, "period_s": e.period, "stick_fraction": e.stick_fraction,
-             "min_bit_speed": e.min_bit_speed, "max_bit_speed": e.max_bit_speed, "episode_start_s": e.episode_start}
-            for e in events]
+    return [
+        {
+            "log": log.path,
+            "rig": log.rig,
+            "well": log.well,
+            "time_s": e.time,
+            "time_from_start_s": e.time - t_start,
+            "kind": e.kind,
+            "severity": e.severity,
+            "ssi": e.ssi,
+            "period_s": e.period,
+            "stick_fraction": e.stick_fraction,
+            "min_bit_speed": e.min_bit_speed,
+            "max_bit_speed": e.max_bit_speed,
+            "episode_start_s": e.episode_start,
+        }
+        for e in events
+    ]
 
 
 def _publish(path: Path, write) -> None:

@@ -100,7 +100,9 @@ def analyze_one(log: FleetLog, root: Path, settings: Settings) -> dict:
     t0 = time.perf_counter()
     try:
         tmp.mkdir(parents=True)
-        res, _, t_start, _ = analyze_log(log.path, tmp, settings.params, settings.cfg, settings.fmap, settings.csv, settings.figure)
+        res, _, t_start, _ = analyze_log(
+            log.path, tmp, settings.params, settings.cfg, settings.fmap, settings.csv, settings.figure
+        )
         doc = json.loads((tmp / "summary.json").read_text())
     except DrillstringError as err:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -109,7 +111,12 @@ def analyze_one(log: FleetLog, root: Path, settings: Settings) -> dict:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     row = ok_row(log, doc, final.relative_to(root).as_posix(), size, time.perf_counter() - t0)
-    rec = {"key": settings.key, "inputs": stamp, "row": row, "events": rounded(event_rows(log, res.detection.events, t_start))}
+    rec = {
+        "key": settings.key,
+        "inputs": stamp,
+        "row": row,
+        "events": rounded(event_rows(log, res.detection.events, t_start)),
+    }
     (tmp / RECORD).write_text(json.dumps(rec, indent=1, allow_nan=False) + "\n")
     _publish(tmp, final)
     return rec

@@ -41,11 +41,22 @@ from drillstring_sim.io.sim_bag import SENSOR_QOS
 
 # topic: (message type, {field path in the message: Signals field}, the Signals fields that make the topic written)
 TOPIC_FIELDS: dict[str, tuple[str, dict[tuple, str], tuple[str, ...]]] = {
-    T.SURFACE_JOINT_STATES: (T.JOINT_STATE, {("velocity", 0): "surface_speed", ("effort", 0): "surface_torque"}, ("surface_speed",)),
-    T.MOTOR_POWER: (T.BATTERY_STATE, {("voltage",): "motor_voltage", ("current",): "motor_current"}, ("motor_voltage", "motor_current")),
+    T.SURFACE_JOINT_STATES: (
+        T.JOINT_STATE,
+        {("velocity", 0): "surface_speed", ("effort", 0): "surface_torque"},
+        ("surface_speed",),
+    ),
+    T.MOTOR_POWER: (
+        T.BATTERY_STATE,
+        {("voltage",): "motor_voltage", ("current",): "motor_current"},
+        ("motor_voltage", "motor_current"),
+    ),
     T.WEIGHT_ON_BIT: (T.WRENCH_STAMPED, {("wrench", "force", "z"): "weight_on_bit"}, ("weight_on_bit",)),
-    T.DOWNHOLE_BIT: (T.JOINT_STATE, {("velocity", 0): "bit_speed_measured", ("effort", 0): "torque_on_bit"},
-                     ("bit_speed_measured", "torque_on_bit")),
+    T.DOWNHOLE_BIT: (
+        T.JOINT_STATE,
+        {("velocity", 0): "bit_speed_measured", ("effort", 0): "torque_on_bit"},
+        ("bit_speed_measured", "torque_on_bit"),
+    ),
 }
 
 
@@ -60,10 +71,24 @@ def _template(topic: str):
         return ty[T.JOINT_STATE](header=header, name=[joint], position=nan1, velocity=nan1, effort=nan1)
     if topic == T.MOTOR_POWER:
         nan = math.nan
-        return ty[T.BATTERY_STATE](header=header, voltage=nan, temperature=nan, current=nan, charge=nan, capacity=nan,
-                                   design_capacity=nan, percentage=nan, power_supply_status=0, power_supply_health=0,
-                                   power_supply_technology=0, present=True, cell_voltage=np.zeros(0, dtype=np.float32),
-                                   cell_temperature=np.zeros(0, dtype=np.float32), location="top_drive", serial_number="")
+        return ty[T.BATTERY_STATE](
+            header=header,
+            voltage=nan,
+            temperature=nan,
+            current=nan,
+            charge=nan,
+            capacity=nan,
+            design_capacity=nan,
+            percentage=nan,
+            power_supply_status=0,
+            power_supply_health=0,
+            power_supply_technology=0,
+            present=True,
+            cell_voltage=np.zeros(0, dtype=np.float32),
+            cell_temperature=np.zeros(0, dtype=np.float32),
+            location="top_drive",
+            serial_number="",
+        )
     Wrench, Vec = ty["geometry_msgs/msg/Wrench"], ty["geometry_msgs/msg/Vector3"]
     zero = Vec(x=0.0, y=0.0, z=0.0)
     return ty[T.WRENCH_STAMPED](header=header, wrench=Wrench(force=Vec(x=0.0, y=0.0, z=math.nan), torque=zero))
@@ -95,7 +120,10 @@ class ImportWriter:
         stamp = {("header", "stamp", "sec"): t // 1_000_000_000, ("header", "stamp", "nanosec"): t % 1_000_000_000}
         payloads = {}
         for topic, (template, layout, fields) in self.topics.items():
-            cols = {path: (getattr(sig, f) if getattr(sig, f) is not None else np.full(n, np.nan)) for path, f in fields.items()}
+            cols = {
+                path: (getattr(sig, f) if getattr(sig, f) is not None else np.full(n, np.nan))
+                for path, f in fields.items()
+            }
             payloads[topic] = encode_like_array(template, layout, {**stamp, **cols})
         self.bag.write_block(t, payloads)
         self.samples += n
@@ -148,10 +176,13 @@ def import_log(log, fmap: FieldMap, output: str | Path, force: bool = False, pro
     """Write the table log ``log`` (a path or several paths of one log) as a bag at ``output``."""
     paths = log_paths(log)
     if not fmap.tabular:
-        raise BagError(f"{paths[0]}: drillstring_import reads rig exports (CSV, WITSML, LAS): the map needs "
-                       "time: {column: ...} and signal columns (a bag is already a bag)")
+        raise BagError(
+            f"{paths[0]}: drillstring_import reads rig exports (CSV, WITSML, LAS): the map needs "
+            "time: {column: ...} and signal columns (a bag is already a bag)"
+        )
     output = Path(output)
     with staged_bag(output, force, keep=paths) as bag_dir:
+
         def consume(chunks, stats):
             writer = None
             try:

@@ -16,33 +16,61 @@ from pathlib import Path
 
 from drillstring_observer.core.alignment import SIGNAL_FIELDS, Aligner, align, concat_signals
 from drillstring_observer.core.analysis import Signals
-from drillstring_observer.io.field_map import SIGNAL_KEYS, SIGNALS, FieldMap, SignalSpec, default_map, load_map, parse_map
+from drillstring_observer.io.field_map import (
+    SIGNAL_KEYS,
+    SIGNALS,
+    FieldMap,
+    SignalSpec,
+    default_map,
+    load_map,
+    parse_map,
+)
 from drillstring_observer.io.salvage import Salvage, salvaging
 from drillstring_observer.io.sources import open_sources
 from drillstring_observer.io.sources.rosbags_source import open_reader
 from drillstring_observer.io.units import assumed_si, check_units
 from drillstring_sim.errors import BagError
 
-__all__ = ["OUT_CHUNK", "SIGNALS", "SIGNAL_FIELDS", "SIGNAL_KEYS", "FieldMap", "SignalSpec", "align", "concat_signals",
-           "default_map", "iter_signals", "load_map", "log_paths", "open_reader", "parse_map", "read_signals", "with_chunks"]
+__all__ = [
+    "OUT_CHUNK",
+    "SIGNALS",
+    "SIGNAL_FIELDS",
+    "SIGNAL_KEYS",
+    "FieldMap",
+    "SignalSpec",
+    "align",
+    "concat_signals",
+    "default_map",
+    "iter_signals",
+    "load_map",
+    "log_paths",
+    "open_reader",
+    "parse_map",
+    "read_signals",
+    "with_chunks",
+]
 
 OUT_CHUNK = 1 << 17  # base samples per aligned chunk
 
 LogPath = str | Path | Sequence[str | Path]  # one log: a file or folder, or several files that continue one another
 
 
-def read_signals(path: LogPath, fmap: FieldMap | None = None, max_gap: float = 0.5, progress=None) -> tuple[Signals, dict]:
+def read_signals(
+    path: LogPath, fmap: FieldMap | None = None, max_gap: float = 0.5, progress=None
+) -> tuple[Signals, dict]:
     """Read and align the mapped signals of a whole log; returns the signals and read stats.
 
     The chunks of ``with_chunks`` concatenated: the same values a streaming consumer sees."""
+
     def collect(chunks, stats):
         return concat_signals(list(chunks))
 
     return with_chunks(path, collect, fmap, max_gap, progress)
 
 
-def with_chunks(path: LogPath, consume, fmap: FieldMap | None = None, max_gap: float = 0.5, progress=None,
-                chunk: int | None = None):
+def with_chunks(
+    path: LogPath, consume, fmap: FieldMap | None = None, max_gap: float = 0.5, progress=None, chunk: int | None = None
+):
     """``consume(chunks, stats)`` over the log's aligned signals, chunk by chunk (bounded
     memory at any log length); returns (what consume returned, stats).
 
@@ -119,9 +147,13 @@ def _source(path, fmap: FieldMap | None, chunk: int | None) -> tuple[FieldMap, t
     return fmap or default_map(), log_paths(path), chunk or OUT_CHUNK
 
 
-def _iter_chunks(paths: tuple[Path, ...], fmap: FieldMap, max_gap: float, label: Path, stats: dict, progress, size: int):
+def _iter_chunks(
+    paths: tuple[Path, ...], fmap: FieldMap, max_gap: float, label: Path, stats: dict, progress, size: int
+):
     """Aligned Signals chunks of ``size`` base samples, in log order (a generator)."""
-    stats.update({"messages": 0, "skipped_messages": 0, "fast_decoded": 0, "late_samples": 0, "decode_s": 0.0, "align_s": 0.0})
+    stats.update(
+        {"messages": 0, "skipped_messages": 0, "fast_decoded": 0, "late_samples": 0, "decode_s": 0.0, "align_s": 0.0}
+    )
     src = open_sources(paths, fmap, label, stats)
     try:
         counts = src.counts()
@@ -137,8 +169,15 @@ def _iter_chunks(paths: tuple[Path, ...], fmap: FieldMap, max_gap: float, label:
             raise BagError(missing)
         stats["base_messages"] = counts[base]
         stats["signals"] = sorted(has)  # the mapped signals the log has
-        al = Aligner(base, has, int(max_gap * 1e9), size, stats, lambda values: warnings.extend(check_units(label, specs, values)),
-                     missing)
+        al = Aligner(
+            base,
+            has,
+            int(max_gap * 1e9),
+            size,
+            stats,
+            lambda values: warnings.extend(check_units(label, specs, values)),
+            missing,
+        )
         for batch in src.batches(progress):
             yield from al.add(batch.values, final=batch.final)
     finally:

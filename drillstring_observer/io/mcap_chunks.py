@@ -195,7 +195,9 @@ def _scan(raw: bytes) -> tuple[list[np.ndarray | _Run], int]:
         if pos >= n or len(walked) < 4:
             continue
         sizes = np.diff(np.array(walked + [pos], dtype=np.int64))
-        period = next((p for p in range(1, sizes.size // 2 + 1) if np.array_equal(sizes[-p:], sizes[-2 * p : -p])), None)
+        period = next(
+            (p for p in range(1, sizes.size // 2 + 1) if np.array_equal(sizes[-p:], sizes[-2 * p : -p])), None
+        )
         if period is None or sizes[-period:].min() <= head:
             continue
         pattern = tuple(int(x) for x in sizes[-period:])
@@ -275,7 +277,11 @@ def _records(raw: bytes, channels: dict) -> tuple[np.ndarray, np.ndarray, np.nda
     if end != len(raw):
         raise CorruptChunk("chunk records overrun the chunk")
     buf = np.frombuffer(raw, dtype=np.uint8)
-    cols = [_run_records(raw, p) if isinstance(p, _Run) else _walked_records(buf, p) for p in pieces if isinstance(p, _Run) or p.size]
+    cols = [
+        _run_records(raw, p) if isinstance(p, _Run) else _walked_records(buf, p)
+        for p in pieces
+        if isinstance(p, _Run) or p.size
+    ]
     if not cols:
         e = np.zeros(0, dtype=np.int64)
         return e, e, e, e
@@ -313,7 +319,11 @@ def _messages(raws: list[bytes], channels: dict) -> tuple[dict, int]:
     if len(raws) > 1 or np.any(np.diff(t) < 0):  # merge by (time, chunk, order in chunk), as rosbags' heap does
         order = np.lexsort((rank, ch, t))
         cid, t, st, en, ch = cid[order], t[order], st[order], en[order], ch[order]
-    buf = np.frombuffer(raws[0], dtype=np.uint8) if len(raws) == 1 else np.concatenate([np.frombuffer(r, dtype=np.uint8) for r in raws])
+    buf = (
+        np.frombuffer(raws[0], dtype=np.uint8)
+        if len(raws) == 1
+        else np.concatenate([np.frombuffer(r, dtype=np.uint8) for r in raws])
+    )
     base = np.cumsum([0] + [len(r) for r in raws[:-1]])
     found = []  # (channel, rows, starts in buf, size, step of evenly spaced starts or None)
     for c in sorted(channels):
@@ -334,7 +344,9 @@ def _messages(raws: list[bytes], channels: dict) -> tuple[dict, int]:
             a, b = st[rows], en[rows]
             datas = [raws[k][x:y] for k, x, y in zip(ch[rows].tolist(), a.tolist(), b.tolist())]
         elif step is not None:
-            datas = np.lib.stride_tricks.as_strided(buf[int(at[0]) :], shape=(at.size, size), strides=(step, 1), writeable=False)
+            datas = np.lib.stride_tricks.as_strided(
+                buf[int(at[0]) :], shape=(at.size, size), strides=(step, 1), writeable=False
+            )
             datas = datas if view else datas.copy()
         else:
             datas = buf[at[:, None] + np.arange(size)]

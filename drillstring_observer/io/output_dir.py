@@ -20,7 +20,9 @@ from pathlib import Path
 from drillstring_sim.errors import ConfigError
 
 # the files an analysis writes: a folder of these only is an earlier result that --force may replace
-RESULT_FILES = frozenset({"summary.json", "events.csv", "stick_phases.csv", "estimates.csv", "report.png", "results.mcap"})
+RESULT_FILES = frozenset(
+    {"summary.json", "events.csv", "stick_phases.csv", "estimates.csv", "report.png", "results.mcap"}
+)
 
 
 def check_target(out: Path, force: bool, keep: tuple[Path, ...] = ()) -> None:

@@ -52,8 +52,17 @@ class _Outputs:
         return n_results
 
 
-def _consume(chunks, stats: dict, an: Analyzer, out: Path, csv: bool, figure: bool, timing: dict, units: OutputUnits = SI,
-             cred: LogCredibility | None = None):
+def _consume(
+    chunks,
+    stats: dict,
+    an: Analyzer,
+    out: Path,
+    csv: bool,
+    figure: bool,
+    timing: dict,
+    units: OutputUnits = SI,
+    cred: LogCredibility | None = None,
+):
     """Feed the chunks through the analyzer, the credibility judge and the writers; (outputs, log start [s])."""
     outputs, t_start = None, None
     it = iter(chunks)
@@ -106,7 +115,11 @@ def _title(name: str, res: AnalysisResult) -> str:
     if not obs["estimated"]:
         return name
     share = obs.get("stick_share")
-    kept = f" (stick/slip-aware on {100 * share:.0f} % of the log)" if share is not None and obs["estimator"] == "auto" else ""
+    kept = (
+        f" (stick/slip-aware on {100 * share:.0f} % of the log)"
+        if share is not None and obs["estimator"] == "auto"
+        else ""
+    )
     return f"{name} — {obs['design']} {ESTIMATOR_LABELS[obs['estimator']]}{kept}"
 
 
@@ -117,8 +130,18 @@ def _log_name(log) -> str:
     return " ".join(str(p) for p in log)
 
 
-def run_analysis(log, out: Path, params, cfg, fmap, csv: bool, figure: bool, progress=None, chunk: int | None = None,
-                 units: OutputUnits = SI):
+def run_analysis(
+    log,
+    out: Path,
+    params,
+    cfg,
+    fmap,
+    csv: bool,
+    figure: bool,
+    progress=None,
+    chunk: int | None = None,
+    units: OutputUnits = SI,
+):
     """The log through the analysis, every output written in ``out`` (CSVs and the figure in
     ``units``). Returns (result, read stats, t0 of the log [s])."""
 
@@ -141,8 +164,14 @@ def run_analysis(log, out: Path, params, cfg, fmap, csv: bool, figure: bool, pro
         # the analysis' own observe/detect time was spent inside the read/write loop;
         # read = the log source's own time + decode (CDR to arrays) + align
         dec, ali = stats.get("decode_s", 0.0), stats.get("align_s", 0.0)
-        res.summary["timing_s"] = {"read": round(timing["read"] - dec - ali, 3), "decode": round(dec, 3), "align": round(ali, 3),
-                                   **res.summary["timing_s"], "write": round(timing["write"], 3), "figure": round(timing["figure"], 3)}
+        res.summary["timing_s"] = {
+            "read": round(timing["read"] - dec - ali, 3),
+            "decode": round(dec, 3),
+            "align": round(ali, 3),
+            **res.summary["timing_s"],
+            "write": round(timing["write"], 3),
+            "figure": round(timing["figure"], 3),
+        }
         res.summary["outputs"] = {"results_mcap_messages": n_results}
         return res, t_start
 
@@ -158,8 +187,14 @@ def analyze_log(log, out: Path, params, cfg, fmap, csv: bool, figure: bool, prog
     log = Path(log) if isinstance(log, str) else log
     res, stats, t_start = run_analysis(log, out, params, cfg, fmap, csv, figure, progress, units=units)
     n_results = res.summary.pop("outputs")["results_mcap_messages"]
-    res.summary["source"] = {"log": _log_name(log), "messages": stats["messages"], "skipped_messages": stats["skipped_messages"]}
-    res.summary["warnings"] = list(stats.get("warnings", []))  # implausible or assumed units (the console prints them too)
+    res.summary["source"] = {
+        "log": _log_name(log),
+        "messages": stats["messages"],
+        "skipped_messages": stats["skipped_messages"],
+    }
+    res.summary["warnings"] = list(
+        stats.get("warnings", [])
+    )  # implausible or assumed units (the console prints them too)
     if stats.get("skipped_rows"):
         res.summary["source"]["skipped_rows"] = stats["skipped_rows"]
     if stats.get("late_samples"):

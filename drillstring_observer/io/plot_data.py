@@ -133,8 +133,22 @@ class StatsTrack:
 
     @staticmethod
     def _reduce(stats: list[WindowStats], width: int) -> dict[str, np.ndarray]:
-        rows = np.array([(s.time, s.ssi, s.stick_fraction, s.min_bit_speed, s.max_bit_speed, s.mean_bit_speed,
-                          s.mean_surface_speed, SEVERITY_LEVEL.get(s.severity, 0)) for s in stats], dtype=float)
+        rows = np.array(
+            [
+                (
+                    s.time,
+                    s.ssi,
+                    s.stick_fraction,
+                    s.min_bit_speed,
+                    s.max_bit_speed,
+                    s.mean_bit_speed,
+                    s.mean_surface_speed,
+                    SEVERITY_LEVEL.get(s.severity, 0),
+                )
+                for s in stats
+            ],
+            dtype=float,
+        )
         r = rows.reshape(-1, width, rows.shape[1])
         col = dict(zip(("t", "ssi", "sf", "bmin", "bmax", "bmean", "smean", "level"), np.moveaxis(r, 2, 0)))
         out = {"t0": col["t"][:, 0], "t1": col["t"][:, -1], "level": col["level"].max(axis=1)}
@@ -156,7 +170,21 @@ class StatsTrack:
         parts = list(self.parts)
         if self.pending:
             parts.append(self._reduce(self.pending, len(self.pending)))
-        keys = ("t0", "t1", "level", "ssi", "sf", "bmean", "smean", "ssi_lo", "ssi_hi", "sf_lo", "sf_hi", "bmin", "bmax")
+        keys = (
+            "t0",
+            "t1",
+            "level",
+            "ssi",
+            "sf",
+            "bmean",
+            "smean",
+            "ssi_lo",
+            "ssi_hi",
+            "sf_lo",
+            "sf_hi",
+            "bmin",
+            "bmax",
+        )
         out = {k: np.concatenate([p[k] for p in parts]) if parts else np.zeros(0) for k in keys}
         out["t"] = 0.5 * (out["t0"] + out["t1"])
         return out
@@ -242,8 +270,12 @@ class Plot:
             return np.where(skipped, np.nan, y)
 
         curves = {
-            "surface": shown(sig.surface_speed), "voltage": shown(sig.motor_voltage), "surface_torque": shown(sig.surface_torque),
-            "bit_true": sig.bit_speed_true, "bit_measured": sig.bit_speed_measured, "tob_true": sig.torque_on_bit_true,
+            "surface": shown(sig.surface_speed),
+            "voltage": shown(sig.motor_voltage),
+            "surface_torque": shown(sig.surface_torque),
+            "bit_true": sig.bit_speed_true,
+            "bit_measured": sig.bit_speed_measured,
+            "tob_true": sig.torque_on_bit_true,
         }
         if part.z is not None:
             curves["bit_est"] = part.z[:, names.index("bit_speed")]

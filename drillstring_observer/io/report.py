@@ -22,9 +22,28 @@ from drillstring_observer.io.summary_json import write_summary
 
 _spans = spans  # the name the tests knew
 
-__all__ = ["FIELD", "PLOT_BUCKETS", "RESULTS_CHUNK", "SI", "Envelope", "EstimatesCsv", "OutputUnits", "Plot", "ResultsMcap",
-           "draw_report", "envelope", "parts_of", "robust_limits", "spans", "write_estimates_csv", "write_events_csv",
-           "write_phases_csv", "write_report_png", "write_results_mcap", "write_summary"]
+__all__ = [
+    "FIELD",
+    "PLOT_BUCKETS",
+    "RESULTS_CHUNK",
+    "SI",
+    "Envelope",
+    "EstimatesCsv",
+    "OutputUnits",
+    "Plot",
+    "ResultsMcap",
+    "draw_report",
+    "envelope",
+    "parts_of",
+    "robust_limits",
+    "spans",
+    "write_estimates_csv",
+    "write_events_csv",
+    "write_phases_csv",
+    "write_report_png",
+    "write_results_mcap",
+    "write_summary",
+]
 
 
 def parts_of(res: AnalysisResult):

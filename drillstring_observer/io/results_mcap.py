@@ -31,8 +31,13 @@ class ResultsMcap:
         self.names = list(names)
         self.fh = open_output(path, "wb")
         try:
-            self.w = w = BlockWriter(self.fh, profile="ros2", library="drillstring_monitor analyze", chunk_size=RESULTS_CHUNK,
-                                           level=RESULTS_LEVEL)
+            self.w = w = BlockWriter(
+                self.fh,
+                profile="ros2",
+                library="drillstring_monitor analyze",
+                chunk_size=RESULTS_CHUNK,
+                level=RESULTS_LEVEL,
+            )
             js = w.register_schema(T.JOINT_STATE, "ros2msg", message_definition(T.JOINT_STATE).encode())
             da = w.register_schema(T.DIAGNOSTIC_ARRAY, "ros2msg", message_definition(T.DIAGNOSTIC_ARRAY).encode())
             meta = {"offered_qos_profiles": SENSOR_QOS_YAML}
@@ -55,7 +60,9 @@ class ResultsMcap:
             return
         names = self.names
         iw, ib, it = names.index("twist"), names.index("bit_speed"), names.index("torque_on_bit")
-        bit = encode_joint_states_array(t_ns, T.FRAME_ID, [T.BIT_JOINT], [np.full(t_ns.size, np.nan) - z[:, iw]], [z[:, ib]], [z[:, it]])
+        bit = encode_joint_states_array(
+            t_ns, T.FRAME_ID, [T.BIT_JOINT], [np.full(t_ns.size, np.nan) - z[:, iw]], [z[:, ib]], [z[:, it]]
+        )
         state = encode_joint_states_array(t_ns, T.FRAME_ID, names, [z[:, j] for j in range(len(names))], None, None)
         # events due in this part: after the first sample at or past their time
         due = []

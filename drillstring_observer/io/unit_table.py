@@ -18,8 +18,16 @@ FT_LBF = 1.3558179483314004  # N·m
 
 UNITS: dict[str, dict[str, float]] = {
     # quantity: {normalised unit: scale to SI}
-    "rotation": {"rad/s": 1.0, "rpm": 2 * math.pi / 60, "r/min": 2 * math.pi / 60, "rev/min": 2 * math.pi / 60,
-                 "c/s": 2 * math.pi, "hz": 2 * math.pi, "rps": 2 * math.pi, "deg/s": math.pi / 180},
+    "rotation": {
+        "rad/s": 1.0,
+        "rpm": 2 * math.pi / 60,
+        "r/min": 2 * math.pi / 60,
+        "rev/min": 2 * math.pi / 60,
+        "c/s": 2 * math.pi,
+        "hz": 2 * math.pi,
+        "rps": 2 * math.pi,
+        "deg/s": math.pi / 180,
+    },
     "torque": {"n.m": 1.0, "kn.m": 1e3, "ft.lbf": FT_LBF, "kft.lbf": 1e3 * FT_LBF},
     "current": {"a": 1.0, "ka": 1e3, "ma": 1e-3},
     "voltage": {"v": 1.0, "kv": 1e3},
@@ -27,14 +35,46 @@ UNITS: dict[str, dict[str, float]] = {
     "time": {"s": 1.0, "ms": 1e-3},
 }
 SI = {"rotation": "rad/s", "torque": "N·m", "current": "A", "voltage": "V", "force": "N", "time": "s"}
-QUANTITY = {"surface_speed": "rotation", "bit_speed": "rotation", "surface_torque": "torque", "torque_on_bit": "torque",
-            "motor_current": "current", "motor_voltage": "voltage", "weight_on_bit": "force"}
-_ALIASES = {"nm": "n.m", "n-m": "n.m", "knm": "kn.m", "kn-m": "kn.m",
-            "ft-lb": "ft.lbf", "ft.lb": "ft.lbf", "ftlb": "ft.lbf", "ft-lbf": "ft.lbf", "lbf.ft": "ft.lbf",
-            "kft-lb": "kft.lbf", "kft.lb": "kft.lbf", "kft-lbf": "kft.lbf", "kftlb": "kft.lbf",
-            "rad/sec": "rad/s", "radps": "rad/s", "1/s": "hz", "cps": "c/s", "rev/s": "rps", "r/s": "rps",
-            "amp": "a", "amps": "a", "volt": "v", "volts": "v", "ton": "tonne", "tonnes": "tonne", "kip": "klbf",
-            "kips": "klbf", "sec": "s", "msec": "ms"}
+QUANTITY = {
+    "surface_speed": "rotation",
+    "bit_speed": "rotation",
+    "surface_torque": "torque",
+    "torque_on_bit": "torque",
+    "motor_current": "current",
+    "motor_voltage": "voltage",
+    "weight_on_bit": "force",
+}
+_ALIASES = {
+    "nm": "n.m",
+    "n-m": "n.m",
+    "knm": "kn.m",
+    "kn-m": "kn.m",
+    "ft-lb": "ft.lbf",
+    "ft.lb": "ft.lbf",
+    "ftlb": "ft.lbf",
+    "ft-lbf": "ft.lbf",
+    "lbf.ft": "ft.lbf",
+    "kft-lb": "kft.lbf",
+    "kft.lb": "kft.lbf",
+    "kft-lbf": "kft.lbf",
+    "kftlb": "kft.lbf",
+    "rad/sec": "rad/s",
+    "radps": "rad/s",
+    "1/s": "hz",
+    "cps": "c/s",
+    "rev/s": "rps",
+    "r/s": "rps",
+    "amp": "a",
+    "amps": "a",
+    "volt": "v",
+    "volts": "v",
+    "ton": "tonne",
+    "tonnes": "tonne",
+    "kip": "klbf",
+    "kips": "klbf",
+    "sec": "s",
+    "msec": "ms",
+}
 
 
 def normalise(unit: str) -> str:
@@ -50,6 +90,8 @@ def conversion(signal: str, unit: str, where: str) -> float:
     table = UNITS[quantity]
     u = normalise(unit)
     if u not in table:
-        raise ConfigError(f"{where}: unit {unit!r} is not a {quantity} unit this reader knows "
-                          f"(known: {', '.join(table)}; or give scale:)")
+        raise ConfigError(
+            f"{where}: unit {unit!r} is not a {quantity} unit this reader knows "
+            f"(known: {', '.join(table)}; or give scale:)"
+        )
     return table[u]

@@ -44,7 +44,9 @@ def stated(spec: SignalSpec) -> bool:
 
 
 def _name(spec: SignalSpec) -> str:
-    return f"signal {spec.name} ({spec.where()}, " + (f"unit {spec.unit}" if spec.unit else f"scale {spec.scale:g}") + ")"
+    return (
+        f"signal {spec.name} ({spec.where()}, " + (f"unit {spec.unit}" if spec.unit else f"scale {spec.scale:g}") + ")"
+    )
 
 
 def assumed_si(path: Path | str, specs: Mapping[str, SignalSpec]) -> list[str]:
@@ -52,8 +54,10 @@ def assumed_si(path: Path | str, specs: Mapping[str, SignalSpec]) -> list[str]:
     out = []
     for name, spec in specs.items():
         if name in QUANTITY and not stated(spec):
-            out.append(f"{path}: signal {name} ({spec.where()}) has no unit and no scale: "
-                       f"SI ({SI[QUANTITY[name]]}) assumed (give unit: in the map)")
+            out.append(
+                f"{path}: signal {name} ({spec.where()}) has no unit and no scale: "
+                f"SI ({SI[QUANTITY[name]]}) assumed (give unit: in the map)"
+            )
     return out
 
 
@@ -75,6 +79,8 @@ def check_units(path: Path | str, specs: Mapping[str, SignalSpec], values: dict[
                 raise BagError(f"{text} (state the unit: {fix}; unit: {unit} keeps the values and warns)")
             warnings.append(f"{text}; analysed as stated")
         elif name == "surface_torque" and 0 < med < MIN_SURFACE_TORQUE:
-            warnings.append(f"{path}: {_name(spec)}: median |value| {med:.3g} N·m is small for a drill string "
-                            "(a laboratory rig? kN·m needs unit: kN.m)")
+            warnings.append(
+                f"{path}: {_name(spec)}: median |value| {med:.3g} N·m is small for a drill string "
+                "(a laboratory rig? kN·m needs unit: kN.m)"
+            )
     return warnings

@@ -79,7 +79,11 @@ class Advisor:
             if m is not None and m.params == params and m.covers(wob):
                 return
             want = self._want
-            if want is not None and want[1] == params and want[3] * self.map_cfg.low <= wob <= want[3] * self.map_cfg.high:
+            if (
+                want is not None
+                and want[1] == params
+                and want[3] * self.map_cfg.low <= wob <= want[3] * self.map_cfg.high
+            ):
                 return  # being computed
             self._gen += 1
             self.map = AdviceMap.empty(params, wob, self.map_cfg, self.cfg)
@@ -108,8 +112,12 @@ class Advisor:
         """A fresh interpreter running ``_serve`` (no fork of a process with DDS threads, and none
         of the parent's main module run again), on the parent's import path."""
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p and os.path.isdir(p))}
-        self._worker = subprocess.Popen([sys.executable, "-m", "drillstring_observer.ros.advisor"], stdin=subprocess.PIPE,
-                                        stdout=subprocess.PIPE, env=env)
+        self._worker = subprocess.Popen(
+            [sys.executable, "-m", "drillstring_observer.ros.advisor"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            env=env,
+        )
 
     def _row(self, gen: int, i: int, args: tuple):
         """Row ``i`` of map ``gen``, from the worker process (or computed here without one)."""
@@ -131,7 +139,9 @@ class Advisor:
             raise RuntimeError(f"the advisor's worker answered row {j} of map {g} for row {i} of map {gen}")
         return row
 
-    def _compute(self, gen: int, params: DrillStringParams, voltage: float, wob: float, wobs: tuple[float, ...]) -> None:
+    def _compute(
+        self, gen: int, params: DrillStringParams, voltage: float, wob: float, wobs: tuple[float, ...]
+    ) -> None:
         """The rows of map ``gen``, in ``row_order``; stops when a newer map is wanted."""
         done: dict[int, float] = {}
         for i in row_order(np.asarray(wobs), wob):

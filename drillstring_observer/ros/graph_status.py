@@ -38,12 +38,22 @@ def _message_types() -> dict[str, type]:
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import BatteryState, JointState
 
-    return {T.JOINT_STATE: JointState, T.BATTERY_STATE: BatteryState, T.WRENCH_STAMPED: WrenchStamped,
-            T.DIAGNOSTIC_ARRAY: DiagnosticArray, "rosgraph_msgs/msg/Clock": Clock}
+    return {
+        T.JOINT_STATE: JointState,
+        T.BATTERY_STATE: BatteryState,
+        T.WRENCH_STAMPED: WrenchStamped,
+        T.DIAGNOSTIC_ARRAY: DiagnosticArray,
+        "rosgraph_msgs/msg/Clock": Clock,
+    }
 
 
 def ours(topic: str) -> bool:
-    return topic in T.SIMULATOR_TOPICS or topic in T.OBSERVER_TOPICS or topic.startswith("/drillstring/") or topic == T.DIAGNOSTICS
+    return (
+        topic in T.SIMULATOR_TOPICS
+        or topic in T.OBSERVER_TOPICS
+        or topic.startswith("/drillstring/")
+        or topic == T.DIAGNOSTICS
+    )
 
 
 def _graph_topics(node) -> dict[str, str]:
@@ -91,7 +101,9 @@ def _subscribe(node, topics: dict[str, str], seen: dict[str, Seen]) -> dict[str,
     return seen
 
 
-def collect(window: float, rclpy_args: list[str] | None = None, context=None, discovery: float = 8.0) -> tuple[int, dict[str, Seen]]:
+def collect(
+    window: float, rclpy_args: list[str] | None = None, context=None, discovery: float = 8.0
+) -> tuple[int, dict[str, Seen]]:
     """(ROS domain, what each of our topics delivered in ``window`` s after discovery)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -106,8 +118,10 @@ def collect(window: float, rclpy_args: list[str] | None = None, context=None, di
         ex.add_node(node)
         topics = _discover(ex, node, discovery)
         if not topics:
-            raise DrillstringError(f"no drillstring topics on ROS domain {ctx.get_domain_id()} within {discovery:g} s (nothing running, or another "
-                                   "ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE than the nodes')")
+            raise DrillstringError(
+                f"no drillstring topics on ROS domain {ctx.get_domain_id()} within {discovery:g} s (nothing running, or another "
+                "ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE than the nodes')"
+            )
         seen = _subscribe(node, topics, {})
         start = time.monotonic()
         since = dict.fromkeys(seen, start)
@@ -186,8 +200,7 @@ def _health_lines(s: Seen | None) -> list[str]:
     lines = ["health (/diagnostics):"]
     for name in order:
         st = s.health[name]
-        lines.append(f"  {name}: {_level(st)} {st.message}"
-                     + (f" ({_values(st)})" if st.values else ""))
+        lines.append(f"  {name}: {_level(st)} {st.message}" + (f" ({_values(st)})" if st.values else ""))
     return lines
 
 

@@ -22,7 +22,9 @@ from drillstring_sim.ros import messages as M
 def check_lag(lag: float, design: str) -> None:
     """Refuse a lag the node cannot serve (ConfigError naming the parameter)."""
     if lag > 0.0 and design != "kalman":
-        raise ConfigError(f"lag {lag:g} s needs design 'kalman' (the smoother uses its covariances), got design {design!r}")
+        raise ConfigError(
+            f"lag {lag:g} s needs design 'kalman' (the smoother uses its covariances), got design {design!r}"
+        )
 
 
 class LaggedOutput:
@@ -58,5 +60,7 @@ class LaggedOutput:
                 self.top_angles.popleft()
             angle = self.top_angles.popleft()[1]
             if np.all(np.isfinite(xs)):
-                self.pub.publish(M.bit_joint_state(M.header(t), angle - float(xs[0]), float(xs[self.bit]), float(xs[-1])))
+                self.pub.publish(
+                    M.bit_joint_state(M.header(t), angle - float(xs[0]), float(xs[self.bit]), float(xs[-1]))
+                )
                 self.published += 1

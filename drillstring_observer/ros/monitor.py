@@ -32,7 +32,9 @@ def _spin_until(executor, done, timeout: float) -> bool:
 STALL_S, CAP_S = 60.0, 900.0  # the demo gives up when no sample is simulated for 60 s, or after 15 min
 
 
-def record_demo(bag_dir: Path, scenario: str, duration: float, real_time_factor: float, rclpy_args: list[str]) -> tuple[list, dict, dict, float]:
+def record_demo(
+    bag_dir: Path, scenario: str, duration: float, real_time_factor: float, rclpy_args: list[str]
+) -> tuple[list, dict, dict, float]:
     """Simulate ``duration`` s of ``scenario`` live, observe and record it into ``bag_dir``;
     the stick-slip events the live observer raised, what was published ({topic: messages}: the
     simulator's samples on each of its topics, the observer's estimates), what the recorder
@@ -50,7 +52,9 @@ def record_demo(bag_dir: Path, scenario: str, duration: float, real_time_factor:
     rclpy.init(args=rclpy_args, context=ctx)
     nodes = []
     try:
-        sim = SimulatorNode(scenario, 100.0, 1e-3, duration, real_time_factor, paused=True, context=ctx, parameter_overrides=DEMO_NOISE)
+        sim = SimulatorNode(
+            scenario, 100.0, 1e-3, duration, real_time_factor, paused=True, context=ctx, parameter_overrides=DEMO_NOISE
+        )
         obs = ObserverNode(context=ctx, parameter_overrides=SIM_TIME)
         rec = RecorderNode(str(bag_dir), force=True, context=ctx, parameter_overrides=SIM_TIME)
         nodes = [sim, obs, rec]
@@ -58,8 +62,11 @@ def record_demo(bag_dir: Path, scenario: str, duration: float, real_time_factor:
         for n in nodes:
             ex.add_node(n)
         _wait_for_recorder(ex, rec)
-        print(f"demo: {sim.scenario.name} scenario, {duration:g} s simulated at {real_time_factor:g}x real time "
-              f"(simulator -> observer -> recorder on ROS domain {ctx.get_domain_id()}) ...", flush=True)
+        print(
+            f"demo: {sim.scenario.name} scenario, {duration:g} s simulated at {real_time_factor:g}x real time "
+            f"(simulator -> observer -> recorder on ROS domain {ctx.get_domain_id()}) ...",
+            flush=True,
+        )
         finished = _simulate(ex, sim, obs, rec)
         live_events = list(obs.detector.events)
         published = {**{t: sim.k for t in T.SIMULATOR_TOPICS}, T.ESTIMATE_BIT: obs.published}
@@ -101,7 +108,11 @@ def _simulate(ex, sim, obs, rec) -> bool:
     sim.resume()
     _spin_until(ex, done_or_stalled, CAP_S)
     last = T.TRUTH_BIT
-    _spin_until(ex, lambda: rec.counts.get(last, 0) >= sim.k and rec.counts.get(T.ESTIMATE_BIT, 0) >= obs.published >= sim.k - 5, 60.0)
+    _spin_until(
+        ex,
+        lambda: rec.counts.get(last, 0) >= sim.k and rec.counts.get(T.ESTIMATE_BIT, 0) >= obs.published >= sim.k - 5,
+        60.0,
+    )
     _spin_until(ex, lambda: False, 0.3)
     return bool(sim.finished)
 
@@ -112,6 +123,12 @@ def run(scenario: str, real_time_factor: float, rclpy_args: list[str]) -> int:
     from drillstring_sim.ros.process import spin_main
     from drillstring_sim.ros.simulator_node import SimulatorNode
 
-    return spin_main("drillstring_monitor", lambda: [SimulatorNode(scenario, 100.0, 1e-3, 0.0, real_time_factor),
-                                                    ObserverNode(parameter_overrides=SIM_TIME)],
-                     rclpy_args, multithreaded=True)
+    return spin_main(
+        "drillstring_monitor",
+        lambda: [
+            SimulatorNode(scenario, 100.0, 1e-3, 0.0, real_time_factor),
+            ObserverNode(parameter_overrides=SIM_TIME),
+        ],
+        rclpy_args,
+        multithreaded=True,
+    )

@@ -86,7 +86,9 @@ class ObserverHealth:
             if observer.nominal is None:
                 return
             o = observer.options
-            self.monitor = InnovationMonitor(observer.design, observer.nominal, o.timeout, o.jitter, window=CREDIBILITY_WINDOW)
+            self.monitor = InnovationMonitor(
+                observer.design, observer.nominal, o.timeout, o.jitter, window=CREDIBILITY_WINDOW
+            )
         self.monitor.step(t_ns, u, y, z)
 
     def credibility(self) -> Credibility | None:
@@ -97,9 +99,14 @@ def credibility_values(c: Credibility | None) -> dict[str, str]:
     """The credibility as diagnostic key/values."""
     if c is None:
         return {"estimate_credible": "not judged", "credibility": "no estimate yet"}
-    out = {"estimate_credible": {True: "yes", False: "no", None: "not judged"}[c.credible], "credibility": c.reason,
-           "innovation_samples": str(c.samples), "innovation_effective_samples": f"{c.effective_samples:.0f}",
-           "innovation_nis": f"{c.nis:.4g}", "innovation_nis_bound": f"{c.nis_bound:.4g}"}
+    out = {
+        "estimate_credible": {True: "yes", False: "no", None: "not judged"}[c.credible],
+        "credibility": c.reason,
+        "innovation_samples": str(c.samples),
+        "innovation_effective_samples": f"{c.effective_samples:.0f}",
+        "innovation_nis": f"{c.nis:.4g}",
+        "innovation_nis_bound": f"{c.nis_bound:.4g}",
+    }
     for name, v in c.innovation_rms.items():
         out[f"innovation_rms_{name}"] = f"{v:.4g}"
         out[f"innovation_model_std_{name}"] = f"{c.model_std[name]:.4g}"
@@ -119,7 +126,9 @@ def input_type_problems(node) -> list[str]:
             continue
         for info in infos:
             if info.topic_type != expect:
-                problems.append(f"{info.node_name or 'a node'} publishes {info.topic_type} on {topic} (expected {expect})")
+                problems.append(
+                    f"{info.node_name or 'a node'} publishes {info.topic_type} on {topic} (expected {expect})"
+                )
     return problems
 
 
@@ -131,7 +140,9 @@ def _no_power(node, h: ObserverHealth, power_age: float, now: float) -> str:
     return msg
 
 
-def level_and_message(node, h: ObserverHealth, now: float, cred: Credibility | None, new_skips: Counter, new_resets: Counter):
+def level_and_message(
+    node, h: ObserverHealth, now: float, cred: Credibility | None, new_skips: Counter, new_resets: Counter
+):
     """The status level and message, the most urgent first."""
     wrong = input_type_problems(node)
     age = math.inf if node._last_rx is None else now - node._last_rx
@@ -139,8 +150,13 @@ def level_and_message(node, h: ObserverHealth, now: float, cred: Credibility | N
     if wrong:
         return DiagnosticStatus.ERROR, "wrong message type: " + "; ".join(wrong)
     if node._last_rx is None:
-        topics = [node.get_parameter("joint_states_topic").value] + ([node.get_parameter("power_topic").value] if node.variant == "current" else [])
-        return DiagnosticStatus.OK, f"waiting for input on {' and '.join(topics)} (no sample yet, {now - h.started:.0f} s)"
+        topics = [node.get_parameter("joint_states_topic").value] + (
+            [node.get_parameter("power_topic").value] if node.variant == "current" else []
+        )
+        return (
+            DiagnosticStatus.OK,
+            f"waiting for input on {' and '.join(topics)} (no sample yet, {now - h.started:.0f} s)",
+        )
     if age > node.sensor_timeout:
         return DiagnosticStatus.STALE, f"no input for {age:.1f} s"
     if node.variant == "current" and power_age > node.sensor_timeout:
@@ -148,9 +164,13 @@ def level_and_message(node, h: ObserverHealth, now: float, cred: Credibility | N
     if cred is not None and cred.credible is False:
         return DiagnosticStatus.WARN, f"{cred.reason} (observer {node.design.label}, last {CREDIBILITY_WINDOW:g} s)"
     if new_skips:
-        return DiagnosticStatus.WARN, "samples rejected in the last second: " + ", ".join(f"{n} {r}" for r, n in new_skips.most_common())
+        return DiagnosticStatus.WARN, "samples rejected in the last second: " + ", ".join(
+            f"{n} {r}" for r, n in new_skips.most_common()
+        )
     if new_resets:
-        return DiagnosticStatus.WARN, "observer re-initialised: " + ", ".join(f"{r.replace('_', ' ')}" for r in new_resets)
+        return DiagnosticStatus.WARN, "observer re-initialised: " + ", ".join(
+            f"{r.replace('_', ' ')}" for r in new_resets
+        )
     return DiagnosticStatus.OK, "estimating"
 
 
@@ -168,24 +188,34 @@ def observer_status(node, h: ObserverHealth, name: str) -> DiagnosticStatus:
     age = math.inf if node._last_rx is None else now - node._last_rx
     surface = h.rates.rate("surface", now)
     stamp_rate = h.rates.stamp_rate("surface", now)
-    values = {"input_rate_hz": f"{surface:g}", "surface_rate_hz": f"{surface:g}",
-              "sample_rate_hz": "-" if math.isnan(stamp_rate) else f"{stamp_rate:.4g}"}
+    values = {
+        "input_rate_hz": f"{surface:g}",
+        "surface_rate_hz": f"{surface:g}",
+        "sample_rate_hz": "-" if math.isnan(stamp_rate) else f"{stamp_rate:.4g}",
+    }
     if node.variant == "current":
         values["power_rate_hz"] = f"{h.rates.rate('power', now):g}"
-    values.update({
-        "last_sample_age_s": "inf" if age == math.inf else f"{age:.3f}",
-        "samples_estimated": str(node.published),
-        "samples_skipped": str(sum(skipped.values())),
-        "unpaired": str(node.unpaired),
-        "resets": str(sum(resets.values())),
-        "design": node.design.label,
-        "variant": node.variant,
-        "stick_slip": node.detector.severity,
-        **credibility_values(cred),
-    })
+    values.update(
+        {
+            "last_sample_age_s": "inf" if age == math.inf else f"{age:.3f}",
+            "samples_estimated": str(node.published),
+            "samples_skipped": str(sum(skipped.values())),
+            "unpaired": str(node.unpaired),
+            "resets": str(sum(resets.values())),
+            "design": node.design.label,
+            "variant": node.variant,
+            "stick_slip": node.detector.severity,
+            **credibility_values(cred),
+        }
+    )
     for reason, n in sorted(skipped.items()):
         values[f"skipped_{reason}"] = str(n)
     for reason, n in sorted(resets.items()):
         values[f"reset_{reason}"] = str(n)
-    return DiagnosticStatus(level=level, name=name, message=msg, hardware_id="drill_string",
-                            values=[KeyValue(key=k, value=v) for k, v in values.items()])
+    return DiagnosticStatus(
+        level=level,
+        name=name,
+        message=msg,
+        hardware_id="drill_string",
+        values=[KeyValue(key=k, value=v) for k, v in values.items()],
+    )

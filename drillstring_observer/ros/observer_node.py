@@ -45,8 +45,14 @@ class ObserverNode(Node):
     # and a detector that kept them all grew by ~30 a second at 1 kHz, ~500 MB a day
     KEPT_STATS = 4096
 
-    def __init__(self, design: str = PARAMS.default("design"), poles: str = PARAMS.default("poles"),
-                 variant: str = PARAMS.default("variant"), params_file: str = PARAMS.default("params_file"), **kwargs) -> None:
+    def __init__(
+        self,
+        design: str = PARAMS.default("design"),
+        poles: str = PARAMS.default("poles"),
+        variant: str = PARAMS.default("variant"),
+        params_file: str = PARAMS.default("params_file"),
+        **kwargs,
+    ) -> None:
         super().__init__(NODE_NAME, **kwargs)
         PARAMS.declare(self, {"design": design, "poles": poles, "variant": variant, "params_file": params_file})
         self.health = ObserverHealth()
@@ -67,8 +73,12 @@ class ObserverNode(Node):
         self.pub_status = self.create_publisher(JointState, T.STICK_SLIP_STATUS, LATCHED_LAST)
         self.pub_diag = self.create_publisher(DiagnosticArray, T.DIAGNOSTICS, RELIABLE)
         qos = sensor_qos(bool(self.get_parameter("reliable_input").value))
-        self.sub_top = self.create_subscription(JointState, self.get_parameter("joint_states_topic").value, self._on_top, qos)
-        self.sub_power = self.create_subscription(BatteryState, self.get_parameter("power_topic").value, self._on_power, qos)
+        self.sub_top = self.create_subscription(
+            JointState, self.get_parameter("joint_states_topic").value, self._on_top, qos
+        )
+        self.sub_power = self.create_subscription(
+            BatteryState, self.get_parameter("power_topic").value, self._on_power, qos
+        )
         self.sub_wob = self.create_subscription(WrenchStamped, T.WEIGHT_ON_BIT, self._on_wob, qos)
         self.advisor = Advisor()
         self._voltage = self._wob = math.nan  # the operating point the advice is for (V, kg)
@@ -81,7 +91,17 @@ class ObserverNode(Node):
 
     # ------------------------------------------------------------------ configuration
     def _values(self, changes: dict) -> dict:
-        names = ("design", "poles", "variant", "params_file", "sensor_timeout", "sample_period", "lag", *KALMAN_PARAMS, *DETECTOR_PARAMS)
+        names = (
+            "design",
+            "poles",
+            "variant",
+            "params_file",
+            "sensor_timeout",
+            "sample_period",
+            "lag",
+            *KALMAN_PARAMS,
+            *DETECTOR_PARAMS,
+        )
         vals = {n: self.get_parameter(n).value for n in names}
         vals.update(changes)
         return vals
@@ -124,7 +144,9 @@ class ObserverNode(Node):
         names = {p.name for p in params}
         if names - {"pair_tolerance"}:
             self._build(self._values({}))
-            self.get_logger().info(f"reconfigured ({', '.join(sorted(names))}): observer {self.design.label} ({self.variant}), state re-initialised")
+            self.get_logger().info(
+                f"reconfigured ({', '.join(sorted(names))}): observer {self.design.label} ({self.variant}), state re-initialised"
+            )
         self.pair_tolerance_ns = int(self.get_parameter("pair_tolerance").value * 1e9)
 
     # ------------------------------------------------------------------ input
@@ -161,7 +183,12 @@ class ObserverNode(Node):
         self._received("power", M.stamp_ns(msg.header.stamp))
         self._last_power = self._last_rx
         self._voltage = float(msg.voltage)
-        self._pair(self._pending_power, self._pending_top, (M.stamp_ns(msg.header.stamp), float(msg.voltage), float(msg.current)), top=False)
+        self._pair(
+            self._pending_power,
+            self._pending_top,
+            (M.stamp_ns(msg.header.stamp), float(msg.voltage), float(msg.current)),
+            top=False,
+        )
 
     def _pair(self, mine: deque, other: deque, item: tuple, top: bool) -> None:
         t = item[0]
@@ -214,7 +241,7 @@ class ObserverNode(Node):
     def _publish_events(self) -> None:
         """The detector's new events on /drillstring/stick_slip (with the advice while stick-slip
         lasts), and on the console."""
-        new = self.detector.events[self._n_events:]
+        new = self.detector.events[self._n_events :]
         self._n_events = len(self.detector.events)
         if not new:
             return
@@ -235,12 +262,20 @@ class ObserverNode(Node):
         self._publish_events()
         st = self.detector.latest
         nan = math.nan
-        values = (nan, nan, nan, nan, nan) if st is None else (st.ssi, st.stick_fraction, st.period, st.min_bit_speed, st.max_bit_speed)
+        values = (
+            (nan, nan, nan, nan, nan)
+            if st is None
+            else (st.ssi, st.stick_fraction, st.period, st.min_bit_speed, st.max_bit_speed)
+        )
         level = float(SEVERITIES.index(self.detector.severity))
         t_ns = int(round(st.time * 1e9)) if st is not None else (self._last_stamp or 0)
         adv = self.advisor.current()
-        extra = (nan, nan) if adv is None or self.detector.severity == "none" else (adv.motor_voltage, adv.weight_on_bit)
-        self.pub_status.publish(JointState(header=M.header(t_ns), name=list(T.STATUS_FIELDS), position=[*map(float, values), level, *extra]))
+        extra = (
+            (nan, nan) if adv is None or self.detector.severity == "none" else (adv.motor_voltage, adv.weight_on_bit)
+        )
+        self.pub_status.publish(
+            JointState(header=M.header(t_ns), name=list(T.STATUS_FIELDS), position=[*map(float, values), level, *extra])
+        )
 
     # ------------------------------------------------------------------ health
     def _diagnostics(self) -> None:
@@ -255,6 +290,10 @@ def event_status(e: Event, advice: Advice | None = None) -> DiagnosticStatus:
     ``advice``) when there is one."""
     level, msg = event_message(e)
     values = {**event_values(e), **(advice.values() if advice is not None else {})}
-    return DiagnosticStatus(level=(DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)[level], name=f"{NODE_NAME}: stick-slip",
-                            message=msg, hardware_id="drill_string", values=[KeyValue(key=k, value=v) for k, v in values.items()])
-
+    return DiagnosticStatus(
+        level=(DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)[level],
+        name=f"{NODE_NAME}: stick-slip",
+        message=msg,
+        hardware_id="drill_string",
+        values=[KeyValue(key=k, value=v) for k, v in values.items()],
+    )

@@ -28,7 +28,9 @@ def parse_value(text: str):
     if isinstance(value, str) and _FLOAT.match(value.strip()):
         value = float(value)  # YAML 1.1 reads 1e3 as a string
     if value is None or isinstance(value, dict):
-        raise ConfigError(f"value {text!r}: expected a number, true/false, a string or a list, not {type(value).__name__}")
+        raise ConfigError(
+            f"value {text!r}: expected a number, true/false, a string or a list, not {type(value).__name__}"
+        )
     if isinstance(value, list):
         kinds = {type(v) for v in value}
         if len(kinds) > 1 or (kinds and not kinds <= {bool, int, float, str}):
@@ -48,7 +50,9 @@ def _find_node(ex, probe, name: str, timeout: float) -> None:
             return
         if time.monotonic() > end:
             ours = sorted(n for n in names if not n.startswith("/drillstring_set_"))
-            raise ConfigError(f"node {name} not found within {timeout:g} s; on the graph: {', '.join(ours) or 'no nodes'}")
+            raise ConfigError(
+                f"node {name} not found within {timeout:g} s; on the graph: {', '.join(ours) or 'no nodes'}"
+            )
         ex.spin_once(timeout_sec=0.05)
 
 
@@ -74,7 +78,9 @@ def _current(ex, probe, node: str, param: str, timeout: float) -> str:
     return repr(parameter_value_to_python(reply.values[0]))
 
 
-def set_parameter(node: str, param: str, text: str, rclpy_args: list[str] | None = None, timeout: float = 5.0, context=None) -> str:
+def set_parameter(
+    node: str, param: str, text: str, rclpy_args: list[str] | None = None, timeout: float = 5.0, context=None
+) -> str:
     """Set ``param`` of ``node`` to ``text`` read as YAML; the line to print. A node not found, a
     service that does not answer, or a refusal by the node is a ``ConfigError`` naming it."""
     import rclpy

@@ -51,15 +51,25 @@ def header_stamp(data: bytes) -> int | None:
 
 
 class RecorderNode(Node):
-    def __init__(self, output: str, topics: list[str] | None = None, regex: str | None = None, force: bool = False,
-                 max_bag_size: int = 0, max_bag_duration: float = 0.0, **kwargs) -> None:
+    def __init__(
+        self,
+        output: str,
+        topics: list[str] | None = None,
+        regex: str | None = None,
+        force: bool = False,
+        max_bag_size: int = 0,
+        max_bag_duration: float = 0.0,
+        **kwargs,
+    ) -> None:
         super().__init__(NODE_NAME, **kwargs)
         try:
             self.pattern = re.compile(regex) if regex else (None if topics else re.compile(DEFAULT_REGEX))
         except re.error as err:
             raise ConfigError(f"--regex {regex!r}: {err}") from None
         self.wanted = {t if t.startswith("/") else "/" + t for t in (topics or [])}
-        self.bag = BagWriter(output, force=force, max_bag_size=max_bag_size, max_bag_duration=max_bag_duration, flush_period=1.0)
+        self.bag = BagWriter(
+            output, force=force, max_bag_size=max_bag_size, max_bag_duration=max_bag_duration, flush_period=1.0
+        )
         self.output = output
         self.subs: dict[str, object] = {}
         self.counts: dict[str, int] = {}
@@ -94,12 +104,21 @@ class RecorderNode(Node):
                 continue
             reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs)
             transient = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
-                             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
-            offered = [BagQos("reliable" if p.qos_profile.reliability == ReliabilityPolicy.RELIABLE else "best_effort",
-                              "transient_local" if p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL else "volatile",
-                              "keep_last", int(p.qos_profile.depth)) for p in pubs]
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST,
+                depth=10000,
+                reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE,
+            )
+            offered = [
+                BagQos(
+                    "reliable" if p.qos_profile.reliability == ReliabilityPolicy.RELIABLE else "best_effort",
+                    "transient_local" if p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL else "volatile",
+                    "keep_last",
+                    int(p.qos_profile.depth),
+                )
+                for p in pubs
+            ]
             try:
                 self.bag.add_topic(name, types[0], offered)
             except BagError as err:
@@ -107,7 +126,9 @@ class RecorderNode(Node):
                 return
             stamped = has_header(cls)
             self.counts[name] = 0
-            self.subs[name] = self.create_subscription(cls, name, lambda data, n=name, s=stamped: self._on_message(n, s, data), qos, raw=True)
+            self.subs[name] = self.create_subscription(
+                cls, name, lambda data, n=name, s=stamped: self._on_message(n, s, data), qos, raw=True
+            )
             self.get_logger().info(f"recording {name} ({types[0]}, {'reliable' if reliable else 'best effort'})")
 
     def _on_message(self, topic: str, stamped: bool, data: bytes) -> None:
@@ -141,18 +162,29 @@ class RecorderNode(Node):
     def _fail(self, err: Exception) -> None:
         if self.error is None:
             self.error = str(err)
-            self.get_logger().error(f"recording stopped: {err}; what was written before stays readable "
-                                    f"(drillstring_record --repair {self.output})")
+            self.get_logger().error(
+                f"recording stopped: {err}; what was written before stays readable "
+                f"(drillstring_record --repair {self.output})"
+            )
 
     def _diagnostics(self) -> None:
         level = DiagnosticStatus.ERROR if self.error else DiagnosticStatus.OK
         msg = self.error or f"recording {len(self.counts)} topics"
         losses = self.losses()
         if losses and not self.error:
-            level, msg = DiagnosticStatus.WARN, f"samples missing from the stamps of {len(losses)} topic(s): {self.loss_text()}"
+            level, msg = (
+                DiagnosticStatus.WARN,
+                f"samples missing from the stamps of {len(losses)} topic(s): {self.loss_text()}",
+            )
         values = [KeyValue(key=f"count {k}", value=str(v)) for k, v in sorted(self.counts.items())]
-        values += [KeyValue(key=f"{what} {k}", value=str(n)) for k, pair in losses.items() for what, n in zip(("lost", "late"), pair)]
-        st = DiagnosticStatus(level=level, name=f"{NODE_NAME}: bag", message=msg, hardware_id=str(self.output), values=values)
+        values += [
+            KeyValue(key=f"{what} {k}", value=str(n))
+            for k, pair in losses.items()
+            for what, n in zip(("lost", "late"), pair)
+        ]
+        st = DiagnosticStatus(
+            level=level, name=f"{NODE_NAME}: bag", message=msg, hardware_id=str(self.output), values=values
+        )
         self.pub_diag.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()), status=[st]))
 
     def close(self) -> None:
@@ -168,5 +200,6 @@ class RecorderNode(Node):
         if self.losses():
             self.get_logger().warning(f"recorded {total} messages to {self.output}; INCOMPLETE: {self.loss_text()}")
         else:
-            self.get_logger().info(f"recorded {total} messages to {self.output}; no sample missing from the stamped streams")
-
+            self.get_logger().info(
+                f"recorded {total} messages to {self.output}; no sample missing from the stamped streams"
+            )

@@ -52,8 +52,11 @@ def opened(path: Path):
         if salvage is not None:
             if salvage.report.messages == 0:
                 raise BagError(f"{path}: no readable messages ({salvage.report.describe()})")
-            print(f"drillstring_replay: {(salvage.note + '; ') if salvage.note else ''}cut-short log, replaying what was readable: "
-                  f"{salvage.report.describe()}", file=sys.stderr)
+            print(
+                f"drillstring_replay: {(salvage.note + '; ') if salvage.note else ''}cut-short log, replaying what was readable: "
+                f"{salvage.report.describe()}",
+                file=sys.stderr,
+            )
         reader = open_rosbags(log)
         try:
             yield reader
@@ -78,7 +81,9 @@ def latched_topics(path: Path) -> set[str]:
     with opened(path) as reader:
         for c in reader.connections:
             profiles = getattr(c.ext, "offered_qos_profiles", None) or []
-            latched = bool(profiles) and all(getattr(q, "durability", None) == QosDurability.TRANSIENT_LOCAL for q in profiles)
+            latched = bool(profiles) and all(
+                getattr(q, "durability", None) == QosDurability.TRANSIENT_LOCAL for q in profiles
+            )
             out[c.topic] = out.get(c.topic, True) and latched
     return {t for t, v in out.items() if v}
 
@@ -96,8 +101,10 @@ def raw_messages(path: Path, start: float, duration: float, topics: list[str] | 
             except StopIteration:
                 return
             except Exception as err:  # rosbags: CRC mismatch, truncated record, ...
-                raise BagError(f"{path}: damaged after {t if 'conn' in dir() else 'the start'}: {str(err).splitlines()[0] if str(err) else type(err).__name__}"
-                               " (drillstring_record --repair makes it readable)") from None
+                raise BagError(
+                    f"{path}: damaged after {t if 'conn' in dir() else 'the start'}: {str(err).splitlines()[0] if str(err) else type(err).__name__}"
+                    " (drillstring_record --repair makes it readable)"
+                ) from None
             yield conn, t, bytes(raw)
 
 
@@ -122,15 +129,43 @@ def mapped_messages(path: Path | tuple[Path, ...], fmap_path: str, start: float,
             hdr = Header(stamp=st, frame_id=T.FRAME_ID)
             torque = float(sig.surface_torque[k]) if sig.surface_torque is not None else nan
             speed = float(sig.surface_speed[k])
-            yield T.SURFACE_JOINT_STATES, JointState, int(t[k]), JointState(header=hdr, name=[T.TOP_JOINT], position=[nan], velocity=[speed], effort=[torque])
+            yield (
+                T.SURFACE_JOINT_STATES,
+                JointState,
+                int(t[k]),
+                JointState(header=hdr, name=[T.TOP_JOINT], position=[nan], velocity=[speed], effort=[torque]),
+            )
             if sig.motor_current is not None and sig.motor_voltage is not None:
-                yield T.MOTOR_POWER, BatteryState, int(t[k]), BatteryState(
-                    header=hdr, voltage=float(sig.motor_voltage[k]), current=float(sig.motor_current[k]), temperature=nan, charge=nan,
-                    capacity=nan, design_capacity=nan, percentage=nan, present=True)
+                yield (
+                    T.MOTOR_POWER,
+                    BatteryState,
+                    int(t[k]),
+                    BatteryState(
+                        header=hdr,
+                        voltage=float(sig.motor_voltage[k]),
+                        current=float(sig.motor_current[k]),
+                        temperature=nan,
+                        charge=nan,
+                        capacity=nan,
+                        design_capacity=nan,
+                        percentage=nan,
+                        present=True,
+                    ),
+                )
             if sig.bit_speed_true is not None and np.isfinite(sig.bit_speed_true[k]):
                 tob = float(sig.torque_on_bit_true[k]) if sig.torque_on_bit_true is not None else nan
-                yield T.TRUTH_BIT, JointState, int(t[k]), JointState(header=Header(stamp=st, frame_id=T.FRAME_ID + "_truth"), name=[T.BIT_JOINT],
-                                                                   position=[nan], velocity=[float(sig.bit_speed_true[k])], effort=[tob])
+                yield (
+                    T.TRUTH_BIT,
+                    JointState,
+                    int(t[k]),
+                    JointState(
+                        header=Header(stamp=st, frame_id=T.FRAME_ID + "_truth"),
+                        name=[T.BIT_JOINT],
+                        position=[nan],
+                        velocity=[float(sig.bit_speed_true[k])],
+                        effort=[tob],
+                    ),
+                )
 
 
 @dataclass(frozen=True)
@@ -169,7 +204,10 @@ def replay(opts: ReplayOptions, rclpy_args: list[str]) -> int:
             raise BagError(_nothing_to_replay(opts))
         sent = _play(opts, pubs, clock_pub, stop)
         if sent == 0 and not stop["now"]:
-            raise BagError(f"{_name(opts.log)}: no messages to replay" + (" in the chosen window" if opts.start or opts.duration else ""))
+            raise BagError(
+                f"{_name(opts.log)}: no messages to replay"
+                + (" in the chosen window" if opts.start or opts.duration else "")
+            )
         print(f"drillstring_replay: {sent} messages replayed from {_name(opts.log)}{_left_out(opts)}", file=sys.stderr)
         return 0
     except KeyboardInterrupt:
@@ -194,8 +232,10 @@ def _name(log: Path | tuple[Path, ...]) -> str:
 
 def _nothing_to_replay(opts: ReplayOptions) -> str:
     wanted = ", ".join(opts.topics or ())
-    return (f"{opts.log}: none of the topics to replay ({wanted}) is in the log: --map FILE publishes a field log's signals, "
-            "--topics or --all-topics its own topics")
+    return (
+        f"{opts.log}: none of the topics to replay ({wanted}) is in the log: --map FILE publishes a field log's signals, "
+        "--topics or --all-topics its own topics"
+    )
 
 
 def _left_out(opts: ReplayOptions) -> str:
@@ -215,7 +255,11 @@ def _publishers(node, opts: ReplayOptions, qos) -> dict[str, object]:
     topics = list(opts.topics) if opts.topics is not None else None
     pubs: dict[str, object] = {}
     if opts.map:
-        for topic, cls in ((T.SURFACE_JOINT_STATES, JointState), (T.MOTOR_POWER, BatteryState), (T.TRUTH_BIT, JointState)):
+        for topic, cls in (
+            (T.SURFACE_JOINT_STATES, JointState),
+            (T.MOTOR_POWER, BatteryState),
+            (T.TRUTH_BIT, JointState),
+        ):
             pubs[topic] = node.create_publisher(cls, topic, qos)
         return pubs
     latched = latched_topics(opts.log)

@@ -32,15 +32,43 @@ def build_parser() -> argparse.ArgumentParser:
     ap = tool_parser("drillstring_map", __doc__.split("\n\n")[0], EXAMPLE)
     g = ap.add_mutually_exclusive_group(required=True)
     g.add_argument("--voltage", type=_range, metavar="LO:HI:N", help="DC drive voltages [V]")
-    g.add_argument("--surface-speed", type=_range, metavar="LO:HI:N", help="surface speeds [rad/s] (the voltage of steady rotation at each WOB)")
+    g.add_argument(
+        "--surface-speed",
+        type=_range,
+        metavar="LO:HI:N",
+        help="surface speeds [rad/s] (the voltage of steady rotation at each WOB)",
+    )
     ap.add_argument("--wob", type=_range, required=True, metavar="LO:HI:N", help="weights on bit [kg]")
     ap.add_argument("--params", default=None, help="rig parameters YAML (default Table 1-2)")
-    ap.add_argument("--damping", type=float, nargs=2, default=None, metavar=("CT", "CB"), help="viscous damping top and bottom [N·m·s/rad]")
-    ap.add_argument("--duration", type=float, default=60.0, help="simulated seconds per point; statistics from the second half (default 60)")
-    ap.add_argument("--start", choices=("rest", "stick-slip", "both"), default="rest",
-                    help="each run from rest, or from stick-slip developed at the lowest voltage, or both (the system is "
-                         "bistable: both boundaries reported; default rest)")
-    ap.add_argument("--at", type=float, nargs=2, default=None, metavar=("VOLTAGE", "WOB"), help="the operating point to mark [V, kg]")
+    ap.add_argument(
+        "--damping",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("CT", "CB"),
+        help="viscous damping top and bottom [N·m·s/rad]",
+    )
+    ap.add_argument(
+        "--duration",
+        type=float,
+        default=60.0,
+        help="simulated seconds per point; statistics from the second half (default 60)",
+    )
+    ap.add_argument(
+        "--start",
+        choices=("rest", "stick-slip", "both"),
+        default="rest",
+        help="each run from rest, or from stick-slip developed at the lowest voltage, or both (the system is "
+        "bistable: both boundaries reported; default rest)",
+    )
+    ap.add_argument(
+        "--at",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("VOLTAGE", "WOB"),
+        help="the operating point to mark [V, kg]",
+    )
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes (default: one per core)")
     ap.add_argument("--output", required=True, help="directory for map.csv and map.png")
     ap.add_argument("--force", action="store_true", help="overwrite an existing output directory")
@@ -67,7 +95,9 @@ def _main(argv: list[str]) -> int:
     if args.voltage:
         cells = [(float(v), float(w)) for w in wobs for v in grid(*args.voltage)]
     else:
-        cells = [(voltage_for_speed(params, float(s), float(w)), float(w)) for w in wobs for s in grid(*args.surface_speed)]
+        cells = [
+            (voltage_for_speed(params, float(s), float(w)), float(w)) for w in wobs for s in grid(*args.surface_speed)
+        ]
     starts = ("rest", "stick-slip") if args.start == "both" else (args.start,)
     jobs = [(v, w, st) for st in starts for v, w in cells]
     pre = min(v for v, _ in cells)
@@ -84,7 +114,9 @@ def _main(argv: list[str]) -> int:
     if args.at:
         at = (steady_slip_speed(params, args.at[0], args.at[1]), args.at[1])
     draw_map(points, out / "map.png", at)
-    print(f"drillstring_map: {len(points)} runs of {args.duration:g} s ({args.start} start) in {elapsed:.1f} s on {workers} workers")
+    print(
+        f"drillstring_map: {len(points)} runs of {args.duration:g} s ({args.start} start) in {elapsed:.1f} s on {workers} workers"
+    )
     for w in wobs:
         ends = []
         for st in starts:

@@ -38,21 +38,24 @@ def _epilog(examples: str | list[str]) -> str:
 
 def tool_parser(prog: str, description: str, examples: str | list[str], **kw) -> argparse.ArgumentParser:
     """An ``ArgumentParser`` with ``--version`` and an ``example:`` epilog (one or more command lines)."""
-    ap = argparse.ArgumentParser(prog=prog, description=description.replace("``", ""), epilog=_epilog(examples),
-                                 formatter_class=_Formatter, **kw)
+    ap = argparse.ArgumentParser(
+        prog=prog, description=description.replace("``", ""), epilog=_epilog(examples), formatter_class=_Formatter, **kw
+    )
     add_version(ap, prog)
     return ap
 
 
 def add_version(ap: argparse.ArgumentParser, prog: str) -> None:
-    ap.add_argument("--version", action="version", version=f"{prog} {package_version()}",
-                    help="print the package version and exit")
+    ap.add_argument(
+        "--version", action="version", version=f"{prog} {package_version()}", help="print the package version and exit"
+    )
 
 
 def sub_parser(sub, name: str, help_text: str, examples: str | list[str]) -> argparse.ArgumentParser:
     """A sub-command's parser (``sub`` from ``add_subparsers``) with the same example epilog."""
-    return sub.add_parser(name, help=help_text, description=help_text, epilog=_epilog(examples),
-                          formatter_class=_Formatter)
+    return sub.add_parser(
+        name, help=help_text, description=help_text, epilog=_epilog(examples), formatter_class=_Formatter
+    )
 
 
 def scenario_help(default: str | None = "voltage-step") -> str:

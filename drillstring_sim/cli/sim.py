@@ -18,8 +18,10 @@ def build_parser() -> argparse.ArgumentParser:
         "Simulate the drill string of the paper (eq. 11) with exact stick-slip. "
         "With --output DIR: write a rosbag2 (MCAP) bag as fast as possible, no ROS graph. "
         "Without: run the live simulator node (ROS arguments after --ros-args).",
-        ["drillstring_sim --scenario wob-step --duration 60 --output bags/wob-step",
-         "drillstring_sim --scenario voltage-step --ros-args -p publish_rate:=200"],
+        [
+            "drillstring_sim --scenario wob-step --duration 60 --output bags/wob-step",
+            "drillstring_sim --scenario voltage-step --ros-args -p publish_rate:=200",
+        ],
     )
     ap.add_argument("--scenario", default="voltage-step", help=scenario_help())
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
@@ -27,7 +29,12 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--step", type=float, default=1e-3, help="internal event-search step, s (default 0.001)")
     ap.add_argument("--output", default=None, help="bag directory to write (offline mode)")
     ap.add_argument("--force", action="store_true", help="overwrite an existing output")
-    ap.add_argument("--real-time-factor", type=float, default=1.0, help="live node pacing: 2 = twice as fast, 0 = as fast as possible")
+    ap.add_argument(
+        "--real-time-factor",
+        type=float,
+        default=1.0,
+        help="live node pacing: 2 = twice as fast, 0 = as fast as possible",
+    )
     return ap
 
 
@@ -73,7 +80,11 @@ def run_node(args: argparse.Namespace, rclpy_args: list[str]) -> int:
     from drillstring_sim.ros.simulator_node import SimulatorNode
 
     def make():
-        return [SimulatorNode(args.scenario, args.rate, args.step, args.duration or 0.0, args.real_time_factor, exit_when_done=True)]
+        return [
+            SimulatorNode(
+                args.scenario, args.rate, args.step, args.duration or 0.0, args.real_time_factor, exit_when_done=True
+            )
+        ]
 
     return spin_main("drillstring_sim", make, rclpy_args)
 

@@ -41,7 +41,9 @@ class Flow:
             raise ValueError("mode matrix is not safely diagonalisable")
         self.G = G  # switching functions g = G·ξ + g0, rows
         self.GV = G @ V
-        self._gv2 = np.ascontiguousarray(np.concatenate([self.GV, self.GV * lam]), dtype=complex)  # eig is real when λ are
+        self._gv2 = np.ascontiguousarray(
+            np.concatenate([self.GV, self.GV * lam]), dtype=complex
+        )  # eig is real when λ are
         self.wt_row = wt_row
         self.decays = not bool(np.any(lam.real > 0.0))
         self._grids: dict[float, np.ndarray] = {}
@@ -73,7 +75,9 @@ class Flow:
         gc = self.GV * c
         return geq[:, None] + (gc @ ex).real, ((gc * self.lam) @ ex).real
 
-    def grid_switching(self, start: float, h: float, n: int, geq: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def grid_switching(
+        self, start: float, h: float, n: int, geq: np.ndarray, c: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """``switching`` at τ = start + h·j, j = 0..n (n <= BLOCK): two (m, n + 1) arrays."""
         table = self._grids.get(h)
         if table is None:  # rows Re, −Im of each e^{λh·j}: Re(w·e^{λh·j}) = (w as float pairs)·table, a real product

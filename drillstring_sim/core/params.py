@@ -73,9 +73,7 @@ class DrillStringParams:
             if getattr(self, name) < 0.0:
                 raise ParameterError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if self.mu_d > self.mu_s:
-            raise ParameterError(
-                f"mu_d must be <= mu_s, got mu_d={self.mu_d!r} > mu_s={self.mu_s!r}"
-            )
+            raise ParameterError(f"mu_d must be <= mu_s, got mu_d={self.mu_d!r} > mu_s={self.mu_s!r}")
 
     @property
     def K(self) -> float:
@@ -165,9 +163,7 @@ class Geometry:
         if self.rc >= self.Rc:
             raise ParameterError(f"rc must be < Rc, got rc={self.rc!r} >= Rc={self.Rc!r}")
         if self.Rh <= max(self.Rp, self.Rc):
-            raise ParameterError(
-                f"Rh must exceed the pipe and collar radii, got Rh={self.Rh!r}"
-            )
+            raise ParameterError(f"Rh must exceed the pipe and collar radii, got Rh={self.Rh!r}")
 
 
 def from_geometry(geometry: Geometry, **overrides: float) -> DrillStringParams:

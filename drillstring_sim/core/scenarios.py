@@ -112,8 +112,12 @@ class Scenario:
         object.__setattr__(self, "weight_on_bit", _check_schedule("weight_on_bit", self.weight_on_bit, 0.0, MAX_WOB))
         swing = sum(abs(h.amplitude) for h in self.wob_perturbation)
         for h in self.wob_perturbation:
-            if not (math.isfinite(h.frequency) and h.frequency > 0 and math.isfinite(h.amplitude) and math.isfinite(h.phase)):
-                raise ParameterError(f"wob_perturbation entries need finite amplitude/phase and frequency > 0, got {h!r}")
+            if not (
+                math.isfinite(h.frequency) and h.frequency > 0 and math.isfinite(h.amplitude) and math.isfinite(h.phase)
+            ):
+                raise ParameterError(
+                    f"wob_perturbation entries need finite amplitude/phase and frequency > 0, got {h!r}"
+                )
         low = min(v for _, v in self.weight_on_bit)
         if swing > low:
             raise ParameterError(f"wob_perturbation amplitude {swing!r} exceeds the lowest weight on bit {low!r}")
@@ -125,8 +129,22 @@ class Scenario:
         return sorted(times)
 
 
-LAB_RIG = DrillStringParams(Jt=0.5, Jb=0.04, Ct=0.05, Cb=0.01, k=10.0, r=1.0, l=0.002, Km=0.5, n=5.0, epsilon=2e6,
-                            depth_of_cut=1e-4, mu_s=0.6, mu_d=0.35, Rbit=0.05)
+LAB_RIG = DrillStringParams(
+    Jt=0.5,
+    Jb=0.04,
+    Ct=0.05,
+    Cb=0.01,
+    k=10.0,
+    r=1.0,
+    l=0.002,
+    Km=0.5,
+    n=5.0,
+    epsilon=2e6,
+    depth_of_cut=1e-4,
+    mu_s=0.6,
+    mu_d=0.35,
+    Rbit=0.05,
+)
 DEEP_WELL = DrillStringParams(Jt=2500.0, Jb=400.0, Ct=60.0, Cb=60.0, k=150.0)
 
 
@@ -141,7 +159,9 @@ def presets() -> dict[str, Scenario]:
             wob_perturbation=(Harmonic(1500.0, 1.5, 0.0), Harmonic(750.0, 4.1, 1.0)),
         ),
         "stick-slip": Scenario(name="stick-slip"),
-        "lab-rig": Scenario(name="lab-rig", duration=60.0, voltage=((0.0, 20.0),), weight_on_bit=((0.0, 60.0),), parameters=LAB_RIG),
+        "lab-rig": Scenario(
+            name="lab-rig", duration=60.0, voltage=((0.0, 20.0),), weight_on_bit=((0.0, 60.0),), parameters=LAB_RIG
+        ),
         "deep-well": Scenario(name="deep-well", duration=400.0, parameters=DEEP_WELL),
     }
 
@@ -182,8 +202,9 @@ def sample_times(duration: float, rate: float) -> np.ndarray:
     return np.arange(n, dtype=np.int64) * period_ns
 
 
-def add_noise(noise: SensorNoise, rngs: tuple[np.random.Generator, np.random.Generator], speed: np.ndarray,
-              current: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def add_noise(
+    noise: SensorNoise, rngs: tuple[np.random.Generator, np.random.Generator], speed: np.ndarray, current: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Measured copies of Ωt and i with the scenario's white noise (truth untouched).
 
     One random stream per sensor, so a run made in chunks has the noise of a run made whole."""
@@ -203,12 +224,18 @@ def simulate(scenario: Scenario, rate: float = 100.0, step: float = 1e-3, durati
     if len(chunks) == 1:
         return chunks[0]
     truth = Samples.concat([c.truth for c in chunks])
-    return Trajectory(scenario, truth, np.concatenate([c.surface_speed for c in chunks]),
-                      np.concatenate([c.motor_current for c in chunks]), step)
+    return Trajectory(
+        scenario,
+        truth,
+        np.concatenate([c.surface_speed for c in chunks]),
+        np.concatenate([c.motor_current for c in chunks]),
+        step,
+    )
 
 
-def simulate_chunks(scenario: Scenario, rate: float = 100.0, step: float = 1e-3, duration: float | None = None,
-                    chunk: float = 600.0):
+def simulate_chunks(
+    scenario: Scenario, rate: float = 100.0, step: float = 1e-3, duration: float | None = None, chunk: float = 600.0
+):
     """The same run as ``simulate``, yielded in pieces of ``chunk`` simulated seconds
     (a day-long log does not have to fit in memory at once)."""
     duration = scenario.duration if duration is None else float(duration)

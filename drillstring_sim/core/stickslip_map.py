@@ -53,7 +53,9 @@ def classify(ssi: float, stick_fraction: float, mild: float = 0.5, severe: float
 _STARTS: dict[tuple, HybridSimulator] = {}  # developed stick-slip states, one per (params, voltage, WOB, pre, step)
 
 
-def _stick_slip_start(params: DrillStringParams, pre_voltage: float, wob: float, pre: float, step: float) -> HybridSimulator:
+def _stick_slip_start(
+    params: DrillStringParams, pre_voltage: float, wob: float, pre: float, step: float
+) -> HybridSimulator:
     """A copy of the state after ``pre`` s at (pre_voltage, wob): every point of a WOB row starts from
     it, so a process computes it once per row (the same numbers as running it each time)."""
     key = (params, pre_voltage, wob, pre, step)
@@ -66,8 +68,17 @@ def _stick_slip_start(params: DrillStringParams, pre_voltage: float, wob: float,
     return copy.deepcopy(_STARTS[key])
 
 
-def simulate_point(params: DrillStringParams, voltage: float, wob: float, duration: float = 60.0, start: str = "rest",
-                   pre_voltage: float | None = None, pre: float = 30.0, rate: float = 100.0, step: float = 1e-3) -> MapPoint:
+def simulate_point(
+    params: DrillStringParams,
+    voltage: float,
+    wob: float,
+    duration: float = 60.0,
+    start: str = "rest",
+    pre_voltage: float | None = None,
+    pre: float = 30.0,
+    rate: float = 100.0,
+    step: float = 1e-3,
+) -> MapPoint:
     """One point of the map: the statistics of the second half of a ``duration`` s run."""
     if start == "stick-slip" and pre_voltage is not None:
         sim = _stick_slip_start(params, pre_voltage, wob, pre, step)

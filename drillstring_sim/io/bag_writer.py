@@ -135,7 +135,9 @@ class BagWriter:
         self.flush_period = flush_period
         self.chunk_size = chunk_size
         self.blocks = bool(blocks)
-        self.compression = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
+        self.compression = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[
+            compression
+        ]
         self.topics: dict[str, _Topic] = {}
         self.files: list[_File] = []
         self._writer: Writer | BlockWriter | None = None
@@ -153,7 +155,9 @@ class BagWriter:
         except OSError as err:
             raise BagError(f"{path}: cannot write: {err.strerror or err}") from err
         if self.blocks:
-            self._writer = BlockWriter(self._stream, profile="ros2", library="drillstring_monitor", chunk_size=self.chunk_size)
+            self._writer = BlockWriter(
+                self._stream, profile="ros2", library="drillstring_monitor", chunk_size=self.chunk_size
+            )
         else:
             self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=self.compression)
             self._writer.start(profile="ros2", library="drillstring_monitor")
@@ -219,7 +223,9 @@ class BagWriter:
             if self.blocks:
                 self._writer.add_message(f.channels[topic], int(log_time), bytes(data), pub)
             else:
-                self._writer.add_message(channel_id=f.channels[topic], log_time=int(log_time), data=bytes(data), publish_time=pub)
+                self._writer.add_message(
+                    channel_id=f.channels[topic], log_time=int(log_time), data=bytes(data), publish_time=pub
+                )
         except OSError as err:
             raise BagError(f"{f.path}: write failed: {err.strerror or err}") from err
         t.count += 1
@@ -316,7 +322,10 @@ class BagWriter:
             counts = {name: t.count for name, t in self.topics.items()}
         return bag_metadata(
             [BagFileInfo(f.path.name, f.start, f.end, f.count) for f in files],
-            [BagTopicInfo(t.name, t.msgtype, [q.as_dict() for q in t.qos], t.type_hash, counts.get(t.name, 0)) for t in self.topics.values()],
+            [
+                BagTopicInfo(t.name, t.msgtype, [q.as_dict() for q in t.qos], t.type_hash, counts.get(t.name, 0))
+                for t in self.topics.values()
+            ],
         )
 
     def _metadata_text(self, files: list[_File]) -> str:

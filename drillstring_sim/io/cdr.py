@@ -57,7 +57,9 @@ def encode_joint_states(t_ns: np.ndarray, frame_id: str, names: list[str], posit
     return [flat[i * size : (i + 1) * size] for i in range(raw.shape[0])]
 
 
-def encode_joint_states_array(t_ns: np.ndarray, frame_id: str, names: list[str], position, velocity, effort) -> np.ndarray:
+def encode_joint_states_array(
+    t_ns: np.ndarray, frame_id: str, names: list[str], position, velocity, effort
+) -> np.ndarray:
     """``encode_joint_states`` as an (N, message size) uint8 array (all N share one layout)."""
     t_ns = np.asarray(t_ns, dtype=np.int64)
     n = t_ns.size
@@ -82,10 +84,38 @@ def encode_joint_states_array(t_ns: np.ndarray, frame_id: str, names: list[str],
 # ---------------------------------------------------------------------------------------
 # Field extraction from many serialized messages at once (reading logs)
 
-_SIZES = {"bool": 1, "byte": 1, "char": 1, "int8": 1, "uint8": 1, "octet": 1, "int16": 2, "uint16": 2,
-          "int32": 4, "uint32": 4, "float32": 4, "int64": 8, "uint64": 8, "float64": 8}
-_DTYPES = {"int8": "<i1", "uint8": "<u1", "byte": "<u1", "char": "<u1", "octet": "<u1", "bool": "<u1", "int16": "<i2",
-           "uint16": "<u2", "int32": "<i4", "uint32": "<u4", "float32": "<f4", "int64": "<i8", "uint64": "<u8", "float64": "<f8"}
+_SIZES = {
+    "bool": 1,
+    "byte": 1,
+    "char": 1,
+    "int8": 1,
+    "uint8": 1,
+    "octet": 1,
+    "int16": 2,
+    "uint16": 2,
+    "int32": 4,
+    "uint32": 4,
+    "float32": 4,
+    "int64": 8,
+    "uint64": 8,
+    "float64": 8,
+}
+_DTYPES = {
+    "int8": "<i1",
+    "uint8": "<u1",
+    "byte": "<u1",
+    "char": "<u1",
+    "octet": "<u1",
+    "bool": "<u1",
+    "int16": "<i2",
+    "uint16": "<u2",
+    "int32": "<i4",
+    "uint32": "<u4",
+    "float32": "<f4",
+    "int64": "<i8",
+    "uint64": "<u8",
+    "float64": "<f8",
+}
 
 
 class Layout:
@@ -137,13 +167,19 @@ class Layout:
         return pos
 
 
-def extract(raws: list[bytes], layout: Layout, template: bytes, paths: dict[str, tuple]) -> tuple[dict[str, np.ndarray], np.ndarray]:
+def extract(
+    raws: list[bytes], layout: Layout, template: bytes, paths: dict[str, tuple]
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Values of the fields ``paths`` for messages of the template's length, and the mask of
     rows laid out like the template (same length prefixes); other rows need the slow path."""
-    return extract_rows(np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), layout.size), layout, template, paths)
+    return extract_rows(
+        np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), layout.size), layout, template, paths
+    )
 
 
-def extract_rows(arr: np.ndarray, layout: Layout, template: bytes, paths: dict[str, tuple]) -> tuple[dict[str, np.ndarray], np.ndarray]:
+def extract_rows(
+    arr: np.ndarray, layout: Layout, template: bytes, paths: dict[str, tuple]
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """``extract`` of messages given as the rows of an (N, message size) uint8 array (a
     strided view of a chunk will do: each field is read in place, only its values copied)."""
     n = arr.shape[0]

@@ -30,13 +30,23 @@ from drillstring_sim.io.yaml_spec import (
     text,
 )
 
-GEOMETRY_SPEC = tuple(Key(name, number, unit, doc) for name, unit, doc in (
-    ("Rp", "m", "drill-pipe outer radius"), ("rp", "m", "drill-pipe inner radius"), ("Lp", "m", "drill-pipe length"),
-    ("Rc", "m", "drill-collar outer radius"), ("rc", "m", "drill-collar inner radius"), ("Lc", "m", "drill-collar length"),
-    ("Rh", "m", "borehole radius"), ("eta", "Pa·s", "mud dynamic viscosity"),
-    ("Jm", "kg·m²", "motor and gearbox inertia seen at the string"), ("Cm", "N·m·s/rad", "motor viscous damping"),
-    ("rho", "kg/m³", "steel density"), ("G", "Pa", "steel shear modulus"),
-))
+GEOMETRY_SPEC = tuple(
+    Key(name, number, unit, doc)
+    for name, unit, doc in (
+        ("Rp", "m", "drill-pipe outer radius"),
+        ("rp", "m", "drill-pipe inner radius"),
+        ("Lp", "m", "drill-pipe length"),
+        ("Rc", "m", "drill-collar outer radius"),
+        ("rc", "m", "drill-collar inner radius"),
+        ("Lc", "m", "drill-collar length"),
+        ("Rh", "m", "borehole radius"),
+        ("eta", "Pa·s", "mud dynamic viscosity"),
+        ("Jm", "kg·m²", "motor and gearbox inertia seen at the string"),
+        ("Cm", "N·m·s/rad", "motor viscous damping"),
+        ("rho", "kg/m³", "steel density"),
+        ("G", "Pa", "steel shear modulus"),
+    )
+)
 GEOMETRY_REQUIRED = ("Rp", "rp", "Lp", "Rc", "rc", "Lc", "Rh", "eta")
 
 
@@ -48,8 +58,10 @@ def _geometry(where: str, value: Any) -> Geometry:
     return Geometry(**vals)
 
 
-PARAMS_SPEC = (*(Key(name, number, *PARAM_UNITS[name]) for name in field_names()),
-               Key("geometry", _geometry, "", "drill-string geometry for the Appendix formulas (Jt, Jb, Ct, Cb, k)"))
+PARAMS_SPEC = (
+    *(Key(name, number, *PARAM_UNITS[name]) for name in field_names()),
+    Key("geometry", _geometry, "", "drill-string geometry for the Appendix formulas (Jt, Jb, Ct, Cb, k)"),
+)
 
 
 def params_from_mapping(where: str, data: dict, base: DrillStringParams | None = None) -> DrillStringParams:
@@ -81,10 +93,15 @@ def load_params(path: str | os.PathLike | None) -> DrillStringParams:
     return params_from_mapping(str(path), data)
 
 
-NOISE_SPEC = (Key("surface_speed", number, "rad/s", "white-noise std of the measured surface speed"),
-              Key("motor_current", number, "A", "white-noise std of the measured motor current"))
-HARMONIC_SPEC = (Key("amplitude", number, "kg", "WOB swing", required=True), Key("frequency", number, "Hz", "", required=True),
-                 Key("phase", number, "rad", "phase at t = 0"))
+NOISE_SPEC = (
+    Key("surface_speed", number, "rad/s", "white-noise std of the measured surface speed"),
+    Key("motor_current", number, "A", "white-noise std of the measured motor current"),
+)
+HARMONIC_SPEC = (
+    Key("amplitude", number, "kg", "WOB swing", required=True),
+    Key("frequency", number, "Hz", "", required=True),
+    Key("phase", number, "rad", "phase at t = 0"),
+)
 
 
 def _noise(where: str, value: Any) -> SensorNoise:
@@ -104,7 +121,12 @@ SCENARIO_SPEC = (
     Key("duration", number, "s", "simulated time"),
     Key("voltage", schedule, "V", "DC drive voltage: a number or [[time, value], ...] from t = 0"),
     Key("weight_on_bit", schedule, "kg", "weight on bit: a number or [[time, value], ...] from t = 0"),
-    Key("wob_perturbation", list_of(_harmonic, "{amplitude, frequency, phase}"), "", "axial-vibration harmonics added to the WOB"),
+    Key(
+        "wob_perturbation",
+        list_of(_harmonic, "{amplitude, frequency, phase}"),
+        "",
+        "axial-vibration harmonics added to the WOB",
+    ),
     Key("parameters", lambda where, v: params_from_mapping(where, v), "", "rig parameters (as a parameters file)"),
     Key("noise", _noise, "", "sensor noise"),
     Key("seed", integer, "", "seed of the sensor noise"),

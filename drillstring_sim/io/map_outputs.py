@@ -24,7 +24,18 @@ def write_map_csv(points: list[MapPoint], path: Path) -> None:
             w = csv.writer(fh)
             w.writerow(COLUMNS)
             for p in points:
-                w.writerow([f(p.voltage), f(p.surface_speed), f(p.wob), p.start, f(p.ssi), f(p.stick_fraction), f(p.period), p.severity])
+                w.writerow(
+                    [
+                        f(p.voltage),
+                        f(p.surface_speed),
+                        f(p.wob),
+                        p.start,
+                        f(p.ssi),
+                        f(p.stick_fraction),
+                        f(p.period),
+                        p.severity,
+                    ]
+                )
     except OSError as err:
         raise BagError(f"{path}: cannot write: {err.strerror or err}") from None
 
@@ -53,16 +64,28 @@ def draw_map(points: list[MapPoint], path: Path, at: tuple[float, float] | None 
     if len(wobs) > 1 and n > 1:
         ax.contour(x, wob_t, (stuck > 0).astype(float), levels=[0.5], colors="tab:cyan", linewidths=2)
         for other in starts[1:]:  # the other start's boundary, dashed (bistable: it can lie higher)
-            rows2 = [sorted((p for p in both if p.wob == w and p.start == other), key=lambda p: p.voltage)[:n] for w in wobs]
+            rows2 = [
+                sorted((p for p in both if p.wob == w and p.start == other), key=lambda p: p.voltage)[:n] for w in wobs
+            ]
             stuck2 = np.array([[p.stick_fraction for p in r] for r in rows2])
             if stuck2.shape == stuck.shape:
-                ax.contour(x, wob_t, (stuck2 > 0).astype(float), levels=[0.5], colors="tab:orange", linewidths=2, linestyles="--")
+                ax.contour(
+                    x,
+                    wob_t,
+                    (stuck2 > 0).astype(float),
+                    levels=[0.5],
+                    colors="tab:orange",
+                    linewidths=2,
+                    linestyles="--",
+                )
     if at is not None:
         ax.plot([at[0] * RPM], [at[1] / 1000.0], marker="*", ms=16, color="tab:green", mec="k", label="operating point")
         ax.legend(loc="upper left")
     ax.set_xlabel("surface speed [rpm]")
     ax.set_ylabel("weight on bit [t]")
-    legend = "cyan: where the bit stops" + (f" from {starts[0]}; orange dashed: from {starts[1]}" if len(starts) > 1 else "")
+    legend = "cyan: where the bit stops" + (
+        f" from {starts[0]}; orange dashed: from {starts[1]}" if len(starts) > 1 else ""
+    )
     ax.set_title(title or f"stick-slip map ({legend})")
     fig.tight_layout()
     try:

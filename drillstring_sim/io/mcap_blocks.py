@@ -22,7 +22,19 @@ import numpy as np
 import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema, Statistics, SummaryOffset
+from mcap.records import (
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
 
 MAGIC = b"\x89MCAP0\r\n"
 _MSG_HEAD = 1 + 8 + 2 + 4 + 8 + 8  # opcode, record length, channel id, sequence, log time, publish time
@@ -43,8 +55,17 @@ class BlockWriter:
         self._write_records([Header(profile=profile, library=library)])
         self.schemas: list[Schema] = []
         self.channels: list[Channel] = []
-        self.stats = Statistics(message_count=0, schema_count=0, channel_count=0, attachment_count=0, metadata_count=0,
-                                chunk_count=0, message_start_time=0, message_end_time=0, channel_message_counts=defaultdict(int))
+        self.stats = Statistics(
+            message_count=0,
+            schema_count=0,
+            channel_count=0,
+            attachment_count=0,
+            metadata_count=0,
+            chunk_count=0,
+            message_start_time=0,
+            message_end_time=0,
+            channel_message_counts=defaultdict(int),
+        )
         self.chunk_indexes: list[ChunkIndex] = []
         self.metadata_indexes: list[MetadataIndex] = []
         self._zstd = zstandard.ZstdCompressor(level=level)
@@ -69,7 +90,13 @@ class BlockWriter:
         return s.id
 
     def register_channel(self, topic: str, message_encoding: str, schema_id: int, metadata: dict | None = None) -> int:
-        c = Channel(id=len(self.channels) + 1, topic=topic, message_encoding=message_encoding, schema_id=schema_id, metadata=metadata or {})
+        c = Channel(
+            id=len(self.channels) + 1,
+            topic=topic,
+            message_encoding=message_encoding,
+            schema_id=schema_id,
+            metadata=metadata or {},
+        )
         self.channels.append(c)
         self.stats.channel_count += 1
         self._write_records([c])
@@ -109,7 +136,9 @@ class BlockWriter:
         """Close the open chunk and write it out (the caller flushes the file)."""
         self._finish_chunk()
 
-    def add_block(self, log_times: np.ndarray, payloads: list[tuple[int, np.ndarray]], publish_times: np.ndarray | None = None) -> None:
+    def add_block(
+        self, log_times: np.ndarray, payloads: list[tuple[int, np.ndarray]], publish_times: np.ndarray | None = None
+    ) -> None:
         """N samples: for each, one message per (channel, payload row), in this order;
         payloads (N, L) uint8 each. Publish time = log time (the sample's stamp) unless given."""
         log_times = np.asarray(log_times, dtype=np.int64)
@@ -119,12 +148,21 @@ class BlockWriter:
             return
         fields = []
         for j, (_, p) in enumerate(payloads):
-            fields += [(f"op{j}", "u1"), (f"len{j}", "<u8"), (f"ch{j}", "<u2"), (f"seq{j}", "<u4"), (f"log{j}", "<u8"),
-                       (f"pub{j}", "<u8"), (f"data{j}", "u1", (p.shape[1],))]
+            fields += [
+                (f"op{j}", "u1"),
+                (f"len{j}", "<u8"),
+                (f"ch{j}", "<u2"),
+                (f"seq{j}", "<u4"),
+                (f"log{j}", "<u8"),
+                (f"pub{j}", "<u8"),
+                (f"data{j}", "u1", (p.shape[1],)),
+            ]
         dt = np.dtype(fields)  # packed: no alignment padding, as MCAP records are
         per_sample = dt.itemsize
         lo = 0
-        while lo < n:  # each piece fills the open chunk up to chunk_size (a whole-chunk piece on a part-full chunk made 2x chunks)
+        while (
+            lo < n
+        ):  # each piece fills the open chunk up to chunk_size (a whole-chunk piece on a part-full chunk made 2x chunks)
             hi = min(n, lo + max(1, (self.chunk_size - self.size) // per_sample))
             m = hi - lo
             rec = np.empty(m, dtype=dt)
@@ -142,7 +180,9 @@ class BlockWriter:
                 rec[f"data{j}"] = p[lo:hi]
                 self._account(ch, log_times[lo:hi], offsets + inner)
                 inner += _MSG_HEAD + p.shape[1]
-            self.pieces.append(rec.view(np.uint8))  # the records' bytes, joined (or compressed as they are) when the chunk is finished
+            self.pieces.append(
+                rec.view(np.uint8)
+            )  # the records' bytes, joined (or compressed as they are) when the chunk is finished
             self.size += m * per_sample
             if self.size >= self.chunk_size:
                 self._finish_chunk()
@@ -160,8 +200,14 @@ class BlockWriter:
             return
         data = self.pieces[0] if len(self.pieces) == 1 else b"".join(self.pieces)
         packed = self._zstd.compress(data)
-        chunk = Chunk(message_start_time=self.t_min, message_end_time=self.t_max, uncompressed_size=self.size,
-                      uncompressed_crc=zlib.crc32(data), compression="zstd", data=packed)
+        chunk = Chunk(
+            message_start_time=self.t_min,
+            message_end_time=self.t_max,
+            uncompressed_size=self.size,
+            uncompressed_crc=zlib.crc32(data),
+            compression="zstd",
+            data=packed,
+        )
         start = self.fh.tell()
         rb = RecordBuilder()
         chunk.write(rb)
@@ -178,9 +224,19 @@ class BlockWriter:
             pos += len(rec)
             parts.append(rec)
         self._write(b"".join(parts))
-        self.chunk_indexes.append(ChunkIndex(message_start_time=self.t_min, message_end_time=self.t_max, chunk_start_offset=start,
-                                             chunk_length=len(raw), message_index_offsets=offsets, message_index_length=pos - index_start,
-                                             compression="zstd", compressed_size=len(packed), uncompressed_size=self.size))
+        self.chunk_indexes.append(
+            ChunkIndex(
+                message_start_time=self.t_min,
+                message_end_time=self.t_max,
+                chunk_start_offset=start,
+                chunk_length=len(raw),
+                message_index_offsets=offsets,
+                message_index_length=pos - index_start,
+                compression="zstd",
+                compressed_size=len(packed),
+                uncompressed_size=self.size,
+            )
+        )
         self.stats.chunk_count += 1
         self._reset_chunk()
 
@@ -190,17 +246,26 @@ class BlockWriter:
         summary_start = self.fh.tell()
         rb = RecordBuilder()
         groups = []
-        for opcode, records in ((Opcode.SCHEMA, self.schemas), (Opcode.CHANNEL, self.channels), (Opcode.STATISTICS, [self.stats]),
-                                (Opcode.CHUNK_INDEX, self.chunk_indexes), (Opcode.METADATA_INDEX, self.metadata_indexes)):
+        for opcode, records in (
+            (Opcode.SCHEMA, self.schemas),
+            (Opcode.CHANNEL, self.channels),
+            (Opcode.STATISTICS, [self.stats]),
+            (Opcode.CHUNK_INDEX, self.chunk_indexes),
+            (Opcode.METADATA_INDEX, self.metadata_indexes),
+        ):
             g0 = rb.count
             for r in records:
                 r.write(rb)
-            groups.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + g0, group_length=rb.count - g0))
+            groups.append(
+                SummaryOffset(group_opcode=opcode, group_start=summary_start + g0, group_length=rb.count - g0)
+            )
         offsets_start = summary_start + rb.count
         for g in groups:
             g.write(rb)
         summary = rb.end()
-        crc = zlib.crc32(_FOOTER_HEAD.pack(Opcode.FOOTER, _FOOTER_LENGTH, summary_start, offsets_start), zlib.crc32(summary))
+        crc = zlib.crc32(
+            _FOOTER_HEAD.pack(Opcode.FOOTER, _FOOTER_LENGTH, summary_start, offsets_start), zlib.crc32(summary)
+        )
         rb = RecordBuilder()
         Footer(summary_start=summary_start, summary_offset_start=offsets_start, summary_crc=crc).write(rb)
         self.fh.write(summary + rb.end() + MAGIC)

@@ -47,17 +47,42 @@ def trajectory_payloads(traj: Trajectory) -> tuple[np.ndarray, dict[str, np.ndar
     header = Header(stamp=Time(sec=0, nanosec=0), frame_id=T.FRAME_ID)
     templates = {
         T.SURFACE_JOINT_STATES: JointState(header=header, name=[T.TOP_JOINT], position=one, velocity=one, effort=one),
-        T.MOTOR_POWER: Battery(header=header, voltage=0.0, temperature=nan, current=0.0, charge=nan, capacity=nan, design_capacity=nan,
-                               percentage=nan, power_supply_status=0, power_supply_health=0, power_supply_technology=0, present=True,
-                               cell_voltage=np.zeros(0, dtype=np.float32), cell_temperature=np.zeros(0, dtype=np.float32),
-                               location="top_drive", serial_number=""),
-        T.WEIGHT_ON_BIT: WrenchSt(header=header, wrench=Wrench(force=Vec(x=0.0, y=0.0, z=0.0), torque=Vec(x=0.0, y=0.0, z=0.0))),
-        T.TRUTH_BIT: JointState(header=Header(stamp=Time(sec=0, nanosec=0), frame_id=T.FRAME_ID), name=[T.BIT_JOINT], position=one,
-                                velocity=one, effort=one),
+        T.MOTOR_POWER: Battery(
+            header=header,
+            voltage=0.0,
+            temperature=nan,
+            current=0.0,
+            charge=nan,
+            capacity=nan,
+            design_capacity=nan,
+            percentage=nan,
+            power_supply_status=0,
+            power_supply_health=0,
+            power_supply_technology=0,
+            present=True,
+            cell_voltage=np.zeros(0, dtype=np.float32),
+            cell_temperature=np.zeros(0, dtype=np.float32),
+            location="top_drive",
+            serial_number="",
+        ),
+        T.WEIGHT_ON_BIT: WrenchSt(
+            header=header, wrench=Wrench(force=Vec(x=0.0, y=0.0, z=0.0), torque=Vec(x=0.0, y=0.0, z=0.0))
+        ),
+        T.TRUTH_BIT: JointState(
+            header=Header(stamp=Time(sec=0, nanosec=0), frame_id=T.FRAME_ID),
+            name=[T.BIT_JOINT],
+            position=one,
+            velocity=one,
+            effort=one,
+        ),
     }
     stamp_cols = {("header", "stamp", "sec"): sec, ("header", "stamp", "nanosec"): nsec}
     columns = {
-        T.SURFACE_JOINT_STATES: {("position", 0): s.top_angle, ("velocity", 0): traj.surface_speed, ("effort", 0): p.K * traj.motor_current},
+        T.SURFACE_JOINT_STATES: {
+            ("position", 0): s.top_angle,
+            ("velocity", 0): traj.surface_speed,
+            ("effort", 0): p.K * traj.motor_current,
+        },
         T.MOTOR_POWER: {("voltage",): s.voltage, ("current",): traj.motor_current},
         T.WEIGHT_ON_BIT: {("wrench", "force", "z"): s.wob * p.g},
         T.TRUTH_BIT: {("position", 0): s.bit_angle, ("velocity", 0): s.bit_speed, ("effort", 0): s.tob},

@@ -45,8 +45,16 @@ OBSERVER_TOPICS = {
 # so a live observer's outputs are not published next to the recorded ones
 INPUT_TOPICS = (SURFACE_JOINT_STATES, MOTOR_POWER, WEIGHT_ON_BIT, CLOCK)
 # the layout of STICK_SLIP_STATUS's position[] (its name[] says the same)
-STATUS_FIELDS = ("ssi", "stuck_share", "period_s", "min_bit_speed", "max_bit_speed", "severity_level",
-                 "advice_motor_voltage", "advice_weight_on_bit")  # the advice (V, kg) while stick-slip lasts, else NaN
+STATUS_FIELDS = (
+    "ssi",
+    "stuck_share",
+    "period_s",
+    "min_bit_speed",
+    "max_bit_speed",
+    "severity_level",
+    "advice_motor_voltage",
+    "advice_weight_on_bit",
+)  # the advice (V, kg) while stick-slip lasts, else NaN
 FRAME_ID = "drillstring"
 TOP_JOINT = "top_drive"
 BIT_JOINT = "bit"

@@ -48,22 +48,36 @@ def clock(t_ns: int) -> Clock:
 
 def surface_joint_state(hdr: Header, angle: float, speed: float, torque: float) -> JointState:
     """``/drillstring/surface/joint_states``: top-drive angle [rad], speed Ωt [rad/s], torque [N·m] (NaN: unknown)."""
-    return JointState(header=hdr, name=[T.TOP_JOINT], position=[float(angle)], velocity=[float(speed)], effort=[float(torque)])
+    return JointState(
+        header=hdr, name=[T.TOP_JOINT], position=[float(angle)], velocity=[float(speed)], effort=[float(torque)]
+    )
 
 
 def bit_joint_state(hdr: Header, angle: float, speed: float, tob: float) -> JointState:
     """The bit joint (truth or estimate): angle [rad], speed Ωb [rad/s], torque on bit Tob [N·m]."""
-    return JointState(header=hdr, name=[T.BIT_JOINT], position=[float(angle)], velocity=[float(speed)], effort=[float(tob)])
+    return JointState(
+        header=hdr, name=[T.BIT_JOINT], position=[float(angle)], velocity=[float(speed)], effort=[float(tob)]
+    )
 
 
 def motor_power(hdr: Header, voltage: float, current: float, location: str = "") -> BatteryState:
     """``/drillstring/motor/power``: armature voltage [V] and current [A]; the battery fields NaN/unknown."""
     nan = math.nan
     return BatteryState(
-        header=hdr, voltage=float(voltage), temperature=nan, current=float(current), charge=nan, capacity=nan,
-        design_capacity=nan, percentage=nan, power_supply_status=BatteryState.POWER_SUPPLY_STATUS_UNKNOWN,
+        header=hdr,
+        voltage=float(voltage),
+        temperature=nan,
+        current=float(current),
+        charge=nan,
+        capacity=nan,
+        design_capacity=nan,
+        percentage=nan,
+        power_supply_status=BatteryState.POWER_SUPPLY_STATUS_UNKNOWN,
         power_supply_health=BatteryState.POWER_SUPPLY_HEALTH_UNKNOWN,
-        power_supply_technology=BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN, present=True, location=location)
+        power_supply_technology=BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN,
+        present=True,
+        location=location,
+    )
 
 
 def weight_on_bit(hdr: Header, force: float) -> WrenchStamped:
@@ -71,8 +85,15 @@ def weight_on_bit(hdr: Header, force: float) -> WrenchStamped:
     return WrenchStamped(header=hdr, wrench=Wrench(force=Vector3(x=0.0, y=0.0, z=float(force)), torque=Vector3()))
 
 
-def mapped_sample(t_ns: int, speed: float, torque: float | None, voltage: float | None, current: float | None,
-                  bit_speed: float | None, tob: float | None):
+def mapped_sample(
+    t_ns: int,
+    speed: float,
+    torque: float | None,
+    voltage: float | None,
+    current: float | None,
+    bit_speed: float | None,
+    tob: float | None,
+):
     """The messages of one sample of mapped log signals (``drillstring_replay --map``):
     (topic, message class, message) for the surface joint state, the motor power when
     both voltage and current are known, and the truth when the bit speed is known and
@@ -83,4 +104,8 @@ def mapped_sample(t_ns: int, speed: float, torque: float | None, voltage: float 
     if current is not None and voltage is not None:
         yield T.MOTOR_POWER, BatteryState, motor_power(hdr, voltage, current)
     if bit_speed is not None and math.isfinite(bit_speed):
-        yield T.TRUTH_BIT, JointState, bit_joint_state(header(t_ns, TRUTH_FRAME_ID), nan, bit_speed, nan if tob is None else tob)
+        yield (
+            T.TRUTH_BIT,
+            JointState,
+            bit_joint_state(header(t_ns, TRUTH_FRAME_ID), nan, bit_speed, nan if tob is None else tob),
+        )

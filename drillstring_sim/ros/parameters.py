@@ -52,7 +52,9 @@ class ParamSpec:
         text = f"{self.description} [{self.unit}]" if self.unit else self.description
         desc = ParameterDescriptor(description=text, read_only=self.read_only)
         if self.range is not None and self.type is float:
-            desc.floating_point_range = [FloatingPointRange(from_value=float(self.range[0]), to_value=float(self.range[1]), step=0.0)]
+            desc.floating_point_range = [
+                FloatingPointRange(from_value=float(self.range[0]), to_value=float(self.range[1]), step=0.0)
+            ]
         elif self.range is not None and self.type is int:
             desc.integer_range = [IntegerRange(from_value=int(self.range[0]), to_value=int(self.range[1]), step=1)]
         return desc
@@ -62,7 +64,12 @@ class ParamSpec:
         if self.range is None:
             return None
         lo, hi = self.range
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or not lo <= value <= hi:
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+            or not lo <= value <= hi
+        ):
             return f"{self.name} must be in [{lo}, {hi}], got {value!r}"
         return None
 
@@ -99,7 +106,9 @@ class ParamTable:
         return self.specs[name].default
 
     # ------------------------------------------------------------------ declaring
-    def declare(self, node: Node, defaults: Mapping[str, object] | None = None, only: Iterable[str] | None = None) -> dict:
+    def declare(
+        self, node: Node, defaults: Mapping[str, object] | None = None, only: Iterable[str] | None = None
+    ) -> dict:
         """Declare the parameters (``only`` these, else every one not yet declared) with the
         spec's default or ``defaults[name]``, then check the start values (overrides from
         the command line or a params file included). Returns {name: value}; a bad value
@@ -157,11 +166,13 @@ class ParamTable:
     # ------------------------------------------------------------------ documenting
     def markdown(self) -> str:
         """The README's table of these parameters, between its markers."""
-        rows = [f"<!-- params:{self.node_name} -->",
-                "| parameter | type | default | range | unit | run time | description |",
-                "|---|---|---|---|---|---|---|",
-                *(s.row() for s in self),
-                "<!-- /params -->"]
+        rows = [
+            f"<!-- params:{self.node_name} -->",
+            "| parameter | type | default | range | unit | run time | description |",
+            "|---|---|---|---|---|---|---|",
+            *(s.row() for s in self),
+            "<!-- /params -->",
+        ]
         return "\n".join(rows)
 
 
@@ -176,10 +187,14 @@ def _declare(node: Node, spec: ParamSpec, default):
         return node.declare_parameter(spec.name, default, spec.descriptor()).value
     except InvalidParameterTypeException as err:
         kind = type(default).__name__
-        raise ConfigError(f"parameter {spec.name}: expected a {kind} like {default!r} ({str(err).splitlines()[0]})") from None
+        raise ConfigError(
+            f"parameter {spec.name}: expected a {kind} like {default!r} ({str(err).splitlines()[0]})"
+        ) from None
     except InvalidParameterValueException as err:
         lim = f" [{spec.range[0]}, {spec.range[1]}]" if spec.range is not None else ""
-        raise ConfigError(f"parameter {spec.name}: value out of range{lim}: {str(err).split('Reason: ')[-1].splitlines()[0]}") from None
+        raise ConfigError(
+            f"parameter {spec.name}: value out of range{lim}: {str(err).split('Reason: ')[-1].splitlines()[0]}"
+        ) from None
     except ParameterException as err:
         raise ConfigError(f"parameter {spec.name}: {err}") from None
 

@@ -50,10 +50,17 @@ MIN_TICK = 1e-4  # s, the shortest timer period
 
 
 class SimulatorNode(Node):
-    def __init__(self, scenario: str = PARAMS.default("scenario"), publish_rate: float = PARAMS.default("publish_rate"),
-                 step: float = PARAMS.default("step"), duration: float = PARAMS.default("duration"),
-                 real_time_factor: float = PARAMS.default("real_time_factor"), exit_when_done: bool = False,
-                 paused: bool = False, **kwargs) -> None:
+    def __init__(
+        self,
+        scenario: str = PARAMS.default("scenario"),
+        publish_rate: float = PARAMS.default("publish_rate"),
+        step: float = PARAMS.default("step"),
+        duration: float = PARAMS.default("duration"),
+        real_time_factor: float = PARAMS.default("real_time_factor"),
+        exit_when_done: bool = False,
+        paused: bool = False,
+        **kwargs,
+    ) -> None:
         super().__init__(NODE_NAME, **kwargs)
         name = PARAMS.declare(self, {"scenario": scenario}, only=["scenario"])["scenario"]
         try:
@@ -63,11 +70,28 @@ class SimulatorNode(Node):
         sc = self.scenario
         p = sc.parameters
         v0, w0 = value_at(sc.voltage, 0.0), value_at(sc.weight_on_bit, 0.0)
-        v = PARAMS.declare(self, {"publish_rate": publish_rate, "step": step, "real_time_factor": real_time_factor,
-                                  "duration": duration, "motor_voltage": v0, "weight_on_bit": w0, "damping_top": p.Ct,
-                                  "damping_bottom": p.Cb, "noise_surface_speed": sc.noise.surface_speed,
-                                  "noise_motor_current": sc.noise.motor_current, "seed": int(sc.seed)})
-        self.rate, self.step_s, self.rtf, self.duration = v["publish_rate"], v["step"], v["real_time_factor"], v["duration"]
+        v = PARAMS.declare(
+            self,
+            {
+                "publish_rate": publish_rate,
+                "step": step,
+                "real_time_factor": real_time_factor,
+                "duration": duration,
+                "motor_voltage": v0,
+                "weight_on_bit": w0,
+                "damping_top": p.Ct,
+                "damping_bottom": p.Cb,
+                "noise_surface_speed": sc.noise.surface_speed,
+                "noise_motor_current": sc.noise.motor_current,
+                "seed": int(sc.seed),
+            },
+        )
+        self.rate, self.step_s, self.rtf, self.duration = (
+            v["publish_rate"],
+            v["step"],
+            v["real_time_factor"],
+            v["duration"],
+        )
         volt, wob = v["motor_voltage"], v["weight_on_bit"]
         self.override_voltage = volt != v0
         self.override_wob = wob != w0
@@ -107,7 +131,9 @@ class SimulatorNode(Node):
         if "weight_on_bit" in new:
             swing = sum(abs(h.amplitude) for h in self.scenario.wob_perturbation)
             if new["weight_on_bit"] < swing:
-                return SetParametersResult(successful=False, reason=f"weight_on_bit must be >= the perturbation amplitude {swing} kg")
+                return SetParametersResult(
+                    successful=False, reason=f"weight_on_bit must be >= the perturbation amplitude {swing} kg"
+                )
         return SetParametersResult(successful=True)
 
     def _apply(self, params) -> None:

@@ -17,8 +17,20 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_quick_bench_runs_every_benchmark(tmp_path):
     out = tmp_path / "RESULTS.md"
-    r = subprocess.run([sys.executable, str(ROOT / "bench" / "run.py"), "--quick", "--output", str(out), "--workdir", str(tmp_path / "work")],
-                       capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "bench" / "run.py"),
+            "--quick",
+            "--output",
+            str(out),
+            "--workdir",
+            str(tmp_path / "work"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     res = json.loads(out.with_suffix(".json").read_text())
     assert set(res) == {"simulator", "observer", "analyze", "latency", "recorder", "memory", "measured_at"}
@@ -31,5 +43,12 @@ def test_quick_bench_runs_every_benchmark(tmp_path):
     for rate in ("100 Hz", "1000 Hz"):
         assert res["latency"][rate]["observer"]["n"] > 0 and res["latency"][rate]["echo"]["n"] > 0
     text = out.read_text()
-    for section in ("## Simulator", "## Batch observer", "## drillstring_analyze", "## Scale and memory", "## Live latency", "## Recorder"):
+    for section in (
+        "## Simulator",
+        "## Batch observer",
+        "## drillstring_analyze",
+        "## Scale and memory",
+        "## Live latency",
+        "## Recorder",
+    ):
         assert section in text

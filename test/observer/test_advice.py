@@ -30,4 +30,6 @@ def test_the_advice_ends_the_stick_slip_and_a_little_less_does_not():
     for at in (33.3, 35.1, 36.7):
         assert not stops_after(125.0, 15000.0, a.motor_voltage, 15000.0, at)
         assert not stops_after(125.0, 15000.0, 125.0, a.weight_on_bit, at)
-    assert stops_after(125.0, 15000.0, 0.9 * a.motor_voltage, 15000.0, 20.0)  # the voltage-step preset's 200 V: still sticks
+    assert stops_after(
+        125.0, 15000.0, 0.9 * a.motor_voltage, 15000.0, 20.0
+    )  # the voltage-step preset's 200 V: still sticks

@@ -9,7 +9,15 @@ import numpy as np
 import pytest
 
 from drillstring_observer.core.advice import AdviceConfig
-from drillstring_observer.core.advice_map import AdviceMap, BoundaryRow, MapConfig, boundary_row, hint_for, row_order, wob_grid
+from drillstring_observer.core.advice_map import (
+    AdviceMap,
+    BoundaryRow,
+    MapConfig,
+    boundary_row,
+    hint_for,
+    row_order,
+    wob_grid,
+)
 from drillstring_sim.core.params import DrillStringParams
 
 P = DrillStringParams()
@@ -32,7 +40,7 @@ def test_the_grid_holds_the_wob_in_force_and_the_order_starts_there(mcfg):
     order = row_order(w, 12345.0)
     assert sorted(order) == list(range(w.size)) and w[order[0]] == 12345.0
     below = [i for i in order if w[i] < 12345.0]
-    assert order[1:1 + len(below)] == sorted(below, reverse=True)  # downwards first: the WOB advice lies there
+    assert order[1 : 1 + len(below)] == sorted(below, reverse=True)  # downwards first: the WOB advice lies there
 
 
 def test_bad_map_config_names_the_field():

@@ -12,21 +12,47 @@ from helpers import env, tool
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory):
     out = tmp_path_factory.mktemp("an") / "bag"
-    subprocess.run([*tool("drillstring_sim"), "--scenario", "voltage-step", "--output", str(out)], check=True, capture_output=True, env=env())
+    subprocess.run(
+        [*tool("drillstring_sim"), "--scenario", "voltage-step", "--output", str(out)],
+        check=True,
+        capture_output=True,
+        env=env(),
+    )
     return out
 
 
 def test_outputs_and_columns(bag, tmp_path):
     out = tmp_path / "res"
-    r = subprocess.run([*tool("drillstring_analyze"), str(bag), "--output", str(out), "--csv"], capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [*tool("drillstring_analyze"), str(bag), "--output", str(out), "--csv"],
+        capture_output=True,
+        text=True,
+        env=env(),
+    )
     assert r.returncode == 0, r.stderr
     with open(out / "estimates.csv") as fh:
         header = next(csv.reader(fh))
-    assert header == ["time_s", "surface_speed_rad_s", "bit_speed_est_rad_s", "torque_on_bit_est_N_m", "bit_speed_true_rad_s",
-                      "torque_on_bit_true_N_m", "flag"]
+    assert header == [
+        "time_s",
+        "surface_speed_rad_s",
+        "bit_speed_est_rad_s",
+        "torque_on_bit_est_N_m",
+        "bit_speed_true_rad_s",
+        "torque_on_bit_true_N_m",
+        "flag",
+    ]
     with open(out / "events.csv") as fh:
         rows = list(csv.DictReader(fh))
-    assert list(rows[0]) == ["time_s", "kind", "severity", "ssi", "stuck_share", "period_s", "min_bit_speed_rad_s", "max_bit_speed_rad_s"]
+    assert list(rows[0]) == [
+        "time_s",
+        "kind",
+        "severity",
+        "ssi",
+        "stuck_share",
+        "period_s",
+        "min_bit_speed_rad_s",
+        "max_bit_speed_rad_s",
+    ]
     assert rows[0]["kind"] == "start" and any(r["severity"] == "severe" for r in rows)
     with open(out / "stick_phases.csv") as fh:
         assert next(csv.reader(fh)) == ["start_s", "end_s", "duration_s"]
@@ -40,8 +66,22 @@ def test_outputs_and_columns(bag, tmp_path):
 
 def test_field_units_on_the_console_csvs_and_figure(tmp_path):
     out = tmp_path / "res"
-    r = subprocess.run([*tool("drillstring_analyze"), str(ROOT / "bags" / "field_hf.bag"), "--map", str(ROOT / "bags" / "field_map.yaml"),
-                        "--output", str(out), "--csv", "--units", "field"], capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [
+            *tool("drillstring_analyze"),
+            str(ROOT / "bags" / "field_hf.bag"),
+            "--map",
+            str(ROOT / "bags" / "field_map.yaml"),
+            "--output",
+            str(out),
+            "--csv",
+            "--units",
+            "field",
+        ],
+        capture_output=True,
+        text=True,
+        env=env(),
+    )
     assert r.returncode == 0, r.stderr
     assert "[rpm]" in r.stdout and "time [UTC]" in r.stdout and "14:40:" in r.stdout and "nan" not in r.stdout
     with open(out / "estimates.csv") as fh:
@@ -59,8 +99,24 @@ def test_poles_design_and_params_file(bag, tmp_path):
     params = tmp_path / "rig.yaml"
     params.write_text("Jb: 127.27\n")
     out = tmp_path / "res"
-    r = subprocess.run([*tool("drillstring_analyze"), str(bag), "--output", str(out), "--design", "poles", "--poles", "paper-perturbed",
-                        "--params", str(params), "--no-figure"], capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [
+            *tool("drillstring_analyze"),
+            str(bag),
+            "--output",
+            str(out),
+            "--design",
+            "poles",
+            "--poles",
+            "paper-perturbed",
+            "--params",
+            str(params),
+            "--no-figure",
+        ],
+        capture_output=True,
+        text=True,
+        env=env(),
+    )
     assert r.returncode == 0, r.stderr
     assert json.loads((out / "summary.json").read_text())["observer"]["design"].startswith("poles(-10,-100")
 
@@ -73,26 +129,41 @@ def test_poles_design_and_params_file(bag, tmp_path):
     ],
 )
 def test_errors_are_one_line(bag, tmp_path, args, match):
-    r = subprocess.run([*tool("drillstring_analyze"), str(bag), "--output", str(tmp_path / "o"), "--design", "poles", *args],
-                       capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [*tool("drillstring_analyze"), str(bag), "--output", str(tmp_path / "o"), "--design", "poles", *args],
+        capture_output=True,
+        text=True,
+        env=env(),
+    )
     assert r.returncode == 2 and match in r.stderr and r.stderr.count("\n") == 1
 
 
 def test_not_a_bag(tmp_path):
     junk = tmp_path / "junk.mcap"
     junk.write_bytes(b"hello world" * 10)
-    r = subprocess.run([*tool("drillstring_analyze"), str(junk), "--output", str(tmp_path / "o")], capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [*tool("drillstring_analyze"), str(junk), "--output", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        env=env(),
+    )
     assert r.returncode == 2 and "junk.mcap" in r.stderr and "Traceback" not in r.stderr
 
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.mark.parametrize("name,expect", [("voltage-step", "severe"), ("wob-step", "clear"), ("perturbed-wob", "severe")])
+@pytest.mark.parametrize(
+    "name,expect", [("voltage-step", "severe"), ("wob-step", "clear"), ("perturbed-wob", "severe")]
+)
 def test_sample_bags(name, expect, tmp_path):
     out = tmp_path / "res"
-    r = subprocess.run([*tool("drillstring_analyze"), str(ROOT / "bags" / name), "--output", str(out), "--no-figure"],
-                       capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [*tool("drillstring_analyze"), str(ROOT / "bags" / name), "--output", str(out), "--no-figure"],
+        capture_output=True,
+        text=True,
+        env=env(),
+    )
     assert r.returncode == 0, r.stderr
     with open(out / "events.csv") as fh:
         rows = list(csv.DictReader(fh))
@@ -102,8 +173,19 @@ def test_sample_bags(name, expect, tmp_path):
 
 def test_sample_field_log_with_its_map(tmp_path):
     out = tmp_path / "res"
-    r = subprocess.run([*tool("drillstring_analyze"), str(ROOT / "bags" / "field_hf.bag"), "--map", str(ROOT / "bags" / "field_map.yaml"),
-                        "--output", str(out)], capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [
+            *tool("drillstring_analyze"),
+            str(ROOT / "bags" / "field_hf.bag"),
+            "--map",
+            str(ROOT / "bags" / "field_map.yaml"),
+            "--output",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        env=env(),
+    )
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["observer"]["variant"] == "torque" and s["stick_slip"]["stick_phases"] > 5
@@ -174,16 +256,36 @@ def test_memory_does_not_grow_with_the_log(tmp_path, monkeypatch):
     logs = {}
     for dur in (60, 300):
         logs[dur] = tmp_path / f"log{dur}"
-        subprocess.run([*tool("drillstring_sim"), "--scenario", "voltage-step", "--duration", str(dur), "--output", str(logs[dur])],
-                       check=True, capture_output=True, env=env())
+        subprocess.run(
+            [
+                *tool("drillstring_sim"),
+                "--scenario",
+                "voltage-step",
+                "--duration",
+                str(dur),
+                "--output",
+                str(logs[dur]),
+            ],
+            check=True,
+            capture_output=True,
+            env=env(),
+        )
     peaks = {}
     for dur in (0, 60, 300):  # 0: a warm-up (imports, designs, caches), not traced
         out = tmp_path / f"out{dur}"
         out.mkdir()
         if dur:
             tracemalloc.start()
-        res, _, _ = run_analysis(logs[dur or 60], out, DrillStringParams(), AnalysisConfig(estimator="rts"), default_map(), csv=True,
-                                 figure=True, chunk=1000)
+        res, _, _ = run_analysis(
+            logs[dur or 60],
+            out,
+            DrillStringParams(),
+            AnalysisConfig(estimator="rts"),
+            default_map(),
+            csv=True,
+            figure=True,
+            chunk=1000,
+        )
         if dur:
             peaks[dur] = tracemalloc.get_traced_memory()[1]
             tracemalloc.stop()
@@ -198,8 +300,19 @@ def test_stick_slip_aware_estimator(bag, tmp_path):
     err = {}
     for est in ("rts", "smoother", None):
         out = tmp_path / str(est)
-        r = subprocess.run([*tool("drillstring_analyze"), str(bag), "--output", str(out), "--no-figure",
-                            *(["--estimator", est] if est else [])], capture_output=True, text=True, env=env())
+        r = subprocess.run(
+            [
+                *tool("drillstring_analyze"),
+                str(bag),
+                "--output",
+                str(out),
+                "--no-figure",
+                *(["--estimator", est] if est else []),
+            ],
+            capture_output=True,
+            text=True,
+            env=env(),
+        )
         assert r.returncode == 0, r.stderr
         s = json.loads((out / "summary.json").read_text())
         assert s["observer"]["estimator"] == (est or "auto")

@@ -19,7 +19,9 @@ from drillstring_sim.errors import BagError, DrillstringError
 @pytest.fixture(scope="module")
 def small_bag(tmp_path_factory):
     out = tmp_path_factory.mktemp("bad") / "bag"
-    subprocess.run([*tool("drillstring_sim"), "--duration", "20", "--output", str(out)], check=True, capture_output=True, env=env())
+    subprocess.run(
+        [*tool("drillstring_sim"), "--duration", "20", "--output", str(out)], check=True, capture_output=True, env=env()
+    )
     return out
 
 
@@ -132,8 +134,12 @@ def test_malformed_metadata_reads_the_mcap_files(small_bag, tmp_path):
 def test_cli_one_line_exit_2(prog, tmp_path):
     junk = tmp_path / "junk.mcap"
     junk.write_bytes(b"\x89MCAP0\r\n" + b"\xff" * 100)
-    args = [str(junk), "--output", str(tmp_path / "o")] if prog == "drillstring_analyze" else [str(junk), "--delay", "0"]
-    r = subprocess.run([*tool(prog), *args], capture_output=True, text=True, env={**env(), "ROS_DOMAIN_ID": "199"}, timeout=600)
+    args = (
+        [str(junk), "--output", str(tmp_path / "o")] if prog == "drillstring_analyze" else [str(junk), "--delay", "0"]
+    )
+    r = subprocess.run(
+        [*tool(prog), *args], capture_output=True, text=True, env={**env(), "ROS_DOMAIN_ID": "199"}, timeout=600
+    )
     assert r.returncode == 2, r.stderr
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "junk.mcap" in lines[0] and "Traceback" not in r.stderr
@@ -143,5 +149,7 @@ def test_outputs_are_not_overwritten(small_bag, tmp_path):
     out = tmp_path / "res"
     out.mkdir()
     (out / "summary.json").write_text("{}")
-    r = subprocess.run([*tool("drillstring_analyze"), str(small_bag), "--output", str(out)], capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [*tool("drillstring_analyze"), str(small_bag), "--output", str(out)], capture_output=True, text=True, env=env()
+    )
     assert r.returncode == 2 and "--force" in r.stderr and (out / "summary.json").read_text() == "{}"

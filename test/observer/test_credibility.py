@@ -63,7 +63,7 @@ def test_chunked_feed_equals_whole():
     whole, parts = InnovationMonitor(d, DT), InnovationMonitor(d, DT)
     whole.feed(t, u, y, z)
     for lo in range(0, t.size, 777):
-        parts.feed(t[lo:lo + 777], u[lo:lo + 777], y[lo:lo + 777], z[lo:lo + 777])
+        parts.feed(t[lo : lo + 777], u[lo : lo + 777], y[lo : lo + 777], z[lo : lo + 777])
     a, b = whole.judge(), parts.judge()
     assert a.samples == b.samples and a.nis == pytest.approx(b.nis, rel=1e-12)
     assert a.effective_samples == pytest.approx(b.effective_samples, rel=1e-9)
@@ -101,16 +101,27 @@ def test_simulated_noisy_log_poles_not_credible_kalman_credible():
 def noisy_bag(tmp_path_factory):
     d = tmp_path_factory.mktemp("noisy")
     sc = d / "noisy.yaml"
-    sc.write_text("name: noisy-step\nduration: 15\nvoltage: [[0, 125], [8, 200]]\nnoise: {surface_speed: 0.01, motor_current: 0.1}\n")
-    subprocess.run([*tool("drillstring_sim"), "--scenario", str(sc), "--output", str(d / "bag")], check=True, capture_output=True, env=env())
+    sc.write_text(
+        "name: noisy-step\nduration: 15\nvoltage: [[0, 125], [8, 200]]\nnoise: {surface_speed: 0.01, motor_current: 0.1}\n"
+    )
+    subprocess.run(
+        [*tool("drillstring_sim"), "--scenario", str(sc), "--output", str(d / "bag")],
+        check=True,
+        capture_output=True,
+        env=env(),
+    )
     return d / "bag"
 
 
 @pytest.mark.parametrize("design, credible", [("poles", False), ("kalman", True)])
 def test_cli_flags_poles_on_a_noisy_log(noisy_bag, tmp_path, design, credible):
     out = tmp_path / "o"
-    r = subprocess.run([*tool("drillstring_analyze"), str(noisy_bag), "--output", str(out), "--design", design, "--no-figure"],
-                       capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [*tool("drillstring_analyze"), str(noisy_bag), "--output", str(out), "--design", design, "--no-figure"],
+        capture_output=True,
+        text=True,
+        env=env(),
+    )
     assert r.returncode == 0, r.stderr  # still a result: written, exit 0, but not silent
     s = json.loads((out / "summary.json").read_text())
     assert s["estimate_credible"] is credible

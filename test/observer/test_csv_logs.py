@@ -49,8 +49,21 @@ def test_csv_signals_in_si(tmp_path, sim, iso):
 def test_analyze_csv_cli(tmp_path, sim):
     write_csv(tmp_path / "log.csv", sim, null_every=97)
     (tmp_path / "m.yaml").write_text(CSV_MAP)
-    r = subprocess.run([*tool("drillstring_analyze"), str(tmp_path / "log.csv"), "--map", str(tmp_path / "m.yaml"),
-                        "--output", str(tmp_path / "out"), "--no-figure", "--quiet"], env=env(), capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            *tool("drillstring_analyze"),
+            str(tmp_path / "log.csv"),
+            "--map",
+            str(tmp_path / "m.yaml"),
+            "--output",
+            str(tmp_path / "out"),
+            "--no-figure",
+            "--quiet",
+        ],
+        env=env(),
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["source"]["messages"] == 6001
@@ -58,8 +71,11 @@ def test_analyze_csv_cli(tmp_path, sim):
 
 
 def test_units_row_headerless_index_and_nulls(tmp_path):
-    sig, _ = _read(tmp_path, "0.0,60,1\n0.5,-999.25,2\n1.0,,3\n1.5,90,-999\n",
-                   "time: {column: 0}\nsignals:\n  surface_speed: {column: 1, unit: rpm}\n  surface_torque: {column: 2, unit: kN.m}\n")
+    sig, _ = _read(
+        tmp_path,
+        "0.0,60,1\n0.5,-999.25,2\n1.0,,3\n1.5,90,-999\n",
+        "time: {column: 0}\nsignals:\n  surface_speed: {column: 1, unit: rpm}\n  surface_torque: {column: 2, unit: kN.m}\n",
+    )
     assert sig.t_ns.tolist() == [0, 500_000_000, 1_000_000_000, 1_500_000_000]
     assert np.isnan(sig.surface_speed[1:3]).all() and sig.surface_speed[0] == pytest.approx(2 * np.pi)
     assert sig.surface_torque[:3].tolist() == [1000.0, 2000.0, 3000.0] and np.isnan(sig.surface_torque[3])
@@ -73,8 +89,11 @@ def test_time_zones_and_ms(tmp_path):
 
 
 def test_date_and_time_columns(tmp_path):
-    sig, _ = _read(tmp_path, "DATE,TIME,SURF_RPM,TQ\n2026-01-01,23:59:59.5,6,900\n2026-01-02,00:00:00.0,6,900\n",
-                   "time: {date: DATE, column: TIME}\nsignals:\n  surface_speed: {column: SURF_RPM}\n  surface_torque: {column: TQ}\n")
+    sig, _ = _read(
+        tmp_path,
+        "DATE,TIME,SURF_RPM,TQ\n2026-01-01,23:59:59.5,6,900\n2026-01-02,00:00:00.0,6,900\n",
+        "time: {date: DATE, column: TIME}\nsignals:\n  surface_speed: {column: SURF_RPM}\n  surface_torque: {column: TQ}\n",
+    )
     assert np.diff(sig.t_ns).tolist() == [500_000_000]
 
 
@@ -84,16 +103,19 @@ def test_ragged_and_decreasing_rows_are_skipped_and_counted(tmp_path):
     assert stats["skipped_rows"] == {"ragged_row": 1, "time_not_increasing": 2}
 
 
-@pytest.mark.parametrize(("content", "match"), [
-    (b"", "empty file"),
-    (b"Time,SURF_RPM,TQ\n", "no data rows"),
-    (b"Time,SURF_RPM,TQ\ns,rpm,kN.m\n", "no data rows"),
-    (b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR" * 20, "binary content, not a CSV"),
-    (b"Time,SURF_RPM,TQ\n0,1,1\n1,abc,1\n", r"row 3, column SURF_RPM: 'abc' is not a number"),
-    (b"Time,SURF_RPM,TQ\n0,1,1\ns,rpm,kN.m\n", r"row 3, column SURF_RPM: 'rpm' is not a number"),
-    (b"Time,RPM,TQ\n0,1,1\n", r"no column 'SURF_RPM' \(columns: Time, RPM, TQ\)"),
-    (b"Time,SURF_RPM,TQ\nx,furlong/s,N.m\n0,1,1\n", r"column SURF_RPM\): unit 'furlong/s'"),
-])
+@pytest.mark.parametrize(
+    ("content", "match"),
+    [
+        (b"", "empty file"),
+        (b"Time,SURF_RPM,TQ\n", "no data rows"),
+        (b"Time,SURF_RPM,TQ\ns,rpm,kN.m\n", "no data rows"),
+        (b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR" * 20, "binary content, not a CSV"),
+        (b"Time,SURF_RPM,TQ\n0,1,1\n1,abc,1\n", r"row 3, column SURF_RPM: 'abc' is not a number"),
+        (b"Time,SURF_RPM,TQ\n0,1,1\ns,rpm,kN.m\n", r"row 3, column SURF_RPM: 'rpm' is not a number"),
+        (b"Time,RPM,TQ\n0,1,1\n", r"no column 'SURF_RPM' \(columns: Time, RPM, TQ\)"),
+        (b"Time,SURF_RPM,TQ\nx,furlong/s,N.m\n0,1,1\n", r"column SURF_RPM\): unit 'furlong/s'"),
+    ],
+)
 def test_bad_csv_is_one_line(tmp_path, content, match):
     (tmp_path / "bad.csv").write_bytes(content)
     (tmp_path / "m.yaml").write_text(MAP)
@@ -104,7 +126,18 @@ def test_bad_csv_is_one_line(tmp_path, content, match):
 def test_bad_csv_cli_exit_2(tmp_path):
     (tmp_path / "bad.csv").write_text("Time,SURF_RPM,TQ\n0,1,1\n1,abc,1\n")
     (tmp_path / "m.yaml").write_text(MAP)
-    r = subprocess.run([*tool("drillstring_analyze"), str(tmp_path / "bad.csv"), "--map", str(tmp_path / "m.yaml"),
-                        "--output", str(tmp_path / "out")], env=env(), capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            *tool("drillstring_analyze"),
+            str(tmp_path / "bad.csv"),
+            "--map",
+            str(tmp_path / "m.yaml"),
+            "--output",
+            str(tmp_path / "out"),
+        ],
+        env=env(),
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.strip().count("\n") == 0 and "row 3, column SURF_RPM" in r.stderr

@@ -58,7 +58,10 @@ def test_preset_pole_sets_are_the_papers():
     assert POLE_PRESETS["paper-perturbed"] == (-10, -100, -110, -120, -130)
 
 
-@pytest.mark.parametrize("bad,match", [("1,2,3,4,5", "negative"), ("-1,-2", "need 5 poles"), ("fast", "comma list"), ("-1,-1,-2,-3,-4", "distinct")])
+@pytest.mark.parametrize(
+    "bad,match",
+    [("1,2,3,4,5", "negative"), ("-1,-2", "need 5 poles"), ("fast", "comma list"), ("-1,-1,-2,-3,-4", "distinct")],
+)
 def test_bad_poles(bad, match):
     with pytest.raises(ObserverDesignError, match=match):
         design_observer(P, "poles", bad)

@@ -13,7 +13,9 @@ from drillstring_sim.errors import ParameterError
 def estimated(traj):
     p = traj.scenario.parameters
     d = design_observer(p, "kalman")
-    return run(d, p, stamps(traj), traj.truth.voltage, np.column_stack([traj.surface_speed, traj.motor_current])).z[:, 2]
+    return run(d, p, stamps(traj), traj.truth.voltage, np.column_stack([traj.surface_speed, traj.motor_current])).z[
+        :, 2
+    ]
 
 
 def overlap(a, b):

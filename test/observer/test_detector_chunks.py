@@ -35,7 +35,9 @@ def _sizes(rng: np.random.Generator, n: int) -> list[int]:
     out = []
     while sum(out) < n:
         kind = rng.integers(3)
-        out.append(int(rng.integers(1, 4) if kind == 0 else rng.integers(4, 400) if kind == 1 else rng.integers(400, 25_000)))
+        out.append(
+            int(rng.integers(1, 4) if kind == 0 else rng.integers(4, 400) if kind == 1 else rng.integers(400, 25_000))
+        )
     out[-1] -= sum(out) - n
     return out
 

@@ -72,8 +72,9 @@ def _signals(rate: float) -> tuple[Signals, object]:
 
 # 10 Hz: the samples do not resolve the edges, auto keeps RTS; with --fine-grid the current variant's pass runs
 # on the fine grid (stick_fine), where J per fine row passes, and auto keeps it
-@pytest.mark.parametrize("rate, fine, share, same_as", [(100.0, 1, 1.0, "smoother"), (10.0, 1, 0.0, "rts"),
-                                                        (10.0, 10, 1.0, "smoother")])
+@pytest.mark.parametrize(
+    "rate, fine, share, same_as", [(100.0, 1, 1.0, "smoother"), (10.0, 1, 0.0, "rts"), (10.0, 10, 1.0, "smoother")]
+)
 def test_auto_is_the_default_and_picks_per_rate(rate, fine, share, same_as):
     sig, p = _signals(rate)
     auto = analyze(sig, p, AnalysisConfig(fine_grid=fine)) if fine > 1 else analyze(sig, p)  # the default configuration

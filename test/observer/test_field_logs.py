@@ -45,14 +45,25 @@ def test_field_log_read_through_the_map(logs, kind):
 @pytest.mark.parametrize("kind", ["ros1", "ros2"])
 def test_analyze_field_log_with_torque_variant(logs, kind, tmp_path):
     out = tmp_path / "res"
-    r = subprocess.run([*tool("drillstring_analyze"), str(logs[kind]), "--map", str(logs["map"]), "--output", str(out), "--csv"],
-                       capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [*tool("drillstring_analyze"), str(logs[kind]), "--map", str(logs["map"]), "--output", str(out), "--csv"],
+        capture_output=True,
+        text=True,
+        env=env(),
+    )
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["observer"]["estimated"] and s["observer"]["variant"] == "torque"
     assert s["observer"]["samples_skipped"]["nonfinite"] > 0
     header = (out / "estimates.csv").read_text().splitlines()[0].split(",")
-    assert header == ["time_s", "surface_speed_rad_s", "bit_speed_est_rad_s", "torque_on_bit_est_N_m", "bit_speed_measured_rad_s", "flag"]
+    assert header == [
+        "time_s",
+        "surface_speed_rad_s",
+        "bit_speed_est_rad_s",
+        "torque_on_bit_est_N_m",
+        "bit_speed_measured_rad_s",
+        "flag",
+    ]
     data = np.genfromtxt(out / "estimates.csv", delimiter=",", skip_header=1)
     traj = logs["traj"]
     assert s["start_time_s"] == pytest.approx(EPOCH_NS / 1e9)  # the CSV's times are from the log start
@@ -65,8 +76,12 @@ def test_analyze_field_log_with_torque_variant(logs, kind, tmp_path):
 
 def test_slow_edr_log_says_why_there_is_no_estimate(logs, tmp_path):
     out = tmp_path / "res"
-    r = subprocess.run([*tool("drillstring_analyze"), str(logs["edr"]), "--map", str(logs["map"]), "--output", str(out)],
-                       capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [*tool("drillstring_analyze"), str(logs["edr"]), "--map", str(logs["map"]), "--output", str(out)],
+        capture_output=True,
+        text=True,
+        env=env(),
+    )
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert not s["observer"]["estimated"] and "too slow to resolve stick-slip" in s["observer"]["reason"]
@@ -77,7 +92,10 @@ def test_slow_edr_log_says_why_there_is_no_estimate(logs, tmp_path):
 @pytest.mark.parametrize(
     "text,match",
     [
-        ("signals: {surface_sped: {topic: /a, field: data}}", r"unknown key 'surface_sped' \(did you mean 'surface_speed'\?\)"),
+        (
+            "signals: {surface_sped: {topic: /a, field: data}}",
+            r"unknown key 'surface_sped' \(did you mean 'surface_speed'\?\)",
+        ),
         ("signals: {surface_speed: {topic: /a}}", r"signals.surface_speed: field must be a dotted path"),
         ("signals: {surface_speed: {topic: /a, field: 'x[', scale: 1}}", r"field must be a dotted path"),
         ("signals: {surface_speed: {topic: /a, field: data, scale: 0}}", r"scale 0"),
@@ -99,7 +117,10 @@ def test_map_errors_name_signal_topic_and_field(logs, tmp_path):
         read_signals(logs["ros1"], load_map(str(bad_topic)))
     bad_field = tmp_path / "m2.yaml"
     bad_field.write_text("time: log\nsignals: {surface_speed: {topic: /rig/topdrive/rpm, field: 'velocity[0]'}}\n")
-    with pytest.raises(BagError, match=r"signal surface_speed: topic /rig/topdrive/rpm \(std_msgs/msg/Float64\) has no field velocity\[0\]"):
+    with pytest.raises(
+        BagError,
+        match=r"signal surface_speed: topic /rig/topdrive/rpm \(std_msgs/msg/Float64\) has no field velocity\[0\]",
+    ):
         read_signals(logs["ros1"], load_map(str(bad_field)))
     no_header = tmp_path / "m3.yaml"
     no_header.write_text("time: header\nsignals: {surface_speed: {topic: /rig/topdrive/rpm, field: data}}\n")
@@ -107,12 +128,18 @@ def test_map_errors_name_signal_topic_and_field(logs, tmp_path):
         read_signals(logs["ros1"], load_map(str(no_header)))
     rpm = tmp_path / "m4.yaml"  # rpm left unconverted, no unit stated: refused, naming the fix
     rpm.write_text("time: log\nsignals: {surface_speed: {topic: /rig/topdrive/rpm, field: data}}\n")
-    with pytest.raises(BagError, match=r"signal surface_speed \(/rig/topdrive/rpm data, scale 1\).*probably rpm \(state the unit: unit: rpm"):
+    with pytest.raises(
+        BagError,
+        match=r"signal surface_speed \(/rig/topdrive/rpm data, scale 1\).*probably rpm \(state the unit: unit: rpm",
+    ):
         read_signals(logs["ros1"], load_map(str(rpm)))
     # a scale stated (wrongly): the implausible median is a warning naming the signal, not a refusal
     rpm.write_text("time: log\nsignals: {surface_speed: {topic: /rig/topdrive/rpm, field: data, scale: 10.0}}\n")
     _, stats = read_signals(logs["ros1"], load_map(str(rpm)))
-    assert any("signal surface_speed (/rig/topdrive/rpm data, scale 10)" in w and "probably rpm" in w for w in stats["warnings"])
+    assert any(
+        "signal surface_speed (/rig/topdrive/rpm data, scale 10)" in w and "probably rpm" in w
+        for w in stats["warnings"]
+    )
 
 
 def test_alignment_interpolates_and_holds():
@@ -142,15 +169,25 @@ def test_topic_over_two_connections_is_read_in_log_order(tmp_path, monkeypatch):
 
     def qos(reliability):
         z = QosTime(0, 0)
-        return [Qos(QosHistory.KEEP_LAST, 10, reliability, QosDurability.VOLATILE, z, z, QosLiveliness.AUTOMATIC, z, False)]
+        return [
+            Qos(QosHistory.KEEP_LAST, 10, reliability, QosDurability.VOLATILE, z, z, QosLiveliness.AUTOMATIC, z, False)
+        ]
 
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:  # a reliable and a best-effort publisher
-        a = w.add_connection("/rig/rpm", "std_msgs/msg/Float64", typestore=store, offered_qos_profiles=qos(QosReliability.RELIABLE))
-        b = w.add_connection("/rig/rpm", "std_msgs/msg/Float64", typestore=store, offered_qos_profiles=qos(QosReliability.BEST_EFFORT))
+        a = w.add_connection(
+            "/rig/rpm", "std_msgs/msg/Float64", typestore=store, offered_qos_profiles=qos(QosReliability.RELIABLE)
+        )
+        b = w.add_connection(
+            "/rig/rpm", "std_msgs/msg/Float64", typestore=store, offered_qos_profiles=qos(QosReliability.BEST_EFFORT)
+        )
         rng = np.random.default_rng(1)
         for k in range(n):
             conn = a if rng.random() < 0.5 else b
-            w.write(conn, EPOCH_NS + k * 10_000_000, bytes(store.serialize_cdr(Float64(data=float(k) * 1e-3), "std_msgs/msg/Float64")))
+            w.write(
+                conn,
+                EPOCH_NS + k * 10_000_000,
+                bytes(store.serialize_cdr(Float64(data=float(k) * 1e-3), "std_msgs/msg/Float64")),
+            )
     fmap = parse_map({"time": "log", "signals": {"surface_speed": {"topic": "/rig/rpm", "field": "data"}}}, "map.yaml")
     from rosbags.highlevel import AnyReader
 
@@ -181,15 +218,26 @@ def test_streamed_alignment_equals_whole_log_alignment(tmp_path, monkeypatch, ch
     dense_t = EPOCH_NS + np.arange(0, 60_000) * 10_000_000
     dense_t = dense_t[(dense_t < EPOCH_NS + 200 * 10**9) | (dense_t > EPOCH_NS + 230 * 10**9)]
     early_t = EPOCH_NS + np.arange(0, 3000) * 100_000_000  # 10 Hz, stops at 300 s
-    events = sorted([(int(t), "/a", 3 + 1e-3 * k) for k, t in enumerate(base_t)] + [(int(t), "/b", 100 + 1e-3 * k) for k, t in enumerate(dense_t)]
-                    + [(int(t), "/c", 5000 + 2e-3 * k) for k, t in enumerate(early_t)])
+    events = sorted(
+        [(int(t), "/a", 3 + 1e-3 * k) for k, t in enumerate(base_t)]
+        + [(int(t), "/b", 100 + 1e-3 * k) for k, t in enumerate(dense_t)]
+        + [(int(t), "/c", 5000 + 2e-3 * k) for k, t in enumerate(early_t)]
+    )
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
         conns = {tp: w.add_connection(tp, "std_msgs/msg/Float64", typestore=store) for tp in ("/a", "/b", "/c")}
         for t, tp, v in events:
             w.write(conns[tp], t, ser(v))
-    fmap = parse_map({"time": "log", "signals": {"surface_speed": {"topic": "/a", "field": "data"},
-                                                 "motor_current": {"topic": "/b", "field": "data"},
-                                                 "surface_torque": {"topic": "/c", "field": "data"}}}, "map.yaml")
+    fmap = parse_map(
+        {
+            "time": "log",
+            "signals": {
+                "surface_speed": {"topic": "/a", "field": "data"},
+                "motor_current": {"topic": "/b", "field": "data"},
+                "surface_torque": {"topic": "/c", "field": "data"},
+            },
+        },
+        "map.yaml",
+    )
     sig, _ = bagio.with_chunks(path, lambda chunks, stats: bagio.concat_signals(list(chunks)), fmap, chunk=chunk)
     assert np.array_equal(sig.t_ns, base_t)
     vb = 100 + 1e-3 * np.arange(dense_t.size)
@@ -243,8 +291,20 @@ def test_chunk_reader_reads_what_rosbags_reads(tmp_path, monkeypatch, compressio
     fast, fs = read_signals(out)
     monkeypatch.setattr(bag_chunks, "plan", lambda *a: None)
     slow, ss = read_signals(out)
-    assert fs["reader"] == "chunks" and ss["reader"] == "rosbags" and fs["messages"] == ss["messages"] == 4 * fast.t_ns.size  # joint states, power, WOB, truth
-    for f in ("t_ns", "surface_speed", "motor_current", "motor_voltage", "surface_torque", "bit_speed_true", "torque_on_bit_true"):
+    assert (
+        fs["reader"] == "chunks"
+        and ss["reader"] == "rosbags"
+        and fs["messages"] == ss["messages"] == 4 * fast.t_ns.size
+    )  # joint states, power, WOB, truth
+    for f in (
+        "t_ns",
+        "surface_speed",
+        "motor_current",
+        "motor_voltage",
+        "surface_torque",
+        "bit_speed_true",
+        "torque_on_bit_true",
+    ):
         a, b = getattr(fast, f), getattr(slow, f)
         assert (a is None and b is None) or np.array_equal(a, b, equal_nan=True), f
 
@@ -275,8 +335,13 @@ def test_a_new_log_format_is_one_source_class_in_the_table(tmp_path, monkeypatch
         def batches(self, progress=None):
             self.stats.update(messages=base_t.size + cur_t.size, reader=self.kind)
             yield sources.Batch({"surface_speed": (base_t[:120], np.full(120, self.speed))})
-            yield sources.Batch({"surface_speed": (base_t[120:], np.full(80, self.speed)),
-                                 "motor_current": (cur_t, 1e-3 * np.arange(cur_t.size))}, final=True)
+            yield sources.Batch(
+                {
+                    "surface_speed": (base_t[120:], np.full(80, self.speed)),
+                    "motor_current": (cur_t, 1e-3 * np.arange(cur_t.size)),
+                },
+                final=True,
+            )
 
         def close(self):
             pass
@@ -284,12 +349,22 @@ def test_a_new_log_format_is_one_source_class_in_the_table(tmp_path, monkeypatch
     monkeypatch.setattr(sources, "SOURCES", (ArraySource, *sources.SOURCES))
     log = tmp_path / "rig.arrays"
     log.write_text("")
-    fmap = parse_map({"time": "log", "signals": {"surface_speed": {"topic": "/a", "field": "data"},
-                                                 "motor_current": {"topic": "/b", "field": "data"}}}, "map.yaml")
+    fmap = parse_map(
+        {
+            "time": "log",
+            "signals": {
+                "surface_speed": {"topic": "/a", "field": "data"},
+                "motor_current": {"topic": "/b", "field": "data"},
+            },
+        },
+        "map.yaml",
+    )
     sig, stats = read_signals(log, fmap)
     assert stats["messages"] == 300 and stats["base_messages"] == 200 and stats["reader"] == "arrays"
     assert np.array_equal(sig.t_ns, base_t) and np.all(sig.surface_speed == 2.0)
-    assert np.array_equal(sig.motor_current, align(base_t, cur_t, 1e-3 * np.arange(cur_t.size), "linear", 500_000_000), equal_nan=True)
+    assert np.array_equal(
+        sig.motor_current, align(base_t, cur_t, 1e-3 * np.arange(cur_t.size), "linear", 500_000_000), equal_nan=True
+    )
     bag = Path(__file__).resolve().parents[2] / "bags" / "voltage-step"
     assert read_signals(bag)[1]["reader"] == "chunks"  # the table's own sources read the rest
     monkeypatch.setattr(ArraySource, "speed", 200.0)  # an rpm the source left unconverted

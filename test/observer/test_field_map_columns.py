@@ -39,8 +39,15 @@ def test_table_map_columns_units_nulls_and_time():
 
 
 def test_bag_topic_takes_unit():
-    fm = parse_map({"signals": {"surface_speed": {"topic": "/rpm", "field": "data", "unit": "rpm"},
-                                "weight_on_bit": {"topic": "/wob", "field": "data", "unit": "t"}}}, "m")
+    fm = parse_map(
+        {
+            "signals": {
+                "surface_speed": {"topic": "/rpm", "field": "data", "unit": "rpm"},
+                "weight_on_bit": {"topic": "/wob", "field": "data", "unit": "t"},
+            }
+        },
+        "m",
+    )
     assert fm.signals["surface_speed"].scale == pytest.approx(math.pi / 30)
     assert fm.signals["weight_on_bit"].scale == pytest.approx(9806.65)
     assert not fm.tabular
@@ -51,14 +58,23 @@ def test_date_and_time_columns():
     assert fm.index == TimeIndex("TIME", None, "DATE")
 
 
-@pytest.mark.parametrize(("data", "match"), [
-    ({"signals": {"surface_speed": {"topic": "/a", "field": "data", "unit": "furlong"}}}, r"m.yaml: signal surface_speed \(/a data\): unit .furlong."),
-    ({"time": {"column": "T"}, "signals": {"surface_speed": {"topic": "/a", "field": "data"}}}, "names columns"),
-    ({"signals": {"surface_speed": {"column": "S"}}}, "needs the time index"),
-    ({"time": {"column": "T", "unit": "h"}, "signals": {"surface_speed": {"column": "S"}}}, "unit must be one of s, ms, iso8601"),
-    ({"time": {"column": "T"}, "signals": {"surface_speed": {"column": -1}}}, "0-based index"),
-    ({"time": {"column": "T"}, "signals": {"surface_speed": {"column": "S", "topic": "/a"}}}, "not both"),
-])
+@pytest.mark.parametrize(
+    ("data", "match"),
+    [
+        (
+            {"signals": {"surface_speed": {"topic": "/a", "field": "data", "unit": "furlong"}}},
+            r"m.yaml: signal surface_speed \(/a data\): unit .furlong.",
+        ),
+        ({"time": {"column": "T"}, "signals": {"surface_speed": {"topic": "/a", "field": "data"}}}, "names columns"),
+        ({"signals": {"surface_speed": {"column": "S"}}}, "needs the time index"),
+        (
+            {"time": {"column": "T", "unit": "h"}, "signals": {"surface_speed": {"column": "S"}}},
+            "unit must be one of s, ms, iso8601",
+        ),
+        ({"time": {"column": "T"}, "signals": {"surface_speed": {"column": -1}}}, "0-based index"),
+        ({"time": {"column": "T"}, "signals": {"surface_speed": {"column": "S", "topic": "/a"}}}, "not both"),
+    ],
+)
 def test_bad_table_maps(data, match):
     with pytest.raises(ConfigError, match=match):
         parse_map(data, "m.yaml")

@@ -68,8 +68,37 @@ def test_fixed_lag_is_the_rts_smoother_of_the_log_cut_at_the_newest_sample(varia
     assert all(out[r][1] == 1200 for r in range(1151, 1200))
     assert 900 not in out  # the NaN row: skipped by the filter
     # rows 50, 298, 774 come after dropped samples, 400 is jittered, 1200 starts the segment after the gap
-    near = [0, 1, 2, 30, 49, 50, 51, 200, 297, 298, 299, 350, 399, 400, 401, 700, 773, 774, 775, 850, 899, 901, 902,
-            1150, 1151, 1199, 1200, 1201, 1300]
+    near = [
+        0,
+        1,
+        2,
+        30,
+        49,
+        50,
+        51,
+        200,
+        297,
+        298,
+        299,
+        350,
+        399,
+        400,
+        401,
+        700,
+        773,
+        774,
+        775,
+        850,
+        899,
+        901,
+        902,
+        1150,
+        1151,
+        1199,
+        1200,
+        1201,
+        1300,
+    ]
     for r in near:
         xs, k = out[r]
         ref = rts_cut(d, t_ns, u, y, k - 1 if k == 1200 else k)[r]  # the gap's flush: the segment before it
@@ -112,13 +141,24 @@ def test_the_smoother_needs_the_kalman_design():
         FixedLagSmoother(design_observer(P, "poles", "paper", "current"), 0.5)
 
 
-DEEP_WOB = Scenario(name="deep-well-wob", duration=60.0, parameters=DEEP_WELL, seed=2, noise=NOISE,
-                    weight_on_bit=((0.0, 15000.0), (20.0, 20000.0)))
+DEEP_WOB = Scenario(
+    name="deep-well-wob",
+    duration=60.0,
+    parameters=DEEP_WELL,
+    seed=2,
+    noise=NOISE,
+    weight_on_bit=((0.0, 15000.0), (20.0, 20000.0)),
+)
 
 
 def rms(traj, z):
     m = traj.t > 5.0
-    return np.array([np.sqrt(np.mean((z[m, 2] - traj.truth.bit_speed[m]) ** 2)), np.sqrt(np.mean((z[m, -1] - traj.truth.tob[m]) ** 2))])
+    return np.array(
+        [
+            np.sqrt(np.mean((z[m, 2] - traj.truth.bit_speed[m]) ** 2)),
+            np.sqrt(np.mean((z[m, -1] - traj.truth.tob[m]) ** 2)),
+        ]
+    )
 
 
 @pytest.mark.parametrize("scenario", ["voltage-step", "deep-well-wob"])

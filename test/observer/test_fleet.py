@@ -23,12 +23,22 @@ from drillstring_sim.core.scenarios import preset, simulate
 from drillstring_sim.io.sim_bag import write_trajectory
 
 DASK = Path(sys.executable).parent / "dask"
-NUMBERS = {"duration_s": ("duration_s",), "sample_rate_hz": ("sample_rate_hz",), "samples": ("samples",),
-           "time_none_s": ("stick_slip", "time_by_severity_s", "none"), "time_mild_s": ("stick_slip", "time_by_severity_s", "mild"),
-           "time_severe_s": ("stick_slip", "time_by_severity_s", "severe"), "stuck_share": ("stick_slip", "stuck_share"),
-           "ssi_mean": ("ssi", "mean"), "ssi_p95": ("ssi", "p95"), "events": ("stick_slip", "events"),
-           "stick_phases": ("stick_slip", "stick_phases"), "bit_speed_rms_error": ("estimation_error", "bit_speed_rms"),
-           "torque_on_bit_rms_error": ("estimation_error", "torque_on_bit_rms"), "start_time_s": ("start_time_s",)}
+NUMBERS = {
+    "duration_s": ("duration_s",),
+    "sample_rate_hz": ("sample_rate_hz",),
+    "samples": ("samples",),
+    "time_none_s": ("stick_slip", "time_by_severity_s", "none"),
+    "time_mild_s": ("stick_slip", "time_by_severity_s", "mild"),
+    "time_severe_s": ("stick_slip", "time_by_severity_s", "severe"),
+    "stuck_share": ("stick_slip", "stuck_share"),
+    "ssi_mean": ("ssi", "mean"),
+    "ssi_p95": ("ssi", "p95"),
+    "events": ("stick_slip", "events"),
+    "stick_phases": ("stick_slip", "stick_phases"),
+    "bit_speed_rms_error": ("estimation_error", "bit_speed_rms"),
+    "torque_on_bit_rms_error": ("estimation_error", "torque_on_bit_rms"),
+    "start_time_s": ("start_time_s",),
+}
 
 
 def _good(path: Path, name: str) -> Path:
@@ -53,8 +63,13 @@ def fleet_dir(tmp_path_factory) -> Path:
 
 def _analyze(log: Path, out: Path) -> tuple[int, dict | None, str]:
     """A serial drillstring_analyze run: (exit code, its summary.json, its error line)."""
-    r = subprocess.run([*tool("drillstring_analyze"), str(log), "--output", str(out), "--no-figure", "--quiet"],
-                       capture_output=True, text=True, env=env(), timeout=600)
+    r = subprocess.run(
+        [*tool("drillstring_analyze"), str(log), "--output", str(out), "--no-figure", "--quiet"],
+        capture_output=True,
+        text=True,
+        env=env(),
+        timeout=600,
+    )
     summary = json.loads((out / "summary.json").read_text()) if r.returncode == 0 else None
     return r.returncode, summary, r.stderr.strip().removeprefix("drillstring_analyze: error: ")
 
@@ -66,14 +81,18 @@ def _dig(doc: dict, keys: tuple[str, ...]):
 
 
 def _fleet(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
-    return subprocess.run([*tool("drillstring_fleet"), *args, "--no-figure"], capture_output=True, text=True, env=env(), timeout=timeout)
+    return subprocess.run(
+        [*tool("drillstring_fleet"), *args, "--no-figure"], capture_output=True, text=True, env=env(), timeout=timeout
+    )
 
 
 def _same_as_serial(row: dict, serial: dict, fleet_summary: dict) -> None:
     for col, keys in NUMBERS.items():
         assert row[col] == _dig(serial, keys), col
     drop = ("timing_s",)
-    assert {k: v for k, v in fleet_summary.items() if k not in drop} == {k: v for k, v in serial.items() if k not in drop}
+    assert {k: v for k, v in fleet_summary.items() if k not in drop} == {
+        k: v for k, v in serial.items() if k not in drop
+    }
 
 
 def test_folder_of_good_cut_and_junk_logs(fleet_dir, tmp_path):
@@ -82,15 +101,25 @@ def test_folder_of_good_cut_and_junk_logs(fleet_dir, tmp_path):
     assert r.returncode == 0, r.stderr
     table = {row["log"]: row for row in pq.read_table(out / "fleet.parquet").to_pylist()}
     assert len(table) == 4 and pacsv.read_csv(out / "fleet.csv").num_rows == 4
-    assert len([ln for ln in r.stderr.splitlines() if ln.startswith("[")]) == 2  # one line per failed log, none per good one
-    meter = [ln for ln in r.stderr.splitlines() if ln.startswith("progress: ")]  # not a terminal: plain lines, the last at the end
-    assert meter and meter[-1].startswith("progress: 4/4 logs: 100%") and all("logs" in ln and "B/s" in ln for ln in meter)
+    assert (
+        len([ln for ln in r.stderr.splitlines() if ln.startswith("[")]) == 2
+    )  # one line per failed log, none per good one
+    meter = [
+        ln for ln in r.stderr.splitlines() if ln.startswith("progress: ")
+    ]  # not a terminal: plain lines, the last at the end
+    assert (
+        meter and meter[-1].startswith("progress: 4/4 logs: 100%") and all("logs" in ln and "B/s" in ln for ln in meter)
+    )
     for log in (fleet_dir / "rig1" / "wellA" / "run1", fleet_dir / "rig2" / "wellB" / "run2"):
         rc, serial, _ = _analyze(log, tmp_path / f"serial-{log.name}")
         row = table[str(log)]
-        assert rc == 0 and row["status"] == "ok" and row["rig"] == log.parents[1].name and row["well"] == log.parent.name
+        assert (
+            rc == 0 and row["status"] == "ok" and row["rig"] == log.parents[1].name and row["well"] == log.parent.name
+        )
         _same_as_serial(row, serial, json.loads((out / row["output"] / "summary.json").read_text()))
-        assert (out / row["output"] / "events.csv").read_text() == (tmp_path / f"serial-{log.name}" / "events.csv").read_text()
+        assert (out / row["output"] / "events.csv").read_text() == (
+            tmp_path / f"serial-{log.name}" / "events.csv"
+        ).read_text()
     events = pq.read_table(out / "fleet_events.parquet").to_pylist()
     assert sum(row["events"] for row in table.values() if row["status"] == "ok") == len(events) > 0
     for bad in (fleet_dir / "rig1" / "wellA" / "cut", fleet_dir / "rig2" / "wellB" / "notes.mcap"):
@@ -109,6 +138,7 @@ def test_folder_of_good_cut_and_junk_logs(fleet_dir, tmp_path):
     assert "rig2/run2: ok" in r2.stderr and "done before, kept" in r2.stderr.split("rig2/run2", 1)[1].splitlines()[0]
     assert "done before" not in r2.stderr.split("rig1/run1", 1)[1].splitlines()[0]
     assert (out / "rig2" / "run2" / "fleet_log.json").stat().st_mtime_ns == kept
+
     def same(rows):
         return [{k: v for k, v in row.items() if k != "elapsed_s"} for row in rows]
 
@@ -128,7 +158,9 @@ def _scheduler_address(path: Path, proc: subprocess.Popen, timeout: float = 300.
 
 
 def _start(cmd: list[str]) -> subprocess.Popen:
-    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env(), start_new_session=True)
+    return subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env(), start_new_session=True
+    )
 
 
 def _stop(procs: list[subprocess.Popen]) -> None:
@@ -158,16 +190,46 @@ def test_scheduler_and_workers_one_killed_mid_run(fleet_dir, tmp_path):
     for k in range(6):  # copies of one log: every row must be the same
         shutil.copytree(fleet_dir / "rig1" / "wellA" / "run1", logs / f"copy{k}")
     info = tmp_path / "scheduler.json"
-    procs = [_start([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(info)])]
+    procs = [
+        _start(
+            [
+                str(DASK),
+                "scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                "0",
+                "--no-dashboard",
+                "--scheduler-file",
+                str(info),
+            ]
+        )
+    ]
     try:
         address = _scheduler_address(info, procs[0])
         with Client(address, timeout="120s") as client:
-            procs += [_start([str(DASK), "worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
-                              "--name", f"w{k}"]) for k in range(2)]
+            procs += [
+                _start(
+                    [str(DASK), "worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard", "--name", f"w{k}"]
+                )
+                for k in range(2)
+            ]
             client.wait_for_workers(2, timeout=300)
             pids = client.run(os.getpid)
-            fleet = subprocess.Popen([*tool("drillstring_fleet"), str(tmp_path / "logs"), "--output", str(tmp_path / "out"),
-                                      "--scheduler", address], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env())
+            fleet = subprocess.Popen(
+                [
+                    *tool("drillstring_fleet"),
+                    str(tmp_path / "logs"),
+                    "--output",
+                    str(tmp_path / "out"),
+                    "--scheduler",
+                    address,
+                ],
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+                env=env(),
+            )
             victim = next(a for a, pid in pids.items() if pid == procs[1].pid)
             assert _processing_on(client, victim, time.monotonic() + 120), "no task reached the worker"
             time.sleep(0.5)  # well inside the analysis of its log
@@ -219,8 +281,18 @@ def _run_in_terminal(cmd: list[str], timeout: float) -> tuple[int, str]:
 def test_progress_bar_on_a_terminal(fleet_dir, tmp_path):
     """On a terminal the progress is one tqdm bar redrawn in place (carriage returns, no new line per
     redraw) over the logs' bytes with an ETA, and each failed log still gets a line of its own."""
-    rc, text = _run_in_terminal([*tool("drillstring_fleet"), str(fleet_dir), "--output", str(tmp_path / "out"),
-                                 "--workers", "2", "--no-figure"], timeout=600)
+    rc, text = _run_in_terminal(
+        [
+            *tool("drillstring_fleet"),
+            str(fleet_dir),
+            "--output",
+            str(tmp_path / "out"),
+            "--workers",
+            "2",
+            "--no-figure",
+        ],
+        timeout=600,
+    )
     assert rc == 0, text
     assert "progress: " not in text  # the plain lines are for logs and pipes only
     redraws = [seg for seg in text.split("\r") if re.match(r"\d+/4 logs:", seg)]

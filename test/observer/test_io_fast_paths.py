@@ -47,8 +47,14 @@ def _chunk(seed: int) -> bytes:
 @pytest.mark.parametrize("seed", range(6))
 def test_chunk_records_are_what_the_mcap_library_parses(seed):
     raw = _chunk(seed)
-    chunk = Chunk(message_start_time=0, message_end_time=0, uncompressed_size=len(raw), uncompressed_crc=zlib.crc32(raw),
-                  compression="", data=raw)
+    chunk = Chunk(
+        message_start_time=0,
+        message_end_time=0,
+        uncompressed_size=len(raw),
+        uncompressed_crc=zlib.crc32(raw),
+        compression="",
+        data=raw,
+    )
     msgs = [r for r in breakup_chunk(chunk, validate_crc=True) if isinstance(r, Message) and r.channel_id in WANTED]
     got, count = mcap_chunks._messages([raw], WANTED)
     assert count == len(msgs)
@@ -74,7 +80,14 @@ def test_a_broken_record_length_inside_a_run_is_read_as_the_library_reads_it(at,
     raw = bytearray(rb.end())
     raw[61 * at + 1 : 61 * at + 9] = length.to_bytes(8, "little")
     raw = bytes(raw)
-    chunk = Chunk(message_start_time=0, message_end_time=0, uncompressed_size=len(raw), uncompressed_crc=0, compression="", data=raw)
+    chunk = Chunk(
+        message_start_time=0,
+        message_end_time=0,
+        uncompressed_size=len(raw),
+        uncompressed_crc=0,
+        compression="",
+        data=raw,
+    )
     try:
         want = [m for m in breakup_chunk(chunk) if isinstance(m, Message) and m.channel_id == 1]
     except Exception:
@@ -95,8 +108,12 @@ def _savetxt_reference(stamps, cols, code) -> str:
     """estimates.csv's rows as the writer made them before: np.savetxt, then NaN cells
     emptied and the reason codes of the last column replaced by their words."""
     buf = io.StringIO()
-    np.savetxt(buf, np.column_stack([np.asarray(c, dtype=float) for c in cols] + [code]), delimiter=",",
-               fmt=["%.6f"] + ["%.9g"] * (len(cols) - 1) + ["%d"])
+    np.savetxt(
+        buf,
+        np.column_stack([np.asarray(c, dtype=float) for c in cols] + [code]),
+        delimiter=",",
+        fmt=["%.6f"] + ["%.9g"] * (len(cols) - 1) + ["%d"],
+    )
     text = buf.getvalue().replace("nan", "").replace(",0\n", ",\n")
     for k, name in enumerate(FLAGS):
         if k:

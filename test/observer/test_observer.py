@@ -90,7 +90,9 @@ def test_streaming_equals_batch_on_messy_input():
     d = design_observer(P, "kalman")
     res = run(d, P, t, u, y)
     so = StreamingObserver(d, P)
-    zs = np.array([z if (z := so.step(int(a), float(b), c)) is None else z.copy() for a, b, c in zip(t, u, y)], dtype=object)
+    zs = np.array(
+        [z if (z := so.step(int(a), float(b), c)) is None else z.copy() for a, b, c in zip(t, u, y)], dtype=object
+    )
     stream = np.array([np.full(5, np.nan) if z is None else z for z in zs])
     assert_same(stream, res.z)
     assert res.skipped == so.skipped and res.resets == so.resets

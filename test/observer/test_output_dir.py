@@ -19,13 +19,20 @@ BAG = ROOT / "bags" / "voltage-step"
 
 
 def analyze(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([*tool("drillstring_analyze"), str(BAG), *args], capture_output=True, text=True, env=env(), timeout=600)
+    return subprocess.run(
+        [*tool("drillstring_analyze"), str(BAG), *args], capture_output=True, text=True, env=env(), timeout=600
+    )
 
 
 def test_ctrl_c_leaves_nothing_and_a_rerun_works(tmp_path):
     out = tmp_path / "res"
-    p = subprocess.Popen([*tool("drillstring_analyze"), str(BAG), "--output", str(out), "--csv"], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True, env=env())
+    p = subprocess.Popen(
+        [*tool("drillstring_analyze"), str(BAG), "--output", str(out), "--csv"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env(),
+    )
     deadline = time.monotonic() + 600
     while time.monotonic() < deadline and p.poll() is None:  # interrupt once the run is writing its results
         if any((d / "results.mcap").exists() for d in tmp_path.glob(".res.partial-*")):
@@ -58,10 +65,14 @@ def test_force_replaces_the_whole_output(tmp_path):
     assert out.stat().st_mode & 0o777 == 0o777 & ~mask  # a folder as mkdir makes it
 
 
-@pytest.mark.parametrize(("name", "force", "match"), [
-    ("notes.txt", True, "not an earlier result (it holds notes.txt)"),
-    ("summary.json", False, "not empty (use --force"),
-], ids=["foreign-file-with-force", "no-force"])
+@pytest.mark.parametrize(
+    ("name", "force", "match"),
+    [
+        ("notes.txt", True, "not an earlier result (it holds notes.txt)"),
+        ("summary.json", False, "not empty (use --force"),
+    ],
+    ids=["foreign-file-with-force", "no-force"],
+)
 def test_a_folder_that_is_not_a_result_is_kept(tmp_path, name, force, match):
     out = tmp_path / "res"
     out.mkdir()
@@ -78,7 +89,12 @@ def test_force_never_removes_the_log(tmp_path):
 
     out = tmp_path / "res"
     shutil.copytree(BAG, out / "bag")
-    r = subprocess.run([*tool("drillstring_analyze"), str(out / "bag"), "--output", str(out), "--force"], capture_output=True,
-                       text=True, env=env(), timeout=600)
+    r = subprocess.run(
+        [*tool("drillstring_analyze"), str(out / "bag"), "--output", str(out), "--force"],
+        capture_output=True,
+        text=True,
+        env=env(),
+        timeout=600,
+    )
     assert r.returncode == 2 and "choose another --output" in r.stderr, r.stderr
     assert (out / "bag" / "metadata.yaml").exists()

@@ -14,7 +14,13 @@ from helpers import ROOT
 from drillstring_observer.core.analysis import AnalysisConfig, analyze
 from drillstring_observer.io.log_reader import load_map, read_signals
 from drillstring_observer.io.out_units import FIELD, RAD_S_TO_RPM, SI, iso_utc
-from drillstring_observer.io.report import write_estimates_csv, write_events_csv, write_phases_csv, write_report_png, write_summary
+from drillstring_observer.io.report import (
+    write_estimates_csv,
+    write_events_csv,
+    write_phases_csv,
+    write_report_png,
+    write_summary,
+)
 from drillstring_observer.io.summary_json import rounded
 from drillstring_sim.core.params import DrillStringParams
 
@@ -106,9 +112,23 @@ def test_wall_clock_log_gets_iso_times(field_log, tmp_path):
 
 
 def test_summary_numbers_are_rounded(spiked, tmp_path):
-    assert rounded({"duration_s": 60.00000000000001, "x": 0.1 + 0.2, "t": {"at_s": 1797000000.1234567},
-                    "timing_s": {"read": 0.12345678}, "n": 3, "nan": math.nan}) == \
-        {"duration_s": 60.0, "x": 0.3, "t": {"at_s": 1797000000.123}, "timing_s": {"read": 0.123457}, "n": 3, "nan": None}
+    assert rounded(
+        {
+            "duration_s": 60.00000000000001,
+            "x": 0.1 + 0.2,
+            "t": {"at_s": 1797000000.1234567},
+            "timing_s": {"read": 0.12345678},
+            "n": 3,
+            "nan": math.nan,
+        }
+    ) == {
+        "duration_s": 60.0,
+        "x": 0.3,
+        "t": {"at_s": 1797000000.123},
+        "timing_s": {"read": 0.123457},
+        "n": 3,
+        "nan": None,
+    }
     write_summary(spiked, tmp_path / "summary.json")
     text = (tmp_path / "summary.json").read_text()
     for num in re.findall(r"-?\d+\.\d+(?:e-?\d+)?", text):

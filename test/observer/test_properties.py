@@ -41,7 +41,13 @@ def test_observer_step_never_raises_and_never_emits_nonfinite(design, samples):
 
 
 @settings(max_examples=80, deadline=None)
-@given(samples=st.lists(st.tuples(st.integers(1_000, 50_000_000), st.floats(-50, 50), st.floats(-100, 100), st.floats(0, 5000)), min_size=2, max_size=80))
+@given(
+    samples=st.lists(
+        st.tuples(st.integers(1_000, 50_000_000), st.floats(-50, 50), st.floats(-100, 100), st.floats(0, 5000)),
+        min_size=2,
+        max_size=80,
+    )
+)
 def test_plausible_samples_are_all_used(samples):
     obs = StreamingObserver(DESIGNS["kalman"], P)
     t = 0
@@ -50,11 +56,26 @@ def test_plausible_samples_are_all_used(samples):
         assert obs.step(t, volt, [speed, current]) is not None
 
 
-yaml_leaf = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6), anyfloat, st.text(max_size=12))
-yaml_value = st.recursive(yaml_leaf, lambda kids: st.one_of(st.lists(kids, max_size=4), st.dictionaries(st.text(max_size=10), kids, max_size=4)), max_leaves=12)
-signal_spec = st.dictionaries(st.sampled_from(["topic", "field", "scale", "offset", "null", "junk"]), yaml_value, max_size=5)
+yaml_leaf = st.one_of(st.none(), st.booleans(), st.integers(-(10**6), 10**6), anyfloat, st.text(max_size=12))
+yaml_value = st.recursive(
+    yaml_leaf,
+    lambda kids: st.one_of(st.lists(kids, max_size=4), st.dictionaries(st.text(max_size=10), kids, max_size=4)),
+    max_leaves=12,
+)
+signal_spec = st.dictionaries(
+    st.sampled_from(["topic", "field", "scale", "offset", "null", "junk"]), yaml_value, max_size=5
+)
 field_map = st.fixed_dictionaries(
-    {"signals": st.one_of(yaml_value, st.dictionaries(st.sampled_from(["surface_speed", "surface_torque", "motor_current", "bit_speed", "speed"]), signal_spec, max_size=4))},
+    {
+        "signals": st.one_of(
+            yaml_value,
+            st.dictionaries(
+                st.sampled_from(["surface_speed", "surface_torque", "motor_current", "bit_speed", "speed"]),
+                signal_spec,
+                max_size=4,
+            ),
+        )
+    },
     optional={"time": st.one_of(st.sampled_from(["header", "log"]), yaml_value)},
 )
 
@@ -73,7 +94,15 @@ def test_field_map_parser_gives_a_map_or_a_clear_error(data):
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(data=st.dictionaries(st.sampled_from(["duration", "voltage", "weight_on_bit", "parameters", "noise", "seed", "wob_perturbation", "x"]), yaml_value, max_size=5))
+@given(
+    data=st.dictionaries(
+        st.sampled_from(
+            ["duration", "voltage", "weight_on_bit", "parameters", "noise", "seed", "wob_perturbation", "x"]
+        ),
+        yaml_value,
+        max_size=5,
+    )
+)
 def test_scenario_files_give_a_scenario_or_a_clear_error(tmp_path, data):
     p = tmp_path / "s.yaml"
     p.write_text(yaml.safe_dump(data))

@@ -17,7 +17,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def repair(bag: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([*tool("drillstring_record"), "--repair", str(bag)], capture_output=True, text=True, env=env(), timeout=600)
+    return subprocess.run(
+        [*tool("drillstring_record"), "--repair", str(bag)], capture_output=True, text=True, env=env(), timeout=600
+    )
 
 
 def snapshot(d: Path) -> dict:

@@ -48,8 +48,12 @@ def test_block_writer_writes_what_the_mcap_library_writes(tmp_path):
 
     rng = np.random.default_rng(5)
     t = 1_797_000_000 * 10**9 + np.arange(30_000, dtype=np.int64) * 10_000_000
-    a = encode_joint_states_array(t, "drill", ["bit"], [rng.standard_normal(t.size)], [rng.standard_normal(t.size)], None)
-    b = encode_joint_states_array(t, "drill", ["x", "y"], [rng.standard_normal(t.size), rng.standard_normal(t.size)], None, None)
+    a = encode_joint_states_array(
+        t, "drill", ["bit"], [rng.standard_normal(t.size)], [rng.standard_normal(t.size)], None
+    )
+    b = encode_joint_states_array(
+        t, "drill", ["x", "y"], [rng.standard_normal(t.size), rng.standard_normal(t.size)], None, None
+    )
     schema = message_definition("sensor_msgs/msg/JointState").encode()
     cuts = [0, 7, 12_000, 30_000]
 
@@ -85,7 +89,10 @@ def test_block_writer_writes_what_the_mcap_library_writes(tmp_path):
         (mo, so), (mr, sr) = read(ours, order), read(ref, order)
         assert mo == mr and len(mo) == 2 * t.size + 3
     assert (so.message_count, dict(so.channel_message_counts)) == (sr.message_count, dict(sr.channel_message_counts))
-    assert so.chunk_count > 5 and (so.message_start_time, so.message_end_time) == (sr.message_start_time, sr.message_end_time)
+    assert so.chunk_count > 5 and (so.message_start_time, so.message_end_time) == (
+        sr.message_start_time,
+        sr.message_end_time,
+    )
     with open(ours, "rb") as fh:
         assert sum(1 for _ in StreamReader(fh, validate_crcs=True).records) > 0
     with AnyReader([Path(ours)]) as r:
@@ -116,7 +123,9 @@ def test_block_writer_crcs_are_checked_on_reading(tmp_path):
     path = tmp_path / "results.mcap"
     with open(path, "wb") as fh:
         w = BlockWriter(fh, "ros2", "test", chunk_size=32 * 1024)
-        sid = w.register_schema("sensor_msgs/msg/JointState", "ros2msg", message_definition("sensor_msgs/msg/JointState").encode())
+        sid = w.register_schema(
+            "sensor_msgs/msg/JointState", "ros2msg", message_definition("sensor_msgs/msg/JointState").encode()
+        )
         ch = w.register_channel("/drillstring/crc_check", "cdr", sid)
         w.add_block(t[:3000], [(ch, a[:3000])])
         w.add_message(ch, int(t[2999]), bytes(a[0]))
@@ -134,7 +143,9 @@ def test_block_writer_crcs_are_checked_on_reading(tmp_path):
     data_end_at = footer.summary_start - (1 + 8 + 4)  # opcode, length, crc: DataEnd sits right before the summary
     assert data[data_end_at] == Opcode.DATA_END
     assert data_end.data_section_crc == zlib.crc32(data[:data_end_at]) != 0
-    assert footer.summary_crc == zlib.crc32(data[footer.summary_start : len(data) - 8 - 4]) != 0  # up to the crc, magic after it
+    assert (
+        footer.summary_crc == zlib.crc32(data[footer.summary_start : len(data) - 8 - 4]) != 0
+    )  # up to the crc, magic after it
 
     bad = bytearray(data)
     bad[data.index(b"/drillstring/crc_check") + 1] ^= 0x01  # the channel record, in the data section outside any chunk

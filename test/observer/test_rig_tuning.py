@@ -24,7 +24,9 @@ def test_defaults_on_rigs_with_table1_torque_scale_are_table1_values_exactly(par
 
 def test_lab_rig_defaults_scale_with_its_torque_scale():
     t = rig_tuning(LAB_RIG)
-    ratio = max(LAB_RIG.cutting_torque, LAB_RIG.k, 1.0) / max(DrillStringParams().cutting_torque, DrillStringParams().k, 1.0)
+    ratio = max(LAB_RIG.cutting_torque, LAB_RIG.k, 1.0) / max(
+        DrillStringParams().cutting_torque, DrillStringParams().k, 1.0
+    )
     assert ratio == pytest.approx(10.0 / 2600.0)
     assert t["torque_std"] == pytest.approx(15.0 * ratio, rel=1e-12)
     assert t["tob_walk"] == pytest.approx(1e7 * ratio**2, rel=1e-12)

@@ -25,7 +25,9 @@ RPM = 2 * np.pi / 60
 def estimated(traj):
     p = traj.scenario.parameters
     d = design_observer(p, "kalman")
-    return run(d, p, stamps(traj), traj.truth.voltage, np.column_stack([traj.surface_speed, traj.motor_current])).z[:, 2]
+    return run(d, p, stamps(traj), traj.truth.voltage, np.column_stack([traj.surface_speed, traj.motor_current])).z[
+        :, 2
+    ]
 
 
 def measured(traj, seed=3, noise_rpm=4.0, spikes=0.002):
@@ -121,7 +123,9 @@ def test_class_follows_the_signal_within_three_periods(name, change):
     if name == "wob-step":
         traj, bit = trajectory("wob-step", rate=100.0, noise=True), None
     elif name.startswith("voltage"):
-        sc = dataclasses.replace(preset("voltage-step"), voltage=((0.0, 125.0), (change, 250.0)), duration=90.0, noise=NOISE)
+        sc = dataclasses.replace(
+            preset("voltage-step"), voltage=((0.0, 125.0), (change, 250.0)), duration=90.0, noise=NOISE
+        )
         traj = simulate(sc, rate=100.0)
     else:
         sc = dataclasses.replace(preset("lab-rig"), voltage=((0.0, 20.0), (change, 30.0)), duration=30.0)

@@ -34,7 +34,9 @@ def test_numbered_files_given_one_by_one(witsml):
     assert stats["reader"] == "witsml" and np.array_equal(shuffled.t_ns, folder.t_ns) and folder.t_ns.size == 2001
     assert np.array_equal(shuffled.surface_speed, folder.surface_speed)
     two, _ = read_signals([files[0], files[2]], fmap)  # exactly the files given (the first alone reads those after it)
-    assert two.t_ns.size == 700 + 601 and np.array_equal(two.t_ns, np.concatenate([folder.t_ns[:700], folder.t_ns[1400:]]))
+    assert two.t_ns.size == 700 + 601 and np.array_equal(
+        two.t_ns, np.concatenate([folder.t_ns[:700], folder.t_ns[1400:]])
+    )
 
 
 def test_csv_files_that_continue_one_another(tmp_path, sim):
@@ -49,7 +51,9 @@ def test_csv_files_that_continue_one_another(tmp_path, sim):
     two, stats = read_signals([tmp_path / "day_2.csv", tmp_path / "day_1.csv"], fmap)
     assert stats["reader"] == "csv" and np.array_equal(one.t_ns, two.t_ns)
     assert np.array_equal(one.surface_torque, two.surface_torque)
-    (tmp_path / "other.csv").write_text("Time,SURF_RPM,TORQUE_AVG,MOTOR_I,MOTOR_V,WOB_AVG\ns,rpm,N.m,A,V,klbf\n30,1,1,1,1,1\n")
+    (tmp_path / "other.csv").write_text(
+        "Time,SURF_RPM,TORQUE_AVG,MOTOR_I,MOTOR_V,WOB_AVG\ns,rpm,N.m,A,V,klbf\n30,1,1,1,1,1\n"
+    )
     with pytest.raises(BagError, match=r"other.csv: its columns or units differ from .*day_1.csv's"):
         read_signals([tmp_path / "day_1.csv", tmp_path / "other.csv"], fmap)
     with pytest.raises(BagError, match="a folder is a log of its own"):
@@ -59,8 +63,22 @@ def test_csv_files_that_continue_one_another(tmp_path, sim):
 def test_analyze_takes_numbered_files(tmp_path, witsml):
     files, _ = witsml
     out = tmp_path / "out"
-    r = subprocess.run([*tool("drillstring_analyze"), *map(str, files), "--map", str(tmp_path / "w.yaml"), "--output", str(out),
-                        "--no-figure", "--quiet"], env=env(), capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [
+            *tool("drillstring_analyze"),
+            *map(str, files),
+            "--map",
+            str(tmp_path / "w.yaml"),
+            "--output",
+            str(out),
+            "--no-figure",
+            "--quiet",
+        ],
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["source"]["messages"] == 2001 and s["source"]["log"] == " ".join(map(str, files))
@@ -71,9 +89,24 @@ def test_a_bag_or_a_missing_file_among_several_is_one_line(tmp_path, witsml):
     from helpers import ROOT
 
     files, _ = witsml
-    for other, match in ((ROOT / "bags" / "voltage-step" / "voltage-step_0.mcap", "this log is a bag"),
-                         (tmp_path / "local.csv", "local.csv: no such file")):
-        r = subprocess.run([*tool("drillstring_analyze"), str(files[0]), str(other), "--map", str(tmp_path / "w.yaml"), "--output",
-                            str(tmp_path / "o")], env=env(), capture_output=True, text=True, timeout=600)
+    for other, match in (
+        (ROOT / "bags" / "voltage-step" / "voltage-step_0.mcap", "this log is a bag"),
+        (tmp_path / "local.csv", "local.csv: no such file"),
+    ):
+        r = subprocess.run(
+            [
+                *tool("drillstring_analyze"),
+                str(files[0]),
+                str(other),
+                "--map",
+                str(tmp_path / "w.yaml"),
+                "--output",
+                str(tmp_path / "o"),
+            ],
+            env=env(),
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
         assert r.returncode == 2 and match in r.stderr and "Traceback" not in r.stderr, r.stderr
         assert not (tmp_path / "o").exists()

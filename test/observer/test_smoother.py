@@ -88,8 +88,15 @@ def test_rts_chunked_equals_whole(variant, chunk):
     assert_close(smooth(d, t_ns, u, y, 100.0, chunk), smooth(d, t_ns, u, y, 100.0), d.system.state_scale, 1e-8)
 
 
-@pytest.mark.parametrize("variant,rate,gains", [("current", 100.0, (5.0, 2.5)), ("torque", 100.0, (4.0, 2.2)),
-                                                ("current", 10.0, (4.0, 2.5)), ("torque", 10.0, (2.0, 2.0))])
+@pytest.mark.parametrize(
+    "variant,rate,gains",
+    [
+        ("current", 100.0, (5.0, 2.5)),
+        ("torque", 100.0, (4.0, 2.2)),
+        ("current", 10.0, (4.0, 2.5)),
+        ("torque", 10.0, (2.0, 2.0)),
+    ],
+)
 def test_rts_beats_the_filter(variant, rate, gains):
     traj = trajectory(rate=rate, noise=True)
     d = design_observer(P, "kalman", "paper", variant)
@@ -168,7 +175,9 @@ def test_vectorised_stick_passes_with_skipped_samples(variant):
     meas[np.r_[stuck_at, slide_at, slide_at + 1]] = False
     y = y.copy()
     y[~meas] = np.nan  # never read
-    out, ll = ref.filter_pass(M, x0[None], P0[None], u[None], np.nan_to_num(y)[None], st[None], ref.bumps(st[None]), meas=meas)
+    out, ll = ref.filter_pass(
+        M, x0[None], P0[None], u[None], np.nan_to_num(y)[None], st[None], ref.bumps(st[None]), meas=meas
+    )
     xr = ref.rts_pass(M, *out)
     xf, Pf, xp, Pp, ll2 = filter_states(M, x0, u, y, P0, st, meas)
     xs = rts_states(M, xf, Pf, xp, Pp)
@@ -177,7 +186,9 @@ def test_vectorised_stick_passes_with_skipped_samples(variant):
     assert ll2 == pytest.approx(ll[0], rel=1e-9)
 
 
-@pytest.mark.parametrize("n,N,chunk", [(4, 1, 4096), (4, 37, 4096), (5, 1000, 4096), (4, 37, 7), (5, 1000, 128), (5, 256, 128)])
+@pytest.mark.parametrize(
+    "n,N,chunk", [(4, 1, 4096), (4, 37, 4096), (5, 1000, 4096), (4, 37, 7), (5, 1000, 128), (5, 256, 128)]
+)
 def test_affine_scan_equals_the_recursion(n, N, chunk):
     from drillstring_observer.core.stick_passes import affine_scan
 

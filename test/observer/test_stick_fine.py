@@ -19,8 +19,18 @@ from drillstring_observer.core.stick_smoother import StickConfig, stick_model, s
 P = trajectory().scenario.parameters
 
 
-@pytest.mark.parametrize("h,period,m", [(0.01, 4.0, 1), (0.02, 4.0, 1), (0.05, 4.0, 3), (0.1, 4.0, 5), (0.1, 2.0, 10),
-                                        (1.0, 4.0, 10), (0.1, float("nan"), 1)])
+@pytest.mark.parametrize(
+    "h,period,m",
+    [
+        (0.01, 4.0, 1),
+        (0.02, 4.0, 1),
+        (0.05, 4.0, 3),
+        (0.1, 4.0, 5),
+        (0.1, 2.0, 10),
+        (1.0, 4.0, 10),
+        (0.1, float("nan"), 1),
+    ],
+)
 def test_rows_per_interval_follow_the_period(h, period, m):
     assert fine_steps(h, period, StickConfig(fine_max=10)) == m
     assert fine_steps(h, period, StickConfig(fine_max=1)) == 1
@@ -47,7 +57,11 @@ def _case(variant, rate, duration=30.0, name="voltage-step"):
     p = traj.scenario.parameters
     d = design_observer(p, "kalman", "paper", variant)
     u = traj.truth.voltage if variant == "current" else traj.motor_torque
-    y = np.column_stack([traj.surface_speed, traj.motor_current]) if variant == "current" else traj.surface_speed[:, None]
+    y = (
+        np.column_stack([traj.surface_speed, traj.motor_current])
+        if variant == "current"
+        else traj.surface_speed[:, None]
+    )
     sm = RtsSmoother(d, p, ObserverOptions(sample_period=1 / rate))
     zs = np.concatenate([sm.feed(stamps(traj), u, y), sm.finish()])
     return traj, d, u, y, zs
@@ -85,8 +99,10 @@ def test_window_likelihood_over_real_samples_equals_per_sample_filter(variant):
 
 def _rms(traj, z):
     m = traj.t > 5.0
-    return (float(np.sqrt(np.mean((z[m, 2] - traj.truth.bit_speed[m]) ** 2))),
-            float(np.sqrt(np.mean((z[m, -1] - traj.truth.tob[m]) ** 2))))
+    return (
+        float(np.sqrt(np.mean((z[m, 2] - traj.truth.bit_speed[m]) ** 2))),
+        float(np.sqrt(np.mean((z[m, -1] - traj.truth.tob[m]) ** 2))),
+    )
 
 
 def test_fine_grid_beats_the_sample_grid_and_rts_at_10hz():
@@ -102,7 +118,9 @@ def test_fine_grid_beats_the_sample_grid_and_rts_at_10hz():
     assert fine[0] < rts[0] < coarse[0] and fine[1] < rts[1] < coarse[1]
 
 
-@pytest.mark.parametrize("name,variant", [("voltage-step", "current"), ("voltage-step", "torque"), ("lab-rig", "current")])
+@pytest.mark.parametrize(
+    "name,variant", [("voltage-step", "current"), ("voltage-step", "torque"), ("lab-rig", "current")]
+)
 def test_100hz_stays_on_the_sample_grid(name, variant):
     """100 Hz resolves the edges (J within the limit), also on the lab rig, whose 0.4 s period
     alone would ask for 5 rows per interval: the pass's estimate is the sample grid's, bitwise."""

@@ -31,15 +31,19 @@ def test_torque_defaults_move_with_the_interval():
     walks = [default_config(d, h).slide_walk for h in hs]
     shifts = [default_config(d, h).shift_fraction for h in hs]
     assert np.all(np.diff(walks) > 0) and np.all(np.diff(shifts) < 0)  # monotone between the ends
-    mid = default_config(d, 10 ** -1.5)  # halfway in log(h): the geometric means
+    mid = default_config(d, 10**-1.5)  # halfway in log(h): the geometric means
     assert mid.slide_walk == pytest.approx(np.sqrt(TORQUE_STICK.slide_walk * StickConfig().slide_walk))
-    assert dataclasses.replace(mid, slide_walk=0.3, shift_fraction=0.06) == StickConfig(fine_max=1)  # nothing else moves
+    assert dataclasses.replace(mid, slide_walk=0.3, shift_fraction=0.06) == StickConfig(
+        fine_max=1
+    )  # nothing else moves
 
 
 def _rms(traj, z):
     m = traj.t > 5.0
-    return (float(np.sqrt(np.mean((z[m, 2] - traj.truth.bit_speed[m]) ** 2))),
-            float(np.sqrt(np.mean((z[m, -1] - traj.truth.tob[m]) ** 2))))
+    return (
+        float(np.sqrt(np.mean((z[m, 2] - traj.truth.bit_speed[m]) ** 2))),
+        float(np.sqrt(np.mean((z[m, -1] - traj.truth.tob[m]) ** 2))),
+    )
 
 
 def test_torque_100hz_stick_pass_meets_the_issue_target_and_beats_rts():

@@ -17,8 +17,22 @@ from drillstring_observer.core.gains import kalman_steady
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import Scenario, SensorNoise, simulate
 
-STIFF_LAB = DrillStringParams(Jt=0.05, Jb=0.005, Ct=0.01, Cb=0.002, k=20.0, r=2.0, l=0.001, Km=0.2, n=2.0, epsilon=1e6,
-                              depth_of_cut=1e-4, mu_s=0.6, mu_d=0.35, Rbit=0.02)
+STIFF_LAB = DrillStringParams(
+    Jt=0.05,
+    Jb=0.005,
+    Ct=0.01,
+    Cb=0.002,
+    k=20.0,
+    r=2.0,
+    l=0.001,
+    Km=0.2,
+    n=2.0,
+    epsilon=1e6,
+    depth_of_cut=1e-4,
+    mu_s=0.6,
+    mu_d=0.35,
+    Rbit=0.02,
+)
 
 
 def quadrature(A: np.ndarray, Qc: np.ndarray, dt: float, n: int = 4000) -> np.ndarray:
@@ -65,11 +79,20 @@ def test_kalman_design_of_a_fast_motor_is_stable(dt):
 
 
 def test_default_analysis_of_a_fast_motor_at_20_hz():
-    sc = Scenario(duration=20.0, voltage=((0.0, 8.0),), weight_on_bit=((0.0, 30.0),), parameters=STIFF_LAB,
-                  noise=SensorNoise(0.01, 0.1))
+    sc = Scenario(
+        duration=20.0,
+        voltage=((0.0, 8.0),),
+        weight_on_bit=((0.0, 30.0),),
+        parameters=STIFF_LAB,
+        noise=SensorNoise(0.01, 0.1),
+    )
     tr = simulate(sc, rate=20.0)
-    sig = Signals(t_ns=np.round(tr.t * 1e9).astype(np.int64), surface_speed=tr.surface_speed, motor_current=tr.motor_current,
-                  motor_voltage=tr.truth.voltage)
+    sig = Signals(
+        t_ns=np.round(tr.t * 1e9).astype(np.int64),
+        surface_speed=tr.surface_speed,
+        motor_current=tr.motor_current,
+        motor_voltage=tr.truth.voltage,
+    )
     res = analyze(sig, STIFF_LAB, AnalysisConfig())
     assert res.summary["observer"]["estimated"]
     m = tr.t > 5.0

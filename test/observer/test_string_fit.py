@@ -31,8 +31,14 @@ def measured(rig: str, noisy: bool = True, seed: int = 7):
     base, volts, wobs, duration, rate, noise = RIGS[rig]
     true = base.replace(k=1.2 * base.k, Jb=0.85 * base.Jb)
     step = duration / len(wobs)
-    sc = Scenario(duration=duration, voltage=((0.0, volts),), weight_on_bit=tuple((i * step, w) for i, w in enumerate(wobs)),
-                  parameters=true, seed=seed, **({"noise": noise} if noisy else {}))
+    sc = Scenario(
+        duration=duration,
+        voltage=((0.0, volts),),
+        weight_on_bit=tuple((i * step, w) for i, w in enumerate(wobs)),
+        parameters=true,
+        seed=seed,
+        **({"noise": noise} if noisy else {}),
+    )
     tr = simulate(sc, rate=rate)
     rng = np.random.default_rng(seed)
     bit = tr.truth.bit_speed + (rng.normal(0.0, 0.01, tr.t.size) if noisy else 0.0)
@@ -69,7 +75,9 @@ def test_too_little_stick_slip_is_refused():
     with pytest.raises(ParameterError, match="at least 3 slides"):
         fit_string(tr.t, bit, top, tr.truth.wob, detect(stamps(tr), bit, top).phases[:2], law, base)
     with pytest.raises(ParameterError, match="mu_s - mu_d"):
-        fit_string(tr.t, bit, top, tr.truth.wob, detect(stamps(tr), bit, top).phases, BitRockLaw(0.4, 0.4, 2600.0), base)
+        fit_string(
+            tr.t, bit, top, tr.truth.wob, detect(stamps(tr), bit, top).phases, BitRockLaw(0.4, 0.4, 2600.0), base
+        )
 
 
 MAP = """time: {column: Time, unit: s}
@@ -84,11 +92,21 @@ signals:
 def test_the_tool_writes_the_fitted_string_into_the_params_file(tmp_path):
     _, true, tr, bit, tob, top = measured("table")
     rows = np.column_stack([tr.t, top, bit, tob, tr.truth.wob])
-    (tmp_path / "mwd.csv").write_text("Time,SURF,BIT,TOB,WOB\n" + "\n".join(",".join(f"{v:.9g}" for v in r) for r in rows) + "\n")
+    (tmp_path / "mwd.csv").write_text(
+        "Time,SURF,BIT,TOB,WOB\n" + "\n".join(",".join(f"{v:.9g}" for v in r) for r in rows) + "\n"
+    )
     (tmp_path / "map.yaml").write_text(MAP)
     out = tmp_path / "rig.yaml"
-    cmd = [sys.executable, "-m", "drillstring_observer.cli.calibrate", str(tmp_path / "mwd.csv"), "--map", str(tmp_path / "map.yaml"),
-           "--output", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "drillstring_observer.cli.calibrate",
+        str(tmp_path / "mwd.csv"),
+        "--map",
+        str(tmp_path / "map.yaml"),
+        "--output",
+        str(out),
+    ]
     r = subprocess.run(cmd, capture_output=True, text=True, env=env(), timeout=600)
     assert r.returncode == 0, r.stderr
     fitted = load_params(out)
@@ -101,12 +119,25 @@ def test_the_tool_writes_the_fitted_string_into_the_params_file(tmp_path):
 def test_without_a_measured_bit_speed_the_tool_says_what_it_cannot_fit(tmp_path):
     _, true, tr, _, _, top = measured("table")
     rows = np.column_stack([tr.t, top, tr.motor_current, tr.truth.voltage, tr.truth.wob])
-    (tmp_path / "rig.csv").write_text("Time,SURF,I,V,WOB\n" + "\n".join(",".join(f"{v:.9g}" for v in r) for r in rows) + "\n")
-    (tmp_path / "map.yaml").write_text(MAP.replace("bit_speed: {column: BIT, unit: rad/s}", "motor_current: {column: I, unit: A}")
-                                       .replace("torque_on_bit: {column: TOB, unit: N.m}", "motor_voltage: {column: V, unit: V}"))
+    (tmp_path / "rig.csv").write_text(
+        "Time,SURF,I,V,WOB\n" + "\n".join(",".join(f"{v:.9g}" for v in r) for r in rows) + "\n"
+    )
+    (tmp_path / "map.yaml").write_text(
+        MAP.replace("bit_speed: {column: BIT, unit: rad/s}", "motor_current: {column: I, unit: A}").replace(
+            "torque_on_bit: {column: TOB, unit: N.m}", "motor_voltage: {column: V, unit: V}"
+        )
+    )
     out = tmp_path / "rig.yaml"
-    cmd = [sys.executable, "-m", "drillstring_observer.cli.calibrate", str(tmp_path / "rig.csv"), "--map", str(tmp_path / "map.yaml"),
-           "--output", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "drillstring_observer.cli.calibrate",
+        str(tmp_path / "rig.csv"),
+        "--map",
+        str(tmp_path / "map.yaml"),
+        "--output",
+        str(out),
+    ]
     r = subprocess.run(cmd, capture_output=True, text=True, env=env(), timeout=600)
     assert r.returncode == 0, r.stderr
     assert "k, Jb, Cb not fitted" in r.stdout and "no measured bit speed" in r.stdout

@@ -14,13 +14,20 @@ from helpers import ROOT, env, tool
 @pytest.fixture(scope="module")
 def short_bag(tmp_path_factory):
     out = tmp_path_factory.mktemp("short") / "bag"
-    subprocess.run([*tool("drillstring_sim"), "--duration", "10", "--output", str(out)], check=True, capture_output=True, env=env())
+    subprocess.run(
+        [*tool("drillstring_sim"), "--duration", "10", "--output", str(out)], check=True, capture_output=True, env=env()
+    )
     return out
 
 
 def analyze(bag, out):
-    r = subprocess.run([*tool("drillstring_analyze"), str(bag), "--output", str(out), "--no-figure"], capture_output=True, text=True,
-                       env=env(), timeout=600)
+    r = subprocess.run(
+        [*tool("drillstring_analyze"), str(bag), "--output", str(out), "--no-figure"],
+        capture_output=True,
+        text=True,
+        env=env(),
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr
     return r.stdout, json.loads((out / "summary.json").read_text())
 
@@ -42,5 +49,7 @@ def test_a_classified_log_is_not_too_short(tmp_path):
     ss = s["stick_slip"]
     assert ss["too_short_to_classify"] is False and ss["time_by_severity_s"]["severe"] > 30
     assert 0 < ss["unclassified_s"] < 20  # settling while the period is measured
-    assert sum(ss["time_by_severity_s"].values()) + ss["unclassified_s"] == pytest.approx(s["duration_s"], abs=0.5)  # the windows' blocks
+    assert sum(ss["time_by_severity_s"].values()) + ss["unclassified_s"] == pytest.approx(
+        s["duration_s"], abs=0.5
+    )  # the windows' blocks
     assert "too short" not in stdout

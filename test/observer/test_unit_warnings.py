@@ -23,13 +23,21 @@ def spec(name, unit=None, scaled=False):
     return SignalSpec(name, None, None, column="C", unit=unit, scaled=scaled)
 
 
-@pytest.mark.parametrize(("name", "unit", "values", "warned"), [
-    ("surface_speed", "rpm", np.full(10, 200 * RPM), False),  # a lab rig's 200 rpm: plausible
-    ("surface_speed", "rpm", np.full(10, 400 * RPM), True),  # above what a rig turns: probably rpm, analysed as stated
-    ("surface_torque", "N.m", np.full(10, 3.0), True),  # a lab rig's 3 N·m: a warning, not a refusal
-    ("surface_torque", "kN.m", np.full(10, 12e3), False),
-    ("motor_current", "kA", np.full(10, 2e5), True),
-])
+@pytest.mark.parametrize(
+    ("name", "unit", "values", "warned"),
+    [
+        ("surface_speed", "rpm", np.full(10, 200 * RPM), False),  # a lab rig's 200 rpm: plausible
+        (
+            "surface_speed",
+            "rpm",
+            np.full(10, 400 * RPM),
+            True,
+        ),  # above what a rig turns: probably rpm, analysed as stated
+        ("surface_torque", "N.m", np.full(10, 3.0), True),  # a lab rig's 3 N·m: a warning, not a refusal
+        ("surface_torque", "kN.m", np.full(10, 12e3), False),
+        ("motor_current", "kA", np.full(10, 2e5), True),
+    ],
+)
 def test_stated_units_warn_and_never_refuse(name, unit, values, warned):
     w = check_units("log.csv", {name: spec(name, unit)}, {name: values})
     assert bool(w) == warned
@@ -38,27 +46,54 @@ def test_stated_units_warn_and_never_refuse(name, unit, values, warned):
 
 def test_unstated_rpm_is_refused_naming_the_fix():
     # 418 rpm read as rad/s would pass a 60 rad/s limit; a rig turns below 30 rad/s (~290 rpm)
-    with pytest.raises(BagError, match=r"signal surface_speed \(column C, scale 1\): median \|value\| 43.8 rad/s is above 30 rad/s: "
-                                       r"probably rpm \(state the unit: unit: rpm"):
+    with pytest.raises(
+        BagError,
+        match=r"signal surface_speed \(column C, scale 1\): median \|value\| 43.8 rad/s is above 30 rad/s: "
+        r"probably rpm \(state the unit: unit: rpm",
+    ):
         check_units("log.csv", {"surface_speed": spec("surface_speed")}, {"surface_speed": np.full(10, 43.8)})
     # the override: stating the unit (even rad/s) makes it a warning
     w = check_units("log.csv", {"surface_speed": spec("surface_speed", "rad/s")}, {"surface_speed": np.full(10, 43.8)})
     assert len(w) == 1 and "probably rpm; analysed as stated" in w[0]
     # a scale is a statement too
-    assert check_units("log.csv", {"surface_speed": spec("surface_speed", scaled=True)}, {"surface_speed": np.full(10, 43.8)})
+    assert check_units(
+        "log.csv", {"surface_speed": spec("surface_speed", scaled=True)}, {"surface_speed": np.full(10, 43.8)}
+    )
 
 
 def test_no_unit_and_no_scale_warns_that_si_is_assumed():
-    w = assumed_si("log.csv", {"surface_speed": spec("surface_speed"), "surface_torque": spec("surface_torque", "N.m"),
-                               "weight_on_bit": spec("weight_on_bit", scaled=True)})
-    assert w == ["log.csv: signal surface_speed (column C) has no unit and no scale: SI (rad/s) assumed (give unit: in the map)"]
+    w = assumed_si(
+        "log.csv",
+        {
+            "surface_speed": spec("surface_speed"),
+            "surface_torque": spec("surface_torque", "N.m"),
+            "weight_on_bit": spec("weight_on_bit", scaled=True),
+        },
+    )
+    assert w == [
+        "log.csv: signal surface_speed (column C) has no unit and no scale: SI (rad/s) assumed (give unit: in the map)"
+    ]
 
 
 def _analyze(tmp_path, csv, fmap):
     (tmp_path / "m.yaml").write_text(fmap)
     out = tmp_path / "out"
-    r = subprocess.run([*tool("drillstring_analyze"), str(csv), "--map", str(tmp_path / "m.yaml"), "--output", str(out), "--no-figure",
-                        "--quiet"], env=env(), capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [
+            *tool("drillstring_analyze"),
+            str(csv),
+            "--map",
+            str(tmp_path / "m.yaml"),
+            "--output",
+            str(out),
+            "--no-figure",
+            "--quiet",
+        ],
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     return r, (json.loads((out / "summary.json").read_text()) if r.returncode == 0 else None)
 
 
@@ -77,8 +112,12 @@ def test_unstated_units_in_a_csv(tmp_path):
     (tmp_path / "x.csv").write_text("Time,SURF,TQ\n" + rows + "\n")
     fmap = "time: {column: Time}\nsignals:\n  surface_speed: {column: SURF}\n  surface_torque: {column: TQ}\n"
     r, _ = _analyze(tmp_path, tmp_path / "x.csv", fmap)
-    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "probably rpm" in r.stderr and "Traceback" not in r.stderr
+    assert (
+        r.returncode == 2 and r.stderr.count("\n") == 1 and "probably rpm" in r.stderr and "Traceback" not in r.stderr
+    )
     r, summary = _analyze(tmp_path, tmp_path / "x.csv", fmap.replace("{column: SURF}", "{column: SURF, unit: rpm}"))
     assert r.returncode == 0, r.stderr
-    assert summary["warnings"] == [f"{tmp_path / 'x.csv'}: signal surface_torque (column TQ) has no unit and no scale: SI (N·m) assumed "
-                                   "(give unit: in the map)"]
+    assert summary["warnings"] == [
+        f"{tmp_path / 'x.csv'}: signal surface_torque (column TQ) has no unit and no scale: SI (N·m) assumed "
+        "(give unit: in the map)"
+    ]

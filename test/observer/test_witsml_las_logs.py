@@ -37,12 +37,19 @@ def test_witsml_numbered_files_are_one_log(tmp_path, sim, wmap):
     assert np.allclose(np.diff(whole.t_ns), 10_000_000)
 
 
-@pytest.mark.parametrize(("old", "new", "match"), [
-    ('xmlns="http://www.witsml.org/schemas/1series"', 'xmlns="http://example.com/x"', "namespace 'http://example.com/x'"),
-    ('version="1.4.1.1"', 'version="2.0"', "WITSML version '2.0' is not read here"),
-    ("<data>2026", "<data>garbage", "not an ISO 8601 time"),
-    ("</logs>", "", "not well-formed XML"),
-])
+@pytest.mark.parametrize(
+    ("old", "new", "match"),
+    [
+        (
+            'xmlns="http://www.witsml.org/schemas/1series"',
+            'xmlns="http://example.com/x"',
+            "namespace 'http://example.com/x'",
+        ),
+        ('version="1.4.1.1"', 'version="2.0"', "WITSML version '2.0' is not read here"),
+        ("<data>2026", "<data>garbage", "not an ISO 8601 time"),
+        ("</logs>", "", "not well-formed XML"),
+    ],
+)
 def test_bad_witsml_is_one_line(tmp_path, sim, wmap, old, new, match):
     (f,) = write_witsml(tmp_path / "w", sim, rows_per_file=10_000, duration=5.0)
     f.write_text(f.read_text().replace(old, new, 1))
@@ -60,9 +67,22 @@ def test_las_time_index(tmp_path, sim):
 
 
 def test_las_without_time_index_cli(tmp_path):
-    (tmp_path / "d.las").write_text("~Version\n VERS. 2.0 :\n WRAP. NO :\n~Well\n NULL. -999.25 :\n~Curve\n DEPT.M : depth\n"
-                                    " RPM.rpm : x\n~A\n100 60\n101 61\n")
+    (tmp_path / "d.las").write_text(
+        "~Version\n VERS. 2.0 :\n WRAP. NO :\n~Well\n NULL. -999.25 :\n~Curve\n DEPT.M : depth\n"
+        " RPM.rpm : x\n~A\n100 60\n101 61\n"
+    )
     (tmp_path / "l.yaml").write_text(LAS_MAP)
-    r = subprocess.run([*tool("drillstring_analyze"), str(tmp_path / "d.las"), "--map", str(tmp_path / "l.yaml"),
-                        "--output", str(tmp_path / "out")], env=env(), capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            *tool("drillstring_analyze"),
+            str(tmp_path / "d.las"),
+            "--map",
+            str(tmp_path / "l.yaml"),
+            "--output",
+            str(tmp_path / "out"),
+        ],
+        env=env(),
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr and "not a time" in r.stderr

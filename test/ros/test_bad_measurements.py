@@ -24,18 +24,39 @@ def make_graph(ctx):
 
     from drillstring_observer.ros.observer_node import ObserverNode
 
-    obs = ObserverNode(context=ctx, parameter_overrides=[Parameter("reliable_input", value=True), Parameter("sensor_timeout", value=1.0)])
+    obs = ObserverNode(
+        context=ctx,
+        parameter_overrides=[Parameter("reliable_input", value=True), Parameter("sensor_timeout", value=1.0)],
+    )
     feed = rclpy.create_node("feed", context=ctx)
     qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
     pj = feed.create_publisher(JointState, "/drillstring/surface/joint_states", qos)
     pp = feed.create_publisher(BatteryState, "/drillstring/motor/power", qos)
     got = {"est": [], "diag": []}
-    feed.create_subscription(JointState, "/drillstring/estimate/bit", lambda m: got["est"].append((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m.velocity[0], m.effort[0])), qos)
-    feed.create_subscription(DiagnosticArray, "/diagnostics", lambda m: got["diag"].extend(s for s in m.status if s.name.endswith("observer")), 100)
+    feed.create_subscription(
+        JointState,
+        "/drillstring/estimate/bit",
+        lambda m: got["est"].append((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m.velocity[0], m.effort[0])),
+        qos,
+    )
+    feed.create_subscription(
+        DiagnosticArray,
+        "/diagnostics",
+        lambda m: got["diag"].extend(s for s in m.status if s.name.endswith("observer")),
+        100,
+    )
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(obs)
     ex.add_node(feed)
-    assert spin_until(ex, lambda: pj.get_subscription_count() and pp.get_subscription_count() and feed.count_publishers("/drillstring/estimate/bit"), 60.0)
+    assert spin_until(
+        ex,
+        lambda: (
+            pj.get_subscription_count()
+            and pp.get_subscription_count()
+            and feed.count_publishers("/drillstring/estimate/bit")
+        ),
+        60.0,
+    )
     return ex, obs, feed, pj, pp, got, (JointState, BatteryState, Float64, qos)
 
 
@@ -49,7 +70,11 @@ def send(pj, pp, types, t_ns, speed, current, volt=125.0, name="top_drive", velo
     JointState, BatteryState = types[0], types[1]
     h = Header(stamp=Time(sec=int(t_ns // 10**9), nanosec=int(t_ns % 10**9)), frame_id="drillstring")
     vel = [speed] if velocity is None else velocity
-    pj.publish(JointState(header=h, name=[name] if name else [], position=[0.0] * len(vel), velocity=vel, effort=[0.0] * len(vel)))
+    pj.publish(
+        JointState(
+            header=h, name=[name] if name else [], position=[0.0] * len(vel), velocity=vel, effort=[0.0] * len(vel)
+        )
+    )
     SENT["n"] += 1
     if power:
         pp.publish(BatteryState(header=h, voltage=volt, current=current))
@@ -68,9 +93,18 @@ def test_bad_measurements_are_counted_and_estimates_recover(ctx):
     ex, obs, feed, pj, pp, got, types = make_graph(ctx)
     SENT["n"] = 0
     try:
+
         def good(lo, hi):
             for k in range(lo, hi):
-                send(pj, pp, types, t[k], float(traj.surface_speed[k]), float(traj.motor_current[k]), float(traj.truth.voltage[k]))
+                send(
+                    pj,
+                    pp,
+                    types,
+                    t[k],
+                    float(traj.surface_speed[k]),
+                    float(traj.motor_current[k]),
+                    float(traj.truth.voltage[k]),
+                )
                 if k % 100 == 99:
                     drain(ex, obs)
             drain(ex, obs)
@@ -79,9 +113,14 @@ def test_bad_measurements_are_counted_and_estimates_recover(ctx):
         # a burst of every kind of bad sample
         k = 1000
         bad = [
-            dict(speed=math.nan, current=130.0), dict(speed=2.9, current=math.inf), dict(speed=2.9, current=130.0, volt=math.nan),
-            dict(speed=500.0, current=130.0), dict(speed=2.9, current=2e4), dict(speed=2.9, current=130.0, velocity=[]),
-            dict(speed=2.9, current=130.0, name="kelly"), dict(speed=2.9, current=130.0, velocity=[1.0, 2.0], name="top_drive"),
+            dict(speed=math.nan, current=130.0),
+            dict(speed=2.9, current=math.inf),
+            dict(speed=2.9, current=130.0, volt=math.nan),
+            dict(speed=500.0, current=130.0),
+            dict(speed=2.9, current=2e4),
+            dict(speed=2.9, current=130.0, velocity=[]),
+            dict(speed=2.9, current=130.0, name="kelly"),
+            dict(speed=2.9, current=130.0, velocity=[1.0, 2.0], name="top_drive"),
         ]
         for i, b in enumerate(bad):
             send(pj, pp, types, t[k] + (i + 1) * 1_000_000, **b)
@@ -143,7 +182,13 @@ def test_missing_power_and_wrong_type_are_reported(ctx, domain):
         try:
             rogue = rclpy.create_node("rogue", context=other)
             wrong = rogue.create_publisher(Float64, "/drillstring/motor/power", qos)
-            assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.ERROR and "wrong message type" in s.message for s in got["diag"]), 60.0), [(s.level, s.message) for s in got["diag"][-3:]]
+            assert spin_until(
+                ex,
+                lambda: any(
+                    s.level == DiagnosticStatus.ERROR and "wrong message type" in s.message for s in got["diag"]
+                ),
+                60.0,
+            ), [(s.level, s.message) for s in got["diag"][-3:]]
             err = [s for s in got["diag"] if s.level == DiagnosticStatus.ERROR][-1]
             assert "std_msgs/msg/Float64" in err.message
             rogue.destroy_publisher(wrong)

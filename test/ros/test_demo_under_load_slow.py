@@ -52,8 +52,14 @@ def parse_recording(out: str) -> tuple[bool, dict[str, tuple[int, int]]]:
 def test_parse_recording_line():
     from drillstring_observer.cli.monitor import recording_line
 
-    assert parse_recording(recording_line({"/a": 5, "/b": 3}, {"/a": 5, "/b": 3})) == (True, {"/a": (5, 5), "/b": (3, 3)})
-    assert parse_recording(recording_line({"/a": 5, "/b": 3}, {"/a": 2, "/b": 3})) == (False, {"/a": (2, 5), "/b": (3, 3)})
+    assert parse_recording(recording_line({"/a": 5, "/b": 3}, {"/a": 5, "/b": 3})) == (
+        True,
+        {"/a": (5, 5), "/b": (3, 3)},
+    )
+    assert parse_recording(recording_line({"/a": 5, "/b": 3}, {"/a": 2, "/b": 3})) == (
+        False,
+        {"/a": (2, 5), "/b": (3, 3)},
+    )
 
 
 def test_demo_under_cpu_hog_and_localhost(tmp_path):
@@ -63,8 +69,13 @@ def test_demo_under_cpu_hog_and_localhost(tmp_path):
     hogs = [subprocess.Popen([sys.executable, "-c", HOG]) for _ in range(os.cpu_count() or 2)]
     t0 = time.monotonic()
     try:
-        r = subprocess.run([*tool("drillstring_monitor"), "demo", "--output", str(tmp_path / "out"), "--duration", str(DURATION)],
-                           env=e, capture_output=True, text=True, timeout=600)
+        r = subprocess.run(
+            [*tool("drillstring_monitor"), "demo", "--output", str(tmp_path / "out"), "--duration", str(DURATION)],
+            env=e,
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
     finally:
         for h in hogs:
             h.kill()
@@ -74,7 +85,9 @@ def test_demo_under_cpu_hog_and_localhost(tmp_path):
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr[-3000:]
     complete, kept = parse_recording(r.stdout)
     found = bag_counts(tmp_path / "out" / "demo_bag")
-    print(f"demo under {len(hogs)} hogs: {took:.0f} s, {'complete' if complete else 'LOST'}: {kept}; bag: {dict(found)}")
+    print(
+        f"demo under {len(hogs)} hogs: {took:.0f} s, {'complete' if complete else 'LOST'}: {kept}; bag: {dict(found)}"
+    )
     assert kept and set(kept) <= set(found) | {t for t, (k, _) in kept.items() if k == 0}
     for topic, (k, _n) in kept.items():
         assert found[topic] == k, f"{topic}: the demo says {k} kept, the bag holds {found[topic]}"

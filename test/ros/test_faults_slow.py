@@ -37,8 +37,11 @@ def test_recorder_sigkill_20_times(ctx, domain, tmp_path):
 
     def on_diag(m):  # the current recorder's (a killed one's last status can arrive late)
         for st in m.status:
-            if st.name.endswith("bag") and st.hardware_id == current[0] and any(
-                    kv.key == "count /drillstring/load/a" and int(kv.value) > 0 for kv in st.values):
+            if (
+                st.name.endswith("bag")
+                and st.hardware_id == current[0]
+                and any(kv.key == "count /drillstring/load/a" and int(kv.value) > 0 for kv in st.values)
+            ):
                 diag.append(st)
 
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
@@ -49,7 +52,9 @@ def test_recorder_sigkill_20_times(ctx, domain, tmp_path):
         for i in range(20):
             bag = tmp_path / f"bag{i}"
             current[0] = str(bag)
-            known |= _sub_gids(node, "/drillstring/load/a")  # a SIGKILLed recorder stays in the graph until its lease ends
+            known |= _sub_gids(
+                node, "/drillstring/load/a"
+            )  # a SIGKILLed recorder stays in the graph until its lease ends
             proc = recorder_proc(bag, domain)
             end = time.monotonic() + 120
             while not (_sub_gids(node, "/drillstring/load/a") - known) and time.monotonic() < end:
@@ -68,17 +73,28 @@ def test_recorder_sigkill_20_times(ctx, domain, tmp_path):
             os.kill(proc.pid, signal.SIGKILL)
             proc.wait(timeout=5)
             if i % 2:
-                r = subprocess.run([*tool_cmd("drillstring_record"), "--repair", str(bag)], capture_output=True, text=True, env=env())
+                r = subprocess.run(
+                    [*tool_cmd("drillstring_record"), "--repair", str(bag)], capture_output=True, text=True, env=env()
+                )
                 assert r.returncode == 0, r.stderr
                 got = read_rosbags(bag)
-                assert "/drillstring/load/a" in got, (i, seconds, r.stdout, r.stderr, {k: len(v) for k, v in got.items()},
-                                                      sorted((p.name, p.stat().st_size) for p in bag.iterdir()))
+                assert "/drillstring/load/a" in got, (
+                    i,
+                    seconds,
+                    r.stdout,
+                    r.stderr,
+                    {k: len(v) for k, v in got.items()},
+                    sorted((p.name, p.stat().st_size) for p in bag.iterdir()),
+                )
                 values = [m.position[0] for _, m in got["/drillstring/load/a"] if m.position[0] >= 0]
             else:
                 from drillstring_observer.io.log_reader import FieldMap, SignalSpec, read_signals
 
                 # the counter read as a surface speed: scaled into a plausible rad/s range
-                fmap = FieldMap("header", {"surface_speed": SignalSpec("surface_speed", "/drillstring/load/a", "position[0]", scale=1e-3)})
+                fmap = FieldMap(
+                    "header",
+                    {"surface_speed": SignalSpec("surface_speed", "/drillstring/load/a", "position[0]", scale=1e-3)},
+                )
                 sig, stats = read_signals(bag, fmap)
                 counts = sig.surface_speed[sig.surface_speed >= 0] * 1e3
                 assert np.all(np.abs(counts - np.round(counts)) < 1e-9), i
@@ -108,8 +124,12 @@ def _probe(ctx):
     def key(m):
         return m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
 
-    probe.create_subscription(JointState, "/drillstring/estimate/bit", lambda m: est.__setitem__(key(m), m.velocity[0]), 2000)
-    probe.create_subscription(JointState, "/drillstring/truth/bit", lambda m: truth.__setitem__(key(m), m.velocity[0]), 2000)
+    probe.create_subscription(
+        JointState, "/drillstring/estimate/bit", lambda m: est.__setitem__(key(m), m.velocity[0]), 2000
+    )
+    probe.create_subscription(
+        JointState, "/drillstring/truth/bit", lambda m: truth.__setitem__(key(m), m.velocity[0]), 2000
+    )
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(probe)
     return ex, probe, est, truth
@@ -195,8 +215,14 @@ def test_disk_full_while_recording(ctx, domain, tmp_path):
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
 
     bag = tmp_path / "bag"
-    proc = subprocess.Popen([*tool_cmd("drillstring_record"), "--output", str(bag)], env=e, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, preexec_fn=limited)
+    proc = subprocess.Popen(
+        [*tool_cmd("drillstring_record"), "--output", str(bag)],
+        env=e,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        preexec_fn=limited,
+    )
     try:
         assert wait_matched(pubs)
         time.sleep(0.3)
@@ -208,7 +234,9 @@ def test_disk_full_while_recording(ctx, domain, tmp_path):
         node.destroy_node()
     assert "recording stopped" in out and ("File too large" in out or "No space" in out), out[-2000:]
     assert "Traceback" not in out
-    r = subprocess.run([*tool_cmd("drillstring_record"), "--repair", str(bag)], capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [*tool_cmd("drillstring_record"), "--repair", str(bag)], capture_output=True, text=True, env=env()
+    )
     assert r.returncode == 0, r.stderr
     values = [m.position[0] for _, m in read_rosbags(bag)["/drillstring/load/a"]]
     assert len(values) > 500 and values == [float(k) for k in range(len(values))]
@@ -233,12 +261,27 @@ def test_soak_observer_1khz(ctx, domain, tmp_path):
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
 
-    obs = _start([*tool("drillstring_observer"), "--ros-args", "-p", "reliable_input:=true", "-p", "sample_period:=0.001"], domain)
+    obs = _start(
+        [*tool("drillstring_observer"), "--ros-args", "-p", "reliable_input:=true", "-p", "sample_period:=0.001"],
+        domain,
+    )
     e = env()
     e["ROS_DOMAIN_ID"] = str(domain)
     e["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    probe = subprocess.Popen([sys.executable, "-c", bench.FEED_PROBE, "1000", str(SOAK_SECONDS), "/drillstring/estimate/bit", str(tmp_path / "lat.npy")], env=e,
-                             stdout=subprocess.PIPE, text=True)
+    probe = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            bench.FEED_PROBE,
+            "1000",
+            str(SOAK_SECONDS),
+            "/drillstring/estimate/bit",
+            str(tmp_path / "lat.npy"),
+        ],
+        env=e,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     rss = []
     t0 = time.monotonic()
     while probe.poll() is None:
@@ -250,9 +293,14 @@ def test_soak_observer_1khz(ctx, domain, tmp_path):
     sent, received = (int(x) for x in out.split()[:2])
     assert received == sent, out
     lat = np.load(tmp_path / "lat.npy")
-    per_min = [np.percentile(lat[(lat[:, 0] >= m * 60) & (lat[:, 0] < (m + 1) * 60), 1], 99) for m in range(int(SOAK_SECONDS // 60))]
+    per_min = [
+        np.percentile(lat[(lat[:, 0] >= m * 60) & (lat[:, 0] < (m + 1) * 60), 1], 99)
+        for m in range(int(SOAK_SECONDS // 60))
+    ]
     r = np.array(rss[2:])
     slope = np.polyfit(r[:, 0], r[:, 1], 1)[0] * 60.0  # MB per minute
-    print(f"soak: {sent} samples, p99 per minute {np.round(per_min, 3).tolist()} ms, RSS {r[0, 1]:.0f} -> {r[-1, 1]:.0f} MB, slope {slope:.3f} MB/min")
+    print(
+        f"soak: {sent} samples, p99 per minute {np.round(per_min, 3).tolist()} ms, RSS {r[0, 1]:.0f} -> {r[-1, 1]:.0f} MB, slope {slope:.3f} MB/min"
+    )
     assert per_min[-1] < max(2.0, 2 * per_min[0])
     assert slope < 0.5

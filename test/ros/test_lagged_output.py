@@ -31,12 +31,18 @@ def graph(ctx, lag: float, record_to=None, duration: float = 10.0):
     from drillstring_sim.ros.simulator_node import SimulatorNode
 
     noise = [Parameter("noise_surface_speed", value=0.01), Parameter("noise_motor_current", value=0.1)]
-    sim = SimulatorNode("voltage-step", real_time_factor=8.0, duration=duration, paused=True, context=ctx, parameter_overrides=noise)
-    obs = ObserverNode(context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True), Parameter("lag", value=lag)])
+    sim = SimulatorNode(
+        "voltage-step", real_time_factor=8.0, duration=duration, paused=True, context=ctx, parameter_overrides=noise
+    )
+    obs = ObserverNode(
+        context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True), Parameter("lag", value=lag)]
+    )
     probe = rclpy.create_node("probe", context=ctx)
     nodes = [sim, obs, probe]
     if record_to is not None:
-        nodes.append(RecorderNode(str(record_to), context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True)]))
+        nodes.append(
+            RecorderNode(str(record_to), context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True)])
+        )
     got = {"est": {}, "truth": {}, "smoothed": {}, "newest": None}
 
     def on_est(m):
@@ -48,12 +54,21 @@ def graph(ctx, lag: float, record_to=None, duration: float = 10.0):
 
     probe.create_subscription(JointState, "/drillstring/estimate/bit", on_est, 2000)
     probe.create_subscription(JointState, SMOOTHED, on_smoothed, 2000)
-    probe.create_subscription(JointState, "/drillstring/truth/bit", lambda m: got["truth"].__setitem__(key(m), m.velocity[0]), 2000)
+    probe.create_subscription(
+        JointState, "/drillstring/truth/bit", lambda m: got["truth"].__setitem__(key(m), m.velocity[0]), 2000
+    )
     ex = SingleThreadedExecutor(context=ctx)
     for n in nodes:
         ex.add_node(n)
-    assert spin_until(ex, lambda: probe.count_publishers(SMOOTHED) == 1 and sim.count_subscribers("/drillstring/surface/joint_states") >= 1
-                      and sim.count_subscribers("/drillstring/motor/power") >= 1, 60.0)
+    assert spin_until(
+        ex,
+        lambda: (
+            probe.count_publishers(SMOOTHED) == 1
+            and sim.count_subscribers("/drillstring/surface/joint_states") >= 1
+            and sim.count_subscribers("/drillstring/motor/power") >= 1
+        ),
+        60.0,
+    )
     return ex, nodes, got
 
 
@@ -68,15 +83,22 @@ def test_lag_publishes_a_delayed_smoothed_estimate(ctx):
     sim, obs = nodes[0], nodes[1]
     try:
         sim.resume()
-        assert spin_until(ex, lambda: sim.finished, 600.0)  # one executor for all: ~1.5 s idle, 60 s at load 13 on 2 cores
-        assert spin_until(ex, lambda: len(got["smoothed"]) >= obs.lagged.published >= sim.k - 52, 120.0), (sim.k, obs.lagged.published)
+        assert spin_until(
+            ex, lambda: sim.finished, 600.0
+        )  # one executor for all: ~1.5 s idle, 60 s at load 13 on 2 cores
+        assert spin_until(ex, lambda: len(got["smoothed"]) >= obs.lagged.published >= sim.k - 52, 120.0), (
+            sim.k,
+            obs.lagged.published,
+        )
     finally:
         teardown(ex, nodes)
     sm, est, truth = got["smoothed"], got["est"], got["truth"]
     assert set(sm) <= set(est)  # stamped with the sample's own time
     behind = np.array([(newest - t) * 1e-9 for t, (_, newest) in sm.items()])
     # published when the sample 0.5 s later is estimated (the probe may see that one's live estimate just after)
-    assert np.median(behind) == pytest.approx(0.5, abs=0.011) and behind.min() >= 0.45, np.percentile(behind, [0, 50, 100])
+    assert np.median(behind) == pytest.approx(0.5, abs=0.011) and behind.min() >= 0.45, np.percentile(
+        behind, [0, 50, 100]
+    )
     common = sorted(t for t in sm if t > 5e9 and t in truth)
     assert len(common) > 400
     e_sm = np.sqrt(np.mean([(sm[t][0] - truth[t]) ** 2 for t in common]))
@@ -110,15 +132,28 @@ def test_smoothed_topic_is_recorded_left_out_by_replay_and_ignored_by_analyze(ct
     sim, rec = nodes[0], nodes[3]
     try:
         # the recorder subscribed, and the observer's publisher matched it (and the probe) before the first message
-        assert spin_until(ex, lambda: (rec.discover() or True) and SMOOTHED in {k for k, v in rec.subs.items() if v}
-                          and nodes[1].pub_smoothed.get_subscription_count() >= 2, 60.0)
+        assert spin_until(
+            ex,
+            lambda: (
+                (rec.discover() or True)
+                and SMOOTHED in {k for k, v in rec.subs.items() if v}
+                and nodes[1].pub_smoothed.get_subscription_count() >= 2
+            ),
+            60.0,
+        )
         sim.resume()
         obs = nodes[1]
         # the recorder and the probe are separate subscribers: wait until each holds every smoothed
         # message the observer published (CI once stopped with the recorder one message ahead)
-        assert spin_until(ex, lambda: sim.finished and obs.lagged.published >= sim.k - 52
-                          and rec.counts.get(SMOOTHED, 0) == len(got["smoothed"]) == obs.lagged.published, 600.0), \
-            (dict(rec.counts), len(got["smoothed"]), obs.lagged.published)
+        assert spin_until(
+            ex,
+            lambda: (
+                sim.finished
+                and obs.lagged.published >= sim.k - 52
+                and rec.counts.get(SMOOTHED, 0) == len(got["smoothed"]) == obs.lagged.published
+            ),
+            600.0,
+        ), (dict(rec.counts), len(got["smoothed"]), obs.lagged.published)
         rec.close()
     finally:
         teardown(ex, nodes)

@@ -23,8 +23,13 @@ def test_a_recorder_started_mid_stick_slip_holds_the_current_state(ctx, tmp_path
     from drillstring_sim.ros.simulator_node import SimulatorNode
 
     sim_time = [Parameter("use_sim_time", value=True)]
-    sim = SimulatorNode("voltage-step", real_time_factor=8.0, paused=True, context=ctx,
-                        parameter_overrides=[Parameter("noise_surface_speed", value=0.01), Parameter("noise_motor_current", value=0.1)])
+    sim = SimulatorNode(
+        "voltage-step",
+        real_time_factor=8.0,
+        paused=True,
+        context=ctx,
+        parameter_overrides=[Parameter("noise_surface_speed", value=0.01), Parameter("noise_motor_current", value=0.1)],
+    )
     obs = ObserverNode(context=ctx, parameter_overrides=sim_time)
     # a subscriber from the start: how many event messages the observer has published when the recorder joins
     from diagnostic_msgs.msg import DiagnosticArray
@@ -43,15 +48,29 @@ def test_a_recorder_started_mid_stick_slip_holds_the_current_state(ctx, tmp_path
         sim.resume()
         # into the stick-slip: the observer has raised its (severe) event, and the early subscriber holds every
         # event message published so far
-        assert spin_until(ex, lambda: any(e.severity == "severe" for e in obs.detector.events)
-                          and sum(heard) == len(obs.detector.events), 300.0), (sum(heard), obs.detector.events)
+        assert spin_until(
+            ex,
+            lambda: any(e.severity == "severe" for e in obs.detector.events) and sum(heard) == len(obs.detector.events),
+            300.0,
+        ), (sum(heard), obs.detector.events)
         raised, messages = len(obs.detector.events), len(heard)
-        rec = RecorderNode(str(tmp_path / "late"), topics=[T.STICK_SLIP, T.STICK_SLIP_STATUS], context=ctx, parameter_overrides=sim_time)
+        rec = RecorderNode(
+            str(tmp_path / "late"),
+            topics=[T.STICK_SLIP, T.STICK_SLIP_STATUS],
+            context=ctx,
+            parameter_overrides=sim_time,
+        )
         ex.add_node(rec)
         # the transient-local history (up to LATCHED's depth) comes as separate messages, not at once: wait for
         # all of those published before the recorder joined, not for the first
-        assert spin_until(ex, lambda: rec.counts.get(T.STICK_SLIP, 0) >= min(messages, LATCHED.depth)
-                          and rec.counts.get(T.STICK_SLIP_STATUS, 0) >= 2, 120.0), (rec.counts, messages)
+        assert spin_until(
+            ex,
+            lambda: (
+                rec.counts.get(T.STICK_SLIP, 0) >= min(messages, LATCHED.depth)
+                and rec.counts.get(T.STICK_SLIP_STATUS, 0) >= 2
+            ),
+            120.0,
+        ), (rec.counts, messages)
         rec.close()
     finally:
         ex.shutdown()
@@ -59,10 +78,18 @@ def test_a_recorder_started_mid_stick_slip_holds_the_current_state(ctx, tmp_path
             if n is not None:
                 n.destroy_node()
     with AnyReader([tmp_path / "late"], default_typestore=typestore()) as reader:
-        msgs = {c.topic: [reader.deserialize(raw, c.msgtype) for _, _, raw in reader.messages(connections=[c])] for c in reader.connections}
+        msgs = {
+            c.topic: [reader.deserialize(raw, c.msgtype) for _, _, raw in reader.messages(connections=[c])]
+            for c in reader.connections
+        }
         qos = {c.topic: c.ext.offered_qos_profiles[0].durability.name for c in reader.connections}
     events = [s for m in msgs[T.STICK_SLIP] for s in m.status]
-    assert len(events) >= raised and {kv.key for kv in events[0].values} >= {"severity", "ssi", "stick_fraction", "period_s"}
+    assert len(events) >= raised and {kv.key for kv in events[0].values} >= {
+        "severity",
+        "ssi",
+        "stick_fraction",
+        "period_s",
+    }
     assert dict((kv.key, kv.value) for kv in events[0].values)["severity"] == "severe"
     status = msgs[T.STICK_SLIP_STATUS][-1]
     assert list(status.name) == list(T.STATUS_FIELDS)
@@ -84,8 +111,13 @@ def test_a_voltage_set_at_run_time_clears_within_three_periods(ctx):
     from drillstring_sim.io import topics as T
     from drillstring_sim.ros.simulator_node import SimulatorNode
 
-    sim = SimulatorNode("stick-slip", real_time_factor=8.0, paused=True, context=ctx,
-                        parameter_overrides=[Parameter("noise_surface_speed", value=0.01), Parameter("noise_motor_current", value=0.1)])
+    sim = SimulatorNode(
+        "stick-slip",
+        real_time_factor=8.0,
+        paused=True,
+        context=ctx,
+        parameter_overrides=[Parameter("noise_surface_speed", value=0.01), Parameter("noise_motor_current", value=0.1)],
+    )
     obs = ObserverNode(context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True)])
     ex = SingleThreadedExecutor(context=ctx)
     for n in (sim, obs):
@@ -122,9 +154,16 @@ def test_the_driller_follows_the_advice_and_the_stick_slip_ends(ctx):
     from drillstring_sim.io import topics as T
     from drillstring_sim.ros.simulator_node import SimulatorNode
 
-    sim = SimulatorNode("stick-slip", real_time_factor=4.0, paused=True, context=ctx,
-                        parameter_overrides=[Parameter("noise_surface_speed", value=0.01), Parameter("noise_motor_current", value=0.1)])
-    obs = ObserverNode(context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True), Parameter("advice", value=True)])
+    sim = SimulatorNode(
+        "stick-slip",
+        real_time_factor=4.0,
+        paused=True,
+        context=ctx,
+        parameter_overrides=[Parameter("noise_surface_speed", value=0.01), Parameter("noise_motor_current", value=0.1)],
+    )
+    obs = ObserverNode(
+        context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True), Parameter("advice", value=True)]
+    )
     probe = __import__("rclpy").create_node("driller", context=ctx)
     events = []
     probe.create_subscription(DiagnosticArray, T.STICK_SLIP, lambda m: events.extend(m.status), 100)

@@ -25,7 +25,9 @@ def _env(domain: int) -> dict:
 
 
 def _monitor(args: list[str], domain: int, timeout: float = 300.0) -> subprocess.CompletedProcess:
-    return subprocess.run([*tool("drillstring_monitor"), *args], env=_env(domain), capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [*tool("drillstring_monitor"), *args], env=_env(domain), capture_output=True, text=True, timeout=timeout
+    )
 
 
 @pytest.fixture
@@ -45,11 +47,18 @@ def running(ctx, domain, tmp_path):
 
     err = tmp_path / "run.err"
     with open(tmp_path / "run.out", "w") as out, open(err, "w") as errf:
-        proc = subprocess.Popen([*tool("drillstring_monitor"), "run", "--real-time-factor", "4"], env=_env(domain),
-                                stdout=out, stderr=errf, text=True)
+        proc = subprocess.Popen(
+            [*tool("drillstring_monitor"), "run", "--real-time-factor", "4"],
+            env=_env(domain),
+            stdout=out,
+            stderr=errf,
+            text=True,
+        )
     probe = rclpy.create_node("probe", context=ctx)
     got = {"estimates": 0}
-    probe.create_subscription(JointState, T.ESTIMATE_BIT, lambda m: got.__setitem__("estimates", got["estimates"] + 1), 100)
+    probe.create_subscription(
+        JointState, T.ESTIMATE_BIT, lambda m: got.__setitem__("estimates", got["estimates"] + 1), 100
+    )
     latched = probe.create_publisher(DiagnosticArray, T.STICK_SLIP, LATCHED)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(probe)
@@ -78,7 +87,9 @@ def test_status_set_and_a_quiet_sigint(running, domain):
         assert float(rates[topic].split()[-2]) > 0, rates[topic]  # "... 1 publisher   98.5 msg/s"
     assert rates[T.STICK_SLIP].endswith("latched")
     # the event was published before this process existed: transient-local brings it
-    assert any(re.match(r"latest stick-slip event: (OK|WARN|ERROR) stick-slip (start|change|clear): ", ln) for ln in lines), st.stdout
+    assert any(
+        re.match(r"latest stick-slip event: (OK|WARN|ERROR) stick-slip (start|change|clear): ", ln) for ln in lines
+    ), st.stdout
     assert any(ln.startswith("stick-slip status: ") and "SSI" in ln for ln in lines), st.stdout
     assert any("drillstring_observer: observer:" in ln and "input_rate_hz" in ln for ln in lines), st.stdout
 
@@ -89,7 +100,9 @@ def test_status_set_and_a_quiet_sigint(running, domain):
 
     refused = _monitor(["set", "drillstring_observer", "mild_ssi", "-3", "--timeout", "120"], domain)
     assert refused.returncode == 2 and "Traceback" not in refused.stderr
-    assert len(refused.stderr.strip().splitlines()) == 1 and "mild_ssi" in refused.stderr and "refused" in refused.stderr, refused.stderr
+    assert (
+        len(refused.stderr.strip().splitlines()) == 1 and "mild_ssi" in refused.stderr and "refused" in refused.stderr
+    ), refused.stderr
 
     # waits the whole timeout (the node never comes), and must have discovered the others by then
     missing = _monitor(["set", "no_such_node", "x", "1", "--timeout", "20"], domain)
@@ -105,11 +118,15 @@ def test_status_set_and_a_quiet_sigint(running, domain):
 
 def test_status_of_an_empty_graph_is_one_line(domain):
     r = _monitor(["status", "--window", "0.5", "--discovery", "1"], domain)
-    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "no drillstring topics" in r.stderr, r.stderr
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "no drillstring topics" in r.stderr, (
+        r.stderr
+    )
 
 
-@pytest.mark.parametrize("text, value", [("250", 250), ("250.0", 250.0), ("1e3", 1000.0), ("true", True), ("kalman", "kalman"),
-                                         ("[1, 2]", [1, 2])])
+@pytest.mark.parametrize(
+    "text, value",
+    [("250", 250), ("250.0", 250.0), ("1e3", 1000.0), ("true", True), ("kalman", "kalman"), ("[1, 2]", [1, 2])],
+)
 def test_set_values_are_yaml(text, value):
     from drillstring_observer.ros.param_set import parse_value
 

@@ -27,15 +27,32 @@ def graph(ctx, scenario="voltage-step", rtf=8.0, noise=True, **obs_kw):
     def key(m):
         return m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
 
-    probe.create_subscription(JointState, "/drillstring/estimate/bit", lambda m: got["est"].__setitem__(key(m), (m.velocity[0], m.effort[0])), 1000)
-    probe.create_subscription(JointState, "/drillstring/truth/bit", lambda m: got["truth"].__setitem__(key(m), (m.velocity[0], m.effort[0])), 1000)
+    probe.create_subscription(
+        JointState,
+        "/drillstring/estimate/bit",
+        lambda m: got["est"].__setitem__(key(m), (m.velocity[0], m.effort[0])),
+        1000,
+    )
+    probe.create_subscription(
+        JointState,
+        "/drillstring/truth/bit",
+        lambda m: got["truth"].__setitem__(key(m), (m.velocity[0], m.effort[0])),
+        1000,
+    )
     probe.create_subscription(DiagnosticArray, "/drillstring/stick_slip", lambda m: got["events"].extend(m.status), 100)
     probe.create_subscription(DiagnosticArray, "/diagnostics", lambda m: got["diag"].extend(m.status), 100)
     ex = SingleThreadedExecutor(context=ctx)
     for n in (sim, obs, probe):
         ex.add_node(n)
-    assert spin_until(ex, lambda: probe.count_publishers("/drillstring/estimate/bit") and obs.count_publishers("/drillstring/motor/power")
-                      and sim.count_subscribers("/drillstring/surface/joint_states") >= 1, 60.0)
+    assert spin_until(
+        ex,
+        lambda: (
+            probe.count_publishers("/drillstring/estimate/bit")
+            and obs.count_publishers("/drillstring/motor/power")
+            and sim.count_subscribers("/drillstring/surface/joint_states") >= 1
+        ),
+        60.0,
+    )
     sim.resume()
     return ex, sim, obs, probe, got
 
@@ -62,7 +79,12 @@ def test_estimate_converges_and_events_are_published(ctx):
         assert {"ssi", "period_s", "stick_fraction", "min_bit_speed", "max_bit_speed", "start_time"} <= keys
         assert spin_until(ex, lambda: any(s.name.endswith("observer") for s in got["diag"]), 30.0)
         health = [s for s in got["diag"] if s.name.endswith("observer")][-1]
-        assert health.level == DiagnosticStatus.OK and {kv.key for kv in health.values} >= {"input_rate_hz", "last_sample_age_s", "samples_skipped", "design"}
+        assert health.level == DiagnosticStatus.OK and {kv.key for kv in health.values} >= {
+            "input_rate_hz",
+            "last_sample_age_s",
+            "samples_skipped",
+            "design",
+        }
     finally:
         teardown(ex, sim, obs, probe)
 
@@ -72,7 +94,11 @@ def test_wob_drop_clears_stick_slip(ctx):
 
     ex, sim, obs, probe, got = graph(ctx, "wob-step", rtf=12.0)
     try:
-        assert spin_until(ex, lambda: any(dict((kv.key, kv.value) for kv in s.values).get("kind") == "clear" for s in got["events"]), 300.0)
+        assert spin_until(
+            ex,
+            lambda: any(dict((kv.key, kv.value) for kv in s.values).get("kind") == "clear" for s in got["events"]),
+            300.0,
+        )
         clear = [s for s in got["events"] if dict((kv.key, kv.value) for kv in s.values)["kind"] == "clear"][-1]
         assert clear.level == DiagnosticStatus.OK
         assert float(dict((kv.key, kv.value) for kv in clear.values)["time"]) > 20.0
@@ -93,7 +119,9 @@ def test_runtime_parameters_refused_with_reason_and_node_keeps_running(ctx):
         assert obs.design.label == "kalman"
         refused = obs.set_parameters([Parameter("poles", value="1,2")])[0]
         assert not refused.successful and "need 5 poles" in refused.reason
-        res = obs.set_parameters_atomically([Parameter("design", value="poles"), Parameter("poles", value="paper-perturbed")])
+        res = obs.set_parameters_atomically(
+            [Parameter("design", value="poles"), Parameter("poles", value="paper-perturbed")]
+        )
         assert res.successful and obs.design.label.startswith("poles(-10,-100")
         n = len(got["est"])
         assert spin_until(ex, lambda: len(got["est"]) > n + 50, 120.0)
@@ -109,7 +137,9 @@ def test_observer_reports_stale_input(ctx):
         assert spin_until(ex, lambda: len(got["est"]) > 50, 120.0)
         sim.paused = True
         got["diag"].clear()
-        assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.STALE for s in got["diag"] if s.name.endswith("observer")), 60.0)
+        assert spin_until(
+            ex, lambda: any(s.level == DiagnosticStatus.STALE for s in got["diag"] if s.name.endswith("observer")), 60.0
+        )
     finally:
         teardown(ex, sim, obs, probe)
 
@@ -127,7 +157,9 @@ def test_live_noise_equals_offline(ctx):
     from drillstring_sim.ros.simulator_node import SimulatorNode
 
     over = [Parameter("noise_surface_speed", value=0.01), Parameter("noise_motor_current", value=0.1)]
-    sim = SimulatorNode("voltage-step", duration=3.0, real_time_factor=0.0, paused=True, context=ctx, parameter_overrides=over)
+    sim = SimulatorNode(
+        "voltage-step", duration=3.0, real_time_factor=0.0, paused=True, context=ctx, parameter_overrides=over
+    )
     probe = rclpy.create_node("probe", context=ctx)
     got = {"speed": {}, "effort": {}, "current": {}}
 
@@ -138,25 +170,33 @@ def test_live_noise_equals_offline(ctx):
         got["speed"][key(m)], got["effort"][key(m)] = m.velocity[0], m.effort[0]
 
     probe.create_subscription(JointState, "/drillstring/surface/joint_states", on_top, 1000)
-    probe.create_subscription(BatteryState, "/drillstring/motor/power", lambda m: got["current"].__setitem__(key(m), m.current), 1000)
+    probe.create_subscription(
+        BatteryState, "/drillstring/motor/power", lambda m: got["current"].__setitem__(key(m), m.current), 1000
+    )
     ex = SingleThreadedExecutor(context=ctx)
     for n in (sim, probe):
         ex.add_node(n)
     try:
         assert spin_until(ex, lambda: sim.count_subscribers("/drillstring/motor/power") >= 1, 60.0)
         sim.resume()
-        assert spin_until(ex, lambda: sim.finished and len(got["speed"]) == len(got["current"]) == sim.k, 120.0), len(got["speed"])
+        assert spin_until(ex, lambda: sim.finished and len(got["speed"]) == len(got["current"]) == sim.k, 120.0), len(
+            got["speed"]
+        )
     finally:
         teardown(ex, sim, probe)
     off = simulate(dataclasses.replace(preset("voltage-step"), noise=SensorNoise(0.01, 0.1)), rate=100.0, duration=3.0)
     t = np.round(off.t * 1e9).astype(np.int64)
     assert sorted(got["speed"]) == t.tolist()
     speed = np.array([got["speed"][k] for k in t.tolist()])
-    current = np.array([got["effort"][k] for k in t.tolist()]) / sim.sim.params.K  # the effort is K·i in double precision
+    current = (
+        np.array([got["effort"][k] for k in t.tolist()]) / sim.sim.params.K
+    )  # the effort is K·i in double precision
     assert np.std(off.surface_speed - off.truth.top_speed) > 0.005  # noise there to compare
     np.testing.assert_allclose(speed, off.surface_speed, rtol=0, atol=1e-9)
     np.testing.assert_allclose(current, off.motor_current, rtol=1e-12, atol=1e-9)
-    np.testing.assert_allclose([got["current"][k] for k in t.tolist()], off.motor_current, rtol=1e-6)  # float32 on the wire
+    np.testing.assert_allclose(
+        [got["current"][k] for k in t.tolist()], off.motor_current, rtol=1e-6
+    )  # float32 on the wire
 
 
 def test_simulator_behind_publishes_one_sample_a_tick(ctx):

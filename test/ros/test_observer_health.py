@@ -41,8 +41,15 @@ class Feed:
         self.ex.add_node(self.obs)
         self.ex.add_node(self.node)
         self.sent = 0
-        assert spin_until(self.ex, lambda: self.pj.get_subscription_count() and self.pp.get_subscription_count()
-                          and self.node.count_publishers("/diagnostics"), 60.0)
+        assert spin_until(
+            self.ex,
+            lambda: (
+                self.pj.get_subscription_count()
+                and self.pp.get_subscription_count()
+                and self.node.count_publishers("/diagnostics")
+            ),
+            60.0,
+        )
 
     def _on_diag(self, m) -> None:
         ours = [s for s in m.status if s.name.endswith("observer")]
@@ -54,7 +61,9 @@ class Feed:
         from std_msgs.msg import Header
 
         h = Header(stamp=Time(sec=int(t_ns // 10**9), nanosec=int(t_ns % 10**9)), frame_id="drillstring")
-        self.pj.publish(self.JointState(header=h, name=["top_drive"], position=[0.0], velocity=[speed], effort=[torque]))
+        self.pj.publish(
+            self.JointState(header=h, name=["top_drive"], position=[0.0], velocity=[speed], effort=[torque])
+        )
         self.sent += 1
         if current is not None:
             self.pp.publish(self.BatteryState(header=h, voltage=volt, current=current))
@@ -78,8 +87,12 @@ class Feed:
             i = k % traj.t.size
             if self.first_sent is None:
                 self.first_sent = time.time()
-            self.send(int(round(k * 1e9 / rate)), float(traj.surface_speed[i]), float(traj.motor_current[i]) if power else None,
-                      torque=torque)
+            self.send(
+                int(round(k * 1e9 / rate)),
+                float(traj.surface_speed[i]),
+                float(traj.motor_current[i]) if power else None,
+                torque=torque,
+            )
             k += 1
         return until is None or until()
 
@@ -103,7 +116,9 @@ def test_input_rate_is_surface_samples_per_second(ctx):
         # statuses whose rate window (RATE_WINDOW, the last second of wall time) lies wholly in the stream: the
         # first status after the start can count 7 arrivals of a stream that began 0.35 s before it (7 Hz)
         full = [s for t, s in f.diag_at if f.first_sent is not None and t >= f.first_sent + RATE_WINDOW + 0.05]
-        streaming[:] = [v for v in map(f.values, full) if v["sample_rate_hz"] != "-" and float(v["last_sample_age_s"]) < 0.3]
+        streaming[:] = [
+            v for v in map(f.values, full) if v["sample_rate_hz"] != "-" and float(v["last_sample_age_s"]) < 0.3
+        ]
         return len(streaming) >= 2
 
     try:
@@ -112,7 +127,10 @@ def test_input_rate_is_surface_samples_per_second(ctx):
         for v in streaming[-2:]:
             assert float(v["sample_rate_hz"]) == pytest.approx(20.0, rel=0.01), v  # from the stamps
             assert 10.0 <= float(v["input_rate_hz"]) <= 26.0, v  # samples per second, not 40 messages per second
-            assert v["surface_rate_hz"] == v["input_rate_hz"] and abs(float(v["power_rate_hz"]) - float(v["input_rate_hz"])) <= 5, v
+            assert (
+                v["surface_rate_hz"] == v["input_rate_hz"]
+                and abs(float(v["power_rate_hz"]) - float(v["input_rate_hz"])) <= 5
+            ), v
     finally:
         f.close()
 
@@ -123,8 +141,11 @@ def test_waiting_for_input_is_ok_until_the_first_sample_then_stale_when_it_stops
     f = Feed(ctx)
     try:
         assert spin_until(f.ex, lambda: len(f.diag) >= 3, 60.0)  # > sensor_timeout (1 s) without input
-        assert all(s.level == DiagnosticStatus.OK and s.message.startswith("waiting for input on /drillstring/surface/joint_states")
-                   for s in f.diag), [(s.level, s.message) for s in f.diag]
+        assert all(
+            s.level == DiagnosticStatus.OK
+            and s.message.startswith("waiting for input on /drillstring/surface/joint_states")
+            for s in f.diag
+        ), [(s.level, s.message) for s in f.diag]
         f.paced(1.0, 20.0)
         f.diag.clear()
         assert spin_until(f.ex, lambda: any(s.level == DiagnosticStatus.STALE for s in f.diag), 60.0)
@@ -138,8 +159,9 @@ def test_torque_only_stream_into_current_observer_names_the_fix(ctx):
 
     f = Feed(ctx, sample_period=0.05)
     try:
-        assert f.paced(30.0, 20.0, power=False, torque=12000.0, until=lambda: any(s.level == DiagnosticStatus.WARN for s in f.diag)), \
-            [(s.level, s.message) for s in f.diag]
+        assert f.paced(
+            30.0, 20.0, power=False, torque=12000.0, until=lambda: any(s.level == DiagnosticStatus.WARN for s in f.diag)
+        ), [(s.level, s.message) for s in f.diag]
         warn = [s for s in f.diag if s.level == DiagnosticStatus.WARN]
         msg = warn[-1].message
         assert "no motor power on /drillstring/motor/power" in msg
@@ -162,14 +184,21 @@ def test_live_credibility_of_a_noisy_stream(ctx, design, level, credible):
                 f.drain(120.0)
         f.drain(120.0)
         f.diag.clear()
-        assert spin_until(f.ex, lambda: any(f.values(s).get("estimate_credible") in ("yes", "no") for s in f.diag), 30.0)
+        assert spin_until(
+            f.ex, lambda: any(f.values(s).get("estimate_credible") in ("yes", "no") for s in f.diag), 30.0
+        )
         st = next(s for s in f.diag if f.values(s).get("estimate_credible") in ("yes", "no"))
         v = f.values(st)
-        assert st.level == getattr(DiagnosticStatus, level) and v["estimate_credible"] == credible, (st.level, st.message)
+        assert st.level == getattr(DiagnosticStatus, level) and v["estimate_credible"] == credible, (
+            st.level,
+            st.message,
+        )
         assert int(v["innovation_samples"]) >= 200 and float(v["innovation_model_std_current"]) > 0
         assert (float(v["innovation_nis"]) > float(v["innovation_nis_bound"])) is (credible == "no")
         if credible == "no":
-            assert st.message.startswith("estimate not credible: innovation RMS of the current") and "poles(" in st.message
+            assert (
+                st.message.startswith("estimate not credible: innovation RMS of the current") and "poles(" in st.message
+            )
     finally:
         f.close()
 
@@ -185,8 +214,13 @@ def test_the_live_node_keeps_a_bounded_number_of_window_statistics(ctx):
     try:
         for k in range(20000):  # 20 s at 1 kHz: hundreds of blocks
             i = k % traj.t.size
-            obs._process(k * 1_000_000, 125.0, (float(traj.surface_speed[i]), float(traj.motor_current[i])), 0.0,
-                         float(traj.surface_speed[i]))
+            obs._process(
+                k * 1_000_000,
+                125.0,
+                (float(traj.surface_speed[i]), float(traj.motor_current[i])),
+                0.0,
+                float(traj.surface_speed[i]),
+            )
             if k % 1000 == 999:
                 obs._status()
                 assert len(obs.detector.stats) <= 2 * obs.KEPT_STATS + 1000

@@ -27,7 +27,9 @@ TABLES = {"simulator": SIMULATOR_PARAMS, "observer": OBSERVER_PARAMS}
 def test_readme_shows_the_table_exactly(table):
     text = table.markdown()
     assert text.startswith(f"<!-- params:{table.node_name} -->") and text.endswith("<!-- /params -->")
-    assert text in (ROOT / "README.md").read_text(), f"README.md's table of {table.node_name} differs from the code: paste\n{text}"
+    assert text in (ROOT / "README.md").read_text(), (
+        f"README.md's table of {table.node_name} differs from the code: paste\n{text}"
+    )
 
 
 def test_simulator_voltage_takes_the_scenarios_range():
@@ -52,7 +54,9 @@ def test_constructor_defaults_are_the_tables(node):
 def make_sim(ctx, **over):
     from drillstring_sim.ros.simulator_node import SimulatorNode
 
-    return SimulatorNode("voltage-step", context=ctx, parameter_overrides=[Parameter(k, value=v) for k, v in over.items()])
+    return SimulatorNode(
+        "voltage-step", context=ctx, parameter_overrides=[Parameter(k, value=v) for k, v in over.items()]
+    )
 
 
 def make_obs(ctx, **over):
@@ -61,16 +65,29 @@ def make_obs(ctx, **over):
     return ObserverNode(context=ctx, parameter_overrides=[Parameter(k, value=v) for k, v in over.items()])
 
 
-@pytest.mark.parametrize(("make", "over", "match"), [
-    (make_sim, {"motor_voltage": 5000.0}, r"motor_voltage.*range"),
-    (make_sim, {"motor_voltage": math.nan}, r"motor_voltage.*(range|must be in).*nan"),
-    (make_sim, {"scenario": 3}, r"scenario: expected a str"),
-    (make_sim, {"publish_rate": 0.5}, r"publish_rate.*range"),
-    (make_sim, {"seed": -1}, r"seed.*range"),
-    (make_obs, {"window": -3.0}, r"window.*range"),
-    (make_obs, {"speed_std": math.inf}, r"speed_std.*(range|must be in).*inf"),
-    (make_obs, {"reliable_input": "yes"}, r"reliable_input: expected a bool"),
-], ids=["sim-voltage-range", "sim-voltage-nan", "sim-scenario-int", "sim-rate", "sim-seed", "obs-window", "obs-inf", "obs-type"])
+@pytest.mark.parametrize(
+    ("make", "over", "match"),
+    [
+        (make_sim, {"motor_voltage": 5000.0}, r"motor_voltage.*range"),
+        (make_sim, {"motor_voltage": math.nan}, r"motor_voltage.*(range|must be in).*nan"),
+        (make_sim, {"scenario": 3}, r"scenario: expected a str"),
+        (make_sim, {"publish_rate": 0.5}, r"publish_rate.*range"),
+        (make_sim, {"seed": -1}, r"seed.*range"),
+        (make_obs, {"window": -3.0}, r"window.*range"),
+        (make_obs, {"speed_std": math.inf}, r"speed_std.*(range|must be in).*inf"),
+        (make_obs, {"reliable_input": "yes"}, r"reliable_input: expected a bool"),
+    ],
+    ids=[
+        "sim-voltage-range",
+        "sim-voltage-nan",
+        "sim-scenario-int",
+        "sim-rate",
+        "sim-seed",
+        "obs-window",
+        "obs-inf",
+        "obs-type",
+    ],
+)
 def test_bad_value_at_start_is_a_config_error(ctx, make, over, match):
     with pytest.raises(ConfigError, match=match):
         make(ctx, **over)
@@ -82,7 +99,10 @@ def test_descriptors_carry_ranges_and_read_only(ctx):
         assert sim.sim.voltage == -200.0
         d = sim.describe_parameter("motor_voltage")
         assert (d.floating_point_range[0].from_value, d.floating_point_range[0].to_value) == (-1000.0, 1000.0)
-        assert d.description == "DC drive armature voltage (a set overrides the scenario's schedule from then on; the scenarios' range) [V]"
+        assert (
+            d.description
+            == "DC drive armature voltage (a set overrides the scenario's schedule from then on; the scenarios' range) [V]"
+        )
         assert sim.describe_parameter("seed").integer_range[0].to_value == 2**31 - 1
         assert sim.describe_parameter("publish_rate").read_only and not d.read_only
         assert {n for n in SIMULATOR_PARAMS.specs if sim.has_parameter(n)} == set(SIMULATOR_PARAMS.specs)
@@ -94,8 +114,12 @@ def test_sets_are_validated_with_a_reason(ctx):
     sim, obs = make_sim(ctx), make_obs(ctx)
     try:
         res = sim.set_parameters([Parameter("motor_voltage", value=-1500.0)])[0]
-        assert not res.successful and "motor_voltage" in res.reason and "-1500.0" in res.reason  # rclpy's descriptor check or ours
-        assert sim.set_parameters([Parameter("motor_voltage", value=-100.0)])[0].successful and sim.sim.voltage == -100.0
+        assert (
+            not res.successful and "motor_voltage" in res.reason and "-1500.0" in res.reason
+        )  # rclpy's descriptor check or ours
+        assert (
+            sim.set_parameters([Parameter("motor_voltage", value=-100.0)])[0].successful and sim.sim.voltage == -100.0
+        )
         res = sim.set_parameters([Parameter("seed", value=3)])[0]
         assert not res.successful and "read-only" in res.reason
         res = sim.set_parameters([Parameter("weight_on_bit", value=0.0)])[0]
@@ -129,21 +153,34 @@ def test_split_ros_args():
 
 
 def test_offline_simulator_does_not_import_rclpy(tmp_path):
-    code = ("import sys\nfrom drillstring_sim.cli.sim import main\n"
-            f"assert main(['--duration', '0.5', '--output', {str(tmp_path / 'bag')!r}]) == 0\n"
-            "assert 'rclpy' not in sys.modules, 'rclpy imported offline'\n")
+    code = (
+        "import sys\nfrom drillstring_sim.cli.sim import main\n"
+        f"assert main(['--duration', '0.5', '--output', {str(tmp_path / 'bag')!r}]) == 0\n"
+        "assert 'rclpy' not in sys.modules, 'rclpy imported offline'\n"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert r.returncode == 0, r.stderr
 
 
-@pytest.mark.parametrize("prog", ["drillstring_sim", "drillstring_observer", "drillstring_record", "drillstring_replay",
-                                  "drillstring_monitor"])
+@pytest.mark.parametrize(
+    "prog",
+    ["drillstring_sim", "drillstring_observer", "drillstring_record", "drillstring_replay", "drillstring_monitor"],
+)
 def test_bad_ros_arguments_are_one_line(prog, tmp_path):
     from helpers import env, tool
 
-    extra = {"drillstring_replay": [str(tmp_path)], "drillstring_monitor": ["run"], "drillstring_record": ["-o", str(tmp_path / "b")]}
-    r = subprocess.run([*tool(prog), *extra.get(prog, []), "--ros-args", "-p", "bad"], capture_output=True, text=True,
-                       env=env(), timeout=600)
+    extra = {
+        "drillstring_replay": [str(tmp_path)],
+        "drillstring_monitor": ["run"],
+        "drillstring_record": ["-o", str(tmp_path / "b")],
+    }
+    r = subprocess.run(
+        [*tool(prog), *extra.get(prog, []), "--ros-args", "-p", "bad"],
+        capture_output=True,
+        text=True,
+        env=env(),
+        timeout=600,
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
     assert r.stderr.startswith(f"{prog}: error: bad ROS arguments"), r.stderr
 
@@ -164,11 +201,14 @@ def test_integers_are_taken_for_doubles(ctx):
         sim.destroy_node()
 
 
-@pytest.mark.parametrize(("make", "name", "hint"), [
-    (make_obs, "desing", "did you mean 'design'?"),
-    (make_sim, "motor_votage", "did you mean 'motor_voltage'?"),
-    (make_obs, "zzz", "known: design, poles"),
-])
+@pytest.mark.parametrize(
+    ("make", "name", "hint"),
+    [
+        (make_obs, "desing", "did you mean 'design'?"),
+        (make_sim, "motor_votage", "did you mean 'motor_voltage'?"),
+        (make_obs, "zzz", "known: design, poles"),
+    ],
+)
 def test_unknown_overrides_are_refused(ctx, make, name, hint):
     with pytest.raises(ConfigError, match=f"unknown parameter '{name}'") as err:
         make(ctx, **{name: "kalman"})
@@ -180,16 +220,29 @@ def _params_file(path: Path, body: str) -> Path:
     return path
 
 
-@pytest.mark.parametrize(("name", "body", "expect"), [
-    ("typo.yaml", "desing: poles", "unknown parameter 'desing' of drillstring_observer (from -p or --params-file) (did you mean 'design'?)"),
-    ("missing.yaml", None, "--params-file {path}: no such file"),
-], ids=["unknown-key", "missing-file"])
+@pytest.mark.parametrize(
+    ("name", "body", "expect"),
+    [
+        (
+            "typo.yaml",
+            "desing: poles",
+            "unknown parameter 'desing' of drillstring_observer (from -p or --params-file) (did you mean 'design'?)",
+        ),
+        ("missing.yaml", None, "--params-file {path}: no such file"),
+    ],
+    ids=["unknown-key", "missing-file"],
+)
 def test_params_file_errors_are_one_line(tmp_path, name, body, expect):
     from helpers import env, tool
 
     path = tmp_path / name if body is None else _params_file(tmp_path / name, body)
-    r = subprocess.run([*tool("drillstring_observer"), "--ros-args", "--params-file", str(path)], capture_output=True, text=True,
-                       env=env(), timeout=600)
+    r = subprocess.run(
+        [*tool("drillstring_observer"), "--ros-args", "--params-file", str(path)],
+        capture_output=True,
+        text=True,
+        env=env(),
+        timeout=600,
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
     assert r.stderr == f"drillstring_observer: error: {expect.format(path=path)}\n"
 

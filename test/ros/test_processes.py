@@ -41,12 +41,25 @@ def test_sim_and_observer_processes(ctx, domain):
 
     # real time x2, not x4: at x4 (1600 messages/s into the observer process) a machine at load 4 overflowed the
     # observer's 1000-deep input queue, and the re-initialisation on the gap spoiled the last 800 samples (RMS 1.8)
-    sim = start([*tool("drillstring_sim"), "--ros-args", "-p", "real_time_factor:=2.0", "-p", "noise_surface_speed:=0.01",
-                 "-p", "noise_motor_current:=0.1"], domain)
+    sim = start(
+        [
+            *tool("drillstring_sim"),
+            "--ros-args",
+            "-p",
+            "real_time_factor:=2.0",
+            "-p",
+            "noise_surface_speed:=0.01",
+            "-p",
+            "noise_motor_current:=0.1",
+        ],
+        domain,
+    )
     # reliable input: this test is about the processes (start, estimates against deadlines, SIGINT);
     # a best-effort subscription on a loaded 2-core machine drops samples at the observer's start-up
     # (issue 16 reports the losses), and one lost across the 20 s voltage step spoils the RMS
-    obs = start([*tool("drillstring_observer"), "--ros-args", "-p", "use_sim_time:=true", "-p", "reliable_input:=true"], domain)
+    obs = start(
+        [*tool("drillstring_observer"), "--ros-args", "-p", "use_sim_time:=true", "-p", "reliable_input:=true"], domain
+    )
     import rclpy
 
     probe = rclpy.create_node("probe", context=ctx)
@@ -60,13 +73,18 @@ def test_sim_and_observer_processes(ctx, domain):
         arrivals.append(time.monotonic())
 
     probe.create_subscription(JointState, "/drillstring/estimate/bit", on_est, 1000)
-    probe.create_subscription(JointState, "/drillstring/truth/bit", lambda m: truth.__setitem__(key(m), m.velocity[0]), 1000)
+    probe.create_subscription(
+        JointState, "/drillstring/truth/bit", lambda m: truth.__setitem__(key(m), m.velocity[0]), 1000
+    )
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(probe)
     try:
+
         def since():  # after the first 5 s and 5 s after the observer's first estimate (on a
             # loaded machine the observer process can start while the simulation is mid stick-slip)
-            return max(5e9, min(est) + 5e9) if est else math.inf  # 5 s: under CPU load the observer process can start late and lag
+            return (
+                max(5e9, min(est) + 5e9) if est else math.inf
+            )  # 5 s: under CPU load the observer process can start late and lag
 
         def settled():
             t0 = since()
@@ -99,7 +117,13 @@ def test_bad_start_parameter_exits_2(domain):
 
 
 def test_help_of_every_executable():
-    for name in ("drillstring_sim", "drillstring_observer", "drillstring_record", "drillstring_analyze", "drillstring_monitor"):
+    for name in (
+        "drillstring_sim",
+        "drillstring_observer",
+        "drillstring_record",
+        "drillstring_analyze",
+        "drillstring_monitor",
+    ):
         exe = Path(sys.executable).parent / name
         r = subprocess.run([str(exe), "--help"], capture_output=True, text=True, timeout=300)
         assert r.returncode == 0 and "usage" in r.stdout.lower(), name
@@ -109,9 +133,26 @@ def test_rig_style_install_tree(tmp_path):
     """What `ros2 run` needs: the ament index entry and lib/drillstring_monitor/<executable>."""
     root = Path(__file__).resolve().parents[2]
     prefix = tmp_path / "install"
-    r = subprocess.run([sys.executable, "setup.py", "-q", "build", "--build-base", str(tmp_path / "build"), "install", "--prefix", str(prefix),
-                        "--single-version-externally-managed", "--record", str(tmp_path / "record.txt")],
-                       cwd=root, capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "setup.py",
+            "-q",
+            "build",
+            "--build-base",
+            str(tmp_path / "build"),
+            "install",
+            "--prefix",
+            str(prefix),
+            "--single-version-externally-managed",
+            "--record",
+            str(tmp_path / "record.txt"),
+        ],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr
     e = dict(os.environ)
     site = next(prefix.glob("lib/python3*/site-packages"))
@@ -122,7 +163,13 @@ def test_rig_style_install_tree(tmp_path):
     assert r.returncode == 0 and r.stdout.strip() == str(prefix / "share" / "drillstring_monitor"), r.stderr
     assert (prefix / "share/drillstring_monitor/package.xml").exists()
     assert (prefix / "share/drillstring_monitor/config/observer.yaml").exists()
-    for name in ("drillstring_sim", "drillstring_observer", "drillstring_record", "drillstring_analyze", "drillstring_monitor"):
+    for name in (
+        "drillstring_sim",
+        "drillstring_observer",
+        "drillstring_record",
+        "drillstring_analyze",
+        "drillstring_monitor",
+    ):
         exe = prefix / "lib" / "drillstring_monitor" / name
         assert exe.exists(), name
         r = subprocess.run([sys.executable, str(exe), "--help"], env=e, capture_output=True, text=True, timeout=300)

@@ -21,8 +21,13 @@ def recorder_proc(out: Path, domain: int, *extra: str) -> subprocess.Popen:
     e = env()
     e["ROS_DOMAIN_ID"] = str(domain)
     e["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    return subprocess.Popen([*tool_cmd("drillstring_record"), "--output", str(out), *extra], env=e,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen(
+        [*tool_cmd("drillstring_record"), "--output", str(out), *extra],
+        env=e,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
 
 
 def tool_cmd(name: str) -> list[str]:
@@ -49,7 +54,9 @@ def read_mcap(bag: Path) -> dict[str, list]:
     out: dict[str, list] = {}
     for f in sorted(bag.glob("*.mcap")):
         with open(f, "rb") as fh:
-            for _, ch, msg, dec in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages(log_time_order=False):
+            for _, ch, msg, dec in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+                log_time_order=False
+            ):
                 out.setdefault(ch.topic, []).append((msg.log_time, msg.publish_time, dec))
     return out
 
@@ -83,7 +90,7 @@ def recorder_counts(node) -> dict[str, int]:
     def on_diag(m):
         for st in m.status:
             if st.name.endswith(": bag"):
-                seen.update({kv.key[len("count "):]: int(kv.value) for kv in st.values if kv.key.startswith("count ")})
+                seen.update({kv.key[len("count ") :]: int(kv.value) for kv in st.values if kv.key.startswith("count ")})
 
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
     return seen
@@ -111,7 +118,13 @@ def blast(pubs, JointState, rate: float, seconds: float) -> int:
     t0 = time.perf_counter()
     for k in range(n):
         ns = k * int(1e9 / rate)
-        msg = JointState(header=Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9)), name=["top_drive"], position=[float(k)], velocity=[0.0], effort=[0.0])
+        msg = JointState(
+            header=Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9)),
+            name=["top_drive"],
+            position=[float(k)],
+            velocity=[0.0],
+            effort=[0.0],
+        )
         for p in pubs:
             p.publish(msg)
         delay = t0 + (k + 1) / rate - time.perf_counter()
@@ -134,7 +147,12 @@ def test_live_graph_recorded_and_read_back_by_two_readers(ctx, tmp_path):
     ex = SingleThreadedExecutor(context=ctx)
     for n in (sim, obs, rec):
         ex.add_node(n)
-    wanted = {"/drillstring/surface/joint_states", "/drillstring/motor/power", "/drillstring/truth/bit", "/drillstring/estimate/bit"}
+    wanted = {
+        "/drillstring/surface/joint_states",
+        "/drillstring/motor/power",
+        "/drillstring/truth/bit",
+        "/drillstring/estimate/bit",
+    }
     assert spin_until(ex, lambda: (rec.discover() or True) and wanted <= {k for k, v in rec.subs.items() if v}, 60.0)
     sim.resume()
     assert spin_until(ex, lambda: sim.finished and rec.counts.get("/drillstring/truth/bit", 0) >= sim.k, 300.0)
@@ -162,7 +180,11 @@ def test_live_graph_recorded_and_read_back_by_two_readers(ctx, tmp_path):
     with open(next(bag.glob("*.mcap")), "rb") as fh:
         summary = make_reader(fh).get_summary()
     assert all("offered_qos_profiles" in c.metadata for c in summary.channels.values())
-    assert all(s.encoding == "ros2msg" and "=" * 80 in s.data.decode() for s in summary.schemas.values() if "JointState" in s.name)
+    assert all(
+        s.encoding == "ros2msg" and "=" * 80 in s.data.decode()
+        for s in summary.schemas.values()
+        if "JointState" in s.name
+    )
 
 
 def test_no_loss_at_1khz_reliable_and_clean_sigint(ctx, domain, tmp_path):
@@ -225,7 +247,9 @@ def test_sigkill_then_repair_loses_at_most_the_last_second(ctx, domain, tmp_path
     from drillstring_observer.io.bag_repair import needs_salvage
 
     assert needs_salvage(bag)
-    r = subprocess.run([*tool_cmd("drillstring_record"), "--repair", str(bag)], capture_output=True, text=True, env=env(), timeout=300)
+    r = subprocess.run(
+        [*tool_cmd("drillstring_record"), "--repair", str(bag)], capture_output=True, text=True, env=env(), timeout=300
+    )
     assert r.returncode == 0, r.stderr
     got = read_rosbags(bag)["/drillstring/load/a"]
     values = [m.position[0] for _, m in got]
@@ -254,14 +278,25 @@ def test_recorder_reports_samples_lost_and_late_from_the_stamps(ctx, tmp_path):
     for n in (src, rec):
         ex.add_node(n)
     try:
-        assert spin_until(ex, lambda: (rec.discover() or True) and rec.subs.get("/drillstring/surface/joint_states")
-                          and pub.get_subscription_count() >= 1, 60.0)
+        assert spin_until(
+            ex,
+            lambda: (
+                (rec.discover() or True)
+                and rec.subs.get("/drillstring/surface/joint_states")
+                and pub.get_subscription_count() >= 1
+            ),
+            60.0,
+        )
         stamps = [k * 10_000_000 for k in range(100) if not 40 <= k < 50] + [45 * 10_000_000]  # 10 missing, 1 late
         for t in stamps:
-            pub.publish(JointState(header=M.header(t), name=["top_drive"], position=[0.0], velocity=[1.0], effort=[0.0]))
+            pub.publish(
+                JointState(header=M.header(t), name=["top_drive"], position=[0.0], velocity=[1.0], effort=[0.0])
+            )
         assert spin_until(ex, lambda: rec.counts.get("/drillstring/surface/joint_states", 0) == len(stamps), 60.0)
         assert rec.losses() == {"/drillstring/surface/joint_states": (10, 1)}
-        assert spin_until(ex, lambda: any(s.level == DiagnosticStatus.WARN and "10 lost, 1 late" in s.message for s in diag), 30.0)
+        assert spin_until(
+            ex, lambda: any(s.level == DiagnosticStatus.WARN and "10 lost, 1 late" in s.message for s in diag), 30.0
+        )
     finally:
         rec.close()
         ex.shutdown()

@@ -36,7 +36,9 @@ def open_gate(ex, node, subs: list, topics: dict) -> None:
     waits for it, starts after."""
     from rclpy.qos import qos_profile_sensor_data
 
-    assert spin_until(ex, lambda: all(s.get_publisher_count() >= 1 for s in subs), 300.0), [s.get_publisher_count() for s in subs]
+    assert spin_until(ex, lambda: all(s.get_publisher_count() >= 1 for s in subs), 300.0), [
+        s.get_publisher_count() for s in subs
+    ]
     for topic, cls in topics.items():
         node.create_subscription(cls, topic, lambda m: None, qos_profile_sensor_data)
 
@@ -45,10 +47,22 @@ def open_gate(ex, node, subs: list, topics: dict) -> None:
 def bag(tmp_path_factory):
     d = tmp_path_factory.mktemp("replay")
     scen = d / "noisy.yaml"
-    scen.write_text(f"duration: {DURATION:g}\nvoltage: [[0, 125], [12, 200]]\nnoise: {{surface_speed: 0.01, motor_current: 0.1}}\n")
-    subprocess.run([*exe("drillstring_sim"), "--scenario", str(scen), "--output", str(d / "bag")], check=True, env=env(), capture_output=True)
+    scen.write_text(
+        f"duration: {DURATION:g}\nvoltage: [[0, 125], [12, 200]]\nnoise: {{surface_speed: 0.01, motor_current: 0.1}}\n"
+    )
+    subprocess.run(
+        [*exe("drillstring_sim"), "--scenario", str(scen), "--output", str(d / "bag")],
+        check=True,
+        env=env(),
+        capture_output=True,
+    )
     out = d / "analysis"
-    subprocess.run([*exe("drillstring_analyze"), str(d / "bag"), "--output", str(out), "--csv", "--no-figure", "--causal"], check=True, env=env(), capture_output=True)
+    subprocess.run(
+        [*exe("drillstring_analyze"), str(d / "bag"), "--output", str(out), "--csv", "--no-figure", "--causal"],
+        check=True,
+        env=env(),
+        capture_output=True,
+    )
     return d
 
 
@@ -61,18 +75,28 @@ def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
     from drillstring_observer.ros.observer_node import ObserverNode
     from drillstring_sim.io import topics as T
 
-    obs = ObserverNode(context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True), Parameter("reliable_input", value=True)])
+    obs = ObserverNode(
+        context=ctx,
+        parameter_overrides=[Parameter("use_sim_time", value=True), Parameter("reliable_input", value=True)],
+    )
     import rclpy
 
     probe = rclpy.create_node("probe", context=ctx)
     est, events = {}, []
-    probe.create_subscription(JointState, "/drillstring/estimate/bit",
-                              lambda m: est.__setitem__(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, (m.velocity[0], m.effort[0])), 5000)
+    probe.create_subscription(
+        JointState,
+        "/drillstring/estimate/bit",
+        lambda m: est.__setitem__(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, (m.velocity[0], m.effort[0])),
+        5000,
+    )
     probe.create_subscription(DiagnosticArray, "/drillstring/stick_slip", lambda m: events.extend(m.status), 100)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(obs)
     ex.add_node(probe)
-    offline_events = [(r["kind"], r["severity"], r["time_s"]) for r in csv.DictReader((bag / "analysis" / "events.csv").read_text().splitlines())]
+    offline_events = [
+        (r["kind"], r["severity"], r["time_s"])
+        for r in csv.DictReader((bag / "analysis" / "events.csv").read_text().splitlines())
+    ]
     e = env()
     e["ROS_DOMAIN_ID"] = str(domain)
     # the replay starts once the observer's subscriptions matched its publishers (a fixed --delay 2 was too short
@@ -80,12 +104,24 @@ def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
     # --rate 2, not 4: one executor runs the observer, /clock and the probe in this process, and at 4x (1600
     # messages/s in) a loaded 2-core machine fell behind by more than the subscriptions' depth of 1000 (2217 of
     # 4001 estimates once, with the machine at load 5); 2x keeps up at load 5 (and 2 busy loops)
-    replay = subprocess.Popen([*exe("drillstring_replay"), str(bag / "bag"), "--rate", "2", "--delay", "0", "--wait-subscribers", "2"], env=e,
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    replay = subprocess.Popen(
+        [*exe("drillstring_replay"), str(bag / "bag"), "--rate", "2", "--delay", "0", "--wait-subscribers", "2"],
+        env=e,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
-        open_gate(ex, probe, [obs.sub_top, obs.sub_power, obs.sub_wob],
-                  {T.SURFACE_JOINT_STATES: JointState, T.MOTOR_POWER: BatteryState, T.WEIGHT_ON_BIT: WrenchStamped})
-        assert spin_until(ex, lambda: replay.poll() is not None and len(est) >= SAMPLES, 600.0), (len(est), replay.poll())
+        open_gate(
+            ex,
+            probe,
+            [obs.sub_top, obs.sub_power, obs.sub_wob],
+            {T.SURFACE_JOINT_STATES: JointState, T.MOTOR_POWER: BatteryState, T.WEIGHT_ON_BIT: WrenchStamped},
+        )
+        assert spin_until(ex, lambda: replay.poll() is not None and len(est) >= SAMPLES, 600.0), (
+            len(est),
+            replay.poll(),
+        )
         # the detector looks at its last samples in the observer's 1 Hz (wall time) status timer: its last events can
         # come a second or more after the last estimate
         assert spin_until(ex, lambda: len(events) >= len(offline_events), 60.0), (len(events), len(offline_events))
@@ -104,8 +140,13 @@ def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
     live = np.array([est[k] for k in off])
     assert np.max(np.abs(live[:, 0] - offline[:, 0])) < 1e-6
     assert np.max(np.abs(live[:, 1] - offline[:, 1])) < 1e-3
-    live_events = [(kv["kind"], kv["severity"], f"{float(kv['time']):.3f}") for kv in (dict((x.key, x.value) for x in s.values) for s in events)]
-    assert live_events == offline_events and len(live_events) >= 1  # voltage-step: severe throughout (issue 12: 200 V still stops the bit)
+    live_events = [
+        (kv["kind"], kv["severity"], f"{float(kv['time']):.3f}")
+        for kv in (dict((x.key, x.value) for x in s.values) for s in events)
+    ]
+    assert (
+        live_events == offline_events and len(live_events) >= 1
+    )  # voltage-step: severe throughout (issue 12: 200 V still stops the bit)
 
 
 def _bag_with_outputs(path: Path, n: int = 100) -> Path:
@@ -114,14 +155,23 @@ def _bag_with_outputs(path: Path, n: int = 100) -> Path:
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
-    js, hdr, tm = (store.types[t] for t in ("sensor_msgs/msg/JointState", "std_msgs/msg/Header", "builtin_interfaces/msg/Time"))
+    js, hdr, tm = (
+        store.types[t] for t in ("sensor_msgs/msg/JointState", "std_msgs/msg/Header", "builtin_interfaces/msg/Time")
+    )
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
-        conns = {t: w.add_connection(t, "sensor_msgs/msg/JointState", typestore=store)
-                 for t in ("/drillstring/surface/joint_states", "/drillstring/estimate/bit")}
+        conns = {
+            t: w.add_connection(t, "sensor_msgs/msg/JointState", typestore=store)
+            for t in ("/drillstring/surface/joint_states", "/drillstring/estimate/bit")
+        }
         for k in range(n):
             t = 10**9 + k * 10_000_000
-            msg = js(header=hdr(stamp=tm(sec=t // 10**9, nanosec=t % 10**9), frame_id="drillstring"), name=["x"],
-                     position=np.array([0.0]), velocity=np.array([float(k)]), effort=np.array([0.0]))
+            msg = js(
+                header=hdr(stamp=tm(sec=t // 10**9, nanosec=t % 10**9), frame_id="drillstring"),
+                name=["x"],
+                position=np.array([0.0]),
+                velocity=np.array([float(k)]),
+                effort=np.array([0.0]),
+            )
             for c in conns.values():
                 w.write(c, t, bytes(store.serialize_cdr(msg, "sensor_msgs/msg/JointState")))
     return path
@@ -138,20 +188,36 @@ def test_replay_publishes_only_the_inputs_by_default(ctx, domain, tmp_path, args
     probe = rclpy.create_node("probe", context=ctx)
     got = {"/drillstring/surface/joint_states": 0, "/drillstring/estimate/bit": 0}
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    subs = {topic: probe.create_subscription(JointState, topic, lambda m, topic=topic: got.__setitem__(topic, got[topic] + 1), qos)
-            for topic in got}
+    subs = {
+        topic: probe.create_subscription(
+            JointState, topic, lambda m, topic=topic: got.__setitem__(topic, got[topic] + 1), qos
+        )
+        for topic in got
+    }
     replayed = [t for t in got if t == "/drillstring/surface/joint_states" or estimates]
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(probe)
     # the replay publishes volatile: it starts once the probe matched each replayed topic (a fixed --delay 3 was too
     # short for discovery on a loaded machine: 31 of 100 received); with --delay 0 and --rate 0 a replay that did
     # not wait would send all 100 before discovery ends
-    replay = subprocess.Popen([*exe("drillstring_replay"), str(log), "--rate", "0", "--delay", "0", "--wait-subscribers", "2", *args],
-                              env={**env(), "ROS_DOMAIN_ID": str(domain)}, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    replay = subprocess.Popen(
+        [*exe("drillstring_replay"), str(log), "--rate", "0", "--delay", "0", "--wait-subscribers", "2", *args],
+        env={**env(), "ROS_DOMAIN_ID": str(domain)},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         open_gate(ex, probe, [subs[t] for t in replayed], dict.fromkeys(replayed, JointState))
-        assert spin_until(ex, lambda: replay.poll() is not None and got["/drillstring/surface/joint_states"] >= 100
-                          and got["/drillstring/estimate/bit"] >= estimates, 300.0), got
+        assert spin_until(
+            ex,
+            lambda: (
+                replay.poll() is not None
+                and got["/drillstring/surface/joint_states"] >= 100
+                and got["/drillstring/estimate/bit"] >= estimates
+            ),
+            300.0,
+        ), got
         spin_until(ex, lambda: False, 0.3)
     finally:
         if replay.poll() is None:
@@ -168,6 +234,13 @@ def test_replay_publishes_only_the_inputs_by_default(ctx, domain, tmp_path, args
 
 def test_wait_subscribers_below_0_is_one_line(tmp_path):
     log = _bag_with_outputs(tmp_path / "log", n=2)
-    r = subprocess.run([*exe("drillstring_replay"), str(log), "--wait-subscribers", "-1"], env=env(), capture_output=True, text=True,
-                       timeout=300)
-    assert r.returncode == 2 and r.stderr == "drillstring_replay: error: --wait-subscribers must be >= 0, got -1\n", r.stderr
+    r = subprocess.run(
+        [*exe("drillstring_replay"), str(log), "--wait-subscribers", "-1"],
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 2 and r.stderr == "drillstring_replay: error: --wait-subscribers must be >= 0, got -1\n", (
+        r.stderr
+    )

@@ -17,11 +17,31 @@ def test_replay_numbered_witsml_files(tmp_path, domain):
     (tmp_path / "w.yaml").write_text(WITSML_MAP)
     e = env()
     e["ROS_DOMAIN_ID"] = str(domain)
-    r = subprocess.run([*tool("drillstring_replay"), str(files[0]), str(files[2]), "--map", str(tmp_path / "w.yaml"), "--rate", "0",
-                        "--delay", "0"], env=e, capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [
+            *tool("drillstring_replay"),
+            str(files[0]),
+            str(files[2]),
+            "--map",
+            str(tmp_path / "w.yaml"),
+            "--rate",
+            "0",
+            "--delay",
+            "0",
+        ],
+        env=e,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     # 400 + 201 rows, each a joint state and a motor power message
     assert f"{2 * 601} messages replayed from {files[0]} {files[2]}" in r.stderr
-    r = subprocess.run([*tool("drillstring_replay"), str(files[0]), str(files[1]), "--delay", "0"], env=e, capture_output=True,
-                       text=True, timeout=120)
+    r = subprocess.run(
+        [*tool("drillstring_replay"), str(files[0]), str(files[1]), "--delay", "0"],
+        env=e,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 2 and "only for a rig export read with --map" in r.stderr and "Traceback" not in r.stderr

@@ -16,14 +16,17 @@ def write(tmp_path, text, name="s.yaml"):
 
 
 def test_scenario_file_of_the_issue(tmp_path):
-    p = write(tmp_path, """
+    p = write(
+        tmp_path,
+        """
 duration: 60.0
 voltage: [[0.0, 125.0], [20.0, 200.0]]
 weight_on_bit: [[0.0, 15000.0]]
 parameters: {Ct: 63.54, Cb: 56.85}
 noise: {surface_speed: 0.01, motor_current: 0.1}
 seed: 1
-""")
+""",
+    )
     sc = load_scenario(str(p))
     assert sc.voltage == ((0.0, 125.0), (20.0, 200.0))
     assert sc.parameters.Ct == 63.54 and sc.noise.motor_current == 0.1
@@ -55,13 +58,26 @@ def test_unknown_preset():
 
 def test_params_file_fields_and_geometry(tmp_path):
     assert load_params(str(write(tmp_path, "Jb: 150.0\n", "p.yaml"))).Jb == 150.0
-    geo = load_params(str(write(tmp_path, "geometry: {Rp: 0.0635, rp: 0.0543, Lp: 1000, Rc: 0.1143, rc: 0.0286, Lc: 200, Rh: 0.155, eta: 0.02}\n", "g.yaml")))
+    geo = load_params(
+        str(
+            write(
+                tmp_path,
+                "geometry: {Rp: 0.0635, rp: 0.0543, Lp: 1000, Rc: 0.1143, rc: 0.0286, Lc: 200, Rh: 0.155, eta: 0.02}\n",
+                "g.yaml",
+            )
+        )
+    )
     assert geo.k > 0 and geo.Jb > 0
 
 
 def test_cli_error_is_one_line_exit_2(tmp_path):
     bad = write(tmp_path, "parameters: {mu_d: 0.9}\n")
-    r = subprocess.run([*tool("drillstring_sim"), "--scenario", str(bad), "--output", str(tmp_path / "o")], capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [*tool("drillstring_sim"), "--scenario", str(bad), "--output", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        env=env(),
+    )
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and "mu_d must be <= mu_s" in r.stderr and "Traceback" not in r.stderr
 

@@ -44,7 +44,9 @@ def _anchored(sim: HybridSimulator, mode: Mode, armed: bool):
 
 
 @pytest.mark.parametrize("harmonics", [(), (Harmonic(1500.0, 1.5, 0.0), Harmonic(750.0, 4.1, 1.0))])
-@pytest.mark.parametrize(("mode", "armed"), [(Mode.STICK, False), (Mode.SLIP_FORWARD, False), (Mode.SLIP_FORWARD, True)])
+@pytest.mark.parametrize(
+    ("mode", "armed"), [(Mode.STICK, False), (Mode.SLIP_FORWARD, False), (Mode.SLIP_FORWARD, True)]
+)
 def test_grid_table_equals_the_exponentials(harmonics, mode, armed):
     sim = HybridSimulator(DrillStringParams(), 125.0, 15000.0, harmonics)
     sim.advance(7.3)  # a state of the stick-slip cycle
@@ -101,7 +103,10 @@ def _messages(path):
     with open(path, "rb") as fh:
         r = make_reader(fh, validate_crcs=True)
         topics = {c.id: c.topic for c in r.get_summary().channels.values()}
-        msgs = [(topics[m.channel_id], m.log_time, m.publish_time, m.sequence, bytes(m.data)) for _, _, m in r.iter_messages(log_time_order=False)]
+        msgs = [
+            (topics[m.channel_id], m.log_time, m.publish_time, m.sequence, bytes(m.data))
+            for _, _, m in r.iter_messages(log_time_order=False)
+        ]
         return msgs, [m.name for m in r.iter_metadata()]
 
 
@@ -121,10 +126,17 @@ def test_bag_in_blocks_has_the_messages_of_mcaps_writer(tmp_path):
     meta = [yaml.safe_load((tmp_path / d / "metadata.yaml").read_text().replace(d, "X")) for d in ("fast", "plain")]
     assert meta[0] == meta[1]
     with AnyReader([tmp_path / "fast"]) as r:
-        speeds = [r.deserialize(raw, c.msgtype).velocity[0] for c, _, raw in r.messages() if c.topic == "/drillstring/surface/joint_states"]
+        speeds = [
+            r.deserialize(raw, c.msgtype).velocity[0]
+            for c, _, raw in r.messages()
+            if c.topic == "/drillstring/surface/joint_states"
+        ]
     assert np.array_equal(speeds, traj.surface_speed)
     with open(tmp_path / "fast" / "fast_0.mcap", "rb") as fh:
-        decoded = {ch.topic: msg for _, ch, _, msg in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages()}
+        decoded = {
+            ch.topic: msg
+            for _, ch, _, msg in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages()
+        }
     assert set(decoded) == set(T.SIMULATOR_TOPICS)
     assert decoded[T.WEIGHT_ON_BIT].wrench.force.z == pytest.approx(traj.truth.wob[-1] * traj.scenario.parameters.g)
 
@@ -136,7 +148,9 @@ def test_write_block_splits_files_as_write_does(tmp_path):
     traj = simulate(preset("voltage-step"), rate=100.0, duration=7.0)
     stamps, payloads = trajectory_payloads(traj)
     for name, blocks in (("fast", True), ("plain", False)):
-        with BagWriter(tmp_path / name, blocks=blocks, max_bag_duration=2.0, flush_period=None, chunk_size=16 * 1024) as w:
+        with BagWriter(
+            tmp_path / name, blocks=blocks, max_bag_duration=2.0, flush_period=None, chunk_size=16 * 1024
+        ) as w:
             for topic in payloads:
                 w.add_topic(topic, T.SIMULATOR_TOPICS[topic])
             if blocks:

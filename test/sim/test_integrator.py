@@ -26,7 +26,9 @@ def cycle_metrics(traj, t0: float):
 
 
 def steady(v: float, wob: float, params=None, duration=120.0, rate=200.0):
-    sc = Scenario(duration=duration, voltage=((0.0, v),), weight_on_bit=((0.0, wob),), parameters=params or DrillStringParams())
+    sc = Scenario(
+        duration=duration, voltage=((0.0, v),), weight_on_bit=((0.0, wob),), parameters=params or DrillStringParams()
+    )
     return cycle_metrics(simulate(sc, rate=rate), duration - 60.0)
 
 
@@ -96,7 +98,12 @@ def test_linear_matrices_are_equation_11():
     x = np.array([10.0, 3.0, 2.5, 150.0])
     v, tob = 125.0, 5000.0
     dx = lm.A @ x + lm.B[:, 0] * v + lm.E[:, 0] * tob
-    expect = [x[1] - x[2], (-p.k * x[0] - p.Ct * x[1] + p.K * x[3]) / p.Jt, (p.k * x[0] - p.Cb * x[2] - tob) / p.Jb, (-p.K * x[1] - p.r * x[3] + v) / p.l]
+    expect = [
+        x[1] - x[2],
+        (-p.k * x[0] - p.Ct * x[1] + p.K * x[3]) / p.Jt,
+        (p.k * x[0] - p.Cb * x[2] - tob) / p.Jb,
+        (-p.K * x[1] - p.r * x[3] + v) / p.l,
+    ]
     assert np.allclose(dx, expect)
     assert np.array_equal(lm.C, [[0, 1, 0, 0], [0, 0, 0, 1]])
 
@@ -111,7 +118,10 @@ def test_perturbed_wob_is_exact_and_bounded():
 
 
 def test_noise_on_measurements_only():
-    sc = dataclasses.replace(preset("voltage-step"), noise=dataclasses.replace(preset("voltage-step").noise, surface_speed=0.01, motor_current=0.1))
+    sc = dataclasses.replace(
+        preset("voltage-step"),
+        noise=dataclasses.replace(preset("voltage-step").noise, surface_speed=0.01, motor_current=0.1),
+    )
     traj = simulate(sc, rate=100.0)
     clean = simulate(preset("voltage-step"), rate=100.0)
     assert np.array_equal(traj.truth.bit_speed, clean.truth.bit_speed)

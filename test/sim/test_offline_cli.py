@@ -20,8 +20,22 @@ TOPICS = {
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory):
     out = tmp_path_factory.mktemp("sim") / "bag"
-    r = subprocess.run([*tool("drillstring_sim"), "--scenario", "voltage-step", "--duration", "5", "--rate", "100", "--output", str(out)],
-                       capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [
+            *tool("drillstring_sim"),
+            "--scenario",
+            "voltage-step",
+            "--duration",
+            "5",
+            "--rate",
+            "100",
+            "--output",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        env=env(),
+    )
     assert r.returncode == 0, r.stderr
     return out
 
@@ -29,7 +43,9 @@ def bag(tmp_path_factory):
 def test_layout_and_metadata(bag):
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["storage_identifier"] == "mcap"
-    assert {t["topic_metadata"]["name"]: t["topic_metadata"]["type"] for t in meta["topics_with_message_count"]} == TOPICS
+    assert {
+        t["topic_metadata"]["name"]: t["topic_metadata"]["type"] for t in meta["topics_with_message_count"]
+    } == TOPICS
     assert all(t["message_count"] == 501 for t in meta["topics_with_message_count"])
     assert all((bag / f).exists() for f in meta["relative_file_paths"])
 
@@ -45,7 +61,9 @@ def test_mcap_reader_decodes_every_message(bag):
         summary = reader.get_summary()
         assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
         assert all("MSG: std_msgs/Header" in s.data.decode() for s in summary.schemas.values())
-        assert all(c.message_encoding == "cdr" and "offered_qos_profiles" in c.metadata for c in summary.channels.values())
+        assert all(
+            c.message_encoding == "cdr" and "offered_qos_profiles" in c.metadata for c in summary.channels.values()
+        )
         n = 0
         for _schema, channel, message, decoded in reader.iter_decoded_messages():
             stamp = decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec
@@ -65,12 +83,20 @@ def test_rosbags_reads_the_same_values(bag):
 
     traj = simulate(preset("voltage-step"), rate=100.0, duration=5.0)
     with AnyReader([bag]) as r:
-        speeds = [r.deserialize(raw, c.msgtype).velocity[0] for c, _, raw in r.messages() if c.topic == "/drillstring/surface/joint_states"]
-        truth = [r.deserialize(raw, c.msgtype).effort[0] for c, _, raw in r.messages() if c.topic == "/drillstring/truth/bit"]
+        speeds = [
+            r.deserialize(raw, c.msgtype).velocity[0]
+            for c, _, raw in r.messages()
+            if c.topic == "/drillstring/surface/joint_states"
+        ]
+        truth = [
+            r.deserialize(raw, c.msgtype).effort[0] for c, _, raw in r.messages() if c.topic == "/drillstring/truth/bit"
+        ]
     assert np.array_equal(speeds, traj.surface_speed)
     assert np.array_equal(truth, traj.truth.tob)
 
 
 def test_refuses_to_overwrite(bag):
-    r = subprocess.run([*tool("drillstring_sim"), "--duration", "1", "--output", str(bag)], capture_output=True, text=True, env=env())
+    r = subprocess.run(
+        [*tool("drillstring_sim"), "--duration", "1", "--output", str(bag)], capture_output=True, text=True, env=env()
+    )
     assert r.returncode == 2 and "use --force" in r.stderr

@@ -32,11 +32,38 @@ def test_the_boundary_from_rest_lies_within_one_cell_of_the_model_figure():
 
 def test_the_tool_writes_the_map(tmp_path):
     out = tmp_path / "map"
-    r = subprocess.run([*tool("drillstring_map"), "--surface-speed", "2:6:3", "--wob", "10000:15000:2", "--duration", "20",
-                        "--at", "125", "15000", "--output", str(out)], capture_output=True, text=True, env=env(), timeout=600)
+    r = subprocess.run(
+        [
+            *tool("drillstring_map"),
+            "--surface-speed",
+            "2:6:3",
+            "--wob",
+            "10000:15000:2",
+            "--duration",
+            "20",
+            "--at",
+            "125",
+            "15000",
+            "--output",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        env=env(),
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader((out / "map.csv").read_text().splitlines()))
-    assert list(rows[0]) == ["voltage_V", "surface_speed_rad_s", "wob_kg", "start", "ssi", "stick_fraction", "period_s", "severity"]
+    assert list(rows[0]) == [
+        "voltage_V",
+        "surface_speed_rad_s",
+        "wob_kg",
+        "start",
+        "ssi",
+        "stick_fraction",
+        "period_s",
+        "severity",
+    ]
     assert len(rows) == 6 and (out / "map.png").stat().st_size > 10_000
     slow = [r for r in rows if float(r["surface_speed_rad_s"]) < 2.5 and float(r["wob_kg"]) == 15000.0]
     assert slow and slow[0]["severity"] == "severe"  # 2 rad/s at 15 t: the bit stops
@@ -44,8 +71,13 @@ def test_the_tool_writes_the_map(tmp_path):
 
 
 def test_bad_range_is_one_line(tmp_path):
-    r = subprocess.run([*tool("drillstring_map"), "--voltage", "100:50", "--wob", "1:2:2", "--output", str(tmp_path / "m")],
-                       capture_output=True, text=True, env=env(), timeout=600)
+    r = subprocess.run(
+        [*tool("drillstring_map"), "--voltage", "100:50", "--wob", "1:2:2", "--output", str(tmp_path / "m")],
+        capture_output=True,
+        text=True,
+        env=env(),
+        timeout=600,
+    )
     assert r.returncode == 2 and "LO:HI:N" in r.stderr and "Traceback" not in r.stderr
 
 
@@ -67,13 +99,32 @@ def test_both_starts_report_both_boundaries(tmp_path):
     """Bistable (issue 14): at 15 t stick-slip from rest ends at 205.5 V, a developed stick-slip
     needs more; ``--start both`` runs each cell from both and reports both boundaries."""
     out = tmp_path / "map"
-    r = subprocess.run([*tool("drillstring_map"), "--voltage", "200:215:4", "--wob", "15000:15000:1", "--start", "both",
-                        "--output", str(out)], capture_output=True, text=True, env=env(), timeout=600)
+    r = subprocess.run(
+        [
+            *tool("drillstring_map"),
+            "--voltage",
+            "200:215:4",
+            "--wob",
+            "15000:15000:1",
+            "--start",
+            "both",
+            "--output",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        env=env(),
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader((out / "map.csv").read_text().splitlines()))
     assert sorted({row["start"] for row in rows}) == ["rest", "stick-slip"] and len(rows) == 8
     line = next(ln for ln in r.stdout.splitlines() if "WOB 15.0 t" in ln)
     assert "from rest between 205.00 V and 210.00 V" in line, line  # the README's 205.47-205.66 V
-    rest, stick = (next(r for r in rows if r["start"] == st and float(r["voltage_V"]) == 205.0) for st in ("rest", "stick-slip"))
-    assert "from stick-slip between " in line and float(stick["stick_fraction"]) >= float(rest["stick_fraction"]) > 0, line
+    rest, stick = (
+        next(r for r in rows if r["start"] == st and float(r["voltage_V"]) == 205.0) for st in ("rest", "stick-slip")
+    )
+    assert "from stick-slip between " in line and float(stick["stick_fraction"]) >= float(rest["stick_fraction"]) > 0, (
+        line
+    )
     assert (out / "map.png").stat().st_size > 10_000

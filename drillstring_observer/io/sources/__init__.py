@@ -18,7 +18,19 @@ from drillstring_observer.io.sources.rosbags_source import RosbagsSource
 from drillstring_observer.io.sources.witsml_source import WitsmlSource
 from drillstring_sim.errors import BagError
 
-__all__ = ["SOURCES", "Batch", "CorruptRead", "CsvSource", "LasSource", "LogSource", "McapChunkSource", "RosbagsSource", "WitsmlSource", "open_source", "open_sources"]
+__all__ = [
+    "SOURCES",
+    "Batch",
+    "CorruptRead",
+    "CsvSource",
+    "LasSource",
+    "LogSource",
+    "McapChunkSource",
+    "RosbagsSource",
+    "WitsmlSource",
+    "open_source",
+    "open_sources",
+]
 
 # the table formats look at the content first (cheap); rosbags takes whatever is left
 SOURCES: tuple[type[LogSource], ...] = (McapChunkSource, WitsmlSource, LasSource, CsvSource, RosbagsSource)

@@ -68,7 +68,9 @@ def open_chain(paths: tuple[Path, ...], fmap: FieldMap, label: Path, stats: dict
             table = getattr(src, "table", None)
             if table is None:
                 src.close()
-                raise BagError(f"{p}: several files are one log only for table exports (CSV, WITSML, LAS); give a bag alone")
+                raise BagError(
+                    f"{p}: several files are one log only for table exports (CSV, WITSML, LAS); give a bag alone"
+                )
             first = tables[0] if tables else table
             if table.kind != first.kind or table.names != first.names or table.units != first.units:
                 table.close()

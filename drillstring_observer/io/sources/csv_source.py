@@ -42,7 +42,11 @@ def _is_binary(head: bytes) -> bool:
 
 def _text(head: bytes) -> str:
     try:
-        return head.decode("utf-8-sig", errors="strict") if len(head) < SNIFF else head[: head.rfind(b"\n") + 1].decode("utf-8-sig")
+        return (
+            head.decode("utf-8-sig", errors="strict")
+            if len(head) < SNIFF
+            else head[: head.rfind(b"\n") + 1].decode("utf-8-sig")
+        )
     except UnicodeDecodeError:
         return head.decode("latin-1")
 
@@ -63,13 +67,19 @@ class CsvTable:
         n = len(header)
         self.names = header if self.has_header else [str(i) for i in range(n)]
         second = rows[1] if self.has_header and len(rows) > 1 else None
-        self.has_units = second is not None and not any(_is_float(c) for c in second if c.strip()) \
+        self.has_units = (
+            second is not None
+            and not any(_is_float(c) for c in second if c.strip())
             and not any(_looks_time(c) for c in second)
-        self.units: list[str | None] = [c.strip() or None for c in second] + [None] * (n - len(second)) if self.has_units and second \
+        )
+        self.units: list[str | None] = (
+            [c.strip() or None for c in second] + [None] * (n - len(second))
+            if self.has_units and second
             else [None] * n
+        )
         self.first_row = 1 + self.has_header + self.has_units  # file line of the first data row
         self.skipped: Counter[str] = Counter()
-        sample = lines[self.first_row - 1: self.first_row + 200]
+        sample = lines[self.first_row - 1 : self.first_row + 200]
         self.line_bytes = max(sum(len(s) + 1 for s in sample) / max(len(sample), 1), 1.0)
 
     def estimate(self) -> int:
@@ -107,8 +117,12 @@ class CsvTable:
             self.path,
             read_options=pcsv.ReadOptions(block_size=BLOCK, column_names=names, skip_rows=self.first_row - 1),
             parse_options=pcsv.ParseOptions(delimiter=self.delimiter, invalid_row_handler=self._ragged),
-            convert_options=pcsv.ConvertOptions(include_columns=[names[i] for i in wanted], column_types=types,
-                                                null_values=NULL_STRINGS, strings_can_be_null=True),
+            convert_options=pcsv.ConvertOptions(
+                include_columns=[names[i] for i in wanted],
+                column_types=types,
+                null_values=NULL_STRINGS,
+                strings_can_be_null=True,
+            ),
         )
 
     def _locate(self, err: Exception, wanted: list[int], time_cols) -> BagError:
@@ -129,7 +143,9 @@ class CsvTable:
 
 def _looks_time(c: str) -> bool:
     c = c.strip()
-    return (len(c) >= 8 and c[:4].isdigit() and c[4:5] in "-/") or (c.count(":") >= 1 and c.replace(":", "").replace(".", "").isdigit())
+    return (len(c) >= 8 and c[:4].isdigit() and c[4:5] in "-/") or (
+        c.count(":") >= 1 and c.replace(":", "").replace(".", "").isdigit()
+    )
 
 
 class CsvSource(TableSource):

@@ -44,14 +44,18 @@ class LasTable:
         try:
             las = lasio.read(str(path), ignore_header_errors=False)
         except Exception as err:  # lasio raises many types for unreadable input
-            raise BagError(f"{label}: not a readable LAS file: {str(err).splitlines()[0] if str(err) else type(err).__name__}") from None
+            raise BagError(
+                f"{label}: not a readable LAS file: {str(err).splitlines()[0] if str(err) else type(err).__name__}"
+            ) from None
         if not las.curves:
             raise BagError(f"{label}: no curves in the ~Curve section")
         idx = las.curves[0]
         mn, unit = idx.mnemonic.upper(), (idx.unit or "").strip()
         if mn not in TIME_MNEMONICS and unit.lower() not in TIME_UNITS:
-            raise BagError(f"{label}: the index curve is {idx.mnemonic} ({unit or 'no unit'}), not a time: "
-                           "a LAS log needs a time index (TIME in s or ms)")
+            raise BagError(
+                f"{label}: the index curve is {idx.mnemonic} ({unit or 'no unit'}), not a time: "
+                "a LAS log needs a time index (TIME in s or ms)"
+            )
         self.names = [c.mnemonic for c in las.curves]
         self.units = [(c.unit or "").strip() or None for c in las.curves]
         self.data = np.asarray(las.data, dtype=float) if las.data.size else np.zeros((0, len(self.names)))

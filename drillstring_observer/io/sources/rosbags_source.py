@@ -58,8 +58,10 @@ class Selection:
 def select(reader, fmap: FieldMap, label: Path) -> Selection:
     """The mapped connections; ``BagError`` when a required topic is not in the log."""
     if fmap.tabular:
-        raise BagError(f"{label}: the map names columns of a table (time: {{column: ...}}), this log is a bag: "
-                       "map topics (topic: ..., field: ...)")
+        raise BagError(
+            f"{label}: the map names columns of a table (time: {{column: ...}}), this log is a bag: "
+            "map topics (topic: ..., field: ...)"
+        )
     by_topic: dict[str, list[SignalSpec]] = {}
     for spec in fmap.signals.values():
         by_topic.setdefault(spec.topic, []).append(spec)

@@ -69,7 +69,9 @@ def _float_times(arr, scale: float, label, row0: int) -> np.ndarray:
         v = pc.cast(arr, pa.float64()) if isinstance(arr, (pa.Array, pa.ChunkedArray)) else np.asarray(arr, float)
     except pa.ArrowInvalid:
         bad = next(i for i, s in enumerate(arr.to_pylist()) if not _is_float(s))
-        raise BagError(f"{label}: row {row0 + bad}, time column: {arr[bad].as_py()!r} is not a time in seconds") from None
+        raise BagError(
+            f"{label}: row {row0 + bad}, time column: {arr[bad].as_py()!r} is not a time in seconds"
+        ) from None
     v = v.to_numpy(zero_copy_only=False) if not isinstance(v, np.ndarray) else v
     out = np.full(v.size, np.iinfo(np.int64).min, dtype=np.int64)
     ok = np.isfinite(v)
@@ -143,8 +145,10 @@ class TableSource:
     def __init__(self, table: Table, fmap: FieldMap, label: Path, stats: dict) -> None:
         if not fmap.tabular:
             table.close()
-            raise BagError(f"{label}: a {table.kind} log needs a map with its time column (time: {{column: ...}}) "
-                           "and signal columns (column: ...)")
+            raise BagError(
+                f"{label}: a {table.kind} log needs a map with its time column (time: {{column: ...}}) "
+                "and signal columns (column: ...)"
+            )
         self.table, self.label, self.stats = table, label, stats
         try:
             self._resolve(fmap)

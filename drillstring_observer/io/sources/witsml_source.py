@@ -43,8 +43,11 @@ def files_of(path: Path) -> list[Path] | None:
     if not m:
         return [path]
     prefix, num = m.group(1), int(m.group(2))
-    sib = [p for p in path.parent.glob(f"{prefix}*{path.suffix}") if (n := _NUMBERED.match(p.stem)) and n.group(1) == prefix
-           and int(n.group(2)) >= num]
+    sib = [
+        p
+        for p in path.parent.glob(f"{prefix}*{path.suffix}")
+        if (n := _NUMBERED.match(p.stem)) and n.group(1) == prefix and int(n.group(2)) >= num
+    ]
     return sorted(sib, key=_order)
 
 
@@ -79,8 +82,10 @@ class WitsmlTable:
         ns = el.tag.split("}")[0][1:] if el.tag.startswith("{") else ""
         version = el.get("version")
         if _local(el.tag) != "logs" or ns != NS:
-            raise BagError(f"{path}: not a WITSML 1.4.1.1 <logs> document (root {_local(el.tag)!r}, namespace {ns!r}; "
-                           f"expected {NS})")
+            raise BagError(
+                f"{path}: not a WITSML 1.4.1.1 <logs> document (root {_local(el.tag)!r}, namespace {ns!r}; "
+                f"expected {NS})"
+            )
         if version not in VERSIONS:
             raise BagError(f"{path}: WITSML version {version!r} is not read here (1.4.1.1)")
 
@@ -151,11 +156,17 @@ class WitsmlTable:
         types = {names[i]: (pa.string() if i in time_cols else pa.float64()) for i in wanted}
         nulls = ["", "NaN", "nan"] + ([] if self.null is None else [repr(self.null), f"{self.null:g}", str(self.null)])
         try:
-            tbl = pcsv.read_csv(io.BytesIO("\n".join(rows).encode()),
-                                read_options=pcsv.ReadOptions(column_names=names, use_threads=False),
-                                parse_options=pcsv.ParseOptions(invalid_row_handler=lambda r: self._ragged()),
-                                convert_options=pcsv.ConvertOptions(include_columns=[names[i] for i in wanted], column_types=types,
-                                                                    null_values=nulls, strings_can_be_null=True))
+            tbl = pcsv.read_csv(
+                io.BytesIO("\n".join(rows).encode()),
+                read_options=pcsv.ReadOptions(column_names=names, use_threads=False),
+                parse_options=pcsv.ParseOptions(invalid_row_handler=lambda r: self._ragged()),
+                convert_options=pcsv.ConvertOptions(
+                    include_columns=[names[i] for i in wanted],
+                    column_types=types,
+                    null_values=nulls,
+                    strings_can_be_null=True,
+                ),
+            )
         except pa.ArrowInvalid as err:
             raise self._locate(path, rows, row0, wanted, time_cols, err) from None
         return Chunk(row0, {i: tbl.column(names[i]) for i in wanted}, tbl.num_rows)
