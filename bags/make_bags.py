@@ -12,8 +12,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
-from drillstring_observer.io.exports import CSV_MAP, LAS_MAP, WITSML_MAP, write_csv, write_las, write_witsml
-from drillstring_observer.io.fieldlog import FIELD_MAP, write_field_log
+from bags.field_log import FIELD_MAP, write_field_log
+from bags.rig_exports import CSV_MAP, LAS_MAP, WITSML_MAP, write_csv, write_las, write_witsml
 from drillstring_sim.core.scenarios import SensorNoise, preset, simulate
 from drillstring_sim.io.sim_bag import write_trajectory
 

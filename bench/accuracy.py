@@ -15,9 +15,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from drillstring_observer.core.batch_observer import run
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.observer import StreamingObserver
+from drillstring_observer.core.estimation.batch import run
+from drillstring_observer.core.estimation.design import design_observer
+from drillstring_observer.core.estimation.observer import StreamingObserver
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import Scenario, SensorNoise, preset, simulate
 

@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np
 
-from drillstring_observer.io.exports import CSV_MAP, KLBF, RPM
+from bags.rig_exports import CSV_MAP, KLBF, RPM
 from drillstring_sim.core.scenarios import SensorNoise, preset, simulate_chunks
 from drillstring_sim.io.sim_bag import write_trajectory
 

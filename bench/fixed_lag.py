@@ -24,9 +24,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from smoother import SCENARIOS, inputs, rms, smooth  # bench/smoother.py: the same scenarios, noise and RTS
 
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.fixed_lag import FixedLagSmoother, fixed_lag_run
-from drillstring_observer.core.observer import ObserverOptions, StreamingObserver
+from drillstring_observer.core.estimation.design import design_observer
+from drillstring_observer.core.estimation.observer import ObserverOptions, StreamingObserver
+from drillstring_observer.core.smoothing.fixed_lag import FixedLagSmoother, fixed_lag_run
 from drillstring_sim.core.scenarios import simulate
 
 LAGS = (0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5)

@@ -72,10 +72,10 @@ def read_stages(log: Path, n_messages: int) -> None:
 
     typestore()
     t1 = time.perf_counter()
-    from drillstring_observer.io import mcap_chunks
-    from drillstring_observer.io.decode import Bucket, Decoder, decode_all
-    from drillstring_observer.io.field_map import default_map
-    from drillstring_observer.io.sources.rosbags_source import opened_selection
+    from drillstring_observer.io.logs import mcap_chunks
+    from drillstring_observer.io.logs.decode import Bucket, Decoder, decode_all
+    from drillstring_observer.io.logs.field_map import default_map
+    from drillstring_observer.io.logs.sources.rosbags_source import opened_selection
 
     t2 = time.perf_counter()
     reader, sel = opened_selection(log, default_map(), log)
@@ -124,8 +124,8 @@ def write_stages(out: Path) -> None:
     import zstandard
     from mcap.reader import make_reader
 
-    from drillstring_observer.io import mcap_chunks
-    from drillstring_observer.io.estimates_csv import _format_rows
+    from drillstring_observer.io.logs import mcap_chunks
+    from drillstring_observer.io.outputs.estimates_csv import _format_rows
 
     with open(out / "results.mcap", "rb") as fh:
         summary = make_reader(fh).get_summary()

@@ -50,8 +50,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from drillstring_observer.core.analysis import AnalysisConfig, Analyzer, Signals, chunks_of
-from drillstring_observer.core.credibility import LogCredibility
+from drillstring_observer.core.analysis.analyzer import AnalysisConfig, Analyzer, Signals, chunks_of
+from drillstring_observer.core.estimation.credibility import LogCredibility
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import Scenario, SensorNoise, simulate
 

@@ -121,9 +121,9 @@ def bench_simulator(quick: bool) -> dict:
 def bench_observer(quick: bool) -> dict:
     from scipy.signal import dlsim
 
-    from drillstring_observer.core.batch_observer import run
-    from drillstring_observer.core.design import design_observer
-    from drillstring_observer.core.observer import StreamingObserver
+    from drillstring_observer.core.estimation.batch import run
+    from drillstring_observer.core.estimation.design import design_observer
+    from drillstring_observer.core.estimation.observer import StreamingObserver
 
     n = 200_000 if quick else 10_000_000
     n_stream = 20_000 if quick else 1_000_000

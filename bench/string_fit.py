@@ -19,9 +19,9 @@ sys.path[:0] = [str(ROOT), str(ROOT / "test"), str(ROOT / "test" / "observer")]
 from helpers import stamps
 from test_string_fit import measured
 
-from drillstring_observer.core.calibration import fit_bit_rock
-from drillstring_observer.core.detector import detect
-from drillstring_observer.core.string_fit import NAMES, BitRockLaw, fit_string
+from drillstring_observer.core.detection.detector import detect
+from drillstring_observer.core.rig.calibration import fit_bit_rock
+from drillstring_observer.core.rig.string_fit import NAMES, BitRockLaw, fit_string
 
 
 def one(rig: str, seed: int) -> tuple[list[float], list[float], list[float]]:

@@ -31,10 +31,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from smoother import NOISE, SCENARIOS, inputs, rms, smooth
 
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.gains import TABLE1_TUNING, KalmanTuning
-from drillstring_observer.core.smoother import steady
-from drillstring_observer.core.stick_smoother import StickConfig, default_config, stick_smooth_segment
+from drillstring_observer.core.estimation.design import design_observer
+from drillstring_observer.core.estimation.gains import TABLE1_TUNING, KalmanTuning
+from drillstring_observer.core.smoothing.rts import steady
+from drillstring_observer.core.smoothing.stick.smoother import StickConfig, default_config, stick_smooth_segment
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import SensorNoise, preset, simulate
 

@@ -78,7 +78,7 @@ def test_scenario_has_every_key():
 
 @pytest.mark.parametrize("name", sorted(MAPS))
 def test_field_map_reads_its_sample(name):
-    from drillstring_observer.io.log_reader import load_map, read_signals
+    from drillstring_observer.io.logs.reader import load_map, read_signals
 
     fmap = load_map(str(CONFIG / name))
     sig, _ = read_signals(ROOT / MAPS[name], fmap)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drillstring_observer.core.advice import AdviceConfig, advise
+from drillstring_observer.core.advice.advice import AdviceConfig, advise
 from drillstring_sim.core.integrator import HybridSimulator
 from drillstring_sim.core.params import DrillStringParams
 

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from drillstring_observer.core.advice import AdviceConfig
-from drillstring_observer.core.advice_map import (
+from drillstring_observer.core.advice.advice import AdviceConfig
+from drillstring_observer.core.advice.stick_map import (
     AdviceMap,
     BoundaryRow,
     MapConfig,

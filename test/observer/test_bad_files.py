@@ -12,7 +12,7 @@ import pytest
 import yaml
 from helpers import env, tool
 
-from drillstring_observer.io.log_reader import read_signals
+from drillstring_observer.io.logs.reader import read_signals
 from drillstring_sim.errors import BagError, DrillstringError
 
 

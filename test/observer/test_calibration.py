@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from helpers import NOISE, env, stamps, tool
 
-from drillstring_observer.core.calibration import fit_bit_rock
-from drillstring_observer.core.detector import detect
+from drillstring_observer.core.detection.detector import detect
+from drillstring_observer.core.rig.calibration import fit_bit_rock
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import Scenario, simulate
 from drillstring_sim.io.config import load_params

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from helpers import env, stamps, tool, trajectory
 
-from drillstring_observer.core.batch_observer import run
-from drillstring_observer.core.credibility import InnovationMonitor, NisStats, noise_model, settle_time
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.observer import ObserverOptions
+from drillstring_observer.core.estimation.batch import run
+from drillstring_observer.core.estimation.credibility import InnovationMonitor, NisStats, noise_model, settle_time
+from drillstring_observer.core.estimation.design import design_observer
+from drillstring_observer.core.estimation.observer import ObserverOptions
 
 P = trajectory().scenario.parameters
 DT = 0.01
@@ -24,7 +24,7 @@ def linear_log(scale: float, n: int = 8000, seed: int = 3):
     measurement noise ``scale`` times the model's; the Kalman filter's estimates of them."""
     d = design_observer(P, "kalman", "paper", "current")
     mdl = noise_model(d, DT)
-    from drillstring_observer.core.gains import kalman_model
+    from drillstring_observer.core.estimation.gains import kalman_model
 
     _, _, Qd, R = kalman_model(d, DT)
     rng = np.random.default_rng(seed)

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from helpers import env, tool, trajectory
 
-from drillstring_observer.io.exports import CSV_MAP, KLBF, RPM, write_csv
-from drillstring_observer.io.log_reader import load_map, read_signals
+from bags.rig_exports import CSV_MAP, KLBF, RPM, write_csv
+from drillstring_observer.io.logs.reader import load_map, read_signals
 from drillstring_sim.errors import BagError
 
 MAP = """time: {column: Time}

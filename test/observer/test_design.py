@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drillstring_observer.core.design import (
+from drillstring_observer.core.estimation.design import (
     POLE_PRESETS,
     augmented_system,
     check_observable,
@@ -81,7 +81,7 @@ def test_unknown_design_name():
 
 def test_designs_are_selected_by_registered_name(monkeypatch):
     """A design is one registered class: design_observer, its label and its recursion come from it."""
-    from drillstring_observer.core import gains
+    from drillstring_observer.core.estimation import gains
 
     assert design_names() == ("kalman", "poles")
 

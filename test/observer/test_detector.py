@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from helpers import stamps, trajectory, true_stick_phases
 
-from drillstring_observer.core.batch_observer import run
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.detector import BatchDetector, DetectorConfig, StreamingDetector, detect
+from drillstring_observer.core.detection.detector import BatchDetector, DetectorConfig, StreamingDetector, detect
+from drillstring_observer.core.estimation.batch import run
+from drillstring_observer.core.estimation.design import design_observer
 from drillstring_sim.errors import ParameterError
 
 
@@ -144,7 +144,7 @@ def test_bad_config():
 
 
 def test_metrics_are_the_definitions():
-    from drillstring_observer.core.metrics import dominant_period, ssi, stick_fraction
+    from drillstring_observer.core.detection.metrics import dominant_period, ssi, stick_fraction
 
     assert ssi(8.0, 0.0, 4.0, 0.05) == 1.0  # (max − min)/(2·mean): the bit stops
     assert ssi(1.0, 0.0, 0.0, 0.05) == 10.0  # the mean is floored
@@ -155,7 +155,7 @@ def test_metrics_are_the_definitions():
 def test_reported_values_are_the_record_fields():
     import dataclasses
 
-    from drillstring_observer.core.detector import Event, WindowStats, report_fields, report_values
+    from drillstring_observer.core.detection.detector import Event, WindowStats, report_fields, report_values
 
     traj = trajectory("voltage-step", rate=100.0)
     res = detect(stamps(traj), traj.truth.bit_speed, traj.surface_speed)

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from helpers import stamps, trajectory
 
-from drillstring_observer.core.batch_observer import run
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.detector import BatchDetector, detect
+from drillstring_observer.core.detection.detector import BatchDetector, detect
+from drillstring_observer.core.estimation.batch import run
+from drillstring_observer.core.estimation.design import design_observer
 
 
 def _log():
@@ -64,8 +64,8 @@ def test_a_window_that_grows_within_a_batch_is_classified_as_alone(batch, zeros)
     (CI found it: a live observer on a noisy poles estimate raised ZeroDivisionError). A batch
     of 40 takes the numpy path (``window_columns``), and with signed zeros among the block
     extremes the Python one again."""
-    from drillstring_observer.core.detector_config import DetectorConfig, TimeConstants
-    from drillstring_observer.core.window import Block, Classifier
+    from drillstring_observer.core.detection.config import DetectorConfig, TimeConstants
+    from drillstring_observer.core.detection.window import Block, Classifier
 
     cfg = DetectorConfig()
     grow = 32 if batch < 32 else 42  # early in a batch: blocks 30-34 (of 5), 40-79 (of 40)

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from helpers import env, tool, trajectory
 
-from drillstring_observer.io.fieldlog import EPOCH_NS, FIELD_MAP, write_field_log
-from drillstring_observer.io.log_reader import align, load_map, parse_map, read_signals
+from bags.field_log import EPOCH_NS, FIELD_MAP, write_field_log
+from drillstring_observer.io.logs.reader import align, load_map, parse_map, read_signals
 from drillstring_sim.errors import BagError, ConfigError
 
 
@@ -158,7 +158,7 @@ def test_topic_over_two_connections_is_read_in_log_order(tmp_path, monkeypatch):
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
-    import drillstring_observer.io.sources.rosbags_source as rosbags_source
+    import drillstring_observer.io.logs.sources.rosbags_source as rosbags_source
 
     monkeypatch.setattr(rosbags_source, "CHUNK", 7)  # several buckets per connection
     store = get_typestore(Stores.ROS2_JAZZY)
@@ -206,8 +206,8 @@ def test_streamed_alignment_equals_whole_log_alignment(tmp_path, monkeypatch, ch
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
-    import drillstring_observer.io.log_reader as bagio
-    import drillstring_observer.io.sources.base as sources
+    import drillstring_observer.io.logs.reader as bagio
+    import drillstring_observer.io.logs.sources.base as sources
 
     monkeypatch.setattr(sources, "BATCH", 300)
     store = get_typestore(Stores.ROS2_JAZZY)
@@ -251,7 +251,7 @@ def test_streamed_alignment_equals_whole_log_alignment(tmp_path, monkeypatch, ch
 def test_replay_with_a_map_streams_the_mapped_signals(monkeypatch):
     """drillstring_replay --map publishes our topics from a field log chunk by chunk: every
     sample of the window once, in order, with the values the analysis reads."""
-    import drillstring_observer.io.log_reader as bagio
+    import drillstring_observer.io.logs.reader as bagio
     from drillstring_observer.ros.replay import mapped_messages
 
     root = Path(__file__).resolve().parents[2] / "bags"
@@ -272,7 +272,7 @@ def test_chunk_reader_reads_what_rosbags_reads(tmp_path, monkeypatch, compressio
     order inside chunks, the signals are those rosbags' reader gives."""
     from rosbags.highlevel import AnyReader
 
-    import drillstring_observer.io.mcap_chunks as bag_chunks
+    import drillstring_observer.io.logs.mcap_chunks as bag_chunks
     from drillstring_sim.io.bag_writer import BagWriter
 
     src = Path(__file__).resolve().parents[2] / "bags" / "voltage-step"
@@ -313,7 +313,7 @@ def test_a_new_log_format_is_one_source_class_in_the_table(tmp_path, monkeypatch
     """The extension point for formats: a class with the LogSource face, put in front of
     the table, reads its files (the others are left to the sources after it); what it hands
     out goes through the same aligner and unit check as a bag's samples."""
-    import drillstring_observer.io.sources as sources
+    import drillstring_observer.io.logs.sources as sources
 
     base_t = EPOCH_NS + np.arange(200, dtype=np.int64) * 10_000_000
     cur_t = EPOCH_NS + 5_000_000 + np.arange(100, dtype=np.int64) * 20_000_000

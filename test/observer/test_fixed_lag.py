@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from helpers import NOISE, stamps, trajectory
 
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.fixed_lag import FixedLagSmoother, fixed_lag_run
-from drillstring_observer.core.observer import ObserverOptions, StreamingObserver
-from drillstring_observer.core.smoother import RtsSmoother
+from drillstring_observer.core.estimation.design import design_observer
+from drillstring_observer.core.estimation.observer import ObserverOptions, StreamingObserver
+from drillstring_observer.core.smoothing.fixed_lag import FixedLagSmoother, fixed_lag_run
+from drillstring_observer.core.smoothing.rts import RtsSmoother
 from drillstring_sim.core.scenarios import DEEP_WELL, Scenario, simulate
 
 P = trajectory().scenario.parameters

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from helpers import env, tool, trajectory
 
-from drillstring_observer.io.exports import CSV_MAP, RPM, WITSML_MAP, write_csv, write_witsml
+from bags.rig_exports import CSV_MAP, RPM, WITSML_MAP, write_csv, write_witsml
 from drillstring_sim.io import topics as T
 
 DOWNHOLE_MAP = """time: {column: Time}

@@ -14,9 +14,9 @@ from mcap.data_stream import RecordBuilder
 from mcap.records import Channel, Chunk, Message
 from mcap.stream_reader import breakup_chunk
 
-from drillstring_observer.io import mcap_chunks
-from drillstring_observer.io.estimates_csv import FLAGS, _format_rows
-from drillstring_observer.io.out_units import iso_utc_array
+from drillstring_observer.io.logs import mcap_chunks
+from drillstring_observer.io.outputs.estimates_csv import FLAGS, _format_rows
+from drillstring_observer.io.units import iso_utc_array
 
 WANTED = {1: "a", 2: "b", 3: "c"}  # channel id: connection stand-in (channel 4 is not wanted)
 

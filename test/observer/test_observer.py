@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from helpers import stamps, trajectory
 
-from drillstring_observer.core.batch_observer import BatchObserver, run
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.observer import ObserverOptions, StreamingObserver
+from drillstring_observer.core.estimation.batch import BatchObserver, run
+from drillstring_observer.core.estimation.design import design_observer
+from drillstring_observer.core.estimation.observer import ObserverOptions, StreamingObserver
 
 P = trajectory().scenario.parameters
 
@@ -170,7 +170,7 @@ def test_batch_handles_a_million_samples_quickly_enough_to_be_vectorised():
 def test_modal_and_schur_solutions_agree(design):
     """The batch fast path (modal) and its fallback for ill-conditioned eigenvectors
     (Schur) solve the same recursion: compared with each other and with `step`."""
-    from drillstring_observer.core.linear_run import _run_linear, _run_linear_schur
+    from drillstring_observer.core.estimation.linear_run import run_linear, _run_linear_schur
 
     traj = trajectory(rate=100.0, noise=True, duration=20.0)
     d = design_observer(P, design)
@@ -179,14 +179,14 @@ def test_modal_and_schur_solutions_agree(design):
     y = np.column_stack([traj.surface_speed, traj.motor_current])
     so = StreamingObserver(d, P)
     zs = np.array([so.step(int(t), float(a), b).copy() for t, a, b in zip(stamps(traj), u, y)])
-    modal = _run_linear(obs, d.system.state_scale, zs[0], u, y)
+    modal = run_linear(obs, d.system.state_scale, zs[0], u, y)
     schur = _run_linear_schur(obs, d.system.state_scale, zs[0], np.column_stack([u, y]))
     assert_same(modal, zs[1:])
     assert_same(schur, zs[1:])
 
 
 def test_step_takes_a_measurement_record():
-    from drillstring_observer.core.observer import Measurement
+    from drillstring_observer.core.estimation.observer import Measurement
 
     traj = trajectory(rate=100.0, noise=True, duration=3.0)
     d = design_observer(P, "kalman")
@@ -200,14 +200,14 @@ def test_step_takes_a_measurement_record():
 def test_batch_caches_live_as_long_as_their_discrete_observer():
     import gc
 
-    from drillstring_observer.core.discretise import DiscreteObserver
-    from drillstring_observer.core.linear_run import _MODAL, _run_linear
+    from drillstring_observer.core.estimation.discretise import DiscreteObserver
+    from drillstring_observer.core.estimation.linear_run import _MODAL, run_linear
 
     d = design_observer(P, "kalman")
     src = d.discrete(0.01)
     obs = DiscreteObserver(src.dt, src.F.copy(), src.G1.copy(), src.G0.copy())
     z0 = np.array([1.0, 3.0, 3.0, 100.0, 5000.0])
-    _run_linear(obs, d.system.state_scale, z0, np.full(4, 125.0), np.full((4, 2), [3.0, 130.0]))
+    run_linear(obs, d.system.state_scale, z0, np.full(4, 125.0), np.full((4, 2), [3.0, 130.0]))
     assert obs in _MODAL
     n = len(_MODAL)
     del obs

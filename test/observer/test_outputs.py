@@ -11,17 +11,17 @@ import numpy as np
 import pytest
 from helpers import ROOT
 
-from drillstring_observer.core.analysis import AnalysisConfig, analyze
-from drillstring_observer.io.log_reader import load_map, read_signals
-from drillstring_observer.io.out_units import FIELD, RAD_S_TO_RPM, SI, iso_utc
-from drillstring_observer.io.report import (
+from drillstring_observer.core.analysis.analyzer import AnalysisConfig, analyze
+from drillstring_observer.io.logs.reader import load_map, read_signals
+from drillstring_observer.io.outputs.report import (
     write_estimates_csv,
     write_events_csv,
     write_phases_csv,
     write_report_png,
     write_summary,
 )
-from drillstring_observer.io.summary_json import rounded
+from drillstring_observer.io.outputs.summary_json import rounded
+from drillstring_observer.io.units import FIELD, RAD_S_TO_RPM, SI, iso_utc
 from drillstring_sim.core.params import DrillStringParams
 
 BAG = ROOT / "bags" / "voltage-step"

@@ -10,10 +10,10 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.detector import StreamingDetector
-from drillstring_observer.core.observer import StreamingObserver
-from drillstring_observer.io.log_reader import parse_map
+from drillstring_observer.core.detection.detector import StreamingDetector
+from drillstring_observer.core.estimation.design import design_observer
+from drillstring_observer.core.estimation.observer import StreamingObserver
+from drillstring_observer.io.logs.reader import parse_map
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.errors import ConfigError, DrillstringError
 from drillstring_sim.io.config import load_scenario

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from helpers import stamps, trajectory
 
-from drillstring_observer.core import stick_refine
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.observer import ObserverOptions
-from drillstring_observer.core.smoother import RtsSmoother, steady
-from drillstring_observer.core.stick_passes import filter_states
-from drillstring_observer.core.stick_refine import MAX_SHIFTS, _refine, candidate_shifts
-from drillstring_observer.core.stick_smoother import StickConfig, stick_model
+from drillstring_observer.core.estimation.design import design_observer
+from drillstring_observer.core.estimation.observer import ObserverOptions
+from drillstring_observer.core.smoothing.rts import RtsSmoother, steady
+from drillstring_observer.core.smoothing.stick import refine as stick_refine
+from drillstring_observer.core.smoothing.stick.passes import filter_states
+from drillstring_observer.core.smoothing.stick.refine import MAX_SHIFTS, refine_edges, candidate_shifts
+from drillstring_observer.core.smoothing.stick.smoother import StickConfig, stick_model
 
 
 @pytest.mark.parametrize("D", [1, 12, 120, 121, 400, 1200])
@@ -48,7 +48,7 @@ def test_strided_refinement_moves_displaced_edges_back(monkeypatch):
     shifted = np.roll(truth, 10)  # every edge 10 samples late
     xf, Pf, _, _, _ = filter_states(M, zs[0] / s, u, y, P0, shifted, loglik=False)
     D = 20
-    out = _refine(M, shifted, xf, Pf, u, y, D)
+    out = refine_edges(M, shifted, xf, Pf, u, y, D)
     assert all(tpl[0][1].shape[0] <= 9 for tpl in M.templates.values())  # the schedules of 9 shifts, not 41
     e_in, e_out = _edges(shifted), _edges(out)
     inner = (e_in > 2 * D + 1) & (e_in + 2 * D + 1 <= truth.size)

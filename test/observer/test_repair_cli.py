@@ -11,7 +11,7 @@ import pytest
 import yaml
 from helpers import env, tool
 
-from drillstring_observer.io.log_reader import read_signals
+from drillstring_observer.io.logs.reader import read_signals
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drillstring_observer.io.report import PLOT_BUCKETS, _spans, envelope
+from drillstring_observer.io.outputs.report import PLOT_BUCKETS, _spans, envelope
 
 
 def test_envelope_keeps_every_extreme_and_short_series():

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from helpers import NOISE, stamps, trajectory
 
-from drillstring_observer.core.batch_observer import run
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.detector import DetectorConfig, detect
+from drillstring_observer.core.detection.detector import DetectorConfig, detect
+from drillstring_observer.core.estimation.batch import run
+from drillstring_observer.core.estimation.design import design_observer
 from drillstring_sim.core.scenarios import preset, simulate
 
 RPM = 2 * np.pi / 60

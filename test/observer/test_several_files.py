@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from helpers import env, tool, trajectory
 
-from drillstring_observer.io.exports import CSV_MAP, WITSML_MAP, write_csv, write_witsml
-from drillstring_observer.io.log_reader import load_map, read_signals
+from bags.rig_exports import CSV_MAP, WITSML_MAP, write_csv, write_witsml
+from drillstring_observer.io.logs.reader import load_map, read_signals
 from drillstring_sim.errors import BagError
 
 

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from helpers import stamps, trajectory
 
-from drillstring_observer.core.batch_observer import run
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.observer import ObserverOptions
-from drillstring_observer.core.smoother import RtsSmoother, snapped_intervals, steady
+from drillstring_observer.core.estimation.batch import run
+from drillstring_observer.core.estimation.design import design_observer
+from drillstring_observer.core.estimation.observer import ObserverOptions
+from drillstring_observer.core.smoothing.rts import RtsSmoother, snapped_intervals, steady
 
 P = trajectory().scenario.parameters
 
@@ -111,7 +111,7 @@ def test_rts_beats_the_filter(variant, rate, gains):
 
 
 def test_stick_aware_at_least_as_good_as_rts():
-    from drillstring_observer.core.stick_smoother import StickConfig, stick_smooth_segment
+    from drillstring_observer.core.smoothing.stick.smoother import StickConfig, stick_smooth_segment
 
     traj = trajectory(rate=100.0, noise=True, duration=30.0)
     d = design_observer(P, "kalman", "paper", "current")
@@ -126,7 +126,7 @@ def test_stick_aware_at_least_as_good_as_rts():
 
 
 def _stick_case(variant, rate, name="voltage-step"):
-    from drillstring_observer.core.stick_smoother import StickConfig, stick_model, stuck_mask
+    from drillstring_observer.core.smoothing.stick.smoother import StickConfig, stick_model, stuck_mask
 
     traj = trajectory(name, rate=rate, noise=True, duration=30.0)
     p = traj.scenario.parameters
@@ -147,7 +147,7 @@ def test_vectorised_stick_passes_equal_per_sample_loops(variant, rate):
     time-varying Kalman filter and RTS pass (bumps, pseudo-measurements, likelihood) to 1e-9."""
     import stick_reference as ref
 
-    from drillstring_observer.core.stick_passes import filter_states, rts_states
+    from drillstring_observer.core.smoothing.stick.passes import filter_states, rts_states
 
     M, x0, P0, u, y, st = _stick_case(variant, rate)
     out, ll = ref.filter_pass(M, x0[None], P0[None], u[None], y[None], st[None], ref.bumps(st[None]))
@@ -167,7 +167,7 @@ def test_vectorised_stick_passes_with_skipped_samples(variant):
     prediction only (and the pseudo-measurements while stuck), as the per-sample loops."""
     import stick_reference as ref
 
-    from drillstring_observer.core.stick_passes import filter_states, rts_states
+    from drillstring_observer.core.smoothing.stick.passes import filter_states, rts_states
 
     M, x0, P0, u, y, st = _stick_case(variant, 100.0)
     meas = np.ones(st.size, bool)
@@ -190,7 +190,7 @@ def test_vectorised_stick_passes_with_skipped_samples(variant):
     "n,N,chunk", [(4, 1, 4096), (4, 37, 4096), (5, 1000, 4096), (4, 37, 7), (5, 1000, 128), (5, 256, 128)]
 )
 def test_affine_scan_equals_the_recursion(n, N, chunk):
-    from drillstring_observer.core.stick_passes import affine_scan
+    from drillstring_observer.core.smoothing.stick.passes import affine_scan
 
     rng = np.random.default_rng(n + N)
     F = rng.normal(size=(N, n, n)) * (0.9 / np.sqrt(n))
@@ -207,12 +207,12 @@ def test_affine_scan_equals_the_recursion(n, N, chunk):
 def test_refined_edges_are_closer_to_the_true_stops():
     """Moving each edge to its most likely position brings the stuck mask closer to the
     simulator's own stuck state than the threshold on the linear smoother's bit speed."""
-    from drillstring_observer.core.stick_passes import filter_states
-    from drillstring_observer.core.stick_smoother import StickConfig, _refine
+    from drillstring_observer.core.smoothing.stick.passes import filter_states
+    from drillstring_observer.core.smoothing.stick.smoother import StickConfig, refine_edges
 
     M, x0, P0, u, y, st = _stick_case("current", 100.0)
     xf, Pf, _, _, _ = filter_states(M, x0, u, y, P0, st)
-    new = _refine(M, st, xf, Pf, u, y, int(round(StickConfig().shift_fraction * 3.4 / 0.01)))
+    new = refine_edges(M, st, xf, Pf, u, y, int(round(StickConfig().shift_fraction * 3.4 / 0.01)))
     true = trajectory("voltage-step", rate=100.0, noise=True, duration=30.0).truth.bit_speed < 1e-3
     m = slice(500, None)
     assert np.count_nonzero(new[m] != true[m]) < np.count_nonzero(st[m] != true[m])
@@ -223,8 +223,8 @@ def test_stick_aware_streamed_in_windows(chunk):
     """Fed in chunks, the stick/slip-aware pass runs window by window (20 s + 5 s lead-in and
     look-ahead here): one row out per row in, in order, every one estimated but those the
     filter skipped, and the result is as close to the truth as the pass over the whole log."""
-    from drillstring_observer.core.smoother import RtsSmoother
-    from drillstring_observer.core.stick_smoother import StickAwareSmoother, StickConfig, stick_smooth_segment
+    from drillstring_observer.core.smoothing.rts import RtsSmoother
+    from drillstring_observer.core.smoothing.stick.smoother import StickAwareSmoother, StickConfig, stick_smooth_segment
 
     traj = trajectory(rate=100.0, noise=True)
     d = design_observer(P, "kalman", "paper", "current")
@@ -248,10 +248,10 @@ def test_stick_aware_streamed_in_windows(chunk):
 
 @pytest.mark.parametrize("variant", ["current", "torque"])
 def test_backward_real_products_equal_the_complex_scan(variant):
-    """The backward pass's real-arithmetic scan (``_run_real``, cache-sized blocks) equals the
-    batch filter's complex modal scan (``_run_linear``) on the same recursion to 1e-12."""
-    from drillstring_observer.core.linear_run import _run_linear, _run_real
-    from drillstring_observer.core.smoother import backward_observer
+    """The backward pass's real-arithmetic scan (``run_real``, cache-sized blocks) equals the
+    batch filter's complex modal scan (``run_linear``) on the same recursion to 1e-12."""
+    from drillstring_observer.core.estimation.linear_run import run_linear, run_real
+    from drillstring_observer.core.smoothing.rts import backward_observer
 
     d = design_observer(P, "kalman", "paper", variant)
     rng = np.random.default_rng(3)
@@ -261,8 +261,8 @@ def test_backward_real_products_equal_the_complex_scan(variant):
     for obs in (backward_observer(d, 0.01, 0.01), d.discrete(0.01)):
         ny = obs.G0.shape[1] - 1
         w = xf[:, :ny] if ny < d.system.n else xf
-        want = _run_linear(obs, s, xf[-1], u[::-1], w[::-1])
-        got = _run_real(obs, s, xf[-1], u[::-1], w[::-1])
+        want = run_linear(obs, s, xf[-1], u[::-1], w[::-1])
+        got = run_real(obs, s, xf[-1], u[::-1], w[::-1])
         assert np.max(np.abs(got - want) / np.max(np.abs(want), axis=0)) < 1e-12
 
 
@@ -271,8 +271,8 @@ def test_rts_forward_pass_is_the_batch_filter_bitwise(variant):
     """The smoother's forward pass is the batch filter untouched (bitwise: ``run`` and the
     filter inside ``RtsSmoother``), and its backward pass equals the complex scan of the
     same backward recursion to 1e-9 relative (the estimate before the real-product scan)."""
-    from drillstring_observer.core.linear_run import _run_linear
-    from drillstring_observer.core.smoother import backward_observer
+    from drillstring_observer.core.estimation.linear_run import run_linear
+    from drillstring_observer.core.smoothing.rts import backward_observer
 
     traj = trajectory(rate=100.0, noise=True, duration=20.0)
     d = design_observer(P, "kalman", "paper", variant)
@@ -282,7 +282,7 @@ def test_rts_forward_pass_is_the_batch_filter_bitwise(variant):
     assert np.array_equal(xf, run(d, P, t_ns, u, y, ObserverOptions(sample_period=0.01)).z)
     want = np.empty_like(xf)
     want[-1] = xf[-1]
-    _run_linear(backward_observer(d, 0.01, 0.01), d.system.state_scale, xf[-1], u[::-1], xf[::-1], out=want[:-1][::-1])
+    run_linear(backward_observer(d, 0.01, 0.01), d.system.state_scale, xf[-1], u[::-1], xf[::-1], out=want[:-1][::-1])
     z = smooth(d, t_ns, u, y, 100.0, chunk=700)
     assert np.max(np.abs(z - want) / np.max(np.abs(want), axis=0)) < 1e-9
 
@@ -290,7 +290,7 @@ def test_rts_forward_pass_is_the_batch_filter_bitwise(variant):
 def test_batched_small_solves_equal_lapack():
     """The vectorised elimination equals np.linalg.solve, a zero leading pivot included
     (that entry goes to LAPACK)."""
-    from drillstring_observer.core.stick_passes import _rsolve, _solve
+    from drillstring_observer.core.smoothing.stick.passes import _rsolve, _solve
 
     rng = np.random.default_rng(5)
     for n in (1, 2, 4, 5):
@@ -311,7 +311,7 @@ def test_reused_run_schedules_equal_computed_ones(variant):
     1e-8 of each state's range; the second pass over the same modes reuses every run."""
     import dataclasses
 
-    from drillstring_observer.core.stick_passes import filter_states, rts_states, schedules
+    from drillstring_observer.core.smoothing.stick.passes import filter_states, rts_states, schedules
 
     M, x0, P0, u, y, st = _stick_case(variant, 100.0)
     M0 = dataclasses.replace(M) if dataclasses.is_dataclass(M) else type(M).__new__(type(M))

@@ -10,11 +10,16 @@ import numpy as np
 import pytest
 from helpers import stamps, trajectory
 
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.observer import ObserverOptions
-from drillstring_observer.core.smoother import RtsSmoother, steady
-from drillstring_observer.core.stick_fine import fine_grid, fine_model, fine_steps, grid_steps
-from drillstring_observer.core.stick_smoother import StickConfig, stick_model, stick_smooth_segment, stuck_mask
+from drillstring_observer.core.estimation.design import design_observer
+from drillstring_observer.core.estimation.observer import ObserverOptions
+from drillstring_observer.core.smoothing.rts import RtsSmoother, steady
+from drillstring_observer.core.smoothing.stick.fine import fine_grid, fine_model, fine_steps, grid_steps
+from drillstring_observer.core.smoothing.stick.smoother import (
+    StickConfig,
+    stick_model,
+    stick_smooth_segment,
+    stuck_mask,
+)
 
 P = trajectory().scenario.parameters
 
@@ -73,7 +78,7 @@ def test_window_likelihood_over_real_samples_equals_per_sample_filter(variant):
     pseudo-measurements at every stuck row, equal to the per-sample filter."""
     import stick_reference as ref
 
-    from drillstring_observer.core.stick_refine import _template, _window_loglik
+    from drillstring_observer.core.smoothing.stick.refine import _template, _window_loglik
 
     traj, d, u, y, zs = _case(variant, 10.0)
     cfg = StickConfig(fine_max=10)
@@ -142,7 +147,7 @@ def test_fine_grid_passes_equal_per_sample_loops(variant):
     the vectorised filter and RTS pass equal the per-sample loops."""
     import stick_reference as ref
 
-    from drillstring_observer.core.stick_passes import filter_states, rts_states
+    from drillstring_observer.core.smoothing.stick.passes import filter_states, rts_states
 
     traj, d, u, y, zs = _case(variant, 10.0)
     cfg = StickConfig(fine_max=10)

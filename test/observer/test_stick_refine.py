@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 from helpers import stamps, trajectory
 
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.observer import ObserverOptions
-from drillstring_observer.core.smoother import RtsSmoother, steady
-from drillstring_observer.core.stick_passes import filter_states
-from drillstring_observer.core.stick_refine import _template, _window_loglik
-from drillstring_observer.core.stick_smoother import StickConfig, stick_model, stuck_mask
+from drillstring_observer.core.estimation.design import design_observer
+from drillstring_observer.core.estimation.observer import ObserverOptions
+from drillstring_observer.core.smoothing.rts import RtsSmoother, steady
+from drillstring_observer.core.smoothing.stick.passes import filter_states
+from drillstring_observer.core.smoothing.stick.refine import _template, _window_loglik
+from drillstring_observer.core.smoothing.stick.smoother import StickConfig, stick_model, stuck_mask
 
 
 def _case(variant, rate):
@@ -40,7 +40,7 @@ def test_window_loglik_equals_the_per_sample_filter(variant, rate, form, monkeyp
     step recursion that long periods use, here by a zero ``MAPS_MAX``) equal the reference."""
     import stick_reference as ref
 
-    from drillstring_observer.core import stick_refine
+    from drillstring_observer.core.smoothing.stick import refine as stick_refine
 
     if form == "steps":
         monkeypatch.setattr(stick_refine, "MAPS_MAX", 0)
@@ -71,7 +71,7 @@ def test_stored_rts_gains_equal_computed_ones(variant):
     """The RTS gains copied from stored run schedules (a first pass stores the runs without
     them, the first final pass fills in the rows it uses, the next copies them) give the
     smoothed states of the gains computed from P and P⁻, to rounding."""
-    from drillstring_observer.core.stick_passes import rts_states, schedules
+    from drillstring_observer.core.smoothing.stick.passes import rts_states, schedules
 
     M, x0, P0, u, y, st, _ = _case(variant, 100.0)
     filter_states(M, x0, u, y, P0, st, loglik=False)  # stores the runs, without A

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drillstring_observer.core.stick_passes import Schedules
+from drillstring_observer.core.smoothing.stick.passes import Schedules
 
 
 def _entry(value: float, length: int = 10) -> tuple:

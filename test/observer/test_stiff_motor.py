@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from drillstring_observer.core.analysis import AnalysisConfig, Signals, analyze
-from drillstring_observer.core.augmented import augmented_system
-from drillstring_observer.core.design import design_observer
-from drillstring_observer.core.discretise import _van_loan
-from drillstring_observer.core.gains import kalman_steady
+from drillstring_observer.core.analysis.analyzer import AnalysisConfig, Signals, analyze
+from drillstring_observer.core.estimation.augmented import augmented_system
+from drillstring_observer.core.estimation.design import design_observer
+from drillstring_observer.core.estimation.discretise import van_loan
+from drillstring_observer.core.estimation.gains import kalman_steady
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import Scenario, SensorNoise, simulate
 
@@ -50,7 +50,7 @@ def quadrature(A: np.ndarray, Qc: np.ndarray, dt: float, n: int = 4000) -> np.nd
 def test_process_noise_is_the_integral_at_any_period(dt):
     A = augmented_system(STIFF_LAB, "current").Az
     Qc = np.diag([0.0, 1e-7, 1.0, 0.0, 4.0])
-    Q = _van_loan(A, Qc, dt)
+    Q = van_loan(A, Qc, dt)
     ref = quadrature(A, Qc, dt)
     d = np.sqrt(np.diag(ref))
     assert np.max(np.abs(Q - ref) / np.outer(d, d)) < 1e-4
@@ -66,7 +66,7 @@ def test_table1_process_noise_unchanged():
     M[:n, :n], M[:n, n:], M[n:, n:] = -A, Qc, A.T
     E = expm(M * 0.2)
     one = E[n:, n:].T @ E[:n, n:]
-    assert np.array_equal(_van_loan(A, Qc, 0.2), 0.5 * (one + one.T))
+    assert np.array_equal(van_loan(A, Qc, 0.2), 0.5 * (one + one.T))
 
 
 @pytest.mark.parametrize("dt", [0.05, 0.1, 0.2])

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from helpers import NOISE, env, stamps
 
-from drillstring_observer.core.calibration import fit_bit_rock
-from drillstring_observer.core.detector import detect
-from drillstring_observer.core.string_fit import BitRockLaw, fit_string
+from drillstring_observer.core.detection.detector import detect
+from drillstring_observer.core.rig.calibration import fit_bit_rock
+from drillstring_observer.core.rig.string_fit import BitRockLaw, fit_string
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import LAB_RIG, Scenario, SensorNoise, simulate
 from drillstring_sim.errors import ParameterError

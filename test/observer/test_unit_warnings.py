@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from helpers import env, tool, trajectory
 
-from drillstring_observer.io.exports import CSV_MAP, write_csv
-from drillstring_observer.io.field_map import SignalSpec
-from drillstring_observer.io.units import assumed_si, check_units
+from bags.rig_exports import CSV_MAP, write_csv
+from drillstring_observer.io.logs.field_map import SignalSpec
+from drillstring_observer.io.logs.plausibility import assumed_si, check_units
 from drillstring_sim.errors import BagError
 
 RPM = 2 * np.pi / 60

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from helpers import env, tool, trajectory
 
-from drillstring_observer.io.exports import LAS_MAP, WITSML_MAP, write_las, write_witsml
-from drillstring_observer.io.log_reader import load_map, read_signals
+from bags.rig_exports import LAS_MAP, WITSML_MAP, write_las, write_witsml
+from drillstring_observer.io.logs.reader import load_map, read_signals
 from drillstring_sim.errors import BagError
 
 

@@ -6,8 +6,8 @@ from __future__ import annotations
 import os
 import time
 
-from drillstring_observer.core.advice import AdviceConfig
-from drillstring_observer.core.advice_map import MapConfig
+from drillstring_observer.core.advice.advice import AdviceConfig
+from drillstring_observer.core.advice.stick_map import MapConfig
 from drillstring_observer.ros.advisor import Advisor
 from drillstring_sim.core.params import DrillStringParams
 

@@ -88,7 +88,7 @@ def test_recorder_sigkill_20_times(ctx, domain, tmp_path):
                 )
                 values = [m.position[0] for _, m in got["/drillstring/load/a"] if m.position[0] >= 0]
             else:
-                from drillstring_observer.io.log_reader import FieldMap, SignalSpec, read_signals
+                from drillstring_observer.io.logs.reader import FieldMap, SignalSpec, read_signals
 
                 # the counter read as a surface speed: scaled into a plausible rad/s range
                 fmap = FieldMap(

@@ -41,7 +41,7 @@ def running(ctx, domain, tmp_path):
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
-    from drillstring_observer.core.detector_records import Event
+    from drillstring_observer.core.detection.records import Event
     from drillstring_observer.ros.observer_node import event_status
     from drillstring_sim.ros.qos import LATCHED
 

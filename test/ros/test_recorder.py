@@ -244,7 +244,7 @@ def test_sigkill_then_repair_loses_at_most_the_last_second(ctx, domain, tmp_path
     bag = tmp_path / "bag"
     assert not (bag / "metadata.yaml").exists()
     # drillstring_analyze-style direct reading works on the unrepaired directory
-    from drillstring_observer.io.bag_repair import needs_salvage
+    from drillstring_observer.io.logs.repair import needs_salvage
 
     assert needs_salvage(bag)
     r = subprocess.run(

@@ -7,7 +7,7 @@ import subprocess
 import pytest
 from helpers import env, tool, trajectory
 
-from drillstring_observer.io.exports import WITSML_MAP, write_witsml
+from bags.rig_exports import WITSML_MAP, write_witsml
 
 pytestmark = pytest.mark.ros
 

@@ -1,0 +1,1 @@
+"""Detection: stick phases, stick-slip cycles, severity classes and events from a bit-speed signal."""

@@ -1,0 +1,163 @@
+"""The fleet's tables: one row per log, one per event (file adapter).
+
+``COLUMNS`` declares the row once (name, Arrow type, meaning): the Parquet schema, the CSV's
+column order and the README's table come from it. A row is built from the log's own
+summary.json as ``drillstring_analyze`` writes it (same numbers, same rounding); a failed log
+is a row with ``status`` ``failed``, the ``reason``, and no numbers. Units are SI (s, rad/s,
+N·m), as in summary.json.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.csv as pacsv
+import pyarrow.parquet as pq
+
+from drillstring_observer.io.fleet.inputs import FleetLog
+from drillstring_observer.io.outputs.files import cannot_write
+
+OK, FAILED = "ok", "failed"
+
+COLUMNS: tuple[tuple[str, pa.DataType, str], ...] = (
+    ("log", pa.string(), "the log's path as named"),
+    ("rig", pa.string(), "rig (from the path or --pattern)"),
+    ("well", pa.string(), "well (from the path or --pattern)"),
+    ("output", pa.string(), "its drillstring_analyze outputs, relative to DIR"),
+    ("status", pa.string(), "ok | failed"),
+    ("reason", pa.string(), "why it failed (or what of a damaged log was read)"),
+    ("start_time_s", pa.float64(), "log start [s] (epoch for a wall-clock log)"),
+    ("start_time_utc", pa.string(), "log start, ISO 8601 UTC, for a wall-clock log"),
+    ("duration_s", pa.float64(), "length of the log [s]"),
+    ("sample_rate_hz", pa.float64(), "analysis rate [Hz]"),
+    ("samples", pa.int64(), "samples analysed"),
+    ("observer", pa.string(), "design estimator (variant), or none: why"),
+    ("detector_input", pa.string(), "estimate | measured | none"),
+    ("time_none_s", pa.float64(), "time without stick-slip [s]"),
+    ("time_mild_s", pa.float64(), "time in mild stick-slip [s]"),
+    ("time_severe_s", pa.float64(), "time in severe stick-slip [s]"),
+    ("stick_slip_share", pa.float64(), "(mild + severe) / all classified time"),
+    ("stuck_share", pa.float64(), "share of the stick-slip time the bit was stuck"),
+    ("ssi_mean", pa.float64(), "stick-slip index, mean over the windows"),
+    ("ssi_p95", pa.float64(), "stick-slip index, 95th percentile"),
+    ("events", pa.int64(), "stick-slip events (start, change, clear)"),
+    ("stick_phases", pa.int64(), "confirmed stick phases"),
+    ("bit_speed_rms_error", pa.float64(), "estimate vs the log's truth [rad/s] (logs with truth)"),
+    ("torque_on_bit_rms_error", pa.float64(), "estimate vs the log's truth [N·m] (logs with truth)"),
+    ("log_bytes", pa.int64(), "size of the log's files"),
+    ("elapsed_s", pa.float64(), "analysis time of the log on its worker [s]"),
+)
+SCHEMA = pa.schema([(name, typ) for name, typ, _ in COLUMNS])
+
+EVENT_COLUMNS: tuple[tuple[str, pa.DataType, str], ...] = (
+    ("log", pa.string(), "the log's path as named"),
+    ("rig", pa.string(), "rig"),
+    ("well", pa.string(), "well"),
+    ("time_s", pa.float64(), "when [s], the log's clock"),
+    ("time_from_start_s", pa.float64(), "when [s], from the log start"),
+    ("kind", pa.string(), "start | change | clear"),
+    ("severity", pa.string(), "none | mild | severe"),
+    ("ssi", pa.float64(), "stick-slip index"),
+    ("period_s", pa.float64(), "stick-slip period [s]"),
+    ("stick_fraction", pa.float64(), "share of the window the bit was stuck"),
+    ("min_bit_speed", pa.float64(), "[rad/s]"),
+    ("max_bit_speed", pa.float64(), "[rad/s]"),
+    ("episode_start_s", pa.float64(), "when this episode started [s], the log's clock"),
+)
+EVENT_SCHEMA = pa.schema([(name, typ) for name, typ, _ in EVENT_COLUMNS])
+
+
+def _observer(doc: dict) -> str:
+    obs = doc["observer"]
+    if not obs.get("estimated"):
+        return f"none: {obs.get('reason', '')}"
+    return f"{obs['design']} {obs.get('estimator', 'filter')} ({obs['variant']})"
+
+
+def _share(sev: dict) -> float | None:
+    total = sum(v for v in sev.values() if v is not None)
+    return round((sev.get("mild", 0.0) + sev.get("severe", 0.0)) / total, 6) if total > 0 else None
+
+
+def base_row(log: FleetLog, status: str, reason: str | None, log_bytes: int | None = None) -> dict:
+    row = dict.fromkeys(SCHEMA.names)
+    row.update(log=log.path, rig=log.rig, well=log.well, status=status, reason=reason, log_bytes=log_bytes)
+    return row
+
+
+def failed_row(log: FleetLog, reason: str, log_bytes: int | None = None) -> dict:
+    return base_row(log, FAILED, reason, log_bytes)
+
+
+def ok_row(log: FleetLog, doc: dict, output: str, log_bytes: int, elapsed: float) -> dict:
+    """The row of a log analysed: every number as its summary.json (``doc``) has it."""
+    ss, ssi, err = doc["stick_slip"], doc.get("ssi") or {}, doc.get("estimation_error") or {}
+    sev = ss["time_by_severity_s"]
+    row = base_row(log, OK, doc.get("source", {}).get("salvaged"), log_bytes)
+    row.update(
+        output=output,
+        start_time_s=doc.get("start_time_s"),
+        start_time_utc=doc.get("start_time_utc"),
+        duration_s=doc.get("duration_s"),
+        sample_rate_hz=doc.get("sample_rate_hz"),
+        samples=doc.get("samples"),
+        observer=_observer(doc),
+        detector_input=doc.get("detector_input"),
+        time_none_s=sev.get("none"),
+        time_mild_s=sev.get("mild"),
+        time_severe_s=sev.get("severe"),
+        stick_slip_share=_share(sev),
+        stuck_share=ss.get("stuck_share"),
+        ssi_mean=ssi.get("mean"),
+        ssi_p95=ssi.get("p95"),
+        events=ss.get("events"),
+        stick_phases=ss.get("stick_phases"),
+        bit_speed_rms_error=err.get("bit_speed_rms"),
+        torque_on_bit_rms_error=err.get("torque_on_bit_rms"),
+        elapsed_s=round(elapsed, 3),
+    )
+    return row
+
+
+def event_rows(log: FleetLog, events, t_start: float) -> list[dict]:
+    """The detector's events of one log (``core.detector_records.Event``) as table rows."""
+    return [
+        {
+            "log": log.path,
+            "rig": log.rig,
+            "well": log.well,
+            "time_s": e.time,
+            "time_from_start_s": e.time - t_start,
+            "kind": e.kind,
+            "severity": e.severity,
+            "ssi": e.ssi,
+            "period_s": e.period,
+            "stick_fraction": e.stick_fraction,
+            "min_bit_speed": e.min_bit_speed,
+            "max_bit_speed": e.max_bit_speed,
+            "episode_start_s": e.episode_start,
+        }
+        for e in events
+    ]
+
+
+def _publish(path: Path, write) -> None:
+    """``write(tmp)`` then rename onto ``path``: nothing half-written has the final name."""
+    tmp = path.with_name(f".{path.name}.partial-{os.getpid()}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except OSError as err:
+        tmp.unlink(missing_ok=True)
+        raise cannot_write(path, err) from None
+
+
+def write_tables(rows: list[dict], events: list[dict], out: Path) -> None:
+    """fleet.parquet, fleet.csv and fleet_events.parquet in ``out``."""
+    table = pa.Table.from_pylist(rows, schema=SCHEMA)
+    _publish(out / "fleet.parquet", lambda p: pq.write_table(table, p))
+    _publish(out / "fleet.csv", lambda p: pacsv.write_csv(table, p))
+    ev = pa.Table.from_pylist(events, schema=EVENT_SCHEMA)
+    _publish(out / "fleet_events.parquet", lambda p: pq.write_table(ev, p))

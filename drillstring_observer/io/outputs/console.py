@@ -1,0 +1,134 @@
+"""Console output of an analysis, and where its files go (file adapter).
+
+What a driller reads on the terminal: counts with the right singular or plural, speeds in
+``--units`` (rad/s or rpm), times from the log start or UTC time of day for a log stamped in
+wall-clock time; a number that is not known is shown as ``-``, never ``nan``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from drillstring_observer.io.units import SI, OutputUnits, is_wall_clock, iso_utc, time_of_day
+from drillstring_sim.errors import ConfigError
+
+SOURCES = {
+    "estimate": "the estimated bit speed",
+    "measured": "the measured bit speed",
+    "none": "no bit speed (nothing to detect on)",
+}
+
+
+def plural(n: int, word: str, many: str | None = None) -> str:
+    """``1 stick phase``, ``2 stick phases``, ``0 stick phases``."""
+    return f"{n} {word if n == 1 else (many or word + 's')}"
+
+
+def number(x: float | None, fmt: str = ".2f", unit: str = "") -> str:
+    """A number for the console, ``-`` when it is not known (None or NaN)."""
+    if x is None or not math.isfinite(x):
+        return "-"
+    return f"{x:{fmt}}{' ' + unit if unit else ''}"
+
+
+def print_events(res, out=sys.stdout, t0: float = 0.0, units: OutputUnits = SI) -> None:
+    """The events table: times from the log start, or UTC time of day in field units for a
+    log stamped in wall-clock time."""
+    ev = res.detection.events
+    if not ev:
+        short = too_short_line(res.summary)
+        print(short or "  no stick-slip events", file=out)
+        return
+    wall = is_wall_clock(t0)
+    tod = wall and units.field
+    if wall and not tod:
+        print(f"  times from the log start ({iso_utc(t0)}):", file=out)
+    elif not wall:
+        t0 = 0.0
+    head = "time [UTC]" if tod else "time [s]"
+    su, ks = units.speed_unit, units.speed_scale
+    print(
+        f"  {head:>10}  {'event':<6} {'severity':<8} {'SSI':>5} {'stuck':>6} {'period [s]':>10} "
+        f"{f'bit speed min..max [{su}]':>27}",
+        file=out,
+    )
+    for e in ev:
+        when = time_of_day(e.time) if tod else f"{e.time - t0:10.1f}"
+        stuck = number(100 * e.stick_fraction, ".0f") + " %" if math.isfinite(e.stick_fraction) else "-"
+        print(
+            f"  {when:>10}  {e.kind:<6} {e.severity:<8} {number(e.ssi):>5} {stuck:>6} {number(e.period):>10} "
+            f"{number(e.min_bit_speed * ks):>12} .. {number(e.max_bit_speed * ks):<6}",
+            file=out,
+        )
+
+
+def too_short_line(s: dict) -> str | None:
+    """What a log too short to classify showed (None when it was classified): no stick-slip
+    period could be measured, so no severity is given, but the SSI, stuck share and stick
+    phases seen are."""
+    ss = s.get("stick_slip", {})
+    if not ss.get("too_short_to_classify"):
+        return None
+    share = ss.get("stuck_share")
+    stuck = f"bit stuck {number(100 * share, '.0f')} % of the time" if share is not None else "stuck share -"
+    return (
+        f"  too short to classify: no stick-slip period could be measured in {s['duration_s']:.1f} s "
+        f"(no severity given); seen: SSI max {number(s['ssi']['max'])}, {stuck}, {plural(ss['stick_phases'], 'stick phase')}"
+    )
+
+
+def headline(res, log, units: OutputUnits = SI) -> str:
+    """The first line of the console report."""
+    s = res.summary
+    obs = s["observer"]
+    how = (
+        f"observer {obs['design']}, {obs.get('estimator', 'filter')} ({obs['variant']})"
+        if obs["estimated"]
+        else f"no observer estimate: {obs['reason']}"
+    )
+    rate = s.get("sample_rate_hz")
+    at = f" at {rate:.0f} Hz" if rate else ""
+    phases = plural(s["stick_slip"]["stick_phases"], "stick phase")
+    return f"{log}: {s['duration_s']:.1f} s{at}, {how}; {phases}, detector on {SOURCES.get(s['detector_input'], s['detector_input'])}"
+
+
+def estimation_line(s: dict, units: OutputUnits = SI) -> str | None:
+    """The estimation error against the log's truth, if it has one."""
+    e = s.get("estimation_error")
+    if not e:
+        return None
+    ks, kt = units.speed_scale, units.torque_scale
+    bit = number(e["bit_speed_rms"] * ks if e["bit_speed_rms"] is not None else None, ".3f", units.speed_unit)
+    tob = number(
+        e["torque_on_bit_rms"] * kt if e["torque_on_bit_rms"] is not None else None,
+        ".0f" if not units.field else ".2f",
+        units.torque_unit,
+    )
+    return f"  estimation error vs truth (after {e['after_s']:g} s): bit speed {bit} RMS, torque-on-bit {tob} RMS"
+
+
+def credibility_warning(s: dict) -> str | None:
+    """The WARNING line of an estimate its innovations show is not credible (None otherwise)."""
+    if s.get("estimate_credible") is not False:
+        return None
+    design = s["observer"]["design"]
+    return (
+        f"WARNING: {s['credibility']['reason']}; the bit-speed estimate of observer {design} and the stick-slip "
+        "figures from it are not to be trusted (a design that amplifies the sensor noise, or a log that does not fit "
+        "the rig parameters)"
+    )
+
+
+def prepare_output(path: str, force: bool) -> Path:
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"{out}: exists and is not a directory")
+    if out.exists() and any(out.iterdir()) and not force:
+        raise ConfigError(f"{out}: output directory is not empty (use --force to overwrite)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ConfigError(f"{out}: cannot create: {err.strerror or err}") from None
+    return out

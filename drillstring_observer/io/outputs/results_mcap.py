@@ -1,0 +1,102 @@
+"""results.mcap: the observer's outputs over a whole log, to open beside it in Foxglove (file adapter)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from drillstring_observer.core.analysis.analyzer import Part
+from drillstring_observer.io.outputs.files import open_output
+from drillstring_sim.errors import BagError
+
+RESULTS_CHUNK = 1 << 20  # uncompressed bytes per MCAP chunk (the mcap library's default)
+# zstd level of its chunks: level 1 compresses these chunks (repeating JointState records) to
+# the same size as the library's default level 3 in about 0.6x the time (bench/io_speed.py)
+RESULTS_LEVEL = 1
+
+
+class ResultsMcap:
+    """results.mcap: the live observer's topics (estimate/bit, estimate/state, stick_slip)
+    for the whole log, stamped as the input (profile ros2, to open beside the log in
+    Foxglove), written chunk by chunk; an event goes in after the first sample at or
+    past its time."""
+
+    def __init__(self, path: Path, names: tuple[str, ...]) -> None:
+        from drillstring_sim.io import topics as T
+        from drillstring_sim.io.bag_writer import SENSOR_QOS_YAML, message_definition
+        from drillstring_sim.io.mcap_blocks import BlockWriter
+
+        self.path = path
+        self.names = list(names)
+        self.fh = open_output(path, "wb")
+        try:
+            self.w = w = BlockWriter(
+                self.fh,
+                profile="ros2",
+                library="drillstring_monitor analyze",
+                chunk_size=RESULTS_CHUNK,
+                level=RESULTS_LEVEL,
+            )
+            js = w.register_schema(T.JOINT_STATE, "ros2msg", message_definition(T.JOINT_STATE).encode())
+            da = w.register_schema(T.DIAGNOSTIC_ARRAY, "ros2msg", message_definition(T.DIAGNOSTIC_ARRAY).encode())
+            meta = {"offered_qos_profiles": SENSOR_QOS_YAML}
+            self.c_bit = w.register_channel(T.ESTIMATE_BIT, "cdr", js, meta)
+            self.c_state = w.register_channel(T.ESTIMATE_STATE, "cdr", js, meta)
+            self.c_ev = w.register_channel(T.STICK_SLIP, "cdr", da, meta)
+        except OSError as err:
+            raise BagError(f"{path}: cannot write: {err.strerror or err}") from None
+        self.n = 0
+        self.ei = 0  # events written
+
+    def add(self, part: Part, events: list) -> None:
+        from drillstring_observer.io.outputs.event_messages import event_array_cdr
+        from drillstring_sim.io import topics as T
+        from drillstring_sim.io.cdr import encode_joint_states_array
+
+        ok = np.all(np.isfinite(part.z), axis=1)
+        t_ns, z = part.signals.t_ns[ok], part.z[ok]
+        if not t_ns.size:
+            return
+        names = self.names
+        iw, ib, it = names.index("twist"), names.index("bit_speed"), names.index("torque_on_bit")
+        bit = encode_joint_states_array(
+            t_ns, T.FRAME_ID, [T.BIT_JOINT], [np.full(t_ns.size, np.nan) - z[:, iw]], [z[:, ib]], [z[:, it]]
+        )
+        state = encode_joint_states_array(t_ns, T.FRAME_ID, names, [z[:, j] for j in range(len(names))], None, None)
+        # events due in this part: after the first sample at or past their time
+        due = []
+        while self.ei < len(events) and events[self.ei].time * 1e9 <= t_ns[-1]:
+            due.append(events[self.ei])
+            self.ei += 1
+        at = np.searchsorted(t_ns, [e.time * 1e9 for e in due], side="left").tolist()
+        lo = 0
+        try:
+            for e, k in zip(due, at):
+                self.w.add_block(t_ns[lo : k + 1], [(self.c_bit, bit[lo : k + 1]), (self.c_state, state[lo : k + 1])])
+                t = int(t_ns[k])
+                self.w.add_message(self.c_ev, t, event_array_cdr(e, t))
+                lo = k + 1
+            self.w.add_block(t_ns[lo:], [(self.c_bit, bit[lo:]), (self.c_state, state[lo:])])
+        except OSError as err:
+            raise BagError(f"{self.path}: cannot write: {err.strerror or err}") from None
+        self.n += 2 * t_ns.size + len(due)
+
+    def close(self, events: list) -> int:
+        from drillstring_observer.io.outputs.event_messages import event_array_cdr
+
+        try:
+            for e in events[self.ei :]:
+                t = int(round(e.time * 1e9))
+                self.w.add_message(self.c_ev, t, event_array_cdr(e, t))
+                self.n += 1
+            self.ei = len(events)
+            self.w.finish()
+            self.fh.close()
+        except OSError as err:
+            raise BagError(f"{self.path}: cannot write: {err.strerror or err}") from None
+        return self.n
+
+    def abort(self) -> None:
+        """A pass abandoned part-way: let go of the file without finishing it."""
+        self.fh.close()

@@ -1,0 +1,61 @@
+"""summary.json: the analysis in numbers, rounded to what they mean (file adapter).
+
+Numbers keep 6 significant digits; times (keys ending in ``_s``) are kept to the
+millisecond, so an epoch start keeps its milliseconds and a duration reads ``60.0``, not
+``60.00000000000001``. A log stamped in wall-clock time also gets ``start_time_utc``
+(ISO 8601). Units stay SI whatever ``--units`` says: the file is for programs.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from drillstring_observer.core.analysis.analyzer import AnalysisResult
+from drillstring_observer.io.outputs.files import cannot_write
+from drillstring_observer.io.units import is_wall_clock, iso_utc
+
+DIGITS = 6  # significant digits of a number
+TIME_DECIMALS = 3  # a time [s] to the millisecond
+
+
+def round_number(x: float, time: bool = False) -> float | None:
+    """One number as summary.json keeps it (None for NaN or inf)."""
+    if not math.isfinite(x):
+        return None
+    if time and abs(x) >= 1.0:
+        return round(x, TIME_DECIMALS)
+    return float(f"{x:.{DIGITS}g}")
+
+
+def rounded(obj, time: bool = False):
+    """A JSON-ready copy of ``obj`` with every float rounded; a key ending in ``_s`` (or
+    anything under one, such as ``timing_s``) holds times."""
+    if isinstance(obj, dict):
+        return {k: rounded(v, time or (isinstance(k, str) and k.endswith("_s"))) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [rounded(v, time) for v in obj]
+    if isinstance(obj, bool) or obj is None or isinstance(obj, (int, str)):
+        return obj
+    if isinstance(obj, float) or hasattr(obj, "__float__"):
+        return round_number(float(obj), time)
+    return obj
+
+
+def summary_document(res: AnalysisResult) -> dict:
+    """The summary as written: rounded, with the wall-clock start when there is one."""
+    s = dict(res.summary)
+    t0 = s.get("start_time_s")
+    if is_wall_clock(t0):
+        items = list(s.items())
+        at = [k for k, _ in items].index("start_time_s") + 1
+        s = dict(items[:at] + [("start_time_utc", iso_utc(t0))] + items[at:])
+    return rounded(s)
+
+
+def write_summary(res: AnalysisResult, path: Path) -> None:
+    try:
+        path.write_text(json.dumps(summary_document(res), indent=2, allow_nan=False) + "\n")
+    except OSError as err:
+        raise cannot_write(path, err) from None
