@@ -8,9 +8,8 @@ import time
 from pathlib import Path
 
 from drillstring_observer.cli.common import add_detector_args, add_observer_args, analysis_config, run_cli
-from drillstring_observer.io.logs.reader import load_map
-from drillstring_observer.io.outputs.console import credibility_warning, estimation_line, headline, print_events
-from drillstring_observer.io.outputs.folder import staged_output
+from drillstring_observer.io.logs import load_map
+from drillstring_observer.io.outputs import credibility_warning, estimation_line, headline, print_events, staged_output
 from drillstring_observer.io.pipeline import analyze_log
 from drillstring_observer.io.units import UNIT_SYSTEMS, OutputUnits
 from drillstring_sim.cli.parser import tool_parser

@@ -33,8 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _fit_string(sig, cal, params):
     """(StringFit or None, why not): k, Jb, Cb from the measured bit speed and the fitted law."""
-    from drillstring_observer.core.detection.detector import detect
-    from drillstring_observer.core.rig.string_fit import BitRockLaw, fit_string
+    from drillstring_observer.core.detection import detect
+    from drillstring_observer.core.rig import BitRockLaw, fit_string
     from drillstring_sim.errors import ParameterError
 
     bit = sig.bit_speed_measured
@@ -87,10 +87,10 @@ def _report(log, source, cal, fit, why, out) -> None:
 
 
 def _main(argv: list[str]) -> int:
-    from drillstring_observer.core.analysis.analyzer import analyze
-    from drillstring_observer.core.rig.calibration import fit_bit_rock
-    from drillstring_observer.io.logs.reader import load_map, read_signals
-    from drillstring_observer.io.outputs.calibration import draw_calibration, string_lines, write_params_yaml
+    from drillstring_observer.core.analysis import analyze
+    from drillstring_observer.core.rig import fit_bit_rock
+    from drillstring_observer.io.logs import load_map, read_signals
+    from drillstring_observer.io.outputs import draw_calibration, string_lines, write_params_yaml
     from drillstring_sim.io.config import load_params
 
     args = build_parser().parse_args(argv)

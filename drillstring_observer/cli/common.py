@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from drillstring_observer.core.analysis.analyzer import ESTIMATORS, AnalysisConfig
-from drillstring_observer.core.detection.config import SETTABLE, DetectorConfig
-from drillstring_observer.core.estimation.design import POLE_PRESETS, Variant, design_names
+from drillstring_observer.core.analysis import ESTIMATORS, AnalysisConfig
+from drillstring_observer.core.detection import SETTABLE, DetectorConfig
+from drillstring_observer.core.estimation import POLE_PRESETS, Variant, design_names
 from drillstring_sim.cli.run import run_cli  # noqa: F401  (re-exported: the tools' error wrapper)
 
 

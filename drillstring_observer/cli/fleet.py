@@ -16,13 +16,21 @@ import time
 from pathlib import Path
 
 from drillstring_observer.cli.common import add_detector_args, add_observer_args, analysis_config, run_cli
-from drillstring_observer.io.fleet.figure import draw_fleet
-from drillstring_observer.io.fleet.inputs import find_logs
-from drillstring_observer.io.fleet.progress import EVERY_S, FleetProgress
-from drillstring_observer.io.fleet.rows import OK, write_tables
-from drillstring_observer.io.fleet.run import Done, close, connect, failed, run_fleet
-from drillstring_observer.io.fleet.task import Settings
-from drillstring_observer.io.logs.reader import load_map
+from drillstring_observer.io.fleet import (
+    EVERY_S,
+    OK,
+    Done,
+    FleetProgress,
+    Settings,
+    close,
+    connect,
+    draw_fleet,
+    failed,
+    find_logs,
+    run_fleet,
+    write_tables,
+)
+from drillstring_observer.io.logs import load_map
 from drillstring_sim.cli.parser import tool_parser
 from drillstring_sim.errors import ConfigError
 from drillstring_sim.io.config import load_params

@@ -11,7 +11,7 @@ import argparse
 import sys
 import time
 
-from drillstring_observer.io.logs.reader import load_map
+from drillstring_observer.io.logs import load_map
 from drillstring_sim.cli.parser import tool_parser
 from drillstring_sim.cli.run import run_cli
 from drillstring_sim.errors import ConfigError

@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from drillstring_observer.io.outputs.console import plural
+from drillstring_observer.io.outputs import plural
 from drillstring_sim.cli.parser import scenario_help, sub_parser, tool_parser
 from drillstring_sim.cli.run import run_cli
 from drillstring_sim.errors import ConfigError
@@ -101,7 +101,7 @@ def recording_line(published: dict[str, int], recorded: dict[str, int]) -> str:
 
 
 def demo(args: argparse.Namespace, rclpy_args: list[str]) -> int:
-    from drillstring_observer.io.outputs.console import prepare_output
+    from drillstring_observer.io.outputs import prepare_output
     from drillstring_observer.ros.monitor import CAP_S, STALL_S, record_demo
 
     out = prepare_output(args.output, force=True)
@@ -129,7 +129,7 @@ def demo(args: argparse.Namespace, rclpy_args: list[str]) -> int:
 
 def advice_line(scenario: str) -> str:
     """The advice for the scenario's stick-slip operating point (its first voltage and WOB)."""
-    from drillstring_observer.core.advice.advice import advise
+    from drillstring_observer.core.advice import advise
     from drillstring_sim.core.scenarios import value_at
     from drillstring_sim.io.config import load_scenario
 
@@ -140,9 +140,9 @@ def advice_line(scenario: str) -> str:
 
 def analyse_bag(bag_dir: Path, analysis: Path):
     """The offline analysis of the demo's bag, written to ``analysis``: (result, read statistics)."""
-    from drillstring_observer.core.analysis.analyzer import analyze
-    from drillstring_observer.io.logs.reader import read_signals
-    from drillstring_observer.io.outputs.report import (
+    from drillstring_observer.core.analysis import analyze
+    from drillstring_observer.io.logs import read_signals
+    from drillstring_observer.io.outputs import (
         write_estimates_csv,
         write_events_csv,
         write_phases_csv,
@@ -165,7 +165,7 @@ def analyse_bag(bag_dir: Path, analysis: Path):
 
 
 def print_demo_results(res, analysis: Path, bag_dir: Path) -> None:
-    from drillstring_observer.io.outputs.console import print_events
+    from drillstring_observer.io.outputs import print_events
 
     s = res.summary
     print(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from drillstring_observer.core.estimation.design import POLE_PRESETS, Variant, design_names
+from drillstring_observer.core.estimation import POLE_PRESETS, Variant, design_names
 from drillstring_sim.cli.parser import tool_parser
 from drillstring_sim.cli.run import run_cli
 from drillstring_sim.ros.process import spin_main, split_ros_args

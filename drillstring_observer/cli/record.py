@@ -47,8 +47,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def repair(path: str) -> int:
-    from drillstring_observer.io.logs.repair import check_healthy
-    from drillstring_observer.io.logs.repair import repair as repair_bag
+    from drillstring_observer.io.logs import check_healthy
+    from drillstring_observer.io.logs import repair as repair_bag
 
     t0 = time.perf_counter()
     try:

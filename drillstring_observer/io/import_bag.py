@@ -29,10 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from drillstring_observer.core.analysis.alignment import FIELD_OF
-from drillstring_observer.core.analysis.analyzer import Signals
-from drillstring_observer.io.logs.field_map import FieldMap
-from drillstring_observer.io.logs.reader import log_paths, with_chunks
+from drillstring_observer.core.analysis import FIELD_OF, Signals
+from drillstring_observer.io.logs import FieldMap, log_paths, with_chunks
 from drillstring_sim.errors import BagError
 from drillstring_sim.io import topics as T
 from drillstring_sim.io.bag_writer import BagWriter, typestore

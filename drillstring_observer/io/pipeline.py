@@ -12,15 +12,18 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from drillstring_observer.core.analysis.analyzer import ESTIMATOR_LABELS, AnalysisResult, Analyzer
-from drillstring_observer.core.estimation.credibility import LogCredibility
-from drillstring_observer.io.logs.reader import with_chunks
-from drillstring_observer.io.outputs.estimates_csv import EstimatesCsv
-from drillstring_observer.io.outputs.events_csv import write_events_csv, write_phases_csv
-from drillstring_observer.io.outputs.figure import draw_report
-from drillstring_observer.io.outputs.plot_data import Plot
-from drillstring_observer.io.outputs.results_mcap import ResultsMcap
-from drillstring_observer.io.outputs.summary_json import write_summary
+from drillstring_observer.core.analysis import ESTIMATOR_LABELS, AnalysisResult, Analyzer
+from drillstring_observer.core.estimation import LogCredibility
+from drillstring_observer.io.logs import with_chunks
+from drillstring_observer.io.outputs import (
+    EstimatesCsv,
+    Plot,
+    ResultsMcap,
+    draw_report,
+    write_events_csv,
+    write_phases_csv,
+    write_summary,
+)
 from drillstring_observer.io.units import SI, OutputUnits
 
 

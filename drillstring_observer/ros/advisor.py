@@ -22,8 +22,15 @@ import time
 
 import numpy as np
 
-from drillstring_observer.core.advice.advice import Advice, AdviceConfig
-from drillstring_observer.core.advice.stick_map import AdviceMap, MapConfig, boundary_row, hint_for, row_order
+from drillstring_observer.core.advice import (
+    Advice,
+    AdviceConfig,
+    AdviceMap,
+    MapConfig,
+    boundary_row,
+    hint_for,
+    row_order,
+)
 from drillstring_sim.core.params import DrillStringParams
 
 

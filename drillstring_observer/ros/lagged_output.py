@@ -13,8 +13,8 @@ from collections import deque
 
 import numpy as np
 
-from drillstring_observer.core.estimation.observer import StreamingObserver
-from drillstring_observer.core.smoothing.fixed_lag import FixedLagSmoother
+from drillstring_observer.core.estimation import StreamingObserver
+from drillstring_observer.core.smoothing import FixedLagSmoother
 from drillstring_sim.errors import ConfigError, DrillstringError
 from drillstring_sim.ros import messages as M
 

@@ -20,7 +20,7 @@ from collections import Counter, deque
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
-from drillstring_observer.core.estimation.credibility import Credibility, InnovationMonitor
+from drillstring_observer.core.estimation import Credibility, InnovationMonitor
 
 RATE_WINDOW = 1.0  # s of wall time the input rates count over
 CREDIBILITY_WINDOW = 10.0  # s of samples the live credibility is judged on

@@ -21,11 +21,16 @@ from rclpy.node import Node
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import Header
 
-from drillstring_observer.core.advice.advice import Advice
-from drillstring_observer.core.detection.detector import SEVERITIES, DetectorConfig, Event, StreamingDetector
-from drillstring_observer.core.estimation.design import KalmanTuning, design_observer, parse_poles
-from drillstring_observer.core.estimation.observer import ObserverOptions, StreamingObserver
-from drillstring_observer.io.outputs.event_messages import event_message, event_values
+from drillstring_observer.core.advice import Advice
+from drillstring_observer.core.detection import SEVERITIES, DetectorConfig, Event, StreamingDetector
+from drillstring_observer.core.estimation import (
+    KalmanTuning,
+    ObserverOptions,
+    StreamingObserver,
+    design_observer,
+    parse_poles,
+)
+from drillstring_observer.io.outputs import event_message, event_values
 from drillstring_observer.ros.advisor import Advisor
 from drillstring_observer.ros.lagged_output import LaggedOutput, check_lag
 from drillstring_observer.ros.observer_health import ObserverHealth, observer_status

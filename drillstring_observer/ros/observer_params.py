@@ -5,10 +5,8 @@ the core's default for the rig (``KalmanTuning.for_rig``: Table 1's values on Ta
 
 from __future__ import annotations
 
-from drillstring_observer.core.detection.config import SETTABLE
-from drillstring_observer.core.detection.detector import DetectorConfig
-from drillstring_observer.core.estimation.design import POLE_PRESETS, Variant, design_names
-from drillstring_observer.core.estimation.gains import TABLE1_TUNING, TUNING_SCALING
+from drillstring_observer.core.detection import SETTABLE, DetectorConfig
+from drillstring_observer.core.estimation import POLE_PRESETS, TABLE1_TUNING, TUNING_SCALING, Variant, design_names
 from drillstring_sim.io import topics as T
 from drillstring_sim.ros.parameters import ParamSpec, ParamTable
 

@@ -45,8 +45,8 @@ class _Pacer:
 @contextmanager
 def opened(path: Path):
     """An open rosbags reader on the log (a cut-short bag is salvaged into a temp dir)."""
-    from drillstring_observer.io.logs.salvage import salvaging
-    from drillstring_observer.io.logs.sources.rosbags_source import open_rosbags
+    from drillstring_observer.io.logs import salvaging
+    from drillstring_observer.io.logs.sources import open_rosbags
 
     def attempt(log: Path, salvage):
         if salvage is not None:
@@ -115,7 +115,7 @@ def mapped_messages(path: Path | tuple[Path, ...], fmap_path: str, start: float,
     from sensor_msgs.msg import BatteryState, JointState
     from std_msgs.msg import Header
 
-    from drillstring_observer.io.logs.reader import iter_signals, load_map
+    from drillstring_observer.io.logs import iter_signals, load_map
 
     nan = math.nan
     lo = hi = None

@@ -7,9 +7,9 @@ import io
 
 import pytest
 
-from drillstring_observer.io.fleet.inputs import find_logs, path_template
+from drillstring_observer.io.fleet.inputs import find_logs
 from drillstring_observer.io.fleet.progress import FleetProgress
-from drillstring_observer.io.logs.field_map import load_map
+from drillstring_observer.io.logs.field_map import load_map, path_template
 from drillstring_sim.errors import ConfigError
 
 MAP = """time: header

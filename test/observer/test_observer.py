@@ -170,7 +170,7 @@ def test_batch_handles_a_million_samples_quickly_enough_to_be_vectorised():
 def test_modal_and_schur_solutions_agree(design):
     """The batch fast path (modal) and its fallback for ill-conditioned eigenvectors
     (Schur) solve the same recursion: compared with each other and with `step`."""
-    from drillstring_observer.core.estimation.linear_run import run_linear, _run_linear_schur
+    from drillstring_observer.core.estimation.linear_run import _run_linear_schur, run_linear
 
     traj = trajectory(rate=100.0, noise=True, duration=20.0)
     d = design_observer(P, design)

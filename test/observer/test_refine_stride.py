@@ -13,7 +13,7 @@ from drillstring_observer.core.estimation.observer import ObserverOptions
 from drillstring_observer.core.smoothing.rts import RtsSmoother, steady
 from drillstring_observer.core.smoothing.stick import refine as stick_refine
 from drillstring_observer.core.smoothing.stick.passes import filter_states
-from drillstring_observer.core.smoothing.stick.refine import MAX_SHIFTS, refine_edges, candidate_shifts
+from drillstring_observer.core.smoothing.stick.refine import MAX_SHIFTS, candidate_shifts, refine_edges
 from drillstring_observer.core.smoothing.stick.smoother import StickConfig, stick_model
 
 

@@ -11,14 +11,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drillstring_observer.core.detection.detector import SEVERITIES, BatchDetector, DetectorConfig, DetectorResult
-from drillstring_observer.core.detection.records import WindowStats
-from drillstring_observer.core.estimation.batch import BatchObserver
-from drillstring_observer.core.estimation.design import KalmanTuning, ObserverDesign, Variant, design_observer
-from drillstring_observer.core.estimation.observer import ObserverOptions
-from drillstring_observer.core.smoothing.choice import stick_share
-from drillstring_observer.core.smoothing.rts import RtsSmoother
-from drillstring_observer.core.smoothing.stick.smoother import StickAwareSmoother
+from drillstring_observer.core.detection import SEVERITIES, BatchDetector, DetectorConfig, DetectorResult, WindowStats
+from drillstring_observer.core.estimation import (
+    BatchObserver,
+    KalmanTuning,
+    ObserverDesign,
+    ObserverOptions,
+    Variant,
+    design_observer,
+)
+from drillstring_observer.core.smoothing import RtsSmoother, stick_share
+from drillstring_observer.core.smoothing.stick import StickAwareSmoother
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.errors import ObserverDesignError
 

@@ -18,9 +18,9 @@ from drillstring_observer.core.estimation.observer import (
     MIN_INTERVAL_NS,
     ObserverOptions,
     StreamingObserver,
-    quantise_us,
     initial_state,
     off_nominal_array,
+    quantise_us,
     variant_of,
 )
 from drillstring_sim.core.params import DrillStringParams

@@ -7,7 +7,6 @@ gives the recursion  ẑ_k = F·ẑ_{k−1} + G1·w_{k−1} + G0·w_k  with w = 
 the sample period (the known input held, or linear between samples when it is a
 measured torque).
 
-The names below are also imported from here by the rest of the package (re-exports).
 """
 
 from __future__ import annotations
@@ -17,11 +16,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drillstring_observer.core.estimation.augmented import (
-    POLE_PRESETS,
     AugmentedSystem,
     Variant,
     augmented_system,
-    check_observable,
     parse_poles,
 )
 from drillstring_observer.core.estimation.discretise import DiscreteObserver, input_foh
@@ -29,32 +26,10 @@ from drillstring_observer.core.estimation.gains import (
     DESIGNS,
     GainDesign,
     KalmanTuning,
-    design_names,
     design_spec,
-    place_observer_poles,
-    register,
 )
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.errors import ObserverDesignError
-
-__all__ = [
-    "DESIGNS",
-    "POLE_PRESETS",
-    "AugmentedSystem",
-    "DiscreteObserver",
-    "GainDesign",
-    "KalmanTuning",
-    "ObserverDesign",
-    "Variant",
-    "augmented_system",
-    "check_observable",
-    "design_names",
-    "design_observer",
-    "design_spec",
-    "parse_poles",
-    "place_observer_poles",
-    "register",
-]
 
 
 @dataclass

@@ -26,9 +26,10 @@ from scipy.linalg import solve_discrete_are
 from scipy.signal import place_poles
 
 from drillstring_observer.core.estimation.augmented import AugmentedSystem, rig_scales
-from drillstring_observer.core.estimation.discretise import DiscreteObserver, van_loan, filter_form, scaled_discrete
+from drillstring_observer.core.estimation.discretise import DiscreteObserver, filter_form, scaled_discrete, van_loan
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.errors import ObserverDesignError
+
 
 class ObserverDesign(Protocol):
     """What a gain design reads of the design it serves (``design.ObserverDesign`` is the one there is)."""

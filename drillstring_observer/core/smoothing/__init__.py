@@ -1,1 +1,9 @@
 """Smoothing: estimates that use later samples (RTS, fixed-lag, the stick/slip-aware pass) and the choice among them."""
+
+from __future__ import annotations
+
+from drillstring_observer.core.smoothing.choice import stick_share
+from drillstring_observer.core.smoothing.fixed_lag import FixedLagSmoother
+from drillstring_observer.core.smoothing.rts import RtsSmoother
+
+__all__ = ["FixedLagSmoother", "RtsSmoother", "stick_share"]

@@ -33,8 +33,7 @@ import math
 
 import numpy as np
 
-from drillstring_observer.core.estimation.design import ObserverDesign
-from drillstring_observer.core.estimation.observer import ObserverOptions, StreamingObserver
+from drillstring_observer.core.estimation import ObserverDesign, ObserverOptions, StreamingObserver
 from drillstring_observer.core.smoothing.rts import backward_observer, smooth_segment
 
 

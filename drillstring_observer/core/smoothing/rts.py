@@ -37,12 +37,15 @@ from weakref import WeakKeyDictionary
 
 import numpy as np
 
-from drillstring_observer.core.estimation.batch import BatchObserver
-from drillstring_observer.core.estimation.design import ObserverDesign
-from drillstring_observer.core.estimation.discretise import DiscreteObserver
-from drillstring_observer.core.estimation.gains import kalman_steady
-from drillstring_observer.core.estimation.linear_run import run_real
-from drillstring_observer.core.estimation.observer import ObserverOptions, off_nominal_array
+from drillstring_observer.core.estimation import (
+    BatchObserver,
+    DiscreteObserver,
+    ObserverDesign,
+    ObserverOptions,
+    kalman_steady,
+    off_nominal_array,
+    run_real,
+)
 from drillstring_sim.core.params import DrillStringParams
 
 LAG_TOL = 1e-10

@@ -19,6 +19,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from drillstring_observer.io.logs.field_map import path_template
 from drillstring_sim.errors import ConfigError
 
 LOG_SUFFIXES = (".mcap", ".db3", ".bag")
@@ -117,36 +118,6 @@ def compile_pattern(text: str | None) -> re.Pattern | None:
     if "rig" not in pat.groupindex:
         raise ConfigError(f"--pattern {text!r}: needs a named group (?P<rig>...) (and may have (?P<well>...))")
     return pat
-
-
-_TEMPLATE = re.compile(r"\{(rig|well)\}|\*\*/?|\*|\?|\{[^}]*\}")
-
-
-def path_template(text, where: str = "fleet.path_pattern") -> re.Pattern:
-    """The regex of a path template like ``{rig}/{well}/*.mcap``, matched against the end of
-    a log's path (``/`` separated); ``where`` names it in an error."""
-    if not isinstance(text, str) or not text.strip("/"):
-        raise ConfigError(f'{where}: expected a path template like "{{rig}}/{{well}}/*.mcap", got {text!r}')
-    out, pos, seen = [], 0, set()
-    for m in _TEMPLATE.finditer(text):
-        out.append(re.escape(text[pos : m.start()]))
-        tok, name = m.group(0), m.group(1)
-        if name:
-            if name in seen:
-                raise ConfigError(f"{where}: {{{name}}} appears twice in {text!r}")
-            seen.add(name)
-            out.append(f"(?P<{name}>[^/]+)")
-        elif tok.startswith("**"):
-            out.append("(?:[^/]*/)*" if tok.endswith("/") else ".*")
-        elif tok in ("*", "?"):
-            out.append("[^/]*" if tok == "*" else "[^/]")
-        else:
-            raise ConfigError(f"{where}: {tok} in {text!r}: the placeholders are {{rig}} and {{well}}")
-        pos = m.end()
-    out.append(re.escape(text[pos:]))
-    if "rig" not in seen:
-        raise ConfigError(f"{where}: {text!r} needs {{rig}} (and may have {{well}})")
-    return re.compile("(?:^|/)" + "".join(out).lstrip("/") + "$")
 
 
 def _safe(name: str) -> str:

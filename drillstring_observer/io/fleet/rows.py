@@ -17,7 +17,7 @@ import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
 from drillstring_observer.io.fleet.inputs import FleetLog
-from drillstring_observer.io.outputs.files import cannot_write
+from drillstring_observer.io.outputs import cannot_write
 
 OK, FAILED = "ok", "failed"
 

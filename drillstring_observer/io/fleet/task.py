@@ -22,7 +22,7 @@ from pathlib import Path
 
 from drillstring_observer.io.fleet.inputs import FleetLog
 from drillstring_observer.io.fleet.rows import event_rows, failed_row, ok_row
-from drillstring_observer.io.outputs.summary_json import rounded
+from drillstring_observer.io.outputs import rounded
 from drillstring_observer.io.pipeline import analyze_log
 from drillstring_sim.errors import DrillstringError
 

@@ -159,8 +159,6 @@ def parse_map(data, where: str) -> FieldMap:
 
 def _parse_fleet(spec, w: str) -> str | None:
     """``fleet: {path_pattern: "{rig}/{well}/*.mcap"}``: the path template (checked here)."""
-    from drillstring_observer.io.fleet.inputs import path_template
-
     if spec is None:
         return None
     if not isinstance(spec, dict):
@@ -244,3 +242,33 @@ def extract(msg, path: list[str | int]):
         else:
             v = getattr(v, p)
     return v
+
+
+_TEMPLATE = re.compile(r"\{(rig|well)\}|\*\*/?|\*|\?|\{[^}]*\}")
+
+
+def path_template(text, where: str = "fleet.path_pattern") -> re.Pattern:
+    """The regex of a path template like ``{rig}/{well}/*.mcap``, matched against the end of
+    a log's path (``/`` separated); ``where`` names it in an error."""
+    if not isinstance(text, str) or not text.strip("/"):
+        raise ConfigError(f'{where}: expected a path template like "{{rig}}/{{well}}/*.mcap", got {text!r}')
+    out, pos, seen = [], 0, set()
+    for m in _TEMPLATE.finditer(text):
+        out.append(re.escape(text[pos : m.start()]))
+        tok, name = m.group(0), m.group(1)
+        if name:
+            if name in seen:
+                raise ConfigError(f"{where}: {{{name}}} appears twice in {text!r}")
+            seen.add(name)
+            out.append(f"(?P<{name}>[^/]+)")
+        elif tok.startswith("**"):
+            out.append("(?:[^/]*/)*" if tok.endswith("/") else ".*")
+        elif tok in ("*", "?"):
+            out.append("[^/]*" if tok == "*" else "[^/]")
+        else:
+            raise ConfigError(f"{where}: {tok} in {text!r}: the placeholders are {{rig}} and {{well}}")
+        pos = m.end()
+    out.append(re.escape(text[pos:]))
+    if "rig" not in seen:
+        raise ConfigError(f"{where}: {text!r} needs {{rig}} (and may have {{well}})")
+    return re.compile("(?:^|/)" + "".join(out).lstrip("/") + "$")

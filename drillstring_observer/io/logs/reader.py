@@ -14,8 +14,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from drillstring_observer.core.analysis.alignment import SIGNAL_FIELDS, Aligner, align, concat_signals
-from drillstring_observer.core.analysis.analyzer import Signals
+from drillstring_observer.core.analysis import SIGNAL_FIELDS, Aligner, Signals, align, concat_signals
 from drillstring_observer.io.logs.field_map import (
     SIGNAL_KEYS,
     SIGNALS,
@@ -27,8 +26,7 @@ from drillstring_observer.io.logs.field_map import (
 )
 from drillstring_observer.io.logs.plausibility import assumed_si, check_units
 from drillstring_observer.io.logs.salvage import Salvage, salvaging
-from drillstring_observer.io.logs.sources import open_sources
-from drillstring_observer.io.logs.sources.rosbags_source import open_reader
+from drillstring_observer.io.logs.sources import open_reader, open_sources
 from drillstring_sim.errors import BagError
 
 __all__ = [

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import TypeVar
 
 from drillstring_observer.io.logs.repair import RepairReport, check_bag_dir, needs_salvage, salvage_to
-from drillstring_observer.io.logs.sources.base import CorruptRead
+from drillstring_observer.io.logs.sources import CorruptRead
 from drillstring_sim.errors import BagError
 
 T = TypeVar("T")

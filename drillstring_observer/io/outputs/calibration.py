@@ -8,8 +8,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from drillstring_observer.core.rig.calibration import Calibration
-from drillstring_observer.core.rig.string_fit import NAMES, StringFit
+from drillstring_observer.core.rig import NAMES, Calibration, StringFit
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.errors import BagError
 

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from drillstring_observer.core.analysis.analyzer import Part
-from drillstring_observer.core.estimation.batch import SKIP_REASONS
+from drillstring_observer.core.analysis import Part
+from drillstring_observer.core.estimation import SKIP_REASONS
 from drillstring_observer.io.outputs.files import open_output
 from drillstring_observer.io.units import SI, OutputUnits, is_wall_clock, iso_utc_array
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from drillstring_observer.core.detection.detector import Event
+from drillstring_observer.core.detection import Event
 from drillstring_sim.io.bag_writer import typestore
 
 LEVELS = {"none": 0, "mild": 1, "severe": 2}

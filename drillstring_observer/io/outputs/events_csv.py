@@ -13,7 +13,7 @@ import csv
 import math
 from pathlib import Path
 
-from drillstring_observer.core.analysis.analyzer import AnalysisResult
+from drillstring_observer.core.analysis import AnalysisResult
 from drillstring_observer.io.outputs.files import open_output
 from drillstring_observer.io.units import SI, OutputUnits, is_wall_clock, iso_utc
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drillstring_observer.core.analysis.analyzer import AnalysisResult
+from drillstring_observer.core.analysis import AnalysisResult
 from drillstring_observer.io.outputs.files import cannot_write
 from drillstring_observer.io.outputs.plot_data import Plot, spans
 from drillstring_observer.io.units import SI, OutputUnits, is_wall_clock, time_of_day

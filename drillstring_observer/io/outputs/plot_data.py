@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
-from drillstring_observer.core.analysis.analyzer import Part
-from drillstring_observer.core.detection.records import WindowStats
+from drillstring_observer.core.analysis import Part
+from drillstring_observer.core.detection import WindowStats
 
 PLOT_BUCKETS = 2000  # a long log is drawn as its min/max envelope over this many time buckets
 OVERVIEW_BUCKETS = 400  # buckets of the detector's windows in the overview of a long log

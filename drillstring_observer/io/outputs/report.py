@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from drillstring_observer.core.analysis.analyzer import AnalysisResult, Part, chunks_of
+from drillstring_observer.core.analysis import AnalysisResult, Part, chunks_of
 from drillstring_observer.io.outputs.estimates_csv import EstimatesCsv
 from drillstring_observer.io.outputs.events_csv import write_events_csv, write_phases_csv
 from drillstring_observer.io.outputs.figure import draw_report, robust_limits

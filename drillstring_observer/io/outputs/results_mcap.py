@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drillstring_observer.core.analysis.analyzer import Part
+from drillstring_observer.core.analysis import Part
 from drillstring_observer.io.outputs.files import open_output
 from drillstring_sim.errors import BagError
 

@@ -12,7 +12,7 @@ import json
 import math
 from pathlib import Path
 
-from drillstring_observer.core.analysis.analyzer import AnalysisResult
+from drillstring_observer.core.analysis import AnalysisResult
 from drillstring_observer.io.outputs.files import cannot_write
 from drillstring_observer.io.units import is_wall_clock, iso_utc
 

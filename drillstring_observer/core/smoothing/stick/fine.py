@@ -37,6 +37,9 @@ import math
 
 import numpy as np
 
+from drillstring_observer.core.smoothing.choice import edge_jump, jump_limit
+from drillstring_observer.core.smoothing.stick.model import StickModel, filled
+
 
 def fine_steps(h: float, period: float, cfg) -> int:
     """m: the fine rows per sample interval h [s] for stick-slip period ``period`` [s]
@@ -50,8 +53,6 @@ def grid_steps(design, h: float, bit: np.ndarray, surface: np.ndarray, stuck: np
     """m for a stretch: ``fine_steps`` where the samples do not resolve its edges (the edge jump
     J of ``estimator_choice`` over the variant's limit), else 1 (bit, surface (N,) rad/s: the
     linear estimate's bit speed and the measured surface speed; stuck (N,) the stuck mask)."""
-    from drillstring_observer.core.smoothing.choice import edge_jump, jump_limit
-
     m = fine_steps(h, period, cfg)
     if m > 1 and not edge_jump(bit, surface, stuck, cfg.speed_fraction) > jump_limit(design):
         return 1
@@ -62,8 +63,6 @@ def fine_grid(u: np.ndarray, y: np.ndarray, xs_lin: np.ndarray, meas: np.ndarray
     """(u, y, xs_lin, meas) on the fine grid of ``m`` rows per interval: (N−1)·m + 1 rows,
     sample k at row k·m; y 0 and meas False off the samples; u held or (``foh``) linear;
     xs_lin linear (its non-finite rows filled first)."""
-    from drillstring_observer.core.smoothing.stick.smoother import filled
-
     N = u.size
     Nf = (N - 1) * m + 1
     tf = np.arange(Nf) / m
@@ -82,8 +81,6 @@ def fine_grid(u: np.ndarray, y: np.ndarray, xs_lin: np.ndarray, meas: np.ndarray
 
 def fine_model(M, design, params, h: float, cfg, m: int):
     """The ``StickModel`` over h/m for the coarse model M (same scaling, the coarse R), cached on M."""
-    from drillstring_observer.core.smoothing.stick.smoother import StickModel
-
     hit = M.fine.get(m)
     if hit is None:
         hit = M.fine[m] = StickModel(design, params, h / m, cfg, M.mean_speed, M.mean_tob)

@@ -68,154 +68,26 @@ on the fine grid 12.6 s per hour of 10 Hz log, current variant: ``stick_fine``).
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from functools import partial
 
 import numpy as np
 
-from drillstring_observer.core.estimation.design import ObserverDesign
-from drillstring_observer.core.estimation.discretise import van_loan
-from drillstring_observer.core.estimation.gains import kalman_model
+from drillstring_observer.core.estimation import ObserverDesign
+from drillstring_observer.core.smoothing.choice import choose
+from drillstring_observer.core.smoothing.rts import steady
 from drillstring_observer.core.smoothing.stick.fine import fine_grid, fine_model, grid_steps
+from drillstring_observer.core.smoothing.stick.model import (
+    StickConfig,
+    StickModel,
+    default_config,
+    filled,
+    stick_model,
+    stuck_mask,
+)
 from drillstring_observer.core.smoothing.stick.passes import filter_states, rts_states
 from drillstring_observer.core.smoothing.stick.refine import refine_edges
 from drillstring_sim.core.params import DrillStringParams
-
-
-@dataclass(frozen=True)
-class StickConfig:
-    """Parameters of the stick/slip-aware pass (fractions scale them to the rig)."""
-
-    speed_fraction: float = 0.05  # stuck below this × the mean surface speed
-    min_fraction: float = 0.04  # runs shorter than this × the stick-slip period dropped
-    slide_walk: float = 0.3  # × tuning.tob_walk while sliding
-    stuck_walk: float = 30.0  # × tuning.tob_walk while stuck
-    jump_fraction: float = 0.3  # σ of the Tob bump at the edges, × mean |Tob|
-    pseudo_fraction: float = 1e-3  # σ of the pseudo-measurements, × mean speed / mean |Tob|
-    shift_fraction: float = 0.06  # edges move within ± this × the period
-    refinements: int = 1
-    reuse_tol: float = 1e-9  # a run reuses a stored covariance schedule whose start is this close (× max|P̄|)
-    fine_fraction: float = 0.005  # the pass runs on a grid of at most this × the period (``stick_fine``)
-    fine_max: int = 1  # at most this many fine rows per sample interval (1: the sample grid; opt-in, --fine-grid)
-
-
-TORQUE_FINE = 0.01  # s: at this interval or finer the torque variant's pass uses TORQUE_STICK
-TORQUE_STICK = StickConfig(slide_walk=0.01, shift_fraction=0.1)  # tuned on voltage-step seed 1, 100 Hz
-
-
-def default_config(design: ObserverDesign, h: float) -> StickConfig:
-    """The pass's default parameters for the design's variant and interval ``h`` [s].
-
-    Current variant: ``StickConfig()`` at every rate. Torque variant: at h ≤ ``TORQUE_FINE``
-    ``TORQUE_STICK``, a 30× smaller Tob walk while sliding and edges moved within ±0.1·T̄
-    (measured: 0.054 rad/s / 107 N·m on voltage-step at 100 Hz against 0.122 / 169 with
-    ``StickConfig()``; ``bench/torque_tuning.py``); from ``TORQUE_FINE`` to 10·``TORQUE_FINE``
-    both move log-linearly in h to the common defaults, which 10 Hz keeps (better at 50 Hz
-    than either end; at 20 Hz neither beats the linear smoother: ``bench/RESULTS.md``).
-    """
-    base = StickConfig()
-    if design.system.input_name != "surface_torque" or not h > 0:
-        return base
-    a = min(1.0, max(0.0, math.log10(h / TORQUE_FINE)))  # 0 at ≤ 100 Hz, 1 at ≤ 10 Hz
-    fine = TORQUE_STICK
-    return replace(
-        base,
-        slide_walk=fine.slide_walk ** (1 - a) * base.slide_walk**a,
-        shift_fraction=fine.shift_fraction ** (1 - a) * base.shift_fraction**a,
-    )
-
-
-def runs_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(starts, ends) of the runs of True in ``mask`` (ends exclusive)."""
-    d = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
-    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
-
-
-def stuck_mask(bit: np.ndarray, surface: np.ndarray, h: float, cfg: StickConfig) -> tuple[np.ndarray, float]:
-    """Stuck samples from a bit-speed estimate, and the stick-slip period [s] (NaN if none)."""
-    mean = float(np.mean(np.abs(surface)))
-    st = bit < cfg.speed_fraction * mean
-    a, b = runs_of(st)
-    if a.size < 3:
-        return np.zeros_like(st), float("nan")
-    period = float(np.median(np.diff(a))) * h
-    short = max(1, int(round(cfg.min_fraction * period / h)))
-    # fill short sliding gaps, then drop short stuck runs
-    ga, gb = runs_of(~st)
-    for x, y in zip(ga.tolist(), gb.tolist()):
-        if x > 0 and y < st.size and y - x < short:
-            st[x:y] = True
-    a, b = runs_of(st)
-    for x, y in zip(a.tolist(), b.tolist()):
-        if y - x < short:
-            st[x:y] = False
-    return st, period
-
-
-class StickModel:
-    """The discrete model of the stick/slip-aware pass for one interval, scaled coordinates."""
-
-    def __init__(
-        self,
-        design: ObserverDesign,
-        params: DrillStringParams,
-        h: float,
-        cfg: StickConfig,
-        mean_speed: float,
-        mean_tob: float,
-    ) -> None:
-        sys_ = design.system
-        s = sys_.state_scale
-        self.n, self.ny = sys_.n, sys_.ny
-        Phi, (G1, G2), Qd, R = kalman_model(design, h)
-        names = sys_.state_names
-        ib, it, iphi = names.index("bit_speed"), names.index("torque_on_bit"), names.index("twist")
-        self.Phi = Phi / s[:, None] * s[None, :]
-        self.Ga = ((G1 - G2)[:, 0]) / s
-        self.Gb = G2[:, 0] / s
-        qt = np.zeros((sys_.n, sys_.n))
-        qt[it, it] = design.tuning.tob_walk
-        Qwalk = van_loan(sys_.Az, qt, h)
-        Qs = (Qd - Qwalk) / np.outer(s, s)
-        Qw = Qwalk / np.outer(s, s)
-        self.Q = (Qs + cfg.slide_walk * Qw, Qs + cfg.stuck_walk * Qw)
-        self.bump = np.zeros((sys_.n, sys_.n))
-        self.bump[it, it] = (cfg.jump_fraction * mean_tob / s[it]) ** 2
-        self.C = sys_.Cz * s[None, :]
-        self.R = R
-        H = np.zeros((2, sys_.n))
-        H[0, ib] = 1.0
-        H[1, it], H[1, iphi], H[1, ib] = 1.0, -params.k, params.Cb
-        self.Hp = H * s[None, :]
-        self.Rp = np.diag([(cfg.pseudo_fraction * mean_speed) ** 2, (cfg.pseudo_fraction * mean_tob) ** 2])
-        self.Hall = np.vstack([self.C, self.Hp])
-        self.Rall = np.zeros((self.ny + 2, self.ny + 2))
-        self.Rall[: self.ny, : self.ny] = R
-        self.Rall[self.ny :, self.ny :] = self.Rp
-        self.reuse_tol = cfg.reuse_tol
-        self.templates: dict = {}  # covariance schedules of the edge refinement, by (edge type, D[, pattern])
-        self.mean_speed, self.mean_tob = mean_speed, mean_tob
-        self.every = 1  # real measurements every this many rows (``stick_fine``)
-        self.fine: dict = {}  # the models of the finer grids, by rows per interval (``stick_fine.fine_model``)
-
-
-def stick_model(
-    design: ObserverDesign, params: DrillStringParams, h: float, cfg: StickConfig, u, y, xs_lin
-) -> StickModel:
-    """The model of a uniform segment, scaled to its mean surface speed and mean |T̂ob|."""
-    it = design.system.state_names.index("torque_on_bit")
-    return StickModel(design, params, h, cfg, float(np.mean(np.abs(y[:, 0]))), float(np.mean(np.abs(xs_lin[:, it]))))
-
-
-def filled(a: np.ndarray) -> np.ndarray:
-    """``a`` (N,) or (N, m) with its non-finite entries linearly interpolated, per column."""
-    a = np.array(a, dtype=float)
-    for col in a.reshape(a.shape[0], -1).T if a.ndim > 1 else [a]:
-        bad = ~np.isfinite(col)
-        if bad.any() and not bad.all():
-            col[bad] = np.interp(np.flatnonzero(bad), np.flatnonzero(~bad), col[~bad])
-    return a
 
 
 def stick_smooth_segment(
@@ -357,9 +229,6 @@ class StickAwareSmoother:
     def _window(self, t, u, y, z, nom) -> np.ndarray:
         """The pass over each stretch of the window with estimates at uniform intervals (the
         linear estimate kept elsewhere: skipped samples, gaps, off-nominal intervals)."""
-        from drillstring_observer.core.smoothing.choice import choose
-        from drillstring_observer.core.smoothing.rts import steady
-
         ok = np.isfinite(z).all(axis=1) & np.isfinite(u) & np.isfinite(y).all(axis=1)  # estimated and measured
         cuts = np.flatnonzero(np.abs(np.diff(t) * 1e-9 - nom) > self.rts.opts.jitter * nom) + 1
         out = z.copy()

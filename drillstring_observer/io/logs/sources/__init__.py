@@ -14,7 +14,7 @@ from drillstring_observer.io.logs.sources.base import Batch, CorruptRead, LogSou
 from drillstring_observer.io.logs.sources.csv_source import CsvSource
 from drillstring_observer.io.logs.sources.las_source import LasSource
 from drillstring_observer.io.logs.sources.mcap_chunk_source import McapChunkSource
-from drillstring_observer.io.logs.sources.rosbags_source import RosbagsSource
+from drillstring_observer.io.logs.sources.rosbags_source import RosbagsSource, open_reader, open_rosbags
 from drillstring_observer.io.logs.sources.witsml_source import WitsmlSource
 from drillstring_sim.errors import BagError
 
@@ -28,6 +28,8 @@ __all__ = [
     "McapChunkSource",
     "RosbagsSource",
     "WitsmlSource",
+    "open_reader",
+    "open_rosbags",
     "open_source",
     "open_sources",
 ]
