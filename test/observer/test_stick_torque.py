@@ -12,7 +12,7 @@ from helpers import stamps, trajectory
 from drillstring_observer.core.analysis.analyzer import make_smoother
 from drillstring_observer.core.estimation.design import design_observer
 from drillstring_observer.core.estimation.observer import ObserverOptions
-from drillstring_observer.core.smoothing.stick.smoother import TORQUE_STICK, StickConfig, default_config
+from drillstring_observer.core.smoothing.stick.model import TORQUE_STICK, StickConfig, default_config
 
 P = trajectory().scenario.parameters
 
