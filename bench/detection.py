@@ -16,11 +16,11 @@ import dataclasses
 
 import numpy as np
 
-from drillstring_observer.core.analysis.analyzer import make_smoother
 from drillstring_observer.core.detection.detector import detect
 from drillstring_observer.core.estimation.batch import run
 from drillstring_observer.core.estimation.design import design_observer
 from drillstring_observer.core.estimation.observer import ObserverOptions
+from drillstring_observer.core.smoothing import make_smoother
 from drillstring_sim.core.scenarios import SensorNoise, preset, simulate
 
 RPM = 2 * np.pi / 60

@@ -75,6 +75,7 @@ def read_stages(log: Path, n_messages: int) -> None:
     from drillstring_observer.io.logs import mcap_chunks
     from drillstring_observer.io.logs.decode import Bucket, Decoder, decode_all
     from drillstring_observer.io.logs.field_map import default_map
+    from drillstring_observer.io.logs.read_stats import SourceStats
     from drillstring_observer.io.logs.sources.rosbags_source import opened_selection
 
     t2 = time.perf_counter()
@@ -89,7 +90,7 @@ def read_stages(log: Path, n_messages: int) -> None:
         t1 = time.perf_counter()
     parse, msgs = best_of(lambda: [mcap_chunks._messages([r], channels) for r in raws])
     n = sum(m[1] for m in msgs)
-    dec = Decoder(reader, default_map(), log, {"fast_decoded": 0, "skipped_messages": 0, "decode_s": 0.0})
+    dec = Decoder(reader, default_map(), log, SourceStats())
 
     def decode() -> None:
         for per_channel, _ in msgs:

@@ -50,8 +50,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from drillstring_observer.core.analysis.analyzer import AnalysisConfig, Analyzer, Signals, chunks_of
+from drillstring_observer.core.analysis import AnalysisConfig, Analyzer, Signals, chunks_of
 from drillstring_observer.core.estimation.credibility import LogCredibility
+from drillstring_observer.io.outputs import summary_dict
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import Scenario, SensorNoise, simulate
 
@@ -174,7 +175,8 @@ def run_default(sig: Signals, params: DrillStringParams, estimator: str = "auto"
             zs.append(part.z)
             why.append(part.reason)
     res = an.finish()
-    summary = {**res.summary, **cred.summary()}
+    res.summary.credibility = cred.verdict()
+    summary = summary_dict(res.summary)
     z, reason = (np.concatenate(zs), np.concatenate(why)) if zs else (None, None)
     return z, reason, summary, res.detection.phases, time.perf_counter() - t0
 

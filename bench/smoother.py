@@ -28,13 +28,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from drillstring_observer.core.analysis.analyzer import make_smoother
 from drillstring_observer.core.estimation.batch import run
 from drillstring_observer.core.estimation.design import design_observer
 from drillstring_observer.core.estimation.observer import ObserverOptions
+from drillstring_observer.core.smoothing import make_smoother
 from drillstring_observer.core.smoothing.rts import steady
+from drillstring_observer.core.smoothing.stick.model import default_config, stick_model, stuck_mask
 from drillstring_observer.core.smoothing.stick.passes import filter_states
-from drillstring_observer.core.smoothing.stick.smoother import default_config, stick_model, stuck_mask
 from drillstring_sim.core.scenarios import DEEP_WELL, Scenario, SensorNoise, preset, simulate
 
 NOISE = SensorNoise(0.01, 0.1)

@@ -10,7 +10,7 @@ from pathlib import Path
 from drillstring_observer.cli.common import add_detector_args, add_observer_args, analysis_config, run_cli
 from drillstring_observer.io.logs import load_map
 from drillstring_observer.io.outputs import credibility_warning, estimation_line, headline, print_events, staged_output
-from drillstring_observer.io.pipeline import analyze_log
+from drillstring_observer.io.pipeline import LogAnalysis, analyze_log
 from drillstring_observer.io.units import UNIT_SYSTEMS, OutputUnits
 from drillstring_sim.cli.parser import tool_parser
 from drillstring_sim.io.config import load_params
@@ -71,29 +71,31 @@ def _main(argv) -> int:
     inputs = tuple(Path(p) for p in (*args.log, args.map, args.params) if p)
     with staged_output(args.output, args.force, keep=inputs) as tmp:  # moved into place only when complete
         progress = None if args.quiet else _progress
-        res, stats, t_start, n_results = analyze_log(
+        done = analyze_log(
             log, tmp, params, analysis_config(args), fmap, args.csv, not args.no_figure, progress, units=units
         )
-    for w in stats.get("warnings", []):  # even with --quiet: a unit the analysis assumed is worth a line
+    res = done.result
+    for w in done.stats.warnings:  # even with --quiet: a unit the analysis assumed is worth a line
         print(f"drillstring_analyze: warning: {w}", file=sys.stderr)
     if not args.quiet:
-        _report(args, res, stats, t_start, units, t0, n_results)
+        _report(args, done, units, t0)
     warning = credibility_warning(res.summary)
     if warning:  # the outputs are written and the exit code stays 0, but not silently
         print(warning, file=sys.stderr)
     return 0
 
 
-def _report(args, res, stats: dict, t_start: float, units: OutputUnits, t0: float, n_results: int) -> None:
+def _report(args, done: LogAnalysis, units: OutputUnits, t0: float) -> None:
+    res = done.result
     print(headline(res, " ".join(args.log), units))
     line = estimation_line(res.summary, units)
     if line:
         print(line)
-    print_events(res, t0=t_start, units=units)
-    if "salvaged" in stats:
-        print(f"  the log was damaged or cut short; read what was readable: {stats['salvaged']}")
+    print_events(res, t0=done.t_start, units=units)
+    if done.stats.salvaged is not None:
+        print(f"  the log was damaged or cut short; read what was readable: {done.stats.salvaged}")
     print(
-        f"  results in {Path(args.output)}/ (summary.json, events.csv, stick_phases.csv{', results.mcap' if n_results else ''}"
+        f"  results in {Path(args.output)}/ (summary.json, events.csv, stick_phases.csv{', results.mcap' if done.results_mcap_messages else ''}"
         f"{', estimates.csv' if args.csv else ''}"
         f"{', report.png' if not args.no_figure else ''}) in {time.perf_counter() - t0:.2f} s"
     )

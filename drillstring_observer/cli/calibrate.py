@@ -90,7 +90,7 @@ def _main(argv: list[str]) -> int:
     from drillstring_observer.core.analysis import analyze
     from drillstring_observer.core.rig import fit_bit_rock
     from drillstring_observer.io.logs import load_map, read_signals
-    from drillstring_observer.io.outputs import draw_calibration, string_lines, write_params_yaml
+    from drillstring_observer.io.outputs import draw_calibration, ensure_folder, string_lines, write_params_yaml
     from drillstring_sim.io.config import load_params
 
     args = build_parser().parse_args(argv)
@@ -111,18 +111,18 @@ def _main(argv: list[str]) -> int:
         bit, tob, source = (
             res.bit_speed_est,
             res.torque_on_bit_est,
-            f"the observer's estimates ({res.summary['observer'].get('estimator')})",
+            f"the observer's estimates ({res.summary.observer.estimator.value})",
         )
     else:
         raise ConfigError(
-            f"{args.log}: neither a measured bit speed and torque-on-bit nor an estimate: {res.summary['observer'].get('reason')}"
+            f"{args.log}: neither a measured bit speed and torque-on-bit nor an estimate: {res.summary.observer.reason}"
         )
     wob = sig.weight_on_bit / params.g  # N -> kg
     period = float(np.median([c.period for c in res.detection.cycles])) if res.detection.cycles else float("nan")
     cal = fit_bit_rock(sig.t, bit, tob, wob, sig.surface_speed, res.detection.phases, period, params)
     fit, why = _fit_string(sig, cal, params)
     fitted = cal.params(params) if fit is None else fit.params(cal.params(params))
-    out.parent.mkdir(parents=True, exist_ok=True)
+    ensure_folder(out.parent)
     write_params_yaml(
         cal, fitted, out, str(args.log), string_lines(fit, why) + [f"# note: {n}" for n in (fit.notes if fit else [])]
     )

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from drillstring_observer.core.analysis import ESTIMATORS, AnalysisConfig
+from drillstring_observer.core.analysis import AnalysisConfig
 from drillstring_observer.core.detection import SETTABLE, DetectorConfig
 from drillstring_observer.core.estimation import POLE_PRESETS, Variant, design_names
+from drillstring_observer.core.smoothing import ESTIMATORS
 from drillstring_sim.cli.run import run_cli  # noqa: F401  (re-exported: the tools' error wrapper)
 
 

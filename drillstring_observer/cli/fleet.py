@@ -31,8 +31,8 @@ from drillstring_observer.io.fleet import (
     write_tables,
 )
 from drillstring_observer.io.logs import load_map
+from drillstring_observer.io.outputs import ensure_folder
 from drillstring_sim.cli.parser import tool_parser
-from drillstring_sim.errors import ConfigError
 from drillstring_sim.io.config import load_params
 
 
@@ -147,14 +147,7 @@ class _Watch:
 
 
 def _output(path: str) -> Path:
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"{out}: exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise ConfigError(f"{out}: cannot create: {err.strerror or err}") from None
-    return out
+    return ensure_folder(Path(path))
 
 
 def _main(argv) -> int:

@@ -53,10 +53,10 @@ def _main(argv: list[str]) -> int:
         )
     t0 = time.perf_counter()
     rep = import_log(args.files if len(args.files) > 1 else args.files[0], fmap, args.output, args.force)
-    for w in rep.stats.get("warnings", []):
+    for w in rep.stats.warnings:
         print(f"{PROG}: warning: {w}", file=sys.stderr)
     if not args.quiet:
-        skipped = rep.stats.get("skipped_rows") or {}
+        skipped = rep.stats.skipped_rows
         topics = ", ".join(f"{name} ({n})" for name, n in rep.topics.items())
         span = (rep.last_ns - rep.first_ns) * 1e-9
         print(

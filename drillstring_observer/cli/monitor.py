@@ -111,7 +111,7 @@ def demo(args: argparse.Namespace, rclpy_args: list[str]) -> int:
         bag_dir, args.scenario, args.duration, args.real_time_factor, rclpy_args
     )
     t_live = time.monotonic() - t_start
-    res, _ = analyse_bag(bag_dir, out / "analysis")
+    done, intervals = analyse_bag(bag_dir, out / "analysis", args.scenario)
     print(
         f"live run took {t_live:.1f} s; the live observer raised {plural(len(live_events), 'stick-slip event')}; "
         f"recorded {sum(recorded.values())} messages"
@@ -122,7 +122,7 @@ def demo(args: argparse.Namespace, rclpy_args: list[str]) -> int:
             f"{STALL_S:g} s, or {CAP_S:g} s passed: the machine is too loaded); the bag and the analysis cover only that"
         )
     print("  " + recording_line(published, recorded))
-    print_demo_results(res, out / "analysis", bag_dir)
+    print_demo_results(done, intervals, out / "analysis", bag_dir)
     print(advice_line(args.scenario))
     return 0
 
@@ -138,74 +138,78 @@ def advice_line(scenario: str) -> str:
     return f"advice at {v:g} V and {w / 1000:g} t (for the rig's parameters): {advise(sc.parameters, v, w).text()}"
 
 
-def analyse_bag(bag_dir: Path, analysis: Path):
-    """The offline analysis of the demo's bag, written to ``analysis``: (result, read statistics)."""
-    from drillstring_observer.core.analysis import analyze
-    from drillstring_observer.io.logs import read_signals
-    from drillstring_observer.io.outputs import (
-        write_estimates_csv,
-        write_events_csv,
-        write_phases_csv,
-        write_report_png,
-        write_results_mcap,
-        write_summary,
-    )
-    from drillstring_sim.core.params import DrillStringParams
+class DemoIntervals:
+    """The demo's per-interval figures (SSI, stuck share, period between two times), from the
+    parts the analysis pipeline hands its writers: the estimated bit speed, the stuck flags
+    and the motor voltage of every sample (a 60 s demo: a few thousand samples)."""
 
-    sig, stats = read_signals(bag_dir)
-    res = analyze(sig, DrillStringParams())
-    analysis.mkdir(exist_ok=True)
-    write_summary(res, analysis / "summary.json")
-    write_events_csv(res, analysis / "events.csv")
-    write_phases_csv(res, analysis / "stick_phases.csv")
-    write_estimates_csv(res, analysis / "estimates.csv")
-    write_results_mcap(res, analysis / "results.mcap")
-    write_report_png(res, analysis / "report.png", title="demo: voltage-step (125 V -> 200 V at 20 s), WOB 15 t")
-    return res, stats
+    def __init__(self) -> None:
+        self.parts: list[tuple] = []
+
+    def __call__(self, part, names: tuple[str, ...]) -> None:
+        sig = part.signals
+        bit = part.z[:, names.index("bit_speed")] if part.z is not None else None
+        self.parts.append((sig.t, bit, part.stuck, sig.motor_voltage))
+
+    def line(self, cycles, a: float, b: float) -> str:
+        """SSI, stuck share and period of the estimated bit speed between a and b (s)."""
+        import numpy as np
+
+        if not self.parts or any(p[1] is None for p in self.parts):
+            return ""
+        t, bit, stuck = (np.concatenate([p[k] for p in self.parts]) for k in range(3))
+        m = (t >= a) & (t <= b)
+        if m.sum() < 10:
+            return ""
+        wb = bit[m]
+        wb = wb[np.isfinite(wb)]
+        ssi = (wb.max() - wb.min()) / (2 * max(wb.mean(), 1e-9))
+        periods = [c.period for c in cycles if a <= c.start <= b]
+        period = f"{np.mean(periods):.2f} s" if periods else "-"
+        v = ""
+        if all(p[3] is not None for p in self.parts):
+            v = f"{np.nanmedian(np.concatenate([p[3] for p in self.parts])[m]):.0f} V, "
+        return f"{v}SSI {ssi:.2f}, bit stuck {100 * float(np.mean(stuck[m])):.0f} % of the time, stick-slip period {period}"
 
 
-def print_demo_results(res, analysis: Path, bag_dir: Path) -> None:
+def analyse_bag(bag_dir: Path, analysis: Path, scenario: str):
+    """The offline analysis of the demo's bag through the pipeline every tool takes
+    (``io.pipeline.analyze_log``, written to ``analysis``, with estimates.csv and the figure),
+    on the scenario's rig: (the ``LogAnalysis``, its interval figures)."""
+    from drillstring_observer.core.analysis import AnalysisConfig
+    from drillstring_observer.io.logs import load_map
+    from drillstring_observer.io.outputs import staged_output
+    from drillstring_observer.io.pipeline import analyze_log
+    from drillstring_sim.io.config import load_scenario
+
+    params = load_scenario(scenario).parameters
+    intervals = DemoIntervals()
+    with staged_output(str(analysis), force=True) as tmp:
+        done = analyze_log(bag_dir, tmp, params, AnalysisConfig(), load_map(None), True, True, tap=intervals)
+    return done, intervals
+
+
+def print_demo_results(done, intervals: DemoIntervals, analysis: Path, bag_dir: Path) -> None:
     from drillstring_observer.io.outputs import print_events
 
-    s = res.summary
-    print(
-        f"offline analysis of the bag ({s['duration_s']:.0f} s at {s['sample_rate_hz']:.0f} Hz, observer {s['observer']['design']}):"
-    )
-    print_events(res, t0=float(res.signals.t[0]) if res.signals.t_ns.size else 0.0)
-    err = s.get("estimation_error")
-    if (
-        err and err.get("bit_speed_rms") is not None and err.get("torque_on_bit_rms") is not None
-    ):  # None: no estimate after 5 s
+    res, s = done.result, done.result.summary
+    design = s.observer.design if s.observer.estimated else "none"
+    print(f"offline analysis of the bag ({s.duration_s:.0f} s at {s.sample_rate_hz:.0f} Hz, observer {design}):")
+    print_events(res, t0=done.t_start)
+    err = s.estimation_error
+    if err and err.bit_speed_rms is not None and err.torque_on_bit_rms is not None:  # None: no estimate after 5 s
         print(
-            f"  estimate vs simulator truth after 5 s: bit speed {err['bit_speed_rms']:.2f} rad/s RMS, "
-            f"torque-on-bit {err['torque_on_bit_rms']:.0f} N·m RMS"
+            f"  estimate vs simulator truth after {err.after_s:g} s: bit speed {err.bit_speed_rms:.2f} rad/s RMS, "
+            f"torque-on-bit {err.torque_on_bit_rms:.0f} N·m RMS"
         )
-    for label, a, b in (("first voltage", 8.0, 20.0), ("second voltage", 40.0, s["duration_s"])):
-        line = interval_summary(res, a, b)
+    for label, a, b in (("first voltage", 8.0, 20.0), ("second voltage", 40.0, s.duration_s)):
+        line = intervals.line(res.detection.cycles, a, b)
         if line:
             print(f"  {label} ({a:g}-{b:g} s): {line}")
     print(
-        f"bag: {bag_dir}/   report: {analysis / 'report.png'}   (summary.json, events.csv, stick_phases.csv, estimates.csv, results.mcap)"
+        f"bag: {bag_dir}/   report: {analysis / 'report.png'}   "
+        "(summary.json, events.csv, stick_phases.csv, estimates.csv, results.mcap)"
     )
-
-
-def interval_summary(res, a: float, b: float) -> str:
-    """SSI, stuck share and period of the estimated bit speed between a and b (s)."""
-    import numpy as np
-
-    t = res.signals.t
-    m = (t >= a) & (t <= b)
-    if res.z is None or m.sum() < 10:
-        return ""
-    wb = res.bit_speed_est[m]
-    wb = wb[np.isfinite(wb)]
-    ssi = (wb.max() - wb.min()) / (2 * max(wb.mean(), 1e-9))
-    stuck = float(np.mean(res.detection.stuck[m])) if res.detection.stuck.size else 0.0
-    periods = [c.period for c in res.detection.cycles if a <= c.start <= b]
-    period = f"{np.mean(periods):.2f} s" if periods else "-"
-    volts = res.signals.motor_voltage[m] if res.signals.motor_voltage is not None else None
-    v = f"{np.nanmedian(volts):.0f} V, " if volts is not None else ""
-    return f"{v}SSI {ssi:.2f}, bit stuck {100 * stuck:.0f} % of the time, stick-slip period {period}"
 
 
 def inspect(args: argparse.Namespace, rclpy_args: list[str]) -> int:

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from drillstring_observer.core.analysis import FIELD_OF, Signals
-from drillstring_observer.io.logs import FieldMap, log_paths, with_chunks
+from drillstring_observer.io.logs import ChunkRead, FieldMap, ReadStats, log_paths, with_chunks
 from drillstring_sim.errors import BagError
 from drillstring_sim.io import topics as T
 from drillstring_sim.io.bag_writer import BagWriter, typestore
@@ -141,7 +141,7 @@ class ImportReport:
     topics: dict[str, int]
     first_ns: int
     last_ns: int
-    stats: dict
+    stats: ReadStats
 
 
 @contextmanager
@@ -181,12 +181,12 @@ def import_log(log, fmap: FieldMap, output: str | Path, force: bool = False, pro
     output = Path(output)
     with staged_bag(output, force, keep=paths) as bag_dir:
 
-        def consume(chunks, stats):
+        def consume(chunks: ChunkRead):
             writer = None
             try:
                 for sig in chunks:
                     if writer is None:
-                        writer = ImportWriter(bag_dir, {FIELD_OF[n] for n in stats["signals"]})
+                        writer = ImportWriter(bag_dir, {FIELD_OF[n] for n in chunks.signals})
                     writer.add(sig)
             finally:
                 if writer is not None:

@@ -10,11 +10,13 @@ chunk at any log length. A read that fails part-way is run again on a salvaged c
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
-from drillstring_observer.core.analysis import ESTIMATOR_LABELS, AnalysisResult, Analyzer
+from drillstring_observer.core.analysis import AnalysisResult, Analyzer, SourceSummary
 from drillstring_observer.core.estimation import LogCredibility
-from drillstring_observer.io.logs import with_chunks
+from drillstring_observer.core.smoothing import Estimator
+from drillstring_observer.io.logs import ChunkRead, ReadStats, with_chunks
 from drillstring_observer.io.outputs import (
     EstimatesCsv,
     Plot,
@@ -30,7 +32,8 @@ from drillstring_observer.io.units import SI, OutputUnits
 class _Outputs:
     """The per-sample outputs of one pass, opened with its first chunk."""
 
-    def __init__(self, out: Path, an: Analyzer, csv: bool, figure: bool, total: int, units: OutputUnits = SI) -> None:
+    def __init__(self, out: Path, an: Analyzer, csv: bool, figure: bool, total: int, units: OutputUnits, tap) -> None:
+        self.tap = tap
         self.mc = ResultsMcap(out / "results.mcap", an.names) if an.estimated else None
         self.est = EstimatesCsv(out / "estimates.csv", units) if csv else None
         self.plot = Plot(total) if figure else None
@@ -42,6 +45,8 @@ class _Outputs:
             self.est.add(part, an.names)
         if self.plot is not None:
             self.plot.add(part, an.names)
+        if self.tap is not None:
+            self.tap(part, an.names)
 
     def abort(self) -> None:
         for w in (self.mc, self.est):
@@ -56,8 +61,7 @@ class _Outputs:
 
 
 def _consume(
-    chunks,
-    stats: dict,
+    chunks: ChunkRead,
     an: Analyzer,
     out: Path,
     csv: bool,
@@ -65,6 +69,7 @@ def _consume(
     timing: dict,
     units: OutputUnits = SI,
     cred: LogCredibility | None = None,
+    tap=None,
 ):
     """Feed the chunks through the analyzer, the credibility judge and the writers; (outputs, log start [s])."""
     outputs, t_start = None, None
@@ -87,7 +92,7 @@ def _consume(
             t0 = time.perf_counter()
             if outputs is None:
                 t_start = float(sig.t[0]) if sig.t_ns.size else 0.0
-                outputs = _Outputs(out, an, csv, figure, stats.get("base_messages", sig.t_ns.size), units)
+                outputs = _Outputs(out, an, csv, figure, chunks.base_messages or sig.t_ns.size, units, tap)
             if part.signals.t_ns.size:  # a smoother holds a chunk's newest samples back
                 outputs.add(part, an)
             timing["write"] += time.perf_counter() - t0
@@ -99,13 +104,6 @@ def _consume(
         raise
 
 
-def with_credibility(summary: dict, verdict: dict) -> dict:
-    """The summary with the credibility verdict (``estimate_credible``, ``credibility``) after ``observer``."""
-    items = list(summary.items())
-    at = [k for k, _ in items].index("observer") + 1 if "observer" in summary else len(items)
-    return dict(items[:at] + list(verdict.items()) + items[at:])
-
-
 def _figure_name(log) -> str:
     if isinstance(log, (str, Path)):
         return Path(log).name
@@ -114,16 +112,16 @@ def _figure_name(log) -> str:
 
 def _title(name: str, res: AnalysisResult) -> str:
     """The figure's title: the log and the estimator that made the estimate."""
-    obs = res.summary["observer"]
-    if not obs["estimated"]:
+    obs = res.summary.observer
+    if not obs.estimated:
         return name
-    share = obs.get("stick_share")
+    share = obs.stick_share
     kept = (
         f" (stick/slip-aware on {100 * share:.0f} % of the log)"
-        if share is not None and obs["estimator"] == "auto"
+        if share is not None and obs.estimator is Estimator.AUTO
         else ""
     )
-    return f"{name} — {obs['design']} {ESTIMATOR_LABELS[obs['estimator']]}{kept}"
+    return f"{name} — {obs.design} {obs.estimator.label}{kept}"
 
 
 def _log_name(log) -> str:
@@ -131,6 +129,17 @@ def _log_name(log) -> str:
     if isinstance(log, (str, Path)):
         return str(log)
     return " ".join(str(p) for p in log)
+
+
+@dataclass(frozen=True)
+class LogAnalysis:
+    """A log analysed: the result, what the read counted, the log's first time [s] and the
+    messages written to results.mcap."""
+
+    result: AnalysisResult
+    stats: ReadStats
+    t_start: float
+    results_mcap_messages: int
 
 
 def run_analysis(
@@ -144,17 +153,19 @@ def run_analysis(
     progress=None,
     chunk: int | None = None,
     units: OutputUnits = SI,
+    tap=None,
 ):
     """The log through the analysis, every output written in ``out`` (CSVs and the figure in
-    ``units``). Returns (result, read stats, t0 of the log [s])."""
+    ``units``) but summary.json (``analyze_log`` adds the source's counts to it); ``tap(part,
+    state names)``, when given, sees every part as the writers do (the demo's interval figures)."""
 
-    def consume(chunks, stats):
+    def consume(chunks: ChunkRead):
         an = Analyzer(params, cfg)
         timing = {"read": 0.0, "write": 0.0}
         cred = LogCredibility(an)
-        outputs, t_start = _consume(chunks, stats, an, out, csv, figure, timing, units, cred)
+        outputs, t_start = _consume(chunks, an, out, csv, figure, timing, units, cred, tap)
         res = an.finish()
-        res.summary = with_credibility(res.summary, cred.summary())
+        res.summary.credibility = cred.verdict()
         t0 = time.perf_counter()
         n_results = outputs.close(res) if outputs is not None else 0
         write_events_csv(res, out / "events.csv", units)
@@ -166,44 +177,41 @@ def run_analysis(
         timing["figure"] = time.perf_counter() - t0
         # the analysis' own observe/detect time was spent inside the read/write loop;
         # read = the log source's own time + decode (CDR to arrays) + align
-        dec, ali = stats.get("decode_s", 0.0), stats.get("align_s", 0.0)
-        res.summary["timing_s"] = {
+        read = chunks.stats()
+        dec, ali = read.decode_s, read.align_s
+        res.summary.timing_s = {
             "read": round(timing["read"] - dec - ali, 3),
             "decode": round(dec, 3),
             "align": round(ali, 3),
-            **res.summary["timing_s"],
+            **res.summary.timing_s,
             "write": round(timing["write"], 3),
             "figure": round(timing["figure"], 3),
         }
-        res.summary["outputs"] = {"results_mcap_messages": n_results}
-        return res, t_start
+        return res, t_start, n_results
 
-    (res, t_start), stats = with_chunks(log, consume, fmap, progress=progress, chunk=chunk)
-    return res, stats, t_start
+    (res, t_start, n_results), stats = with_chunks(log, consume, fmap, progress=progress, chunk=chunk)
+    return LogAnalysis(res, stats, t_start, n_results)
 
 
-def analyze_log(log, out: Path, params, cfg, fmap, csv: bool, figure: bool, progress=None, units: OutputUnits = SI):
+def analyze_log(
+    log, out: Path, params, cfg, fmap, csv: bool, figure: bool, progress=None, units: OutputUnits = SI, tap=None
+) -> LogAnalysis:
     """``drillstring_analyze``'s whole job on one log: ``run_analysis``, then summary.json with
-    the source's counts and the total time. Returns (result, read stats, t0 of the log [s],
-    results.mcap messages); ``log`` is named in the summary as given. The one path every tool that analyses a log takes (the fleet too)."""
+    the source's counts and the total time; ``log`` is named in the summary as given. The one
+    path every tool that analyses a log takes (the fleet and the demo too)."""
     t0 = time.perf_counter()
     log = Path(log) if isinstance(log, str) else log
-    res, stats, t_start = run_analysis(log, out, params, cfg, fmap, csv, figure, progress, units=units)
-    n_results = res.summary.pop("outputs")["results_mcap_messages"]
-    res.summary["source"] = {
-        "log": _log_name(log),
-        "messages": stats["messages"],
-        "skipped_messages": stats["skipped_messages"],
-    }
-    res.summary["warnings"] = list(
-        stats.get("warnings", [])
-    )  # implausible or assumed units (the console prints them too)
-    if stats.get("skipped_rows"):
-        res.summary["source"]["skipped_rows"] = stats["skipped_rows"]
-    if stats.get("late_samples"):
-        res.summary["source"]["late_samples"] = stats["late_samples"]
-    if "salvaged" in stats:
-        res.summary["source"]["salvaged"] = stats["salvaged"]
-    res.summary["timing_s"]["total"] = round(time.perf_counter() - t0, 3)
-    write_summary(res, out / "summary.json")
-    return res, stats, t_start, n_results
+    done = run_analysis(log, out, params, cfg, fmap, csv, figure, progress, units=units, tap=tap)
+    stats, summary = done.stats, done.result.summary
+    summary.source = SourceSummary(
+        log=_log_name(log),
+        messages=stats.messages,
+        skipped_messages=stats.skipped_messages,
+        skipped_rows=stats.skipped_rows or None,
+        late_samples=stats.late_samples,
+        salvaged=stats.salvaged,
+    )
+    summary.warnings = list(stats.warnings)  # implausible or assumed units (the console prints them too)
+    summary.timing_s["total"] = round(time.perf_counter() - t0, 3)
+    write_summary(done.result, out / "summary.json")
+    return done

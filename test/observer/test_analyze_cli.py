@@ -200,6 +200,7 @@ def test_chunked_analysis_does_not_depend_on_the_chunk(bag, tmp_path):
 
     from drillstring_observer.core.analysis.analyzer import AnalysisConfig, analyze
     from drillstring_observer.io.logs.reader import default_map, read_signals
+    from drillstring_observer.io.outputs import summary_dict
     from drillstring_observer.io.pipeline import run_analysis
     from drillstring_sim.core.params import DrillStringParams
 
@@ -208,12 +209,12 @@ def test_chunked_analysis_does_not_depend_on_the_chunk(bag, tmp_path):
     for size in (1000, 1 << 17):
         out = tmp_path / f"c{size}"
         out.mkdir()
-        res, stats, _ = run_analysis(bag, out, P, AnalysisConfig(), default_map(), csv=True, figure=False, chunk=size)
+        res = run_analysis(bag, out, P, AnalysisConfig(), default_map(), csv=True, figure=False, chunk=size).result
         outs[size] = (out, res)
     (a, ra), (b, rb) = outs[1000], outs[1 << 17]
     for f in ("events.csv", "stick_phases.csv"):
         assert (a / f).read_text() == (b / f).read_text()
-    sa, sb = (dict(r.summary) for r in (ra, rb))
+    sa, sb = (summary_dict(r.summary) for r in (ra, rb))
     for s in (sa, sb):
         s.pop("timing_s")
     assert sa["stick_slip"] == sb["stick_slip"] and sa["observer"] == sb["observer"] and sa["samples"] == sb["samples"]
@@ -276,7 +277,7 @@ def test_memory_does_not_grow_with_the_log(tmp_path, monkeypatch):
         out.mkdir()
         if dur:
             tracemalloc.start()
-        res, _, _ = run_analysis(
+        res = run_analysis(
             logs[dur or 60],
             out,
             DrillStringParams(),
@@ -285,11 +286,11 @@ def test_memory_does_not_grow_with_the_log(tmp_path, monkeypatch):
             csv=True,
             figure=True,
             chunk=1000,
-        )
+        ).result
         if dur:
             peaks[dur] = tracemalloc.get_traced_memory()[1]
             tracemalloc.stop()
-        assert res.summary["samples"] == (dur or 60) * 100 + 1
+        assert res.summary.samples == (dur or 60) * 100 + 1
     assert peaks[300] < 1.4 * peaks[60], peaks  # measured 7.2 vs 8.5 MB; the results (phases, indexes) grow a little
 
 

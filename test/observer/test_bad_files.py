@@ -127,7 +127,7 @@ def test_malformed_metadata_reads_the_mcap_files(small_bag, tmp_path):
     shutil.copytree(small_bag, d)
     (d / "metadata.yaml").write_text("rosbag2_bagfile_information: [unclosed\n")
     sig, stats = read_signals(d)
-    assert sig.t_ns.size == one(small_bag)[1] and "metadata.yaml unusable" in stats["salvaged"]
+    assert sig.t_ns.size == one(small_bag)[1] and "metadata.yaml unusable" in stats.salvaged
 
 
 @pytest.mark.parametrize("prog", ["drillstring_analyze", "drillstring_replay"])

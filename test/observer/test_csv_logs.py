@@ -38,7 +38,7 @@ def test_csv_signals_in_si(tmp_path, sim, iso):
     (tmp_path / "m.yaml").write_text(CSV_MAP)
     sig, stats = read_signals(tmp_path / "log.csv", load_map(tmp_path / "m.yaml"))
     n = 2001
-    assert stats["reader"] == "csv" and sig.t_ns.size == n and stats["messages"] == n
+    assert stats.reader == "csv" and sig.t_ns.size == n and stats.messages == n
     assert np.allclose(sig.surface_speed, sim.surface_speed[:n], atol=1e-5 * 60 * RPM + 1e-6)
     assert np.allclose(sig.surface_torque, sim.motor_torque[:n], rtol=1e-5, atol=1e-2)
     assert np.allclose(sig.weight_on_bit, sim.truth.wob[:n], rtol=1e-5)
@@ -100,7 +100,7 @@ def test_date_and_time_columns(tmp_path):
 def test_ragged_and_decreasing_rows_are_skipped_and_counted(tmp_path):
     sig, stats = _read(tmp_path, "Time,SURF_RPM,TQ\n0,1,99\n1,1\n2,1,99\n2,1,99\n1.5,1,99\n3,1,99\n")
     assert sig.t_ns.tolist() == [0, 2_000_000_000, 3_000_000_000]
-    assert stats["skipped_rows"] == {"ragged_row": 1, "time_not_increasing": 2}
+    assert stats.skipped_rows == {"ragged_row": 1, "time_not_increasing": 2}
 
 
 @pytest.mark.parametrize(

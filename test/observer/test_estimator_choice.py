@@ -78,7 +78,7 @@ def _signals(rate: float) -> tuple[Signals, object]:
 def test_auto_is_the_default_and_picks_per_rate(rate, fine, share, same_as):
     sig, p = _signals(rate)
     auto = analyze(sig, p, AnalysisConfig(fine_grid=fine)) if fine > 1 else analyze(sig, p)  # the default configuration
-    assert AnalysisConfig().estimator == "auto" and auto.summary["observer"]["estimator"] == "auto"
-    assert auto.summary["observer"]["stick_share"] == share
+    assert AnalysisConfig().estimator == "auto" and auto.summary.observer.estimator == "auto"
+    assert auto.summary.observer.stick_share == share
     other = analyze(sig, p, AnalysisConfig(estimator=same_as, fine_grid=fine))
     np.testing.assert_array_equal(auto.z, other.z)

@@ -137,8 +137,7 @@ def test_map_errors_name_signal_topic_and_field(logs, tmp_path):
     rpm.write_text("time: log\nsignals: {surface_speed: {topic: /rig/topdrive/rpm, field: data, scale: 10.0}}\n")
     _, stats = read_signals(logs["ros1"], load_map(str(rpm)))
     assert any(
-        "signal surface_speed (/rig/topdrive/rpm data, scale 10)" in w and "probably rpm" in w
-        for w in stats["warnings"]
+        "signal surface_speed (/rig/topdrive/rpm data, scale 10)" in w and "probably rpm" in w for w in stats.warnings
     )
 
 
@@ -238,7 +237,7 @@ def test_streamed_alignment_equals_whole_log_alignment(tmp_path, monkeypatch, ch
         },
         "map.yaml",
     )
-    sig, _ = bagio.with_chunks(path, lambda chunks, stats: bagio.concat_signals(list(chunks)), fmap, chunk=chunk)
+    sig, _ = bagio.with_chunks(path, lambda chunks: bagio.concat_signals(list(chunks)), fmap, chunk=chunk)
     assert np.array_equal(sig.t_ns, base_t)
     vb = 100 + 1e-3 * np.arange(dense_t.size)
     vc = 5000 + 2e-3 * np.arange(early_t.size)
@@ -314,6 +313,7 @@ def test_a_new_log_format_is_one_source_class_in_the_table(tmp_path, monkeypatch
     the table, reads its files (the others are left to the sources after it); what it hands
     out goes through the same aligner and unit check as a bag's samples."""
     import drillstring_observer.io.logs.sources as sources
+    from drillstring_observer.io.logs.read_stats import SourceStats
 
     base_t = EPOCH_NS + np.arange(200, dtype=np.int64) * 10_000_000
     cur_t = EPOCH_NS + 5_000_000 + np.arange(100, dtype=np.int64) * 20_000_000
@@ -322,18 +322,18 @@ def test_a_new_log_format_is_one_source_class_in_the_table(tmp_path, monkeypatch
         kind = "arrays"
         speed = 2.0  # rad/s
 
-        def __init__(self, stats):
-            self.stats = stats
+        def __init__(self):
+            self.stats = SourceStats(self.kind)
 
         @classmethod
-        def open(cls, path, fmap, label, stats):
-            return cls(stats) if path.suffix == ".arrays" else None
+        def open(cls, path, fmap, label):
+            return cls() if path.suffix == ".arrays" else None
 
         def counts(self):
             return {"surface_speed": base_t.size, "motor_current": cur_t.size}
 
         def batches(self, progress=None):
-            self.stats.update(messages=base_t.size + cur_t.size, reader=self.kind)
+            self.stats.messages = base_t.size + cur_t.size
             yield sources.Batch({"surface_speed": (base_t[:120], np.full(120, self.speed))})
             yield sources.Batch(
                 {
@@ -360,7 +360,7 @@ def test_a_new_log_format_is_one_source_class_in_the_table(tmp_path, monkeypatch
         "map.yaml",
     )
     sig, stats = read_signals(log, fmap)
-    assert stats["messages"] == 300 and stats["base_messages"] == 200 and stats["reader"] == "arrays"
+    assert stats.messages == 300 and stats.base_messages == 200 and stats.reader == "arrays"
     assert np.array_equal(sig.t_ns, base_t) and np.all(sig.surface_speed == 2.0)
     assert np.array_equal(
         sig.motor_current, align(base_t, cur_t, 1e-3 * np.arange(cur_t.size), "linear", 500_000_000), equal_nan=True

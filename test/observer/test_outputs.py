@@ -63,7 +63,7 @@ def test_estimates_csv_flags_skipped_samples(spiked, tmp_path):
     for i in flags:
         assert rows[i]["bit_speed_est_rad_s"] == "" and rows[i]["torque_on_bit_est_N_m"] == ""
     assert all(r["bit_speed_est_rad_s"] != "" for i, r in enumerate(rows) if i not in flags)
-    assert sum(spiked.summary["observer"]["samples_skipped"].values()) == len(flags)
+    assert sum(spiked.summary.observer.samples_skipped.values()) == len(flags)
 
 
 def test_field_units_in_csv_headers_and_values(spiked, tmp_path):

@@ -31,7 +31,7 @@ def test_numbered_files_given_one_by_one(witsml):
     files, fmap = witsml
     folder, _ = read_signals(files[0].parent, fmap)
     shuffled, stats = read_signals([files[2], files[0], files[1]], fmap)  # read in their numbered order
-    assert stats["reader"] == "witsml" and np.array_equal(shuffled.t_ns, folder.t_ns) and folder.t_ns.size == 2001
+    assert stats.reader == "witsml" and np.array_equal(shuffled.t_ns, folder.t_ns) and folder.t_ns.size == 2001
     assert np.array_equal(shuffled.surface_speed, folder.surface_speed)
     two, _ = read_signals([files[0], files[2]], fmap)  # exactly the files given (the first alone reads those after it)
     assert two.t_ns.size == 700 + 601 and np.array_equal(
@@ -49,7 +49,7 @@ def test_csv_files_that_continue_one_another(tmp_path, sim):
     fmap = load_map(tmp_path / "m.yaml")
     one, _ = read_signals(whole, fmap)
     two, stats = read_signals([tmp_path / "day_2.csv", tmp_path / "day_1.csv"], fmap)
-    assert stats["reader"] == "csv" and np.array_equal(one.t_ns, two.t_ns)
+    assert stats.reader == "csv" and np.array_equal(one.t_ns, two.t_ns)
     assert np.array_equal(one.surface_torque, two.surface_torque)
     (tmp_path / "other.csv").write_text(
         "Time,SURF_RPM,TORQUE_AVG,MOTOR_I,MOTOR_V,WOB_AVG\ns,rpm,N.m,A,V,klbf\n30,1,1,1,1,1\n"

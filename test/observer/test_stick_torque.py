@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from helpers import stamps, trajectory
 
-from drillstring_observer.core.analysis.analyzer import make_smoother
 from drillstring_observer.core.estimation.design import design_observer
 from drillstring_observer.core.estimation.observer import ObserverOptions
+from drillstring_observer.core.smoothing import make_smoother
 from drillstring_observer.core.smoothing.stick.model import TORQUE_STICK, StickConfig, default_config
 
 P = trajectory().scenario.parameters

@@ -94,7 +94,7 @@ def test_default_analysis_of_a_fast_motor_at_20_hz():
         motor_voltage=tr.truth.voltage,
     )
     res = analyze(sig, STIFF_LAB, AnalysisConfig())
-    assert res.summary["observer"]["estimated"]
+    assert res.summary.observer.estimated
     m = tr.t > 5.0
     err = np.sqrt(np.mean((res.bit_speed_est[m] - tr.truth.bit_speed[m]) ** 2))
     assert err < 0.1 * np.mean(tr.truth.bit_speed[m])  # 0.13 rad/s of a 5.9 rad/s mean (9.4 rad/s before)

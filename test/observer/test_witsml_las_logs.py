@@ -30,7 +30,7 @@ def test_witsml_numbered_files_are_one_log(tmp_path, sim, wmap):
     assert len(files) == 3
     whole, stats = read_signals(tmp_path / "w", wmap)
     first, _ = read_signals(files[0], wmap)  # the first numbered file: it and those after it
-    assert stats["reader"] == "witsml" and whole.t_ns.size == 2001 == first.t_ns.size
+    assert stats.reader == "witsml" and whole.t_ns.size == 2001 == first.t_ns.size
     assert np.array_equal(whole.t_ns, first.t_ns)
     assert np.allclose(whole.surface_speed, sim.surface_speed[:2001], atol=1e-5)  # c/s to rad/s
     assert np.allclose(whole.weight_on_bit, sim.truth.wob[:2001], rtol=1e-5)  # kN to N
@@ -61,7 +61,7 @@ def test_las_time_index(tmp_path, sim):
     write_las(tmp_path / "log.las", sim, duration=20.0)
     (tmp_path / "l.yaml").write_text(LAS_MAP)
     sig, stats = read_signals(tmp_path / "log.las", load_map(tmp_path / "l.yaml"))
-    assert stats["reader"] == "las" and sig.t_ns.size == 2001
+    assert stats.reader == "las" and sig.t_ns.size == 2001
     assert np.allclose(sig.surface_torque, sim.motor_torque[:2001], rtol=1e-5, atol=1e-2)
     assert np.allclose(sig.weight_on_bit, sim.truth.wob[:2001], rtol=1e-5)  # t to N
 

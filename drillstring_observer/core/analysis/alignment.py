@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
-from drillstring_observer.core.analysis.analyzer import Signals
+from drillstring_observer.core.analysis.signals import Signals
 from drillstring_sim.errors import BagError
 
 SIGNAL_FIELDS = (
@@ -143,7 +143,7 @@ class Aligner:
 
     ``check(values)`` sees the first values of every signal that has finite ones (a unit
     check that may raise); ``missing`` is the error when the log ends without a base sample.
-    ``stats`` gets ``late_samples`` and ``align_s`` added up."""
+    It counts the ``late_samples`` it dropped and its own time (``align_s``)."""
 
     def __init__(
         self,
@@ -151,13 +151,13 @@ class Aligner:
         has: set[str],
         max_gap_ns: int,
         size: int,
-        stats: dict,
         check: Callable[[dict[str, np.ndarray]], None],
         missing: str,
     ) -> None:
         self.base = base
         self.size = size
-        self.stats = stats
+        self.late_samples = 0
+        self.align_s = 0.0
         self.check = check
         self.missing = missing
         self.tracks = {n: Track(n, max_gap_ns) for n in sorted(has) if n != base}
@@ -184,7 +184,7 @@ class Aligner:
                 np.concatenate([dv, v if same else np.full(tb.size, np.nan)]),
                 np.concatenate([dm, np.full(tb.size, same)]),
             )
-            self.stats["late_samples"] += tr.add(t, v)
+            self.late_samples += tr.add(t, v)
         self.t = np.concatenate([self.t, tb])
         self.v = np.concatenate([self.v, vb])
         if tb.size:
@@ -224,7 +224,7 @@ class Aligner:
     def _emit(self, n: int) -> Signals:
         t0 = time.perf_counter()
         sig = self._align(n)
-        self.stats["align_s"] += time.perf_counter() - t0
+        self.align_s += time.perf_counter() - t0
         return sig
 
     def _align(self, n: int) -> Signals:

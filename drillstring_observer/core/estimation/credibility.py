@@ -347,10 +347,7 @@ class LogCredibility:
         if not an.estimated or part is None or not part.signals.t_ns.size:
             return
         sig = part.signals
-        if an.variant == "current":
-            u, y = sig.motor_voltage, np.column_stack([sig.surface_speed, sig.motor_current])
-        else:
-            u, y = sig.surface_torque, sig.surface_speed[:, None]
+        u, y = sig.observer_io(an.variant)
         if self.monitor is None:
             opts = ObserverOptions(sample_period=an.period, timeout=an.cfg.timeout)
             self.monitor = InnovationMonitor(an.design, quantise_us(an.period), opts.timeout, opts.jitter)
@@ -359,13 +356,6 @@ class LogCredibility:
         z = part.z if self.filter is None else self.filter.feed(sig.t_ns, u, y).z
         self.monitor.feed(sig.t_ns, u, y, z)
 
-    def summary(self) -> dict:
-        """``estimate_credible`` (True, False, or None when not judged) and ``credibility``
-        (the reason and the innovation figures) for summary.json; {} without an estimate."""
-        if self.monitor is None:
-            return {}
-        v = self.monitor.judge().values()
-        return {
-            "estimate_credible": v["estimate_credible"],
-            "credibility": {"reason": v["credibility_reason"], **v["innovations"]},
-        }
+    def verdict(self) -> Credibility | None:
+        """The verdict on the whole log's innovations (None without an estimate)."""
+        return None if self.monitor is None else self.monitor.judge()

@@ -111,8 +111,8 @@ def choose(
     ), z
 
 
-def stick_share(smoother) -> dict:
-    """{"stick_share": the share of the estimated rows given the stick/slip-aware estimate} of a
-    ``StickAwareSmoother`` (its ``rows``; None before any row), {} for any other estimator."""
+def stick_share(smoother) -> float | None:
+    """The share of the estimated rows a ``StickAwareSmoother`` gave the stick/slip-aware estimate
+    (its ``rows``; None before any row, and for any other estimator)."""
     rows = getattr(smoother, "rows", None)
-    return {} if rows is None else {"stick_share": round(rows[0] / rows[1], 4) if rows[1] else None}
+    return round(rows[0] / rows[1], 4) if rows is not None and rows[1] else None

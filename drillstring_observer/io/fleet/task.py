@@ -100,9 +100,7 @@ def analyze_one(log: FleetLog, root: Path, settings: Settings) -> dict:
     t0 = time.perf_counter()
     try:
         tmp.mkdir(parents=True)
-        res, _, t_start, _ = analyze_log(
-            log.path, tmp, settings.params, settings.cfg, settings.fmap, settings.csv, settings.figure
-        )
+        done = analyze_log(log.path, tmp, settings.params, settings.cfg, settings.fmap, settings.csv, settings.figure)
         doc = json.loads((tmp / "summary.json").read_text())
     except DrillstringError as err:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -115,7 +113,7 @@ def analyze_one(log: FleetLog, root: Path, settings: Settings) -> dict:
         "key": settings.key,
         "inputs": stamp,
         "row": row,
-        "events": rounded(event_rows(log, res.detection.events, t_start)),
+        "events": rounded(event_rows(log, done.result.detection.events, done.t_start)),
     }
     (tmp / RECORD).write_text(json.dumps(rec, indent=1, allow_nan=False) + "\n")
     _publish(tmp, final)

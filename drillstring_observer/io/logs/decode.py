@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from drillstring_observer.io.logs.field_map import FieldMap, SignalSpec, extract
+from drillstring_observer.io.logs.read_stats import SourceStats
 from drillstring_sim.errors import BagError
 
 _NS = 1_000_000_000
@@ -53,9 +54,9 @@ Parts = dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]]
 
 class Decoder:
     """Turns buckets of serialized messages of one topic into (index, time, value) arrays;
-    counts ``fast_decoded`` and ``skipped_messages`` in ``stats``."""
+    counts ``fast_decoded``, ``skipped_messages`` and ``decode_s`` in its source's ``stats``."""
 
-    def __init__(self, reader, fmap: FieldMap, label: Path, stats: dict) -> None:
+    def __init__(self, reader, fmap: FieldMap, label: Path, stats: SourceStats) -> None:
         self.reader = reader  # an open rosbags AnyReader: is2, typestore, deserialize
         self.fmap = fmap
         self.label = label
@@ -139,14 +140,14 @@ class Decoder:
                 v = np.where(np.isin(v, spec.null), np.nan, v)
             parts[spec.name].append((idxs[ok], t[ok], v * spec.scale + spec.offset))
             self.checked.add(spec.name)
-        self.stats["fast_decoded"] += int(ok.sum())
+        self.stats.fast_decoded += int(ok.sum())
         return np.flatnonzero(ok)
 
     def _slow(self, conn, data, log_ns: int, index: int, specs, parts: Parts) -> None:
         try:
             msg = self.reader.deserialize(data, conn.msgtype)
         except Exception:
-            self.stats["skipped_messages"] += 1
+            self.stats.skipped_messages += 1
             return
         if self.fmap.time == "header":
             hdr = getattr(msg, "header", None)
@@ -162,7 +163,7 @@ class Decoder:
                 v = extract(msg, spec.path())
             except (AttributeError, IndexError, TypeError):
                 self._explain_missing(conn, msg, spec)
-                self.stats["skipped_messages"] += 1
+                self.stats.skipped_messages += 1
                 continue
             if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
                 raise BagError(
@@ -212,5 +213,5 @@ def decode_all(
             order = np.argsort(idx, kind="stable")
             t, v = t[order], v[order]
         out[name] = (t, v)
-    dec.stats["decode_s"] += time.perf_counter() - t0
+    dec.stats.decode_s += time.perf_counter() - t0
     return out

@@ -25,6 +25,7 @@ from drillstring_observer.io.logs.field_map import (
     parse_map,
 )
 from drillstring_observer.io.logs.plausibility import assumed_si, check_units
+from drillstring_observer.io.logs.read_stats import ReadStats, SourceStats
 from drillstring_observer.io.logs.salvage import Salvage, salvaging
 from drillstring_observer.io.logs.sources import open_reader, open_sources
 from drillstring_sim.errors import BagError
@@ -34,7 +35,9 @@ __all__ = [
     "SIGNALS",
     "SIGNAL_FIELDS",
     "SIGNAL_KEYS",
+    "ChunkRead",
     "FieldMap",
+    "ReadStats",
     "SignalSpec",
     "align",
     "concat_signals",
@@ -55,12 +58,12 @@ LogPath = str | Path | Sequence[str | Path]  # one log: a file or folder, or sev
 
 def read_signals(
     path: LogPath, fmap: FieldMap | None = None, max_gap: float = 0.5, progress=None
-) -> tuple[Signals, dict]:
+) -> tuple[Signals, ReadStats]:
     """Read and align the mapped signals of a whole log; returns the signals and read stats.
 
     The chunks of ``with_chunks`` concatenated: the same values a streaming consumer sees."""
 
-    def collect(chunks, stats):
+    def collect(chunks: ChunkRead):
         return concat_signals(list(chunks))
 
     return with_chunks(path, collect, fmap, max_gap, progress)
@@ -69,21 +72,19 @@ def read_signals(
 def with_chunks(
     path: LogPath, consume, fmap: FieldMap | None = None, max_gap: float = 0.5, progress=None, chunk: int | None = None
 ):
-    """``consume(chunks, stats)`` over the log's aligned signals, chunk by chunk (bounded
-    memory at any log length); returns (what consume returned, stats).
+    """``consume(chunks)`` over the log's aligned signals, chunk by chunk (bounded memory at any
+    log length; ``chunks`` is a ``ChunkRead``: its ``base_messages`` and ``signals`` are known from
+    the first chunk on); returns (what consume returned, the read's ``ReadStats``).
 
     A log whose reading fails in the middle (a damaged chunk, a file cut short) is salvaged
     to a temporary copy and ``consume`` is run again from the start on it, so what it
-    writes is always for one consistent read; ``stats["salvaged"]`` says what was kept."""
+    writes is always for one consistent read; ``ReadStats.salvaged`` says what was kept."""
     fmap, paths, size = _source(path, fmap, chunk)
 
     def attempt(logs: tuple[Path, ...], salvage: Salvage | None):
-        stats: dict = {}
-        out = consume(_iter_chunks(logs, fmap, max_gap, _label(paths), stats, progress, size), stats)
-        if salvage is not None:
-            stats["salvaged"] = salvage.describe()
-            stats["skipped_chunks"] = salvage.report.skipped_chunks
-        yield out, stats
+        chunks = ChunkRead(logs, fmap, max_gap, _label(paths), progress, size)
+        out = consume(chunks)
+        yield out, chunks.stats(salvage)
 
     ((out, stats),) = _salvaging(paths, attempt)  # one item; the salvaged copy is gone after it
     return out, stats
@@ -98,7 +99,7 @@ def iter_signals(path: LogPath, fmap: FieldMap | None = None, max_gap: float = 0
 
     def attempt(logs: tuple[Path, ...], salvage: Salvage | None):
         nonlocal last
-        for sig in _iter_chunks(logs, fmap, max_gap, _label(paths), {}, None, size):
+        for sig in ChunkRead(logs, fmap, max_gap, _label(paths), None, size):
             if salvage is None:
                 last = int(sig.t_ns[-1])
             elif last is not None:
@@ -145,38 +146,70 @@ def _source(path, fmap: FieldMap | None, chunk: int | None) -> tuple[FieldMap, t
     return fmap or default_map(), log_paths(path), chunk or OUT_CHUNK
 
 
-def _iter_chunks(
-    paths: tuple[Path, ...], fmap: FieldMap, max_gap: float, label: Path, stats: dict, progress, size: int
-):
-    """Aligned Signals chunks of ``size`` base samples, in log order (a generator)."""
-    stats.update(
-        {"messages": 0, "skipped_messages": 0, "fast_decoded": 0, "late_samples": 0, "decode_s": 0.0, "align_s": 0.0}
-    )
-    src = open_sources(paths, fmap, label, stats)
-    try:
-        counts = src.counts()
-        has = {n for n, c in counts.items() if c > 0}
-        specs = src.signal_specs() if hasattr(src, "signal_specs") else dict(fmap.signals)
-        specs = {n: sp for n, sp in specs.items() if n in has}
-        warnings = stats.setdefault("warnings", [])
-        warnings.extend(assumed_si(label, specs))
-        base = "surface_speed" if "surface_speed" in has or "bit_speed" not in has else "bit_speed"
-        spec = fmap.signals.get(base)
-        missing = f"{label}: no samples of {base} ({spec.where()})" if spec else f"{label}: no surface speed in the log"
-        if base not in has:
-            raise BagError(missing)
-        stats["base_messages"] = counts[base]
-        stats["signals"] = sorted(has)  # the mapped signals the log has
-        al = Aligner(
-            base,
-            has,
-            int(max_gap * 1e9),
-            size,
-            stats,
-            lambda values: warnings.extend(check_units(label, specs, values)),
-            missing,
+class ChunkRead:
+    """One read of a log: its aligned Signals chunks of ``size`` base samples, in log order (iterate
+    once). From the first chunk on ``base_messages`` (the base signal's messages) and ``signals``
+    (the mapped signals the log has) are known; ``stats`` gives the whole read's counts after it."""
+
+    def __init__(
+        self, paths: tuple[Path, ...], fmap: FieldMap, max_gap: float, label: Path, progress, size: int
+    ) -> None:
+        self.args = (paths, fmap, max_gap, label, progress, size)
+        self.base_messages = 0
+        self.signals: tuple[str, ...] = ()
+        self.warnings: list[str] = []
+        self.source: SourceStats | None = None
+        self.aligner: Aligner | None = None
+
+    def __iter__(self):
+        paths, fmap, max_gap, label, progress, size = self.args
+        src = open_sources(paths, fmap, label)
+        self.source = src.stats
+        try:
+            counts = src.counts()
+            has = {n for n, c in counts.items() if c > 0}
+            specs = src.signal_specs() if hasattr(src, "signal_specs") else dict(fmap.signals)
+            specs = {n: sp for n, sp in specs.items() if n in has}
+            warnings = self.warnings
+            warnings.extend(assumed_si(label, specs))
+            base = "surface_speed" if "surface_speed" in has or "bit_speed" not in has else "bit_speed"
+            spec = fmap.signals.get(base)
+            missing = (
+                f"{label}: no samples of {base} ({spec.where()})" if spec else f"{label}: no surface speed in the log"
+            )
+            if base not in has:
+                raise BagError(missing)
+            self.base_messages = counts[base]
+            self.signals = tuple(sorted(has))
+            self.aligner = al = Aligner(
+                base,
+                has,
+                int(max_gap * 1e9),
+                size,
+                lambda values: warnings.extend(check_units(label, specs, values)),
+                missing,
+            )
+            for batch in src.batches(progress):
+                yield from al.add(batch.values, final=batch.final)
+        finally:
+            src.close()
+
+    def stats(self, salvage: Salvage | None = None) -> ReadStats:
+        """What this read counted (after the last chunk), with what a salvage kept."""
+        src = self.source or SourceStats()
+        al = self.aligner
+        return ReadStats(
+            reader=src.reader,
+            messages=src.messages,
+            skipped_messages=src.skipped_messages,
+            fast_decoded=src.fast_decoded,
+            decode_s=src.decode_s,
+            skipped_rows=dict(src.skipped_rows),
+            late_samples=al.late_samples if al is not None else 0,
+            align_s=al.align_s if al is not None else 0.0,
+            base_messages=self.base_messages,
+            signals=self.signals,
+            warnings=tuple(self.warnings),
+            salvaged=salvage.describe() if salvage is not None else None,
+            skipped_chunks=salvage.report.skipped_chunks if salvage is not None else None,
         )
-        for batch in src.batches(progress):
-            yield from al.add(batch.values, final=batch.final)
-    finally:
-        src.close()

@@ -8,7 +8,6 @@ from drillstring_observer.io.outputs.console import (
     estimation_line,
     headline,
     plural,
-    prepare_output,
     print_events,
 )
 from drillstring_observer.io.outputs.estimates_csv import EstimatesCsv
@@ -16,11 +15,11 @@ from drillstring_observer.io.outputs.event_messages import event_message, event_
 from drillstring_observer.io.outputs.events_csv import write_events_csv, write_phases_csv
 from drillstring_observer.io.outputs.figure import draw_report
 from drillstring_observer.io.outputs.files import cannot_write
-from drillstring_observer.io.outputs.folder import staged_output
+from drillstring_observer.io.outputs.folder import ensure_folder, prepare_output, staged_output
 from drillstring_observer.io.outputs.plot_data import Plot
 from drillstring_observer.io.outputs.report import write_estimates_csv, write_report_png, write_results_mcap
 from drillstring_observer.io.outputs.results_mcap import ResultsMcap
-from drillstring_observer.io.outputs.summary_json import rounded, write_summary
+from drillstring_observer.io.outputs.summary_json import rounded, summary_dict, write_summary
 
 __all__ = [
     "EstimatesCsv",
@@ -30,6 +29,7 @@ __all__ = [
     "credibility_warning",
     "draw_calibration",
     "draw_report",
+    "ensure_folder",
     "estimation_line",
     "event_message",
     "event_values",
@@ -40,6 +40,7 @@ __all__ = [
     "rounded",
     "staged_output",
     "string_lines",
+    "summary_dict",
     "write_estimates_csv",
     "write_events_csv",
     "write_params_yaml",

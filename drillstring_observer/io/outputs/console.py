@@ -1,4 +1,4 @@
-"""Console output of an analysis, and where its files go (file adapter).
+"""Console output of an analysis (file adapter).
 
 What a driller reads on the terminal: counts with the right singular or plural, speeds in
 ``--units`` (rad/s or rpm), times from the log start or UTC time of day for a log stamped in
@@ -9,10 +9,9 @@ from __future__ import annotations
 
 import math
 import sys
-from pathlib import Path
 
+from drillstring_observer.core.analysis import Summary
 from drillstring_observer.io.units import SI, OutputUnits, is_wall_clock, iso_utc, time_of_day
-from drillstring_sim.errors import ConfigError
 
 SOURCES = {
     "estimate": "the estimated bit speed",
@@ -64,71 +63,58 @@ def print_events(res, out=sys.stdout, t0: float = 0.0, units: OutputUnits = SI) 
         )
 
 
-def too_short_line(s: dict) -> str | None:
+def too_short_line(s: Summary) -> str | None:
     """What a log too short to classify showed (None when it was classified): no stick-slip
     period could be measured, so no severity is given, but the SSI, stuck share and stick
     phases seen are."""
-    ss = s.get("stick_slip", {})
-    if not ss.get("too_short_to_classify"):
+    ss = s.stick_slip
+    if not ss.too_short_to_classify:
         return None
-    share = ss.get("stuck_share")
+    share = ss.stuck_share
     stuck = f"bit stuck {number(100 * share, '.0f')} % of the time" if share is not None else "stuck share -"
     return (
-        f"  too short to classify: no stick-slip period could be measured in {s['duration_s']:.1f} s "
-        f"(no severity given); seen: SSI max {number(s['ssi']['max'])}, {stuck}, {plural(ss['stick_phases'], 'stick phase')}"
+        f"  too short to classify: no stick-slip period could be measured in {s.duration_s:.1f} s "
+        f"(no severity given); seen: SSI max {number(s.ssi.max)}, {stuck}, {plural(ss.stick_phases, 'stick phase')}"
     )
 
 
 def headline(res, log, units: OutputUnits = SI) -> str:
     """The first line of the console report."""
     s = res.summary
-    obs = s["observer"]
+    obs = s.observer
     how = (
-        f"observer {obs['design']}, {obs.get('estimator', 'filter')} ({obs['variant']})"
-        if obs["estimated"]
-        else f"no observer estimate: {obs['reason']}"
+        f"observer {obs.design}, {obs.estimator.value} ({obs.variant.value})"
+        if obs.estimated
+        else f"no observer estimate: {obs.reason}"
     )
-    rate = s.get("sample_rate_hz")
+    rate = s.sample_rate_hz
     at = f" at {rate:.0f} Hz" if rate else ""
-    phases = plural(s["stick_slip"]["stick_phases"], "stick phase")
-    return f"{log}: {s['duration_s']:.1f} s{at}, {how}; {phases}, detector on {SOURCES.get(s['detector_input'], s['detector_input'])}"
+    phases = plural(s.stick_slip.stick_phases, "stick phase")
+    src = s.detector_input.value
+    return f"{log}: {s.duration_s:.1f} s{at}, {how}; {phases}, detector on {SOURCES.get(src, src)}"
 
 
-def estimation_line(s: dict, units: OutputUnits = SI) -> str | None:
+def estimation_line(s: Summary, units: OutputUnits = SI) -> str | None:
     """The estimation error against the log's truth, if it has one."""
-    e = s.get("estimation_error")
-    if not e:
+    e = s.estimation_error
+    if e is None:
         return None
     ks, kt = units.speed_scale, units.torque_scale
-    bit = number(e["bit_speed_rms"] * ks if e["bit_speed_rms"] is not None else None, ".3f", units.speed_unit)
+    bit = number(e.bit_speed_rms * ks if e.bit_speed_rms is not None else None, ".3f", units.speed_unit)
     tob = number(
-        e["torque_on_bit_rms"] * kt if e["torque_on_bit_rms"] is not None else None,
+        e.torque_on_bit_rms * kt if e.torque_on_bit_rms is not None else None,
         ".0f" if not units.field else ".2f",
         units.torque_unit,
     )
-    return f"  estimation error vs truth (after {e['after_s']:g} s): bit speed {bit} RMS, torque-on-bit {tob} RMS"
+    return f"  estimation error vs truth (after {e.after_s:g} s): bit speed {bit} RMS, torque-on-bit {tob} RMS"
 
 
-def credibility_warning(s: dict) -> str | None:
+def credibility_warning(s: Summary) -> str | None:
     """The WARNING line of an estimate its innovations show is not credible (None otherwise)."""
-    if s.get("estimate_credible") is not False:
+    if s.credibility is None or s.credibility.credible is not False:
         return None
-    design = s["observer"]["design"]
     return (
-        f"WARNING: {s['credibility']['reason']}; the bit-speed estimate of observer {design} and the stick-slip "
+        f"WARNING: {s.credibility.reason}; the bit-speed estimate of observer {s.observer.design} and the stick-slip "
         "figures from it are not to be trusted (a design that amplifies the sensor noise, or a log that does not fit "
         "the rig parameters)"
     )
-
-
-def prepare_output(path: str, force: bool) -> Path:
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"{out}: exists and is not a directory")
-    if out.exists() and any(out.iterdir()) and not force:
-        raise ConfigError(f"{out}: output directory is not empty (use --force to overwrite)")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise ConfigError(f"{out}: cannot create: {err.strerror or err}") from None
-    return out

@@ -30,7 +30,7 @@ def fmt_time(x: float | None) -> str:
 
 def log_start(res: AnalysisResult) -> float:
     """The first stamp of the log [s] (0 for an empty one)."""
-    t0 = res.summary.get("start_time_s")
+    t0 = res.summary.start_time_s
     if t0 is None and res.signals is not None and res.signals.t_ns.size:
         t0 = float(res.signals.t[0])
     return float(t0 or 0.0)

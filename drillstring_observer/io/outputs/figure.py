@@ -186,7 +186,7 @@ def _event_table(fig, tx: TimeAxis, res: AnalysisResult, rect) -> None:
     events = res.detection.events
     lines = ["events", ""]
     if not events:
-        short = res.summary.get("stick_slip", {}).get("too_short_to_classify")
+        short = res.summary.stick_slip.too_short_to_classify
         lines.append("too short to classify (no stick-slip period measured)" if short else "no stick-slip events")
     for k, e in enumerate(events[:MAX_LISTED]):
         stuck = f"{100 * e.stick_fraction:3.0f}%" if math.isfinite(e.stick_fraction) else "   -"
@@ -298,15 +298,15 @@ def _zoom(axs, tx: TimeAxis, plot: Plot, res: AnalysisResult, units: OutputUnits
 
 
 def _headline(res: AnalysisResult, title: str) -> str:
-    obs = res.summary["observer"]
-    share = f", stick/slip-aware on {100 * obs['stick_share']:.0f} %" if obs.get("stick_share") is not None else ""
+    obs = res.summary.observer
+    share = f", stick/slip-aware on {100 * obs.stick_share:.0f} %" if obs.stick_share is not None else ""
     how = (
-        f"estimator: {obs.get('design', '?')} {obs.get('estimator', '')}{share} ({obs.get('variant', '?')} variant)"
-        if obs.get("estimated")
-        else f"no observer estimate: {obs.get('reason', '')}"
+        f"estimator: {obs.design} {obs.estimator.value}{share} ({obs.variant.value} variant)"
+        if obs.estimated
+        else f"no observer estimate: {obs.reason}"
     )
     on = {"estimate": "the estimated bit speed", "measured": "the measured bit speed"}.get(
-        res.detector_source, "no bit speed"
+        res.detector_input.value, "no bit speed"
     )
     return f"{title or 'stick-slip analysis'}    {how}    detector on {on}"
 
@@ -343,7 +343,7 @@ def draw_report(
     ax_w = fig.add_subplot(gs[4, 0])
     ax_t = fig.add_subplot(gs[5, 0], sharex=ax_w)
     _overview(ax_o, tx, plot, res)
-    _speeds(ax_s, tx, plot, units, res.detector_source)
+    _speeds(ax_s, tx, plot, units, res.detector_input.value)
     _inputs(ax_i, tx, plot, units)
     _zoom((ax_w, ax_t), tx, plot, res, units)
     if plot.t0 is not None and plot.t1 > plot.t0:
@@ -365,11 +365,11 @@ def draw_report(
         loc="left",
         y=1.0,
     )
-    if not res.summary["observer"].get("estimated"):
+    if not res.summary.observer.estimated:
         ax_t.text(
             0.5,
             0.5,
-            "no observer estimate:\n" + res.summary["observer"].get("reason", ""),
+            "no observer estimate:\n" + res.summary.observer.reason,
             transform=ax_t.transAxes,
             ha="center",
             va="center",

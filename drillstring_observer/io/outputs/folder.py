@@ -1,4 +1,4 @@
-"""An analysis' output folder, written whole or not at all (file adapter).
+"""Output folders, made here only: an analysis' written whole or not at all (file adapter).
 
 The outputs are written into a hidden temporary folder beside the target
 (``.NAME.partial-XXXX``) and moved into place only when the run is complete: an
@@ -43,6 +43,26 @@ def check_target(out: Path, force: bool, keep: tuple[Path, ...] = ()) -> None:
     if foreign:
         shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
         raise ConfigError(f"{out}: not an earlier result (it holds {shown}); --force replaces only an analysis' output")
+
+
+def prepare_output(path: str | Path, force: bool) -> Path:
+    """A folder to write into as it is (the demo's bag and its analysis): created when missing;
+    a file, or a folder with files without ``force``, is refused."""
+    out = Path(path)
+    if out.exists() and any(out.iterdir()) and not force:
+        raise ConfigError(f"{out}: output directory is not empty (use --force to overwrite)")
+    return ensure_folder(out)
+
+
+def ensure_folder(out: Path) -> Path:
+    """``out`` as a folder, created with its parents when missing; a file there is refused."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"{out}: exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ConfigError(f"{out}: cannot create: {err.strerror or err}") from None
+    return out
 
 
 @contextmanager

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import asdict
 from pathlib import Path
 
-from drillstring_observer.core.analysis import AnalysisResult
+from drillstring_observer.core.analysis import AnalysisResult, ObserverSummary, Summary
 from drillstring_observer.io.outputs.files import cannot_write
 from drillstring_observer.io.units import is_wall_clock, iso_utc
 
@@ -43,9 +44,60 @@ def rounded(obj, time: bool = False):
     return obj
 
 
+def observer_dict(obs: ObserverSummary) -> dict:
+    if not obs.estimated:
+        return {"estimated": False, "reason": obs.reason}
+    out = {
+        "estimated": True,
+        "design": obs.design,
+        "estimator": obs.estimator.value if obs.estimator is not None else None,
+        "variant": obs.variant.value if obs.variant is not None else None,
+        "samples_used": obs.samples_used,
+        "samples_skipped": dict(obs.samples_skipped),
+        "resets": dict(obs.resets),
+    }
+    if obs.estimator is not None and obs.estimator.stick_aware:
+        out["stick_share"] = obs.stick_share
+    return out
+
+
+def summary_dict(s: Summary) -> dict:
+    """The summary in summary.json's shape (not yet rounded): the one place it is laid out."""
+    out: dict = {
+        "start_time_s": s.start_time_s,
+        "duration_s": s.duration_s,
+        "samples": s.samples,
+        "sample_rate_hz": s.sample_rate_hz,
+        "observer": observer_dict(s.observer),
+    }
+    if s.credibility is not None:
+        v = s.credibility.values()
+        out["estimate_credible"] = v["estimate_credible"]
+        out["credibility"] = {"reason": v["credibility_reason"], **v["innovations"]}
+    out["detector_input"] = s.detector_input.value
+    out["stick_slip"] = asdict(s.stick_slip)
+    out["ssi"] = asdict(s.ssi)
+    if s.estimation_error is not None:
+        out["estimation_error"] = asdict(s.estimation_error)
+    out["timing_s"] = dict(s.timing_s)
+    if s.source is not None:
+        src = s.source
+        out["source"] = {"log": src.log, "messages": src.messages, "skipped_messages": src.skipped_messages}
+    if s.warnings is not None:
+        out["warnings"] = list(s.warnings)
+    if s.source is not None:
+        if src.skipped_rows:
+            out["source"]["skipped_rows"] = dict(src.skipped_rows)
+        if src.late_samples:
+            out["source"]["late_samples"] = src.late_samples
+        if src.salvaged is not None:
+            out["source"]["salvaged"] = src.salvaged
+    return out
+
+
 def summary_document(res: AnalysisResult) -> dict:
     """The summary as written: rounded, with the wall-clock start when there is one."""
-    s = dict(res.summary)
+    s = summary_dict(res.summary)
     t0 = s.get("start_time_s")
     if is_wall_clock(t0):
         items = list(s.items())

@@ -38,19 +38,19 @@ __all__ = [
 SOURCES: tuple[type[LogSource], ...] = (McapChunkSource, WitsmlSource, LasSource, CsvSource, RosbagsSource)
 
 
-def open_source(path: Path, fmap: FieldMap, label: Path, stats: dict) -> LogSource:
+def open_source(path: Path, fmap: FieldMap, label: Path) -> LogSource:
     """The log opened by the first source of ``SOURCES`` that can read it."""
     for cls in SOURCES:
-        src = cls.open(path, fmap, label, stats)
+        src = cls.open(path, fmap, label)
         if src is not None:
             return src
     raise BagError(f"{label}: no reader for this kind of log")
 
 
-def open_sources(paths: Sequence[Path], fmap: FieldMap, label: Path, stats: dict) -> LogSource:
+def open_sources(paths: Sequence[Path], fmap: FieldMap, label: Path) -> LogSource:
     """One log in one or several files: several are a table log's files read one after another."""
     if len(paths) == 1:
-        return open_source(paths[0], fmap, label, stats)
+        return open_source(paths[0], fmap, label)
     from drillstring_observer.io.logs.sources.chain import open_chain
 
-    return open_chain(tuple(paths), fmap, label, stats, open_source)
+    return open_chain(tuple(paths), fmap, label, open_source)

@@ -16,6 +16,7 @@ from typing import ClassVar, NamedTuple, Protocol
 import numpy as np
 
 from drillstring_observer.io.logs.field_map import FieldMap
+from drillstring_observer.io.logs.read_stats import SourceStats
 
 BATCH = 1 << 16  # messages read between two decodes (all topics)
 
@@ -36,14 +37,15 @@ class Batch(NamedTuple):
 
 
 class LogSource(Protocol):
-    """One log opened for reading the signals of a field map."""
+    """One log opened for reading the signals of a field map; ``stats`` holds its own counts."""
 
     kind: ClassVar[str]  # what the read stats call this reader ("chunks", "rosbags", ...)
+    stats: SourceStats
 
     @classmethod
-    def open(cls, path: Path, fmap: FieldMap, label: Path, stats: dict) -> LogSource | None:
+    def open(cls, path: Path, fmap: FieldMap, label: Path) -> LogSource | None:
         """The log at ``path`` opened, or None when this source cannot read it exactly;
-        ``label`` names the log in errors; ``stats`` gets the read counters."""
+        ``label`` names the log in errors."""
         ...
 
     def counts(self) -> dict[str, int]:
@@ -51,7 +53,7 @@ class LogSource(Protocol):
         ...
 
     def batches(self, progress: Progress = None) -> Iterator[Batch]:
-        """The decoded samples, in log order; sets ``stats["messages"]`` at the end."""
+        """The decoded samples, in log order; ``stats`` is complete after the last."""
         ...
 
     def close(self) -> None: ...

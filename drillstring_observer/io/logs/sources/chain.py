@@ -56,15 +56,15 @@ def _is_witsml(path: Path) -> bool:
         return is_witsml_head(fh.read(4096))
 
 
-def open_chain(paths: tuple[Path, ...], fmap: FieldMap, label: Path, stats: dict, open_one) -> TableSource:
-    """The files as one table log (``open_one(path, fmap, label, stats)`` opens a single file)."""
+def open_chain(paths: tuple[Path, ...], fmap: FieldMap, label: Path, open_one) -> TableSource:
+    """The files as one table log (``open_one(path, fmap, label)`` opens a single file)."""
     files = sorted(paths, key=witsml_order)
     if all(_is_witsml(p) for p in files):
-        return WitsmlSource(WitsmlTable(list(files), label), fmap, label, stats)
+        return WitsmlSource(WitsmlTable(list(files), label), fmap, label)
     tables: list[Table] = []
     try:
         for p in files:
-            src = open_one(p, fmap, p, {})
+            src = open_one(p, fmap, p)
             table = getattr(src, "table", None)
             if table is None:
                 src.close()
@@ -80,4 +80,4 @@ def open_chain(paths: tuple[Path, ...], fmap: FieldMap, label: Path, stats: dict
         for t in tables:
             t.close()
         raise
-    return ChainedSource(ChainedTable(tables), fmap, label, stats)
+    return ChainedSource(ChainedTable(tables), fmap, label)

@@ -154,7 +154,7 @@ class CsvSource(TableSource):
     kind: ClassVar[str] = "csv"
 
     @classmethod
-    def open(cls, path: Path, fmap: FieldMap, label: Path, stats: dict) -> CsvSource | None:
+    def open(cls, path: Path, fmap: FieldMap, label: Path) -> CsvSource | None:
         if path.is_dir():
             return None
         named = path.suffix.lower() in TEXT_SUFFIXES
@@ -173,4 +173,4 @@ class CsvSource(TableSource):
             if named:
                 raise BagError(f"{label}: not a CSV: the first line has no delimiter (, ; or tab)")
             return None
-        return cls(CsvTable(path, label, text), fmap, label, stats)
+        return cls(CsvTable(path, label, text), fmap, label)

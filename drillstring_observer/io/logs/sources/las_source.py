@@ -82,10 +82,10 @@ class LasSource(TableSource):
     kind: ClassVar[str] = "las"
 
     @classmethod
-    def open(cls, path: Path, fmap: FieldMap, label: Path, stats: dict) -> LasSource | None:
+    def open(cls, path: Path, fmap: FieldMap, label: Path) -> LasSource | None:
         if path.is_dir():
             return None
         with open(path, "rb") as fh:
             if not _is_las_head(fh.read(4096)):
                 return None
-        return cls(LasTable(path, label), fmap, label, stats)
+        return cls(LasTable(path, label), fmap, label)

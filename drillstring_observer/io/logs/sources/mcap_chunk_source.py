@@ -13,6 +13,7 @@ from typing import ClassVar
 from drillstring_observer.io.logs import mcap_chunks
 from drillstring_observer.io.logs.decode import Bucket, Decoder, decode_all
 from drillstring_observer.io.logs.field_map import FieldMap
+from drillstring_observer.io.logs.read_stats import SourceStats
 from drillstring_observer.io.logs.sources import base
 from drillstring_observer.io.logs.sources.base import Batch, CorruptRead, Progress
 from drillstring_observer.io.logs.sources.rosbags_source import Selection, opened_selection
@@ -30,15 +31,15 @@ class McapChunkSource:
 
     kind: ClassVar[str] = "chunks"
 
-    def __init__(self, reader, sel: Selection, plan: list, fmap: FieldMap, label: Path, stats: dict) -> None:
+    def __init__(self, reader, sel: Selection, plan: list, fmap: FieldMap, label: Path) -> None:
         self.reader = reader
         self.sel = sel
         self.plan = plan
-        self.stats = stats
-        self.decoder = Decoder(reader, fmap, label, stats)
+        self.stats = SourceStats(self.kind)
+        self.decoder = Decoder(reader, fmap, label, self.stats)
 
     @classmethod
-    def open(cls, path: Path, fmap: FieldMap, label: Path, stats: dict) -> McapChunkSource | None:
+    def open(cls, path: Path, fmap: FieldMap, label: Path) -> McapChunkSource | None:
         if not _may_be_mcap(path):
             return None
         reader, sel = opened_selection(path, fmap, label)
@@ -50,7 +51,7 @@ class McapChunkSource:
         if plan is None:
             reader.close()  # the next source opens it again: only for MCAP logs the chunk reader declines
             return None
-        return cls(reader, sel, plan, fmap, label, stats)
+        return cls(reader, sel, plan, fmap, label)
 
     def counts(self) -> dict[str, int]:
         return self.sel.counts
@@ -74,8 +75,7 @@ class McapChunkSource:
                     progress(k, total)
         except mcap_chunks.CorruptChunk as err:
             raise CorruptRead(str(err)) from None
-        self.stats["messages"] = k
-        self.stats["reader"] = self.kind
+        self.stats.messages = k
         yield Batch(decode_all(self.decoder, buckets, sel.by_topic), final=True)
 
     def close(self) -> None:

@@ -10,6 +10,7 @@ from typing import ClassVar
 
 from drillstring_observer.io.logs.decode import Bucket, Decoder, decode_all
 from drillstring_observer.io.logs.field_map import FieldMap, SignalSpec
+from drillstring_observer.io.logs.read_stats import SourceStats
 from drillstring_observer.io.logs.sources import base
 from drillstring_observer.io.logs.sources.base import Batch, CorruptRead, Progress
 from drillstring_sim.errors import BagError
@@ -93,22 +94,21 @@ class RosbagsSource:
 
     kind: ClassVar[str] = "rosbags"
 
-    def __init__(self, reader, sel: Selection, fmap: FieldMap, label: Path, stats: dict) -> None:
+    def __init__(self, reader, sel: Selection, fmap: FieldMap, label: Path) -> None:
         self.reader = reader
         self.sel = sel
-        self.stats = stats
-        self.decoder = Decoder(reader, fmap, label, stats)
+        self.stats = SourceStats(self.kind)
+        self.decoder = Decoder(reader, fmap, label, self.stats)
 
     @classmethod
-    def open(cls, path: Path, fmap: FieldMap, label: Path, stats: dict) -> RosbagsSource:
+    def open(cls, path: Path, fmap: FieldMap, label: Path) -> RosbagsSource:
         reader, sel = opened_selection(path, fmap, label)
-        return cls(reader, sel, fmap, label, stats)
+        return cls(reader, sel, fmap, label)
 
     def counts(self) -> dict[str, int]:
         return self.sel.counts
 
     def batches(self, progress: Progress = None) -> Iterator[Batch]:
-        self.stats["reader"] = self.kind
         sel = self.sel
         buckets = {c.id: Bucket(c) for c in sel.conns}
         total = sel.total
@@ -131,7 +131,7 @@ class RosbagsSource:
                 held = 0
             if progress is not None and k % step == 0:
                 progress(k, total)
-        self.stats["messages"] = k
+        self.stats.messages = k
         yield Batch(decode_all(self.decoder, buckets, sel.by_topic), final=True)
 
     def close(self) -> None:

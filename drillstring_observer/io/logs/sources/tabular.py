@@ -19,6 +19,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from drillstring_observer.io.logs.field_map import FieldMap, SignalSpec, TimeIndex
+from drillstring_observer.io.logs.read_stats import SourceStats
 from drillstring_observer.io.logs.sources.base import Batch, Progress
 from drillstring_observer.io.units import conversion
 from drillstring_sim.errors import BagError, ConfigError
@@ -142,14 +143,14 @@ class TableSource:
 
     kind: ClassVar[str] = "table"
 
-    def __init__(self, table: Table, fmap: FieldMap, label: Path, stats: dict) -> None:
+    def __init__(self, table: Table, fmap: FieldMap, label: Path) -> None:
         if not fmap.tabular:
             table.close()
             raise BagError(
                 f"{label}: a {table.kind} log needs a map with its time column (time: {{column: ...}}) "
                 "and signal columns (column: ...)"
             )
-        self.table, self.label, self.stats = table, label, stats
+        self.table, self.label, self.stats = table, label, SourceStats(table.kind)
         try:
             self._resolve(fmap)
         except BaseException:
@@ -189,7 +190,6 @@ class TableSource:
 
     def batches(self, progress: Progress = None) -> Iterator[Batch]:
         st = self.stats
-        st["reader"] = self.table.kind
         skipped: Counter[str] = Counter()
         last = np.iinfo(np.int64).min
         rows = 0
@@ -211,10 +211,10 @@ class TableSource:
             yield Batch(out)
             if progress is not None:
                 progress(rows, max(rows, self.table.estimate()))
-        st["messages"] = rows
+        st.messages = rows
         skipped.update(self.table.skipped)
-        st["skipped_messages"] += sum(skipped.values())
-        st["skipped_rows"] = {k: v for k, v in skipped.items() if v}
+        st.skipped_messages += sum(skipped.values())
+        st.skipped_rows = {k: v for k, v in skipped.items() if v}
         yield Batch({}, final=True)
 
     def close(self) -> None:

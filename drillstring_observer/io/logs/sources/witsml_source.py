@@ -196,7 +196,7 @@ class WitsmlSource(TableSource):
     kind: ClassVar[str] = "witsml"
 
     @classmethod
-    def open(cls, path: Path, fmap: FieldMap, label: Path, stats: dict) -> WitsmlSource | None:
+    def open(cls, path: Path, fmap: FieldMap, label: Path) -> WitsmlSource | None:
         if path.is_dir():
             if (path / "metadata.yaml").exists() or any(path.glob("*.mcap")) or any(path.glob("*.db3")):
                 return None
@@ -207,4 +207,4 @@ class WitsmlSource(TableSource):
         files = files_of(path)
         if not files:
             return None
-        return cls(WitsmlTable(files, label), fmap, label, stats)
+        return cls(WitsmlTable(files, label), fmap, label)
