@@ -198,7 +198,7 @@ def test_chunked_analysis_does_not_depend_on_the_chunk(bag, tmp_path):
     import numpy as np
     from mcap.reader import make_reader
 
-    from drillstring_observer.core.analysis.analyzer import AnalysisConfig, analyze
+    from drillstring_observer.core.analysis import AnalysisConfig, analyze
     from drillstring_observer.io.logs.reader import default_map, read_signals
     from drillstring_observer.io.outputs import summary_dict
     from drillstring_observer.io.pipeline import run_analysis
@@ -249,7 +249,7 @@ def test_memory_does_not_grow_with_the_log(tmp_path, monkeypatch):
     monkeypatch.setattr(sources, "BATCH", 3000)
     monkeypatch.setattr(report, "RESULTS_CHUNK", 64 * 1024)
 
-    from drillstring_observer.core.analysis.analyzer import AnalysisConfig
+    from drillstring_observer.core.analysis import AnalysisConfig
     from drillstring_observer.io.logs.reader import default_map
     from drillstring_observer.io.pipeline import run_analysis
     from drillstring_sim.core.params import DrillStringParams

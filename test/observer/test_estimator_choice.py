@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drillstring_observer.core.analysis.analyzer import AnalysisConfig, Signals, analyze
+from drillstring_observer.core.analysis import AnalysisConfig, Signals, analyze
 from drillstring_observer.core.estimation.design import design_observer
 from drillstring_observer.core.smoothing.choice import JUMP_LIMITS, choose, edge_jump, jump_limit
 from drillstring_sim.core.params import DrillStringParams

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from drillstring_observer.core.analysis.analyzer import Signals
+from drillstring_observer.core.analysis import Signals
 from drillstring_observer.io.logs.field_map import TimeIndex, parse_map
 from drillstring_sim.errors import ConfigError
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from helpers import ROOT
 
-from drillstring_observer.core.analysis.analyzer import AnalysisConfig, analyze
+from drillstring_observer.core.analysis import AnalysisConfig, analyze
 from drillstring_observer.io.logs.reader import load_map, read_signals
 from drillstring_observer.io.outputs.report import (
     write_estimates_csv,

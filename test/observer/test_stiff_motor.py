@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from drillstring_observer.core.analysis.analyzer import AnalysisConfig, Signals, analyze
+from drillstring_observer.core.analysis import AnalysisConfig, Signals, analyze
 from drillstring_observer.core.estimation.augmented import augmented_system
 from drillstring_observer.core.estimation.design import design_observer
 from drillstring_observer.core.estimation.discretise import van_loan
