@@ -15,16 +15,8 @@ import numpy as np
 
 from drillstring_observer.core.estimation import StreamingObserver
 from drillstring_observer.core.smoothing import FixedLagSmoother
-from drillstring_sim.errors import ConfigError, DrillstringError
+from drillstring_sim.errors import DrillstringError
 from drillstring_sim.ros import messages as M
-
-
-def check_lag(lag: float, design: str) -> None:
-    """Refuse a lag the node cannot serve (ConfigError naming the parameter)."""
-    if lag > 0.0 and design != "kalman":
-        raise ConfigError(
-            f"lag {lag:g} s needs design 'kalman' (the smoother uses its covariances), got design {design!r}"
-        )
 
 
 class LaggedOutput:

@@ -145,11 +145,11 @@ def level_and_message(
 ):
     """The status level and message, the most urgent first."""
     wrong = input_type_problems(node)
-    age = math.inf if node._last_rx is None else now - node._last_rx
-    power_age = math.inf if node._last_power is None else now - node._last_power
+    age = math.inf if node.rx.last_rx is None else now - node.rx.last_rx
+    power_age = math.inf if node.rx.last_power is None else now - node.rx.last_power
     if wrong:
         return DiagnosticStatus.ERROR, "wrong message type: " + "; ".join(wrong)
-    if node._last_rx is None:
+    if node.rx.last_rx is None:
         topics = [node.get_parameter("joint_states_topic").value] + (
             [node.get_parameter("power_topic").value] if node.variant == "current" else []
         )
@@ -185,7 +185,7 @@ def observer_status(node, h: ObserverHealth, name: str) -> DiagnosticStatus:
     h.resets_reported = resets
     cred = h.credibility()
     level, msg = level_and_message(node, h, now, cred, new_skips, new_resets)
-    age = math.inf if node._last_rx is None else now - node._last_rx
+    age = math.inf if node.rx.last_rx is None else now - node.rx.last_rx
     surface = h.rates.rate("surface", now)
     stamp_rate = h.rates.stamp_rate("surface", now)
     values = {

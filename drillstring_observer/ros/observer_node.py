@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import math
 import time
-from collections import Counter, deque
+from collections import Counter
+from dataclasses import dataclass
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
@@ -22,20 +22,14 @@ from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import Header
 
 from drillstring_observer.core.advice import Advice
-from drillstring_observer.core.detection import SEVERITIES, DetectorConfig, Event, StreamingDetector
-from drillstring_observer.core.estimation import (
-    KalmanTuning,
-    ObserverOptions,
-    StreamingObserver,
-    design_observer,
-    parse_poles,
-)
+from drillstring_observer.core.detection import SEVERITIES, Event
+from drillstring_observer.core.live import LiveChain, LiveConfig, LiveSample, StampPairer
 from drillstring_observer.io.outputs import event_message, event_values
 from drillstring_observer.ros.advisor import Advisor
-from drillstring_observer.ros.lagged_output import LaggedOutput, check_lag
+from drillstring_observer.ros.lagged_output import LaggedOutput
 from drillstring_observer.ros.observer_health import ObserverHealth, observer_status
-from drillstring_observer.ros.observer_params import DETECTOR_PARAMS, KALMAN_PARAMS, NODE_NAME, OBSERVER_PARAMS
-from drillstring_sim.errors import ConfigError, DrillstringError
+from drillstring_observer.ros.observer_params import NODE_NAME, OBSERVER_PARAMS
+from drillstring_sim.errors import DrillstringError
 from drillstring_sim.io import topics as T
 from drillstring_sim.io.config import load_params
 from drillstring_sim.ros import messages as M
@@ -45,10 +39,32 @@ PARAMS = OBSERVER_PARAMS
 STATE_DOC = "position[] holds, in order: twist ϕ [rad], top speed Ωt [rad/s], bit speed Ωb [rad/s], current i [A] (current variant only), torque-on-bit Tob [N·m]"
 
 
+@dataclass
+class Reception:
+    """What the node received: messages of both topics, and when (monotonic s) the newest of any
+    topic and of the power topic came (None: nothing yet)."""
+
+    received: int = 0
+    last_rx: float | None = None
+    last_power: float | None = None
+
+
+class Publishers:
+    """The node's publishers, one per output topic."""
+
+    def __init__(self, node: Node) -> None:
+        self.bit = node.create_publisher(JointState, T.ESTIMATE_BIT, RELIABLE)
+        self.smoothed = node.create_publisher(JointState, T.ESTIMATE_BIT_SMOOTHED, RELIABLE)  # used when lag > 0
+        self.state = node.create_publisher(JointState, T.ESTIMATE_STATE, RELIABLE)
+        self.events = node.create_publisher(DiagnosticArray, T.STICK_SLIP, LATCHED)
+        self.status = node.create_publisher(JointState, T.STICK_SLIP_STATUS, LATCHED_LAST)
+        self.diag = node.create_publisher(DiagnosticArray, T.DIAGNOSTICS, RELIABLE)
+
+
 class ObserverNode(Node):
-    # window statistics the node keeps: it reads only the newest (a block's, every 1/8 period or 32 samples),
-    # and a detector that kept them all grew by ~30 a second at 1 kHz, ~500 MB a day
-    KEPT_STATS = 4096
+    """Messages in, ``LiveSample``s to the core's ``LiveChain``, estimates and events out. Its
+    configuration is one ``LiveConfig`` of the parameter table's values; a parameter set builds
+    a new chain (the state re-initialised), refused whole when the core refuses it."""
 
     def __init__(
         self,
@@ -61,79 +77,85 @@ class ObserverNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         PARAMS.declare(self, {"design": design, "poles": poles, "variant": variant, "params_file": params_file})
         self.health = ObserverHealth()
-        self.pub_smoothed = self.create_publisher(JointState, T.ESTIMATE_BIT_SMOOTHED, RELIABLE)  # used when lag > 0
+        self.pubs = Publishers(self)
+        self.rx = Reception()
+        self.msg_skipped: Counter[str] = Counter()  # messages that were not a sample (unknown joint, bad layout)
+        self.pairer = StampPairer(self._tolerance_ns())
+        self.published = 0  # estimates published
         self._build(self._values({}))
-        self.skipped: Counter[str] = Counter()
-        self.unpaired = 0
-        self.received = 0
-        self.published = 0
-        self._last_rx: float | None = None
-        self._last_power: float | None = None
-        self._last_stamp: int | None = None
-        self._pending_top: deque = deque()
-        self._pending_power: deque = deque()
-        self.pub_bit = self.create_publisher(JointState, T.ESTIMATE_BIT, RELIABLE)
-        self.pub_state = self.create_publisher(JointState, T.ESTIMATE_STATE, RELIABLE)
-        self.pub_events = self.create_publisher(DiagnosticArray, T.STICK_SLIP, LATCHED)
-        self.pub_status = self.create_publisher(JointState, T.STICK_SLIP_STATUS, LATCHED_LAST)
-        self.pub_diag = self.create_publisher(DiagnosticArray, T.DIAGNOSTICS, RELIABLE)
         qos = sensor_qos(bool(self.get_parameter("reliable_input").value))
-        self.sub_top = self.create_subscription(
-            JointState, self.get_parameter("joint_states_topic").value, self._on_top, qos
+        self.subs = (
+            self.create_subscription(JointState, self.get_parameter("joint_states_topic").value, self._on_top, qos),
+            self.create_subscription(BatteryState, self.get_parameter("power_topic").value, self._on_power, qos),
+            self.create_subscription(WrenchStamped, T.WEIGHT_ON_BIT, self._on_wob, qos),
         )
-        self.sub_power = self.create_subscription(
-            BatteryState, self.get_parameter("power_topic").value, self._on_power, qos
-        )
-        self.sub_wob = self.create_subscription(WrenchStamped, T.WEIGHT_ON_BIT, self._on_wob, qos)
         self.advisor = Advisor()
-        self._voltage = self._wob = math.nan  # the operating point the advice is for (V, kg)
+        self.point = [math.nan, math.nan]  # the operating point the advice is for (V, kg)
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
-        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self.diag_timer = self.create_timer(1.0, self._diagnostics, clock=self._wall)
-        self.status_timer = self.create_timer(1.0, self._status, clock=self._wall)
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.ticks = (
+            self.create_timer(1.0, self._diagnostics, clock=wall),
+            self.create_timer(1.0, self._status, clock=wall),
+        )
         self.get_logger().info(f"observer {self.design.label} ({self.variant}) ready")
+
+    # ------------------------------------------------------------------ what the health report reads
+    @property
+    def variant(self) -> str:
+        return self.chain.cfg.variant.value
+
+    @property
+    def design(self):
+        return self.chain.design
+
+    @property
+    def observer(self):
+        return self.chain.observer
+
+    @property
+    def detector(self):
+        return self.chain.detector
+
+    @property
+    def params(self):
+        return self.chain.params
+
+    @property
+    def sensor_timeout(self) -> float:
+        return self.chain.cfg.sensor_timeout
+
+    @property
+    def skipped(self) -> Counter[str]:
+        return self.msg_skipped + self.chain.skipped
+
+    @property
+    def unpaired(self) -> int:
+        return self.pairer.unpaired
+
+    @property
+    def received(self) -> int:
+        return self.rx.received
 
     # ------------------------------------------------------------------ configuration
     def _values(self, changes: dict) -> dict:
-        names = (
-            "design",
-            "poles",
-            "variant",
-            "params_file",
-            "sensor_timeout",
-            "sample_period",
-            "lag",
-            *KALMAN_PARAMS,
-            *DETECTOR_PARAMS,
-        )
-        vals = {n: self.get_parameter(n).value for n in names}
+        """Every parameter's value by the table's names, with ``changes`` over them."""
+        vals = {n: self.get_parameter(n).value for n in PARAMS.specs}
         vals.update(changes)
         return vals
 
-    def _make(self, v: dict):
-        """Core objects from parameter values; raises DrillstringError with the reason."""
-        if v["variant"] not in ("current", "torque"):
-            raise ConfigError(f"variant must be 'current' or 'torque', got {v['variant']!r}")
-        params = load_params(v["params_file"] or None)
-        parse_poles(v["poles"], 5 if v["variant"] == "current" else 4)  # refuse a bad pole list even while unused
-        check_lag(float(v["lag"]), v["design"])
-        tuning = KalmanTuning(**{n: float(v[n]) or None for n in KALMAN_PARAMS})  # 0: the rig's default
-        design = design_observer(params, v["design"], v["poles"], v["variant"], tuning)
-        det_cfg = DetectorConfig(**{n: float(v[n]) for n in DETECTOR_PARAMS}, timeout=float(v["sensor_timeout"]))
-        opts = ObserverOptions(sample_period=float(v["sample_period"]) or None, timeout=float(v["sensor_timeout"]))
-        return params, design, det_cfg, opts
+    def _make(self, v: dict) -> LiveChain:
+        """The chain of parameter values; raises DrillstringError with the reason."""
+        cfg = LiveConfig.from_values(v)
+        return LiveChain(load_params(v["params_file"] or None), cfg)
 
     def _build(self, v: dict) -> None:
-        params, design, det_cfg, opts = self._make(v)
-        self.params, self.design, self.variant = params, design, v["variant"]
-        self.observer = StreamingObserver(design, params, opts, warm=True)
-        self.lagged = LaggedOutput(self.pub_smoothed, self.observer, float(v["lag"]), self.get_logger())
-        self.detector = StreamingDetector(det_cfg)
-        self._n_events = 0
-        self.sensor_timeout = float(v["sensor_timeout"])
-        self.pair_tolerance_ns = int(self.get_parameter("pair_tolerance").value * 1e9)
+        self.chain = self._make(v)
+        self.lagged = LaggedOutput(self.pubs.smoothed, self.chain.observer, self.chain.cfg.lag, self.get_logger())
         self.health.new_estimator()
+
+    def _tolerance_ns(self) -> int:
+        return int(self.get_parameter("pair_tolerance").value * 1e9)
 
     def _validate(self, params) -> SetParametersResult:
         res = PARAMS.validate(params)
@@ -150,135 +172,109 @@ class ObserverNode(Node):
         if names - {"pair_tolerance"}:
             self._build(self._values({}))
             self.get_logger().info(
-                f"reconfigured ({', '.join(sorted(names))}): observer {self.design.label} ({self.variant}), state re-initialised"
+                f"reconfigured ({', '.join(sorted(names))}): observer {self.design.label} ({self.variant}), "
+                "state re-initialised"
             )
-        self.pair_tolerance_ns = int(self.get_parameter("pair_tolerance").value * 1e9)
+        self.pairer.tolerance_ns = self._tolerance_ns()
 
     # ------------------------------------------------------------------ input
     def _on_top(self, msg: JointState) -> None:
         t = M.stamp_ns(msg.header.stamp)
         self._received("surface", t)
+        torque_variant = self.variant == "torque"
         try:
             idx = list(msg.name).index(T.TOP_JOINT) if msg.name else 0
             speed = float(msg.velocity[idx])
-            self.health.saw_joint_state(msg, idx, self._last_rx)
-            torque = float(msg.effort[idx]) if self.variant == "torque" else math.nan
+            self.health.saw_joint_state(msg, idx, self.rx.last_rx)
+            torque = float(msg.effort[idx]) if torque_variant else math.nan
             top_angle = float(msg.position[idx]) if len(msg.position) > idx else math.nan
         except ValueError:
-            self.skipped["unknown_joint"] += 1
+            self.msg_skipped["unknown_joint"] += 1
             return
         except (IndexError, TypeError):
-            self.skipped["bad_joint_state"] += 1
+            self.msg_skipped["bad_joint_state"] += 1
             return
-        if self.variant == "torque":
-            self._process(t, torque, (speed,), top_angle, speed)
+        if torque_variant:
+            self._process(LiveSample(t, torque, (speed,), top_angle, speed))
             return
-        self._pair(self._pending_top, self._pending_power, (t, speed, top_angle), top=True)
+        sample = self.pairer.top(t, speed, top_angle)
+        if sample is not None:
+            self._process(sample)
 
     def close(self) -> None:
         """Stop the advisor's background work (the process helpers call it before destroy)."""
         self.advisor.close()
 
     def _on_wob(self, msg: WrenchStamped) -> None:
-        self._wob = float(msg.wrench.force.z) / self.params.g
+        self.point[1] = float(msg.wrench.force.z) / self.params.g
 
     def _on_power(self, msg: BatteryState) -> None:
         if self.variant == "torque":
             return
-        self._received("power", M.stamp_ns(msg.header.stamp))
-        self._last_power = self._last_rx
-        self._voltage = float(msg.voltage)
-        self._pair(
-            self._pending_power,
-            self._pending_top,
-            (M.stamp_ns(msg.header.stamp), float(msg.voltage), float(msg.current)),
-            top=False,
-        )
-
-    def _pair(self, mine: deque, other: deque, item: tuple, top: bool) -> None:
-        t = item[0]
-        while other and other[0][0] < t - self.pair_tolerance_ns:
-            other.popleft()
-            self.unpaired += 1
-        if other and abs(other[0][0] - t) <= self.pair_tolerance_ns:
-            partner = other.popleft()
-            js, pw = (item, partner) if top else (partner, item)
-            self._process(js[0], pw[1], (js[1], pw[2]), js[2], js[1])
-            return
-        mine.append(item)
-        while len(mine) > 1000:
-            mine.popleft()
-            self.unpaired += 1
+        t = M.stamp_ns(msg.header.stamp)
+        self._received("power", t)
+        self.rx.last_power = self.rx.last_rx
+        self.point[0] = float(msg.voltage)
+        sample = self.pairer.power(t, float(msg.voltage), float(msg.current))
+        if sample is not None:
+            self._process(sample)
 
     def _received(self, topic: str, stamp_ns: int) -> None:
         now = time.monotonic()
-        self.received += 1  # messages, both topics
-        self._last_rx = now
+        self.rx.received += 1  # messages, both topics
+        self.rx.last_rx = now
         self.health.rates.add(topic, now, stamp_ns)
 
     # ------------------------------------------------------------------ core
-    def _process(self, t_ns: int, u: float, y: tuple, top_angle: float, speed: float) -> None:
-        try:
-            z = self.observer.step(t_ns, u, y)
-        except (DrillstringError, ValueError, np.linalg.LinAlgError) as err:
-            self.skipped["design_error"] += 1
-            self.get_logger().error(f"sample at {t_ns * 1e-9:.3f} s not estimated: {err}", throttle_duration_sec=5.0)
-            return
-        self._last_stamp = t_ns
+    def _process(self, s: LiveSample) -> None:
+        z = self.chain.step(s)
         if z is None:
+            if self.chain.error is not None:
+                self.get_logger().error(self.chain.error, throttle_duration_sec=5.0)
             return
-        if not np.all(np.isfinite(z)):  # cannot happen with finite input; never publish it
-            self.skipped["nonfinite_estimate"] += 1
-            self.observer.reset()
-            return
-        self.health.innovation(self.observer, t_ns, u, y, z)
+        self.health.innovation(self.chain.observer, s.t_ns, s.u, s.y, z)
         names = self.design.system.state_names
-        hdr = M.header(t_ns)
-        wb, tob, twist = float(z[names.index("bit_speed")]), float(z[-1]), float(z[0])
-        self.pub_bit.publish(M.bit_joint_state(hdr, top_angle - twist, wb, tob))
-        self.lagged.push(t_ns, u, z, top_angle)
-        if self.pub_state.get_subscription_count():  # the full state is for debugging: skip it unheard
-            self.pub_state.publish(JointState(header=hdr, name=list(names), position=[float(v) for v in z]))
+        hdr = M.header(s.t_ns)
+        wb, tob, twist = float(z[self.chain.bit]), float(z[-1]), float(z[0])
+        self.pubs.bit.publish(M.bit_joint_state(hdr, s.top_angle - twist, wb, tob))
+        self.lagged.push(s.t_ns, s.u, z, s.top_angle)
+        if self.pubs.state.get_subscription_count():  # the full state is for debugging: skip it unheard
+            self.pubs.state.publish(JointState(header=hdr, name=list(names), position=[float(v) for v in z]))
         self.published += 1
-        self.detector.step(t_ns, wb, speed)
         self._publish_events()
 
     def _publish_events(self) -> None:
         """The detector's new events on /drillstring/stick_slip (with the advice while stick-slip
         lasts), and on the console."""
-        new = self.detector.events[self._n_events :]
-        self._n_events = len(self.detector.events)
+        new = self.chain.new_events()
         if not new:
             return
         advice = self.advisor.current()
         status = [event_status(e, advice if e.severity != "none" else None) for e in new]
-        self.pub_events.publish(DiagnosticArray(header=M.header(int(round(new[-1].time * 1e9))), status=status))
+        self.pubs.events.publish(DiagnosticArray(header=M.header(int(round(new[-1].time * 1e9))), status=status))
         for e in new:
             tail = f"; advice: {advice.text()}" if advice is not None and e.severity != "none" else ""
             self.get_logger().info(event_message(e)[1] + f" at {e.time:.1f} s{tail}")
 
     def _status(self) -> None:
         """The stick-slip status at 1 Hz of wall time (numbers Foxglove can plot; NaN while unknown)."""
-        self.detector.flush()  # the detector gathers a few samples before it looks at them
-        if len(self.detector.stats) > 2 * self.KEPT_STATS:
-            del self.detector.stats[: -self.KEPT_STATS]  # in place: the detector appends to this list
+        det = self.detector
+        det.flush()  # the detector gathers a few samples before it looks at them
         if self.variant == "current" and self.get_parameter("advice").value:
-            self.advisor.update(self.params, self._voltage, self._wob)  # computed ahead, in the background
+            self.advisor.update(self.params, *self.point)  # computed ahead, in the background
         self._publish_events()
-        st = self.detector.latest
+        st = det.latest
         nan = math.nan
         values = (
             (nan, nan, nan, nan, nan)
             if st is None
             else (st.ssi, st.stick_fraction, st.period, st.min_bit_speed, st.max_bit_speed)
         )
-        level = float(SEVERITIES.index(self.detector.severity))
-        t_ns = int(round(st.time * 1e9)) if st is not None else (self._last_stamp or 0)
+        level = float(SEVERITIES.index(det.severity))
+        t_ns = int(round(st.time * 1e9)) if st is not None else (self.chain.last_stamp or 0)
         adv = self.advisor.current()
-        extra = (
-            (nan, nan) if adv is None or self.detector.severity == "none" else (adv.motor_voltage, adv.weight_on_bit)
-        )
-        self.pub_status.publish(
+        extra = (nan, nan) if adv is None or det.severity == "none" else (adv.motor_voltage, adv.weight_on_bit)
+        self.pubs.status.publish(
             JointState(header=M.header(t_ns), name=list(T.STATUS_FIELDS), position=[*map(float, values), level, *extra])
         )
 
@@ -286,7 +282,7 @@ class ObserverNode(Node):
     def _diagnostics(self) -> None:
         """The node's health on /diagnostics (``observer_health``)."""
         st = observer_status(self, self.health, f"{NODE_NAME}: observer")
-        self.pub_diag.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()), status=[st]))
+        self.pubs.diag.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()), status=[st]))
 
 
 def event_status(e: Event, advice: Advice | None = None) -> DiagnosticStatus:

@@ -34,9 +34,6 @@ def _presets() -> str:
     return ", ".join(f"`{k}` ({' '.join(f'{p:g}' for p in v)})" for k, v in POLE_PRESETS.items())
 
 
-KALMAN_PARAMS = ("speed_std", "current_std", "torque_std", "tob_walk")
-DETECTOR_PARAMS = tuple(SETTABLE)  # the detector's settable constants, one parameter each
-
 OBSERVER_PARAMS = ParamTable(
     NODE_NAME,
     [

@@ -137,7 +137,7 @@ def test_smoothed_topic_is_recorded_left_out_by_replay_and_ignored_by_analyze(ct
             lambda: (
                 (rec.discover() or True)
                 and SMOOTHED in {k for k, v in rec.subs.items() if v}
-                and nodes[1].pub_smoothed.get_subscription_count() >= 2
+                and nodes[1].pubs.smoothed.get_subscription_count() >= 2
             ),
             60.0,
         )

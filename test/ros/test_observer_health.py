@@ -205,28 +205,24 @@ def test_live_credibility_of_a_noisy_stream(ctx, design, level, credible):
 
 def test_the_live_node_keeps_a_bounded_number_of_window_statistics(ctx):
     """A node runs for weeks: the detector's window statistics (one a block) are cut to the newest
-    ``KEPT_STATS`` at the 1 Hz status, and the status goes on reading the newest."""
+    ``KEPT_STATS`` (the detector bounds them itself), and the status goes on reading the newest."""
+    from drillstring_observer.core.live import LiveSample
     from drillstring_observer.ros.observer_node import ObserverNode
 
     obs = ObserverNode(context=ctx, parameter_overrides=[Parameter("sample_period", value=0.001)])
-    obs.KEPT_STATS = 16
+    obs.detector.KEPT_STATS = 16
     traj = trajectory("voltage-step", rate=100.0)
     try:
         for k in range(20000):  # 20 s at 1 kHz: hundreds of blocks
             i = k % traj.t.size
-            obs._process(
-                k * 1_000_000,
-                125.0,
-                (float(traj.surface_speed[i]), float(traj.motor_current[i])),
-                0.0,
-                float(traj.surface_speed[i]),
-            )
+            speed = float(traj.surface_speed[i])
+            obs._process(LiveSample(k * 1_000_000, 125.0, (speed, float(traj.motor_current[i])), 0.0, speed))
             if k % 1000 == 999:
                 obs._status()
-                assert len(obs.detector.stats) <= 2 * obs.KEPT_STATS + 1000
+                assert len(obs.detector.stats) <= 2 * obs.detector.KEPT_STATS + 1000
         newest = obs.detector.stats[-1]
         obs._status()
-        assert len(obs.detector.stats) <= 2 * obs.KEPT_STATS and obs.detector.latest is obs.detector.stats[-1]
+        assert len(obs.detector.stats) <= 2 * obs.detector.KEPT_STATS and obs.detector.latest is obs.detector.stats[-1]
         assert obs.detector.stats[-1].time >= newest.time
     finally:
         obs.close()

@@ -115,7 +115,7 @@ def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
         open_gate(
             ex,
             probe,
-            [obs.sub_top, obs.sub_power, obs.sub_wob],
+            list(obs.subs),
             {T.SURFACE_JOINT_STATES: JointState, T.MOTOR_POWER: BatteryState, T.WEIGHT_ON_BIT: WrenchStamped},
         )
         assert spin_until(ex, lambda: replay.poll() is not None and len(est) >= SAMPLES, 600.0), (

@@ -248,6 +248,9 @@ class StreamingDetector(BatchDetector):
 
     BUFFER = 16
     BUFFER_S = 0.1
+    # window statistics kept: a live reader needs only the newest (a block's, every 1/8 period or 32
+    # samples); kept all, they grew by ~30 a second at 1 kHz, ~500 MB a day
+    KEPT_STATS = 4096
 
     def __init__(self, cfg: DetectorConfig | None = None) -> None:
         super().__init__(cfg)
@@ -263,6 +266,8 @@ class StreamingDetector(BatchDetector):
             t, b, s = zip(*self._buf)
             self._buf = []
             self.feed(np.array(t, dtype=np.int64), np.array(b), np.array(s))
+            if len(self.stats) > 2 * self.KEPT_STATS:
+                del self.stats[: -self.KEPT_STATS]  # in place: the classifier appends to this list
 
     def finish(self, stuck: np.ndarray | None = None) -> DetectorResult:
         self.flush()

@@ -35,6 +35,7 @@ import numpy as np
 
 from drillstring_observer.core.estimation import ObserverDesign, ObserverOptions, StreamingObserver
 from drillstring_observer.core.smoothing.rts import backward_observer, smooth_segment
+from drillstring_sim.errors import ConfigError
 
 
 def unrolled(design: ObserverDesign, dt: float, m: int) -> np.ndarray:
@@ -236,3 +237,12 @@ def fixed_lag_run(
             take(fl.follow(obs, t, uk, z))
     take(fl.flush())
     return out
+
+
+def check_lag(lag: float, design: str) -> None:
+    """Refuse a lag the fixed-lag smoother cannot serve (ConfigError naming the parameter): it
+    needs the Kalman design's covariances."""
+    if lag > 0.0 and design != "kalman":
+        raise ConfigError(
+            f"lag {lag:g} s needs design 'kalman' (the smoother uses its covariances), got design {design!r}"
+        )

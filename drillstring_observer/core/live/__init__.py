@@ -1,0 +1,10 @@
+"""The live observer's core: typed measurements, stamp pairing, one validated configuration and the
+estimation + detection chain the observer node runs sample by sample."""
+
+from __future__ import annotations
+
+from drillstring_observer.core.live.chain import LiveChain, Skip
+from drillstring_observer.core.live.config import LiveConfig
+from drillstring_observer.core.live.pairing import LiveSample, StampPairer
+
+__all__ = ["LiveChain", "LiveConfig", "LiveSample", "Skip", "StampPairer"]

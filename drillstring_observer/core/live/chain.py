@@ -1,0 +1,65 @@
+"""The live chain: the streaming observer and detector of one configuration, fed ``LiveSample``s;
+what it estimates, skips and detects (the node publishes it)."""
+
+from __future__ import annotations
+
+from collections import Counter
+from enum import Enum
+
+import numpy as np
+
+from drillstring_observer.core.detection import Event, StreamingDetector
+from drillstring_observer.core.estimation import StreamingObserver, design_observer
+from drillstring_observer.core.live.config import LiveConfig
+from drillstring_observer.core.live.pairing import LiveSample
+from drillstring_sim.core.params import DrillStringParams
+from drillstring_sim.errors import DrillstringError
+
+
+class Skip(str, Enum):
+    """Why a live sample gave no estimate (the node's ``skipped`` counts, on /diagnostics)."""
+
+    DESIGN_ERROR = "design_error"  # the observer refused the sample (its error is logged)
+    NONFINITE = "nonfinite_estimate"  # cannot happen with finite input; never published, state reset
+
+
+class LiveChain:
+    """The observer (warm: its off-nominal recursions computed ahead) and the detector of ``cfg``
+    on the rig ``params``. ``step`` gives the estimate of a sample (None while the observer
+    settles or skips it, with ``skipped`` counting why); ``new_events`` the events not yet handed out."""
+
+    def __init__(self, params: DrillStringParams, cfg: LiveConfig) -> None:
+        self.params, self.cfg = params, cfg
+        self.design = design_observer(params, cfg.design, cfg.poles, cfg.variant, cfg.tuning)
+        self.observer = StreamingObserver(self.design, params, cfg.options, warm=True)
+        self.detector = StreamingDetector(cfg.detector)
+        self.bit = self.design.system.state_names.index("bit_speed")
+        self.skipped: Counter[str] = Counter()
+        self.last_stamp: int | None = None  # of the newest sample the observer took
+        self._handed = 0
+
+    def step(self, s: LiveSample) -> np.ndarray | None:
+        """The estimate z of sample ``s`` (None when there is none); raises nothing for a bad
+        sample: a refused one is counted and ``error`` says why."""
+        self.error: str | None = None
+        try:
+            z = self.observer.step(s.t_ns, s.u, s.y)
+        except (DrillstringError, ValueError, np.linalg.LinAlgError) as err:
+            self.skipped[Skip.DESIGN_ERROR.value] += 1
+            self.error = f"sample at {s.t_ns * 1e-9:.3f} s not estimated: {err}"
+            return None
+        self.last_stamp = s.t_ns
+        if z is None:
+            return None
+        if not np.all(np.isfinite(z)):
+            self.skipped[Skip.NONFINITE.value] += 1
+            self.observer.reset()
+            return None
+        self.detector.step(s.t_ns, float(z[self.bit]), s.speed)
+        return z
+
+    def new_events(self) -> list[Event]:
+        """The detector's events since the last call."""
+        new = self.detector.events[self._handed :]
+        self._handed = len(self.detector.events)
+        return new
