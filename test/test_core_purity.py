@@ -103,3 +103,49 @@ def test_package_tops_hold_only_errors():
     for pkg in PACKAGES:
         names = sorted(p.name for p in (ROOT / pkg).glob("*.py"))
         assert set(names) <= {"__init__.py", "errors.py"}, f"{pkg}/ holds {names}"
+
+
+# which concept may import which, inside each layer (a subpackage not listed may import none of its layer)
+SUBPACKAGE_DEPS = {
+    "drillstring_observer.core": {
+        "estimation": set(),
+        "smoothing": {"estimation"},
+        "detection": set(),
+        "rig": set(),
+        "advice": set(),
+        "analysis": {"estimation", "smoothing", "detection"},
+        "live": {"estimation", "smoothing", "detection"},
+    },
+    "drillstring_observer.io": {
+        "logs": {"units"},
+        "outputs": {"units"},
+        "fleet": {"logs", "outputs", "pipeline", "units"},
+        "pipeline": {"logs", "outputs", "units"},
+        "import_bag": {"logs", "units"},
+        "units": set(),
+    },
+}
+
+
+def _subpackage_cases():
+    for layer in SUBPACKAGE_DEPS:
+        folder = ROOT / layer.replace(".", "/")
+        for path in sorted(folder.rglob("*.py")):
+            rel = path.relative_to(folder)
+            if rel.parts[0] != "__init__.py":
+                yield layer, path
+
+
+@pytest.mark.parametrize("layer,path", list(_subpackage_cases()), ids=lambda v: getattr(v, "name", v))
+def test_subpackages_import_only_the_concepts_below_them(layer, path):
+    """A concept's folder imports only the concepts the table puts below it (no loops, a
+    direction a reader can follow): e.g. smoothing uses estimation, analysis uses both."""
+    folder = ROOT / layer.replace(".", "/")
+    own = path.relative_to(folder).parts[0].removesuffix(".py")
+    allowed = SUBPACKAGE_DEPS[layer].get(own)
+    assert allowed is not None, f"{layer}.{own} is not in SUBPACKAGE_DEPS: say what it may import"
+    for name in imports(path):
+        if not name.startswith(layer + "."):
+            continue
+        other = name[len(layer) + 1 :].split(".")[0]
+        assert other == own or other in allowed, f"{path.relative_to(ROOT)} imports {name} ({own} -> {other})"

@@ -96,3 +96,46 @@ def test_no_import_cycle():
 def test_no_private_name_imported_from_another_module():
     _, private = edges()
     assert private == []
+
+
+MAX_ATTRIBUTES = 15  # a class holding more is several concepts in one (configs as dataclasses excepted)
+
+
+def _is_dataclass(cls: ast.ClassDef) -> bool:
+    for d in cls.decorator_list:
+        target = d.func if isinstance(d, ast.Call) else d
+        if (isinstance(target, ast.Name) and target.id == "dataclass") or (
+            isinstance(target, ast.Attribute) and target.attr == "dataclass"
+        ):
+            return True
+    return False
+
+
+def _instance_attributes(cls: ast.ClassDef) -> set[str]:
+    names = set()
+    for fn in cls.body:
+        if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        for node in ast.walk(fn):
+            targets = []
+            if isinstance(node, ast.Assign):
+                targets = node.targets
+            elif isinstance(node, (ast.AugAssign, ast.AnnAssign)):
+                targets = [node.target]
+            for t in targets:
+                for el in t.elts if isinstance(t, ast.Tuple) else [t]:
+                    if isinstance(el, ast.Attribute) and isinstance(el.value, ast.Name) and el.value.id == "self":
+                        names.add(el.attr)
+    return names
+
+
+def test_no_class_holds_more_than_15_attributes():
+    """Every class but a dataclass (a configuration or a record) keeps at most 15 attributes."""
+    over = []
+    for name, (path, _) in sorted(modules().items()):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ClassDef) and not _is_dataclass(node):
+                attrs = _instance_attributes(node)
+                if len(attrs) > MAX_ATTRIBUTES:
+                    over.append(f"{name}.{node.name}: {len(attrs)} ({', '.join(sorted(attrs))})")
+    assert not over, "classes over the attribute budget:\n" + "\n".join(over)

@@ -83,7 +83,7 @@ def fine_model(M, design, params, h: float, cfg, m: int):
     """The ``StickModel`` over h/m for the coarse model M (same scaling, the coarse R), cached on M."""
     hit = M.fine.get(m)
     if hit is None:
-        hit = M.fine[m] = StickModel(design, params, h / m, cfg, M.mean_speed, M.mean_tob)
+        hit = M.fine[m] = StickModel.build(design, params, h / m, cfg, M.mean_speed, M.mean_tob)
         hit.R = M.R
         hit.Rall = hit.Rall.copy()
         hit.Rall[: M.ny, : M.ny] = M.R

@@ -7,7 +7,7 @@ the two pseudo-measurements of a stuck bit). ``smoother`` runs the passes over i
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -85,51 +85,87 @@ def stuck_mask(bit: np.ndarray, surface: np.ndarray, h: float, cfg: StickConfig)
     return st, period
 
 
+@dataclass(eq=False)  # identity: caches are keyed by the model
 class StickModel:
-    """The discrete model of the stick/slip-aware pass for one interval, scaled coordinates."""
+    """The discrete model of the stick/slip-aware pass for one interval, scaled coordinates
+    (``build``): the transition, input gains, the slide and stuck process noises, the breakaway
+    bump, the measurement and pseudo-measurement models, and the schedules and finer grids it
+    caches."""
 
-    def __init__(
-        self,
+    n: int
+    ny: int
+    Phi: np.ndarray
+    Ga: np.ndarray
+    Gb: np.ndarray
+    Q: tuple[np.ndarray, np.ndarray]  # slide, stuck
+    bump: np.ndarray
+    C: np.ndarray
+    R: np.ndarray
+    Hp: np.ndarray
+    Rp: np.ndarray
+    Hall: np.ndarray
+    Rall: np.ndarray
+    reuse_tol: float
+    mean_speed: float
+    mean_tob: float
+    templates: dict = field(
+        default_factory=dict
+    )  # covariance schedules of the edge refinement, by (edge, D[, pattern])
+    every: int = 1  # real measurements every this many rows (``fine``)
+    fine: dict = field(
+        default_factory=dict
+    )  # the models of the finer grids, by rows per interval (``fine.fine_model``)
+
+    @classmethod
+    def build(
+        cls,
         design: ObserverDesign,
         params: DrillStringParams,
         h: float,
         cfg: StickConfig,
         mean_speed: float,
         mean_tob: float,
-    ) -> None:
+    ) -> StickModel:
         sys_ = design.system
         s = sys_.state_scale
-        self.n, self.ny = sys_.n, sys_.ny
+        n, ny = sys_.n, sys_.ny
         Phi, (G1, G2), Qd, R = kalman_model(design, h)
         names = sys_.state_names
         ib, it, iphi = names.index("bit_speed"), names.index("torque_on_bit"), names.index("twist")
-        self.Phi = Phi / s[:, None] * s[None, :]
-        self.Ga = ((G1 - G2)[:, 0]) / s
-        self.Gb = G2[:, 0] / s
-        qt = np.zeros((sys_.n, sys_.n))
+        qt = np.zeros((n, n))
         qt[it, it] = design.tuning.tob_walk
         Qwalk = van_loan(sys_.Az, qt, h)
         Qs = (Qd - Qwalk) / np.outer(s, s)
         Qw = Qwalk / np.outer(s, s)
-        self.Q = (Qs + cfg.slide_walk * Qw, Qs + cfg.stuck_walk * Qw)
-        self.bump = np.zeros((sys_.n, sys_.n))
-        self.bump[it, it] = (cfg.jump_fraction * mean_tob / s[it]) ** 2
-        self.C = sys_.Cz * s[None, :]
-        self.R = R
-        H = np.zeros((2, sys_.n))
+        bump = np.zeros((n, n))
+        bump[it, it] = (cfg.jump_fraction * mean_tob / s[it]) ** 2
+        C = sys_.Cz * s[None, :]
+        H = np.zeros((2, n))
         H[0, ib] = 1.0
         H[1, it], H[1, iphi], H[1, ib] = 1.0, -params.k, params.Cb
-        self.Hp = H * s[None, :]
-        self.Rp = np.diag([(cfg.pseudo_fraction * mean_speed) ** 2, (cfg.pseudo_fraction * mean_tob) ** 2])
-        self.Hall = np.vstack([self.C, self.Hp])
-        self.Rall = np.zeros((self.ny + 2, self.ny + 2))
-        self.Rall[: self.ny, : self.ny] = R
-        self.Rall[self.ny :, self.ny :] = self.Rp
-        self.reuse_tol = cfg.reuse_tol
-        self.templates: dict = {}  # covariance schedules of the edge refinement, by (edge type, D[, pattern])
-        self.mean_speed, self.mean_tob = mean_speed, mean_tob
-        self.every = 1  # real measurements every this many rows (``stick_fine``)
-        self.fine: dict = {}  # the models of the finer grids, by rows per interval (``stick_fine.fine_model``)
+        Hp = H * s[None, :]
+        Rp = np.diag([(cfg.pseudo_fraction * mean_speed) ** 2, (cfg.pseudo_fraction * mean_tob) ** 2])
+        Rall = np.zeros((ny + 2, ny + 2))
+        Rall[:ny, :ny] = R
+        Rall[ny:, ny:] = Rp
+        return cls(
+            n=n,
+            ny=ny,
+            Phi=Phi / s[:, None] * s[None, :],
+            Ga=((G1 - G2)[:, 0]) / s,
+            Gb=G2[:, 0] / s,
+            Q=(Qs + cfg.slide_walk * Qw, Qs + cfg.stuck_walk * Qw),
+            bump=bump,
+            C=C,
+            R=R,
+            Hp=Hp,
+            Rp=Rp,
+            Hall=np.vstack([C, Hp]),
+            Rall=Rall,
+            reuse_tol=cfg.reuse_tol,
+            mean_speed=mean_speed,
+            mean_tob=mean_tob,
+        )
 
 
 def stick_model(
@@ -137,7 +173,9 @@ def stick_model(
 ) -> StickModel:
     """The model of a uniform segment, scaled to its mean surface speed and mean |T̂ob|."""
     it = design.system.state_names.index("torque_on_bit")
-    return StickModel(design, params, h, cfg, float(np.mean(np.abs(y[:, 0]))), float(np.mean(np.abs(xs_lin[:, it]))))
+    return StickModel.build(
+        design, params, h, cfg, float(np.mean(np.abs(y[:, 0]))), float(np.mean(np.abs(xs_lin[:, it])))
+    )
 
 
 def filled(a: np.ndarray) -> np.ndarray:
