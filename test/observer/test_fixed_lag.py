@@ -128,12 +128,12 @@ def test_memory_stays_bounded_and_a_burst_hands_rows_out_early():
         t += 10_000_000
         fl.push(t, 100.0, z, 0.01)
         assert fl.held == 50 or k < 50
-    assert fl.t.size <= 256
+    assert fl.rows.t.size <= 256
     for _ in range(600):  # a burst of 1 ms intervals: not 500 rows per 0.5 s but max_rows
         t += 1_000_000
         fl.push(t, 100.0, z, 0.001)
         assert fl.held <= fl.max_rows == 4 * 50 + 16
-    assert fl.t.size <= 1024
+    assert fl.rows.t.size <= 1024
 
 
 def test_the_smoother_needs_the_kalman_design():

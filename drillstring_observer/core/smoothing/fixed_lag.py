@@ -64,6 +64,21 @@ def unrolled(design: ObserverDesign, dt: float, m: int) -> np.ndarray:
 MAX_STEPS = 8  # off-nominal intervals in a window beyond which smooth_segment's vectorised pass is cheaper
 
 
+class _Rows:
+    """The rows a ``FixedLagSmoother`` holds: stamps, the interval ending at each row (s; NaN at a
+    segment's first row), whether it was off-nominal, and (u, x̂|); kept rows [head, end), rows
+    [next, end) not handed out yet, ``irregular`` the last row reached over an off-nominal interval."""
+
+    def __init__(self, n: int, cap: int) -> None:
+        self.t = np.zeros(cap, np.int64)
+        self.h = np.zeros(cap)
+        self.off = np.zeros(cap, bool)
+        self.w = np.zeros((cap, 1 + n))
+        self.flat = self.w.reshape(-1)  # the same rows, flattened: a window is one slice
+        self.head = self.next = self.end = 0
+        self.irregular = -1  # -1: none kept
+
+
 class FixedLagSmoother:
     """Filtered samples in (``push``), smoothed ones out ``lag`` seconds later, in order."""
 
@@ -82,25 +97,15 @@ class FixedLagSmoother:
         self.fast = self.mixed = self.slow = (
             0  # rows handed out: one unrolled product / runs and steps / smooth_segment
         )
-        self._resets, self._t_prev = (
-            0,
-            None,
-        )  # of the observer that ``follow`` follows  # rows handed out by the unrolled product / by smooth_segment
+        self._resets, self._t_prev = 0, None  # of the observer that ``follow`` follows
 
     def _alloc(self, cap: int) -> None:
-        n = self.design.system.n
-        self.t = np.zeros(cap, np.int64)
-        self.h = np.zeros(cap)  # interval ending at the row (s), NaN at a segment's first row
-        self.off = np.zeros(cap, bool)  # that interval is off-nominal
-        self.w = np.zeros((cap, 1 + n))  # (u, x̂|)
-        self.flat = self.w.reshape(-1)  # the same rows, flattened: a window is one slice
-        self.head = self.next = self.end = 0  # kept rows [head, end); rows [next, end) not handed out yet
-        self.irregular = -1  # the last row reached over an off-nominal interval (-1: none kept)
+        self.rows = _Rows(self.design.system.n, cap)
 
     @property
     def held(self) -> int:
         """Rows waiting to be handed out."""
-        return self.end - self.next
+        return self.rows.end - self.rows.next
 
     def push(self, t_ns: int, u: float, z: np.ndarray, interval: float | None) -> list[tuple[int, np.ndarray]]:
         """Add the filter's estimate z (n,) for stamp ``t_ns`` with input ``u``, reached over
@@ -113,11 +118,11 @@ class FixedLagSmoother:
                 self.max_rows = 4 * int(math.ceil(self.lag / interval)) + 16
         self._append(t_ns, u, z, interval)
         tol = 0 if self.nominal is None else int(self.nominal * 5e8)
-        due = self.next
-        limit = self.end - (self.max_rows or 1 << 30)
-        while due < self.end and (self.t[due] <= t_ns - self.lag_ns + tol or due < limit):
+        due = self.rows.next
+        limit = self.rows.end - (self.max_rows or 1 << 30)
+        while due < self.rows.end and (self.rows.t[due] <= t_ns - self.lag_ns + tol or due < limit):
             due += 1
-        if due > self.next:
+        if due > self.rows.next:
             out.extend(self._emit(due))
         return out
 
@@ -133,52 +138,56 @@ class FixedLagSmoother:
 
     def flush(self) -> list[tuple[int, np.ndarray]]:
         """Every held row, smoothed over the samples there are (a segment's or the stream's end)."""
-        out = self._emit(self.end) if self.end > self.next else []
-        self.head = self.next = self.end = 0
-        self.irregular = -1
+        out = self._emit(self.rows.end) if self.rows.end > self.rows.next else []
+        self.rows.head = self.rows.next = self.rows.end = 0
+        self.rows.irregular = -1
         return out
 
     def _append(self, t_ns: int, u: float, z: np.ndarray, interval: float | None) -> None:
-        if self.end == self.t.size:  # move the kept rows to the front (no overlap), or grow
-            head, nxt, size = self.head, self.next, self.end - self.head
-            old = (self.t[head:], self.h[head:], self.off[head:], self.w[head:])
-            irregular = self.irregular - head if self.irregular >= head else -1
-            if size * 2 > self.t.size:
-                self._alloc(self.t.size * 2)
-            self.t[:size], self.h[:size], self.off[:size], self.w[:size] = old
-            self.head, self.next, self.end, self.irregular = 0, nxt - head, size, irregular
-        i = self.end
-        self.t[i] = t_ns
-        self.h[i] = math.nan if interval is None else interval
-        self.off[i] = interval is not None and interval != self.nominal
-        if self.off[i]:
-            self.irregular = i
-        self.w[i, 0] = u
-        self.w[i, 1:] = z
-        self.end += 1
+        if self.rows.end == self.rows.t.size:  # move the kept rows to the front (no overlap), or grow
+            head, nxt, size = self.rows.head, self.rows.next, self.rows.end - self.rows.head
+            old = (self.rows.t[head:], self.rows.h[head:], self.rows.off[head:], self.rows.w[head:])
+            irregular = self.rows.irregular - head if self.rows.irregular >= head else -1
+            if size * 2 > self.rows.t.size:
+                self._alloc(self.rows.t.size * 2)
+            self.rows.t[:size], self.rows.h[:size], self.rows.off[:size], self.rows.w[:size] = old
+            self.rows.head, self.rows.next, self.rows.end, self.rows.irregular = 0, nxt - head, size, irregular
+        i = self.rows.end
+        self.rows.t[i] = t_ns
+        self.rows.h[i] = math.nan if interval is None else interval
+        self.rows.off[i] = interval is not None and interval != self.nominal
+        if self.rows.off[i]:
+            self.rows.irregular = i
+        self.rows.w[i, 0] = u
+        self.rows.w[i, 1:] = z
+        self.rows.end += 1
 
     def _emit(self, due: int) -> list[tuple[int, np.ndarray]]:
         """Smoothed states of rows [next, due) over the window up to the newest row."""
-        a, b = self.next, self.end
-        if due == a + 1 and self.nominal is not None and np.count_nonzero(self.off[a:b]) <= MAX_STEPS:
-            rows = [(int(self.t[a]), self._window(a, b))]
+        a, b = self.rows.next, self.rows.end
+        if due == a + 1 and self.nominal is not None and np.count_nonzero(self.rows.off[a:b]) <= MAX_STEPS:
+            rows = [(int(self.rows.t[a]), self._window(a, b))]
         else:  # several rows at once (a flush), or many off-nominal intervals (a burst): one pass over the window
-            start = a - 1 if a > self.head and math.isfinite(self.h[a]) else a  # the predecessor sets the gain's Pf
-            xs = smooth_segment(self.design, self.h[start + 1 : b], self.w[start:b, 0], self.w[start:b, 1:])
-            rows = [(int(self.t[k]), xs[k - start]) for k in range(a, due)]
+            start = (
+                a - 1 if a > self.rows.head and math.isfinite(self.rows.h[a]) else a
+            )  # the predecessor sets the gain's Pf
+            xs = smooth_segment(
+                self.design, self.rows.h[start + 1 : b], self.rows.w[start:b, 0], self.rows.w[start:b, 1:]
+            )
+            rows = [(int(self.rows.t[k]), xs[k - start]) for k in range(a, due)]
             self.slow += len(rows)
-        self.next = due
-        self.head = due - 1
+        self.rows.next = due
+        self.rows.head = due - 1
         return rows
 
     def _window(self, a: int, b: int) -> np.ndarray:
         """x̂s of row a over rows [a, b): each uniform run by its unrolled matrix, the rows whose
         intervals in or out are off-nominal by one backward step of ``backward_observer``."""
-        if self.irregular < a:
+        if self.rows.irregular < a:
             self.fast += 1
             return self._run(a, b, None)
         self.mixed += 1
-        off = np.flatnonzero(self.off[a:b]) + a  # rows reached over an off-nominal interval
+        off = np.flatnonzero(self.rows.off[a:b]) + a  # rows reached over an off-nominal interval
         j, x = b - 1, None  # x̂s_j (None: x̂_j|j, the end condition)
         while j > a:
             below = off[off <= j]
@@ -187,21 +196,21 @@ class FixedLagSmoother:
                 x, j = self._run(s, j + 1, x), s
             if j > a:
                 kin = (
-                    self.h[j - 1] if math.isfinite(self.h[j - 1]) else self.h[j]
+                    self.rows.h[j - 1] if math.isfinite(self.rows.h[j - 1]) else self.rows.h[j]
                 )  # a segment's first row: as smooth_segment
-                obs = backward_observer(self.design, float(kin), float(self.h[j]))
-                end = self.w[j, 1:] if x is None else x
-                x = obs.F @ end + obs.G0 @ self.w[j - 1] + obs.G1 @ self.w[j]
+                obs = backward_observer(self.design, float(kin), float(self.rows.h[j]))
+                end = self.rows.w[j, 1:] if x is None else x
+                x = obs.F @ end + obs.G0 @ self.rows.w[j - 1] + obs.G1 @ self.rows.w[j]
                 j -= 1
-        return self.w[a, 1:].copy() if x is None else x
+        return self.rows.w[a, 1:].copy() if x is None else x
 
     def _run(self, s: int, e: int, x: np.ndarray | None) -> np.ndarray:
         """x̂s of row s from rows [s, e) over nominal intervals, x̂s_e−1 = x (None: x̂_e−1|e−1)."""
         c = self._unrolled.get(e - s)
         if c is None:
             c = self._unrolled[e - s] = unrolled(self.design, self.nominal, e - s - 1)
-        nw = self.w.shape[1]
-        v = self.flat[s * nw : e * nw]
+        nw = self.rows.w.shape[1]
+        v = self.rows.flat[s * nw : e * nw]
         if x is not None:
             v = v.copy()
             v[nw * (e - s - 1) + 1 :] = x
