@@ -115,7 +115,8 @@ def compare(a: Path, b: Path) -> list[str]:
             if ja != jb:
                 keys = sorted(k for k in set(ja) | set(jb) if ja.get(k) != jb.get(k))
                 diffs.append(
-                    f"{rel}: differs in {', '.join(keys)}: {json.dumps({k: (ja.get(k), jb.get(k)) for k in keys})[:600]}"
+                    f"{rel}: differs in {', '.join(keys)}: "
+                    f"{json.dumps({k: (ja.get(k), jb.get(k)) for k in keys})[:600]}"
                 )
         elif fa.suffix in (".csv",):
             if fa.read_bytes() != fb.read_bytes():

@@ -40,7 +40,8 @@ DECIMALS = (3, 4, 5, 3, 3, 5)  # time s, rpm, kN·m, A, V, klbf: what a recorder
 CHILD = (
     "import resource, subprocess, sys, time; t0 = time.perf_counter(); "
     "r = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
-    "print(json.dumps({'rc': r.returncode, 'err': r.stderr[-500:], 'out': r.stdout[-500:], 'wall': time.perf_counter() - t0, "
+    "print(json.dumps({'rc': r.returncode, 'err': r.stderr[-500:], 'out': r.stdout[-500:], "
+    "'wall': time.perf_counter() - t0, "
     "'rss_mb': resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024}))"
 )
 READ_PYARROW = (
@@ -181,13 +182,15 @@ def main() -> None:
         runs[name] = best
         s = best["summary"]
         print(
-            f"drillstring_analyze {name}: {best['wall']:.2f} s, peak RSS {best['rss_mb']:.0f} MB, {s['samples']} samples, "
+            f"drillstring_analyze {name}: {best['wall']:.2f} s, peak RSS {best['rss_mb']:.0f} MB, {s['samples']} "
+            "samples, "
             f"SSI mean {s['ssi']['mean']}, timing {s['timing_s']}"
         )
     print(f"CSV/bag wall = {runs['csv']['wall'] / runs['bag']['wall']:.2f}")
     pa_res = child([sys.executable, "-c", READ_PYARROW, str(csv)])
     print(
-        f"pyarrow streaming read: {pa_res['wall']:.2f} s, peak RSS {pa_res['rss_mb']:.0f} MB, {pa_res['out'].strip()} rows"
+        f"pyarrow streaming read: {pa_res['wall']:.2f} s, peak RSS {pa_res['rss_mb']:.0f} MB, {pa_res['out'].strip()} "
+        "rows"
     )
     if args.no_pandas:
         return

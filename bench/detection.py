@@ -102,7 +102,8 @@ def main() -> None:
         n, recall, false, period, true_period, first = score(traj, bit, after)
         ev = f"{first.kind} {first.severity} at {first.time:.1f} s" if first else "-"
         print(
-            f"| {name} | {what} | {n} | {recall:.2f} | {100 * false:.0f} % | {period:.3f} s ({true_period:.3f} s, {100 * (period / true_period - 1):+.1f} %) | {ev} |"
+            f"| {name} | {what} | {n} | {recall:.2f} | {100 * false:.0f} % | {period:.3f} s ({true_period:.3f} s, "
+            f"{100 * (period / true_period - 1):+.1f} %) | {ev} |"
         )
 
 
@@ -157,7 +158,8 @@ def responses() -> None:
         clear = next(e for e in res.events if e.kind == "clear")
         print(
             f"| {label} | {source} | {period:.2f} s | {leave.time:.1f} s ({leave.kind} {leave.severity}) | "
-            f"{(leave.time - last_stop) / period:.1f} periods | {clear.time:.1f} s | {(clear.time - quiet) / period:.1f} periods |"
+            f"{(leave.time - last_stop) / period:.1f} periods | {clear.time:.1f} s | "
+            f"{(clear.time - quiet) / period:.1f} periods |"
         )
 
 
@@ -181,7 +183,8 @@ def torque_timelines() -> None:
             got = timeline(detect(stamps(traj), bit, traj.surface_speed))
             ev = "; ".join(f"{k} {s}" for k, s in got)
             print(
-                f"| {name} | {estimator} | {recall:.2f} | {100 * false:.0f} % | {'yes' if got == true else 'no'} | {ev} / "
+                f"| {name} | {estimator} | {recall:.2f} | {100 * false:.0f} % | {'yes' if got == true else 'no'} | "
+                f"{ev} / "
                 f"{'; '.join(f'{k} {s}' for k, s in true)} |",
                 flush=True,
             )

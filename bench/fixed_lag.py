@@ -74,7 +74,8 @@ def cost(rate: float = 100.0, lags=(0.0, 0.5, 1.0)) -> None:
     tr = simulate(sc, rate=rate)
     p = sc.parameters
     print(
-        f"\n## Cost per sample ({rate:g} Hz, {tr.t.size} samples, CPU time, best of 5; load average {os.getloadavg()[0]:.1f})\n"
+        f"\n## Cost per sample ({rate:g} Hz, {tr.t.size} samples, CPU time, best of 5; load average "
+        f"{os.getloadavg()[0]:.1f})\n"
     )
     print(
         "| variant | stamps | "

@@ -81,7 +81,8 @@ def main() -> None:
     t0 = time.perf_counter()
     logs = make_logs(data, args.logs, args.minutes)
     print(
-        f"{len(logs)} logs of {args.minutes:g} min at 100 Hz in {data} ({time.perf_counter() - t0:.0f} s to make or find)"
+        f"{len(logs)} logs of {args.minutes:g} min at 100 Hz in {data} ({time.perf_counter() - t0:.0f} s to make or "
+        "find)"
     )
     work = Path(tempfile.mkdtemp(prefix="fleet_bench_"))
     try:
@@ -122,7 +123,8 @@ def main() -> None:
     busy = sum(r["elapsed_s"] for r in rows)
     per_log = busy / len(rows)
     print(
-        f"serial loop of drillstring_analyze: {serial:.1f} s ({serial / len(logs):.2f} s per log, process start-up included)"
+        f"serial loop of drillstring_analyze: {serial:.1f} s ({serial / len(logs):.2f} s per log, process start-up "
+        "included)"
     )
     print(f"drillstring_fleet --workers 2:      {fleet:.1f} s = {fleet / serial:.2f}x the serial loop (target <= 0.6x)")
     print(
@@ -139,7 +141,8 @@ def main() -> None:
     )
     month = 100 * 30 * day
     print(
-        f"24 h log at this per-log cost (linear part x {86400 / (60 * args.minutes):.0f} + figure): {day:.0f} s; 100 rigs x 30 days = 3000 logs = {month / 3600:.0f} CPU-hours"
+        f"24 h log at this per-log cost (linear part x {86400 / (60 * args.minutes):.0f} + figure): {day:.0f} s; 100 "
+        f"rigs x 30 days = 3000 logs = {month / 3600:.0f} CPU-hours"
     )
     for n in (2, 16, 64, 256):
         print(

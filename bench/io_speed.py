@@ -45,7 +45,8 @@ def split(log: Path, trees: list[Path], runs: int, csv: bool, cpu: bool = False)
                 # a busy shared machine moves less than wall seconds
                 run = (
                     "import runpy, sys, time; time.perf_counter = time.process_time; "
-                    "sys.argv = ['drillstring_analyze'] + sys.argv[1:]; runpy.run_module('drillstring_observer.cli.analyze', run_name='__main__')"
+                    "sys.argv = ['drillstring_analyze'] + sys.argv[1:]; "
+                    "runpy.run_module('drillstring_observer.cli.analyze', run_name='__main__')"
                 )
                 head = (
                     [sys.executable, "-c", run] if cpu else [sys.executable, "-m", "drillstring_observer.cli.analyze"]
@@ -104,7 +105,8 @@ def read_stages(log: Path, n_messages: int) -> None:
     mb = sum(len(r) for r in raws) / 1e6
     print(
         f"{n} messages in {len(raws)} chunks ({mb:.0f} MB uncompressed): read + decompress + CRC {t1 - t0:.3f} s, "
-        f"record parse {t3 - t2:.3f} s, CDR decode {t5 - t4:.3f} s; our reader {1e6 * (t5 - t4 + t3 - t2 + t1 - t0) / n:.2f} us/message"
+        f"record parse {t3 - t2:.3f} s, CDR decode {t5 - t4:.3f} s; our reader "
+        f"{1e6 * (t5 - t4 + t3 - t2 + t1 - t0) / n:.2f} us/message"
     )
     reader.close()
     from mcap.reader import make_reader

@@ -289,14 +289,17 @@ def fmt_row(row: dict) -> str:
     det = f"{n}: {rec:.2f} / {false:.2f}" if n else f"0 / {false:.2f}"
     cred = {True: "yes", False: "no", None: "-"}[a.get("credible")]
     return (
-        f"| {row['set']} | {row['variant']} {row['rate']:g} Hz, {row['noise']:g}x, {row['duration']:g} s | {100 * row['true_stuck']:.0f} % | "
-        f"{'-' if share is None else f'{100 * share:.0f} %'} | {cell('auto')} | {cell('rts')} | {cell('filter')} | {det} | {cred} | "
+        f"| {row['set']} | {row['variant']} {row['rate']:g} Hz, {row['noise']:g}x, {row['duration']:g} s | "
+        f"{100 * row['true_stuck']:.0f} % | "
+        f"{'-' if share is None else f'{100 * share:.0f} %'} | {cell('auto')} | {cell('rts')} | {cell('filter')} | "
+        f"{det} | {cred} | "
         f"{a.get('ms_per_s', math.nan):.1f}, {a.get('us_per_sample', math.nan):.0f} | {'; '.join(row['flags'])} |"
     )
 
 
 HEADER = (
-    "| set | case | true stuck | auto: stick share | auto: Ωb, Tob RMS | RTS | filter | detection: phases: recall / false | "
+    "| set | case | true stuck | auto: stick share | auto: Ωb, Tob RMS | RTS | filter | detection: phases: recall / "
+    "false | "
     "credible | auto: ms per simulated s, µs per sample | red flags |\n|---|---|---|---|---|---|---|---|---|---|---|"
 )
 
@@ -305,8 +308,10 @@ def compact(rows: list[dict]) -> None:
     """One line per set and variant: the 100 Hz and 10 Hz rows at the default noise, the worst
     auto / RTS ratio, the credible verdicts, detection recall at 100 Hz and the red-flag count."""
     print(
-        "\n| set | variant | 100 Hz 1x: auto / RTS / filter Ωb RMS | 10 Hz 1x: auto / RTS / filter | worst auto / RTS (case) | "
-        "credible | recall at 100 Hz 1x | max ms per simulated s | rows flagged |\n|---|---|---|---|---|---|---|---|---|"
+        "\n| set | variant | 100 Hz 1x: auto / RTS / filter Ωb RMS | 10 Hz 1x: auto / RTS / filter | worst auto / RTS "
+        "(case) | "
+        "credible | recall at 100 Hz 1x | max ms per simulated s | rows flagged "
+        "|\n|---|---|---|---|---|---|---|---|---|"
     )
     groups: dict[tuple[str, str], list[dict]] = {}
     for r in rows:

@@ -32,7 +32,8 @@ def cmd_time(args: argparse.Namespace) -> int:
         cpus.append(time.process_time() - c0)
     best = min(walls)
     print(
-        f"{args.scenario}: {args.duration:.0f} s at {args.rate:g} Hz, step {args.step:g} s: wall min {best:.3f} s of {args.repeat} "
+        f"{args.scenario}: {args.duration:.0f} s at {args.rate:g} Hz, step {args.step:g} s: wall min {best:.3f} s of "
+        f"{args.repeat} "
         f"(median {float(np.median(walls)):.3f} s), CPU min {min(cpus):.3f} s; {args.duration / best:.0f}x real time"
     )
     return 0

@@ -11,7 +11,8 @@ smoother and the stick/slip-aware smoother (as drillstring_analyze runs them: ch
 131072 samples) on a 1 h, 100 Hz log of voltage-step simulated for the hour (wall and this
 process's CPU seconds; "it adds": over the filter, "over RTS": over the RTS smoother; the load
 average at the start). ``--quick``: the timing only; ``--accuracy``: the accuracy only;
-``--sets a,b``: some accuracy sets; ``--rate R``: the timing log's rate; ``--unseen``: the accuracy on sets and rates the auto
+``--sets a,b``: some accuracy sets; ``--rate R``: the timing log's rate; ``--unseen``: the accuracy on sets and rates
+the auto
 choice's limit was not placed on; ``--loglik``: the likelihood test auto does not use; ``--hours H``.
 """
 
@@ -104,7 +105,8 @@ def accuracy(sets=None, rates=(100.0, 10.0), table=None):
                 jumps = ", ".join(f"{c.jump:.2f}" for c in sm[2].choices)
                 ratio = r[3][0] / min(r[1][0], r[2][0])
                 print(
-                    f"| {name} | {variant} {rate:g} Hz | {cells} | {100 * sm[2].rows[0] / sm[2].rows[1]:.0f} %, {jumps} | "
+                    f"| {name} | {variant} {rate:g} Hz | {cells} | {100 * sm[2].rows[0] / sm[2].rows[1]:.0f} %, "
+                    f"{jumps} | "
                     f"{ratio:.2f} |",
                     flush=True,
                 )
@@ -182,7 +184,8 @@ def timing(hours=1.0, rate=100.0):
         f"wall / CPU s; load average {os.getloadavg()[0]:.2f})\n"
     )
     print(
-        "| variant | filter (batch) | RTS smoother (filter + backward) | ratio | RTS adds | stick/slip-aware | it adds | "
+        "| variant | filter (batch) | RTS smoother (filter + backward) | ratio | RTS adds | stick/slip-aware | it "
+        "adds | "
         "over RTS | auto (default) |"
     )
     print("|---|---|---|---|---|---|---|---|---|")

@@ -48,7 +48,8 @@ def main() -> None:
             inside = np.mean(np.abs(err[:, j]) <= ci[:, j])
             print(
                 f"{rig:8s} {n:3s} error max|.| {np.abs(err[:, j]).max():5.2f} %  mean {err[:, j].mean():+5.2f} %  "
-                f"95% CI {ci[:, j].mean():5.2f} % (jackknife alone {jack[:, j].mean():5.2f} %)  truth inside {100 * inside:.0f} %"
+                f"95% CI {ci[:, j].mean():5.2f} % (jackknife alone {jack[:, j].mean():5.2f} %)  truth inside "
+                f"{100 * inside:.0f} %"
             )
 
 

@@ -119,7 +119,8 @@ def error_where(case: Case) -> None:
     for name, s in (("stuck", stuck & ~near), ("sliding", ~stuck & ~near), ("within 0.2 s of an edge", near)):
         s = s & m
         print(
-            f"| {name} | {s.sum() / m.sum():.2f} | {np.sqrt(np.mean(e[s] ** 2)):.4f} | {np.sum(e[s] ** 2) / np.sum(e[m] ** 2):.2f} |"
+            f"| {name} | {s.sum() / m.sum():.2f} | {np.sqrt(np.mean(e[s] ** 2)):.4f} | "
+            f"{np.sum(e[s] ** 2) / np.sum(e[m] ** 2):.2f} |"
         )
 
 
@@ -151,7 +152,8 @@ def stick(case: Case) -> None:
 def between_rates() -> None:
     print("\n## 5. Torque variant between 100 and 10 Hz: RTS | StickConfig() | default_config\n")
     print(
-        "| scenario | rate | default_config slide_walk, shift | RTS | StickConfig() | default_config |\n|---|---|---|---|---|---|"
+        "| scenario | rate | default_config slide_walk, shift | RTS | StickConfig() | default_config "
+        "|\n|---|---|---|---|---|---|"
     )
     for name in ("voltage-step", "deep-well-wob", "perturbed-wob"):
         for rate in (50.0, 20.0):

@@ -25,7 +25,8 @@ def _loglik(nu, S):
 def filter_pass(M, x0, P0, u, y, modes, bumps, store=True, meas=None):
     """The time-varying filter over samples 1..N−1 from (x0, P0) at sample 0, batched over
     B candidate mode sequences: x0 (B, n), P0 (B, n, n), u (N,), y (N, ny) scaled states,
-    modes/bumps (B, N) bool; u (B, N) and y (B, N, ny) per candidate. Returns (filtered x, P, predicted x, P when ``store``; loglik (B,))."""
+    modes/bumps (B, N) bool; u (B, N) and y (B, N, ny) per candidate. Returns (filtered x, P, predicted x, P when
+    ``store``; loglik (B,))."""
     B, N = modes.shape
     x, P = x0.copy(), P0.copy()
     ll = np.zeros(B)

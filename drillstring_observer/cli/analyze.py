@@ -95,7 +95,8 @@ def _report(args, done: LogAnalysis, units: OutputUnits, t0: float) -> None:
     if done.stats.salvaged is not None:
         print(f"  the log was damaged or cut short; read what was readable: {done.stats.salvaged}")
     print(
-        f"  results in {Path(args.output)}/ (summary.json, events.csv, stick_phases.csv{', results.mcap' if done.results_mcap_messages else ''}"
+        f"  results in {Path(args.output)}/ (summary.json, events.csv, "
+        f"stick_phases.csv{', results.mcap' if done.results_mcap_messages else ''}"
         f"{', estimates.csv' if args.csv else ''}"
         f"{', report.png' if not args.no_figure else ''}) in {time.perf_counter() - t0:.2f} s"
     )

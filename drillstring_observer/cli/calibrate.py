@@ -66,10 +66,12 @@ def _report(log, source, cal, fit, why, out) -> None:
     ci = {k: ("held" if not np.isfinite(v) else f"± {v:.3g}") for k, v in cal.ci.items()}
     print(f"{log}: fitted from {source}; {cal.wob_levels}")
     print(
-        f"  mu_s {cal.mu_s:.4f} {ci['mu_s']}, mu_d {cal.mu_d:.4f} {ci['mu_d']}, cutting torque {cal.cutting_torque:.4g} N·m {ci['cutting_torque']}"
+        f"  mu_s {cal.mu_s:.4f} {ci['mu_s']}, mu_d {cal.mu_d:.4f} {ci['mu_d']}, cutting torque "
+        f"{cal.cutting_torque:.4g} N·m {ci['cutting_torque']}"
     )
     print(
-        f"  residual RMS: sliding {cal.residual_rms['sliding']:.3g} N·m, breakaways {cal.residual_rms['breakaway']:.3g} N·m "
+        f"  residual RMS: sliding {cal.residual_rms['sliding']:.3g} N·m, breakaways "
+        f"{cal.residual_rms['breakaway']:.3g} N·m "
         f"({cal.breakaways} breakaways)"
     )
     for n in cal.notes:

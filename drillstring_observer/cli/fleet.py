@@ -59,7 +59,10 @@ def build_parser() -> argparse.ArgumentParser:
         "logs",
         nargs="+",
         metavar="LOGS",
-        help="logs (bag directories, .mcap, .db3, ROS 1 .bag), folders searched for logs, globs, or text files listing them",
+        help=(
+            "logs (bag directories, .mcap, .db3, ROS 1 .bag), folders searched for logs, globs, or text files "
+            "listing them"
+        ),
     )
     ap.add_argument(
         "--output", required=True, help="directory for the tables and each log's outputs (DIR/<rig>/<log>/)"

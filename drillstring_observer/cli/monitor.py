@@ -119,7 +119,8 @@ def demo(args: argparse.Namespace, rclpy_args: list[str]) -> int:
     if simulated < args.duration:
         print(
             f"  CUT SHORT: {simulated:.2f} s of {args.duration:g} s simulated (the simulator made no progress for "
-            f"{STALL_S:g} s, or {CAP_S:g} s passed: the machine is too loaded); the bag and the analysis cover only that"
+            f"{STALL_S:g} s, or {CAP_S:g} s passed: the machine is too loaded); the bag and the analysis cover only "
+            "that"
         )
     print("  " + recording_line(published, recorded))
     print_demo_results(done, intervals, out / "analysis", bag_dir)
@@ -169,7 +170,10 @@ class DemoIntervals:
         v = ""
         if all(p[3] is not None for p in self.parts):
             v = f"{np.nanmedian(np.concatenate([p[3] for p in self.parts])[m]):.0f} V, "
-        return f"{v}SSI {ssi:.2f}, bit stuck {100 * float(np.mean(stuck[m])):.0f} % of the time, stick-slip period {period}"
+        return (
+            f"{v}SSI {ssi:.2f}, bit stuck {100 * float(np.mean(stuck[m])):.0f} % of the time, stick-slip period "
+            f"{period}"
+        )
 
 
 def analyse_bag(bag_dir: Path, analysis: Path, scenario: str):

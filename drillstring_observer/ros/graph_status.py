@@ -119,7 +119,8 @@ def collect(
         topics = _discover(ex, node, discovery)
         if not topics:
             raise DrillstringError(
-                f"no drillstring topics on ROS domain {ctx.get_domain_id()} within {discovery:g} s (nothing running, or another "
+                f"no drillstring topics on ROS domain {ctx.get_domain_id()} within {discovery:g} s (nothing running, "
+                "or another "
                 "ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE than the nodes')"
             )
         seen = _subscribe(node, topics, {})

@@ -134,9 +134,15 @@ def input_type_problems(node) -> list[str]:
 
 def _no_power(node, h: ObserverHealth, power_age: float, now: float) -> str:
     joint, power = node.get_parameter("joint_states_topic").value, node.get_parameter("power_topic").value
-    msg = f"no motor power on {power} for {'ever' if power_age == math.inf else f'{power_age:.1f} s'}: joint states cannot be paired"
+    msg = (
+        f"no motor power on {power} for {'ever' if power_age == math.inf else f'{power_age:.1f} s'}: joint states "
+        "cannot be paired"
+    )
     if h.last_torque is not None and now - h.last_torque <= node.sensor_timeout:
-        msg += f"; surface torque is arriving on {joint}: start with -p variant:=torque (the torque variant needs no motor power)"
+        msg += (
+            f"; surface torque is arriving on {joint}: start with -p variant:=torque (the torque variant needs no "
+            "motor power)"
+        )
     return msg
 
 

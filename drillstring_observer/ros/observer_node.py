@@ -36,7 +36,10 @@ from drillstring_sim.ros import messages as M
 from drillstring_sim.ros.qos import LATCHED, LATCHED_LAST, RELIABLE, sensor_qos
 
 PARAMS = OBSERVER_PARAMS
-STATE_DOC = "position[] holds, in order: twist ϕ [rad], top speed Ωt [rad/s], bit speed Ωb [rad/s], current i [A] (current variant only), torque-on-bit Tob [N·m]"
+STATE_DOC = (
+    "position[] holds, in order: twist ϕ [rad], top speed Ωt [rad/s], bit speed Ωb [rad/s], current i [A] "
+    "(current variant only), torque-on-bit Tob [N·m]"
+)
 
 
 @dataclass

@@ -102,8 +102,10 @@ OBSERVER_PARAMS = ParamTable(
             float,
             0.0,
             f"fixed-lag smoother (kalman design): a second bit estimate on `{T.ESTIMATE_BIT_SMOOTHED}`, "
-            "published this late and stamped with the time it is for; 0 = off. Within 1.3x of the whole-log smoother's error "
-            "from 0.5 s (current variant, 100 and 10 Hz), 1 s (torque, 100 Hz), 1.5 s (torque, 10 Hz); ~20 µs per sample",
+            "published this late and stamped with the time it is for; 0 = off. Within 1.3x of the whole-log "
+            "smoother's error "
+            "from 0.5 s (current variant, 100 and 10 Hz), 1 s (torque, 100 Hz), 1.5 s (torque, 10 Hz); ~20 µs per "
+            "sample",
             "s",
             (0.0, 10.0),
         ),

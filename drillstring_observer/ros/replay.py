@@ -53,7 +53,8 @@ def opened(path: Path):
             if salvage.report.messages == 0:
                 raise BagError(f"{path}: no readable messages ({salvage.report.describe()})")
             print(
-                f"drillstring_replay: {(salvage.note + '; ') if salvage.note else ''}cut-short log, replaying what was readable: "
+                f"drillstring_replay: {(salvage.note + '; ') if salvage.note else ''}cut-short log, replaying what "
+                "was readable: "
                 f"{salvage.report.describe()}",
                 file=sys.stderr,
             )
@@ -102,7 +103,8 @@ def raw_messages(path: Path, start: float, duration: float, topics: list[str] | 
                 return
             except Exception as err:  # rosbags: CRC mismatch, truncated record, ...
                 raise BagError(
-                    f"{path}: damaged after {t if 'conn' in dir() else 'the start'}: {str(err).splitlines()[0] if str(err) else type(err).__name__}"
+                    f"{path}: damaged after {t if 'conn' in dir() else 'the start'}: "
+                    f"{str(err).splitlines()[0] if str(err) else type(err).__name__}"
                     " (drillstring_record --repair makes it readable)"
                 ) from None
             yield conn, t, bytes(raw)
@@ -233,7 +235,8 @@ def _name(log: Path | tuple[Path, ...]) -> str:
 def _nothing_to_replay(opts: ReplayOptions) -> str:
     wanted = ", ".join(opts.topics or ())
     return (
-        f"{opts.log}: none of the topics to replay ({wanted}) is in the log: --map FILE publishes a field log's signals, "
+        f"{opts.log}: none of the topics to replay ({wanted}) is in the log: --map FILE publishes a field log's "
+        "signals, "
         "--topics or --all-topics its own topics"
     )
 

@@ -115,7 +115,8 @@ def _main(argv: list[str]) -> int:
         at = (steady_slip_speed(params, args.at[0], args.at[1]), args.at[1])
     draw_map(points, out / "map.png", at)
     print(
-        f"drillstring_map: {len(points)} runs of {args.duration:g} s ({args.start} start) in {elapsed:.1f} s on {workers} workers"
+        f"drillstring_map: {len(points)} runs of {args.duration:g} s ({args.start} start) in {elapsed:.1f} s on "
+        f"{workers} workers"
     )
     for w in wobs:
         ends = []

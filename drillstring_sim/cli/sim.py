@@ -69,8 +69,10 @@ def run_offline(args: argparse.Namespace) -> int:
     total = time.perf_counter() - t0
     dur = timing["end"]
     print(
-        f"{scenario.name}: {dur:.1f} s simulated in {timing['sim']:.2f} s ({dur / max(timing['sim'], 1e-9):.0f}x real time), "
-        f"{sum(t.count for t in bag.topics.values())} messages written to {args.output} in {total - timing['sim']:.2f} s"
+        f"{scenario.name}: {dur:.1f} s simulated in {timing['sim']:.2f} s ({dur / max(timing['sim'], 1e-9):.0f}x real "
+        "time), "
+        f"{sum(t.count for t in bag.topics.values())} messages written to {args.output} in "
+        f"{total - timing['sim']:.2f} s"
     )
     return 0
 

@@ -85,7 +85,10 @@ class ParamSpec:
             default = f"`{_number(self.default)}`"
         rng = f"{_number(self.range[0])} – {_number(self.range[1])}" if self.range is not None else self.range_doc
         run_time = "read-only" if self.read_only else "yes"
-        return f"| `{self.name}` | {_TYPE_NAMES[self.type]} | {default} | {rng} | {self.unit} | {run_time} | {self.description} |"
+        return (
+            f"| `{self.name}` | {_TYPE_NAMES[self.type]} | {default} | {rng} | {self.unit} | {run_time} | "
+            f"{self.description} |"
+        )
 
 
 class ParamTable:

@@ -237,7 +237,8 @@ def test_chunked_analysis_does_not_depend_on_the_chunk(bag, tmp_path):
 
 def test_memory_does_not_grow_with_the_log(tmp_path, monkeypatch):
     """Bounded memory, the cheap way: with 1 000-sample chunks decoded 3 000 messages at a
-    time and 64 kB results.mcap chunks, a 5x longer log (30 chunks instead of 6) peaks at about the same traced allocation
+    time and 64 kB results.mcap chunks, a 5x longer log (30 chunks instead of 6) peaks at about the same traced
+    allocation
     (numpy included); a whole-log analysis would peak 5x higher. With the linear RTS smoother: the default's
     stick/slip-aware pass holds windows of 160 s (its memory is bounded by that, not by the chunk: 30 vs 59 MB
     on these 60 and 300 s logs)."""

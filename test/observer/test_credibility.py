@@ -102,7 +102,8 @@ def noisy_bag(tmp_path_factory):
     d = tmp_path_factory.mktemp("noisy")
     sc = d / "noisy.yaml"
     sc.write_text(
-        "name: noisy-step\nduration: 15\nvoltage: [[0, 125], [8, 200]]\nnoise: {surface_speed: 0.01, motor_current: 0.1}\n"
+        "name: noisy-step\nduration: 15\nvoltage: [[0, 125], [8, 200]]\nnoise: "
+        "{surface_speed: 0.01, motor_current: 0.1}\n"
     )
     subprocess.run(
         [*tool("drillstring_sim"), "--scenario", str(sc), "--output", str(d / "bag")],

@@ -74,7 +74,8 @@ def test_units_row_headerless_index_and_nulls(tmp_path):
     sig, _ = _read(
         tmp_path,
         "0.0,60,1\n0.5,-999.25,2\n1.0,,3\n1.5,90,-999\n",
-        "time: {column: 0}\nsignals:\n  surface_speed: {column: 1, unit: rpm}\n  surface_torque: {column: 2, unit: kN.m}\n",
+        "time: {column: 0}\nsignals:\n  surface_speed: {column: 1, unit: rpm}\n  surface_torque: "
+        "{column: 2, unit: kN.m}\n",
     )
     assert sig.t_ns.tolist() == [0, 500_000_000, 1_000_000_000, 1_500_000_000]
     assert np.isnan(sig.surface_speed[1:3]).all() and sig.surface_speed[0] == pytest.approx(2 * np.pi)
@@ -92,7 +93,8 @@ def test_date_and_time_columns(tmp_path):
     sig, _ = _read(
         tmp_path,
         "DATE,TIME,SURF_RPM,TQ\n2026-01-01,23:59:59.5,6,900\n2026-01-02,00:00:00.0,6,900\n",
-        "time: {date: DATE, column: TIME}\nsignals:\n  surface_speed: {column: SURF_RPM}\n  surface_torque: {column: TQ}\n",
+        "time: {date: DATE, column: TIME}\nsignals:\n  surface_speed: {column: SURF_RPM}\n  surface_torque: "
+        "{column: TQ}\n",
     )
     assert np.diff(sig.t_ns).tolist() == [500_000_000]
 

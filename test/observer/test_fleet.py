@@ -248,7 +248,8 @@ def test_scheduler_and_workers_one_killed_mid_run(fleet_dir, tmp_path):
 
 
 def _run_in_terminal(cmd: list[str], timeout: float) -> tuple[int, str]:
-    """``cmd`` with stdout and stderr on a pseudo-terminal, as a user at a console runs it: (exit code, all it wrote)."""
+    """``cmd`` with stdout and stderr on a pseudo-terminal, as a user at a console runs it: (exit code, all it
+    wrote)."""
     import pty
     import select
 

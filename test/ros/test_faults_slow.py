@@ -300,7 +300,8 @@ def test_soak_observer_1khz(ctx, domain, tmp_path):
     r = np.array(rss[2:])
     slope = np.polyfit(r[:, 0], r[:, 1], 1)[0] * 60.0  # MB per minute
     print(
-        f"soak: {sent} samples, p99 per minute {np.round(per_min, 3).tolist()} ms, RSS {r[0, 1]:.0f} -> {r[-1, 1]:.0f} MB, slope {slope:.3f} MB/min"
+        f"soak: {sent} samples, p99 per minute {np.round(per_min, 3).tolist()} ms, RSS {r[0, 1]:.0f} -> "
+        f"{r[-1, 1]:.0f} MB, slope {slope:.3f} MB/min"
     )
     assert per_min[-1] < max(2.0, 2 * per_min[0])
     assert slope < 0.5

@@ -99,9 +99,8 @@ def test_descriptors_carry_ranges_and_read_only(ctx):
         assert sim.sim.voltage == -200.0
         d = sim.describe_parameter("motor_voltage")
         assert (d.floating_point_range[0].from_value, d.floating_point_range[0].to_value) == (-1000.0, 1000.0)
-        assert (
-            d.description
-            == "DC drive armature voltage (a set overrides the scenario's schedule from then on; the scenarios' range) [V]"
+        assert d.description == (
+            "DC drive armature voltage (a set overrides the scenario's schedule from then on; the scenarios' range) [V]"
         )
         assert sim.describe_parameter("seed").integer_range[0].to_value == 2**31 - 1
         assert sim.describe_parameter("publish_rate").read_only and not d.read_only

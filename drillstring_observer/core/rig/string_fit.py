@@ -106,7 +106,8 @@ def _slip_windows(bit: np.ndarray, phases_idx: list[tuple[int, int]], lo: float)
 def _breakaway_time(t: np.ndarray, bit: np.ndarray, i0: int, still: float, m: int = 16) -> float:
     """The instant the bit leaves rest: its first rise (m samples after i0, the last below the slide
     threshold; a parabola, as the rise bends with the growing twist: a line biased Cb by -5 % on the
-    lab rig at 1 kHz without noise, a parabola on 4 samples doubled its scatter with noise) extrapolated back to zero, no earlier than
+    lab rig at 1 kHz without noise, a parabola on 4 samples doubled its scatter with noise) extrapolated back to zero,
+    no earlier than
     the last sample still at rest (below ``still``) and no later than the first after i0."""
     tt, bb = t[i0 + 1 : i0 + 1 + m], bit[i0 + 1 : i0 + 1 + m]
     dt = t[i0 + 1] - t[i0]

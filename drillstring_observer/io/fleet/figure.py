@@ -82,7 +82,8 @@ def draw_fleet(rows: list[dict], path: Path) -> None:
     else:
         ax_t.set_xlabel("hours of log, each rig's logs one after another (simulated time, no dates)")
     ax_t.set_title(
-        f"stick-slip per rig: {len(rows)} logs, {len(ok)} read, {len(rows) - len([r for r in rows if r['status'] == OK])} failed"
+        f"stick-slip per rig: {len(rows)} logs, {len(ok)} read, "
+        f"{len(rows) - len([r for r in rows if r['status'] == OK])} failed"
     )
     if ok:
         ax_t.legend(loc="upper left", ncols=min(len(rigs), 6), fontsize="small")

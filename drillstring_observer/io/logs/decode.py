@@ -167,7 +167,8 @@ class Decoder:
                 continue
             if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
                 raise BagError(
-                    f"{self.label}: signal {spec.name}: field {spec.field} of {conn.topic} is {type(v).__name__}, not a number"
+                    f"{self.label}: signal {spec.name}: field {spec.field} of {conn.topic} is {type(v).__name__}, not "
+                    "a number"
                 )
             self.checked.add(spec.name)
             v = float(v)

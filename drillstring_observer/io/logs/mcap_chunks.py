@@ -6,7 +6,8 @@ chunk indexes from the file's summary (the ``mcap`` library), decompresses each 
 checks its CRC, parses its records with numpy (a repeating run of records as one structured
 view, ``_scan``) and hands out, per chunk, the messages of the wanted channels: rows of one
 uint8 array (views of the chunk when they are most of it) or lists. The ``mcap`` library's
-own reader costs ~20-30 us per message here (bench/io_speed.py read), this one under 1 us. The order is rosbags' order: chunks in file order, messages in
+own reader costs ~20-30 us per message here (bench/io_speed.py read), this one under 1 us. The order is rosbags'
+order: chunks in file order, messages in
 a chunk sorted by log time (stable), files in the bag's order.
 
 It reads only what it can read exactly like rosbags: ``plan`` returns None (and rosbags

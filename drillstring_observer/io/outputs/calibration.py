@@ -37,7 +37,8 @@ def write_params_yaml(
     lines = [
         f"# Bit-rock law fitted by drillstring_calibrate from {log}",
         f"# {cal.wob_levels}; {cal.breakaways} breakaways, {cal.sliding_samples} sliding samples",
-        f"# residual RMS: sliding {cal.residual_rms['sliding']:.3g} N·m, breakaways {cal.residual_rms['breakaway']:.3g} N·m",
+        f"# residual RMS: sliding {cal.residual_rms['sliding']:.3g} N·m, breakaways "
+        f"{cal.residual_rms['breakaway']:.3g} N·m",
         f"# fitted: mu_s {cal.mu_s:.4f} {ci('mu_s')}, mu_d {cal.mu_d:.4f} {ci('mu_d')}, "
         f"cutting torque {cal.cutting_torque:.4g} N·m {ci('cutting_torque')} (as epsilon at the given depth_of_cut)",
     ]

@@ -25,7 +25,8 @@ the per-sample recursion). The RTS pass stores its gains A with the run schedule
 **Reuse of run schedules** (``Schedules``). A run's covariances are a function of its mode,
 its length, whether it starts at an edge (bump) and Δ_0 only, and the stick-slip cycle
 repeats: a run whose Δ_0 is within ``reuse_tol``·max|P̄_m| (default 1e-9) of a stored run's
-of the same mode and edge type, at least as long, copies the first samples of its P⁻, P, K_y, S, (I − K·H)·(Γa, Γb), F and, once a final pass has
+of the same mode and edge type, at least as long, copies the first samples of its P⁻, P, K_y, S, (I − K·H)·(Γa, Γb), F
+and, once a final pass has
 computed them, the RTS gains A instead of computing them (the Riccati
 map contracts, so the schedules differ by no more than that; the estimates by < 1e-8 of each
 state's range, ``test_reused_run_schedules_equal_computed_ones``). The table is kept on the
