@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -76,7 +77,7 @@ def align_sorted(tb: np.ndarray, t: np.ndarray, v: np.ndarray, method: str, limi
 
 def concat_signals(chunks: list[Signals]) -> Signals:
     """One Signals of consecutive chunks (a field None in the first is None in all)."""
-    out = {}
+    out: dict[str, Any] = {}
     for name in ("t_ns", *SIGNAL_FIELDS):
         parts = [getattr(c, name) for c in chunks]
         out[name] = None if parts[0] is None else np.concatenate(parts)
@@ -199,9 +200,10 @@ class Aligner:
             if final:
                 n = min(self.t.size, self.size)
             else:
-                n = self._ready(big)
-                if n is None:
+                ready = self._ready(big)
+                if ready is None:
                     return
+                n = ready
                 big = big and n == self.size  # the early hand-out of a short chunk: once per batch
             yield self._emit(n)
 

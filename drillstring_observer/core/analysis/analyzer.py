@@ -103,7 +103,7 @@ class Analyzer:
         self.reason = "; ".join(reasons)
         self.estimator = Estimator(cfg.estimator) if cfg.design == "kalman" else Estimator.FILTER
         self.held: _Held | None = None
-        if not reasons:
+        if variant is not None and not reasons:
             self.design = design_observer(self.params, cfg.design, cfg.poles, variant, cfg.tuning)
             opts = ObserverOptions(sample_period=period, timeout=cfg.timeout)
             if self.estimator is Estimator.FILTER:
@@ -123,6 +123,7 @@ class Analyzer:
     def _drain(self) -> list[WindowStats]:
         """The window statistics completed since the last call, folded into the summary's
         counters and handed out (the detector keeps none)."""
+        assert self.detector is not None
         stats = self.detector.stats
         self.tally.windows(stats)
         out = list(stats)
@@ -140,6 +141,7 @@ class Analyzer:
             self._start(sig)
         z = reason = None
         if self.observer is not None:
+            assert self.variant is not None
             u, y = sig.observer_io(self.variant)
             t0 = time.perf_counter()
             if self.smoother is None:
@@ -156,6 +158,7 @@ class Analyzer:
         (new) held after them."""
         held = self.held
         if held is None:
+            assert sig is not None and reason is not None
             all_sig, why = sig, reason
         else:
             all_sig = held.signals if sig is None else held.signals.concat(sig)
@@ -180,9 +183,11 @@ class Analyzer:
         if self.source is DetectorInput.MEASURED:
             bit = sig.bit_speed_measured
         elif self.source is DetectorInput.ESTIMATE:
+            assert z is not None
             bit = z[:, self.names.index("bit_speed")]
         else:
             bit = None
+        assert self.detector is not None
         t0 = time.perf_counter()
         stuck = (
             self.detector.feed(sig.t_ns, bit, sig.surface_speed) if bit is not None else np.zeros(sig.t_ns.size, bool)
@@ -190,12 +195,9 @@ class Analyzer:
         self.tally.part(sig.t_ns, bit, stuck)
         stats = self._drain()
         self.timing["detect"] += time.perf_counter() - t0
-        if sig.t_ns.size and self.tally.truth:
-            est = lambda name: z[:, self.names.index(name)]
-            self.tally.errors(
-                sig.t,
-                ((est("bit_speed"), sig.bit_speed_true), (est("torque_on_bit"), sig.torque_on_bit_true)),
-            )
+        if sig.t_ns.size and self.tally.truth and z is not None:
+            bit_est, tob_est = z[:, self.names.index("bit_speed")], z[:, self.names.index("torque_on_bit")]
+            self.tally.errors(sig.t, ((bit_est, sig.bit_speed_true), (tob_est, sig.torque_on_bit_true)))
         return Part(sig, z, stuck, reason, stats)
 
     def finish(self) -> AnalysisResult:
@@ -203,6 +205,7 @@ class Analyzer:
         per-sample arrays: those went out with the parts (``flush`` first with a smoother).
         ``detection.stats`` holds the window statistics completed at the end, after the last part."""
         self.flush()
+        assert self.detector is not None
         t0 = time.perf_counter()
         detection = self.detector.finish()
         detection.stats = self._drain()
@@ -212,7 +215,7 @@ class Analyzer:
         return AnalysisResult(None, self.design, self.variant, None, detection, self.source, summary, self.names)
 
     def _observer_summary(self) -> ObserverSummary:
-        if self.observer is None:
+        if self.observer is None or self.design is None:
             return ObserverSummary(False, reason=self.reason)
         ob = self.observer
         return ObserverSummary(
@@ -228,6 +231,7 @@ class Analyzer:
 
     def _summary(self, det: DetectorResult) -> Summary:
         period, tally = self.period, self.tally
+        assert self.detector is not None
         rate = 1.0 / period if period and period > 0 else None
         return Summary(
             start_time_s=tally.t_first * 1e-9,
@@ -262,8 +266,8 @@ def analyze(sig: Signals, params: DrillStringParams, cfg: AnalysisConfig | None 
             stats.extend(part.stats)
     res = an.finish()
     res.signals = sig
-    res.z = np.concatenate(zs) if an.estimated else None
-    res.reason = np.concatenate(reasons) if an.estimated else None
+    res.z = np.concatenate([z for z in zs if z is not None]) if an.estimated else None
+    res.reason = np.concatenate([r for r in reasons if r is not None]) if an.estimated else None
     res.detection.stuck = np.concatenate(stucks)
     res.detection.stats = stats + res.detection.stats
     return res

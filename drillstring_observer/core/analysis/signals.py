@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -31,13 +32,15 @@ class Signals:
 
     def concat(self, other: Signals) -> Signals:
         """These samples followed by ``other``'s (the same signals present in both)."""
-        return Signals(
-            **{k: (None if v is None else np.concatenate((v, getattr(other, k)))) for k, v in vars(self).items()}
-        )
+        fields: dict[str, Any] = {
+            k: (None if v is None else np.concatenate((v, getattr(other, k)))) for k, v in vars(self).items()
+        }
+        return Signals(**fields)
 
     def select(self, rows) -> Signals:
         """The same signals at some samples (a slice gives views, a mask copies)."""
-        return Signals(**{k: (None if v is None else v[rows]) for k, v in vars(self).items()})
+        fields: dict[str, Any] = {k: (None if v is None else v[rows]) for k, v in vars(self).items()}
+        return Signals(**fields)
 
     def median_period(self) -> float:
         if self.t_ns.size < 2:

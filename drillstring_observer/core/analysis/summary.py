@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from array import array
-from collections import Counter
+from collections import Counter, defaultdict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -103,8 +103,8 @@ class Tally:
         self.t_first = self.t_last = t_first_ns
         self.samples = 0
         self.truth = truth  # the log has the true bit speed and there is an estimate to compare
-        self.err = [0.0, 0, 0.0, 0]  # squared bit-speed error sum, count; torque-on-bit sum, count
-        self.sev_time: Counter[str] = Counter()
+        self.err: list[float] = [0.0, 0, 0.0, 0]  # squared bit-speed error sum, count; torque-on-bit sum, count
+        self.sev_time: defaultdict[str, float] = defaultdict(float)
         self.ssi = array("d")
         self.stuck_samples = self.detected_samples = 0
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from drillstring_observer.core.detection import SETTABLE, DetectorConfig
 from drillstring_observer.core.estimation import KalmanTuning, ObserverOptions, Variant, parse_poles
@@ -32,7 +33,7 @@ class LiveConfig:
     lag: float = 0.0
 
     @classmethod
-    def from_values(cls, v: Mapping[str, object]) -> LiveConfig:
+    def from_values(cls, v: Mapping[str, Any]) -> LiveConfig:
         """The configuration of parameter values by name; ConfigError (or the core's own error)
         naming the value that cannot be served. A bad pole list is refused even while unused."""
         if v["variant"] not in ("current", "torque"):
@@ -41,12 +42,13 @@ class LiveConfig:
         parse_poles(str(v["poles"]), 5 if variant is Variant.CURRENT else 4)
         check_lag(float(v["lag"]), str(v["design"]))
         timeout = float(v["sensor_timeout"])
+        detector: dict[str, Any] = {n: float(v[n]) for n in DETECTOR_PARAMS}
         return cls(
             design=str(v["design"]),
             poles=str(v["poles"]),
             variant=variant,
             tuning=KalmanTuning(**{n: float(v[n]) or None for n in KALMAN_PARAMS}),  # 0: the rig's default
-            detector=DetectorConfig(**{n: float(v[n]) for n in DETECTOR_PARAMS}, timeout=timeout),
+            detector=DetectorConfig(**detector, timeout=timeout),
             sample_period=float(v["sample_period"]) or None,
             sensor_timeout=timeout,
             lag=float(v["lag"]),
