@@ -25,15 +25,15 @@ setup(
     entry_points={
         "console_scripts": [
             "drillstring_sim = drillstring_sim.cli.entry:simulator",
-            "drillstring_analyze = drillstring_sim.cli.entry:analyze",
-            "drillstring_observer = drillstring_sim.cli.entry:observer",
-            "drillstring_record = drillstring_sim.cli.entry:record",
-            "drillstring_replay = drillstring_sim.cli.entry:replay",
-            "drillstring_monitor = drillstring_sim.cli.entry:monitor",
             "drillstring_map = drillstring_sim.cli.entry:stickslip_map",
-            "drillstring_calibrate = drillstring_sim.cli.entry:calibrate",
-            "drillstring_fleet = drillstring_sim.cli.entry:fleet",
-            "drillstring_import = drillstring_sim.cli.entry:importer",
+            "drillstring_analyze = drillstring_observer.cli.entry:analyze",
+            "drillstring_observer = drillstring_observer.cli.entry:observer",
+            "drillstring_record = drillstring_observer.cli.entry:record",
+            "drillstring_replay = drillstring_observer.cli.entry:replay",
+            "drillstring_monitor = drillstring_observer.cli.entry:monitor",
+            "drillstring_calibrate = drillstring_observer.cli.entry:calibrate",
+            "drillstring_fleet = drillstring_observer.cli.entry:fleet",
+            "drillstring_import = drillstring_observer.cli.entry:importer",
         ],
     },
 )

@@ -15,9 +15,5 @@ class ConfigError(DrillstringError, ValueError):
     """A configuration, scenario, map or parameter file cannot be used."""
 
 
-class ObserverDesignError(DrillstringError, ValueError):
-    """The observer cannot be designed (unobservable pair, bad poles, ...)."""
-
-
 class BagError(DrillstringError, OSError):
     """A bag or log cannot be read or written."""

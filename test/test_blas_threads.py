@@ -9,7 +9,7 @@ import sys
 
 CODE = (
     "import os, sys; from drillstring_sim.cli import entry; loaded = 'numpy' in sys.modules; "
-    "entry._launch('numpy:show_config', 130); "
+    "entry.launch('numpy:show_config', 130); "
     "print(loaded, os.environ['OPENBLAS_NUM_THREADS'], os.environ['OMP_NUM_THREADS'])"
 )
 

@@ -1,4 +1,4 @@
-"""Console-script entry points.
+"""Console-script entry points of the simulator's tools, and ``launch``, which every entry point runs.
 
 Importing numpy, scipy and rclpy takes a second or two; a Ctrl-C (or a test harness's
 SIGINT) in that time would print a traceback from deep inside an import. Here the
@@ -24,7 +24,9 @@ NODE, TOOL = 0, 130  # exit code of an interrupt: a node stopping is a normal en
 BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
-def _launch(target: str, interrupted: int) -> int:
+def launch(target: str, interrupted: int) -> int:
+    """Run ``module:function`` (imported here, after the quiet-interrupt handler is set); its exit code."""
+
     def quiet(signum, frame):
         raise SystemExit(interrupted)
 
@@ -41,14 +43,6 @@ def _launch(target: str, interrupted: int) -> int:
         return interrupted
 
 
-# the names setup.py's console_scripts point at
-simulator = partial(_launch, "drillstring_sim.cli.sim:main", NODE)
-analyze = partial(_launch, "drillstring_observer.cli.analyze:main", TOOL)
-observer = partial(_launch, "drillstring_observer.cli.observer:main", NODE)
-record = partial(_launch, "drillstring_observer.cli.record:main", NODE)
-replay = partial(_launch, "drillstring_observer.cli.replay:main", NODE)
-monitor = partial(_launch, "drillstring_observer.cli.monitor:main", NODE)
-stickslip_map = partial(_launch, "drillstring_sim.cli.map:main", TOOL)
-calibrate = partial(_launch, "drillstring_observer.cli.calibrate:main", TOOL)
-fleet = partial(_launch, "drillstring_observer.cli.fleet:main", TOOL)
-importer = partial(_launch, "drillstring_observer.cli.import:main", TOOL)  # cli/import.py: loaded by name (a keyword)
+# the names setup.py's console_scripts point at (a package built on this one keeps its own table)
+simulator = partial(launch, "drillstring_sim.cli.sim:main", NODE)
+stickslip_map = partial(launch, "drillstring_sim.cli.map:main", TOOL)

@@ -8,9 +8,9 @@ import pytest
 from drillstring_observer.core.estimation.augmented import POLE_PRESETS, check_observable
 from drillstring_observer.core.estimation.design import augmented_system, design_observer, parse_poles
 from drillstring_observer.core.estimation.gains import design_names
+from drillstring_observer.errors import ObserverDesignError
 from drillstring_sim.core.model import linear_model
 from drillstring_sim.core.params import DrillStringParams
-from drillstring_sim.errors import ObserverDesignError
 
 P = DrillStringParams()
 

@@ -10,10 +10,10 @@ import pytest
 
 from drillstring_observer.core.estimation.design import design_observer
 from drillstring_observer.core.estimation.gains import TABLE1_TUNING, KalmanTuning, rig_tuning
+from drillstring_observer.errors import ObserverDesignError
 from drillstring_observer.ros.observer_params import KALMAN_PARAMS, OBSERVER_PARAMS
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import DEEP_WELL, LAB_RIG
-from drillstring_sim.errors import ObserverDesignError
 
 
 @pytest.mark.parametrize("params", [DrillStringParams(), DEEP_WELL], ids=["table1", "deep-well"])

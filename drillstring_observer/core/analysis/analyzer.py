@@ -22,8 +22,8 @@ from drillstring_observer.core.estimation import (
 )
 from drillstring_observer.core.smoothing import RtsSmoother, stick_share
 from drillstring_observer.core.smoothing.stick import StickAwareSmoother
+from drillstring_observer.errors import ObserverDesignError
 from drillstring_sim.core.params import DrillStringParams
-from drillstring_sim.errors import ObserverDesignError
 
 # a log sampled slower than this cannot resolve a stick-slip cycle (periods of seconds)
 MAX_OBSERVER_PERIOD = 0.2  # s (5 Hz)

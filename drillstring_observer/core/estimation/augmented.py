@@ -16,9 +16,9 @@ from enum import Enum
 
 import numpy as np
 
+from drillstring_observer.errors import ObserverDesignError
 from drillstring_sim.core.model import linear_model, mechanical_model
 from drillstring_sim.core.params import DrillStringParams
-from drillstring_sim.errors import ObserverDesignError
 
 POLE_PRESETS = {
     "paper": (-10.0, -50.0, -70.0, -100.0, -130.0),

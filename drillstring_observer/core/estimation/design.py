@@ -28,8 +28,8 @@ from drillstring_observer.core.estimation.gains import (
     KalmanTuning,
     design_spec,
 )
+from drillstring_observer.errors import ObserverDesignError
 from drillstring_sim.core.params import DrillStringParams
-from drillstring_sim.errors import ObserverDesignError
 
 
 @dataclass

@@ -27,8 +27,8 @@ from scipy.signal import place_poles
 
 from drillstring_observer.core.estimation.augmented import AugmentedSystem, rig_scales
 from drillstring_observer.core.estimation.discretise import DiscreteObserver, filter_form, scaled_discrete, van_loan
+from drillstring_observer.errors import ObserverDesignError
 from drillstring_sim.core.params import DrillStringParams
-from drillstring_sim.errors import ObserverDesignError
 
 
 class ObserverDesign(Protocol):

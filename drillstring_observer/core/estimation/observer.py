@@ -26,8 +26,8 @@ from typing import NamedTuple
 import numpy as np
 
 from drillstring_observer.core.estimation.design import ObserverDesign, Variant
+from drillstring_observer.errors import ObserverDesignError
 from drillstring_sim.core.params import DrillStringParams
-from drillstring_sim.errors import ObserverDesignError
 
 SKIP_REASONS = ("nonfinite", "out_of_range", "duplicate", "out_of_order")
 MIN_INTERVAL_NS = 1000  # stamps closer than 1 µs are the same sample (duplicates)
