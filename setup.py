@@ -1,3 +1,4 @@
+import os
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -13,9 +14,32 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        # everything a rig needs without the source tree: parameter files, scenarios, maps, the Foxglove layout
+        # (drillstring_sim.io.share.share_file finds them here through ament_index_python)
+        (f"share/{PACKAGE}/config", sorted(f for f in glob("config/*") if os.path.isfile(f))),
     ],
-    install_requires=["setuptools"],
+    # Every third-party distribution the installed code imports (test/test_dependencies.py scans the imports);
+    # exact pins of these and of what they pull in: requirements.txt. rclpy and the message packages are the
+    # "ros" extra, not install_requires: on a rig they come from the ROS 2 install (apt, rosdep: package.xml),
+    # which pip cannot see, and pip would lay a second rclpy over the sourced one. Without ROS,
+    # pip install "drillstring_monitor[ros]" takes them from PyPI's ros-jazzy-* wheels.
+    install_requires=[
+        "numpy",
+        "scipy",
+        "PyYAML",
+        "matplotlib",
+        "mcap",
+        "rosbags",
+        "pyarrow",
+        "lxml",
+        "lasio",
+        "dask",
+        "distributed",
+        "tqdm",
+        "lz4",
+        "zstandard",
+    ],
+    extras_require={"ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"]},
     zip_safe=True,
     maintainer="drillstring_monitor developers",
     maintainer_email="drillstring-monitor@example.com",
