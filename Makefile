@@ -2,7 +2,8 @@
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
-STAMP  := $(VENV)/.installed-$(shell cat requirements.txt setup.py | cksum | cut -d' ' -f1)
+REQS   := requirements.txt requirements-dev.txt
+STAMP  := $(VENV)/.installed-$(shell cat $(REQS) setup.py | cksum | cut -d' ' -f1)
 OUT    ?= out
 PYTEST_FLAGS ?=
 # one BLAS thread per process, as the console scripts do (drillstring_sim/cli/entry.py): OpenBLAS's
@@ -10,20 +11,26 @@ PYTEST_FLAGS ?=
 export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: venv demo test test-slow bench bags lint clean
+.PHONY: venv demo check test test-slow bench bags lint format-check format typecheck clean
 
 venv: $(STAMP)
 
-$(STAMP): requirements.txt setup.py
+# the runtime's pins and the tools' pins in one resolve (requirements.txt, requirements-dev.txt)
+$(STAMP): $(REQS) setup.py
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.txt -r requirements-dev.txt
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	rm -f $(VENV)/.installed-* && touch $@
 
 demo: venv
 	$(BIN)/drillstring_monitor demo --output $(OUT)
 
-test: venv
+# everything a submission must pass: lint, format, types, tests
+check: lint format-check typecheck
+	$(BIN)/python -m pytest -q -m "not slow" $(PYTEST_FLAGS) test
+
+# the tests, after lint and the format check (cheap, and what a reviewer reads first)
+test: lint format-check
 	$(BIN)/python -m pytest -q -m "not slow" $(PYTEST_FLAGS) test
 
 test-slow: venv
@@ -35,8 +42,18 @@ bench: venv
 lint: venv
 	$(BIN)/ruff check .
 
+format-check: venv
+	$(BIN)/ruff format --check .
+
+format: venv
+	$(BIN)/ruff format .
+
+# mypy over both packages' core/ (configuration: setup.cfg's [mypy])
+typecheck: venv
+	$(BIN)/mypy
+
 bags: venv
 	$(BIN)/python bags/make_bags.py
 
 clean:
-	rm -rf $(VENV) $(OUT) build *.egg-info .pytest_cache
+	rm -rf $(VENV) $(OUT) build *.egg-info .pytest_cache .mypy_cache
