@@ -13,15 +13,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from drillstring_sim.core.params import DrillStringParams
+from drillstring_sim.core.params import DrillStringParams, Wob
 
 
-def slip_torque(params: DrillStringParams, wob_kg: float | np.ndarray) -> float | np.ndarray:
+def slip_torque(params: DrillStringParams, wob_kg: Wob) -> Wob:
     """|Tob| while the bit slides: Tc + Td [N·m]."""
     return params.cutting_torque + params.dynamic_friction_torque(wob_kg)
 
 
-def breakaway_torque(params: DrillStringParams, wob_kg: float | np.ndarray) -> float | np.ndarray:
+def breakaway_torque(params: DrillStringParams, wob_kg: Wob) -> Wob:
     """|Te| that frees a stuck bit: Tc + Ts [N·m]."""
     return params.cutting_torque + params.static_friction_torque(wob_kg)
 
@@ -30,7 +30,7 @@ def karnopp_torque(
     params: DrillStringParams,
     omega_b: float | np.ndarray,
     external_torque: float | np.ndarray,
-    wob_kg: float | np.ndarray,
+    wob_kg: Wob,
 ) -> np.ndarray:
     """Torque-on-bit of the Karnopp model as a static function (eq. 9).
 

@@ -140,7 +140,9 @@ def first_event(flow: Flow, geq: np.ndarray, c: np.ndarray, span: float, h: floa
     return None
 
 
-def _scan(flow: Flow, geq: np.ndarray, c: np.ndarray, tt: np.ndarray, gg: np.ndarray, dd: np.ndarray) -> float | None:
+def _scan(
+    flow: Flow, geq: np.ndarray, c: np.ndarray, tt: np.ndarray | tuple[float, float], gg: np.ndarray, dd: np.ndarray
+) -> float | None:
     """Earliest root in the grid intervals of one block: crossings and grazes of each switching function."""
     neg = gg < 0.0
     cross = neg[:, :-1] & ~neg[:, 1:]  # g < 0 then >= 0

@@ -250,10 +250,9 @@ class HybridSimulator:
             flow, act, xeq, geq = self._equilibrium(self.mode, self.armed)
             c = flow.Vinv @ (self.xi[act] - xeq)  # as Flow.anchor
             span = t_stop - self.t
-            tau = first_event(flow, geq, c, span, self.step)
-            hit = tau is not None
-            if not hit:
-                tau = span
+            found = first_event(flow, geq, c, span, self.step)
+            hit = found is not None
+            tau = span if found is None else found
             t_end = self.t + tau if hit else t_stop
             end = pos + int(np.searchsorted(ts[pos:], t_end, side="right"))
             if end > pos:

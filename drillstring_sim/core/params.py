@@ -12,8 +12,15 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, TypeVar
 
 from drillstring_sim.errors import ParameterError
+
+if TYPE_CHECKING:  # for the annotations only: this module computes with floats and loads no numpy
+    import numpy as np
+
+# a WOB [kg] and the torque computed from it: one value, or one per sample (the same type in and out)
+Wob = TypeVar("Wob", float, "np.ndarray")
 
 STEEL_DENSITY = 7850.0  # kg/m³
 STEEL_SHEAR_MODULUS = 79.3e9  # Pa
@@ -85,11 +92,11 @@ class DrillStringParams:
         """Cutting torque Tc = ½·Rbit²·ε·d (eq. 8) [N·m]."""
         return 0.5 * self.Rbit**2 * self.epsilon * self.depth_of_cut
 
-    def static_friction_torque(self, wob_kg: float) -> float:
+    def static_friction_torque(self, wob_kg: Wob) -> Wob:
         """Ts = ½·WOB·g·μs·Rbit (eq. 10) [N·m], WOB in kg."""
         return 0.5 * wob_kg * self.g * self.mu_s * self.Rbit
 
-    def dynamic_friction_torque(self, wob_kg: float) -> float:
+    def dynamic_friction_torque(self, wob_kg: Wob) -> Wob:
         """Td = ½·WOB·g·μd·Rbit (eq. 10) [N·m], WOB in kg."""
         return 0.5 * wob_kg * self.g * self.mu_d * self.Rbit
 

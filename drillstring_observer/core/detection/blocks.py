@@ -9,12 +9,15 @@ Mixed into ``BatchDetector``, whose state it uses: ``block`` (the open ``Block``
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
+from typing import cast
 
 import numpy as np
 
-from drillstring_observer.core.detection.phases import hysteresis, runs_of
+from drillstring_observer.core.detection.config import TimeConstants
+from drillstring_observer.core.detection.phases import StickPhases, hysteresis, runs_of
 from drillstring_observer.core.detection.running_median import causal_median
-from drillstring_observer.core.detection.window import Block, Thresholds, band_crossings
+from drillstring_observer.core.detection.window import Block, Classifier, Thresholds, band_crossings
 
 TAIL = 64  # raw samples kept for the running median across chunks (> MAX_MEDIAN)
 
@@ -22,6 +25,19 @@ TAIL = 64  # raw samples kept for the running median across chunks (> MAX_MEDIAN
 class BlockWalker:
     """Samples p..q of a stream block by block (``_window``, ``_walk``): the steady blocks in
     a few comparisons, the others sample by sample (``_samples``)."""
+
+    # the detector's state and methods this walk uses (annotations only: BatchDetector sets and defines them)
+    block: Block | None
+    th: Thresholds
+    sticks: StickPhases
+    tc: TimeConstants
+    win: Classifier
+    seg_start: int
+    period: float
+    high: bool
+    tail: np.ndarray
+    _close: Callable[[int | None], None]
+    _block_at: Callable[[int, int], Block]
 
     def _window(self, t: np.ndarray, b: np.ndarray, s: np.ndarray, p: int, q: int, out: np.ndarray) -> int:
         """Samples p..q of a stream, block by block: their running medians, block edges and
@@ -52,21 +68,22 @@ class BlockWalker:
         hi: list,
         out: np.ndarray,
         p: int,
-        tc0: object,
+        tc0: TimeConstants,
     ) -> int | None:
         """The window's blocks in turn (edges: their first samples; lo, hi: their extremes): each
         closed (``_close``, in line when no band crossing may change the period), then taken as
         steady in a few comparisons (``_steady``, in line) or sample by sample (``_samples``).
         The thresholds stay a tuple (enter, exit, level, band) until ``_samples`` needs them.
         Returns None, or the first sample of a block with another block length or median width."""
-        sticks, add, fsum, blk, th, fresh = self.sticks, self.win.add, math.fsum, self.block, self.th, False
-        th = (th.enter, th.exit, th.level, th.band)
+        sticks, add, fsum, blk, t, fresh = self.sticks, self.win.add, math.fsum, cast(Block, self.block), self.th, False
+        th = (t.enter, t.exit, t.level, t.band)
         tc, seg, nb = self.tc, self.seg_start, len(edges) - 1
+        enter: float | None  # None: the block is not steady
         for j in range(nb):
             i0, i1 = edges[j], edges[j + 1]
             if j and blk.crossings:  # the period may change: the full close
                 self._close(tl[i0])
-                tc, blk, t = self.tc, self.block, self.th
+                tc, blk, t = self.tc, cast(Block, self.block), self.th
                 th, fresh = (t.enter, t.exit, t.level, t.band), False
                 if tc is not tc0 and (tc.block_ns, tc.median) != (tc0.block_ns, tc0.median):
                     return i0
@@ -143,7 +160,8 @@ class BlockWalker:
         """Samples inside the current block, in order (t ns; ``med``: their running median, also
         as the list ``medl``; ``sl``: |surface speed|; lo, hi: the extremes of med); their stick
         state into ``out``."""
-        blk, th, tc, n = self.block, self.th, self.tc, len(medl)
+        blk, th, tc, n = cast(Block, self.block), self.th, self.tc, len(medl)
+        runs: Sequence[tuple[int, int, bool, float | None, float | None]]  # (extremes None: left to walk_runs)
         if lo == 0.0 or hi == 0.0:  # a signed zero may be either: the extremes as the part's own reduction
             lo, hi = float(med.min()), float(med.max())
         if not th.ready:
@@ -178,7 +196,7 @@ class BlockWalker:
         x = blk.bmin
         blk.bmin = lo if lo < x else x
 
-    def _stuck_runs(self, medl: list, med: np.ndarray) -> list[tuple[int, int, bool, float, float]]:
+    def _stuck_runs(self, medl: list, med: np.ndarray) -> list[tuple[int, int, bool, float | None, float | None]]:
         """The stick hysteresis over a settled block's samples, as runs of equal state (``runs_of``)."""
         th, n, st = self.th, len(medl), self.sticks.stuck
         enter, exit_, first, cuts = th.enter, th.exit, st, []
@@ -207,4 +225,4 @@ class BlockWalker:
     def _crossings(self, t: list[int], medl: list) -> None:
         """Upward crossings of the band around the mean speed in the block's samples."""
         th = self.th
-        self.high = band_crossings(t, medl, self.high, th.top, th.bottom, self.block.crossings)
+        self.high = band_crossings(t, medl, self.high, th.top, th.bottom, cast(Block, self.block).crossings)

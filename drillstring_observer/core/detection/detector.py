@@ -37,6 +37,7 @@ signed zero (else the per-part reductions as before), so the grouping changes no
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 
@@ -83,8 +84,7 @@ class BatchDetector(BlockWalker):
         self.stats: list[WindowStats] = []
         self.t_prev: int | None = None
         self._classified_ns = 0  # of the streams ended
-        self.win: Classifier | None = None
-        self._new_stream()
+        self._start_stream()
 
     @property
     def phases(self) -> list[tuple[float, float]]:
@@ -110,13 +110,15 @@ class BatchDetector(BlockWalker):
         return (self._classified_ns + self.win.classified_ns) * 1e-9
 
     def _new_stream(self) -> None:
-        if self.win is not None:
-            self.win.classify()
-            self._classified_ns += self.win.classified_ns
+        self.win.classify()
+        self._classified_ns += self.win.classified_ns
+        self._start_stream()
+
+    def _start_stream(self) -> None:
         self.win = Classifier(self.cfg)
         self.win.events, self.win.stats = self.events, self.stats
         self.sticks.reset()
-        self.seg_start: int | None = None
+        self.seg_start = 0  # (read only once the stream's first interval set it, with dt)
         self.dt: int | None = None
         self.period = self.cfg.period if self.cfg.period > 0 else math.nan
         self.crossings: list[int] = []
@@ -144,9 +146,9 @@ class BatchDetector(BlockWalker):
                     continue
                 if abs(d) > self._tmo:
                     self._end_stream()
-            d = np.diff(t_ns[idx[i:]])
-            bad = np.flatnonzero((d <= 0) | (d > self._tmo))
-            j = i + 1 + (int(bad[0]) if bad.size else d.size)  # a run of increasing stamps without a gap
+            steps = np.diff(t_ns[idx[i:]])
+            bad = np.flatnonzero((steps <= 0) | (steps > self._tmo))
+            j = i + 1 + (int(bad[0]) if bad.size else steps.size)  # a run of increasing stamps without a gap
             sel = idx[i:j]
             out[sel] = self._run(t_ns[sel], b[sel], s[sel])
             self.t_prev = int(t_ns[sel[-1]])
@@ -185,7 +187,7 @@ class BatchDetector(BlockWalker):
     # ------------------------------------------------------------------ blocks
     def _close(self, t_next: int | None) -> None:
         """The current block is over (a sample at or past its end came, or the stream ended)."""
-        blk = self.block
+        blk = cast(Block, self.block)
         if blk.crossings:
             self._update_period(blk.crossings)
         tc, period, end = self.tc, self.period, blk.end
@@ -204,7 +206,7 @@ class BatchDetector(BlockWalker):
             return
         first = math.isnan(self.period)
         self.period = median_interval(self.crossings) * 1e-9
-        self.tc = self._constants(self.period, self.dt)
+        self.tc = self._constants(self.period, cast(int, self.dt))
         if first:
             self.sticks.revise(self.seg_start, self.tc.settle_ns, self.tc.min_stick_ns, self.tc.min_slip_ns)
 

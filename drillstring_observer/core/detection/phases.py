@@ -59,8 +59,8 @@ def _extremes(b: np.ndarray | list[float], i: int, j: int) -> tuple[float, float
     if isinstance(b, list):
         part = b[i:j]
         return min(part), max(part)
-    part = b[i:j]
-    return float(part.min()), float(part.max())
+    arr = b[i:j]
+    return float(arr.min()), float(arr.max())
 
 
 class StickPhases:
@@ -84,7 +84,7 @@ class StickPhases:
     def walk_runs(
         self,
         t: list[int],
-        b: np.ndarray,
+        b: np.ndarray | list[float],
         runs,
         exit_: float,
         min_stick: int,

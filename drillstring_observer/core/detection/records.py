@@ -57,7 +57,9 @@ class DetectorResult:
     stats: list[WindowStats]
 
 
-def report_fields(record: type | object) -> tuple[str, ...]:
+def report_fields(
+    record: type[Event] | type[Cycle] | type[WindowStats] | Event | Cycle | WindowStats,
+) -> tuple[str, ...]:
     """The reported names of a record type (or record), in field order."""
     return tuple(f.name for f in dataclasses.fields(record))
 

@@ -40,7 +40,7 @@ class Block:
         self.crossings: list[int] = []  # upward crossings of the band, ns
         # per part fed: bit speeds, |surface speeds|, the speeds² of the samples below the stick hysteresis (the
         # estimate's noise at rest); summed when the block closes (math.fsum: exact whatever the chunking)
-        self.parts: list[tuple[list, list, list]] = []
+        self.parts: list[tuple[list, list, list | tuple]] = []
 
     def add(self, b: list[float], s: list[float], stop_sq: list[float]) -> None:
         self.parts.append((b, s, stop_sq))
