@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -221,7 +222,7 @@ class BatchObserver:
         helper = self.helper
         if helper.nominal is None:
             helper.period(float(tv[1] - tv[0]) * 1e-9)
-        nom = helper.nominal
+        nom = cast(float, helper.nominal)  # (set just above if it was not)
         first = int(tv[1] - tv[0])
         if abs(first * 1e-9 - nom) <= jitter * nom and _steps(tv) == (first, first):  # uniform: one run
             run_linear(design.discrete(nom), scale, zz[0], uu, yy, out=zz[1:])

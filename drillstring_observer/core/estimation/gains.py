@@ -19,7 +19,7 @@ import math
 import threading
 import warnings
 from dataclasses import dataclass
-from typing import ClassVar, Protocol
+from typing import ClassVar, Protocol, cast
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
@@ -182,13 +182,13 @@ def kalman_model(
     Qd = van_loan(sys_.Az, np.diag(qc), dt)
     if sys_.input_name == "surface_torque":
         # the measured torque drives the model: its noise, held over the interval, is process noise
-        Qd = Qd + (Gam[0] @ Gam[0].T) * t.torque_std**2
-    speed_std = t.speed_std
+        Qd = Qd + (Gam[0] @ Gam[0].T) * cast(float, t.torque_std) ** 2
+    speed_std = cast(float, t.speed_std)  # (the design's tuning is for_rig's: no field left None)
     if sys_.input_name == "surface_torque":
         # below 100 Hz the torque variant's samples cannot follow the drive mode a step
         # excites: that model error is measurement noise (×10 at 10 Hz; tuned on voltage-step)
         speed_std *= max(1.0, dt / TORQUE_RATE_REF)
-    stds = {"top_speed": speed_std, "current": t.current_std}
+    stds = {"top_speed": speed_std, "current": cast(float, t.current_std)}
     R = np.diag([stds[o] ** 2 for o in sys_.output_names])
     return Phi, Gam, Qd, R
 
@@ -250,7 +250,7 @@ class PolesDesign(GainDesign):
     uses_poles = True
 
     def continuous_gain(self, system: AugmentedSystem, poles: tuple[float, ...] | None) -> np.ndarray | None:
-        return place_observer_poles(system, poles)
+        return place_observer_poles(system, cast(tuple[float, ...], poles))  # (uses_poles: always given)
 
     def label(self, design: ObserverDesign) -> str:
         return "poles(" + ",".join(f"{p:g}" for p in design.poles) + ")"

@@ -16,7 +16,7 @@ estimates stay those of the live node, bit for bit).
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TypeVar
+from typing import Any, TypeVar
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -167,7 +167,7 @@ def run_real(
     qq = np.empty((2 * m, c.shape[1]))
     for lo in range(0, n, _REAL_BLOCK):
         hi = min(n, lo + _REAL_BLOCK)
-        d = None
+        d: Any = None  # the parts' terms summed (an array once the first is added)
         for k, M in rm.parts:
             a = lo + (k >= 2)
             term = M @ y[a : a + hi - lo].T if k % 2 == 0 else M * u[a : a + hi - lo][None, :]

@@ -21,7 +21,7 @@ import math
 import threading
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 
@@ -205,6 +205,7 @@ class StreamingObserver:
         z or None if skipped."""
         if isinstance(t_ns, Measurement):
             t_ns, u, y = t_ns
+        u = cast(float, u)  # (given with the stamp, or by the Measurement)
         y = np.asarray(y, dtype=float)
         if not (math.isfinite(u) and np.all(np.isfinite(y))):
             self.skipped["nonfinite"] += 1
@@ -229,7 +230,7 @@ class StreamingObserver:
                 self.resets["start"] += 1
             self.z = initial_state(self.design, self.params, u, y)
         else:
-            obs = self.design.discrete(self.period((t_ns - self.t_prev) * 1e-9))
+            obs = self.design.discrete(self.period((t_ns - cast(int, self.t_prev)) * 1e-9))
             self.z = obs.F @ self.z + obs.G1 @ self.w_prev + obs.G0 @ w
         self.w_prev = w
         self.t_prev = t_ns
