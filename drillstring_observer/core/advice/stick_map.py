@@ -165,7 +165,8 @@ class AdviceMap:
         """V* interpolated at ``wob`` (None: its rows are not in yet)."""
         j = int(np.searchsorted(self.wobs, wob))
         if j < len(self.wobs) and self.wobs[j] == wob:
-            return None if self.rows[j] is None else self.rows[j].voltage
+            row = self.rows[j]
+            return None if row is None else row.voltage
         a, b = self.rows[j - 1], self.rows[j]
         if a is None or b is None:
             return None
@@ -182,9 +183,10 @@ class AdviceMap:
         for j in range(int(np.searchsorted(self.wobs, wob)) - 1, -1, -1):
             if self.wobs[j] >= wob:
                 continue
-            if self.rows[j] is None:
+            row = self.rows[j]
+            if row is None:
                 return None
-            w_b, v_b = self.wobs[j], self.rows[j].voltage
+            w_b, v_b = self.wobs[j], row.voltage
             if v_b <= voltage:
                 return w_b if not math.isfinite(v_a) else w_b + (voltage - v_b) / (v_a - v_b) * (w_a - w_b)
             w_a, v_a = w_b, v_b

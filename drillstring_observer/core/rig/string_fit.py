@@ -161,12 +161,12 @@ def fit_string(
     t, bit, top, wob = (np.asarray(a, dtype=float) for a in (t, bit_speed, top_speed, wob_kg))
     ok = np.isfinite(bit) & np.isfinite(top) & np.isfinite(wob)
     if not ok.all():  # short gaps: carried over linearly (a slide across a long gap is dropped below)
-        idx = np.flatnonzero(ok)
-        if idx.size < 10:
+        good = np.flatnonzero(ok)
+        if good.size < 10:
             raise ParameterError(
                 "the bit speed, top speed or WOB is missing almost everywhere: k, Jb, Cb cannot be fitted"
             )
-        bit, top, wob = (np.interp(t, t[idx], a[idx]) for a in (bit, top, wob))
+        bit, top, wob = (np.interp(t, t[good], a[good]) for a in (bit, top, wob))
     idx = [(int(np.searchsorted(t, a)), int(np.searchsorted(t, b))) for a, b in phases]
     rest = np.concatenate([bit[a:b] for a, b in idx]) if idx else np.zeros(0)
     sigma = 1.4826 * float(np.median(np.abs(rest - np.median(rest)))) if rest.size > 10 else 0.0

@@ -30,6 +30,7 @@ burst of short intervals hands rows out earlier than the lag rather than grow).
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 
@@ -81,10 +82,8 @@ class FixedLagSmoother:
         self.fast = self.mixed = self.slow = (
             0  # rows handed out: one unrolled product / runs and steps / smooth_segment
         )
-        self._resets, self._t_prev = (
-            0,
-            None,
-        )  # of the observer that ``follow`` follows  # rows handed out by the unrolled product / by smooth_segment
+        self._resets = 0  # of the observer that ``follow`` follows
+        self._t_prev: int | None = None
 
     def _alloc(self, cap: int) -> None:
         n = self.design.system.n
@@ -198,7 +197,7 @@ class FixedLagSmoother:
         """x̂s of row s from rows [s, e) over nominal intervals, x̂s_e−1 = x (None: x̂_e−1|e−1)."""
         c = self._unrolled.get(e - s)
         if c is None:
-            c = self._unrolled[e - s] = unrolled(self.design, self.nominal, e - s - 1)
+            c = self._unrolled[e - s] = unrolled(self.design, cast(float, self.nominal), e - s - 1)
         nw = self.w.shape[1]
         v = self.flat[s * nw : e * nw]
         if x is not None:
@@ -221,7 +220,7 @@ def fixed_lag_run(
     the filter skipped a sample), the last ``lag`` seconds flushed at the end of the log."""
     obs = StreamingObserver(design, params, options)
     fl = FixedLagSmoother(design, lag)
-    row = {}
+    row: dict[int, int] = {}  # stamp ns -> its row
     out = np.full((t_ns.size, design.system.n), np.nan)
 
     def take(rows):

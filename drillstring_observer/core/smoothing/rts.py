@@ -33,6 +33,7 @@ whole to ~1e-10 relative), bounded to [1, 600] s. Memory: the lag plus one chunk
 from __future__ import annotations
 
 import math
+from typing import cast
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -225,7 +226,7 @@ class RtsSmoother:
     def _segment(self, rows: slice | np.ndarray) -> np.ndarray:
         """The smoothed states of one segment's rows (a slice when they are contiguous)."""
         t, u, xf = self.t[rows], self.u[rows], self.xf[rows]
-        nom = self.filter.helper.nominal
+        nom = cast(float, self.filter.helper.nominal)  # (set by the filter's first interval)
         steps = np.diff(t)
         if steps.size and steps.min() == steps.max() and abs(steps[0] * 1e-9 - nom) <= self.opts.jitter * nom:
             return smooth_uniform(self.design, nom, u, xf)  # every interval the nominal one

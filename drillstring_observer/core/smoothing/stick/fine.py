@@ -123,10 +123,10 @@ def _prediction_tables(M, L: int):
     hit = M.__dict__.setdefault("_pred_tables", {}).get(L)
     if hit is None:
         n = M.n
-        F = [np.eye(n)]
+        powers = [np.eye(n)]
         for _ in range(L):
-            F.append(M.Phi @ F[-1])
-        F = np.array(F)
+            powers.append(M.Phi @ powers[-1])
+        F = np.array(powers)
         FQ = F[:L] @ M.Q[0] @ np.swapaxes(F[:L], 1, 2)
         hit = M._pred_tables[L] = (F, np.cumsum(FQ, axis=0), F[:L] @ M.bump @ np.swapaxes(F[:L], 1, 2))
     return hit

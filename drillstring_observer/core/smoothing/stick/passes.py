@@ -42,6 +42,7 @@ the batch (``_solve``), 2-10x cheaper than LAPACK called per matrix.
 from __future__ import annotations
 
 import math
+from typing import cast
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -150,17 +151,17 @@ class ModeRiccati:
             else int(min(TABLE_MAX, max(2, math.log(TABLE_TOL) / math.log(max(rho, 1e-300)) + 2)))
         )
         B = max(2, int(math.ceil(math.sqrt(L))))
-        Fp, W = [np.eye(n)], [np.zeros((n, n))]
+        Fps, Ws = [np.eye(n)], [np.zeros((n, n))]
         for _ in range(B - 1):  # j < B by the recursion, then j = i·B + r from the blocks
-            W.append(W[-1] + Fp[-1].T @ G @ Fp[-1])
-            Fp.append(Fb @ Fp[-1])
-        Fp, W = np.array(Fp), np.array(W)
+            Ws.append(Ws[-1] + Fps[-1].T @ G @ Fps[-1])
+            Fps.append(Fb @ Fps[-1])
+        Fp, W = np.array(Fps), np.array(Ws)
         FB, WB = Fb @ Fp[-1], W[-1] + Fp[-1].T @ G @ Fp[-1]  # Fb^B, W_B
-        Fi, Wi = [np.eye(n)], [np.zeros((n, n))]
+        Fis, Wis = [np.eye(n)], [np.zeros((n, n))]
         for _ in range(-(-L // B) - 1):
-            Wi.append(Wi[-1] + Fi[-1].T @ WB @ Fi[-1])
-            Fi.append(FB @ Fi[-1])
-        Fi, Wi = np.array(Fi), np.array(Wi)  # Fb^(iB), W_iB
+            Wis.append(Wis[-1] + Fis[-1].T @ WB @ Fis[-1])
+            Fis.append(FB @ Fis[-1])
+        Fi, Wi = np.array(Fis), np.array(Wis)  # Fb^(iB), W_iB
         self.Fp = (Fp[None] @ Fi[:, None]).reshape(-1, n, n)  # Fb^r · Fb^(iB)
         self.W = (Wi[:, None] + np.swapaxes(Fi, 1, 2)[:, None] @ W[None] @ Fi[:, None]).reshape(-1, n, n)
         self.L = len(self.Fp)  # Δ_j = 0 from j = L on
@@ -311,7 +312,11 @@ def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray, gains: b
         for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
             if found[r] is None and meas[x]:
                 key = (int(modes[x]), bool(modes[x] != modes[x - 1]), y - x)
-                rts = (A[x:y].copy(), np.array(y - 1 - x)) if gains else (np.empty((y - x, n, n)), np.array(0))
+                rts = (
+                    (cast(np.ndarray, A)[x:y].copy(), np.array(y - 1 - x))
+                    if gains
+                    else (np.empty((y - x, n, n)), np.array(0))
+                )
                 sch.add(key, (D0[r], *(arr[x:y].copy() for arr in out), *rts))
     return (*out, A)
 

@@ -135,7 +135,8 @@ def _window_loglik(M, tpl, x0: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.n
     """Log-likelihood (E, C) of the real measurements of E windows (x0 (E, n), u (E, W),
     y (E, W, ny)) under the C shifts of the template ``tpl`` (``_template``), all at once."""
     if tpl[0] == "steps":
-        return _window_loglik_steps(M, *tpl[1:], x0, u, y)
+        _, MF, KyPt, Si, ld = tpl
+        return _window_loglik_steps(M, MF, KyPt, Si, ld, x0, u, y)
     Lsel, starts, common, ldsum = tpl[1:]
     E, n = x0.shape
     ny = M.ny

@@ -70,11 +70,12 @@ from __future__ import annotations
 
 from dataclasses import replace
 from functools import partial
+from typing import cast
 
 import numpy as np
 
 from drillstring_observer.core.estimation import ObserverDesign
-from drillstring_observer.core.smoothing.choice import choose
+from drillstring_observer.core.smoothing.choice import Choice, choose
 from drillstring_observer.core.smoothing.rts import steady
 from drillstring_observer.core.smoothing.stick.fine import fine_grid, fine_model, grid_steps
 from drillstring_observer.core.smoothing.stick.model import (
@@ -161,13 +162,11 @@ class StickAwareSmoother:
         self.filter = rts.filter
         self.window, self.overlap = window, overlap
         self.queue: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (t, u, y) fed, not yet out of rts
-        self.buf = None  # (t, u, y, z_lin) out of rts, not yet out of this pass
+        self.buf: tuple[np.ndarray, ...] | None = None  # (t, u, y, z_lin) out of rts, not yet out of this pass
         self.lead = 0  # rows at the head of buf already handed out
         self.model: StickModel | None = None
-        self.choose, self.choices = (
-            choose,
-            [],
-        )  # auto: the pass only where estimator_choice says so; a Choice per stretch
+        self.choose = choose  # auto: the pass only where estimator_choice says so
+        self.choices: list[Choice] = []  # a Choice per stretch
         self.rows = [0, 0]  # rows handed out with the stick/slip-aware estimate, rows handed out
 
     @property
@@ -199,7 +198,8 @@ class StickAwareSmoother:
                 return np.concatenate([*outs, self._rest()] if final else outs)
             last = final and t[-1] - t[0] <= span
             end = t.size if last else int(np.searchsorted(t, t[0] + span, side="right"))
-            zs = self._window(*(a[:end] for a in self.buf), nom)
+            tw, uw, yw, zw = (a[:end] for a in self.buf)
+            zs = self._window(tw, uw, yw, zw, nom)
             if last:
                 self.buf = tuple(a[end:] for a in self.buf)
                 outs.append(self._count(zs, self.lead, None))
@@ -220,9 +220,10 @@ class StickAwareSmoother:
         return zs[a:b]
 
     def _rest(self) -> np.ndarray:
-        out = self.buf[3][self.lead :]
+        buf = cast(tuple[np.ndarray, ...], self.buf)  # (_push made it)
+        out = buf[3][self.lead :]
         self.rows[1] += int(np.isfinite(out).all(axis=1).sum())
-        self.buf = tuple(a[:0] for a in self.buf)
+        self.buf = tuple(a[:0] for a in buf)
         self.lead = 0
         return out
 
