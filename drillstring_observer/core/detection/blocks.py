@@ -70,10 +70,9 @@ class BlockWalker:
         p: int,
         tc0: TimeConstants,
     ) -> int | None:
-        """The window's blocks in turn (edges: their first samples; lo, hi: their extremes): each
-        closed (``_close``, in line when no band crossing may change the period), then taken as
-        steady in a few comparisons (``_steady``, in line) or sample by sample (``_samples``).
-        The thresholds stay a tuple (enter, exit, level, band) until ``_samples`` needs them.
+        """The window's blocks in turn (edges: their first samples; lo, hi: their extremes): each closed (``_close``,
+        in line when no band crossing may change the period), then taken as steady in a few comparisons (``_steady``,
+        in line) or sample by sample (``_samples``: the thresholds stay a tuple (enter, exit, level, band) till it).
         Returns None, or the first sample of a block with another block length or median width."""
         sticks, add, fsum, blk, t, fresh = self.sticks, self.win.add, math.fsum, cast(Block, self.block), self.th, False
         th = (t.enter, t.exit, t.level, t.band)

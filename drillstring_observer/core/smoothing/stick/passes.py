@@ -42,7 +42,7 @@ the batch (``_solve``), 2-10x cheaper than LAPACK called per matrix.
 from __future__ import annotations
 
 import math
-from typing import cast
+from typing import Any
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -307,16 +307,12 @@ def covariances(M, P0: np.ndarray, modes: np.ndarray, meas: np.ndarray, gains: b
         if found[r] is not None:
             for dst, src in zip(out, found[r][1:]):
                 dst[x:y] = src[: y - x]
-    A = _rts_gains(M, Pf, Pp, a, b, found) if gains else None
+    A: Any = _rts_gains(M, Pf, Pp, a, b, found) if gains else None  # (an array wherever it is indexed)
     if sch.tol > 0.0:
         for r, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
             if found[r] is None and meas[x]:
                 key = (int(modes[x]), bool(modes[x] != modes[x - 1]), y - x)
-                rts = (
-                    (cast(np.ndarray, A)[x:y].copy(), np.array(y - 1 - x))
-                    if gains
-                    else (np.empty((y - x, n, n)), np.array(0))
-                )
+                rts = (A[x:y].copy(), np.array(y - 1 - x)) if gains else (np.empty((y - x, n, n)), np.array(0))
                 sch.add(key, (D0[r], *(arr[x:y].copy() for arr in out), *rts))
     return (*out, A)
 
