@@ -8,7 +8,7 @@ from enum import Enum
 from drillstring_observer.core.detection import DetectorConfig
 from drillstring_observer.core.estimation import KalmanTuning
 from drillstring_observer.core.smoothing import ESTIMATORS, Estimator
-from drillstring_sim.errors import ObserverDesignError
+from drillstring_observer.errors import ObserverDesignError
 
 
 class DetectorInput(str, Enum):
