@@ -200,7 +200,7 @@ class Classifier:
         number of its stop speeds², stuck samples, stopped, extremes, start and end ns); the next
         block's (enter, exit, level, band)."""
         h = self.hist
-        count, stop_n, ssums, sqs, fsum = h[0], h[4], h[2], h[3], math.fsum
+        count, stop_n, ssums, sqs = h[0], h[4], h[2], h[3]
         count.append(n)
         h[1].append(bsum)
         ssums.append(ssum)
@@ -228,6 +228,12 @@ class Classifier:
         self._k = k
         if not self._n:
             return _NONE
+        return self._thresholds(ssums, sqs, k, same)
+
+    def _thresholds(self, ssums: list, sqs: list, k: int, same: bool) -> tuple[float, float, float, float]:
+        """The next block's (enter, exit, level, band) from the last k blocks (``add``'s running sums; ``same``:
+        the last call's stop speed rms holds)."""
+        fsum = math.fsum
         # the thresholds from the mean speeds of these blocks and the speed seen during their confirmed stops:
         # enter = max(floor, enter_fraction Ω̄t), exit = max(min(max(2 floor, exit_fraction Ω̄t, enter + exit_noise
         # rms), exit_cap Ω̄t), 1.5 enter), band = crossing_band max(Ω̄t, floor); ``b if b > a else a`` is max(a, b)
