@@ -12,7 +12,8 @@ import math
 
 import numpy as np
 
-from drillstring_observer.core.detection.phases import hysteresis, runs_of
+from drillstring_observer.core.detection.config import TimeConstants
+from drillstring_observer.core.detection.phases import StickPhases, hysteresis, runs_of
 from drillstring_observer.core.detection.running_median import causal_median
 from drillstring_observer.core.detection.window import Block, Thresholds, band_crossings
 
@@ -52,14 +53,14 @@ class BlockWalker:
         hi: list,
         out: np.ndarray,
         p: int,
-        tc0: object,
+        tc0: TimeConstants,
     ) -> int | None:
         """The window's blocks in turn (edges: their first samples; lo, hi: their extremes): each
-        closed (``_close``, in line when no band crossing may change the period), then taken as
-        steady in a few comparisons (``_steady``, in line) or sample by sample (``_samples``).
-        The thresholds stay a tuple (enter, exit, level, band) until ``_samples`` needs them.
+        closed (``_close``, or ``_close_plain`` when no band crossing may change the period), then taken
+        as steady in a few comparisons (``_steady``, in line, and ``_take_steady``) or sample by sample
+        (``_samples``). The thresholds stay a tuple (enter, exit, level, band) until ``_samples`` needs them.
         Returns None, or the first sample of a block with another block length or median width."""
-        sticks, add, fsum, blk, th, fresh = self.sticks, self.win.add, math.fsum, self.block, self.th, False
+        sticks, blk, th, fresh = self.sticks, self.block, self.th, False
         th = (th.enter, th.exit, th.level, th.band)
         tc, seg, nb = self.tc, self.seg_start, len(edges) - 1
         for j in range(nb):
@@ -70,27 +71,9 @@ class BlockWalker:
                 th, fresh = (t.enter, t.exit, t.level, t.band), False
                 if tc is not tc0 and (tc.block_ns, tc.median) != (tc0.block_ns, tc0.median):
                     return i0
-            elif j:  # _close, in line
-                parts, end, period, size = blk.parts, blk.end, self.period, tc.block_ns
-                b, s, sq = parts[0] if len(parts) == 1 else ([x for part in parts for x in part[k]] for k in range(3))
-                th = add(
-                    blk.count,
-                    fsum(b),
-                    fsum(s),
-                    fsum(sq) if sq else 0.0,
-                    len(sq),
-                    blk.stuck,
-                    blk.stopped,
-                    blk.bmin,
-                    blk.bmax,
-                    blk.start,
-                    end,
-                    tc,
-                    period,
-                    end - seg >= tc.settle_ns and period == period,
-                )
-                k, fresh = (tl[i0] - end) // size, True
-                self.block = blk = Block(end + k * size, end + (k + 1) * size) if k > 0 else Block(end, end + size)
+            elif j:  # the period stays: the plain close
+                th, blk = self._close_plain(blk, tc, seg, tl[i0])
+                fresh = True
             a, z, enter, exit_ = lo[j], hi[j], th[0], th[1]
             if enter == enter and sticks.turned and a != 0.0 and z != 0.0 and tl[i0] >= seg + tc.settle_ns:  # _steady
                 if not sticks.in_phase and (a > exit_ or (z <= exit_ and not sticks.stuck and a >= enter)):
@@ -111,21 +94,65 @@ class BlockWalker:
                     self.th, fresh = Thresholds(*th), False
                 self._samples(tl[i0:i1], med[i0:i1], medl[i0:i1], sl[i0:i1], a, z, out[p + i0 : p + i1])
                 continue
-            if (a < th[2] - th[3]) if self.high else (z > th[2] + th[3]):  # the band state may change
-                self.high = band_crossings(
-                    tl[i0:i1], medl[i0:i1], self.high, th[2] + th[3], th[2] - th[3], blk.crossings
-                )
-            blk.count += i1 - i0
-            x = blk.bmax
-            blk.bmax = z if z > x else x  # max(bmax, z), without the builtin's cost
-            x, y = blk.bmin, sticks.lo
-            blk.bmin, sticks.lo = (a if a < x else x), (a if a < y else y)
-            x = sticks.hi
-            sticks.hi = z if z > x else x
-            sticks.t_last = tl[i1 - 1]
+            self._take_steady(blk, sticks, th, tl, medl, i0, i1, a, z)
         if fresh:
             self.th = Thresholds(*th)
         return None
+
+    def _close_plain(
+        self, blk: Block, tc: TimeConstants, seg: int, t_next: int
+    ) -> tuple[tuple[float, float, float, float], Block]:
+        """``_close`` of a block without band crossings (the period stays): its sums to the classifier
+        (``Classifier.add``) and the next block of its length, the one that holds t_next (ns), made
+        ``self.block``; returns the next block's thresholds as the tuple (enter, exit, level, band) and it."""
+        parts, end, period, size = blk.parts, blk.end, self.period, tc.block_ns
+        b, s, sq = parts[0] if len(parts) == 1 else ([x for part in parts for x in part[k]] for k in range(3))
+        fsum = math.fsum
+        th = self.win.add(
+            blk.count,
+            fsum(b),
+            fsum(s),
+            fsum(sq) if sq else 0.0,
+            len(sq),
+            blk.stuck,
+            blk.stopped,
+            blk.bmin,
+            blk.bmax,
+            blk.start,
+            end,
+            tc,
+            period,
+            end - seg >= tc.settle_ns and period == period,
+        )
+        k = (t_next - end) // size
+        self.block = blk = Block(end + k * size, end + (k + 1) * size) if k > 0 else Block(end, end + size)
+        return th, blk
+
+    def _take_steady(
+        self,
+        blk: Block,
+        sticks: StickPhases,
+        th: tuple[float, float, float, float],
+        tl: list,
+        medl: list,
+        i0: int,
+        i1: int,
+        a: float,
+        z: float,
+    ) -> None:
+        """A steady block's samples i0..i1 (a, z: the extremes of their running medians) taken at once: the
+        band crossings when the band state may change, the block's count and extremes, the stick phases'
+        extremes and last sample time (th: the thresholds' tuple)."""
+        if (a < th[2] - th[3]) if self.high else (z > th[2] + th[3]):  # the band state may change
+            self.high = band_crossings(tl[i0:i1], medl[i0:i1], self.high, th[2] + th[3], th[2] - th[3], blk.crossings)
+        blk.count += i1 - i0
+        x = blk.bmax
+        blk.bmax = z if z > x else x  # max(bmax, z), without the builtin's cost
+        x, y = blk.bmin, sticks.lo
+        blk.bmin, sticks.lo = (a if a < x else x), (a if a < y else y)
+        x = sticks.hi
+        sticks.hi = z if z > x else x
+        sticks.t_last = tl[i1 - 1]
 
     def _medians(self, b: np.ndarray, p: int, q: int) -> np.ndarray:
         """Causal running median of ``tc.median`` samples over b[p:q] (the raw samples before
