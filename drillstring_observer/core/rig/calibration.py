@@ -86,6 +86,47 @@ def _sliding(t, bit, tob, wob, surface, phases, period, cfg) -> tuple[np.ndarray
     return wob[ok], tob[ok] * np.sign(bit[ok])
 
 
+def _design(
+    wb: np.ndarray, wsl: np.ndarray, allw: np.ndarray, spread: float, base: DrillStringParams, cfg: CalibrationConfig
+) -> tuple[np.ndarray, str, list[str]]:
+    """The least-squares design matrix over the breakaways' WOB ``wb`` then the sliding samples' ``wsl``
+    (columns Tc, a_d, a_s; without Tc for one WOB level: ``spread`` below ``cfg.wob_spread``), what the
+    WOB levels let be told and the notes."""
+    notes: list[str] = []
+    if spread >= cfg.wob_spread:
+        X = np.zeros((wb.size + wsl.size, 3))
+        X[:, 0] = 1.0
+        X[: wb.size, 2] = wb
+        X[wb.size :, 1] = wsl
+        levels = f"WOB varies ({100 * spread:.0f} % of its mean): Tc separated from the WOB-proportional part"
+    else:
+        X = np.zeros((wb.size + wsl.size, 2))
+        X[: wb.size, 1] = wb
+        X[wb.size :, 0] = wsl
+        levels = f"one WOB level ({np.mean(allw):.0f} kg): Tc held at the parameters' {base.cutting_torque:.0f} N·m"
+        notes.append(
+            "with one WOB level the cutting torque cannot be told apart from the WOB-proportional friction: "
+            "Tc is held at the parameters' value and only μs and μd are fitted; log several WOB levels to fit it"
+        )
+    return X, levels, notes
+
+
+def _standard_errors(
+    X: np.ndarray, res: np.ndarray, n_break: int, n_slide: int, cycles: int
+) -> tuple[float, float, np.ndarray]:
+    """(rms of the breakaways' residuals, of the sliding samples', the coefficients' standard errors) of the
+    fit of design ``X`` with residuals ``res`` (the first ``n_break`` the breakaways', then ``n_slide``)."""
+    rms_b = float(np.sqrt(np.mean(res[:n_break] ** 2)))
+    rms_s = float(np.sqrt(np.mean(res[n_break:] ** 2)))
+    # covariance: each line's residual variance, the sliding samples counted once per cycle
+    n_eff = np.concatenate([np.full(n_break, 1.0), np.full(n_slide, cycles / n_slide)])
+    var = np.where(np.arange(res.size) < n_break, rms_b**2, rms_s**2)
+    info = (X * (n_eff / var)[:, None]).T @ X
+    cov = np.linalg.pinv(info)
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    return rms_b, rms_s, se
+
+
 def fit_bit_rock(
     t: np.ndarray,
     bit_speed: np.ndarray,
@@ -110,36 +151,14 @@ def fit_bit_rock(
     allw = np.concatenate([wb, wsl])
     spread = float(np.std(allw) / max(np.mean(allw), 1e-9))
     cycles = max(wb.size, 1)
-    notes: list[str] = []
     # weights: the breakaways and the sliding samples count as much as each other
     wt = np.concatenate([np.full(wb.size, 1.0 / wb.size), np.full(wsl.size, 1.0 / wsl.size)])
-    if spread >= cfg.wob_spread:
-        X = np.zeros((wb.size + wsl.size, 3))
-        X[:, 0] = 1.0
-        X[: wb.size, 2] = wb
-        X[wb.size :, 1] = wsl
-        levels = f"WOB varies ({100 * spread:.0f} % of its mean): Tc separated from the WOB-proportional part"
-    else:
-        X = np.zeros((wb.size + wsl.size, 2))
-        X[: wb.size, 1] = wb
-        X[wb.size :, 0] = wsl
-        levels = f"one WOB level ({np.mean(allw):.0f} kg): Tc held at the parameters' {base.cutting_torque:.0f} N·m"
-        notes.append(
-            "with one WOB level the cutting torque cannot be told apart from the WOB-proportional friction: "
-            "Tc is held at the parameters' value and only μs and μd are fitted; log several WOB levels to fit it"
-        )
+    X, levels, notes = _design(wb, wsl, allw, spread, base, cfg)
     y = np.concatenate([yb, ysl]) - (0.0 if X.shape[1] == 3 else base.cutting_torque)
     sw = np.sqrt(wt)
     coef, *_ = np.linalg.lstsq(X * sw[:, None], y * sw, rcond=None)
     res = y - X @ coef
-    rms_b = float(np.sqrt(np.mean(res[: wb.size] ** 2)))
-    rms_s = float(np.sqrt(np.mean(res[wb.size :] ** 2)))
-    # covariance: each line's residual variance, the sliding samples counted once per cycle
-    n_eff = np.concatenate([np.full(wb.size, 1.0), np.full(wsl.size, cycles / wsl.size)])
-    var = np.where(np.arange(y.size) < wb.size, rms_b**2, rms_s**2)
-    info = (X * (n_eff / var)[:, None]).T @ X
-    cov = np.linalg.pinv(info)
-    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    rms_b, rms_s, se = _standard_errors(X, res, wb.size, wsl.size, cycles)
     if X.shape[1] == 3:
         tc, ad, as_ = coef
         ci = {"cutting_torque": 1.96 * se[0], "mu_d": 1.96 * se[1] / g_r, "mu_s": 1.96 * se[2] / g_r}
