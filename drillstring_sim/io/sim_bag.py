@@ -35,17 +35,29 @@ def trajectory_payloads(traj: Trajectory) -> tuple[np.ndarray, dict[str, np.ndar
     from drillstring_sim.io.cdr import Layout, encode_like_array
 
     ts, ty = _types()
+    stamps = np.round(traj.truth.t * 1e9).astype(np.int64)
+    sec, nsec = stamps // 1_000_000_000, stamps % 1_000_000_000
+    templates = _templates(ty)
+    stamp_cols = {("header", "stamp", "sec"): sec, ("header", "stamp", "nanosec"): nsec}
+    columns = _columns(traj)
+    encoded = {}
+    for topic, msg in templates.items():
+        msgtype = T.SIMULATOR_TOPICS[topic]
+        template = bytes(ts.serialize_cdr(msg, msgtype))
+        encoded[topic] = encode_like_array(template, Layout(ts, msgtype, template), {**stamp_cols, **columns[topic]})
+    return stamps, encoded
+
+
+def _templates(ty: dict) -> dict:
+    """Per topic in publishing order, a message of its type (rosbags' classes ``ty``) with zeros where
+    the samples go: the template ``trajectory_payloads`` fills in."""
     Time, Header = ty["builtin_interfaces/msg/Time"], ty["std_msgs/msg/Header"]
     JointState, Battery = ty[T.JOINT_STATE], ty[T.BATTERY_STATE]
     Wrench, WrenchSt, Vec = ty["geometry_msgs/msg/Wrench"], ty[T.WRENCH_STAMPED], ty["geometry_msgs/msg/Vector3"]
-    s = traj.truth
-    p = traj.scenario.parameters
-    stamps = np.round(s.t * 1e9).astype(np.int64)
-    sec, nsec = stamps // 1_000_000_000, stamps % 1_000_000_000
     nan = math.nan
     one = np.array([0.0])
     header = Header(stamp=Time(sec=0, nanosec=0), frame_id=T.FRAME_ID)
-    templates = {
+    return {
         T.SURFACE_JOINT_STATES: JointState(header=header, name=[T.TOP_JOINT], position=one, velocity=one, effort=one),
         T.MOTOR_POWER: Battery(
             header=header,
@@ -76,8 +88,13 @@ def trajectory_payloads(traj: Trajectory) -> tuple[np.ndarray, dict[str, np.ndar
             effort=one,
         ),
     }
-    stamp_cols = {("header", "stamp", "sec"): sec, ("header", "stamp", "nanosec"): nsec}
-    columns = {
+
+
+def _columns(traj: Trajectory) -> dict[str, dict[tuple, np.ndarray]]:
+    """Per topic, the samples (N,) of the run for each field path of its message (the stamps aside)."""
+    s = traj.truth
+    p = traj.scenario.parameters
+    return {
         T.SURFACE_JOINT_STATES: {
             ("position", 0): s.top_angle,
             ("velocity", 0): traj.surface_speed,
@@ -87,12 +104,6 @@ def trajectory_payloads(traj: Trajectory) -> tuple[np.ndarray, dict[str, np.ndar
         T.WEIGHT_ON_BIT: {("wrench", "force", "z"): s.wob * p.g},
         T.TRUTH_BIT: {("position", 0): s.bit_angle, ("velocity", 0): s.bit_speed, ("effort", 0): s.tob},
     }
-    encoded = {}
-    for topic, msg in templates.items():
-        msgtype = T.SIMULATOR_TOPICS[topic]
-        template = bytes(ts.serialize_cdr(msg, msgtype))
-        encoded[topic] = encode_like_array(template, Layout(ts, msgtype, template), {**stamp_cols, **columns[topic]})
-    return stamps, encoded
 
 
 SENSOR_QOS = QosProfile(reliability="reliable", durability="volatile", depth=100)
