@@ -70,22 +70,7 @@ class SimulatorNode(Node):
         sc = self.scenario
         p = sc.parameters
         v0, w0 = value_at(sc.voltage, 0.0), value_at(sc.weight_on_bit, 0.0)
-        v = PARAMS.declare(
-            self,
-            {
-                "publish_rate": publish_rate,
-                "step": step,
-                "real_time_factor": real_time_factor,
-                "duration": duration,
-                "motor_voltage": v0,
-                "weight_on_bit": w0,
-                "damping_top": p.Ct,
-                "damping_bottom": p.Cb,
-                "noise_surface_speed": sc.noise.surface_speed,
-                "noise_motor_current": sc.noise.motor_current,
-                "seed": int(sc.seed),
-            },
-        )
+        v = self._declare_controls(publish_rate, step, real_time_factor, duration, v0, w0)
         self.rate, self.step_s, self.rtf, self.duration = (
             v["publish_rate"],
             v["step"],
@@ -104,11 +89,7 @@ class SimulatorNode(Node):
         self.rngs = noise_streams(v["seed"])  # 0: surface speed, 1: motor current, as offline
         self.period_ns = int(round(1e9 / self.rate))
         self.k = 0  # index of the next sample to publish
-        self.pub_top = self.create_publisher(JointState, T.SURFACE_JOINT_STATES, RELIABLE)
-        self.pub_power = self.create_publisher(BatteryState, T.MOTOR_POWER, RELIABLE)
-        self.pub_wob = self.create_publisher(WrenchStamped, T.WEIGHT_ON_BIT, RELIABLE)
-        self.pub_truth = self.create_publisher(JointState, T.TRUTH_BIT, RELIABLE)
-        self.pub_clock = self.create_publisher(ClockMsg, T.CLOCK, RELIABLE)
+        self._create_publishers()
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -121,6 +102,38 @@ class SimulatorNode(Node):
         self.get_logger().info(
             f"scenario {sc.name}: publishing at {self.rate:g} Hz, real-time factor {self.rtf:g}, step {self.step_s:g} s"
         )
+
+    def _declare_controls(
+        self, publish_rate: float, step: float, real_time_factor: float, duration: float, v0: float, w0: float
+    ) -> dict:
+        """Declare the parameters after ``scenario``, defaulting to the arguments and the scenario's own
+        values (v0, w0: its voltage and WOB at t = 0); their values."""
+        sc = self.scenario
+        p = sc.parameters
+        return PARAMS.declare(
+            self,
+            {
+                "publish_rate": publish_rate,
+                "step": step,
+                "real_time_factor": real_time_factor,
+                "duration": duration,
+                "motor_voltage": v0,
+                "weight_on_bit": w0,
+                "damping_top": p.Ct,
+                "damping_bottom": p.Cb,
+                "noise_surface_speed": sc.noise.surface_speed,
+                "noise_motor_current": sc.noise.motor_current,
+                "seed": int(sc.seed),
+            },
+        )
+
+    def _create_publishers(self) -> None:
+        """The publishers of the topic table and ``/clock``."""
+        self.pub_top = self.create_publisher(JointState, T.SURFACE_JOINT_STATES, RELIABLE)
+        self.pub_power = self.create_publisher(BatteryState, T.MOTOR_POWER, RELIABLE)
+        self.pub_wob = self.create_publisher(WrenchStamped, T.WEIGHT_ON_BIT, RELIABLE)
+        self.pub_truth = self.create_publisher(JointState, T.TRUTH_BIT, RELIABLE)
+        self.pub_clock = self.create_publisher(ClockMsg, T.CLOCK, RELIABLE)
 
     # ------------------------------------------------------------------ parameters
     def _validate(self, params) -> SetParametersResult:
