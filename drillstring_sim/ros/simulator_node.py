@@ -49,6 +49,37 @@ BURST = 1  # samples published per timer tick at most (see Pacing)
 MIN_TICK = 1e-4  # s, the shortest timer period
 
 
+class Pacing:
+    """The wall-clock schedule: sample ``k0`` was due at ``t0_wall`` (monotonic s), and samples
+    follow at the sample period ÷ ``rtf`` (0: as fast as possible)."""
+
+    def __init__(self, rtf: float) -> None:
+        self.rtf = rtf
+        self.restart(0)
+
+    def restart(self, k: int) -> None:
+        """Sample ``k`` is due now."""
+        self.t0_wall, self.k0 = time.monotonic(), k
+
+    def due(self, k: int, period_ns: int) -> int:
+        """Index of the last sample due now (wall clock × real-time factor); ``k`` the next one."""
+        if self.rtf == 0.0:
+            return k + BURST
+        elapsed = (time.monotonic() - self.t0_wall) * self.rtf
+        return self.k0 + int(elapsed * 1e9 // period_ns)
+
+
+class SimPublishers:
+    """The publishers of the topic table and ``/clock``."""
+
+    def __init__(self, node: Node) -> None:
+        self.top = node.create_publisher(JointState, T.SURFACE_JOINT_STATES, RELIABLE)
+        self.power = node.create_publisher(BatteryState, T.MOTOR_POWER, RELIABLE)
+        self.wob = node.create_publisher(WrenchStamped, T.WEIGHT_ON_BIT, RELIABLE)
+        self.truth = node.create_publisher(JointState, T.TRUTH_BIT, RELIABLE)
+        self.clock = node.create_publisher(ClockMsg, T.CLOCK, RELIABLE)
+
+
 class SimulatorNode(Node):
     def __init__(
         self,
@@ -71,15 +102,11 @@ class SimulatorNode(Node):
         p = sc.parameters
         v0, w0 = value_at(sc.voltage, 0.0), value_at(sc.weight_on_bit, 0.0)
         v = self._declare_controls(publish_rate, step, real_time_factor, duration, v0, w0)
-        self.rate, self.step_s, self.rtf, self.duration = (
-            v["publish_rate"],
-            v["step"],
-            v["real_time_factor"],
-            v["duration"],
-        )
+        self.rate, self.step_s, self.duration = v["publish_rate"], v["step"], v["duration"]
+        self.pacing = Pacing(v["real_time_factor"])
         volt, wob = v["motor_voltage"], v["weight_on_bit"]
-        self.override_voltage = volt != v0
-        self.override_wob = wob != w0
+        # the controls a parameter set (or a start value) holds; the others follow the scenario's schedule
+        self.overridden = {name for name, given, sched in (("voltage", volt, v0), ("wob", wob, w0)) if given != sched}
         try:
             params = p.replace(Ct=v["damping_top"], Cb=v["damping_bottom"])
             self.sim = HybridSimulator(params, volt, wob, sc.wob_perturbation, step=self.step_s)
@@ -87,18 +114,14 @@ class SimulatorNode(Node):
             raise ConfigError(str(err)) from None
         self.noise = SensorNoise(v["noise_surface_speed"], v["noise_motor_current"])
         self.rngs = noise_streams(v["seed"])  # 0: surface speed, 1: motor current, as offline
-        self.period_ns = int(round(1e9 / self.rate))
         self.k = 0  # index of the next sample to publish
-        self._create_publishers()
+        self.pubs = SimPublishers(self)
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
-        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self._t0_wall = time.monotonic()
-        self._k0 = 0
         self.finished = False
         self.paused = paused
         self.exit_when_done = exit_when_done
-        self.timer = self.create_timer(self._tick_period(), self._tick, clock=self._wall)
+        self.timer = self.create_timer(self._tick_period(), self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"scenario {sc.name}: publishing at {self.rate:g} Hz, real-time factor {self.rtf:g}, step {self.step_s:g} s"
         )
@@ -127,13 +150,13 @@ class SimulatorNode(Node):
             },
         )
 
-    def _create_publishers(self) -> None:
-        """The publishers of the topic table and ``/clock``."""
-        self.pub_top = self.create_publisher(JointState, T.SURFACE_JOINT_STATES, RELIABLE)
-        self.pub_power = self.create_publisher(BatteryState, T.MOTOR_POWER, RELIABLE)
-        self.pub_wob = self.create_publisher(WrenchStamped, T.WEIGHT_ON_BIT, RELIABLE)
-        self.pub_truth = self.create_publisher(JointState, T.TRUTH_BIT, RELIABLE)
-        self.pub_clock = self.create_publisher(ClockMsg, T.CLOCK, RELIABLE)
+    @property
+    def rtf(self) -> float:
+        return self.pacing.rtf
+
+    @property
+    def period_ns(self) -> int:
+        return int(round(1e9 / self.rate))
 
     # ------------------------------------------------------------------ parameters
     def _validate(self, params) -> SetParametersResult:
@@ -152,10 +175,10 @@ class SimulatorNode(Node):
     def _apply(self, params) -> None:
         for prm in params:
             if prm.name == "motor_voltage":
-                self.override_voltage = True
+                self.overridden.add("voltage")
                 self.sim.set_voltage(prm.value)
             elif prm.name == "weight_on_bit":
-                self.override_wob = True
+                self.overridden.add("wob")
                 self.sim.set_wob(prm.value)
             elif prm.name in ("damping_top", "damping_bottom"):
                 field = "Ct" if prm.name == "damping_top" else "Cb"
@@ -165,21 +188,14 @@ class SimulatorNode(Node):
             elif prm.name == "noise_motor_current":
                 self.noise = SensorNoise(self.noise.surface_speed, float(prm.value))
             elif prm.name == "real_time_factor":
-                self.rtf = float(prm.value)
-                self._t0_wall, self._k0 = time.monotonic(), self.k
+                self.pacing.rtf = float(prm.value)
+                self.pacing.restart(self.k)
                 self.timer.timer_period_ns = int(self._tick_period() * 1e9)
             elif prm.name == "duration":
                 self.duration = float(prm.value)
             self.get_logger().info(f"{prm.name} set to {prm.value}")
 
     # ------------------------------------------------------------------ stepping
-    def _due(self) -> int:
-        """Index of the last sample due now (wall clock × real-time factor)."""
-        if self.rtf == 0.0:
-            return self.k + BURST
-        elapsed = (time.monotonic() - self._t0_wall) * self.rtf
-        return self._k0 + int(elapsed * 1e9 // self.period_ns)
-
     def _tick_period(self) -> float:
         """The timer's period [s]: one sample of wall time, within [MIN_TICK, 10 ms]."""
         if self.rtf == 0.0:
@@ -188,16 +204,16 @@ class SimulatorNode(Node):
 
     def resume(self) -> None:
         """Start publishing (a node made with ``paused=True`` waits for its consumers)."""
-        self._t0_wall, self._k0 = time.monotonic(), self.k
+        self.pacing.restart(self.k)
         self.paused = False
 
     def _tick(self) -> None:
         if self.finished or self.paused:
             return
-        due = self._due()
+        due = self.pacing.due(self.k, self.period_ns)
         if due >= self.k + BURST:  # behind, or as fast as possible: what a tick carries; the clock slows down
             due = self.k + BURST - 1
-            self._t0_wall, self._k0 = time.monotonic(), due + 1
+            self.pacing.restart(due + 1)
         while self.k <= due:
             t_ns = self.k * self.period_ns
             if self.duration > 0 and t_ns > self.duration * 1e9:
@@ -211,9 +227,9 @@ class SimulatorNode(Node):
 
     def _schedule(self, t: float) -> None:
         sc = self.scenario
-        if not self.override_voltage:
+        if "voltage" not in self.overridden:
             self.sim.set_voltage(value_at(sc.voltage, t))
-        if not self.override_wob:
+        if "wob" not in self.overridden:
             w = value_at(sc.weight_on_bit, t)
             if w != self.sim.wob:
                 self.sim.set_wob(w)
@@ -236,8 +252,8 @@ class SimulatorNode(Node):
         speed_m = wt + (self.rngs[0].normal(0.0, noise.surface_speed) if noise.surface_speed > 0 else 0.0)
         cur_m = cur + (self.rngs[1].normal(0.0, noise.motor_current) if noise.motor_current > 0 else 0.0)
         hdr = M.header(t_ns)
-        self.pub_clock.publish(ClockMsg(clock=hdr.stamp))
-        self.pub_top.publish(M.surface_joint_state(hdr, top_angle, speed_m, p.K * cur_m))
-        self.pub_power.publish(M.motor_power(hdr, self.sim.voltage, cur_m, location="top_drive"))
-        self.pub_wob.publish(M.weight_on_bit(hdr, wob * p.g))
-        self.pub_truth.publish(M.bit_joint_state(M.header(t_ns, M.TRUTH_FRAME_ID), top_angle - twist, wb, tob))
+        self.pubs.clock.publish(ClockMsg(clock=hdr.stamp))
+        self.pubs.top.publish(M.surface_joint_state(hdr, top_angle, speed_m, p.K * cur_m))
+        self.pubs.power.publish(M.motor_power(hdr, self.sim.voltage, cur_m, location="top_drive"))
+        self.pubs.wob.publish(M.weight_on_bit(hdr, wob * p.g))
+        self.pubs.truth.publish(M.bit_joint_state(M.header(t_ns, M.TRUTH_FRAME_ID), top_angle - twist, wb, tob))

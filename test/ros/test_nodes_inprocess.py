@@ -207,7 +207,7 @@ def test_simulator_behind_publishes_one_sample_a_tick(ctx):
     sim = SimulatorNode("voltage-step", real_time_factor=8.0, context=ctx)
     try:
         assert sim.timer.timer_period_ns == 1_250_000  # one sample of wall time: 10 ms / 8
-        sim._t0_wall -= 10.0  # 10 s of wall time lost: 8000 samples due
+        sim.pacing.t0_wall -= 10.0  # 10 s of wall time lost: 8000 samples due
         import time
 
         for n in range(1, 4):
@@ -216,7 +216,7 @@ def test_simulator_behind_publishes_one_sample_a_tick(ctx):
             assert sim.k == n * BURST == n
         # the schedule restarted at the last tick: due now is k plus the samples of the wall time since
         # (a loaded machine may stall anywhere here: the clock is read after _due), not the 8000 of the lost 10 s
-        due = sim._due()
+        due = sim.pacing.due(sim.k, sim.period_ns)
         since = (time.monotonic() - t_tick) * sim.rtf * 1e9 / sim.period_ns
         assert due <= sim.k + 2 + since, (due, sim.k, since)
         sim.set_parameters([Parameter("real_time_factor", value=0.5)])

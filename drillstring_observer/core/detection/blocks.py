@@ -2,7 +2,7 @@
 part of ``BatchDetector`` that runs once a block; the detector's docstring says how).
 
 Mixed into ``BatchDetector``, whose state it uses: ``block`` (the open ``Block``), ``th``
-(its ``Thresholds``), ``sticks``, ``tc``, ``win``, ``seg_start``, ``period``, ``high`` and
+(its ``Thresholds``), ``sticks``, ``tc``, ``win``, ``opening``, ``period``, ``high`` and
 ``tail``, and its ``_close``/``_block_at``.
 """
 
@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
@@ -22,6 +23,16 @@ from drillstring_observer.core.detection.window import Block, Classifier, Thresh
 TAIL = 64  # raw samples kept for the running median across chunks (> MAX_MEDIAN)
 
 
+@dataclass
+class Opening:
+    """A stream's start: its first stamp [ns] and first interval [ns] (which size its blocks), and
+    its first samples held until that interval is known (None then)."""
+
+    seg_start: int = 0  # read only once the first interval set it, with dt
+    dt: int | None = None
+    pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+
 class BlockWalker:
     """Samples p..q of a stream block by block (``_window``, ``_walk``): the steady blocks in
     a few comparisons, the others sample by sample (``_samples``)."""
@@ -32,7 +43,7 @@ class BlockWalker:
     sticks: StickPhases
     tc: TimeConstants
     win: Classifier
-    seg_start: int
+    opening: Opening
     period: float
     high: bool
     tail: np.ndarray
@@ -44,7 +55,7 @@ class BlockWalker:
         extremes at once for as long as the block length and median width stay; returns where
         it stopped (q, or the first sample of a block with other constants)."""
         if self.block is None:
-            self.block = self._block_at(self.seg_start, int(t[p]))
+            self.block = self._block_at(self.opening.seg_start, int(t[p]))
         elif t[p] >= self.block.end:
             self._close(int(t[p]))
         tc, med = self.tc, self._medians(b, p, q)
@@ -77,7 +88,7 @@ class BlockWalker:
         Returns None, or the first sample of a block with another block length or median width."""
         sticks, blk, t0, fresh = self.sticks, cast(Block, self.block), self.th, False
         th = (t0.enter, t0.exit, t0.level, t0.band)
-        tc, seg, nb = self.tc, self.seg_start, len(edges) - 1
+        tc, seg, nb = self.tc, self.opening.seg_start, len(edges) - 1
         enter: float | None  # None: the block is not steady
         for j in range(nb):
             i0, i1 = edges[j], edges[j + 1]
@@ -194,8 +205,10 @@ class BlockWalker:
             runs, self.high, exit_ = [(0, n, False, lo, hi)], False, math.inf
         else:
             exit_ = th.exit
-            if t[0] < self.seg_start + tc.settle_ns:
-                settling = np.asarray(t) < self.seg_start + tc.settle_ns  # (while the period is unknown, revised later)
+            if t[0] < self.opening.seg_start + tc.settle_ns:
+                settling = (
+                    np.asarray(t) < self.opening.seg_start + tc.settle_ns
+                )  # (while the period is unknown, revised later)
                 runs = runs_of(
                     hysteresis((med < th.enter) & ~settling, (med > th.exit) | settling, self.sticks.stuck), med
                 )

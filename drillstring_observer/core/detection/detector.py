@@ -36,12 +36,13 @@ signed zero (else the per-part reductions as before), so the grouping changes no
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import cast
 
 import numpy as np
 
-from drillstring_observer.core.detection.blocks import TAIL, BlockWalker
+from drillstring_observer.core.detection.blocks import TAIL, BlockWalker, Opening
 from drillstring_observer.core.detection.config import SEVERITIES, DetectorConfig, TimeConstants
 from drillstring_observer.core.detection.phases import StickPhases
 from drillstring_observer.core.detection.records import (
@@ -72,13 +73,16 @@ __all__ = [
 _WINDOW = 16384  # samples whose medians and block statistics are computed at once (bounded memory)
 
 
+@functools.lru_cache(maxsize=4096)
+def _constants(cfg: DetectorConfig, period: float, dt: int) -> TimeConstants:
+    return cfg.constants(period, dt)
+
+
 class BatchDetector(BlockWalker):
     """``feed`` arrays (NaN samples ignored), ``finish`` for everything found."""
 
     def __init__(self, cfg: DetectorConfig | None = None) -> None:
         self.cfg = cfg or DetectorConfig()
-        self._tmo = int(round(self.cfg.timeout * 1e9))
-        self._tcs: dict[tuple[float, int], TimeConstants] = {}
         self.sticks = StickPhases()
         self.events: list[Event] = []
         self.stats: list[WindowStats] = []
@@ -118,8 +122,7 @@ class BatchDetector(BlockWalker):
         self.win = Classifier(self.cfg)
         self.win.events, self.win.stats = self.events, self.stats
         self.sticks.reset()
-        self.seg_start = 0  # (read only once the stream's first interval set it, with dt)
-        self.dt: int | None = None
+        self.opening = Opening()
         self.period = self.cfg.period if self.cfg.period > 0 else math.nan
         self.crossings: list[int] = []
         self.block: Block | None = None
@@ -127,7 +130,6 @@ class BatchDetector(BlockWalker):
         self.high = False
         self.tail = np.zeros(0)
         self.tc = self.cfg.constants(self.period, 1)
-        self.pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # a stream's first sample
 
     # ------------------------------------------------------------------ feeding
     def feed(self, t_ns: np.ndarray, bit_speed: np.ndarray, surface_speed: np.ndarray) -> np.ndarray:
@@ -158,21 +160,21 @@ class BatchDetector(BlockWalker):
 
     def _run(self, t: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Samples of one stream in time order: block by block."""
-        if self.dt is None:  # the first interval of a stream sizes its blocks: wait for it
-            if self.pending is not None:
-                n0 = self.pending[0].size
-                t, b, s = (np.concatenate([p, x]) for p, x in zip(self.pending, (t, b, s)))
+        if self.opening.dt is None:  # the first interval of a stream sizes its blocks: wait for it
+            if self.opening.pending is not None:
+                n0 = self.opening.pending[0].size
+                t, b, s = (np.concatenate([p, x]) for p, x in zip(self.opening.pending, (t, b, s)))
                 return self._run_sized(t, b, s)[n0:]
             if t.size < 2:
-                self.pending = (t, b, s)
+                self.opening.pending = (t, b, s)
                 return np.zeros(t.size, dtype=bool)
         return self._run_sized(t, b, s)
 
     def _run_sized(self, t: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
         out = np.zeros(t.size, dtype=bool)
-        if self.dt is None:
-            self.seg_start, self.dt, self.pending = int(t[0]), max(int(t[1] - t[0]), 1), None
-            self.tc = self.cfg.constants(self.period, self.dt)
+        if self.opening.dt is None:
+            self.opening.seg_start, self.opening.dt, self.opening.pending = int(t[0]), max(int(t[1] - t[0]), 1), None
+            self.tc = self.cfg.constants(self.period, self.opening.dt)
         k = 0
         while k < t.size:
             k = self._window(t, b, s, k, min(t.size, k + _WINDOW), out)
@@ -191,7 +193,9 @@ class BatchDetector(BlockWalker):
         if blk.crossings:
             self._update_period(blk.crossings)
         tc, period, end = self.tc, self.period, blk.end
-        self.th = self.win.push(blk, tc, period, end - self.seg_start >= tc.settle_ns and period == period)  # (settled)
+        self.th = self.win.push(
+            blk, tc, period, end - self.opening.seg_start >= tc.settle_ns and period == period
+        )  # (settled)
         if t_next is None:
             self.block = None
         else:  # the block of the new length from this one's end that holds t_next
@@ -206,23 +210,23 @@ class BatchDetector(BlockWalker):
             return
         first = math.isnan(self.period)
         self.period = median_interval(self.crossings) * 1e-9
-        self.tc = self._constants(self.period, cast(int, self.dt))
+        self.tc = self._constants(self.period, cast(int, self.opening.dt))
         if first:
-            self.sticks.revise(self.seg_start, self.tc.settle_ns, self.tc.min_stick_ns, self.tc.min_slip_ns)
+            self.sticks.revise(self.opening.seg_start, self.tc.settle_ns, self.tc.min_stick_ns, self.tc.min_slip_ns)
 
     def _constants(self, period: float, dt: int) -> TimeConstants:
         """``cfg.constants``, remembered: a measured period is a median of stamp intervals, so
         the same few values come back again and again."""
-        tc = self._tcs.get((period, dt))
-        if tc is None:
-            if len(self._tcs) > 4096:
-                self._tcs.clear()
-            tc = self._tcs[period, dt] = self.cfg.constants(period, dt)
-        return tc
+        return _constants(self.cfg, period, dt)
+
+    @property
+    def _tmo(self) -> int:
+        """The gap [ns] beyond which a new stream starts."""
+        return int(round(self.cfg.timeout * 1e9))
 
     def _end_stream(self) -> None:
-        if self.pending is not None:  # a stream of one sample: nothing to detect in it
-            self.pending = None
+        if self.opening.pending is not None:  # a stream of one sample: nothing to detect in it
+            self.opening.pending = None
         if self.block is not None:
             self._close(None)
         self.sticks.close()

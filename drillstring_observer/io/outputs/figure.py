@@ -311,20 +311,8 @@ def _headline(res: AnalysisResult, title: str) -> str:
     return f"{title or 'stick-slip analysis'}    {how}    detector on {on}"
 
 
-def draw_report(
-    plot: Plot, res: AnalysisResult, path: Path, title: str = "", units: OutputUnits = SI
-) -> dict[str, tuple[float, float]]:
-    """report.png from the gathered ``Plot`` (see the module docstring); returns the y-limits
-    of the speed panels (``speeds``, ``zoom_speeds``, in the shown unit) and of the
-    zoomed torque-on-bit (``zoom_torque`` [kN·m])."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plot.add_stats(res.detection.stats if res.signals is None else [])
-    tx = TimeAxis(plot.t0 if plot.t0 is not None else 0.0)
-    fig = plt.figure(figsize=(15, 13))
+def _panels(fig):
+    """The report's panels: overview, speeds, inputs, and the zoom's speeds and torque-on-bit."""
     gs = fig.add_gridspec(
         6,
         2,
@@ -342,6 +330,24 @@ def draw_report(
     ax_i = fig.add_subplot(gs[2, 0], sharex=ax_o)
     ax_w = fig.add_subplot(gs[4, 0])
     ax_t = fig.add_subplot(gs[5, 0], sharex=ax_w)
+    return ax_o, ax_s, ax_i, ax_w, ax_t
+
+
+def draw_report(
+    plot: Plot, res: AnalysisResult, path: Path, title: str = "", units: OutputUnits = SI
+) -> dict[str, tuple[float, float]]:
+    """report.png from the gathered ``Plot`` (see the module docstring); returns the y-limits
+    of the speed panels (``speeds``, ``zoom_speeds``, in the shown unit) and of the
+    zoomed torque-on-bit (``zoom_torque`` [kN·m])."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plot.add_stats(res.detection.stats if res.signals is None else [])
+    tx = TimeAxis(plot.t0 if plot.t0 is not None else 0.0)
+    fig = plt.figure(figsize=(15, 13))
+    ax_o, ax_s, ax_i, ax_w, ax_t = _panels(fig)
     _overview(ax_o, tx, plot, res)
     _speeds(ax_s, tx, plot, units, res.detector_input.value)
     _inputs(ax_i, tx, plot, units)
