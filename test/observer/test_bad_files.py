@@ -50,7 +50,7 @@ def test_truncated_at_100_random_offsets(small_bag, tmp_path):
         shutil.copy(small_bag / "metadata.yaml", d / "metadata.yaml")
         kind, n, stats = one(d)
         if kind == "ok":
-            assert n <= full and "salvaged" in stats
+            assert n <= full and stats.salvaged is not None
             kept.append((cut, n))
     # the more of the file is there, the more samples are read back (prefixes only)
     assert kept and all(b[1] >= a[1] for a, b in zip(kept, kept[1:]))

@@ -291,9 +291,9 @@ def test_chunk_reader_reads_what_rosbags_reads(tmp_path, monkeypatch, compressio
     monkeypatch.setattr(bag_chunks, "plan", lambda *a: None)
     slow, ss = read_signals(out)
     assert (
-        fs["reader"] == "chunks"
-        and ss["reader"] == "rosbags"
-        and fs["messages"] == ss["messages"] == 4 * fast.t_ns.size
+        fs.reader == "chunks"
+        and ss.reader == "rosbags"
+        and fs.messages == ss.messages == 4 * fast.t_ns.size
     )  # joint states, power, WOB, truth
     for f in (
         "t_ns",
@@ -366,7 +366,7 @@ def test_a_new_log_format_is_one_source_class_in_the_table(tmp_path, monkeypatch
         sig.motor_current, align(base_t, cur_t, 1e-3 * np.arange(cur_t.size), "linear", 500_000_000), equal_nan=True
     )
     bag = Path(__file__).resolve().parents[2] / "bags" / "voltage-step"
-    assert read_signals(bag)[1]["reader"] == "chunks"  # the table's own sources read the rest
+    assert read_signals(bag)[1].reader == "chunks"  # the table's own sources read the rest
     monkeypatch.setattr(ArraySource, "speed", 200.0)  # an rpm the source left unconverted
     with pytest.raises(BagError, match=r"signal surface_speed \(/a data, scale 1\).*probably rpm"):
         read_signals(log, fmap)

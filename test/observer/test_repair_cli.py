@@ -57,5 +57,5 @@ def test_a_damaged_bag_is_repaired(tmp_path, damage):
     assert r.returncode == 0 and ": repaired in " in r.stdout, (r.stdout, r.stderr)
     assert (bag / "voltage-step_0.mcap.orig").exists()
     sig, stats = read_signals(bag)
-    assert sig.t_ns.size > 1000 and "salvaged" not in stats
+    assert sig.t_ns.size > 1000 and stats.salvaged is None
     assert repair(bag).stdout.startswith(f"{bag}: nothing to repair")  # and now it is healthy
