@@ -7,11 +7,15 @@ torque reaches Tc + ½·WOB·g·μs·Rbit and breaks away. So, from torque-on-bi
 * every sliding sample (|Ωb| above ``slide_fraction`` of the mean surface speed, away from the
   stick edges) gives  Tob·sign(Ωb) = Tc + a_d·WOB  with a_d = ½·g·μd·Rbit;
 * every breakaway (the largest |Tob| in a stick phase, at its end) gives  Tob = Tc + a_s·WOB;
-* both lines share Tc: one least-squares fit of (Tc, a_d, a_s) over all of them, weighted so the
-  few breakaways count as much as the many sliding samples. With WOB in steps (or varying by more
-  than ``wob_spread`` of its mean) the three are separable; with one WOB level Tc cannot be told
-  apart from the WOB-proportional part: Tc is then held at the given parameters' cutting torque,
-  only μs and μd are fitted, and the result says so.
+* both lines share Tc: one least-squares fit over all of them, weighted so the few breakaways count
+  as much as the many sliding samples, in the parameters (Tc, a_d, δ) with a_s = a_d + δ. The rig's
+  bounds are bounds on these (Tc >= 0, μd >= 0, μs − μd >= 0), so the fit is a bounded least-squares
+  problem (scipy's ``lsq_linear``), solved with them, never clipped after: the law written is the law fitted.
+* What the log does not identify (``identify.judge``: a 95 % interval wider than ``LIMIT`` of the
+  value, the cutting torque's against the slip torque it is part of) keeps the base parameters' value,
+  and the rest is fitted again around it; μs and μd are held as a pair. With one WOB level (its spread
+  below ``wob_spread`` of its mean) Tc cannot be told apart from the WOB-proportional part: it is held
+  from the start, and the result says so.
 
 Confidence intervals are ±1.96 standard errors from the residual variance of each line (sliding
 samples are strongly correlated in time, so their count is taken as one per stick-slip cycle).
@@ -23,7 +27,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import lsq_linear
 
+from drillstring_observer.core.rig.identify import Verdict, correlated_pairs, judge
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.errors import ParameterError
 
@@ -35,9 +41,13 @@ class CalibrationConfig:
     wob_spread: float = 0.02  # std/mean of the WOB below this: one level
 
 
+LAW = ("cutting_torque", "mu_d", "mu_s")  # the law's parameters, in the order of the fit's (Tc, a_d, δ)
+
+
 @dataclass(frozen=True)
 class Calibration:
-    """The fitted law; ``ci`` are half-widths of 95 % intervals; ``notes`` say what could not be told."""
+    """The fitted law; ``ci`` are half-widths of 95 % intervals (NaN: held); ``verdicts`` say, per parameter,
+    what the log identified; ``held`` were kept at the base's values; ``notes`` say what could not be told."""
 
     mu_s: float
     mu_d: float
@@ -48,11 +58,25 @@ class Calibration:
     sliding_samples: int
     wob_levels: str
     notes: list[str] = field(default_factory=list)
+    verdicts: dict[str, Verdict] = field(default_factory=dict)
+    held: tuple[str, ...] = ()
+    correlated: list[tuple[str, str, float]] = field(default_factory=list)
+    mean_wob: float = math.nan  # kg, of the fitted samples
+
+    def slip_torque(self, g_r: float, wob_kg: float | None = None) -> float:
+        """Tc + ½·g·μd·Rbit·WOB [N·m] (``g_r`` = ½·g·Rbit), at the fitted samples' mean WOB by default."""
+        return self.cutting_torque + g_r * self.mu_d * (self.mean_wob if wob_kg is None else wob_kg)
+
+    def breakaway_torque(self, g_r: float, wob_kg: float | None = None) -> float:
+        return self.cutting_torque + g_r * self.mu_s * (self.mean_wob if wob_kg is None else wob_kg)
 
     def params(self, base: DrillStringParams) -> DrillStringParams:
-        """``base`` with the fitted μs, μd and the specific energy that gives the fitted Tc."""
-        eps = 2.0 * self.cutting_torque / (base.Rbit**2 * base.depth_of_cut) if base.depth_of_cut > 0 else base.epsilon
-        return base.replace(mu_s=self.mu_s, mu_d=min(self.mu_d, self.mu_s), epsilon=max(eps, 0.0))
+        """``base`` with the fitted μs, μd and the specific energy that gives the fitted Tc (no clipping:
+        the fit is bounded, so the file holds the law the fit reports)."""
+        eps = base.epsilon
+        if "cutting_torque" not in self.held and base.depth_of_cut > 0:
+            eps = 2.0 * self.cutting_torque / (base.Rbit**2 * base.depth_of_cut)
+        return base.replace(mu_s=self.mu_s, mu_d=self.mu_d, epsilon=eps)
 
 
 def _breakaways(
@@ -86,45 +110,59 @@ def _sliding(t, bit, tob, wob, surface, phases, period, cfg) -> tuple[np.ndarray
     return wob[ok], tob[ok] * np.sign(bit[ok])
 
 
-def _design(
-    wb: np.ndarray, wsl: np.ndarray, allw: np.ndarray, spread: float, base: DrillStringParams, cfg: CalibrationConfig
-) -> tuple[np.ndarray, str, list[str]]:
-    """The least-squares design matrix over the breakaways' WOB ``wb`` then the sliding samples' ``wsl``
-    (columns Tc, a_d, a_s; without Tc for one WOB level: ``spread`` below ``cfg.wob_spread``), what the
-    WOB levels let be told and the notes."""
-    notes: list[str] = []
-    if spread >= cfg.wob_spread:
-        X = np.zeros((wb.size + wsl.size, 3))
-        X[:, 0] = 1.0
-        X[: wb.size, 2] = wb
-        X[wb.size :, 1] = wsl
-        levels = f"WOB varies ({100 * spread:.0f} % of its mean): Tc separated from the WOB-proportional part"
-    else:
-        X = np.zeros((wb.size + wsl.size, 2))
-        X[: wb.size, 1] = wb
-        X[wb.size :, 0] = wsl
-        levels = f"one WOB level ({np.mean(allw):.0f} kg): Tc held at the parameters' {base.cutting_torque:.0f} N·m"
-        notes.append(
-            "with one WOB level the cutting torque cannot be told apart from the WOB-proportional friction: "
-            "Tc is held at the parameters' value and only μs and μd are fitted; log several WOB levels to fit it"
-        )
-    return X, levels, notes
+def _design(wb: np.ndarray, wsl: np.ndarray) -> np.ndarray:
+    """Design over the breakaways' WOB ``wb`` then the sliding samples' ``wsl``; columns (Tc, a_d, δ):
+    a breakaway is Tc + (a_d + δ)·WOB, a sliding sample Tc + a_d·WOB. Every column is >= 0 in the rig,
+    so μd <= μs is δ >= 0: one bound per column, no constraint between them."""
+    X = np.zeros((wb.size + wsl.size, 3))
+    X[:, 0] = 1.0
+    X[: wb.size, 1] = wb
+    X[: wb.size, 2] = wb
+    X[wb.size :, 1] = wsl
+    return X
 
 
-def _standard_errors(
-    X: np.ndarray, res: np.ndarray, n_break: int, n_slide: int, cycles: int
-) -> tuple[float, float, np.ndarray]:
-    """(rms of the breakaways' residuals, of the sliding samples', the coefficients' standard errors) of the
-    fit of design ``X`` with residuals ``res`` (the first ``n_break`` the breakaways', then ``n_slide``)."""
-    rms_b = float(np.sqrt(np.mean(res[:n_break] ** 2)))
-    rms_s = float(np.sqrt(np.mean(res[n_break:] ** 2)))
-    # covariance: each line's residual variance, the sliding samples counted once per cycle
+def _bounded(X: np.ndarray, y: np.ndarray, wt: np.ndarray, free: np.ndarray, theta0: np.ndarray) -> np.ndarray:
+    """θ >= 0 minimising Σ wt·(y − X·θ)² over the ``free`` columns, the others at ``theta0``."""
+    theta = theta0.copy()
+    if not free.any():
+        return theta
+    yy = y - X[:, ~free] @ theta0[~free]
+    sw = np.sqrt(wt)
+    A = X[:, free] * sw[:, None]
+    scale = np.sqrt(np.mean(A**2, axis=0))
+    scale[scale == 0] = 1.0
+    sol = lsq_linear(A / scale, yy * sw, bounds=(0.0, np.inf), method="bvls")
+    theta[free] = sol.x / scale
+    return theta
+
+
+def _covariance(X: np.ndarray, res: np.ndarray, free: np.ndarray, n_break: int, cycles: int) -> np.ndarray:
+    """The covariance (3, 3) of (Tc, a_d, δ) (zero rows for the held), from each line's residual variance,
+    the sliding samples counted once per cycle (they are strongly correlated in time)."""
+    n_slide = res.size - n_break
+    rms = [float(np.sqrt(np.mean(res[:n_break] ** 2))), float(np.sqrt(np.mean(res[n_break:] ** 2)))]
     n_eff = np.concatenate([np.full(n_break, 1.0), np.full(n_slide, cycles / n_slide)])
-    var = np.where(np.arange(res.size) < n_break, rms_b**2, rms_s**2)
-    info = (X * (n_eff / var)[:, None]).T @ X
-    cov = np.linalg.pinv(info)
-    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    return rms_b, rms_s, se
+    var = np.maximum(np.where(np.arange(res.size) < n_break, rms[0] ** 2, rms[1] ** 2), 1e-300)
+    cov = np.zeros((3, 3))
+    if free.any():
+        Xf = X[:, free]
+        cov[np.ix_(free, free)] = np.linalg.pinv((Xf * (n_eff / var)[:, None]).T @ Xf)
+    return cov
+
+
+def _law_verdicts(theta, cov, g_r, mean_wob, n_break, spread) -> tuple[np.ndarray, list[Verdict], np.ndarray]:
+    """(Tc, μd, μs), their verdicts and covariance from (Tc, a_d, δ) and its covariance."""
+    J = np.array([[1.0, 0.0, 0.0], [0.0, 1.0 / g_r, 0.0], [0.0, 1.0 / g_r, 1.0 / g_r]])
+    p, cp = J @ theta, J @ cov @ J.T
+    ci = 1.96 * np.sqrt(np.maximum(np.diag(cp), 0.0))
+    scales = np.array([p[0] + g_r * p[1] * mean_wob, p[1], p[2]])  # Tc: against the slip torque it is part of
+    context = (
+        f"too few breakaways ({n_break})"
+        if n_break < 10
+        else f"the WOB varies {100 * spread:.0f} % of its mean, too little to separate it"
+    )
+    return p, judge(list(LAW), p, ci, scales, cp, context), cp
 
 
 def fit_bit_rock(
@@ -137,8 +175,11 @@ def fit_bit_rock(
     period: float,
     base: DrillStringParams,
     cfg: CalibrationConfig | None = None,
+    force: frozenset[str] = frozenset(),
 ) -> Calibration:
-    """Fit μs, μd and Tc; arrays (N,) in SI (t in s), ``phases`` the detector's stick phases (s)."""
+    """Fit μs, μd and Tc (bounded: Tc >= 0, 0 <= μd <= μs); arrays (N,) in SI (t in s), ``phases`` the
+    detector's stick phases (s). A parameter the log does not identify keeps ``base``'s value (and the
+    others are fitted again around it) unless it is named in ``force``."""
     cfg = cfg or CalibrationConfig()
     g_r = 0.5 * base.g * base.Rbit
     wb, yb = _breakaways(t, tob, wob_kg, phases)
@@ -149,30 +190,66 @@ def fit_bit_rock(
             "(need >= 3 and >= 10)"
         )
     allw = np.concatenate([wb, wsl])
-    spread = float(np.std(allw) / max(np.mean(allw), 1e-9))
-    cycles = max(wb.size, 1)
+    mean_wob = float(np.mean(allw))
+    spread = float(np.std(allw) / max(mean_wob, 1e-9))
     # weights: the breakaways and the sliding samples count as much as each other
     wt = np.concatenate([np.full(wb.size, 1.0 / wb.size), np.full(wsl.size, 1.0 / wsl.size)])
-    X, levels, notes = _design(wb, wsl, allw, spread, base, cfg)
-    y = np.concatenate([yb, ysl]) - (0.0 if X.shape[1] == 3 else base.cutting_torque)
-    sw = np.sqrt(wt)
-    coef, *_ = np.linalg.lstsq(X * sw[:, None], y * sw, rcond=None)
-    res = y - X @ coef
-    rms_b, rms_s, se = _standard_errors(X, res, wb.size, wsl.size, cycles)
-    if X.shape[1] == 3:
-        tc, ad, as_ = coef
-        ci = {"cutting_torque": 1.96 * se[0], "mu_d": 1.96 * se[1] / g_r, "mu_s": 1.96 * se[2] / g_r}
-    else:
-        tc, (ad, as_) = base.cutting_torque, coef
-        ci = {"cutting_torque": math.nan, "mu_d": 1.96 * se[0] / g_r, "mu_s": 1.96 * se[1] / g_r}
+    X, y = _design(wb, wsl), np.concatenate([yb, ysl])
+    theta0 = np.array([base.cutting_torque, g_r * base.mu_d, g_r * (base.mu_s - base.mu_d)])
+    free = np.ones(3, dtype=bool)
+    notes, levels = _levels(spread, mean_wob, base, cfg, free)
+    first: dict[str, Verdict] = {}
+    if not free[0]:
+        first["cutting_torque"] = Verdict("cutting_torque", base.cutting_torque, math.nan, 1.0, levels)
+    for _ in range(3):  # fit, hold what is not identified, fit the rest again
+        theta = _bounded(X, y, wt, free, theta0)
+        cov = _covariance(X, y - X @ theta, free, wb.size, max(wb.size, 1))
+        p, verdicts, cp = _law_verdicts(theta, cov, g_r, mean_wob, wb.size, spread)
+        first = {v.name: first.get(v.name, v) for v in verdicts}
+        drop = [i for i, v in enumerate(verdicts) if free[i] and not v.identified and v.name not in force]
+        if not drop:
+            break
+        free[drop] = False
+        if 1 in drop or 2 in drop:  # μd and μs are held as a pair (μd <= μs stays the base's)
+            free[1:] = False
+    final = {v.name: (v if free[i] else first[v.name]) for i, v in enumerate(verdicts)}
+    return _calibration(p, cp, free, final, X, y - X @ theta, wb.size, levels, notes, mean_wob)
+
+
+def _levels(spread, mean_wob, base, cfg, free) -> tuple[list[str], str]:
+    """Notes and the WOB levels' line; with one WOB level (or no depth of cut to carry it) Tc is held."""
+    if spread >= cfg.wob_spread and base.depth_of_cut > 0:
+        return [], f"WOB varies ({100 * spread:.0f} % of its mean): Tc separated from the WOB-proportional part"
+    free[0] = False
+    note = (
+        "with one WOB level the cutting torque cannot be told apart from the WOB-proportional friction: "
+        "Tc is held at the parameters' value and only μs and μd are fitted; log several WOB levels to fit it"
+        if base.depth_of_cut > 0
+        else "the base parameters' depth_of_cut is 0, so no cutting torque can be written: Tc is held at 0"
+    )
+    return [note], f"one WOB level ({mean_wob:.4g} kg): Tc held at the parameters' {base.cutting_torque:.4g} N·m"
+
+
+def _calibration(p, cp, free, verdicts, X, res, n_break, levels, notes, mean_wob) -> Calibration:
+    ci = 1.96 * np.sqrt(np.maximum(np.diag(cp), 0.0))
+    n_slide = res.size - n_break
+    rms = {
+        "sliding": float(np.sqrt(np.mean(res[n_break:] ** 2))),
+        "breakaway": float(np.sqrt(np.mean(res[:n_break] ** 2))),
+    }
+    held = tuple(n for i, n in enumerate(LAW) if not free[i])
     return Calibration(
-        float(as_ / g_r),
-        float(ad / g_r),
-        float(tc),
-        {k: float(v) for k, v in ci.items()},
-        {"sliding": rms_s, "breakaway": rms_b},
-        int(wb.size),
-        int(wsl.size),
+        float(p[2]),
+        float(p[1]),
+        float(p[0]),
+        {n: (float(ci[i]) if free[i] else math.nan) for i, n in enumerate(LAW)},
+        rms,
+        int(n_break),
+        int(n_slide),
         levels,
         notes,
+        verdicts,
+        held,
+        correlated_pairs([n for i, n in enumerate(LAW) if free[i]], cp[np.ix_(free, free)]),
+        mean_wob,
     )
