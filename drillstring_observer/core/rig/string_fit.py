@@ -17,8 +17,13 @@ while sliding forwards the right side is (Ts − Td)·(t − tb), so k, Jb and C
 (a 1 % error in μs − μd is a 1 % error in all three). The breakaway instant is refined between samples by
 extrapolating the bit's first rise back to zero.
 
+The fit is a bounded least-squares problem (Jb, Cb, k >= 0, scipy's ``lsq_linear``), never clipped after.
 Confidence intervals (95 %): a jackknife over the slip phases (leave one out: the samples within one
-phase are strongly correlated), combined in quadrature with the law's own interval on μs − μd.
+phase are strongly correlated), combined in quadrature with the law's own interval on μs − μd. A
+parameter whose interval is wider than ``identify.LIMIT`` of its value keeps the base value and the
+others are fitted again around it. What a slide measures best is its duration, about half a torsional
+period π·sqrt(Jb/k), with the law's scale cancelled out: when k and Jb are not identified apart but
+that half-period is, Jb is held and k is fitted with it (the file then carries the ratio the log gives).
 """
 
 from __future__ import annotations
@@ -27,7 +32,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import lsq_linear
 
+from drillstring_observer.core.rig.identify import LIMIT, Verdict, correlated_pairs, judge
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.errors import ParameterError
 
@@ -60,7 +67,9 @@ class BitRockLaw:
 
 @dataclass(frozen=True)
 class StringFit:
-    """Fitted Jb [kg·m²], Cb [N·m·s/rad], k [N·m/rad]; ``ci`` 95 % half-widths (same units), ``ci_rel`` relative."""
+    """Jb [kg·m²], Cb [N·m·s/rad], k [N·m/rad] as written (a held one is the base's); ``ci`` 95 % half-widths
+    (same units, NaN: held), ``verdicts`` what the log identified, ``half_period`` π·sqrt(Jb/k) [s] and its
+    95 % half-width: the combination a slide measures best (the law's scale cancels out of it)."""
 
     Jb: float
     Cb: float
@@ -70,14 +79,18 @@ class StringFit:
     slips: int
     samples: int
     notes: list[str] = field(default_factory=list)
+    verdicts: dict[str, Verdict] = field(default_factory=dict)
+    held: tuple[str, ...] = ()
+    correlated: list[tuple[str, str, float]] = field(default_factory=list)
+    half_period: tuple[float, float] = (math.nan, math.nan)
 
     @property
     def ci_rel(self) -> dict[str, float]:
         return {n: (self.ci[n] / abs(getattr(self, n)) if getattr(self, n) else math.inf) for n in NAMES}
 
     def params(self, base: DrillStringParams) -> DrillStringParams:
-        """``base`` with the fitted k, Jb and Cb (a negative Cb, within its interval of 0, as 0)."""
-        return base.replace(k=self.k, Jb=self.Jb, Cb=max(self.Cb, 0.0))
+        """``base`` with the fitted k, Jb and Cb (the held ones are ``base``'s already)."""
+        return base.replace(**{n: getattr(self, n) for n in NAMES if n not in self.held})
 
 
 def _cumtrapz(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -137,13 +150,20 @@ def _slip_rows(t, bit, top, wob, i0, i1, law, g_r, still) -> tuple[np.ndarray, n
     return X, y
 
 
-def _solve(blocks: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, float]:
+def _solve(
+    blocks: list[tuple[np.ndarray, np.ndarray]], free: np.ndarray, theta0: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """θ = (Jb, Cb, k) >= 0 (bounded least squares over the ``free`` ones, the others at ``theta0``) and
+    the residual's RMS relative to the right side's."""
     X = np.concatenate([b[0] for b in blocks])
     y = np.concatenate([b[1] for b in blocks])
-    scale = np.sqrt(np.mean(X**2, axis=0))
-    scale[scale == 0] = 1.0
-    coef, *_ = np.linalg.lstsq(X / scale, y, rcond=None)
-    coef = coef / scale
+    coef = theta0.copy()
+    if free.any():
+        yy = y - X[:, ~free] @ theta0[~free]
+        A = X[:, free]
+        scale = np.sqrt(np.mean(A**2, axis=0))
+        scale[scale == 0] = 1.0
+        coef[free] = lsq_linear(A / scale, yy, bounds=(0.0, np.inf), method="bvls").x / scale
     rel = float(np.sqrt(np.mean((y - X @ coef) ** 2)) / max(np.sqrt(np.mean(y**2)), 1e-300))
     return coef, rel
 
@@ -156,9 +176,11 @@ def fit_string(
     phases: list[tuple[float, float]],
     law: BitRockLaw,
     base: DrillStringParams,
+    force: frozenset[str] = frozenset(),
 ) -> StringFit:
     """Fit Jb, Cb, k from a measured bit speed and top speed [rad/s], WOB [kg] (arrays (N,), t in s),
-    the stick phases [s] (a detector's on the measured bit speed) and the bit-rock law."""
+    the stick phases [s] (a detector's on the measured bit speed) and the bit-rock law; bounded (each >= 0).
+    A parameter the slides do not identify keeps ``base``'s value unless named in ``force``."""
     t, bit, top, wob = (np.asarray(a, dtype=float) for a in (t, bit_speed, top_speed, wob_kg))
     ok = np.isfinite(bit) & np.isfinite(top) & np.isfinite(wob)
     if not ok.all():  # short gaps: carried over linearly (a slide across a long gap is dropped below)
@@ -184,29 +206,118 @@ def fit_string(
             f"k, Jb, Cb take their scale from mu_s - mu_d, which is {law.mu_s - law.mu_d:.3g}: too small to fit"
         )
     blocks = [_slip_rows(t, bit, top, wob, i0, i1, law, g_r, max(2.0 * sigma, base.Dv)) for i0, i1 in windows]
-    coef, rel = _solve(blocks)
-    jack = np.array([_solve(blocks[:i] + blocks[i + 1 :])[0] for i in range(len(blocks))])
+    return _identify(blocks, law, base, force)
+
+
+def _jackknife(blocks: list, free: np.ndarray, theta0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(covariance (3, 3), leave-one-slide-out estimates (n, 3)) of θ = (Jb, Cb, k)."""
+    jack = np.array([_solve(blocks[:i] + blocks[i + 1 :], free, theta0)[0] for i in range(len(blocks))])
     n = len(blocks)
-    se = np.sqrt((n - 1) / n * np.sum((jack - jack.mean(axis=0)) ** 2, axis=0))
+    d = jack - jack.mean(axis=0)
+    return (n - 1) / n * d.T @ d, jack
+
+
+def _half_period(coef: np.ndarray, jack: np.ndarray) -> tuple[float, float]:
+    """π·sqrt(Jb/k) [s] and its 95 % half-width (jackknife): the law's scale cancels out of Jb/k."""
+
+    def hp(jb, k):
+        return np.pi * np.sqrt(np.where(k > 0, jb / np.where(k > 0, k, 1.0), np.inf))
+
+    n = jack.shape[0]
+    hj = hp(jack[:, 0], jack[:, 2])
+    se = math.sqrt((n - 1) / n * float(np.sum((hj - hj.mean()) ** 2))) if np.all(np.isfinite(hj)) else math.inf
+    return float(hp(coef[0], coef[2])), 1.96 * se
+
+
+def _identify(blocks: list, law: BitRockLaw, base: DrillStringParams, force: frozenset[str]) -> StringFit:
+    """Fit (Jb, Cb, k), hold what the slides do not identify at ``base``'s values and fit the rest again."""
+    theta0 = np.array([base.Jb, base.Cb, base.k])
+    free = np.ones(3, dtype=bool)
     scale = law.scale_ci()
-    ci = {
-        name: float(math.hypot(1.96 * se[j], (scale if math.isfinite(scale) else 0.0) * abs(coef[j])))
-        for j, name in enumerate(NAMES)
-    }
-    notes = _notes(coef, ci, scale)
+    s = scale if math.isfinite(scale) else 0.0
+    first: dict[str, Verdict] = {}
+    notes: list[str] = []
+    for rnd in range(3):
+        coef, rel = _solve(blocks, free, theta0)
+        cov, jack = _jackknife(blocks, free, theta0)
+        total = cov + (s / 1.96) ** 2 * np.outer(coef * free, coef * free)
+        ci = np.where(free, 1.96 * np.sqrt(np.maximum(np.diag(total), 0.0)), np.nan)
+        verdicts = judge(list(NAMES), coef, ci, coef, cov, _context(len(blocks), s))
+        first = {v.name: first.get(v.name, v) for v in verdicts}
+        if rnd == 0:
+            half, pairs = _half_period(coef, jack), correlated_pairs(list(NAMES), cov)
+        drop = [i for i, v in enumerate(verdicts) if free[i] and not v.identified and v.name not in force]
+        if not drop:
+            break
+        free[drop] = False
+    final = {v.name: (v if free[i] else first[v.name]) for i, v in enumerate(verdicts)}
+    if not (free[0] and free[2]) and half[1] <= LIMIT * half[0]:
+        coef, ci, rel, derived = _through_half_period(blocks, free, coef, ci, half, final, (s, theta0[1]))
+        notes.append(
+            f"k and Jb are not identified apart, their ratio is: the slides' half-period π·sqrt(Jb/k) is "
+            f"{half[0]:.4g} s ± {100 * half[1] / half[0]:.1f} %; {derived} is set from it and the "
+            f"{'Jb' if derived == 'k' else 'k'} kept at the base value"
+        )
+    held = tuple(n for i, n in enumerate(NAMES) if not free[i] and math.isnan(ci[i]))
+    notes += _notes(coef, free, {n: float(ci[i]) for i, n in enumerate(NAMES)}, scale)
     return StringFit(
-        float(coef[0]), float(coef[1]), float(coef[2]), ci, rel, n, int(sum(b[1].size for b in blocks)), notes
+        float(coef[0]),
+        float(coef[1]),
+        float(coef[2]),
+        {n: float(ci[i]) for i, n in enumerate(NAMES)},
+        rel,
+        len(blocks),
+        int(sum(b[1].size for b in blocks)),
+        notes,
+        final,
+        held,
+        pairs,
+        half,
     )
 
 
-def _notes(coef: np.ndarray, ci: dict[str, float], scale: float) -> list[str]:
+def _through_half_period(blocks, free, coef, ci, half, verdicts, law_scale_cb0):
+    """When k or Jb is held, the other from the slides' half-period π·sqrt(Jb/k) (the ratio the log gives,
+    not the compromise a fit with one of them wrong finds); Cb fitted again with both fixed."""
+    coef, ci, free = coef.copy(), ci.copy(), free.copy()
+    s, cb0 = law_scale_cb0
+    w2 = (math.pi / half[0]) ** 2
+    derived = "k" if not free[0] else "Jb"  # Jb held (or both): k = Jb·ω²; k held: Jb = k/ω²
+    j = 2 if derived == "k" else 0
+    coef[j] = coef[0] * w2 if derived == "k" else coef[2] / w2
+    ci[j] = 2.0 * half[1] / half[0] * coef[j]  # the ratio's interval (the law's scale cancels out of it)
+    verdicts[derived] = Verdict(derived, coef[j], ci[j], coef[j])
+    free[[0, 2]] = False
+    rel = _solve(blocks, free, coef)[1]
+    if free[1]:
+        coef, rel = _solve(blocks, free, coef)
+        cov, _ = _jackknife(blocks, free, coef)
+        ci[1] = 1.96 * math.sqrt(max(cov[1, 1] + (s / 1.96 * coef[1]) ** 2, 0.0))
+        verdicts["Cb"] = judge(["Cb"], coef[1:2], ci[1:2], coef[1:2], cov[1:2, 1:2], "")[0]
+        if not verdicts["Cb"].identified:  # back to the base value, and the residual with it
+            coef[1], ci[1] = cb0, math.nan
+            rel = _solve(blocks, np.zeros(3, dtype=bool), coef)[1]
+    return coef, ci, rel, derived
+
+
+def _context(slides: int, scale: float) -> str:
+    """Why a parameter of the string is not identified, when no correlation explains it."""
+    if scale > LIMIT:
+        return f"its scale comes from the law's mu_s - mu_d, known to ±{100 * scale:.0f} % only"
+    if slides < 10:
+        return f"too few slides ({slides})"
+    return f"the {slides} slides do not agree on it"
+
+
+def _notes(coef: np.ndarray, free: np.ndarray, ci: dict[str, float], scale: float) -> list[str]:
     notes = []
     if not math.isfinite(scale):
         notes.append("the bit-rock law's interval on mu_s - mu_d is not known: the intervals leave the law's error out")
-    if coef[0] <= 0 or coef[2] <= 0:
-        notes.append(f"Jb {coef[0]:.3g} or k {coef[2]:.3g} came out <= 0: the slides do not identify the string")
+    for i, n in enumerate(NAMES):
+        if free[i] and coef[i] <= 0:
+            notes.append(f"{n} reached its bound 0: the slides do not identify it")
     cb = coef[1]
-    if cb - ci["Cb"] <= 0 or ci["Cb"] > 0.5 * abs(cb):
+    if free[1] and (cb - ci["Cb"] <= 0 or ci["Cb"] > 0.5 * abs(cb)):
         notes.append(
             f"Cb is poorly identified ({cb:.3g} ± {ci['Cb']:.2g} N·m·s/rad): the viscous torque is small "
             "beside the string's and the bit's inertia over a slide"
