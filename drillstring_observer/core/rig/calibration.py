@@ -79,7 +79,7 @@ class Calibration:
         return base.replace(mu_s=self.mu_s, mu_d=self.mu_d, epsilon=eps)
 
 
-def _breakaways(
+def breakaway_points(
     t: np.ndarray, tob: np.ndarray, wob: np.ndarray, phases: list[tuple[float, float]]
 ) -> tuple[np.ndarray, np.ndarray]:
     """(WOB, |Tob|) at the largest |Tob| of each stick phase (its end: the string's torque at breakaway)."""
@@ -95,7 +95,7 @@ def _breakaways(
     return np.array(ws), np.array(ys)
 
 
-def _sliding(t, bit, tob, wob, surface, phases, period, cfg) -> tuple[np.ndarray, np.ndarray]:
+def sliding_points(t, bit, tob, wob, surface, phases, period, cfg) -> tuple[np.ndarray, np.ndarray]:
     """(WOB, Tob·sign(Ωb)) of the sliding samples away from the stick edges."""
     ok = np.isfinite(bit) & np.isfinite(tob) & np.isfinite(wob)
     ok &= np.abs(bit) > cfg.slide_fraction * np.nanmean(np.abs(surface))
@@ -182,8 +182,8 @@ def fit_bit_rock(
     others are fitted again around it) unless it is named in ``force``."""
     cfg = cfg or CalibrationConfig()
     g_r = 0.5 * base.g * base.Rbit
-    wb, yb = _breakaways(t, tob, wob_kg, phases)
-    wsl, ysl = _sliding(t, bit_speed, tob, wob_kg, surface_speed, phases, period, cfg)
+    wb, yb = breakaway_points(t, tob, wob_kg, phases)
+    wsl, ysl = sliding_points(t, bit_speed, tob, wob_kg, surface_speed, phases, period, cfg)
     if wb.size < 3 or wsl.size < 10:
         raise ParameterError(
             f"not enough stick-slip to fit the bit-rock law: {wb.size} breakaways, {wsl.size} sliding samples "
