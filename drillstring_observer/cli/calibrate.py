@@ -18,6 +18,8 @@ EXAMPLE = "drillstring_calibrate run1 --output rig7.yaml   (then: drillstring_an
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from drillstring_observer.cli.rig_base import rig_names
+
     ap = tool_parser("drillstring_calibrate", __doc__.split("\n\n")[0], EXAMPLE)
     ap.add_argument(
         "log", help="a log with weight on bit, and surface signals (or a measured bit speed and torque-on-bit)"
@@ -27,109 +29,160 @@ def build_parser() -> argparse.ArgumentParser:
         "--map", default=None, help="field map YAML (weight_on_bit, and bit_speed/torque_on_bit when measured)"
     )
     ap.add_argument("--force", action="store_true", help="overwrite an existing output")
+    ap.add_argument(
+        "--rig",
+        choices=rig_names(),
+        default=None,
+        help="the base rig is this preset's parameters (instead of --params): what the log does not identify keeps "
+        "its value",
+    )
+    ap.add_argument(
+        "--write-unidentified",
+        default="",
+        metavar="NAMES",
+        help=f"write these fitted values even when the log does not identify them (comma list of {', '.join(FITTED)})",
+    )
     add_observer_args(ap)
     return ap
 
 
-def _fit_string(sig, cal, params):
-    """(StringFit or None, why not): k, Jb, Cb from the measured bit speed and the fitted law."""
+FITTED = ("mu_s", "mu_d", "cutting_torque", "k", "Jb", "Cb")
+
+
+def _names(text: str) -> frozenset[str]:
+    names = frozenset(n.strip() for n in text.split(",") if n.strip())
+    unknown = sorted(names - set(FITTED))
+    if unknown:
+        raise ConfigError(f"--write-unidentified: unknown parameter {unknown[0]!r} (one of {', '.join(FITTED)})")
+    return names
+
+
+def _fit_string(sig, cal, params, force):
+    """(StringFit or None, why not, stick phases on the measured bit speed or None): k, Jb, Cb from the
+    measured bit speed and the fitted law."""
     from drillstring_observer.core.detection import detect
     from drillstring_observer.core.rig import BitRockLaw, fit_string
     from drillstring_sim.errors import ParameterError
 
     bit = sig.bit_speed_measured
     if bit is None or not np.isfinite(bit).any():
-        return None, (
-            "the log has no measured bit speed (map a bit_speed signal); the observer's bit speed is "
-            "computed from k, Jb and Cb, so it cannot fit them"
+        return (
+            None,
+            (
+                "the log has no measured bit speed (map a bit_speed signal); the observer's bit speed is "
+                "computed from k, Jb and Cb, so it cannot fit them"
+            ),
+            None,
         )
     top = sig.surface_speed
     if top is None or np.isfinite(top).sum() < 10:
-        return None, "the log has no surface speed: the string's twist is built from the top and bit speeds"
+        return None, "the log has no surface speed: the string's twist is built from the top and bit speeds", None
     ok = np.flatnonzero(np.isfinite(bit) & np.isfinite(top))
     fill = [np.interp(sig.t, sig.t[ok], a[ok]) for a in (bit, top)]
     phases = detect(sig.t_ns, fill[0], fill[1]).phases
     law = BitRockLaw(cal.mu_s, cal.mu_d, cal.cutting_torque, cal.ci["mu_s"], cal.ci["mu_d"])
     try:
-        fit = fit_string(sig.t, bit, top, sig.weight_on_bit / params.g, phases, law, params)
+        fit = fit_string(sig.t, bit, top, sig.weight_on_bit / params.g, phases, law, params, force)
     except ParameterError as err:
-        return None, str(err)
+        return None, str(err), phases
     if sig.torque_on_bit is None:
         fit.notes.append(
             "the law (its mu_s - mu_d sets the scale of k, Jb, Cb) was fitted from the observer's torque-on-bit, "
             "which assumes the given k, Jb, Cb: map a measured torque_on_bit, or run again with --params of this fit"
         )
-    return fit, ""
+    return fit, "", phases
 
 
-def _report(log, source, cal, fit, why, out) -> None:
-    ci = {k: ("held" if not np.isfinite(v) else f"± {v:.3g}") for k, v in cal.ci.items()}
-    print(f"{log}: fitted from {source}; {cal.wob_levels}")
-    print(
-        f"  mu_s {cal.mu_s:.4f} {ci['mu_s']}, mu_d {cal.mu_d:.4f} {ci['mu_d']}, cutting torque "
-        f"{cal.cutting_torque:.4g} N·m {ci['cutting_torque']}"
+def _check(sig, fitted, bit, tob, wob, phases):
+    """(rows or None, the operating point or why not): the fitted rig simulated at the log's operating point."""
+    from drillstring_observer.core.detection import detect
+    from drillstring_observer.core.rig import check
+    from drillstring_sim.errors import ParameterError
+
+    logf = check.figures(sig.t, bit, tob, wob, sig.surface_speed, phases)
+    if not np.isfinite(logf.period):
+        return None, "the log has fewer than 3 stick phases"
+    top = float(np.nanmean(sig.surface_speed))
+    measured = sig.motor_voltage is not None and np.isfinite(sig.motor_voltage).any()
+    volts = (
+        float(np.nanmedian(sig.motor_voltage))
+        if measured
+        else check.steady_voltage(fitted, top, float(np.nanmean(bit)), float(np.nanmean(np.abs(tob))))
     )
-    print(
-        f"  residual RMS: sliding {cal.residual_rms['sliding']:.3g} N·m, breakaways "
-        f"{cal.residual_rms['breakaway']:.3g} N·m "
-        f"({cal.breakaways} breakaways)"
-    )
-    for n in cal.notes:
-        print(f"  note: {n}")
-    if fit is None:
-        print(f"  k, Jb, Cb not fitted (kept from the parameters): {why}")
-    else:
-        print(
-            f"  string from the measured bit speed ({fit.slips} slides, residual {100 * fit.residual_rel:.2f} %): "
-            + ", ".join(f"{n} {getattr(fit, n):.4g} ± {fit.ci[n]:.2g}" for n in ("k", "Jb", "Cb"))
+    op = check.OperatingPoint(volts, float(np.nanmean(wob)), top, "the log's motor voltage" if measured else "")
+    rate = 1.0 / sig.median_period()
+    try:
+        for _ in range(1 if measured else 2):  # without a measured voltage: one correction on the surface speed
+            t, b, q, w, tp = check.simulate_at(fitted, op, logf.period, rate)
+            simf = check.figures(t, b, q, w, tp, detect(np.round(t * 1e9).astype(np.int64), b, tp).phases)
+            if not measured:
+                op = check.OperatingPoint(check.corrected_voltage(fitted, op, float(np.mean(tp))), op.wob, top, "")
+    except (ParameterError, ValueError) as err:
+        return None, f"the fitted rig cannot be simulated at the log's operating point: {err}"
+    if not np.isfinite(simf.period):
+        return None, f"the fitted rig does not stick-slip at the log's operating point ({volts:.4g} V, {op.wob:.4g} kg)"
+    src = op.source or f"the voltage that gives the log's mean surface speed {top:.4g} rad/s"
+    return check.compare(logf, simf), f"{volts:.4g} V, {src}; WOB {op.wob:.4g} kg, its mean"
+
+
+def _law_inputs(args, sig, res):
+    """(bit speed, torque-on-bit, what they are): measured downhole, or the observer's estimates."""
+    if sig.bit_speed_measured is not None and sig.torque_on_bit is not None:
+        return sig.bit_speed_measured, sig.torque_on_bit, "measured bit speed and torque-on-bit"
+    if res.z is not None:
+        return (
+            res.bit_speed_est,
+            res.torque_on_bit_est,
+            f"the observer's estimates ({res.summary.observer.estimator.value})",
         )
-        for n in fit.notes:
-            print(f"  note: {n}")
-    print(f"  parameters in {out} (use --params {out}), figure {out.with_name('calibration.png')}")
+    raise ConfigError(
+        f"{args.log}: neither a measured bit speed and torque-on-bit nor an estimate: {res.summary.observer.reason}"
+    )
 
 
 def _main(argv: list[str]) -> int:
+    from drillstring_observer.cli.rig_base import load_base, refuse_other_scale
     from drillstring_observer.core.analysis import analyze
     from drillstring_observer.core.rig import fit_bit_rock
     from drillstring_observer.io.logs import load_map, read_signals
-    from drillstring_observer.io.outputs import draw_calibration, ensure_folder, string_lines, write_params_yaml
-    from drillstring_sim.io.config import load_params
+    from drillstring_observer.io.outputs import calibration as files
+    from drillstring_observer.io.outputs import ensure_folder
 
     args = build_parser().parse_args(argv)
     out = Path(args.output)
     if out.exists() and not args.force:
         raise ConfigError(f"{out}: exists (use --force to overwrite)")
-    params = load_params(args.params)
+    force = _names(args.write_unidentified)
+    params, sources, named = load_base(args.params, args.rig)
     sig, _ = read_signals(args.log, load_map(args.map))
     if sig.weight_on_bit is None or not np.isfinite(sig.weight_on_bit).any():
         raise ConfigError(
             f"{args.log}: no weight on bit in the log (map a weight_on_bit signal): the law's friction is per WOB"
         )
-    res = analyze(sig, params, analysis_config(args))
-    measured = sig.bit_speed_measured is not None and sig.torque_on_bit is not None
-    if measured:
-        bit, tob, source = sig.bit_speed_measured, sig.torque_on_bit, "measured bit speed and torque-on-bit"
-    elif res.z is not None:
-        bit, tob, source = (
-            res.bit_speed_est,
-            res.torque_on_bit_est,
-            f"the observer's estimates ({res.summary.observer.estimator.value})",
-        )
-    else:
-        raise ConfigError(
-            f"{args.log}: neither a measured bit speed and torque-on-bit nor an estimate: {res.summary.observer.reason}"
-        )
     wob = sig.weight_on_bit / params.g  # N -> kg
+    if named is None:
+        refuse_other_scale(args.log, sig, float(np.nanmean(wob)))
+    res = analyze(sig, params, analysis_config(args))
+    bit, tob, source = _law_inputs(args, sig, res)
     period = float(np.median([c.period for c in res.detection.cycles])) if res.detection.cycles else float("nan")
-    cal = fit_bit_rock(sig.t, bit, tob, wob, sig.surface_speed, res.detection.phases, period, params)
-    fit, why = _fit_string(sig, cal, params)
+    cal = fit_bit_rock(sig.t, bit, tob, wob, sig.surface_speed, res.detection.phases, period, params, force=force)
+    fit, why, phases = _fit_string(sig, cal, params, force)
     fitted = cal.params(params) if fit is None else fit.params(cal.params(params))
+    rows, how = _check(sig, fitted, bit, tob, wob, phases if phases is not None else res.detection.phases)
+    g_r = 0.5 * params.g * params.Rbit
+    lines = [
+        f"drillstring_calibrate {args.log}: fitted from {source}, base rig {named or 'the default (Table 1-2)'}",
+        *files.law_lines(cal, g_r),
+        *files.string_lines(fit, why),
+        *files.check_lines(rows, how),
+    ]
     ensure_folder(out.parent)
-    write_params_yaml(
-        cal, fitted, out, str(args.log), string_lines(fit, why) + [f"# note: {n}" for n in (fit.notes if fit else [])]
-    )
-    draw_calibration(bit, tob, wob, cal, params, out.with_name("calibration.png"))
-    _report(args.log, source, cal, fit, why, out)
+    files.write_params_yaml(fitted, out, lines, files.provenance(cal, fit, why, sources, force))
+    files.draw_calibration(bit, tob, wob, cal, params, out.with_name("calibration.png"), files.check_lines(rows, how))
+    print(lines[0])
+    for line in lines[1:]:
+        print(f"  {line}")
+    print(f"  parameters in {out} (use --params {out}), figure {out.with_name('calibration.png')}")
     return 0
 
 

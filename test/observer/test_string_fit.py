@@ -112,7 +112,7 @@ def test_the_tool_writes_the_fitted_string_into_the_params_file(tmp_path):
     fitted = load_params(out)
     assert abs(fitted.k / true.k - 1) < 0.05 and abs(fitted.Jb / true.Jb - 1) < 0.05, r.stdout
     text = out.read_text()
-    assert "string fitted from the measured bit speed" in text and "string from the measured bit speed" in r.stdout
+    assert "string from the measured bit speed" in text and "string from the measured bit speed" in r.stdout
     assert f"k {fitted.k:.5g} ± " in text
 
 
@@ -140,5 +140,5 @@ def test_without_a_measured_bit_speed_the_tool_says_what_it_cannot_fit(tmp_path)
     ]
     r = subprocess.run(cmd, capture_output=True, text=True, env=env(), timeout=600)
     assert r.returncode == 0, r.stderr
-    assert "k, Jb, Cb not fitted" in r.stdout and "no measured bit speed" in r.stdout
-    assert load_params(out).k == TABLE.k and "k, Jb, Cb not fitted" in out.read_text()
+    assert "k, Jb, Cb not identified" in r.stdout and "no measured bit speed" in r.stdout
+    assert load_params(out).k == TABLE.k and "k, Jb, Cb not identified" in out.read_text()

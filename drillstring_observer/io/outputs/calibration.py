@@ -1,4 +1,5 @@
-"""The calibration's files: the fitted parameters YAML and calibration.png (file adapter)."""
+"""The calibration's outputs: the report lines (printed, and the parameters file's header), the
+parameters YAML with each key's provenance, and calibration.png (file adapter)."""
 
 from __future__ import annotations
 
@@ -9,51 +10,125 @@ import numpy as np
 import yaml
 
 from drillstring_observer.core.rig import NAMES, Calibration, StringFit
+from drillstring_observer.core.rig.check import Row
+from drillstring_observer.core.rig.identify import Verdict
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.errors import BagError
 
+LAW_KEYS = {"mu_s": "mu_s", "mu_d": "mu_d", "cutting_torque": "epsilon"}
+
+
+def _value(name: str, value: float, ci: float, verdict: Verdict | None, unit: str = "") -> str:
+    u = f" {unit}" if unit else ""
+    if verdict is not None and not verdict.identified:
+        return f"{name} {value:.5g}{u} (kept: {verdict.text()})"
+    rel = f" ({verdict.text().removeprefix('± ')} of the slip torque)" if name == "cutting torque" and verdict else ""
+    rel = rel or (f" ({100 * ci / abs(value):.1f} %)" if value and math.isfinite(ci) else "")
+    return f"{name} {value:.5g}{u} ± {ci:.3g}{rel}" if math.isfinite(ci) else f"{name} {value:.5g}{u} (held)"
+
+
+def law_lines(cal: Calibration, g_r: float) -> list[str]:
+    """The fitted law, the torques it gives at the log's mean WOB, what was not identified and why."""
+    v = cal.verdicts
+    held = {n: (v.get(n) if n in cal.held else None) for n in ("mu_s", "mu_d", "cutting_torque")}
+    lines = [
+        f"{cal.wob_levels}; {cal.breakaways} breakaways, {cal.sliding_samples} sliding samples",
+        "bit-rock law (bounded fit: Tc >= 0, 0 <= mu_d <= mu_s; 95 % intervals): "
+        + ", ".join(
+            [
+                _value("mu_s", cal.mu_s, cal.ci["mu_s"], held["mu_s"] or v.get("mu_s")),
+                _value("mu_d", cal.mu_d, cal.ci["mu_d"], held["mu_d"] or v.get("mu_d")),
+                _value("cutting torque", cal.cutting_torque, cal.ci["cutting_torque"], v.get("cutting_torque"), "N·m"),
+            ]
+        ),
+        f"the law at the log's mean WOB {cal.mean_wob:.5g} kg: slip torque {cal.slip_torque(g_r):.5g} N·m, "
+        f"breakaway torque {cal.breakaway_torque(g_r):.5g} N·m",
+        f"residual RMS: sliding {cal.residual_rms['sliding']:.3g} N·m, breakaways {cal.residual_rms['breakaway']:.3g} N·m",
+    ]
+    lines += [f"correlated: {a} and {b} (ρ {r:+.2f})" for a, b, r in cal.correlated]
+    return lines + [f"note: {n}" for n in cal.notes]
+
 
 def string_lines(fit: StringFit | None, why_not: str) -> list[str]:
-    """Comment lines on k, Jb and Cb: fitted (values, 95 % intervals, residual) or why they were not."""
+    """k, Jb and Cb: fitted (values, 95 % intervals, residual), or why the log does not identify them."""
     if fit is None:
-        return [f"# k, Jb, Cb not fitted (the given parameters' values): {why_not}"]
-    vals = ", ".join(f"{n} {getattr(fit, n):.5g} ± {fit.ci[n]:.3g} ({100 * fit.ci_rel[n]:.1f} %)" for n in NAMES)
-    return [
-        f"# string fitted from the measured bit speed over {fit.slips} slides: {vals}",
-        f"# string fit residual: {100 * fit.residual_rel:.2f} % of the integrated bit equation's right side",
-    ]
-
-
-def write_params_yaml(
-    cal: Calibration, params: DrillStringParams, path: Path, log: str, extra: list[str] | None = None
-) -> None:
-    """A parameters file every tool takes through ``--params``: all fields, the fitted ones with
-    their 95 % intervals and the fit's residual as comments (``extra``: more comment lines)."""
-
-    def ci(name: str) -> str:
-        v = cal.ci.get(name, math.nan)
-        return "not fitted (held)" if not math.isfinite(v) else f"± {v:.3g}"
-
+        return [f"k, Jb, Cb not identified from this log (kept from the base): {why_not}"]
+    vals = ", ".join(_value(n, getattr(fit, n), fit.ci[n], fit.verdicts.get(n)) for n in ("k", "Jb", "Cb"))
+    hp, hp_ci = fit.half_period
     lines = [
-        f"# Bit-rock law fitted by drillstring_calibrate from {log}",
-        f"# {cal.wob_levels}; {cal.breakaways} breakaways, {cal.sliding_samples} sliding samples",
-        f"# residual RMS: sliding {cal.residual_rms['sliding']:.3g} N·m, breakaways "
-        f"{cal.residual_rms['breakaway']:.3g} N·m",
-        f"# fitted: mu_s {cal.mu_s:.4f} {ci('mu_s')}, mu_d {cal.mu_d:.4f} {ci('mu_d')}, "
-        f"cutting torque {cal.cutting_torque:.4g} N·m {ci('cutting_torque')} (as epsilon at the given depth_of_cut)",
+        f"string from the measured bit speed ({fit.slips} slides, residual {100 * fit.residual_rel:.2f} %): {vals}",
+        f"the slides' half-period π·sqrt(Jb/k) (what they measure best): {hp:.4g} s ± {100 * hp_ci / hp:.1f} %",
     ]
-    lines += [f"# note: {n}" for n in cal.notes] + list(extra or [])
-    body = yaml.safe_dump(params.as_dict(), sort_keys=False)
+    lines += [f"correlated: {a} and {b} (ρ {r:+.2f})" for a, b, r in fit.correlated]
+    return lines + [f"note: {n}" for n in fit.notes]
+
+
+def check_lines(rows: list[Row] | None, how: str) -> list[str]:
+    """The fitted rig against the log (``how``: the operating point, or why there is no comparison)."""
+    if rows is None:
+        return [f"check against the log: not made: {how}"]
+    return [f"check: the fitted rig simulated at the log's operating point ({how}):"] + [f"  {r.text()}" for r in rows]
+
+
+def provenance(
+    cal: Calibration, fit: StringFit | None, why_not: str, base: dict[str, str], force: frozenset[str]
+) -> dict[str, str]:
+    """{key: where its value came from}: fitted (with its interval), or the base's (and why)."""
+    out = dict(base)
+    verdicts = {**cal.verdicts, **(fit.verdicts if fit else {})}
+    for name, key in {**LAW_KEYS, **{n: n for n in NAMES}}.items():
+        held = name in cal.held or (fit is None and name in NAMES) or (fit is not None and name in fit.held)
+        v = verdicts.get(name)
+        if held:
+            why = f"not identified from this log: {why_not}" if v is None else v.text()
+            why = "held with mu_s and mu_d as a pair" if v is not None and v.identified else why
+            out[key] = f"{why}; {base[key]}"
+        elif v is not None:
+            anyway = " (not identified, written anyway: --write-unidentified)" if not v.identified else ""
+            out[key] = f"fitted {v.text()}{anyway}" + (
+                " (the cutting torque, of the slip torque)" if key == "epsilon" else ""
+            )
+    if fit is not None and "Jb" in fit.held and "k" not in fit.held and any("half-period" in n for n in fit.notes):
+        out["k"] = f"fitted through the slides' half-period π·sqrt(Jb/k) with Jb {base['Jb']}"
+    if fit is not None and "k" in fit.held and "Jb" not in fit.held and any("half-period" in n for n in fit.notes):
+        out["Jb"] = f"fitted through the slides' half-period π·sqrt(Jb/k) with k {base['k']}"
+    return out
+
+
+def write_params_yaml(params: DrillStringParams, path: Path, lines: list[str], sources: dict[str, str]) -> None:
+    """A parameters file every tool takes through ``--params``: every field with where it came from, the
+    report's lines (what the tool printed) as the header."""
+    body = []
+    for key, value in params.as_dict().items():
+        text = yaml.safe_dump({key: value}, default_flow_style=False).strip()
+        body.append(f"{text}  # {sources.get(key, '')}".rstrip(" #"))
+    head = [f"# {line}" for line in lines]
     try:
-        path.write_text("\n".join(lines) + "\n" + body)
+        path.write_text("\n".join(head + body) + "\n")
     except OSError as err:
         raise BagError(f"{path}: cannot write: {err.strerror or err}") from None
 
 
+def _wob_levels(wob_kg: np.ndarray) -> np.ndarray:
+    """The WOB levels to draw the law at: the mean, or the 10/50/90 % quantiles when it varies."""
+    w = wob_kg[np.isfinite(wob_kg)]
+    if not w.size:
+        return np.zeros(0)
+    q = np.percentile(w, [10, 50, 90])
+    return q if q[2] - q[0] > 0.02 * abs(q[1]) else np.array([float(np.mean(w))])
+
+
 def draw_calibration(
-    bit: np.ndarray, tob: np.ndarray, wob_kg: np.ndarray, cal: Calibration, params: DrillStringParams, path: Path
+    bit: np.ndarray,
+    tob: np.ndarray,
+    wob_kg: np.ndarray,
+    cal: Calibration,
+    params: DrillStringParams,
+    path: Path,
+    check: list[str] | None = None,
 ) -> None:
-    """calibration.png: torque-on-bit against bit speed (the hysteresis plot), the fitted law over it."""
+    """calibration.png: torque-on-bit against bit speed (the hysteresis plot), the fitted law over it and
+    the check against the log (``check``: its lines) in a box."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -61,23 +136,32 @@ def draw_calibration(
 
     ok = np.isfinite(bit) & np.isfinite(tob)
     step = max(1, int(ok.sum() // 20000))
-    fig, ax = plt.subplots(figsize=(9, 6))
-    sc = ax.scatter(
-        bit[ok][::step], tob[ok][::step] / 1000.0, c=wob_kg[ok][::step] / 1000.0, s=2, cmap="viridis", alpha=0.5
-    )
-    fig.colorbar(sc, ax=ax, label="weight on bit [t]")
+    scale, unit = (1000.0, "kN·m") if ok.any() and np.nanmedian(np.abs(tob[ok])) >= 1000 else (1.0, "N·m")
+    fig, ax = plt.subplots(figsize=(10, 6.5))
+    sc = ax.scatter(bit[ok][::step], tob[ok][::step] / scale, c=wob_kg[ok][::step], s=2, cmap="viridis", alpha=0.5)
+    fig.colorbar(sc, ax=ax, label="weight on bit [kg]")
     g_r = 0.5 * params.g * params.Rbit
     top = np.nanpercentile(np.abs(bit[ok]), 99.5) if ok.any() else 1.0
-    for w in np.unique(np.round(wob_kg[ok] / 1000.0, 0)) * 1000.0:
-        slide = cal.cutting_torque + g_r * cal.mu_d * w
-        hold = cal.cutting_torque + g_r * cal.mu_s * w
-        ax.plot([0.02 * top, top], [slide / 1000.0] * 2, color="tab:red", lw=1.5)
-        ax.plot([0.0, 0.0], [0.0, hold / 1000.0], color="tab:red", lw=2.5)
-        ax.plot([0.0], [hold / 1000.0], marker="v", color="tab:red")
-        ax.annotate(f"{w / 1000:.0f} t", (top, slide / 1000.0), fontsize=8, va="bottom", ha="right", color="tab:red")
+    for w in _wob_levels(wob_kg[ok]):
+        slide, hold = cal.slip_torque(g_r, w) / scale, cal.breakaway_torque(g_r, w) / scale
+        ax.plot([0.02 * top, top], [slide] * 2, color="tab:red", lw=1.5)
+        ax.plot([0.0, 0.0], [0.0, hold], color="tab:red", lw=2.5)
+        ax.plot([0.0], [hold], marker="v", color="tab:red")
+        ax.annotate(f"{w:.4g} kg", (top, slide), fontsize=8, va="bottom", ha="right", color="tab:red")
+    if check:
+        ax.text(
+            0.01,
+            0.99,
+            "\n".join(check),
+            transform=ax.transAxes,
+            fontsize=7,
+            va="top",
+            family="monospace",
+            bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "0.7"},
+        )
     ax.set_xlabel("bit speed [rad/s]")
-    ax.set_ylabel("torque-on-bit [kN·m]")
-    ax.set_title(f"fitted law (red): μs {cal.mu_s:.3f}, μd {cal.mu_d:.3f}, Tc {cal.cutting_torque / 1000:.2f} kN·m")
+    ax.set_ylabel(f"torque-on-bit [{unit}]")
+    ax.set_title(f"fitted law (red): μs {cal.mu_s:.4g}, μd {cal.mu_d:.4g}, Tc {cal.cutting_torque / scale:.4g} {unit}")
     ax.grid(alpha=0.3)
     fig.tight_layout()
     try:
