@@ -4,6 +4,7 @@ parameters YAML with each key's provenance, and calibration.png (file adapter)."
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -137,7 +138,8 @@ def draw_calibration(
     ok = np.isfinite(bit) & np.isfinite(tob)
     step = max(1, int(ok.sum() // 20000))
     scale, unit = (1000.0, "kN·m") if ok.any() and np.nanmedian(np.abs(tob[ok])) >= 1000 else (1.0, "N·m")
-    fig, ax = plt.subplots(figsize=(10, 6.5))
+    fig, (ax, box) = plt.subplots(2, 1, figsize=(10, 8), gridspec_kw={"height_ratios": [4, 1.2]})
+    box.axis("off")
     sc = ax.scatter(bit[ok][::step], tob[ok][::step] / scale, c=wob_kg[ok][::step], s=2, cmap="viridis", alpha=0.5)
     fig.colorbar(sc, ax=ax, label="weight on bit [kg]")
     g_r = 0.5 * params.g * params.Rbit
@@ -149,16 +151,8 @@ def draw_calibration(
         ax.plot([0.0], [hold], marker="v", color="tab:red")
         ax.annotate(f"{w:.4g} kg", (top, slide), fontsize=8, va="bottom", ha="right", color="tab:red")
     if check:
-        ax.text(
-            0.01,
-            0.99,
-            "\n".join(check),
-            transform=ax.transAxes,
-            fontsize=7,
-            va="top",
-            family="monospace",
-            bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "0.7"},
-        )
+        wrapped = [w for line in check for w in textwrap.wrap(line, 120, subsequent_indent="    ")]
+        box.text(0.0, 1.0, "\n".join(wrapped), transform=box.transAxes, fontsize=8, va="top", family="monospace")
     ax.set_xlabel("bit speed [rad/s]")
     ax.set_ylabel(f"torque-on-bit [{unit}]")
     ax.set_title(f"fitted law (red): μs {cal.mu_s:.4g}, μd {cal.mu_d:.4g}, Tc {cal.cutting_torque / scale:.4g} {unit}")
