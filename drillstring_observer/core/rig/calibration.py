@@ -41,6 +41,7 @@ class CalibrationConfig:
     wob_spread: float = 0.02  # std/mean of the WOB below this: one level
 
 
+OUTLIER = 4.0  # a breakaway this many robust standard deviations off the first fit is left out
 LAW = ("cutting_torque", "mu_d", "mu_s")  # the law's parameters, in the order of the fit's (Tc, a_d, δ)
 
 
@@ -82,10 +83,17 @@ class Calibration:
 def breakaway_points(
     t: np.ndarray, tob: np.ndarray, wob: np.ndarray, phases: list[tuple[float, float]]
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(WOB, |Tob|) at the largest |Tob| of each stick phase (its end: the string's torque at breakaway)."""
+    """(WOB, |Tob|) at the largest |Tob| of each stick phase (its end: the string's torque at breakaway),
+    looked for up to a tenth of the median spacing of the phases past the phase's end (a detector ends a
+    phase from the bit speed, a sample or a few before or after the torque peaks), and not past the next phase."""
     ws, ys = [], []
-    for a, b in phases:
-        i, j = np.searchsorted(t, a), np.searchsorted(t, b, side="right")
+    starts = [a for a, _ in phases]
+    reach = 0.1 * float(np.median(np.diff(starts))) if len(starts) >= 2 else 0.0
+    for n, (a, b) in enumerate(phases):
+        if t.size and b >= t[-1]:  # cut by the log's end: the bit had not broken away yet
+            continue
+        stop = min(b + reach, starts[n + 1]) if n + 1 < len(starts) else b + reach
+        i, j = np.searchsorted(t, a), np.searchsorted(t, stop, side="right")
         if j - i < 2:
             continue
         k = i + int(np.nanargmax(np.abs(tob[i:j])))
@@ -194,8 +202,10 @@ def fit_bit_rock(
     spread = float(np.std(allw) / max(mean_wob, 1e-9))
     # weights: the breakaways and the sliding samples count as much as each other
     wt = np.concatenate([np.full(wb.size, 1.0 / wb.size), np.full(wsl.size, 1.0 / wsl.size)])
-    X, y = _design(wb, wsl), np.concatenate([yb, ysl])
     theta0 = np.array([base.cutting_torque, g_r * base.mu_d, g_r * (base.mu_s - base.mu_d)])
+    wb, yb = _trim(wb, yb, _bounded(_design(wb, wsl), np.concatenate([yb, ysl]), wt, np.ones(3, bool), theta0))
+    wt = np.concatenate([np.full(wb.size, 1.0 / wb.size), np.full(wsl.size, 1.0 / wsl.size)])
+    X, y = _design(wb, wsl), np.concatenate([yb, ysl])
     free = np.ones(3, dtype=bool)
     notes, levels = _levels(spread, mean_wob, base, cfg, free)
     first: dict[str, Verdict] = {}
@@ -214,6 +224,20 @@ def fit_bit_rock(
             free[1:] = False
     final = {v.name: (v if free[i] else first[v.name]) for i, v in enumerate(verdicts)}
     return _calibration(p, cp, free, final, X, y - X @ theta, wb.size, levels, notes, mean_wob)
+
+
+def _trim(wb: np.ndarray, yb: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The breakaways without the outliers of a first fit ``theta``: a residual more than ``OUTLIER``
+    robust standard deviations (1.4826·MAD) from the median (a WOB step at the breakaway, a stop that
+    did not end in one) would pull the line; at most a tenth of them are dropped."""
+    res = yb - theta[0] - (theta[1] + theta[2]) * wb
+    dev = np.abs(res - np.median(res))
+    sigma = max(1.4826 * float(np.median(dev)), 1e-9 * float(np.median(np.abs(yb))))
+    worst = np.argsort(dev)[::-1][: wb.size // 10]
+    drop = worst[dev[worst] > OUTLIER * sigma]
+    keep = np.ones(wb.size, dtype=bool)
+    keep[drop] = False
+    return wb[keep], yb[keep]
 
 
 def _levels(spread, mean_wob, base, cfg, free) -> tuple[list[str], str]:
