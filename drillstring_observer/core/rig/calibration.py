@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import lsq_linear
+from scipy.stats import t as student_t
 
 from drillstring_observer.core.rig.identify import Verdict, correlated_pairs, judge
 from drillstring_sim.core.params import DrillStringParams
@@ -145,25 +146,33 @@ def _bounded(X: np.ndarray, y: np.ndarray, wt: np.ndarray, free: np.ndarray, the
     return theta
 
 
-def _covariance(X: np.ndarray, res: np.ndarray, free: np.ndarray, n_break: int, cycles: int) -> np.ndarray:
-    """The covariance (3, 3) of (Tc, a_d, δ) (zero rows for the held), from each line's residual variance,
-    the sliding samples counted once per cycle (they are strongly correlated in time)."""
+def _covariance(
+    X: np.ndarray, res: np.ndarray, free: np.ndarray, n_break: int, cycles: int
+) -> tuple[np.ndarray, float]:
+    """The covariance (3, 3) of (Tc, a_d, δ) (zero rows for the held) and the 95 % quantile to scale its
+    standard errors with: each line's residual variance over its degrees of freedom (the sliding samples
+    counted once per cycle: they are strongly correlated in time), Student's t over what is left of
+    the breakaways and the cycles once the free parameters are taken (a short log's few breakaways fit a
+    line almost exactly: its residuals alone would promise a narrow interval)."""
     n_slide = res.size - n_break
-    rms = [float(np.sqrt(np.mean(res[:n_break] ** 2))), float(np.sqrt(np.mean(res[n_break:] ** 2)))]
+    p = int(free.sum())
+    dof_b, dof_s = max(n_break - (1 if free[2] else 0), 1), max(cycles - p + (1 if free[2] else 0), 1)
+    var_b = float(np.sum(res[:n_break] ** 2)) / dof_b
+    var_s = float(np.mean(res[n_break:] ** 2)) * cycles / dof_s
     n_eff = np.concatenate([np.full(n_break, 1.0), np.full(n_slide, cycles / n_slide)])
-    var = np.maximum(np.where(np.arange(res.size) < n_break, rms[0] ** 2, rms[1] ** 2), 1e-300)
+    var = np.maximum(np.where(np.arange(res.size) < n_break, var_b, var_s), 1e-300)
     cov = np.zeros((3, 3))
-    if free.any():
+    if p:
         Xf = X[:, free]
         cov[np.ix_(free, free)] = np.linalg.pinv((Xf * (n_eff / var)[:, None]).T @ Xf)
-    return cov
+    return cov, float(student_t.ppf(0.975, max(n_break + cycles - p, 1)))
 
 
-def _law_verdicts(theta, cov, g_r, mean_wob, n_break, spread) -> tuple[np.ndarray, list[Verdict], np.ndarray]:
+def _law_verdicts(theta, cov, q, g_r, mean_wob, n_break, spread) -> tuple[np.ndarray, list[Verdict], np.ndarray]:
     """(Tc, μd, μs), their verdicts and covariance from (Tc, a_d, δ) and its covariance."""
     J = np.array([[1.0, 0.0, 0.0], [0.0, 1.0 / g_r, 0.0], [0.0, 1.0 / g_r, 1.0 / g_r]])
     p, cp = J @ theta, J @ cov @ J.T
-    ci = 1.96 * np.sqrt(np.maximum(np.diag(cp), 0.0))
+    ci = q * np.sqrt(np.maximum(np.diag(cp), 0.0))
     scales = np.array([p[0] + g_r * p[1] * mean_wob, p[1], p[2]])  # Tc: against the slip torque it is part of
     context = (
         f"too few breakaways ({n_break})"
@@ -213,8 +222,8 @@ def fit_bit_rock(
         first["cutting_torque"] = Verdict("cutting_torque", base.cutting_torque, math.nan, 1.0, levels)
     for _ in range(3):  # fit, hold what is not identified, fit the rest again
         theta = _bounded(X, y, wt, free, theta0)
-        cov = _covariance(X, y - X @ theta, free, wb.size, max(wb.size, 1))
-        p, verdicts, cp = _law_verdicts(theta, cov, g_r, mean_wob, wb.size, spread)
+        cov, q = _covariance(X, y - X @ theta, free, wb.size, max(wb.size, 1))
+        p, verdicts, cp = _law_verdicts(theta, cov, q, g_r, mean_wob, wb.size, spread)
         first = {v.name: first.get(v.name, v) for v in verdicts}
         drop = [i for i, v in enumerate(verdicts) if free[i] and not v.identified and v.name not in force]
         if not drop:
@@ -223,7 +232,7 @@ def fit_bit_rock(
         if 1 in drop or 2 in drop:  # μd and μs are held as a pair (μd <= μs stays the base's)
             free[1:] = False
     final = {v.name: (v if free[i] else first[v.name]) for i, v in enumerate(verdicts)}
-    return _calibration(p, cp, free, final, X, y - X @ theta, wb.size, levels, notes, mean_wob)
+    return _calibration(p, q * q * cp, free, final, X, y - X @ theta, wb.size, levels, notes, mean_wob)
 
 
 def _trim(wb: np.ndarray, yb: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -255,7 +264,8 @@ def _levels(spread, mean_wob, base, cfg, free) -> tuple[list[str], str]:
 
 
 def _calibration(p, cp, free, verdicts, X, res, n_break, levels, notes, mean_wob) -> Calibration:
-    ci = 1.96 * np.sqrt(np.maximum(np.diag(cp), 0.0))
+    """``cp``: the covariance scaled to the 95 % half-widths squared."""
+    ci = np.sqrt(np.maximum(np.diag(cp), 0.0))
     n_slide = res.size - n_break
     rms = {
         "sliding": float(np.sqrt(np.mean(res[n_break:] ** 2))),

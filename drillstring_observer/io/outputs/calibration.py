@@ -86,9 +86,12 @@ def provenance(
             out[key] = f"{why}; {base[key]}"
         elif v is not None:
             anyway = " (not identified, written anyway: --write-unidentified)" if not v.identified else ""
-            out[key] = f"fitted {v.text()}{anyway}" + (
-                " (the cutting torque, of the slip torque)" if key == "epsilon" else ""
-            )
+            out[key] = f"fitted {v.text()}{anyway}"
+            if key == "epsilon":
+                out[key] = (
+                    f"the cutting torque {cal.cutting_torque:.5g} N·m at depth_of_cut, fitted {v.text()} "
+                    f"of the slip torque{anyway}"
+                )
     if fit is not None and "Jb" in fit.held and "k" not in fit.held and any("half-period" in n for n in fit.notes):
         out["k"] = f"fitted through the slides' half-period π·sqrt(Jb/k) with Jb {base['Jb']}"
     if fit is not None and "k" in fit.held and "Jb" not in fit.held and any("half-period" in n for n in fit.notes):
