@@ -44,7 +44,7 @@ signals:
   torque_on_bit: {column: TOB, unit: N.m}
   weight_on_bit: {column: WOB, unit: kg}
 """
-ROWS = ("period", "ssi", "stuck share", "slip torque", "breakaway torque")
+ROWS = ("period", "ssi", "stuck share", "slide duration", "slip torque", "breakaway torque")
 
 
 def _csv(folder: Path, tr, bit, tob, top) -> list[str]:

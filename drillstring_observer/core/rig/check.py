@@ -7,6 +7,8 @@ detector found on each):
 * period: the median interval between the starts of consecutive stick phases [s];
 * SSI: (median of the cycles' largest bit speed − median of their smallest) / (2 · mean bit speed);
 * stuck share: the stick phases' share of the time from the first stick to the last;
+* slide duration: the median time from the end of a stick phase to the start of the next [s] (its scale
+  is the string fit's half-period π·sqrt(Jb/k); the slide lasts longer, the top turning on meanwhile);
 * slip torque: the median |TOB| of the sliding samples (as the law's fit takes them) [N·m];
 * breakaway torque: the median of the stick phases' largest |TOB| [N·m].
 
@@ -26,9 +28,23 @@ from drillstring_observer.core.rig.calibration import CalibrationConfig, breakaw
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import Scenario, simulate
 
-LIMITS = {"period": 0.15, "ssi": 0.15, "stuck_share": math.nan, "slip_torque": 0.10, "breakaway_torque": 0.10}
+LIMITS = {
+    "period": 0.15,
+    "ssi": 0.15,
+    "stuck_share": math.nan,
+    "slide_duration": math.nan,
+    "slip_torque": 0.10,
+    "breakaway_torque": 0.10,
+}
 FIGURES = tuple(LIMITS)
-UNITS = {"period": "s", "ssi": "", "stuck_share": "", "slip_torque": "N·m", "breakaway_torque": "N·m"}
+UNITS = {
+    "period": "s",
+    "ssi": "",
+    "stuck_share": "",
+    "slide_duration": "s",
+    "slip_torque": "N·m",
+    "breakaway_torque": "N·m",
+}
 SETTLE_PERIODS = 10  # the simulation's start from rest, left out
 RUN_PERIODS = 40  # then this many periods compared
 
@@ -38,6 +54,7 @@ class Figures:
     period: float
     ssi: float
     stuck_share: float
+    slide_duration: float
     slip_torque: float
     breakaway_torque: float
 
@@ -49,7 +66,7 @@ def figures(t, bit, tob, wob_kg, surface, phases: list[tuple[float, float]]) -> 
     """The figures of a log (arrays (N,) SI, t in s, WOB in kg) from its stick phases [s]."""
     nan = math.nan
     if len(phases) < 3:
-        return Figures(nan, nan, nan, nan, nan)
+        return Figures(nan, nan, nan, nan, nan, nan)
     starts = np.array([a for a, _ in phases])
     period = float(np.median(np.diff(starts)))
     hi, lo = [], []
@@ -62,13 +79,15 @@ def figures(t, bit, tob, wob_kg, surface, phases: list[tuple[float, float]]) -> 
     mean_bit = float(np.nanmean(bit[span]))
     ssi = (float(np.median(hi)) - float(np.median(lo))) / (2.0 * mean_bit) if hi and mean_bit > 0 else nan
     stuck = sum(b - a for a, b in phases) / max(phases[-1][1] - phases[0][0], 1e-300)
-    _, slide = sliding_points(t, bit, tob, wob_kg, surface, phases, period, CalibrationConfig())
+    slide = float(np.median(starts[1:] - np.array([b for _, b in phases[:-1]])))
+    _, sliding = sliding_points(t, bit, tob, wob_kg, surface, phases, period, CalibrationConfig())
     _, peaks = breakaway_points(t, tob, wob_kg, phases)
     return Figures(
         period,
         ssi,
         float(stuck),
-        float(np.median(np.abs(slide))) if slide.size else nan,
+        slide,
+        float(np.median(np.abs(sliding))) if sliding.size else nan,
         float(np.median(peaks)) if peaks.size else nan,
     )
 
