@@ -140,6 +140,11 @@ def _law_inputs(args, sig, res):
     )
 
 
+def _kept(cal, fit) -> tuple[str, ...]:
+    """The fitted parameters that are the base's values in the file."""
+    return tuple(cal.held) + (("k", "Jb", "Cb") if fit is None else tuple(fit.held))
+
+
 def _main(argv: list[str]) -> int:
     from drillstring_observer.cli.rig_base import load_base, refuse_other_scale
     from drillstring_observer.core.analysis import analyze
@@ -174,11 +179,13 @@ def _main(argv: list[str]) -> int:
         f"drillstring_calibrate {args.log}: fitted from {source}, base rig {named or 'the default (Table 1-2)'}",
         *files.law_lines(cal, g_r),
         *files.string_lines(fit, why),
-        *files.check_lines(rows, how),
+        *files.check_lines(rows, how, _kept(cal, fit)),
     ]
     ensure_folder(out.parent)
     files.write_params_yaml(fitted, out, lines, files.provenance(cal, fit, why, sources, force))
-    files.draw_calibration(bit, tob, wob, cal, params, out.with_name("calibration.png"), files.check_lines(rows, how))
+    files.draw_calibration(
+        bit, tob, wob, cal, params, out.with_name("calibration.png"), files.check_lines(rows, how, _kept(cal, fit))
+    )
     print(lines[0])
     for line in lines[1:]:
         print(f"  {line}")

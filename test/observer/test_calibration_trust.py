@@ -155,3 +155,4 @@ def test_a_log_too_short_for_the_string_keeps_k_jb_cb_and_still_fits_the_law(tmp
         and mu_d == float(f"{fitted.mu_d:.5g}")
     )
     assert "check: the fitted rig simulated" in r.stdout  # made, and (the string being the base's) it says so
+    assert "OUTSIDE" not in r.stdout or "the first suspects: k, Jb, Cb" in r.stdout

@@ -64,11 +64,20 @@ def string_lines(fit: StringFit | None, why_not: str) -> list[str]:
     return lines + [f"note: {n}" for n in fit.notes]
 
 
-def check_lines(rows: list[Row] | None, how: str) -> list[str]:
-    """The fitted rig against the log (``how``: the operating point, or why there is no comparison)."""
+def check_lines(rows: list[Row] | None, how: str, kept: tuple[str, ...] = ()) -> list[str]:
+    """The fitted rig against the log (``how``: the operating point, or why there is no comparison;
+    ``kept``: the fitted keys that are the base's, named when a figure is outside its limit)."""
     if rows is None:
         return [f"check against the log: not made: {how}"]
-    return [f"check: the fitted rig simulated at the log's operating point ({how}):"] + [f"  {r.text()}" for r in rows]
+    lines = [f"check: the fitted rig simulated at the log's operating point ({how}):"]
+    lines += [f"  {r.text()}" for r in rows]
+    bad = [r.name.replace("_", " ") for r in rows if not r.ok]
+    if bad:
+        suspects = f"; kept from the base, the first suspects: {', '.join(kept)}" if kept else ""
+        lines.append(
+            f"check: {', '.join(bad)} outside the limits: the rig written does not reproduce this log{suspects}"
+        )
+    return lines
 
 
 def provenance(
