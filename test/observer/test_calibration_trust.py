@@ -109,7 +109,9 @@ def test_the_file_holds_what_the_tool_prints_and_the_fitted_rig_matches_the_log(
     assert m, r.stdout
     w, slip, brk = (float(x) for x in m.groups())
     assert abs(slip_torque(fitted, w) / slip - 1) < 1e-4 and abs(breakaway_torque(fitted, w) / brk - 1) < 1e-4
-    assert f"mu_s {float(f'{fitted.mu_s:.5g}'):.5g} ± " in r.stdout and m.group(0) in text
+    for name in ("mu_s", "mu_d", "k", "Jb"):  # printed as written (5 significant digits)
+        assert f"{name} {getattr(fitted, name):.5g} ± " in r.stdout, (name, r.stdout)
+    assert m.group(0) in text
     for name, limit in (("period", 0.15), ("ssi", 0.15), ("slip torque", 0.10), ("breakaway torque", 0.10)):
         row = re.search(rf"{name}: log [^,]+, fitted rig [^,]+, ([-+\d.]+) %", r.stdout)
         assert row and abs(float(row.group(1))) <= 100 * limit, (name, r.stdout)
