@@ -139,6 +139,8 @@ def test_a_lab_log_without_a_base_rig_is_refused_in_one_line(lab_csv, tmp_path):
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert "--params" in r.stderr and "default rig" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "rig.yaml").exists()
+    both = calibrate(*lab_csv, tmp_path / "rig.yaml", "--rig", "lab-rig", "--params", "config/lab_rig.yaml")
+    assert both.returncode == 2 and len(both.stderr.strip().splitlines()) == 1 and "one base rig" in both.stderr
 
 
 def test_a_log_too_short_for_the_string_keeps_k_jb_cb_and_still_fits_the_law(tmp_path):

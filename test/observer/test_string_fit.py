@@ -114,6 +114,7 @@ def test_the_tool_writes_the_fitted_string_into_the_params_file(tmp_path):
     text = out.read_text()
     assert "string from the measured bit speed" in text and "string from the measured bit speed" in r.stdout
     assert f"k {fitted.k:.5g} ± " in text
+    assert "check: the fitted rig simulated" in r.stdout and "OUTSIDE" not in r.stdout, r.stdout  # issue 26
 
 
 def test_without_a_measured_bit_speed_the_tool_says_what_it_cannot_fit(tmp_path):
