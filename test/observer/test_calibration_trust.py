@@ -160,3 +160,16 @@ def test_a_log_too_short_for_the_string_keeps_k_jb_cb_and_still_fits_the_law(tmp
     )
     assert "check: the fitted rig simulated" in r.stdout  # made, and (the string being the base's) it says so
     assert "OUTSIDE" not in r.stdout or "the first suspects: k, Jb, Cb" in r.stdout
+
+
+def test_with_the_law_scale_unknown_k_and_jb_are_kept_apart_but_their_ratio_is_written():
+    """μs − μd known to ±50 % only: k, Jb, Cb are each not identified (their scale is the law's), the
+    slides' half-period is (the scale cancels out of it): Jb and Cb are kept, k carries the ratio."""
+    truth, (tr, bit, _, top, det, _), cal = law(0.3)
+    span = cal.mu_s - cal.mu_d
+    vague = BitRockLaw(cal.mu_s, cal.mu_d, cal.cutting_torque, 0.5 * span, 0.0)
+    fit = fit_string(tr.t, bit, top, tr.truth.wob, det.phases, vague, LAB_RIG)
+    assert set(fit.held) == {"Jb", "Cb"} and (fit.Jb, fit.Cb) == (LAB_RIG.Jb, LAB_RIG.Cb), fit
+    assert "mu_s - mu_d" in fit.verdicts["Jb"].why and not fit.verdicts["k"].why, fit.verdicts
+    assert abs((fit.k / fit.Jb) / (truth.k / truth.Jb) - 1) < 0.02 and any("half-period" in n for n in fit.notes)
+    assert fit.params(LAB_RIG).k == fit.k and fit.params(LAB_RIG).Jb == LAB_RIG.Jb

@@ -220,7 +220,7 @@ def fit_bit_rock(
     first: dict[str, Verdict] = {}
     if not free[0]:
         first["cutting_torque"] = Verdict("cutting_torque", base.cutting_torque, math.nan, 1.0, levels)
-    for _ in range(3):  # fit, hold what is not identified, fit the rest again
+    for _ in range(4):  # fit, hold what is not identified, fit the rest again (each round holds one more)
         theta = _bounded(X, y, wt, free, theta0)
         cov, q = _covariance(X, y - X @ theta, free, wb.size, max(wb.size, 1))
         p, verdicts, cp = _law_verdicts(theta, cov, q, g_r, mean_wob, wb.size, spread)

@@ -237,12 +237,13 @@ def _identify(blocks: list, law: BitRockLaw, base: DrillStringParams, force: fro
     s = scale if math.isfinite(scale) else 0.0
     first: dict[str, Verdict] = {}
     notes: list[str] = []
-    for rnd in range(3):
+    for rnd in range(4):  # each round holds one more: the last fit is of what is left
         coef, rel = _solve(blocks, free, theta0)
         cov, jack = _jackknife(blocks, free, theta0)
         total = cov + (s / 1.96) ** 2 * np.outer(coef * free, coef * free)
         ci = np.where(free, 1.96 * np.sqrt(np.maximum(np.diag(total), 0.0)), np.nan)
-        verdicts = judge(list(NAMES), coef, ci, coef, cov, _context(len(blocks), s))
+        # the law's scale, when too wide, is the reason (a correlation of the slides' would hide it)
+        verdicts = judge(list(NAMES), coef, ci, coef, cov if s <= LIMIT else 0 * cov, _context(len(blocks), s))
         first = {v.name: first.get(v.name, v) for v in verdicts}
         if rnd == 0:
             half, pairs = _half_period(coef, jack), correlated_pairs(list(NAMES), cov)
