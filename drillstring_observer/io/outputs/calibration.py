@@ -102,9 +102,9 @@ def provenance(
                     f"of the slip torque{anyway}"
                 )
     if fit is not None and "Jb" in fit.held and "k" not in fit.held and any("half-period" in n for n in fit.notes):
-        out["k"] = f"fitted through the slides' half-period π·sqrt(Jb/k) with Jb {base['Jb']}"
+        out["k"] = f"fitted {fit.verdicts['k'].text()} through the slides' half-period π·sqrt(Jb/k), Jb {base['Jb']}"
     if fit is not None and "k" in fit.held and "Jb" not in fit.held and any("half-period" in n for n in fit.notes):
-        out["Jb"] = f"fitted through the slides' half-period π·sqrt(Jb/k) with k {base['k']}"
+        out["Jb"] = f"fitted {fit.verdicts['Jb'].text()} through the slides' half-period π·sqrt(Jb/k), k {base['k']}"
     return out
 
 
