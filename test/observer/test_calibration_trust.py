@@ -173,3 +173,15 @@ def test_with_the_law_scale_unknown_k_and_jb_are_kept_apart_but_their_ratio_is_w
     assert "mu_s - mu_d" in fit.verdicts["Jb"].why and not fit.verdicts["k"].why, fit.verdicts
     assert abs((fit.k / fit.Jb) / (truth.k / truth.Jb) - 1) < 0.02 and any("half-period" in n for n in fit.notes)
     assert fit.params(LAB_RIG).k == fit.k and fit.params(LAB_RIG).Jb == LAB_RIG.Jb
+
+
+def test_judge_names_the_correlated_partner_before_the_context():
+    from drillstring_observer.core.rig.identify import judge
+
+    cov = np.array([[1.0, 0.99, 0.0], [0.99, 1.0, 0.0], [0.0, 0.0, 1.0]]) * 1e-2
+    values = np.array([0.1, 0.1, 1.0])
+    v = judge(["a", "b", "c"], values, 1.96 * np.sqrt(np.diag(cov)), values, cov, "too few slides (4)")
+    assert "correlated with b (ρ +0.99)" in v[0].text() and "±196 %" in v[0].text() and "limit ±25 %" in v[0].text()
+    assert v[2].identified and v[2].text() == "± 19.6 %"
+    wide = judge(["c"], np.array([1.0]), np.array([0.5]), np.array([1.0]), np.eye(1), "too few slides (4)")[0]
+    assert wide.why == "too few slides (4)"
