@@ -121,12 +121,11 @@ def test_the_file_holds_what_the_tool_prints_and_the_fitted_rig_matches_the_log(
         r"^k: .*# fitted ± ", text, re.M
     )
     assert "correlated: Jb and k" in r.stdout
+    assert "Cb 0.01 (kept: not identified from this log" in r.stdout, r.stdout  # Cb ±88 % on this log
 
 
 def test_a_named_unidentified_parameter_is_written_anyway(lab_csv, tmp_path):
-    out = tmp_path / "rig.yaml"
-    base = calibrate(*lab_csv, out, "--rig", "lab-rig")
-    assert "Cb 0.01 (kept: not identified from this log" in base.stdout, base.stdout  # Cb ±87 % on this log
+    out = tmp_path / "rig.yaml"  # Cb is not identified on this log (the test above)
     r = calibrate(*lab_csv, out, "--rig", "lab-rig", "--write-unidentified", "Cb")
     assert r.returncode == 0, r.stderr
     assert load_params(out).Cb != LAB_RIG.Cb and re.search(r"^Cb: .*written anyway", out.read_text(), re.M)
