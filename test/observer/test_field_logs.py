@@ -291,9 +291,7 @@ def test_chunk_reader_reads_what_rosbags_reads(tmp_path, monkeypatch, compressio
     monkeypatch.setattr(bag_chunks, "plan", lambda *a: None)
     slow, ss = read_signals(out)
     assert (
-        fs.reader == "chunks"
-        and ss.reader == "rosbags"
-        and fs.messages == ss.messages == 4 * fast.t_ns.size
+        fs.reader == "chunks" and ss.reader == "rosbags" and fs.messages == ss.messages == 4 * fast.t_ns.size
     )  # joint states, power, WOB, truth
     for f in (
         "t_ns",
