@@ -11,11 +11,20 @@ from functools import partial
 
 from drillstring_sim.cli.entry import NODE, TOOL, launch
 
-analyze = partial(launch, "drillstring_observer.cli.analyze:main", TOOL)
-observer = partial(launch, "drillstring_observer.cli.observer:main", NODE)
-record = partial(launch, "drillstring_observer.cli.record:main", NODE)
-replay = partial(launch, "drillstring_observer.cli.replay:main", NODE)
-monitor = partial(launch, "drillstring_observer.cli.monitor:main", NODE)
-calibrate = partial(launch, "drillstring_observer.cli.calibrate:main", TOOL)
-fleet = partial(launch, "drillstring_observer.cli.fleet:main", TOOL)
-importer = partial(launch, "drillstring_observer.cli.import:main", TOOL)  # cli/import.py: loaded by name (a keyword)
+# every observer tool imports scipy.stats (the credibility check's χ²): imported first, at the bottom of the
+# stack (``launch``'s ``preload`` says why)
+PRELOAD = ("scipy.stats",)
+
+
+def _tool(target: str, interrupted: int):
+    return partial(launch, target, interrupted, PRELOAD)
+
+
+analyze = _tool("drillstring_observer.cli.analyze:main", TOOL)
+observer = _tool("drillstring_observer.cli.observer:main", NODE)
+record = _tool("drillstring_observer.cli.record:main", NODE)
+replay = _tool("drillstring_observer.cli.replay:main", NODE)
+monitor = _tool("drillstring_observer.cli.monitor:main", NODE)
+calibrate = _tool("drillstring_observer.cli.calibrate:main", TOOL)
+fleet = _tool("drillstring_observer.cli.fleet:main", TOOL)
+importer = _tool("drillstring_observer.cli.import:main", TOOL)  # cli/import.py: loaded by name (a keyword)

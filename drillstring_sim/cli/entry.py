@@ -24,8 +24,14 @@ NODE, TOOL = 0, 130  # exit code of an interrupt: a node stopping is a normal en
 BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
-def launch(target: str, interrupted: int) -> int:
-    """Run ``module:function`` (imported here, after the quiet-interrupt handler is set); its exit code."""
+def launch(target: str, interrupted: int, preload: tuple[str, ...] = ()) -> int:
+    """Run ``module:function`` (imported here, after the quiet-interrupt handler is set); its exit code.
+
+    ``preload``: modules imported first, here, at the bottom of the call stack. CPython 3.11 keeps the
+    frames' data in 16 KiB chunks and frees a chunk as soon as the frame at its start returns; a module
+    whose import runs long loops of calls (scipy.stats builds its ~100 distributions) imported deep in a
+    tool's import chain can sit on a chunk's edge and map and unmap a chunk per call: 30 000 mmap/munmap
+    pairs, ~0.3 s of system time, before a tool does anything (``bench/RESULTS.md``, "Start-up")."""
 
     def quiet(signum, frame):
         raise SystemExit(interrupted)
@@ -33,6 +39,8 @@ def launch(target: str, interrupted: int) -> int:
     signal.signal(signal.SIGINT, quiet)
     for var in BLAS_THREADS:
         os.environ.setdefault(var, "1")
+    for name in preload:
+        importlib.import_module(name)
     module, func = target.split(":")
     main = getattr(importlib.import_module(module), func)
     signal.signal(signal.SIGINT, signal.default_int_handler)
