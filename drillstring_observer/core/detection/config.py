@@ -21,8 +21,10 @@ SEVERITY_LEVEL = {s: i for i, s in enumerate(SEVERITIES)}
 @dataclass(frozen=True)
 class DetectorConfig:
     # time constants, in periods of the stick-slip cycle (or seconds, when the override is > 0)
-    window_periods: float = 1.0  # the classification window
-    dwell_periods: float = 0.5  # a new class must last this long before it is reported
+    window_periods: float = 1.0  # the window of the per-cycle SSI and of each block's cycle class
+    judge_periods: float = 4.0  # the class is judged over the cycle classes of this many periods (judge.py)
+    dwell_periods: float = 1.5  # a new class must have held this long (in the judge window) to be reported
+    onset_periods: float = 0.5  # and a stream's first class this long: the onset stays fast
     settle_periods: float = 1.0  # after the period is first known in a stream
     min_stick_periods: float = 0.05  # a stop shorter than this is not a stick phase
     min_slip_periods: float = 0.05  # a rise above `exit` shorter than this does not end one
@@ -92,6 +94,8 @@ class DetectorConfig:
             window_blocks=max(1, int(round(window / block))),
             threshold_blocks=max(1, int(round(self.threshold_periods * self.blocks_per_period))) if known else 16,
             dwell_ns=ns(self.dwell, self.dwell_periods, 0),
+            judge_ns=max(ns(0.0, self.judge_periods, 0), ns(self.dwell, self.dwell_periods, 0)),
+            onset_ns=min(ns(0.0, self.onset_periods, 0), ns(self.dwell, self.dwell_periods, 0)),
             settle_ns=ns(self.settle, self.settle_periods, 0),
             min_stick_ns=ns(self.min_stick, self.min_stick_periods, 2),
             min_slip_ns=ns(self.min_slip, self.min_slip_periods, 2),
@@ -115,6 +119,7 @@ SETTABLE = {
     "settle": ("s", "time after a stream starts or resumes without a class; 0 = settle_periods × the period", 3600.0),
     "window_periods": ("periods", "classification window", 100.0),
     "dwell_periods": ("periods", "dwell before a new class is reported", 100.0),
+    "judge_periods": ("periods", "the class is judged over the cycle classes of this many periods", 100.0),
     "min_stick_periods": ("periods", "shortest stick phase", 1.0),
     "enter_fraction": ("", "a stop starts below this fraction of the mean surface speed", 1.0),
     "exit_fraction": ("", "and ends above this fraction (at least)", 1.0),
@@ -135,3 +140,5 @@ class TimeConstants:
     min_stick_ns: int
     min_slip_ns: int
     median: int
+    judge_ns: int = 0  # the judge window (0: unbounded)
+    onset_ns: int = 0  # a stream's first class is reported once it has held this

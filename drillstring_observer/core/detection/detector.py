@@ -120,7 +120,8 @@ class BatchDetector(BlockWalker):
 
     def _start_stream(self) -> None:
         self.win = Classifier(self.cfg)
-        self.win.events, self.win.stats = self.events, self.stats
+        self.win.use_events(self.events)
+        self.win.stats = self.stats
         self.sticks.reset()
         self.opening = Opening()
         self.period = self.cfg.period if self.cfg.period > 0 else math.nan

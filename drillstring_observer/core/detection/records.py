@@ -44,8 +44,9 @@ class WindowStats:
     max_bit_speed: float
     mean_bit_speed: float
     mean_surface_speed: float
-    severity: str
+    severity: str  # the judged class (judge.py): what events report
     duration: float  # of the block (s): the time this severity stands for
+    cycle_severity: str = "none"  # the class of this window alone (one period: the per-cycle SSI's)
 
 
 @dataclass

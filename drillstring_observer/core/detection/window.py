@@ -3,15 +3,20 @@
 A block is ``1/blocks_per_period`` of the stick-slip period (a power of two of the sample
 interval, so it changes only when the period does by ~40 %). At each block's end the last
 window (one period by default) is classified from its SSI and whether a confirmed stick phase
-was open in it, and the thresholds for the next block are set from the last four periods.
+was open in it (its *cycle class*), and the thresholds for the next block are set from the last
+four periods.
+
+SSI (``metrics.ssi``): (max − min) / (2 · mean) of the filtered bit speed over the window, the
+convention of Simulator4nDOF; 1 means the bit just reaches zero.
 
 Severity (README, "Severity"): ``severe`` (the bit stops: full stick-slip) when SSI >=
 ``severe_ssi`` (1) and a stick phase lies in the window; ``mild`` (torsional oscillation
 without stops) when SSI >= ``mild_ssi`` (0.5); otherwise ``none``. No class before the
 stick-slip period is known in a stream (the bit has not been seen oscillating: the wind-up
 from rest is not stick-slip), or while the top drive is slower than ``min_surface_speed``.
-A class is left only below ``release`` × its thresholds and reported once it has lasted
-``dwell``, so a value at a threshold does not chatter.
+A cycle class is left only below ``release`` × its thresholds. The class reported (events,
+``WindowStats.severity``) is the judged one (``judge``): it changes only once the new one has
+held ``dwell_periods`` within the last ``judge_periods``.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from itertools import accumulate
 import numpy as np
 
 from drillstring_observer.core.detection.config import DetectorConfig, TimeConstants
+from drillstring_observer.core.detection.judge import Judge
 from drillstring_observer.core.detection.records import Event, WindowStats
 
 
@@ -131,8 +137,8 @@ class Classifier:
         self.cfg = cfg
         self.hist: tuple[list, ...] = tuple([] for _ in _FIELDS)
         self.todo: list[
-            tuple[int, int, int, int, float, bool]
-        ] = []  # per block to classify: window blocks, end, duration, dwell, period, classify
+            tuple[int, int, int, tuple[int, int, int], float, bool]
+        ] = []  # per block to classify: window blocks, end, duration, (dwell, onset, judge ns), period, classify
         self.kept = 0
         self._k = self._n = self._q = 0  # the thresholds' last blocks: how many, their samples, their stop samples
         self._rms = 0.0  # that of the last call's stop speeds (valid when it had stops)
@@ -144,12 +150,20 @@ class Classifier:
             cfg.exit_cap,
             cfg.crossing_band,
         )
-        self.severity = "none"
-        self.pending: tuple[str, int] | None = None
-        self.episode_start = math.nan
+        self.cycle = "none"  # the last window's own class (its release thresholds follow it)
         self.events: list[Event] = []
+        self.judge = Judge(self.events)
         self.stats: list[WindowStats] = []
         self.classified_ns = 0  # the time of the windows classified (period known, settled)
+
+    @property
+    def severity(self) -> str:
+        """The judged class."""
+        return self.judge.severity
+
+    def use_events(self, events: list[Event]) -> None:
+        """Append the events to ``events`` (the detector's list over its streams)."""
+        self.events = self.judge.events = events
 
     def push(self, blk: Block, tc: TimeConstants, period: float, classify: bool) -> Thresholds:
         """Close a block (it holds at least one sample); returns the thresholds for the next one."""
@@ -213,7 +227,8 @@ class Classifier:
         wb, tb = tc.window_blocks, tc.threshold_blocks
         m, kept = (wb if wb > tb else tb), self.kept + 1
         self.kept = kept = m if m < kept else kept
-        self.todo.append((wb if wb < kept else kept, end, end - start, tc.dwell_ns, period, classify))
+        need = (tc.dwell_ns, tc.onset_ns, tc.judge_ns)
+        self.todo.append((wb if wb < kept else kept, end, end - start, need, period, classify))
         k = tb if tb < kept else kept  # the thresholds' blocks: the last k (their integer sums kept running)
         same = False  # the same stop speeds² as the last call's (a zero in, a zero out): its rms holds
         if k == self._k:
@@ -298,39 +313,25 @@ class Classifier:
         cfg = self.cfg
         min_speed, append, new = cfg.min_surface_speed, self.stats.append, object.__new__
         severe, mild, release = cfg.severe_ssi, cfg.mild_ssi, cfg.release
-        for (_, t_end, dur, dwell, period, classify), x, f, lw, tp, bm, sm, sp in zip(
+        judge = self.judge
+        for (_, t_end, dur, need, period, classify), x, f, lw, tp, bm, sm, sp in zip(
             todo, ssi, share, low, top, bmean, smean, stop
         ):
             if not classify or not sm >= min_speed:
                 sev = "none"
             else:  # _level, inline
-                cur = self.severity
+                cur = self.cycle
                 if x >= severe * (release if cur == "severe" else 1.0) and sp:
                     sev = "severe"
                 else:
                     sev = "mild" if x >= mild * (release if cur != "none" else 1.0) else "none"
             if classify:
                 self.classified_ns += dur
-            if sev != self.severity or self.pending is not None:
-                self._event(sev, t_end, dwell, (x, period, f, lw, tp))
+            self.cycle = sev
+            if sev != judge.severity or judge.held:
+                judge.block(sev, t_end, dur, need, (x, period, f, lw, tp))
             st = new(WindowStats)  # WindowStats(...) without the frozen dataclass's per-field setattr
             st.__dict__.update(
-                zip(_STAT_FIELDS, (t_end * 1e-9, x, f, period, lw, tp, bm, sm, self.severity, dur * 1e-9))
+                zip(_STAT_FIELDS, (t_end * 1e-9, x, f, period, lw, tp, bm, sm, judge.severity, dur * 1e-9, sev))
             )
             append(st)
-
-    def _event(self, sev: str, t_end: int, dwell_ns: int, values: tuple[float, float, float, float, float]) -> None:
-        """The window ending at t_end is of class ``sev``: reported once it has lasted the dwell
-        (values: the window's SSI, period, stuck share, min and max bit speed)."""
-        if sev == self.severity:
-            self.pending = None
-        elif self.pending is None or self.pending[0] != sev:
-            self.pending = (sev, t_end)
-        if self.pending is not None and t_end - self.pending[1] >= dwell_ns:
-            self.pending = None
-            kind = "start" if self.severity == "none" else ("clear" if sev == "none" else "change")
-            t = t_end * 1e-9
-            if kind == "start":
-                self.episode_start = t
-            self.events.append(Event(t, kind, sev, *values, self.episode_start))
-            self.severity = sev
