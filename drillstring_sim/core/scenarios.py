@@ -17,6 +17,13 @@ also in ``config/lab_rig.yaml`` and ``config/deep_well.yaml`` for ``--params``):
   mean bit speed ~7 rad/s (67 rpm), torques of a few N·m;
 * ``deep-well``: a long, soft string (Jt 2500, Jb 400 kg·m², k 150 N·m/rad, Table 1 drive,
   WOB 15 t, 125 V): stick-slip with a 12 s period, stuck ~38 %, SSI ~1.4.
+
+Two whose cycles vary as a rig's do (``variation``: a random WOB of ±15 % with a correlation time of three
+periods, μs drawn afresh within ±10 % once a period; seeded, so the same run every time), with sensor noise:
+
+* ``lab-rig-varying``: the lab rig at 12 V, 60 kg for 120 s (0.43 s period: at 20 V a WOB 15 % low for a
+  second ends its stick-slip for good, the rig is bistable there);
+* ``field-varying``: the paper's string at 125 V, 15 t for 300 s (3.9 s period).
 """
 
 from __future__ import annotations
@@ -29,6 +36,7 @@ import numpy as np
 from drillstring_sim.core.integrator import HybridSimulator
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.samples import Harmonic, Samples
+from drillstring_sim.core.variation import friction_schedule, wob_schedule
 from drillstring_sim.errors import ParameterError
 
 Schedule = tuple[tuple[float, float], ...]
@@ -101,6 +109,7 @@ class Scenario:
     voltage: Schedule = ((0.0, 125.0),)
     weight_on_bit: Schedule = ((0.0, 15000.0),)
     wob_perturbation: tuple[Harmonic, ...] = ()
+    static_friction: Schedule = ()  # μs over time (variation.friction_schedule); () = the parameters' mu_s
     parameters: DrillStringParams = field(default_factory=DrillStringParams)
     noise: SensorNoise = field(default_factory=SensorNoise)
     seed: int = 1
@@ -121,12 +130,21 @@ class Scenario:
         low = min(v for _, v in self.weight_on_bit)
         if swing > low:
             raise ParameterError(f"wob_perturbation amplitude {swing!r} exceeds the lowest weight on bit {low!r}")
+        if self.static_friction:
+            mu = _check_schedule("static_friction", self.static_friction, self.parameters.mu_d, 10.0)
+            object.__setattr__(self, "static_friction", mu)
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise ParameterError(f"seed must be an integer, got {self.seed!r}")
 
     def change_times(self) -> list[float]:
         times = {t for t, _ in self.voltage[1:]} | {t for t, _ in self.weight_on_bit[1:]}
-        return sorted(times)
+        return sorted(times | {t for t, _ in self.static_friction[1:]})
+
+    def parameters_at(self, t: float) -> DrillStringParams:
+        """The parameters in force at time t (μs from ``static_friction`` when it is given)."""
+        if not self.static_friction:
+            return self.parameters
+        return self.parameters.replace(mu_s=value_at(self.static_friction, t))
 
 
 LAB_RIG = DrillStringParams(
@@ -163,7 +181,33 @@ def presets() -> dict[str, Scenario]:
             name="lab-rig", duration=60.0, voltage=((0.0, 20.0),), weight_on_bit=((0.0, 60.0),), parameters=LAB_RIG
         ),
         "deep-well": Scenario(name="deep-well", duration=400.0, parameters=DEEP_WELL),
+        "lab-rig-varying": varying("lab-rig-varying", 120.0, 0.43, 12.0, 60.0, LAB_RIG, SensorNoise(0.01, 0.01)),
+        "field-varying": varying("field-varying", 300.0, 3.9, 125.0, 15000.0, base.parameters, SensorNoise(0.01, 0.1)),
     }
+
+
+def varying(
+    name: str,
+    duration: float,
+    period: float,
+    voltage: float,
+    wob: float,
+    params: DrillStringParams,
+    noise: SensorNoise,
+    seed: int = 1,
+) -> Scenario:
+    """A steady operating point whose WOB and μs vary like a rig's (``variation``) on the time scale of
+    its stick-slip ``period`` (s)."""
+    return Scenario(
+        name=name,
+        duration=duration,
+        voltage=((0.0, voltage),),
+        weight_on_bit=wob_schedule(((0.0, wob),), duration, period, seed=seed),
+        static_friction=friction_schedule(params.mu_s, duration, period, seed=seed),
+        parameters=params,
+        noise=noise,
+        seed=seed,
+    )
 
 
 def preset(name: str) -> Scenario:
@@ -244,7 +288,7 @@ def simulate_chunks(
     t_ns = sample_times(duration, rate)
     ts = t_ns / 1e9
     sim = HybridSimulator(
-        scenario.parameters,
+        scenario.parameters_at(0.0),
         value_at(scenario.voltage, 0.0),
         value_at(scenario.weight_on_bit, 0.0),
         scenario.wob_perturbation,
@@ -263,6 +307,8 @@ def simulate_chunks(
             if tc in stops:
                 sim.set_voltage(value_at(scenario.voltage, tc))
                 sim.set_wob(value_at(scenario.weight_on_bit, tc))
+                if scenario.static_friction:
+                    sim.set_params(scenario.parameters_at(tc))
         truth = Samples.concat(pending)
         pending = []
         # the schedule applies from its change time on: a sample exactly at a change shows the new input
