@@ -7,7 +7,11 @@ phases that overlap no true one (false share), the period against the true one, 
 a rig would have there: the lab rig's measured bit speed (1 kHz, ±4 rpm noise and spikes), the
 Kalman estimate from noisy surface signals (σ(Ωt) 0.01 rad/s, σ(i) 0.1 A, 100 Hz) for the field
 presets and the deep well, each with the current and the torque variant; then how fast the class
-follows a change (in periods of the measured stick-slip).
+follows a change (in periods of the measured stick-slip); then, on cycles that vary like a rig's
+(issue 24: the presets lab-rig-varying and field-varying, random WOB ±15 % and μs from stop to stop;
+and ``cycle_train`` signals where 6 % of the cycles do not reach zero), the events a minute after the
+onset and the share of the time whose class is the one judged on the true bit speed, against the class
+judged over one period as before.
 """
 
 from __future__ import annotations
@@ -16,12 +20,14 @@ import dataclasses
 
 import numpy as np
 
-from drillstring_observer.core.detection.detector import detect
+from drillstring_observer.core.detection.config import SEVERITY_LEVEL
+from drillstring_observer.core.detection.detector import DetectorConfig, detect
 from drillstring_observer.core.estimation.batch import run
 from drillstring_observer.core.estimation.design import design_observer
 from drillstring_observer.core.estimation.observer import ObserverOptions
 from drillstring_observer.core.smoothing import make_smoother
 from drillstring_sim.core.scenarios import SensorNoise, preset, simulate
+from drillstring_sim.core.variation import cycle_train
 
 RPM = 2 * np.pi / 60
 NOISE = SensorNoise(0.01, 0.1)
@@ -84,7 +90,9 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|")
     lab = simulate(preset("lab-rig"), rate=1000.0)
     rows = [("lab-rig", "measured bit speed, 1 kHz", lab, measured(lab), 1.0)]
-    for name in ("voltage-step", "wob-step", "damping", "perturbed-wob", "deep-well"):
+    lab_v = simulate(preset("lab-rig-varying"), rate=1000.0)
+    rows.append(("lab-rig-varying", "measured bit speed, 1 kHz", lab_v, measured(lab_v), 1.0))
+    for name in ("voltage-step", "wob-step", "damping", "perturbed-wob", "deep-well", "field-varying"):
         traj = simulate(dataclasses.replace(preset(name), noise=NOISE), rate=100.0)
         after = 30.0 if name == "deep-well" else 5.0
         for variant in ("current", "torque"):
@@ -190,6 +198,56 @@ def torque_timelines() -> None:
             )
 
 
+ONE_PERIOD = DetectorConfig(dwell_periods=0.5, judge_periods=0.5)  # the class judged over one period (before)
+
+
+def levels(stats, grid):
+    end = np.array([s.time for s in stats])
+    start = end - np.array([s.duration for s in stats])
+    lv = np.array([SEVERITY_LEVEL[s.severity] for s in stats])
+    i = np.minimum(np.searchsorted(end, grid), end.size - 1)
+    return np.where((start[i] <= grid) & (grid <= end[i]), lv[i], -1)
+
+
+def chatter_row(label, t_ns, bit, truth, surface, end):
+    """Events a minute after the onset and agreement with the class on the true bit speed, now and before."""
+    cells = []
+    for cfg in (None, ONE_PERIOD):
+        res, ref = detect(t_ns, bit, surface, cfg), detect(t_ns, truth, surface, cfg)
+        onset = res.events[0].time
+        grid = np.arange(onset, end, 0.01)
+        a, b = levels(res.stats, grid), levels(ref.stats, grid)
+        ok = (a >= 0) & (b >= 0)
+        rate = (len(res.events) - 1) / ((end - onset) / 60.0)
+        cells.append(f"{len(res.events)} ({rate:.2f}/min), {100 * np.mean(a[ok] == b[ok]):.1f} %")
+    print(f"| {label} | {cells[0]} | {cells[1]} |", flush=True)
+
+
+def chatter() -> None:
+    """On cycles that vary like a rig's: events and agreement, judged over several periods and over one."""
+    print()
+    print("| varying cycles | events (per minute after the onset), agreement with the true bit speed's class |", end="")
+    print(" the same, class judged over one period |")
+    print("|---|---|---|")
+    lab = simulate(preset("lab-rig-varying"), rate=1000.0)
+    chatter_row(
+        "lab-rig-varying, measured 1 kHz", stamps(lab), measured(lab), lab.truth.bit_speed, lab.surface_speed, 120.0
+    )
+    fv = simulate(preset("field-varying"), rate=100.0)
+    est = estimate(fv, "current")
+    chatter_row("field-varying, live filter estimate", stamps(fv), est, fv.truth.bit_speed, fv.surface_speed, 300.0)
+    for scale, (period, rate, speed, duration, noise) in {
+        "lab": (0.39, 1000.0, 7.0, 120.0, 4 * RPM),
+        "field": (4.0, 100.0, 10.0, 1200.0, 0.2),
+    }.items():
+        for seed in (1, 2, 3):
+            t, b, _ = cycle_train(period, duration, rate, speed, seed=seed)
+            noisy = b + np.random.default_rng(seed).normal(0.0, noise, b.size)
+            t_ns = np.round(t * 1e9).astype(np.int64)
+            label = f"cycle_train {scale} {period} s, seed {seed}"
+            chatter_row(label, t_ns, noisy, b, np.full(t.size, speed), duration)
+
+
 if __name__ == "__main__":
     import sys
 
@@ -198,3 +256,4 @@ if __name__ == "__main__":
     else:
         main()
         responses()
+        chatter()

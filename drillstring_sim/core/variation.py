@@ -75,3 +75,38 @@ def friction_schedule(mu_s: float, duration: float, period: float, fraction: flo
     n = int(math.ceil(duration / period))
     draws = _rng(seed, 2).uniform(-fraction, fraction, n)
     return tuple((round(k * period, 9), mu_s * (1.0 + float(d))) for k, d in enumerate(draws))
+
+
+def cycle_train(
+    period: float,
+    duration: float,
+    rate: float,
+    speed: float,
+    miss: float = 0.06,
+    spread: float = 0.1,
+    seed: int = 1,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A bit speed of stick-slip cycles that vary as a real rig's log does (no simulation: a signal).
+
+    Each cycle (``period`` s within ±``spread``) is a stop of 15-35 % of it, then a slip hump that brings
+    the mean to ``speed`` (rad/s) with a peak within ±``spread``; a share ``miss`` of the cycles do not
+    quite reach zero (their minimum is 5-25 % of ``speed``). Returns the times (s, at ``rate`` Hz), the bit
+    speed and whether the bit is at rest, per sample."""
+    rng = _rng(seed, 3)
+    t = np.arange(int(duration * rate) + 1) / rate
+    bit, rest = np.zeros(t.size), np.zeros(t.size, dtype=bool)
+    t0 = 0.0
+    while t0 < duration:
+        p = period * (1.0 + rng.uniform(-spread, spread))
+        stuck = p * rng.uniform(0.15, 0.35)
+        low = speed * rng.uniform(0.05, 0.25) if rng.random() < miss else 0.0
+        i = (t >= t0) & (t < t0 + p)
+        x = t[i] - t0
+        slip = x >= stuck
+        hump = np.sin(np.pi * (x - stuck) / (p - stuck)) ** 2
+        # the hump's mean over the slip is half its height: the cycle's mean is ``speed`` (within the spread)
+        height = (speed * p - low * p) / (0.5 * (p - stuck)) * (1.0 + rng.uniform(-spread, spread))
+        bit[i] = low + np.where(slip, height * hump, 0.0)
+        rest[i] = ~slip & (low == 0.0)
+        t0 += p
+    return t, bit, rest

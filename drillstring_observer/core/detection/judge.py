@@ -8,7 +8,8 @@ cycle that does not quite reach zero, or one of a higher SSI, changes nothing, a
 operating point is still reported about 2.5 periods after the signal has changed (the window's one
 period, then the dwell). After a change the count starts afresh: that is the hysteresis in time
 (on top of the ``release`` of the thresholds), so a class does not flip back on the same evidence.
-A stream's first class is reported once it has held ``onset_periods`` (0.5): the onset stays fast.
+A stream's first class is reported once it has held ``onset_periods`` (0.5) without a break (the
+first windows of a stream pass through mild on their way to severe): the onset stays fast.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ class Judge:
         self.held: deque[tuple[int, int, int]] = deque()  # (end ns, duration ns, level) since the last change
         self.up = self.down = 0  # ns of those blocks above / below the judged class
         self.started = False  # a class was reported in this stream (the next ones take the dwell)
+        self.run = (0, 0)  # the last blocks' cycle level, how long (ns) it has held since its first block
         self.episode_start = math.nan
 
     def block(
@@ -55,7 +57,9 @@ class Judge:
                 self.up -= d
             elif lv < cur:
                 self.down -= d
-        if lvl == cur or (self.up if lvl > cur else self.down) < (dwell if self.started else onset):
+        run = self.run[1] + dur if self.run[0] == lvl else 0  # from the end of the run's first block
+        self.run = (lvl, run)
+        if lvl == cur or ((self.up if lvl > cur else self.down) < dwell if self.started else run < onset):
             return
         kind = "start" if cur == 0 else ("clear" if lvl == 0 else "change")
         t = t_end * 1e-9
