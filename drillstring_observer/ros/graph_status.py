@@ -13,6 +13,7 @@ import os
 import time
 from dataclasses import dataclass, field
 
+from drillstring_observer.core.detection.rig_state import state_name
 from drillstring_sim.errors import DrillstringError
 from drillstring_sim.io import topics as T
 
@@ -186,11 +187,14 @@ def _status_line(s: Seen | None) -> str:
         return "stick-slip status: none published yet"
     vals = dict(zip(s.last.name, s.last.position, strict=False))
     sev = {0: "none", 1: "mild", 2: "severe"}.get(int(vals.get("severity_level", 0)), "?")
-    parts = [sev]
+    state = vals.get("rig_state_level", float("nan"))
+    parts = [sev] if not math.isfinite(state) else [f"{sev} ({state_name(int(state))})"]
     for key, fmt in (("ssi", "SSI {:.2f}"), ("stuck_share", "stuck {:.0%}"), ("period_s", "period {:.2f} s")):
         v = vals.get(key, float("nan"))
         if math.isfinite(v):  # NaN while unknown: left out, never "nan"
             parts.append(fmt.format(v).replace("%", " %"))
+    if vals.get("cycle_severity_level", float("nan")) >= 0:  # the last window alone: the per-cycle SSI's class
+        parts.append("last cycle " + {0: "none", 1: "mild", 2: "severe"}.get(int(vals["cycle_severity_level"]), "?"))
     return "stick-slip status: " + ", ".join(parts)
 
 

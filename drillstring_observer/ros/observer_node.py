@@ -210,6 +210,7 @@ class ObserverNode(Node):
 
     def _on_wob(self, msg: WrenchStamped) -> None:
         self.point[1] = float(msg.wrench.force.z) / self.params.g
+        self.chain.wob = self.point[1]
 
     def _on_power(self, msg: BatteryState) -> None:
         if self.variant == "torque":
@@ -277,6 +278,8 @@ class ObserverNode(Node):
         t_ns = int(round(st.time * 1e9)) if st is not None else (self.chain.last_stamp or 0)
         adv = self.advisor.current()
         extra = (nan, nan) if adv is None or det.severity == "none" else (adv.motor_voltage, adv.weight_on_bit)
+        cycle = nan if st is None else float(SEVERITIES.index(st.cycle_severity))
+        extra = (*extra, cycle, float(self.chain.rig.current))
         self.pubs.status.publish(
             JointState(header=M.header(t_ns), name=list(T.STATUS_FIELDS), position=[*map(float, values), level, *extra])
         )

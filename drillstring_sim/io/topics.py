@@ -16,7 +16,8 @@ ESTIMATE_BIT_SMOOTHED = "/drillstring/estimate/bit_smoothed"
 ESTIMATE_STATE = "/drillstring/estimate/state"  # sensor_msgs/JointState, full estimated state
 STICK_SLIP = "/drillstring/stick_slip"  # diagnostic_msgs/DiagnosticArray, events
 # sensor_msgs/JointState, position[] = ssi, stuck_share, period_s, min_bit_speed, max_bit_speed,
-# severity_level (0 none, 1 mild, 2 severe)
+# severity_level (0 none, 1 mild, 2 severe: the judged class), advice_motor_voltage, advice_weight_on_bit,
+# cycle_severity_level (the last one-period window's own class), rig_state_level (STATUS_FIELDS)
 STICK_SLIP_STATUS = "/drillstring/stick_slip/status"
 DIAGNOSTICS = "/diagnostics"
 CLOCK = "/clock"
@@ -54,7 +55,10 @@ STATUS_FIELDS = (
     "severity_level",
     "advice_motor_voltage",
     "advice_weight_on_bit",
-)  # the advice (V, kg) while stick-slip lasts, else NaN
+    "cycle_severity_level",
+    "rig_state_level",
+)  # the advice (V, kg) while stick-slip lasts, else NaN; the class of the last window alone (one period, the SSI's);
+# the rig's state (0 not rotating, 1 stalled, 2 rotating, 3 off bottom, 4 on bottom)
 FRAME_ID = "drillstring"
 TOP_JOINT = "top_drive"
 BIT_JOINT = "bit"

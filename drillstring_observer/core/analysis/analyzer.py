@@ -118,7 +118,12 @@ class Analyzer:
         else:
             self.source = DetectorInput.MEASURED if sig.bit_speed_measured is not None else DetectorInput.NONE
         self.detector = BatchDetector(cfg.detector)
-        self.tally = Tally(int(sig.t_ns[0]) if sig.t_ns.size else 0, sig.bit_speed_true is not None and self.estimated)
+        self.tally = Tally(
+            int(sig.t_ns[0]) if sig.t_ns.size else 0,
+            sig.bit_speed_true is not None and self.estimated,
+            cfg.detector.timeout,
+            cfg.detector.min_surface_speed,
+        )
 
     def _drain(self) -> list[WindowStats]:
         """The window statistics completed since the last call, folded into the summary's
@@ -189,11 +194,14 @@ class Analyzer:
             bit = None
         assert self.detector is not None
         t0 = time.perf_counter()
+        effort = sig.motor_current if sig.motor_current is not None else sig.surface_torque
+        self.tally.states.feed(sig.t_ns, sig.surface_speed, sig.weight_on_bit, effort)
         stuck = (
             self.detector.feed(sig.t_ns, bit, sig.surface_speed) if bit is not None else np.zeros(sig.t_ns.size, bool)
         )
         self.tally.part(sig.t_ns, bit, stuck)
         stats = self._drain()
+        self.tally.states.annotate(self.detector.events)
         self.timing["detect"] += time.perf_counter() - t0
         if sig.t_ns.size and self.tally.truth and z is not None:
             bit_est, tob_est = z[:, self.names.index("bit_speed")], z[:, self.names.index("torque_on_bit")]
@@ -207,8 +215,11 @@ class Analyzer:
         self.flush()
         assert self.detector is not None
         t0 = time.perf_counter()
+        events = self.detector.events
         detection = self.detector.finish()
         detection.stats = self._drain()
+        self.tally.states.annotate(events)
+        detection.events = list(events)
         self.timing["detect"] += time.perf_counter() - t0
         summary = self._summary(detection)
         summary.timing_s = {k: round(v, 3) for k, v in self.timing.items()}
@@ -243,6 +254,7 @@ class Analyzer:
             stick_slip=tally.stick_slip(det, self.detector.classified_time, self.source),
             ssi=tally.ssi_summary(),
             estimation_error=tally.estimation_error(),
+            rig_states=tally.rig_states(det),
         )
 
 

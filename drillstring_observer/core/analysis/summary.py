@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drillstring_observer.core.analysis.config import DetectorInput
+from drillstring_observer.core.analysis.rig_tally import StateTally, cycle_figures
 from drillstring_observer.core.detection import SEVERITIES, DetectorResult, WindowStats
 from drillstring_observer.core.estimation import Credibility, Variant
 from drillstring_observer.core.smoothing import Estimator
@@ -44,7 +45,24 @@ class StickSlipSummary:
     stick_phases: int
     stick_time_s: float
     mean_stick_duration_s: float | None
-    mean_period_s: float | None
+    mean_period_s: float | None  # of the cycles, long stops left out (CycleFigures)
+    median_period_s: float | None = None
+    period_p10_s: float | None = None
+    period_p90_s: float | None = None
+    long_stops: int = 0  # stick phases longer than the median cycle: not stick-slip cycles
+    long_stop_time_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class RigStateSummary:
+    """Time in each rig state (``rig_state.STATES``) and the stick-slip shares of the time drilling: on
+    bottom and rotating when the log has a WOB (``basis`` "on bottom"), else rotating (``basis`` "rotating")."""
+
+    time_by_state_s: dict[str, float]
+    basis: str
+    basis_time_s: float
+    stick_slip_share: dict[str, float | None]  # mild, severe: share of the basis time
+    stuck_share_rotating: float | None  # stick phases (long stops left out) / rotating time
 
 
 @dataclass(frozen=True)
@@ -93,13 +111,15 @@ class Summary:
     timing_s: dict[str, float] = field(default_factory=dict)
     source: SourceSummary | None = None
     warnings: list[str] | None = None
+    rig_states: RigStateSummary | None = None
 
 
 class Tally:
     """The summary's counters, folded in as the parts of a log go by (bounded memory: the window
     statistics, one per detector block, 172 800 a day, leave only their severity time and SSI)."""
 
-    def __init__(self, t_first_ns: int, truth: bool) -> None:
+    def __init__(self, t_first_ns: int, truth: bool, gap_s: float = 1.0, min_surface_speed: float = 0.3) -> None:
+        self.states = StateTally(int(round(gap_s * 1e9)), min_surface_speed)
         self.t_first = self.t_last = t_first_ns
         self.samples = 0
         self.truth = truth  # the log has the true bit speed and there is an estimate to compare
@@ -112,6 +132,7 @@ class Tally:
         for st in stats:
             self.sev_time[st.severity] += st.duration
         self.ssi.extend(st.ssi for st in stats)
+        self.states.windows(stats)
 
     def part(self, t_ns: np.ndarray, bit: np.ndarray | None, stuck: np.ndarray) -> None:
         if bit is not None:
@@ -152,6 +173,7 @@ class Tally:
         by_sev["none"] = max(0.0, by_sev["none"] - unclassified)
         episodes = Counter(e.severity for e in det.events if e.kind in ("start", "change"))
         stick_durations = [b - a for a, b in det.phases]
+        cyc = cycle_figures(det)
         return StickSlipSummary(
             time_by_severity_s={s: round(v, 3) for s, v in by_sev.items()},
             unclassified_s=round(unclassified, 3),
@@ -163,7 +185,22 @@ class Tally:
             stick_phases=len(det.phases),
             stick_time_s=float(sum(stick_durations)),
             mean_stick_duration_s=_clean(float(np.mean(stick_durations))) if stick_durations else None,
-            mean_period_s=_clean(float(np.mean([c.period for c in det.cycles]))) if det.cycles else None,
+            mean_period_s=cyc.mean_period_s,
+            median_period_s=cyc.median_period_s,
+            period_p10_s=cyc.period_p10_s,
+            period_p90_s=cyc.period_p90_s,
+            long_stops=cyc.long_stops,
+            long_stop_time_s=cyc.long_stop_time_s,
+        )
+
+    def rig_states(self, det: DetectorResult) -> RigStateSummary:
+        by_state, basis, basis_t, shares, stuck = self.states.figures(cycle_figures(det).stick_time_s)
+        return RigStateSummary(
+            time_by_state_s=by_state,
+            basis=basis,
+            basis_time_s=round(basis_t, 3),
+            stick_slip_share={k: (None if v is None else round(v, 4)) for k, v in shares.items()},
+            stuck_share_rotating=None if stuck is None else round(stuck, 4),
         )
 
     def ssi_summary(self) -> SsiSummary:

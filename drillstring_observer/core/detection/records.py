@@ -24,6 +24,7 @@ class Event:
     min_bit_speed: float
     max_bit_speed: float
     episode_start: float  # when this stick-slip episode started
+    state: str = ""  # the rig's state then (rig_state.STATES; "" where not known: the detector alone)
 
 
 @dataclass(frozen=True)

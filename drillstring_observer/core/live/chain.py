@@ -3,12 +3,16 @@ what it estimates, skips and detects (the node publishes it)."""
 
 from __future__ import annotations
 
-from collections import Counter
+import math
+from bisect import bisect_right
+from collections import Counter, deque
+from dataclasses import replace
 from enum import Enum
 
 import numpy as np
 
 from drillstring_observer.core.detection import Event, StreamingDetector
+from drillstring_observer.core.detection.rig_state import RigState, state_name
 from drillstring_observer.core.estimation import StreamingObserver, design_observer
 from drillstring_observer.core.live.config import LiveConfig
 from drillstring_observer.core.live.pairing import LiveSample
@@ -26,7 +30,9 @@ class Skip(str, Enum):
 class LiveChain:
     """The observer (warm: its off-nominal recursions computed ahead) and the detector of ``cfg``
     on the rig ``params``. ``step`` gives the estimate of a sample (None while the observer
-    settles or skips it, with ``skipped`` counting why); ``new_events`` the events not yet handed out."""
+    settles or skips it, with ``skipped`` counting why); ``new_events`` the events not yet handed out, with
+    the rig's state at their time (``rig``: the analysis's rig states, fed every sample; ``wob`` the
+    latest weight on bit the node has heard, NaN before any)."""
 
     def __init__(self, params: DrillStringParams, cfg: LiveConfig) -> None:
         self.params, self.cfg = params, cfg
@@ -37,11 +43,18 @@ class LiveChain:
         self.skipped: Counter[str] = Counter()
         self.last_stamp: int | None = None  # of the newest sample the observer took
         self._handed = 0
+        self.rig = RigState(cfg.detector.min_surface_speed)
+        self.wob = math.nan
+        self._changes: deque[tuple[int, int]] = deque(maxlen=1024)  # (stamp, state) where the state changed
 
     def step(self, s: LiveSample) -> np.ndarray | None:
         """The estimate z of sample ``s`` (None when there is none); raises nothing for a bad
         sample: a refused one is counted and ``error`` says why."""
         self.error: str | None = None
+        effort = s.y[1] if len(s.y) > 1 else s.u  # the motor current, or the surface torque
+        code = self.rig.step(s.speed, self.wob, effort)
+        if not self._changes or self._changes[-1][1] != code:
+            self._changes.append((s.t_ns, code))
         try:
             z = self.observer.step(s.t_ns, s.u, s.y)
         except (DrillstringError, ValueError, np.linalg.LinAlgError) as err:
@@ -62,4 +75,9 @@ class LiveChain:
         """The detector's events since the last call."""
         new = self.detector.events[self._handed :]
         self._handed = len(self.detector.events)
-        return new
+        stamps = [t for t, _ in self._changes]
+        out = []
+        for e in new:
+            k = bisect_right(stamps, int(round(e.time * 1e9))) - 1
+            out.append(replace(e, state=state_name(self._changes[k][1]) if k >= 0 else ""))
+        return out

@@ -43,6 +43,14 @@ COLUMNS: tuple[tuple[str, pa.DataType, str], ...] = (
     ("ssi_mean", pa.float64(), "stick-slip index, mean over the windows"),
     ("ssi_p95", pa.float64(), "stick-slip index, 95th percentile"),
     ("events", pa.int64(), "stick-slip events (start, change, clear)"),
+    ("median_period_s", pa.float64(), "median stick-slip cycle period [s] (long stops left out)"),
+    ("long_stops", pa.int64(), "stick phases longer than the median cycle (not cycles)"),
+    ("time_on_bottom_s", pa.float64(), "time rotating on bottom [s] (logs with WOB)"),
+    ("time_rotating_s", pa.float64(), "time rotating, on or off bottom [s]"),
+    ("time_not_rotating_s", pa.float64(), "time not rotating or stalled [s]"),
+    ("drilling_basis", pa.string(), "what the drilling shares are of: on bottom | rotating"),
+    ("severe_share_drilling", pa.float64(), "severe stick-slip / time drilling (the basis)"),
+    ("mild_share_drilling", pa.float64(), "mild stick-slip / time drilling (the basis)"),
     ("stick_phases", pa.int64(), "confirmed stick phases"),
     ("bit_speed_rms_error", pa.float64(), "estimate vs the log's truth [rad/s] (logs with truth)"),
     ("torque_on_bit_rms_error", pa.float64(), "estimate vs the log's truth [N·m] (logs with truth)"),
@@ -65,6 +73,7 @@ EVENT_COLUMNS: tuple[tuple[str, pa.DataType, str], ...] = (
     ("min_bit_speed", pa.float64(), "[rad/s]"),
     ("max_bit_speed", pa.float64(), "[rad/s]"),
     ("episode_start_s", pa.float64(), "when this episode started [s], the log's clock"),
+    ("rig_state", pa.string(), "the rig's state then: not rotating | stalled | rotating | off bottom | on bottom"),
 )
 EVENT_SCHEMA = pa.schema([(name, typ) for name, typ, _ in EVENT_COLUMNS])
 
@@ -79,6 +88,22 @@ def _observer(doc: dict) -> str:
 def _share(sev: dict) -> float | None:
     total = sum(v for v in sev.values() if v is not None)
     return round((sev.get("mild", 0.0) + sev.get("severe", 0.0)) / total, 6) if total > 0 else None
+
+
+def _states(rs: dict | None) -> dict:
+    """The rig-state columns of a summary's ``rig_states`` (None: an older summary, no columns filled)."""
+    if not rs:
+        return {}
+    t = rs["time_by_state_s"]
+    share = rs.get("stick_slip_share") or {}
+    return {
+        "time_on_bottom_s": t.get("on bottom"),
+        "time_rotating_s": sum(t.get(k, 0.0) for k in ("rotating", "off bottom", "on bottom")),
+        "time_not_rotating_s": t.get("not rotating", 0.0) + t.get("stalled", 0.0),
+        "drilling_basis": rs.get("basis"),
+        "severe_share_drilling": share.get("severe"),
+        "mild_share_drilling": share.get("mild"),
+    }
 
 
 def base_row(log: FleetLog, status: str, reason: str | None, log_bytes: int | None = None) -> dict:
@@ -113,6 +138,9 @@ def ok_row(log: FleetLog, doc: dict, output: str, log_bytes: int, elapsed: float
         ssi_mean=ssi.get("mean"),
         ssi_p95=ssi.get("p95"),
         events=ss.get("events"),
+        median_period_s=ss.get("median_period_s"),
+        long_stops=ss.get("long_stops"),
+        **_states(doc.get("rig_states")),
         stick_phases=ss.get("stick_phases"),
         bit_speed_rms_error=err.get("bit_speed_rms"),
         torque_on_bit_rms_error=err.get("torque_on_bit_rms"),
@@ -138,6 +166,7 @@ def event_rows(log: FleetLog, events, t_start: float) -> list[dict]:
             "min_bit_speed": e.min_bit_speed,
             "max_bit_speed": e.max_bit_speed,
             "episode_start_s": e.episode_start,
+            "rig_state": e.state or None,
         }
         for e in events
     ]

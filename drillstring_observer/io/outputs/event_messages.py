@@ -22,6 +22,7 @@ def event_values(e: Event) -> dict[str, str]:
         "max_bit_speed": f"{e.max_bit_speed:.4f}",
         "start_time": f"{e.episode_start:.3f}",
         "time": f"{e.time:.3f}",
+        "rig_state": e.state,
     }
 
 
@@ -31,7 +32,8 @@ def event_message(e: Event) -> tuple[int, str]:
     period = "nan" if math.isnan(e.period) else f"{e.period:.3f}"
     return (
         level,
-        f"stick-slip {e.kind}: {e.severity} (SSI {e.ssi:.2f}, period {period} s, stuck {100 * e.stick_fraction:.0f} %)",
+        f"stick-slip {e.kind}: {e.severity} (SSI {e.ssi:.2f}, period {period} s, stuck {100 * e.stick_fraction:.0f} %)"
+        + (f", {e.state}" if e.state else ""),
     )
 
 

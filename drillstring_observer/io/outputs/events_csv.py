@@ -4,7 +4,8 @@ Times are seconds from the log start (``time_s``, ``start_s``, ``end_s``; the st
 is ``start_time_s`` in summary.json); a log stamped in wall-clock time also gets ISO 8601
 UTC columns (``time_utc``, ``start_utc``, ``end_utc``), never raw epoch seconds. Speeds
 carry their unit in the header (``min_bit_speed_rad_s`` or ``min_bit_speed_rpm``), the
-stuck share is a fraction of the window (0..1).
+stuck share is a fraction of the window (0..1); ``rig_state`` the rig's state at the event
+(``not rotating``, ``stalled``, ``rotating``, ``off bottom``, ``on bottom``).
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ def write_events_csv(res: AnalysisResult, path: Path, units: OutputUnits = SI) -
                 "period_s",
                 units.column("min_bit_speed", "speed"),
                 units.column("max_bit_speed", "speed"),
+                "rig_state",
             ]
         )
         for e in res.detection.events:
@@ -67,6 +69,7 @@ def write_events_csv(res: AnalysisResult, path: Path, units: OutputUnits = SI) -
                     fmt(e.period),
                     fmt(e.min_bit_speed * ks),
                     fmt(e.max_bit_speed * ks),
+                    e.state,
                 ]
             )
 

@@ -77,6 +77,8 @@ def summary_dict(s: Summary) -> dict:
     out["detector_input"] = s.detector_input.value
     out["stick_slip"] = asdict(s.stick_slip)
     out["ssi"] = asdict(s.ssi)
+    if s.rig_states is not None:
+        out["rig_states"] = asdict(s.rig_states)
     if s.estimation_error is not None:
         out["estimation_error"] = asdict(s.estimation_error)
     out["timing_s"] = dict(s.timing_s)
