@@ -17,6 +17,7 @@ from drillstring_observer.core.analysis import AnalysisResult, Analyzer, SourceS
 from drillstring_observer.core.estimation import LogCredibility
 from drillstring_observer.core.smoothing import Estimator
 from drillstring_observer.io.logs import ChunkRead, ReadStats, with_chunks
+from drillstring_observer.io.logs.plausibility import small_torque
 from drillstring_observer.io.outputs import (
     EstimatesCsv,
     Plot,
@@ -189,7 +190,8 @@ def run_analysis(
         }
         return res, t_start, n_results
 
-    (res, t_start, n_results), stats = with_chunks(log, consume, fmap, progress=progress, chunk=chunk)
+    small = small_torque(params.k)  # the unit check on the rig's own scale (a lab rig's 5 N·m are no surprise)
+    (res, t_start, n_results), stats = with_chunks(log, consume, fmap, progress=progress, chunk=chunk, min_torque=small)
     return LogAnalysis(res, stats, t_start, n_results)
 
 

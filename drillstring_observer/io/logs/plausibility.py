@@ -23,6 +23,7 @@ import numpy as np
 
 from drillstring_observer.io.logs.field_map import SignalSpec
 from drillstring_observer.io.units import QUANTITY, SI_UNIT
+from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.errors import BagError
 
 RIG_MAX_SPEED = 30.0  # rad/s (~290 rpm): a median surface or bit speed above this is probably rpm
@@ -35,7 +36,14 @@ UNIT_LIMITS = {
     "motor_current": (1e5, "probably not A", "the file's unit"),
     "motor_voltage": (1e4, "probably not V", "the file's unit"),
 }
-MIN_SURFACE_TORQUE = 20.0  # N·m: a median below this is small for a drill string (kN·m? or a laboratory rig)
+MIN_SURFACE_TORQUE = 20.0  # N·m: a median below this is small for the paper's string (kN·m? or a laboratory rig)
+
+
+def small_torque(stiffness: float) -> float:
+    """The median surface torque below which a rig of this torsional stiffness (N·m/rad) is suspected of a
+    unit error: ``MIN_SURFACE_TORQUE`` on the paper's string, in proportion on another (the torque of the same
+    twist): 0.42 N·m on the lab rig of config/lab_rig.yaml, whose 5 N·m are then no surprise."""
+    return MIN_SURFACE_TORQUE * stiffness / DrillStringParams().k
 
 
 def stated(spec: SignalSpec) -> bool:
@@ -61,10 +69,16 @@ def assumed_si(path: Path | str, specs: Mapping[str, SignalSpec]) -> list[str]:
     return out
 
 
-def check_units(path: Path | str, specs: Mapping[str, SignalSpec], values: dict[str, np.ndarray]) -> list[str]:
+def check_units(
+    path: Path | str,
+    specs: Mapping[str, SignalSpec],
+    values: dict[str, np.ndarray],
+    min_torque: float = MIN_SURFACE_TORQUE,
+) -> list[str]:
     """Warnings for values whose magnitude is implausible in SI; raises ``BagError`` when the
     unit is not stated and the values cannot be SI (an unconverted rpm). ``values`` maps signal
-    names to arrays (NaN where missing); ``specs`` are the signals as resolved for the log."""
+    names to arrays (NaN where missing); ``specs`` are the signals as resolved for the log;
+    ``min_torque`` the rig's small surface torque (``small_torque``: its own scale when known)."""
     warnings = []
     for name, v in values.items():
         spec = specs.get(name)
@@ -78,7 +92,7 @@ def check_units(path: Path | str, specs: Mapping[str, SignalSpec], values: dict[
             if not stated(spec):
                 raise BagError(f"{text} (state the unit: {fix}; unit: {unit} keeps the values and warns)")
             warnings.append(f"{text}; analysed as stated")
-        elif name == "surface_torque" and 0 < med < MIN_SURFACE_TORQUE:
+        elif name == "surface_torque" and 0 < med < min_torque:
             warnings.append(
                 f"{path}: {_name(spec)}: median |value| {med:.3g} N·m is small for a drill string "
                 "(a laboratory rig? kN·m needs unit: kN.m)"

@@ -24,7 +24,7 @@ from drillstring_observer.io.logs.field_map import (
     load_map,
     parse_map,
 )
-from drillstring_observer.io.logs.plausibility import assumed_si, check_units
+from drillstring_observer.io.logs.plausibility import MIN_SURFACE_TORQUE, assumed_si, check_units
 from drillstring_observer.io.logs.read_stats import ReadStats, SourceStats
 from drillstring_observer.io.logs.salvage import Salvage, salvaging
 from drillstring_observer.io.logs.sources import open_reader, open_sources
@@ -70,7 +70,13 @@ def read_signals(
 
 
 def with_chunks(
-    path: LogPath, consume, fmap: FieldMap | None = None, max_gap: float = 0.5, progress=None, chunk: int | None = None
+    path: LogPath,
+    consume,
+    fmap: FieldMap | None = None,
+    max_gap: float = 0.5,
+    progress=None,
+    chunk: int | None = None,
+    min_torque: float = MIN_SURFACE_TORQUE,
 ):
     """``consume(chunks)`` over the log's aligned signals, chunk by chunk (bounded memory at any
     log length; ``chunks`` is a ``ChunkRead``: its ``base_messages`` and ``signals`` are known from
@@ -78,11 +84,12 @@ def with_chunks(
 
     A log whose reading fails in the middle (a damaged chunk, a file cut short) is salvaged
     to a temporary copy and ``consume`` is run again from the start on it, so what it
-    writes is always for one consistent read; ``ReadStats.salvaged`` says what was kept."""
+    writes is always for one consistent read; ``ReadStats.salvaged`` says what was kept. ``min_torque``:
+    the unit check's small surface torque (``plausibility.small_torque`` of the rig analysed)."""
     fmap, paths, size = _source(path, fmap, chunk)
 
     def attempt(logs: tuple[Path, ...], salvage: Salvage | None):
-        chunks = ChunkRead(logs, fmap, max_gap, _label(paths), progress, size)
+        chunks = ChunkRead(logs, fmap, max_gap, _label(paths), progress, size, min_torque)
         out = consume(chunks)
         yield out, chunks.stats(salvage)
 
@@ -152,9 +159,17 @@ class ChunkRead:
     (the mapped signals the log has) are known; ``stats`` gives the whole read's counts after it."""
 
     def __init__(
-        self, paths: tuple[Path, ...], fmap: FieldMap, max_gap: float, label: Path, progress, size: int
+        self,
+        paths: tuple[Path, ...],
+        fmap: FieldMap,
+        max_gap: float,
+        label: Path,
+        progress,
+        size: int,
+        min_torque: float = MIN_SURFACE_TORQUE,
     ) -> None:
         self.args = (paths, fmap, max_gap, label, progress, size)
+        self.min_torque = min_torque
         self.base_messages = 0
         self.signals: tuple[str, ...] = ()
         self.warnings: list[str] = []
@@ -186,7 +201,7 @@ class ChunkRead:
                 has,
                 int(max_gap * 1e9),
                 size,
-                lambda values: warnings.extend(check_units(label, specs, values)),
+                lambda values: warnings.extend(check_units(label, specs, values, self.min_torque)),
                 missing,
             )
             for batch in src.batches(progress):

@@ -88,7 +88,8 @@ def headline(res, log, units: OutputUnits = SI) -> str:
         else f"no observer estimate: {obs.reason}"
     )
     rate = s.sample_rate_hz
-    at = f" at {rate:.0f} Hz" if rate else ""
+    # a log sampled slower than 1 Hz (a rig export every 3 s) is "every 3 s", never "at 0 Hz"
+    at = (f" at {rate:.0f} Hz" if rate >= 1.0 else f" every {1.0 / rate:.3g} s") if rate else ""
     phases = plural(s.stick_slip.stick_phases, "stick phase")
     src = s.detector_input.value
     return f"{log}: {s.duration_s:.1f} s{at}, {how}; {phases}, detector on {SOURCES.get(src, src)}"
@@ -101,11 +102,10 @@ def estimation_line(s: Summary, units: OutputUnits = SI) -> str | None:
         return None
     ks, kt = units.speed_scale, units.torque_scale
     bit = number(e.bit_speed_rms * ks if e.bit_speed_rms is not None else None, ".3f", units.speed_unit)
-    tob = number(
-        e.torque_on_bit_rms * kt if e.torque_on_bit_rms is not None else None,
-        ".0f" if not units.field else ".2f",
-        units.torque_unit,
-    )
+    tob_rms = e.torque_on_bit_rms * kt if e.torque_on_bit_rms is not None else None
+    # N·m to the unit on a field string (hundreds), three digits on a lab rig's (a fraction of a N·m)
+    small = tob_rms is not None and abs(tob_rms) < 100.0
+    tob = number(tob_rms, ".2f" if units.field else (".3g" if small else ".0f"), units.torque_unit)
     return f"  estimation error vs truth (after {e.after_s:g} s): bit speed {bit} RMS, torque-on-bit {tob} RMS"
 
 

@@ -23,12 +23,19 @@ def _first_line(err: Exception) -> str:
 
 
 def open_reader(path: Path):
-    """An AnyReader on ``path`` with our ROS 2 Jazzy type store (not opened yet)."""
+    """An AnyReader on ``path`` with our ROS 2 Jazzy type store (not opened yet). A directory is a rosbag2
+    whatever its name: AnyReader takes any path named ``*.bag`` for a ROS 1 file, and refused ``lab.bag/``
+    (a rosbag2 directory, its metadata.yaml and .mcap inside) as "Is a directory"."""
     from rosbags.highlevel import AnyReader
 
     from drillstring_sim.io.bag_writer import typestore
 
-    return AnyReader([path], default_typestore=typestore())
+    reader = AnyReader([path], default_typestore=typestore())
+    if not reader.is2 and path.is_dir():
+        from rosbags.rosbag2 import Reader as Reader2
+
+        reader.is2, reader.readers = True, [Reader2(path)]
+    return reader
 
 
 def open_rosbags(path: Path, label: Path | None = None):
