@@ -54,7 +54,11 @@ def test_outputs_and_columns(bag, tmp_path):
         "max_bit_speed_rad_s",
         "rig_state",  # issue 24: the rig's state at the event
     ]
-    assert rows[0]["kind"] == "start" and rows[0]["rig_state"] == "on bottom" and any(r["severity"] == "severe" for r in rows)
+    assert (
+        rows[0]["kind"] == "start"
+        and rows[0]["rig_state"] == "on bottom"
+        and any(r["severity"] == "severe" for r in rows)
+    )
     with open(out / "stick_phases.csv") as fh:
         assert next(csv.reader(fh)) == ["start_s", "end_s", "duration_s"]
     assert "stick phases, detector on the estimated bit speed" in r.stdout and "nan" not in r.stdout
