@@ -31,6 +31,8 @@ def launch(target: str, interrupted: int) -> int:
         raise SystemExit(interrupted)
 
     signal.signal(signal.SIGINT, quiet)
+    if interrupted == TOOL:
+        route_warnings()
     for var in BLAS_THREADS:
         os.environ.setdefault(var, "1")
     module, func = target.split(":")
@@ -41,6 +43,20 @@ def launch(target: str, interrupted: int) -> int:
     except KeyboardInterrupt:
         print(file=sys.stderr)
         return interrupted
+
+
+def route_warnings() -> None:
+    """A library's warning on an offline tool's console is the tool's own line (``prog: warning: text``),
+    not a source path and line number from deep inside matplotlib or numpy (issue 24); a benign one is
+    silenced where it arises instead (the report draws no legend without labels)."""
+    import warnings
+
+    prog = os.path.basename(sys.argv[0]) or "drillstring"
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"{prog}: warning: {message}", file=sys.stderr if file is None else file)
+
+    warnings.showwarning = show
 
 
 # the names setup.py's console_scripts point at (a package built on this one keeps its own table)

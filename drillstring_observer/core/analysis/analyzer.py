@@ -52,13 +52,15 @@ class AnalysisResult:
 class Part:
     """One chunk through the analysis: its signals, estimates and per-sample stick state,
     why a sample got no estimate (``SKIP_REASONS`` indexes, None without an observer) and
-    the detector's window statistics completed in this chunk (for the figure's overview)."""
+    the detector's window statistics completed in this chunk (for the figure's overview), and the rig's
+    state per sample (``rig_state.STATES`` codes)."""
 
     signals: Signals
     z: np.ndarray | None
     stuck: np.ndarray
     reason: np.ndarray | None = None
     stats: list[WindowStats] = field(default_factory=list)
+    states: np.ndarray | None = None
 
 
 @dataclass
@@ -195,7 +197,7 @@ class Analyzer:
         assert self.detector is not None
         t0 = time.perf_counter()
         effort = sig.motor_current if sig.motor_current is not None else sig.surface_torque
-        self.tally.states.feed(sig.t_ns, sig.surface_speed, sig.weight_on_bit, effort)
+        states = self.tally.states.feed(sig.t_ns, sig.surface_speed, sig.weight_on_bit, effort)
         stuck = (
             self.detector.feed(sig.t_ns, bit, sig.surface_speed) if bit is not None else np.zeros(sig.t_ns.size, bool)
         )
@@ -206,7 +208,7 @@ class Analyzer:
         if sig.t_ns.size and self.tally.truth and z is not None:
             bit_est, tob_est = z[:, self.names.index("bit_speed")], z[:, self.names.index("torque_on_bit")]
             self.tally.errors(sig.t, ((bit_est, sig.bit_speed_true), (tob_est, sig.torque_on_bit_true)))
-        return Part(sig, z, stuck, reason, stats)
+        return Part(sig, z, stuck, reason, stats, states)
 
     def finish(self) -> AnalysisResult:
         """The detection (its window statistics folded into the summary) and the summary; no

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from drillstring_observer.core.analysis import AnalysisResult
+from drillstring_observer.io.outputs.figure_parts import legend, state_band, wob_axis
 from drillstring_observer.io.outputs.files import cannot_write
 from drillstring_observer.io.outputs.plot_data import Plot, spans
 from drillstring_observer.io.units import SI, OutputUnits, is_wall_clock, time_of_day
@@ -35,6 +36,7 @@ STYLE = {
     "bit_measured": dict(color="tab:purple", label="bit speed (measured)"),
     "tob_est": dict(color="tab:blue", label="torque-on-bit (estimate)"),
     "tob_true": dict(color="tab:green", label="torque-on-bit (true)"),
+    "tob_measured": dict(color="tab:purple", label="torque-on-bit (measured)"),
     "surface_torque": dict(color="0.35", label="surface torque"),
 }
 
@@ -150,7 +152,8 @@ def _overview(ax, tx: TimeAxis, plot: Plot, res: AnalysisResult) -> None:
         ax.text(tx.x(b), top * 0.97, "zoom ", ha="right", va="top", fontsize=7, color="tab:blue")
     ax.set_ylim(0, top)
     ax.set_ylabel("SSI")
-    ax.legend(loc="upper left", fontsize=7, ncol=2)
+    state_band(ax, tx, plot.states, plot.t1)
+    legend(ax, loc="upper left", fontsize=7, ncol=3)
     _event_marks(ax, tx, res, top)
 
 
@@ -227,7 +230,7 @@ def _speeds(ax, tx: TimeAxis, plot: Plot, units: OutputUnits, source: str) -> No
     _limits(ax, drawn, include_zero=True)
     ax.set_ylabel(f"speed [{units.speed_unit}]")
     ax.set_title(title, fontsize=9, loc="left", y=1.0)
-    ax.legend(loc="upper right", fontsize=7, ncol=2)
+    legend(ax, loc="upper right", fontsize=7, ncol=2)
 
 
 def _inputs(ax, tx: TimeAxis, plot: Plot, units: OutputUnits) -> None:
@@ -243,6 +246,7 @@ def _inputs(ax, tx: TimeAxis, plot: Plot, units: OutputUnits) -> None:
         d2 = _curve(ax2, tx, plot.series[right], scale, color="tab:brown", label=label)
         _limits(ax2, d2, include_zero=right == "voltage")
         ax2.set_ylabel(label, color="tab:brown")
+    wob_axis(ax, tx, plot, _curve)
     ax.set_title(
         "operating inputs" + (f": surface speed and {label.split(' [')[0]}" if right else ": surface speed"),
         fontsize=9,
@@ -264,7 +268,7 @@ def _zoom(axs, tx: TimeAxis, plot: Plot, res: AnalysisResult, units: OutputUnits
             y = z.best[name] * units.speed_scale
             ax_w.plot(x, y, lw=1.4 if name == "bit_true" else 1.0, ls="--" if name == "bit_est" else "-", **STYLE[name])
             drawn_w.append(y)
-    for name in ("tob_true", "tob_est"):
+    for name in ("tob_true", "tob_measured", "tob_est"):
         if name in z.best:
             y = z.best[name] * KNM
             ax_t.plot(x, y, lw=1.4 if name == "tob_true" else 1.0, ls="--" if name == "tob_est" else "-", **STYLE[name])
@@ -292,9 +296,8 @@ def _zoom(axs, tx: TimeAxis, plot: Plot, res: AnalysisResult, units: OutputUnits
     ax_w.set_title(f"zoom on the worst stretch: {what}; shaded: stick phases", fontsize=9, loc="left", y=1.0)
     ax_w.set_ylabel(f"speed [{units.speed_unit}]")
     ax_t.set_ylabel("torque-on-bit [kN·m]")
-    ax_w.legend(loc="upper right", fontsize=7, ncol=2)
-    if drawn_t:
-        ax_t.legend(loc="upper right", fontsize=7)
+    legend(ax_w, loc="upper right", fontsize=7, ncol=2)
+    legend(ax_t, loc="upper right", fontsize=7)
 
 
 def _headline(res: AnalysisResult, title: str) -> str:
@@ -371,7 +374,7 @@ def draw_report(
         loc="left",
         y=1.0,
     )
-    if not res.summary.observer.estimated:
+    if not res.summary.observer.estimated and not ax_t.lines:  # a measured torque-on-bit is drawn instead
         ax_t.text(
             0.5,
             0.5,

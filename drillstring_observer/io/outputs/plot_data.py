@@ -247,6 +247,7 @@ class Plot:
         self.zoom = Zoom()
         self.t0: float | None = None
         self.t1 = 0.0
+        self.states: list[tuple[float, int]] = []  # (time s, rig state code) where the state changes
 
     def _add(self, name: str, t: np.ndarray, y: np.ndarray | None) -> None:
         if y is None:
@@ -276,6 +277,8 @@ class Plot:
             "bit_true": sig.bit_speed_true,
             "bit_measured": sig.bit_speed_measured,
             "tob_true": sig.torque_on_bit_true,
+            "tob_measured": sig.torque_on_bit,
+            "wob": sig.weight_on_bit,
         }
         if part.z is not None:
             curves["bit_est"] = part.z[:, names.index("bit_speed")]
@@ -284,6 +287,10 @@ class Plot:
             self._add(name, t, y)
         self.stats.add(part.stats)
         self.zoom.add(t, curves, part.stats)
+        if part.states is not None and part.states.size:
+            codes = part.states
+            at = np.flatnonzero(np.r_[not self.states or self.states[-1][1] != codes[0], codes[1:] != codes[:-1]])
+            self.states.extend(zip(t[at].tolist(), codes[at].tolist()))
 
     def add_stats(self, stats: list[WindowStats]) -> None:
         """The window statistics completed after the last part (``Analyzer.finish``)."""
