@@ -19,7 +19,7 @@ pytestmark = pytest.mark.ros
 
 
 DURATION = 24.0  # s of log: 12 s at 125 V, then 200 V (stick-slip, severe throughout: issue 12)
-SAMPLES = round(DURATION * 100) + 1
+VARYING = 36.0  # s of field-varying (issue 24: WOB ±15 % and μs from stop to stop, with noise)
 
 
 def exe(name):
@@ -43,15 +43,20 @@ def open_gate(ex, node, subs: list, topics: dict) -> None:
         node.create_subscription(cls, topic, lambda m: None, qos_profile_sensor_data)
 
 
-@pytest.fixture(scope="module")
-def bag(tmp_path_factory):
+@pytest.fixture(scope="module", params=["voltage-step", "field-varying"])
+def bag(tmp_path_factory, request):
     d = tmp_path_factory.mktemp("replay")
-    scen = d / "noisy.yaml"
-    scen.write_text(
-        f"duration: {DURATION:g}\nvoltage: [[0, 125], [12, 200]]\nnoise: {{surface_speed: 0.01, motor_current: 0.1}}\n"
-    )
+    if request.param == "voltage-step":
+        scen = d / "noisy.yaml"
+        scen.write_text(
+            f"duration: {DURATION:g}\nvoltage: [[0, 125], [12, 200]]\nnoise: {{surface_speed: 0.01, motor_current: 0.1}}\n"
+        )
+        args, duration = ["--scenario", str(scen)], DURATION
+    else:  # a rig-like varying log (its own sensor noise)
+        args, duration = ["--scenario", "field-varying", "--duration", f"{VARYING:g}"], VARYING
+    (d / "duration").write_text(f"{duration:g}")
     subprocess.run(
-        [*exe("drillstring_sim"), "--scenario", str(scen), "--output", str(d / "bag")],
+        [*exe("drillstring_sim"), *args, "--output", str(d / "bag")],
         check=True,
         env=env(),
         capture_output=True,
@@ -93,8 +98,9 @@ def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(obs)
     ex.add_node(probe)
+    samples = round(float((bag / "duration").read_text() if (bag / "duration").exists() else DURATION) * 100) + 1
     offline_events = [
-        (r["kind"], r["severity"], r["time_s"])
+        (r["kind"], r["severity"], r["time_s"], r["rig_state"])
         for r in csv.DictReader((bag / "analysis" / "events.csv").read_text().splitlines())
     ]
     e = env()
@@ -118,7 +124,7 @@ def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
             list(obs.subs),
             {T.SURFACE_JOINT_STATES: JointState, T.MOTOR_POWER: BatteryState, T.WEIGHT_ON_BIT: WrenchStamped},
         )
-        assert spin_until(ex, lambda: replay.poll() is not None and len(est) >= SAMPLES, 600.0), (
+        assert spin_until(ex, lambda: replay.poll() is not None and len(est) >= samples, 600.0), (
             len(est),
             replay.poll(),
         )
@@ -141,7 +147,7 @@ def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
     assert np.max(np.abs(live[:, 0] - offline[:, 0])) < 1e-6
     assert np.max(np.abs(live[:, 1] - offline[:, 1])) < 1e-3
     live_events = [
-        (kv["kind"], kv["severity"], f"{float(kv['time']):.3f}")
+        (kv["kind"], kv["severity"], f"{float(kv['time']):.3f}", kv["rig_state"])
         for kv in (dict((x.key, x.value) for x in s.values) for s in events)
     ]
     assert (

@@ -108,8 +108,16 @@ MAX_MEDIAN = 63  # samples
 # what a user sets, by parameter and by command-line option: field -> (unit, meaning, upper limit)
 SETTABLE = {
     "period": ("s", "stick-slip period; 0 = measured from the bit speed", 3600.0),
-    "window": ("s", "classification window; 0 = window_periods × the period", 3600.0),
-    "dwell": ("s", "a new class is reported once it has lasted this; 0 = dwell_periods × the period", 3600.0),
+    "window": (
+        "s",
+        "window of the per-cycle SSI and of each block's cycle class; 0 = window_periods × the period",
+        3600.0,
+    ),
+    "dwell": (
+        "s",
+        "a new class is reported once it has held this long in the judge window; 0 = dwell_periods × the period",
+        3600.0,
+    ),
     "min_stick": ("s", "shortest stop counted as a stick phase; 0 = min_stick_periods × the period", 600.0),
     "min_slip": (
         "s",
@@ -117,7 +125,7 @@ SETTABLE = {
         600.0,
     ),
     "settle": ("s", "time after a stream starts or resumes without a class; 0 = settle_periods × the period", 3600.0),
-    "window_periods": ("periods", "classification window", 100.0),
+    "window_periods": ("periods", "window of the per-cycle SSI and cycle class", 100.0),
     "dwell_periods": ("periods", "dwell before a new class is reported", 100.0),
     "judge_periods": ("periods", "the class is judged over the cycle classes of this many periods", 100.0),
     "min_stick_periods": ("periods", "shortest stick phase", 1.0),
