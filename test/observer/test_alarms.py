@@ -106,3 +106,12 @@ def test_the_cycle_class_is_kept_beside_the_judged_one():
     around = [s for s in res.stats if 30.0 < s.time < 31.5]
     assert {s.severity for s in around} == {"severe"}
     assert "mild" in {s.cycle_severity for s in around}
+
+
+def test_a_long_stop_is_not_a_clear():
+    """The bit held for 2 s (5 periods) under a turning top drive: no "clear, none, stuck 100 %"."""
+    t, b, _ = cycle_train(0.4, 60.0, 1000.0, 7.0, miss=0.0, seed=4)
+    b = np.where((t > 30.0) & (t < 32.0), 0.0, b)
+    res = detect(np.round(t * 1e9).astype(np.int64), b, np.full(t.size, 7.0))
+    assert [(e.kind, e.severity) for e in res.events] == [("start", "severe")]
+    assert any(b - a > 1.9 for a, b in res.phases)  # the stop is seen (a long stop in the summary)

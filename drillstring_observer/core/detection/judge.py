@@ -8,6 +8,7 @@ cycle that does not quite reach zero, or one of a higher SSI, changes nothing, a
 operating point is still reported about 2.5 periods after the signal has changed (the window's one
 period, then the dwell). After a change the count starts afresh: that is the hysteresis in time
 (on top of the ``release`` of the thresholds), so a class does not flip back on the same evidence.
+A window the bit was stuck throughout (a long stop) is no evidence either way and changes nothing.
 A stream's first class is reported once it has held ``onset_periods`` (0.5) without a break (the
 first windows of a stream pass through mild on their way to severe): the onset stays fast.
 """

@@ -328,7 +328,9 @@ class Classifier:
             if classify:
                 self.classified_ns += dur
             self.cycle = sev
-            if sev != judge.severity or judge.held:
+            # a window the bit was stuck throughout (a long stop: the bit held, or the string stuck while the top
+            # turns) is no evidence either way: it changes no class (it was "clear, none, stuck 100 %")
+            if (sev != judge.severity or judge.held) and not (f >= 1.0 and sev == "none"):
                 judge.block(sev, t_end, dur, need, (x, period, f, lw, tp))
             st = new(WindowStats)  # WindowStats(...) without the frozen dataclass's per-field setattr
             st.__dict__.update(
