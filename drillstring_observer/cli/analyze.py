@@ -9,7 +9,14 @@ from pathlib import Path
 
 from drillstring_observer.cli.common import add_detector_args, add_observer_args, analysis_config, run_cli
 from drillstring_observer.io.logs import load_map
-from drillstring_observer.io.outputs import credibility_warning, estimation_line, headline, print_events, staged_output
+from drillstring_observer.io.outputs import (
+    credibility_warning,
+    estimation_line,
+    headline,
+    print_events,
+    rig_line,
+    staged_output,
+)
 from drillstring_observer.io.pipeline import LogAnalysis, analyze_log
 from drillstring_observer.io.units import UNIT_SYSTEMS, OutputUnits
 from drillstring_sim.cli.parser import tool_parser
@@ -92,6 +99,9 @@ def _report(args, done: LogAnalysis, units: OutputUnits, t0: float) -> None:
     if line:
         print(line)
     print_events(res, t0=done.t_start, units=units)
+    rig = rig_line(res.summary)
+    if rig:
+        print(rig)
     if done.stats.salvaged is not None:
         print(f"  the log was damaged or cut short; read what was readable: {done.stats.salvaged}")
     print(

@@ -9,6 +9,7 @@ from drillstring_observer.io.outputs.console import (
     headline,
     plural,
     print_events,
+    rig_line,
 )
 from drillstring_observer.io.outputs.estimates_csv import EstimatesCsv
 from drillstring_observer.io.outputs.event_messages import event_message, event_values
@@ -37,6 +38,7 @@ __all__ = [
     "plural",
     "prepare_output",
     "print_events",
+    "rig_line",
     "rounded",
     "staged_output",
     "string_lines",

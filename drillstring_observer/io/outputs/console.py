@@ -50,7 +50,7 @@ def print_events(res, out=sys.stdout, t0: float = 0.0, units: OutputUnits = SI) 
     su, ks = units.speed_unit, units.speed_scale
     print(
         f"  {head:>10}  {'event':<6} {'severity':<8} {'SSI':>5} {'stuck':>6} {'period [s]':>10} "
-        f"{f'bit speed min..max [{su}]':>27}",
+        f"{f'bit speed min..max [{su}]':>27}  rig",
         file=out,
     )
     for e in ev:
@@ -58,9 +58,32 @@ def print_events(res, out=sys.stdout, t0: float = 0.0, units: OutputUnits = SI) 
         stuck = number(100 * e.stick_fraction, ".0f") + " %" if math.isfinite(e.stick_fraction) else "-"
         print(
             f"  {when:>10}  {e.kind:<6} {e.severity:<8} {number(e.ssi):>5} {stuck:>6} {number(e.period):>10} "
-            f"{number(e.min_bit_speed * ks):>12} .. {number(e.max_bit_speed * ks):<6}",
+            f"{number(e.min_bit_speed * ks):>12} .. {number(e.max_bit_speed * ks):<6}  {e.state or '-'}",
             file=out,
         )
+
+
+def rig_line(s: Summary) -> str | None:
+    """Time in each rig state met, the stick-slip shares of the time drilling, the period with its spread and
+    the long stops (None without rig states)."""
+    rs, ss = s.rig_states, s.stick_slip
+    if rs is None:
+        return None
+    times = ", ".join(f"{k} {v:.1f} s" for k, v in rs.time_by_state_s.items() if v > 0) or "no samples"
+    shares = rs.stick_slip_share
+    drilling = (
+        f"; of the {rs.basis} time: severe {number(100 * shares['severe'], '.0f')} %, "
+        f"mild {number(100 * shares['mild'], '.0f')} %"
+        if shares.get("severe") is not None and shares.get("mild") is not None
+        else ""
+    )
+    period = (
+        f"; period {ss.median_period_s:.3g} s ({ss.period_p10_s:.3g}-{ss.period_p90_s:.3g})"
+        if ss.median_period_s is not None and ss.period_p10_s is not None and ss.period_p90_s is not None
+        else ""
+    )
+    stops = f", {plural(ss.long_stops, 'long stop')} ({ss.long_stop_time_s:.1f} s)" if ss.long_stops else ""
+    return f"  rig: {times}{drilling}{period}{stops}"
 
 
 def too_short_line(s: Summary) -> str | None:
