@@ -248,6 +248,27 @@ def chatter() -> None:
             chatter_row(label, t_ns, noisy, b, np.full(t.size, speed), duration)
 
 
+def onsets() -> None:
+    """The first event against the first true stick phase after the bit first slipped, in periods (limit 3)."""
+    print()
+    print("| preset | signal | first true stick phase | first event | after it, in periods |")
+    print("|---|---|---|---|---|")
+    rows = [("lab-rig", 1000.0), ("lab-rig-varying", 1000.0)]
+    rows += [(n, 100.0) for n in ("voltage-step", "wob-step", "damping", "perturbed-wob", "deep-well", "field-varying")]
+    for name, rate in rows:
+        lab = name.startswith("lab")
+        traj = simulate(preset(name) if lab else dataclasses.replace(preset(name), noise=NOISE), rate=rate)
+        bit = measured(traj) if lab else estimate(traj, "current")
+        st, t = traj.truth.stuck, traj.t
+        on = np.flatnonzero(st[1:] & ~st[:-1]) + 1
+        on = on[on > np.argmax(~st)]  # after the bit first slipped: the wind-up from rest is no cycle
+        first, period = t[on[0]], float(np.median(np.diff(t[on])))
+        e = detect(stamps(traj), bit, traj.surface_speed).events[0]
+        what = "measured" if lab else "current variant, live filter"
+        row = f"| {name} | {what} | {first:.1f} s | {e.kind} {e.severity} at {e.time:.1f} s | {(e.time - first) / period:.1f} |"
+        print(row, flush=True)
+
+
 if __name__ == "__main__":
     import sys
 
@@ -256,4 +277,5 @@ if __name__ == "__main__":
     else:
         main()
         responses()
+        onsets()
         chatter()
