@@ -96,6 +96,9 @@ def test_a_recorder_started_mid_stick_slip_holds_the_current_state(ctx, tmp_path
     values = dict(zip(status.name, status.position))
     assert values["severity_level"] == 2.0 and values["ssi"] >= 1.0 and 0.0 < values["stuck_share"] < 1.0
     assert 3.0 < values["period_s"] < 4.5 and np.isfinite(values["max_bit_speed"])
+    # issue 24: the last window's own class and the rig's state (the simulator publishes its WOB: on bottom)
+    assert values["cycle_severity_level"] in (1.0, 2.0) and values["rig_state_level"] == 4.0
+    assert dict((kv.key, kv.value) for kv in events[0].values)["rig_state"] == "on bottom"
     assert qos == {T.STICK_SLIP: "TRANSIENT_LOCAL", T.STICK_SLIP_STATUS: "TRANSIENT_LOCAL"}  # recorded as offered
     from drillstring_observer.ros.replay import latched_topics
 
