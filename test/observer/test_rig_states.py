@@ -81,3 +81,11 @@ def test_summary_has_the_states_and_long_stops_apart():
     assert ss.mean_period_s < 0.45  # the long stop is not folded into the cycles
     states = [e.state for e in res.detection.events]
     assert states[0] == "on bottom" and all(states)
+
+
+def test_no_state_before_a_surface_speed():
+    speed = np.r_[np.full(50, np.nan), np.full(50, 7.0)]
+    a, b = RigState(), RigState()
+    codes = np.concatenate([a.feed(speed[:20]), a.feed(speed[20:])])
+    assert (codes[:50] == -1).all() and (codes[50:] == ROTATING).all()
+    assert [b.step(float(x)) for x in speed] == codes.tolist()

@@ -26,6 +26,7 @@ from drillstring_observer.core.detection.phases import hysteresis
 STATES = ("not rotating", "stalled", "rotating", "off bottom", "on bottom")
 NOT_ROTATING, STALLED, ROTATING, OFF_BOTTOM, ON_BOTTOM = range(len(STATES))
 ROTATING_STATES = (ROTATING, OFF_BOTTOM, ON_BOTTOM)
+UNKNOWN = -1  # no surface speed seen yet
 
 
 class RigState:
@@ -39,6 +40,7 @@ class RigState:
         self.wob_ref = self.effort_ref = 0.0
         self.current = NOT_ROTATING
         self.has_wob = False
+        self.seen = False  # a surface speed was seen: before it the state is unknown (UNKNOWN, counted nowhere)
 
     def feed(self, surface_speed: np.ndarray, wob: np.ndarray | None = None, effort: np.ndarray | None = None):
         """The states (int8 codes of ``STATES``) of the next samples: surface speed (rad/s), WOB (any unit)
@@ -75,6 +77,13 @@ class RigState:
             out[st & ~rot] = STALLED
         if n:
             self.current = int(out[-1])
+        if not self.seen:  # before the first surface speed nothing is known (a log of the bit speed alone)
+            fin = np.isfinite(s)
+            first = int(np.argmax(fin)) if fin.any() else n
+            out[:first] = UNKNOWN
+            self.seen = first < n
+            if n:
+                self.current = int(out[-1])
         return out
 
     def step(self, speed: float, wob: float = math.nan, effort: float | None = None) -> int:
@@ -106,8 +115,9 @@ class RigState:
                 self.stalled = True
             if self.stalled:
                 code = STALLED
-        self.current = code
-        return code
+        self.seen = self.seen or s == s
+        self.current = code if self.seen else UNKNOWN
+        return self.current
 
 
 def state_name(code: int) -> str:

@@ -32,6 +32,8 @@ def state_band(ax, tx, changes: list[tuple[float, int]], t_end: float) -> None:
     ends = [t for t, _ in changes[1:]] + [t_end]
     seen = set()
     for (t, code), e in zip(changes, ends):
+        if code < 0:  # unknown: no surface speed seen yet
+            continue
         name = STATES[code]
         label = None if name in seen else f"rig: {name}"
         seen.add(name)
