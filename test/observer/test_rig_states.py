@@ -89,3 +89,11 @@ def test_no_state_before_a_surface_speed():
     codes = np.concatenate([a.feed(speed[:20]), a.feed(speed[20:])])
     assert (codes[:50] == -1).all() and (codes[50:] == ROTATING).all()
     assert [b.step(float(x)) for x in speed] == codes.tolist()
+
+
+def test_a_wob_spike_does_not_raise_the_on_bottom_threshold():
+    speed = np.full(300, 7.0)
+    w = np.full(300, 60.0)
+    w[100] = 6000.0  # one sample of a hook-load spike
+    codes = RigState().feed(speed, w)
+    assert (codes[5:] == ON_BOTTOM).all()

@@ -8,7 +8,7 @@ stuck. From the signals a log has, per sample:
 * ``stalled``: not rotating while the top drive pushes (the motor current, or the surface torque,
   at least half the largest seen so far while rotating): a stalled top drive, where the data shows it;
 * ``on bottom`` / ``off bottom``: rotating, with WOB mapped: on bottom from ``on_bottom`` (25 %) of the
-  largest WOB seen so far, off bottom below ``off_bottom`` (15 %) of it; the threshold thus follows the
+  largest WOB seen so far (held two samples in a row: a single-sample spike does not raise it), off bottom below ``off_bottom`` (15 %) of it; the threshold thus follows the
   rig's own scale (a lab rig's 60 kg, a field string's 15 t), not a constant;
 * ``rotating``: rotating, without a WOB to tell on from off bottom.
 
@@ -38,6 +38,7 @@ class RigState:
         self.min_speed, self.on, self.off, self.stall = min_surface_speed, on_bottom, off_bottom, stall
         self.rotating = self.bottom = self.stalled = False
         self.wob_ref = self.effort_ref = 0.0
+        self.wob_last = math.nan  # the last WOB sample: the reference rises only on two in a row (no spike)
         self.current = NOT_ROTATING
         self.has_wob = False
         self.seen = False  # a surface speed was seen: before it the state is unknown (UNKNOWN, counted nowhere)
@@ -53,8 +54,10 @@ class RigState:
             self.rotating = bool(rot[-1])
         if wob is not None and np.isfinite(wob).any():
             w = np.asarray(wob, dtype=float)
-            ref = np.fmax.accumulate(np.concatenate(([self.wob_ref], np.where(np.isfinite(w), w, 0.0))))[1:]
+            held = np.minimum(w, np.concatenate(([self.wob_last], w[:-1])))  # NaN unless both are known
+            ref = np.fmax.accumulate(np.concatenate(([self.wob_ref], np.where(np.isfinite(held), held, 0.0))))[1:]
             self.wob_ref = float(ref[-1]) if n else self.wob_ref
+            self.wob_last = float(w[-1]) if n else self.wob_last
             on = hysteresis(w >= self.on * ref, ~(w >= self.off * ref) & np.isfinite(w), self.bottom)
             if n:
                 self.bottom = bool(on[-1])
@@ -97,11 +100,14 @@ class RigState:
         code = ROTATING if rot else NOT_ROTATING
         if wob == wob:
             self.has_wob = True
-            self.wob_ref = ref = wob if wob > self.wob_ref else self.wob_ref
+            held = min(wob, self.wob_last) if self.wob_last == self.wob_last else math.nan
+            self.wob_ref = ref = held if held > self.wob_ref else self.wob_ref
             if not wob >= self.off * ref:
                 self.bottom = False
             elif wob >= self.on * ref:
                 self.bottom = True
+        if wob is not None:
+            self.wob_last = wob
         if rot and self.has_wob:
             code = ON_BOTTOM if self.bottom else OFF_BOTTOM
         if effort is not None:
