@@ -10,13 +10,15 @@ and statistics.
 * **Period**: the median interval between upward crossings of the window-mean bit speed with
   a hysteresis band of ±``crossing_band``·Ω̄t (Ω̄t the mean surface speed), over the last six
   crossings; ``period`` fixes it instead. Every time constant follows it
-  (``DetectorConfig.constants``): blocks of 1/8 period, a one-period window, a half-period dwell,
+  (``DetectorConfig.constants``): blocks of 1/8 period, a one-period window, a 1.5-period dwell within
+  a 4-period judge window (half a period for a stream's first class),
   stops shorter than 5 % of a period ignored; floors from the sample interval.
 * **Stick phases** (``stick_phases``): the filtered speed below ``enter`` (5 % of Ω̄t), until
   above ``exit`` (15 % of Ω̄t, raised to 3× the RMS speed seen during earlier stops so a noisy
   estimate's wiggles do not end a stop, at most 50 % of Ω̄t). Stops found before the period is
   first known are revised with its constants once it is.
-* **Classes and events** (``window``): per block, from the last window.
+* **Classes and events** (``window``, ``judge``): per block, the last window's own class (the
+  cycle class, beside its per-cycle SSI); the class reported once it has held (the judged class).
 
 A stamp gap longer than ``timeout`` (or a jump back) starts a new stream: its period and
 thresholds are learnt again.
