@@ -28,6 +28,7 @@ periods, μs drawn afresh within ±10 % once a period; seeded, so the same run e
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -36,7 +37,7 @@ import numpy as np
 from drillstring_sim.core.integrator import HybridSimulator
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.samples import Harmonic, Samples
-from drillstring_sim.core.variation import friction_schedule, wob_schedule
+from drillstring_sim.core.variation import RigVariation, friction_schedule, wob_schedule
 from drillstring_sim.errors import ParameterError
 
 Schedule = tuple[tuple[float, float], ...]
@@ -110,6 +111,7 @@ class Scenario:
     weight_on_bit: Schedule = ((0.0, 15000.0),)
     wob_perturbation: tuple[Harmonic, ...] = ()
     static_friction: Schedule = ()  # μs over time (variation.friction_schedule); () = the parameters' mu_s
+    variation: RigVariation | None = None  # WOB and μs varying like a rig's, laid out by ``expanded``
     parameters: DrillStringParams = field(default_factory=DrillStringParams)
     noise: SensorNoise = field(default_factory=SensorNoise)
     seed: int = 1
@@ -139,6 +141,16 @@ class Scenario:
     def change_times(self) -> list[float]:
         times = {t for t, _ in self.voltage[1:]} | {t for t, _ in self.weight_on_bit[1:]}
         return sorted(times | {t for t, _ in self.static_friction[1:]})
+
+    def expanded(self, duration: float) -> Scenario:
+        """The scenario with its ``variation`` laid out as WOB and μs schedules over ``duration`` s (itself
+        without a variation): a run of any length varies throughout."""
+        v = self.variation
+        if v is None:
+            return self
+        wob = wob_schedule(self.weight_on_bit, duration, v.period, v.wob, v.correlation_periods, v.seed)
+        mu = friction_schedule(self.parameters.mu_s, duration, v.period, v.mu_s, v.seed)
+        return dataclasses.replace(self, weight_on_bit=wob, static_friction=mu, variation=None)
 
     def parameters_at(self, t: float) -> DrillStringParams:
         """The parameters in force at time t (μs from ``static_friction`` when it is given)."""
@@ -202,8 +214,8 @@ def varying(
         name=name,
         duration=duration,
         voltage=((0.0, voltage),),
-        weight_on_bit=wob_schedule(((0.0, wob),), duration, period, seed=seed),
-        static_friction=friction_schedule(params.mu_s, duration, period, seed=seed),
+        weight_on_bit=((0.0, wob),),
+        variation=RigVariation(period, seed=seed),
         parameters=params,
         noise=noise,
         seed=seed,
@@ -269,7 +281,7 @@ def simulate(scenario: Scenario, rate: float = 100.0, step: float = 1e-3, durati
         return chunks[0]
     truth = Samples.concat([c.truth for c in chunks])
     return Trajectory(
-        scenario,
+        chunks[0].scenario,  # with its variation laid out
         truth,
         np.concatenate([c.surface_speed for c in chunks]),
         np.concatenate([c.motor_current for c in chunks]),
@@ -285,6 +297,7 @@ def simulate_chunks(
     duration = scenario.duration if duration is None else float(duration)
     if not (math.isfinite(duration) and duration > 0):
         raise ParameterError(f"duration must be > 0 s, got {duration!r}")
+    scenario = scenario.expanded(duration)
     t_ns = sample_times(duration, rate)
     ts = t_ns / 1e9
     sim = HybridSimulator(

@@ -19,12 +19,25 @@ period the caller gives (a lab rig's 0.4 s, a field string's 4-20 s).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 Schedule = tuple[tuple[float, float], ...]
 
 STEPS_PER_PERIOD = 4  # the WOB is held for a quarter period at a time
+
+
+@dataclass(frozen=True)
+class RigVariation:
+    """How a scenario's inputs vary (``Scenario.variation``): laid out as schedules for the length simulated
+    (``Scenario.expanded``), so a run of any duration varies throughout."""
+
+    period: float  # s: the stick-slip period, the time scale of the variation
+    wob: float = 0.15  # WOB within ±this fraction of its schedule
+    correlation_periods: float = 3.0
+    mu_s: float = 0.1  # μs within ±this fraction, drawn once a period
+    seed: int = 1
 
 
 def _rng(seed: int, stream: int) -> np.random.Generator:

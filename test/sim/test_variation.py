@@ -52,3 +52,11 @@ def test_a_cycle_train_has_its_mean_and_misses():
     t, b, rest = cycle_train(0.4, 100.0, 1000.0, 7.0, miss=0.2, seed=1)
     assert abs(b.mean() / 7.0 - 1.0) < 0.1 and 0.1 < rest.mean() < 0.3
     assert np.all(b[rest] == 0.0) and b.min() == 0.0
+
+
+def test_a_longer_run_varies_throughout():
+    """--duration beyond the preset's: the variation is laid out for the length simulated."""
+    traj = simulate(preset("field-varying"), rate=10.0, duration=900.0)
+    late = traj.truth.wob[traj.t > 600.0]
+    assert late.std() / late.mean() > 0.03
+    assert traj.scenario.variation is None and traj.scenario.static_friction[-1][0] > 850.0
