@@ -52,13 +52,15 @@ class AnalysisResult:
 class Part:
     """One chunk through the analysis: its signals, estimates and per-sample stick state,
     why a sample got no estimate (``SKIP_REASONS`` indexes, None without an observer) and
-    the detector's window statistics completed in this chunk (for the figure's overview)."""
+    the detector's window statistics completed in this chunk (for the figure's overview), and the rig's
+    state per sample (``rig_state.STATES`` codes)."""
 
     signals: Signals
     z: np.ndarray | None
     stuck: np.ndarray
     reason: np.ndarray | None = None
     stats: list[WindowStats] = field(default_factory=list)
+    states: np.ndarray | None = None
 
 
 @dataclass
@@ -118,7 +120,12 @@ class Analyzer:
         else:
             self.source = DetectorInput.MEASURED if sig.bit_speed_measured is not None else DetectorInput.NONE
         self.detector = BatchDetector(cfg.detector)
-        self.tally = Tally(int(sig.t_ns[0]) if sig.t_ns.size else 0, sig.bit_speed_true is not None and self.estimated)
+        self.tally = Tally(
+            int(sig.t_ns[0]) if sig.t_ns.size else 0,
+            sig.bit_speed_true is not None and self.estimated,
+            cfg.detector.timeout,
+            cfg.detector.min_surface_speed,
+        )
 
     def _drain(self) -> list[WindowStats]:
         """The window statistics completed since the last call, folded into the summary's
@@ -189,16 +196,19 @@ class Analyzer:
             bit = None
         assert self.detector is not None
         t0 = time.perf_counter()
+        effort = sig.motor_current if sig.motor_current is not None else sig.surface_torque
+        states = self.tally.states.feed(sig.t_ns, sig.surface_speed, sig.weight_on_bit, effort)
         stuck = (
             self.detector.feed(sig.t_ns, bit, sig.surface_speed) if bit is not None else np.zeros(sig.t_ns.size, bool)
         )
         self.tally.part(sig.t_ns, bit, stuck)
         stats = self._drain()
+        self.tally.states.annotate(self.detector.events)
         self.timing["detect"] += time.perf_counter() - t0
         if sig.t_ns.size and self.tally.truth and z is not None:
             bit_est, tob_est = z[:, self.names.index("bit_speed")], z[:, self.names.index("torque_on_bit")]
             self.tally.errors(sig.t, ((bit_est, sig.bit_speed_true), (tob_est, sig.torque_on_bit_true)))
-        return Part(sig, z, stuck, reason, stats)
+        return Part(sig, z, stuck, reason, stats, states)
 
     def finish(self) -> AnalysisResult:
         """The detection (its window statistics folded into the summary) and the summary; no
@@ -207,8 +217,11 @@ class Analyzer:
         self.flush()
         assert self.detector is not None
         t0 = time.perf_counter()
+        events = self.detector.events
         detection = self.detector.finish()
         detection.stats = self._drain()
+        self.tally.states.annotate(events)
+        detection.events = list(events)
         self.timing["detect"] += time.perf_counter() - t0
         summary = self._summary(detection)
         summary.timing_s = {k: round(v, 3) for k, v in self.timing.items()}
@@ -243,6 +256,7 @@ class Analyzer:
             stick_slip=tally.stick_slip(det, self.detector.classified_time, self.source),
             ssi=tally.ssi_summary(),
             estimation_error=tally.estimation_error(),
+            rig_states=tally.rig_states(det),
         )
 
 

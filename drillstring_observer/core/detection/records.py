@@ -24,6 +24,7 @@ class Event:
     min_bit_speed: float
     max_bit_speed: float
     episode_start: float  # when this stick-slip episode started
+    state: str = ""  # the rig's state then (rig_state.STATES; "" where not known: the detector alone)
 
 
 @dataclass(frozen=True)
@@ -44,8 +45,9 @@ class WindowStats:
     max_bit_speed: float
     mean_bit_speed: float
     mean_surface_speed: float
-    severity: str
+    severity: str  # the judged class (judge.py): what events report
     duration: float  # of the block (s): the time this severity stands for
+    cycle_severity: str = "none"  # the class of this window alone (one period: the per-cycle SSI's)
 
 
 @dataclass

@@ -50,7 +50,7 @@ def print_events(res, out=sys.stdout, t0: float = 0.0, units: OutputUnits = SI) 
     su, ks = units.speed_unit, units.speed_scale
     print(
         f"  {head:>10}  {'event':<6} {'severity':<8} {'SSI':>5} {'stuck':>6} {'period [s]':>10} "
-        f"{f'bit speed min..max [{su}]':>27}",
+        f"{f'bit speed min..max [{su}]':>27}  rig",
         file=out,
     )
     for e in ev:
@@ -58,9 +58,32 @@ def print_events(res, out=sys.stdout, t0: float = 0.0, units: OutputUnits = SI) 
         stuck = number(100 * e.stick_fraction, ".0f") + " %" if math.isfinite(e.stick_fraction) else "-"
         print(
             f"  {when:>10}  {e.kind:<6} {e.severity:<8} {number(e.ssi):>5} {stuck:>6} {number(e.period):>10} "
-            f"{number(e.min_bit_speed * ks):>12} .. {number(e.max_bit_speed * ks):<6}",
+            f"{number(e.min_bit_speed * ks):>12} .. {number(e.max_bit_speed * ks):<6}  {e.state or '-'}",
             file=out,
         )
+
+
+def rig_line(s: Summary) -> str | None:
+    """Time in each rig state met, the stick-slip shares of the time drilling, the period with its spread and
+    the long stops (None without rig states)."""
+    rs, ss = s.rig_states, s.stick_slip
+    if rs is None:
+        return None
+    times = ", ".join(f"{k} {v:.1f} s" for k, v in rs.time_by_state_s.items() if v > 0) or "no samples"
+    shares = rs.stick_slip_share
+    drilling = (
+        f"; of the {rs.basis} time: severe {number(100 * shares['severe'], '.0f')} %, "
+        f"mild {number(100 * shares['mild'], '.0f')} %"
+        if shares.get("severe") is not None and shares.get("mild") is not None
+        else ""
+    )
+    period = (
+        f"; period {ss.median_period_s:.3g} s ({ss.period_p10_s:.3g}-{ss.period_p90_s:.3g})"
+        if ss.median_period_s is not None and ss.period_p10_s is not None and ss.period_p90_s is not None
+        else ""
+    )
+    stops = f", {plural(ss.long_stops, 'long stop')} ({ss.long_stop_time_s:.1f} s)" if ss.long_stops else ""
+    return f"  rig: {times}{drilling}{period}{stops}"
 
 
 def too_short_line(s: Summary) -> str | None:
@@ -88,7 +111,8 @@ def headline(res, log, units: OutputUnits = SI) -> str:
         else f"no observer estimate: {obs.reason}"
     )
     rate = s.sample_rate_hz
-    at = f" at {rate:.0f} Hz" if rate else ""
+    # a log sampled slower than 1 Hz (a rig export every 3 s) is "every 3 s", never "at 0 Hz"
+    at = (f" at {rate:.0f} Hz" if rate >= 1.0 else f" every {1.0 / rate:.3g} s") if rate else ""
     phases = plural(s.stick_slip.stick_phases, "stick phase")
     src = s.detector_input.value
     return f"{log}: {s.duration_s:.1f} s{at}, {how}; {phases}, detector on {SOURCES.get(src, src)}"
@@ -101,11 +125,10 @@ def estimation_line(s: Summary, units: OutputUnits = SI) -> str | None:
         return None
     ks, kt = units.speed_scale, units.torque_scale
     bit = number(e.bit_speed_rms * ks if e.bit_speed_rms is not None else None, ".3f", units.speed_unit)
-    tob = number(
-        e.torque_on_bit_rms * kt if e.torque_on_bit_rms is not None else None,
-        ".0f" if not units.field else ".2f",
-        units.torque_unit,
-    )
+    tob_rms = e.torque_on_bit_rms * kt if e.torque_on_bit_rms is not None else None
+    # N·m to the unit on a field string (hundreds), three digits on a lab rig's (a fraction of a N·m)
+    small = tob_rms is not None and abs(tob_rms) < 100.0
+    tob = number(tob_rms, ".2f" if units.field else (".3g" if small else ".0f"), units.torque_unit)
     return f"  estimation error vs truth (after {e.after_s:g} s): bit speed {bit} RMS, torque-on-bit {tob} RMS"
 
 
