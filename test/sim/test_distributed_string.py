@@ -1,0 +1,123 @@
+"""The distributed string (drillstring_sim.core.distributed): modes, the two-inertia limit, energy, element count."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from drillstring_sim.core.distributed import (
+    DcMotor,
+    SpeedControl,
+    StringScenario,
+    analytic_frequencies,
+    build_string,
+    collar_inertia,
+    impedance,
+    pipe_inertia,
+    rig_geometry,
+    simulate_string,
+    string_preset,
+    travel_time,
+)
+from drillstring_sim.core.integrator import HybridSimulator
+from drillstring_sim.core.params import from_geometry
+
+
+@pytest.mark.parametrize("length", [1000.0, 3000.0, 5000.0])
+def test_natural_frequencies_match_the_pipe_with_an_end_inertia(length):
+    g = rig_geometry(length)
+    exact = analytic_frequencies(g, 3)
+    x = exact * travel_time(g)
+    assert np.allclose(x * np.tan(x), pipe_inertia(g) / collar_inertia(g))
+    lumped = build_string(g, 40).natural_frequencies(3)
+    assert np.allclose(lumped, exact, rtol=2e-3), (lumped, exact)
+    # the lumped chain's dispersion error falls as 1/n²
+    err10 = abs(build_string(g, 10).natural_frequencies(3)[2] / exact[2] - 1)
+    err40 = abs(lumped[2] / exact[2] - 1)
+    assert err40 < err10 / 10
+
+
+def test_impedance_and_travel_time_from_the_geometry():
+    g = rig_geometry(3000.0)
+    polar = np.pi * (g.Rp**4 - g.rp**4) / 2
+    assert impedance(g) == pytest.approx(polar * np.sqrt(g.G * g.rho))
+    assert travel_time(g) == pytest.approx(3000.0 / np.sqrt(g.G / g.rho))
+    assert 0.9 < travel_time(g) < 1.0  # c ≈ 3.18 km/s
+
+
+def test_short_stiff_string_recovers_the_two_inertia_model():
+    """100 m of pipe (k 9.4 kN·m/rad, τ 31 ms) on the DC motor: the bit speed of the lumped paper model."""
+    g = rig_geometry(100.0)
+    scn = StringScenario("short", g, DcMotor(((0.0, 125.0),)), weight_on_bit=((0.0, 15000.0),), duration=8.0)
+    log = simulate_string(scn, rate=100.0)
+    sim = HybridSimulator(from_geometry(g), 125.0, 15000.0, step=1e-3)
+    ref = sim.advance(8.0, log.t[1:])
+    m = log.t[1:] > 1.0
+    err = log.bit_speed[1:][m] - ref.bit_speed[m]
+    mean = np.mean(np.abs(ref.top_speed[m]))
+    assert np.sqrt(np.mean(err**2)) < 0.03 * mean
+    assert abs(np.mean(log.stuck[1:][m]) - np.mean(ref.stuck[m])) < 0.03
+
+
+@pytest.mark.parametrize("wall", [0.0, 2.0])
+def test_energy_balance(wall):
+    """Drive work = stored + viscous + friction (bit and wall), over a stick-slip run."""
+    scn = string_preset("string-1km").replace(duration=30.0, wall_friction=wall)
+    e = simulate_string(scn).energy
+    assert e["friction"] > 0.5 * e["work_in"]  # mostly the bit's
+    assert e["work_in"] == pytest.approx(e["stored"] + e["viscous"] + e["friction"], rel=2e-3)
+
+
+def test_bit_speed_independent_of_the_element_count_beyond_40():
+    """3 km, stick-slip, against 160 elements: from 40 elements on the bit speed is within 5 % of the mean surface
+    speed sample by sample (the difference halves with each doubling: the chain smears the wave fronts the stick
+    edges send, as 1/n) and the stuck share and peak speed within 1 %."""
+    base = string_preset("string-3km").replace(duration=40.0)
+    runs = {n: simulate_string(base.replace(elements=n)) for n in (20, 40, 80, 160)}
+    ref = runs[160]
+    mean = np.mean(ref.top_speed)
+    rms = {n: np.sqrt(np.mean((runs[n].bit_speed - ref.bit_speed) ** 2)) / mean for n in (20, 40, 80)}
+    assert rms[40] < 0.05 and rms[80] < 0.6 * rms[40] and rms[40] < 0.6 * rms[20], rms
+    for n in (40, 80):
+        assert abs(runs[n].stuck.mean() - ref.stuck.mean()) < 0.01
+        assert runs[n].bit_speed.max() == pytest.approx(ref.bit_speed.max(), rel=0.01)
+
+
+@pytest.mark.parametrize(
+    "name, period",
+    [("string-1km", (4.0, 6.5)), ("string-3km", (9.0, 12.5)), ("string-5km", (12.0, 15.5)), ("string-3km-dc", None)],
+)
+def test_presets_stick_slip(name, period):
+    log = simulate_string(string_preset(name).replace(duration=60.0))
+    late = log.t > 20.0
+    stuck, t = log.stuck[late], log.t[late]
+    assert 0.2 < stuck.mean() < 0.8
+    starts = t[1:][stuck[1:] & ~stuck[:-1]]
+    assert starts.size >= 2
+    if period:
+        assert period[0] < np.median(np.diff(starts)) < period[1]
+
+
+def test_soft_drive_cures_the_stick_slip_the_stiff_one_has():
+    log = simulate_string(string_preset("string-3km-soft").replace(duration=60.0))
+    assert not log.stuck[log.t > 30.0].any()
+
+
+def test_five_km_at_100_hz_for_120_s_is_fast():
+    t0 = time.process_time()
+    log = simulate_string(string_preset("string-5km"))
+    assert log.t.size == 12001
+    assert time.process_time() - t0 < 20.0
+
+
+def test_speed_controller_holds_its_setpoint_in_steady_rotation():
+    g = rig_geometry(2000.0)
+    z = impedance(g)
+    scn = StringScenario("steady", g, SpeedControl(((0.0, 6.0),), 5 * z, z), weight_on_bit=((0.0, 5000.0),))
+    log = simulate_string(scn.replace(duration=60.0), rate=20.0)
+    late = log.t > 45.0
+    assert np.mean(log.top_speed[late]) == pytest.approx(6.0, rel=0.01)
+    assert np.mean(log.bit_speed[late]) == pytest.approx(6.0, rel=0.02)
+    assert not log.stuck[late].any()
