@@ -23,7 +23,7 @@ from drillstring_sim.core.params import Geometry
 from drillstring_sim.core.scenarios import SensorNoise
 from drillstring_sim.errors import ParameterError
 
-BENCH_NOISE = SensorNoise(surface_speed=0.02, motor_current=2.0)  # rad/s, A (K·2 A = 86 N·m)
+BENCH_NOISE = SensorNoise(surface_speed=0.01, motor_current=0.1)  # rad/s, A: the house bench's (bench/smoother.py)
 
 
 def rig_geometry(length: float, collars: float = 200.0) -> Geometry:
@@ -46,7 +46,11 @@ def string_presets() -> dict[str, StringScenario]:
         "string-3km": _pi(3000.0, 2.0, name="string-3km"),
         "string-5km": _pi(5000.0, 3.0, name="string-5km"),
         "string-3km-dc": StringScenario(
-            "string-3km-dc", rig_geometry(3000.0), DcMotor(((0.0, 60.0),)), weight_on_bit=((0.0, 20000.0),)
+            "string-3km-dc",
+            rig_geometry(3000.0),
+            DcMotor(((0.0, 60.0),)),
+            weight_on_bit=((0.0, 20000.0),),
+            noise=BENCH_NOISE,
         ),
         "string-3km-soft": _pi(3000.0, 2.0, soft=True, name="string-3km-soft"),
     }

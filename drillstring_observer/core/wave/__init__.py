@@ -1,0 +1,19 @@
+"""Estimators that know the travel time of torsional waves down the pipe (the wave relation), for strings whose
+travel time is not small against their period; ``choose_estimator`` says when."""
+
+from __future__ import annotations
+
+from drillstring_observer.core.wave.choice import LUMPED_SHARE, EstimatorChoice, choose_estimator, first_period
+from drillstring_observer.core.wave.estimator import LiveWaveEstimator, WaveEstimate, WaveString, estimate, lag_of
+
+__all__ = [
+    "LUMPED_SHARE",
+    "EstimatorChoice",
+    "LiveWaveEstimator",
+    "WaveEstimate",
+    "WaveString",
+    "choose_estimator",
+    "estimate",
+    "first_period",
+    "lag_of",
+]

@@ -1,0 +1,62 @@
+"""Which estimator a string needs: the lumped two-inertia one, or the wave relation (``estimator``).
+
+The lumped model assumes the bit answers the top at once. A torsional wave takes τ = Lp/c to go down the pipe;
+against the stick-slip period P (or, unknown, the string's first natural period with a held top, from the
+geometry) the lumped model is kept while τ ≤ ``LUMPED_SHARE``·P, 2 % of a period: the bit's answer is late by
+7° of the cycle, and the two-inertia model's first mode (Jb = Jc + Jp/3) is the distributed one's to 1e-5 (the
+error is r³/45 in (ωτ)², r = Jp/Jc = (ωτ)² there); the lumped estimators (the stick/slip-aware smoother, the
+credibility check) need no lag. Beyond it the wave relation is used; it needs the
+geometry (Z, τ): without one, the lumped model is all there is, and the choice says so. Live, the wave
+estimate is a fixed-lag output, its lag τ plus the smoothing's half-widths (``lag_of``), stated.
+
+Honest limits: a log sampled at less than 4 samples per travel time cannot place a wave front (τ < 4/rate is
+fine only because then the lumped model holds); modes above the smoothing's cut-off are not resolved.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from scipy.optimize import brentq
+
+from drillstring_sim.core.params import Geometry
+
+LUMPED_SHARE = 0.02  # τ / period up to which the lumped two-inertia model is kept
+
+
+@dataclass(frozen=True)
+class EstimatorChoice:
+    """``kind`` "wave" or "lumped"; ``travel_time`` τ [s] (NaN without a geometry), ``period`` [s] the period it
+    was judged against, ``lag`` [s] the minimum live lag (τ for the wave relation, 0 for lumped), ``why``."""
+
+    kind: str
+    travel_time: float
+    period: float
+    lag: float
+    why: str
+
+
+def first_period(g: Geometry) -> float:
+    """The first natural period [s] of the pipe held at the top with the collars at its end: x·tan x = Jp/Jc."""
+    ratio = (g.Rp**4 - g.rp**4) * g.Lp / ((g.Rc**4 - g.rc**4) * g.Lc)
+    x = brentq(lambda v: v * math.tan(v) - ratio, 1e-12, math.pi / 2 - 1e-12)
+    return 2.0 * math.pi * (g.Lp / math.sqrt(g.G / g.rho)) / x
+
+
+def choose_estimator(geometry: Geometry | None, period: float | None = None, rate: float | None = None):
+    """The ``EstimatorChoice`` for a string (module docstring): ``period`` the stick-slip period if known [s],
+    ``rate`` the log's sample rate [Hz]."""
+    if geometry is None:
+        return EstimatorChoice(
+            "lumped", math.nan, period or math.nan, 0.0, "no string geometry: the wave relation needs Z and τ"
+        )
+    tau = geometry.Lp / math.sqrt(geometry.G / geometry.rho)
+    judged = period if period and period > 0 else first_period(geometry)
+    share = tau / judged
+    if share <= LUMPED_SHARE:
+        return EstimatorChoice("lumped", tau, judged, 0.0, f"τ {tau:.3g} s is {share:.1%} of the period {judged:.3g} s")
+    why = f"τ {tau:.3g} s is {share:.1%} of the period {judged:.3g} s (> {LUMPED_SHARE:.0%})"
+    if rate is not None and rate * tau < 4:
+        why += f"; only {rate * tau:.1f} samples per travel time: wave fronts not placed"
+    return EstimatorChoice("wave", tau, judged, tau, why)

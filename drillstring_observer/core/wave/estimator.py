@@ -1,0 +1,130 @@
+"""The bit's speed and torque from the top's speed and torque through the wave relation (``relation``), offline
+over a whole log and live as a fixed-lag output.
+
+Every constant comes from the string's geometry (``WaveString.from_geometry``: the Appendix's formulas and the
+pipe's Z, τ, β) and from the log itself (the noise of the two signals, hence the smoothing width): nothing is
+fitted to a run. The torque at the top of the pipe is the drive torque less the drive's inertia and damping,
+T0 = Td − Jm·Ω̇0 − Cm·Ω0 (Td = K·i for the motor-current variant, the surface torque for the torque variant,
+both at the string), and the torque on bit is what reaches the collars less theirs, Tob = T(L) − Jc·Ω̇b − Cc·Ωb.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from drillstring_observer.core.wave.relation import choose_width, convolve, gaussian, march, noise_level
+from drillstring_sim.core.params import Geometry
+
+NOISE_TARGET = 0.02  # the bit-speed noise the smoothing is chosen for, as a share of the mean surface speed
+MIN_TARGET = 0.02  # rad/s: the same, floor (a string at rest)
+
+
+@dataclass(frozen=True)
+class WaveString:
+    """The pipe as the wave relation sees it: impedance Z [N·m·s/rad], travel time τ [s], damping rate β [1/s],
+    the drive's inertia Jm [kg·m²] and damping Cm [N·m·s/rad], the collars' Jc [kg·m²] and Cc [N·m·s/rad]."""
+
+    impedance: float
+    travel_time: float
+    beta: float
+    drive_inertia: float
+    drive_damping: float
+    bha_inertia: float
+    bha_damping: float
+
+    @staticmethod
+    def from_geometry(g: Geometry) -> WaveString:
+        polar = math.pi * (g.Rp**4 - g.rp**4) / 2.0
+        c = math.sqrt(g.G / g.rho)
+        z = polar * math.sqrt(g.G * g.rho)
+        per_metre = 120.0 * g.eta * g.Rh**2 * g.Rp**2 / (g.Rh**2 - g.Rp**2)  # the Appendix's Cp / Lp
+        jc = 0.5 * g.rho * math.pi * (g.Rc**4 - g.rc**4) * g.Lc
+        cc = 120.0 * g.eta * g.Rh**2 * g.Rc**2 / (g.Rh**2 - g.Rc**2) * g.Lc
+        return WaveString(z, g.Lp / c, per_metre * c / (2.0 * z), g.Jm, g.Cm, jc, cc)
+
+
+@dataclass
+class WaveEstimate:
+    """Per-sample estimates (NaN where the log does not reach τ + the kernel either side), the kernel width
+    [samples] and the noise levels read from the log, and the lag [s] a live output needs."""
+
+    bit_speed: np.ndarray
+    torque_on_bit: np.ndarray
+    width: float
+    speed_noise: float
+    torque_noise: float
+    lag: float
+
+
+def smoothing_width(string: WaveString, dt: float, speed: np.ndarray, torque: np.ndarray) -> tuple[float, float, float]:
+    """(kernel width in samples, speed noise rad/s, torque noise N·m) for a log: the narrowest Gaussian that holds
+    the bit-speed noise to ``NOISE_TARGET`` of the mean surface speed."""
+    sn, tn = noise_level(speed), noise_level(torque)
+    mean = float(np.nanmean(np.abs(speed))) if np.isfinite(speed).any() else 0.0
+    target = max(NOISE_TARGET * mean, MIN_TARGET)
+    return choose_width(target, sn, tn, string.drive_inertia, string.impedance, dt), sn, tn
+
+
+def lag_of(string: WaveString, width: float, dt: float) -> float:
+    """The delay [s] of an exact estimate: τ plus the two kernels' half-lengths (the top's torque, Tob's Ω̇b)."""
+    half = max(1, int(math.ceil(4.0 * width)))
+    return string.travel_time + 2 * half * dt
+
+
+def estimate(
+    string: WaveString, t: np.ndarray, speed: np.ndarray, drive_torque: np.ndarray, width: float | None = None
+):
+    """The ``WaveEstimate`` over a whole log: times t [s] (uniform), surface speed [rad/s], drive torque at the
+    string [N·m]. ``width`` (samples) fixes the smoothing instead of choosing it from the log's noise."""
+    t = np.asarray(t, dtype=float)
+    speed = np.asarray(speed, dtype=float)
+    drive_torque = np.asarray(drive_torque, dtype=float)
+    dt = float(np.median(np.diff(t)))
+    sn = tn = math.nan
+    if width is None:
+        width, sn, tn = smoothing_width(string, dt, speed, drive_torque)
+    w, dw = gaussian(width)
+    om = convolve(speed, w)
+    top_torque = convolve(drive_torque, w) - string.drive_inertia * convolve(speed, dw) / dt - string.drive_damping * om
+    bit, bottom = march(t, om, top_torque, string.impedance, string.travel_time, string.beta)
+    accel = convolve(bit, dw) / dt
+    tob = bottom - string.bha_inertia * accel - string.bha_damping * bit
+    return WaveEstimate(bit, tob, width, sn, tn, lag_of(string, width, dt))
+
+
+class LiveWaveEstimator:
+    """The wave estimate fed chunk by chunk: ``feed(t, speed, drive_torque)`` returns (times, bit speed, torque on
+    bit) of the samples now final, ``lag`` s behind the newest sample: the offline estimate's values (the same
+    kernel width, fixed at the first ``feed`` from the noise of its samples, or given)."""
+
+    def __init__(self, string: WaveString, dt: float, width: float | None = None) -> None:
+        self.string, self.dt, self.width = string, float(dt), width
+        self.t = np.zeros(0)
+        self.speed = np.zeros(0)
+        self.torque = np.zeros(0)
+        self.emitted = -math.inf
+
+    @property
+    def lag(self) -> float:
+        return lag_of(self.string, self.width, self.dt) if self.width is not None else math.nan
+
+    def feed(self, t: np.ndarray, speed: np.ndarray, drive_torque: np.ndarray):
+        self.t = np.concatenate([self.t, t])
+        self.speed = np.concatenate([self.speed, speed])
+        self.torque = np.concatenate([self.torque, drive_torque])
+        if self.width is None:
+            self.width = smoothing_width(self.string, self.dt, self.speed, self.torque)[0]
+        if self.t.size < 3:
+            return np.zeros(0), np.zeros(0), np.zeros(0)
+        est = estimate(self.string, self.t, self.speed, self.torque, self.width)
+        lag = est.lag + 2 * self.dt
+        out = (self.t > self.emitted) & (self.t <= self.t[-1] - lag)
+        if out.any():
+            self.emitted = float(self.t[out][-1])
+        keep = self.t >= self.t[-1] - 3 * lag  # what the next outputs still depend on
+        res = self.t[out], est.bit_speed[out], est.torque_on_bit[out]
+        self.t, self.speed, self.torque = self.t[keep], self.speed[keep], self.torque[keep]
+        return res
