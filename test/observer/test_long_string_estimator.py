@@ -1,0 +1,126 @@
+"""The wave-relation estimator (drillstring_observer.core.wave) on logs of the distributed simulator.
+
+Every constant of the estimator comes from the geometry (``WaveString.from_geometry``) and the log's noise; the logs
+come from models it does not have (a lumped chain of another element count, wall friction, a velocity-weakening
+bit, a soft drive, the DC motor), all with the house's sensor noise (0.01 rad/s, 0.1 A).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from drillstring_observer.core.wave import (
+    LUMPED_SHARE,
+    LiveWaveEstimator,
+    WaveString,
+    choose_estimator,
+    estimate,
+    first_period,
+)
+from drillstring_observer.core.wave.scores import scores
+from drillstring_sim.core.distributed import (
+    DcMotor,
+    analytic_frequencies,
+    impedance,
+    rig_geometry,
+    simulate_string,
+    string_preset,
+    travel_time,
+)
+
+
+def run(scn, **kw):
+    log = simulate_string(scn.replace(**kw))
+    est = estimate(WaveString.from_geometry(scn.geometry), log.t, log.surface_speed_measured, log.drive_torque_measured)
+    return log, est, scores(log.t, log.bit_speed, log.stuck, log.surface_speed_measured, est.bit_speed)
+
+
+def test_constants_come_from_the_geometry():
+    g = rig_geometry(3000.0)
+    ws = WaveString.from_geometry(g)
+    assert ws.impedance == pytest.approx(impedance(g))
+    assert ws.travel_time == pytest.approx(travel_time(g))
+    assert first_period(g) == pytest.approx(2 * math.pi / analytic_frequencies(g, 1)[0])
+    # the mud's loss over one pass down the pipe is a few %: exp(-beta*tau) = exp(-Cp / 2Z)
+    assert 0.9 < math.exp(-ws.beta * ws.travel_time) < 0.99
+
+
+def test_exact_without_noise_on_a_fine_string():
+    """Noise-free signals of an 80-element 3 km string: the relation is the pipe's, to 1 % of the mean speed."""
+    scn = string_preset("string-3km").replace(duration=50.0, elements=80)
+    log = simulate_string(scn)
+    est = estimate(WaveString.from_geometry(scn.geometry), log.t, log.top_speed, log.drive_torque, width=1.0)
+    m = np.isfinite(est.bit_speed) & (log.t > 5)
+    rms = np.sqrt(np.mean((est.bit_speed[m] - log.bit_speed[m]) ** 2))
+    assert rms < 0.01 * np.mean(log.top_speed[m])
+    assert m.sum() > 0.9 * (log.t > 5).sum()  # NaN only within tau (+ the kernel) of the ends
+
+
+@pytest.mark.parametrize(
+    "name, changes",
+    [
+        ("string-1km", {"elements": 20, "stribeck": 1.0}),  # coarser chain, velocity-weakening bit
+        ("string-3km", {"elements": 80, "wall_friction": 2.0}),  # finer chain, friction along the string
+        ("string-3km-dc", {"elements": 60}),  # the paper's DC motor
+    ],
+)
+def test_figures_on_models_the_estimator_does_not_have(name, changes):
+    log, est, s = run(string_preset(name), duration=70.0, seed=3, **changes)
+    assert s["rms_pct"] <= 5.0, s
+    assert s["phases"] >= 3
+    assert s["recall"] >= 0.95 and s["false_share"] <= 0.05, s
+    assert s["ssi_err_pct"] <= 10.0, s
+    assert est.lag >= travel_time(log.scenario.geometry)
+
+
+def test_five_km_with_the_stiff_drive():
+    log, est, s = run(string_preset("string-5km"), seed=4)
+    assert s["rms_pct"] <= 5.0 and s["recall"] >= 0.95 and s["false_share"] <= 0.05 and s["ssi_err_pct"] <= 10.0, s
+    m = np.isfinite(est.torque_on_bit) & (log.t > 5)
+    assert np.sqrt(np.mean((est.torque_on_bit[m] - log.tob[m]) ** 2)) < 0.1 * np.mean(log.tob[m])
+
+
+def test_soft_drive_no_stops_claimed():
+    """The soft drive cures the stick-slip: after the start-up no stop is found on the estimate."""
+    scn = string_preset("string-3km-soft").replace(duration=60.0, elements=30)
+    log = simulate_string(scn)
+    est = estimate(WaveString.from_geometry(scn.geometry), log.t, log.surface_speed_measured, log.drive_torque_measured)
+    s = scores(log.t, log.bit_speed, log.stuck, log.surface_speed_measured, est.bit_speed, settle=30.0)
+    assert s["phases"] == 0 and s["false_share"] == 0.0 and s["rms_pct"] < 5.0, s
+
+
+def test_live_is_the_offline_estimate_a_stated_lag_later():
+    scn = string_preset("string-3km").replace(duration=40.0, elements=30, drive=DcMotor(((0.0, 60.0),)))
+    log = simulate_string(scn)
+    ws = WaveString.from_geometry(scn.geometry)
+    off = estimate(ws, log.t, log.surface_speed_measured, log.drive_torque_measured)
+    live = LiveWaveEstimator(ws, 0.01, width=off.width)
+    assert live.lag == pytest.approx(off.lag) and live.lag >= ws.travel_time
+    ts, bits = [], []
+    for lo in range(0, log.t.size, 137):
+        sl = slice(lo, lo + 137)
+        t, b, _ = live.feed(log.t[sl], log.surface_speed_measured[sl], log.drive_torque_measured[sl])
+        assert t.size == 0 or t[-1] <= log.t[sl][-1] - live.lag
+        ts.append(t)
+        bits.append(b)
+    t, b = np.concatenate(ts), np.concatenate(bits)
+    assert np.all(np.diff(t) > 0)
+    idx = np.searchsorted(log.t, t)
+    ok = np.isfinite(off.bit_speed[idx])
+    assert ok.sum() > 0.9 * t.size
+    assert np.nanmax(np.abs(b[ok] - off.bit_speed[idx][ok])) < 1e-3 * np.mean(log.top_speed)
+
+
+def test_choice_from_the_string():
+    assert choose_estimator(None).kind == "lumped"
+    short = rig_geometry(30.0)
+    assert choose_estimator(short).kind == "lumped"
+    c = choose_estimator(rig_geometry(1000.0), rate=100.0)
+    assert c.kind == "wave" and c.lag == pytest.approx(travel_time(rig_geometry(1000.0)))
+    assert c.travel_time / c.period > LUMPED_SHARE
+    # against a long stick-slip period a 1 km string is lumped enough
+    assert choose_estimator(rig_geometry(1000.0), period=30.0).kind == "lumped"
+    assert "samples per travel time" in choose_estimator(rig_geometry(1000.0), rate=10.0).why
