@@ -10,7 +10,7 @@
   the same per sample (marked stuck where the bit is stuck; marked stuck where the true bit turns faster than
   the detector's exit threshold, 15 % of the mean surface speed);
 * ``ssi_err_pct``: the mean SSI of the detector's classified windows (period known, after ``settle``) on the
-  estimate against the one on the true bit speed, in % of the latter.
+  estimate against the one on the true bit speed, in % of the latter; ``period`` the detector's on the true bit.
 """
 
 from __future__ import annotations
@@ -68,4 +68,5 @@ def scores(t, bit_true, stuck_true, surface, bit_est, settle: float = 5.0) -> di
         "ssi_est": ssi_est,
         "ssi_err_pct": 100.0 * abs(ssi_est - ssi_true) / ssi_true if ssi_true > 0 else float("nan"),
         "stuck_share": float(np.mean(truly)),
+        "period": period if period > 0 else float("nan"),
     }
