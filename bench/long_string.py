@@ -54,6 +54,7 @@ def cases(quick: bool) -> dict:
     at["5 km, DC motor 90 V, 60 elements"] = string_preset("string-3km-dc").replace(
         geometry=rig_geometry(5000.0), elements=60, drive=DcMotor(((0.0, 90.0),))
     )
+    at["3 km, 60 m collars, thin mud, Stribeck bit: two stops a cycle"] = string_preset("string-3km-mixed")
     if quick:
         keep = ("1 km, stiff PI 2 rad/s", "3 km, DC motor 60 V", "5 km, stiff PI 3 rad/s")
         at = {k: v.replace(duration=60.0) for k, v in at.items() if k in keep}

@@ -121,3 +121,16 @@ def test_speed_controller_holds_its_setpoint_in_steady_rotation():
     assert np.mean(log.top_speed[late]) == pytest.approx(6.0, rel=0.01)
     assert np.mean(log.bit_speed[late]) == pytest.approx(6.0, rel=0.02)
     assert not log.stuck[late].any()
+
+
+def test_mixed_mode_preset_stops_twice_a_cycle():
+    """60 m of collars, thin mud, a Stribeck bit: the stops come 2.6 and 4.2 s apart (the first mode with a held
+    top is 5.4 s, the second 1.6 s): the second mode has a share in the stick-slip."""
+    scn = string_preset("string-3km-mixed")
+    log = simulate_string(scn.replace(duration=70.0))
+    late = log.t > 40.0
+    stuck, t = log.stuck[late], log.t[late]
+    gaps = np.diff(t[1:][stuck[1:] & ~stuck[:-1]])
+    first = 2 * np.pi / scn.model().natural_frequencies(1)[0]
+    assert gaps.size >= 4
+    assert gaps.min() < 0.6 * first < gaps.max()

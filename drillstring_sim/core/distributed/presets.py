@@ -1,15 +1,19 @@
 """Presets of the distributed string: 1, 3 and 5 km of 5" drill pipe over 200 m of 9" collars in a 12¼" hole
 (``config/rig_geometry.yaml``'s string at other lengths), WOB 20 t, the paper's bit-rock law (Table 2).
 
-===========  =====================  ==================  ======================================
-preset       drive                  first mode (held)   stick-slip (measured, 40 elements)
-===========  =====================  ==================  ======================================
-string-1km   stiff PI, 2 rad/s      4.3 s               period ~5.0 s, bit stuck ~35 %
-string-3km   stiff PI, 2 rad/s      8.1 s               period ~10.7 s, stuck ~54 %
-string-5km   stiff PI, 3 rad/s      11.1 s              period ~13.5 s, stuck ~43 %
-string-3km-dc  DC motor, 60 V       8.1 s               the paper's drive on the 3 km string
-string-3km-soft  soft PI, 2 rad/s   8.1 s               the impedance-matched drive
-===========  =====================  ==================  ======================================
+Measured with 40 elements over 120 s (the first mode with a held top in brackets):
+
+* ``string-1km``: stiff PI at 2 rad/s (4.3 s): stick-slip every ~5.0 s, the bit stuck ~35 %;
+* ``string-3km``: stiff PI at 2 rad/s (8.1 s): every ~10.7 s, stuck ~54 %;
+* ``string-5km``: stiff PI at 3 rad/s (11.1 s): every ~13.5 s, stuck ~46 %;
+* ``string-3km-dc``: the paper's DC motor at 60 V on the 3 km string: every ~13.6 s, stuck ~68 %;
+* ``string-3km-soft``: the impedance-matched PI at 2 rad/s: no stick-slip after the start (the soft drive cures it);
+* ``string-3km-mixed``: 60 m of collars, thin mud, Stribeck bit, stiff PI at 4 rad/s (5.4 s; second mode 1.6 s):
+  two stops a cycle, 2.6 s and 4.2 s apart.
+
+Not reproduced: stick-slip wholly in a higher mode (the bit stopping once per second-mode period); a soft drive
+with the paper's law or a Stribeck bit cured the stick-slip or gave a slow drive mode instead, in every set-up
+tried (1-5 km, 2-8 rad/s, 20-30 t, Stribeck speeds 1-8 rad/s, 40-200 m of collars).
 
 Stick-slip periods are longer than the held-top first mode: the bit's stuck phase adds to the cycle.
 """
@@ -26,10 +30,10 @@ from drillstring_sim.errors import ParameterError
 BENCH_NOISE = SensorNoise(surface_speed=0.01, motor_current=0.1)  # rad/s, A: the house bench's (bench/smoother.py)
 
 
-def rig_geometry(length: float, collars: float = 200.0) -> Geometry:
-    """``config/rig_geometry.yaml``'s string with ``length`` m of pipe and ``collars`` m of collars."""
+def rig_geometry(length: float, collars: float = 200.0, eta: float = 0.02) -> Geometry:
+    """``config/rig_geometry.yaml``'s string with ``length`` m of pipe, ``collars`` m of collars, mud viscosity eta."""
     return Geometry(
-        Rp=0.0635, rp=0.0543, Lp=length, Rc=0.1143, rc=0.0286, Lc=collars, Rh=0.155, eta=0.02, Jm=500.0, Cm=10.0
+        Rp=0.0635, rp=0.0543, Lp=length, Rc=0.1143, rc=0.0286, Lc=collars, Rh=0.155, eta=eta, Jm=500.0, Cm=10.0
     )
 
 
@@ -53,7 +57,18 @@ def string_presets() -> dict[str, StringScenario]:
             noise=BENCH_NOISE,
         ),
         "string-3km-soft": _pi(3000.0, 2.0, soft=True, name="string-3km-soft"),
+        "string-3km-mixed": mixed_mode(),
     }
+
+
+def mixed_mode() -> StringScenario:
+    """3 km over 60 m of collars in thin mud (η 0.005 Pa·s), WOB 30 t, a velocity-weakening bit (Stribeck speed
+    4 rad/s), stiff PI at 4 rad/s: two stops per cycle, 2.6 s and 4.2 s apart (the second mode, 1.6 s, in it)."""
+    g = rig_geometry(3000.0, collars=60.0, eta=0.005)
+    drive = stiff_control(build_string(g, 40), ((0.0, 4.0),))
+    return StringScenario(
+        "string-3km-mixed", g, drive, weight_on_bit=((0.0, 30000.0),), stribeck=4.0, noise=BENCH_NOISE
+    )
 
 
 def string_preset(name: str) -> StringScenario:
