@@ -12,13 +12,16 @@ same logs, neither told anything but the geometry:
 
 Figures (drillstring_observer.core.wave.scores): bit-speed RMS error after 5 s in % of the mean surface speed
 (target ≤ 10), stick-phase recall (≥ 0.95) and false share (≤ 0.05) of the detector run on the estimate against
-the detector on the true bit speed, and the mean classified-window SSI's error (≤ 10 %). ``--quick``: 3 cases, 60 s.
+the detector on the true bit speed, the mean classified-window SSI's error (≤ 10 %), and the torque-on-bit RMS
+error in % of the mean torque on bit. The last rows give the wave estimator a geometry that is off (what the
+string is not told: its own figures). ``--quick``: 3 cases, 60 s.
 ``--output FILE``: the markdown table there too.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -32,6 +35,7 @@ from drillstring_observer.core.wave import WaveString, choose_estimator, estimat
 from drillstring_observer.core.wave.scores import scores
 from drillstring_sim.core.distributed import DcMotor, rig_geometry, simulate_string, stiff_control, string_preset
 from drillstring_sim.core.params import from_geometry
+from drillstring_sim.core.scenarios import SensorNoise
 
 ELECTRIC = ("r", "l", "Km", "n", "epsilon", "depth_of_cut", "mu_s", "mu_d", "Rbit")
 
@@ -55,10 +59,14 @@ def cases(quick: bool) -> dict:
         geometry=rig_geometry(5000.0), elements=60, drive=DcMotor(((0.0, 90.0),))
     )
     at["3 km, 60 m collars, thin mud, Stribeck bit: two stops a cycle"] = string_preset("string-3km-mixed")
+    at["3 km, noise x10 (0.1 rad/s, 1 A)"] = base.replace(noise=SensorNoise(0.1, 1.0))
+    g3 = base.geometry
+    at["3 km, estimator told Lp +5 %"] = (base, dataclasses.replace(g3, Lp=1.05 * g3.Lp))
+    at["3 km, estimator told Jm -20 %"] = (base, dataclasses.replace(g3, Jm=0.8 * g3.Jm))
     if quick:
         keep = ("1 km, stiff PI 2 rad/s", "3 km, DC motor 60 V", "5 km, stiff PI 3 rad/s")
         at = {k: v.replace(duration=60.0) for k, v in at.items() if k in keep}
-    return at
+    return {k: v if isinstance(v, tuple) else (v, v.geometry) for k, v in at.items()}
 
 
 def today(log) -> tuple[np.ndarray, str]:
@@ -73,16 +81,22 @@ def today(log) -> tuple[np.ndarray, str]:
         surface_torque=None if dc else log.drive_torque_measured,
     )
     res = analyze(sig, params, AnalysisConfig())
-    return res.bit_speed_est, res.variant
+    return res.bit_speed_est, res.torque_on_bit_est, res.variant
 
 
-def row(name: str, scn) -> dict:
+def tob_pct(log, tob: np.ndarray) -> float:
+    """RMS torque-on-bit error after 5 s, % of the mean true torque on bit."""
+    m = np.isfinite(tob) & (log.t >= 5.0)
+    return 100.0 * float(np.sqrt(np.mean((tob[m] - log.tob[m]) ** 2)) / np.mean(log.tob[m]))
+
+
+def row(name: str, scn, told) -> dict:
     t0 = time.perf_counter()
     log = simulate_string(scn)
     sim_s = time.perf_counter() - t0
     args = (log.t, log.bit_speed, log.stuck, log.surface_speed_measured)
-    est = estimate(WaveString.from_geometry(scn.geometry), log.t, log.surface_speed_measured, log.drive_torque_measured)
-    bit_today, variant = today(log)
+    est = estimate(WaveString.from_geometry(told), log.t, log.surface_speed_measured, log.drive_torque_measured)
+    bit_today, tob_today, variant = today(log)
     choice = choose_estimator(scn.geometry, rate=log.rate)
     return {
         "case": name,
@@ -91,14 +105,14 @@ def row(name: str, scn) -> dict:
         "variant": variant,
         "lag": est.lag,
         "sim_s": sim_s,
-        "wave": scores(*args, est.bit_speed),
-        "today": scores(*args, bit_today),
+        "wave": {**scores(*args, est.bit_speed), "tob_pct": tob_pct(log, est.torque_on_bit)},
+        "today": {**scores(*args, bit_today), "tob_pct": tob_pct(log, tob_today)},
     }
 
 
 def fmt(r: dict) -> str:
     def cell(s: dict) -> str:
-        return f"{s['rms_pct']:.1f} | {s['recall']:.2f} | {s['false_share']:.2f} | {s['ssi_err_pct']:.1f}"
+        return f"{s['rms_pct']:.1f} | {s['recall']:.2f} | {s['false_share']:.2f} | {s['ssi_err_pct']:.1f} | {s['tob_pct']:.0f}"
 
     w = r["wave"]
     period = f"{w['period']:.1f}" if np.isfinite(w.get("period", np.nan)) else "-"
@@ -109,9 +123,9 @@ def fmt(r: dict) -> str:
 
 
 HEADER = (
-    "| case | τ s | period s | stuck | phases | variant | wave RMS % | recall | false | SSI err % "
-    "| today RMS % | recall | false | SSI err % | live lag s | auto choice |\n"
-    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    "| case | τ s | period s | stuck | phases | variant | wave RMS % | recall | false | SSI err % | TOB % "
+    "| today RMS % | recall | false | SSI err % | TOB % | live lag s | auto choice |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 )
 
 
@@ -122,8 +136,8 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     lines = [HEADER]
     print(HEADER, flush=True)
-    for name, scn in cases(a.quick).items():
-        line = fmt(row(name, scn))
+    for name, (scn, told) in cases(a.quick).items():
+        line = fmt(row(name, scn, told))
         lines.append(line)
         print(line, flush=True)
     if a.output:
