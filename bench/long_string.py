@@ -13,8 +13,8 @@ same logs, neither told anything but the geometry:
 Figures (drillstring_observer.core.wave.scores): bit-speed RMS error after 5 s in % of the mean surface speed
 (target ≤ 10), stick-phase recall (≥ 0.95) and false share (≤ 0.05) of the detector run on the estimate against
 the detector on the true bit speed, the mean classified-window SSI's error (≤ 10 %), and the torque-on-bit RMS
-error in % of the mean torque on bit. The last rows give the wave estimator a geometry that is off (what the
-string is not told: its own figures). ``--quick``: 3 cases, 60 s.
+error in % of the mean torque on bit. The last rows give the wave estimator a geometry that is off, or tell it
+the wall friction (from the off-bottom torque, ``WaveString.from_geometry(..., wall_friction=)``). ``--quick``: 3 cases, 60 s.
 ``--output FILE``: the markdown table there too.
 """
 
@@ -61,12 +61,14 @@ def cases(quick: bool) -> dict:
     at["3 km, 60 m collars, thin mud, Stribeck bit: two stops a cycle"] = string_preset("string-3km-mixed")
     at["3 km, noise x10 (0.1 rad/s, 1 A)"] = base.replace(noise=SensorNoise(0.1, 1.0))
     g3 = base.geometry
-    at["3 km, estimator told Lp +5 %"] = (base, dataclasses.replace(g3, Lp=1.05 * g3.Lp))
-    at["3 km, estimator told Jm -20 %"] = (base, dataclasses.replace(g3, Jm=0.8 * g3.Jm))
+    at["3 km, estimator told Lp +5 %"] = (base, WaveString.from_geometry(dataclasses.replace(g3, Lp=1.05 * g3.Lp)))
+    at["3 km, estimator told Jm -20 %"] = (base, WaveString.from_geometry(dataclasses.replace(g3, Jm=0.8 * g3.Jm)))
+    walled = at["3 km, stiff PI, 80 elements, wall friction 2 N·m/m"]
+    at["the same, estimator told the wall friction"] = (walled, WaveString.from_geometry(g3, wall_friction=2.0))
     if quick:
         keep = ("1 km, stiff PI 2 rad/s", "3 km, DC motor 60 V", "5 km, stiff PI 3 rad/s")
         at = {k: v.replace(duration=60.0) for k, v in at.items() if k in keep}
-    return {k: v if isinstance(v, tuple) else (v, v.geometry) for k, v in at.items()}
+    return {k: v if isinstance(v, tuple) else (v, WaveString.from_geometry(v.geometry)) for k, v in at.items()}
 
 
 def today(log) -> tuple[np.ndarray, str]:
@@ -95,7 +97,7 @@ def row(name: str, scn, told) -> dict:
     log = simulate_string(scn)
     sim_s = time.perf_counter() - t0
     args = (log.t, log.bit_speed, log.stuck, log.surface_speed_measured)
-    est = estimate(WaveString.from_geometry(told), log.t, log.surface_speed_measured, log.drive_torque_measured)
+    est = estimate(told, log.t, log.surface_speed_measured, log.drive_torque_measured)
     bit_today, tob_today, variant = today(log)
     choice = choose_estimator(scn.geometry, rate=log.rate)
     return {

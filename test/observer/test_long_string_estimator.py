@@ -124,3 +124,16 @@ def test_choice_from_the_string():
     # against a long stick-slip period a 1 km string is lumped enough
     assert choose_estimator(rig_geometry(1000.0), period=30.0).kind == "lumped"
     assert "samples per travel time" in choose_estimator(rig_geometry(1000.0), rate=10.0).why
+
+
+def test_a_known_wall_friction_comes_off_the_torque_on_bit():
+    scn = string_preset("string-3km").replace(duration=50.0, elements=40, wall_friction=2.0)
+    log = simulate_string(scn)
+    errs = {}
+    for told in (0.0, 2.0):
+        ws = WaveString.from_geometry(scn.geometry, wall_friction=told)
+        est = estimate(ws, log.t, log.surface_speed_measured, log.drive_torque_measured)
+        m = np.isfinite(est.torque_on_bit) & (log.t > 5)
+        errs[told] = np.sqrt(np.mean((est.torque_on_bit[m] - log.tob[m]) ** 2)) / np.mean(log.tob[m])
+    assert errs[0.0] > 0.5  # f'·L = 6 kN·m against ~6.6 kN·m on the bit
+    assert errs[2.0] < 0.1

@@ -6,6 +6,11 @@ pipe's Z, τ, β) and from the log itself (the noise of the two signals, hence t
 fitted to a run. The torque at the top of the pipe is the drive torque less the drive's inertia and damping,
 T0 = Td − Jm·Ω̇0 − Cm·Ω0 (Td = K·i for the motor-current variant, the surface torque for the torque variant,
 both at the string), and the torque on bit is what reaches the collars less theirs, Tob = T(L) − Jc·Ω̇b − Cc·Ωb.
+
+A Coulomb friction of the pipe on the wall, if known (``wall_friction``, e.g. from the off-bottom torque), is taken
+off the torque on bit as the constant f'·Lp against the rotation: with every section of the pipe turning that is
+exact and leaves the bit speed alone (d and u change by ∓γτ, their sum not). Marching it as the local −sign(Ω)
+is ill-posed: where the pipe stops the up-going wave, marched against time, grows as exp(γ·τ/creep).
 """
 
 from __future__ import annotations
@@ -34,16 +39,19 @@ class WaveString:
     drive_damping: float
     bha_inertia: float
     bha_damping: float
+    wall_torque: float = 0.0  # N·m: a known Coulomb wall friction over the whole pipe, f'·Lp
 
     @staticmethod
-    def from_geometry(g: Geometry) -> WaveString:
+    def from_geometry(g: Geometry, wall_friction: float = 0.0) -> WaveString:
+        """From the geometry (the Appendix's formulas); ``wall_friction`` [N·m per m of pipe]: a Coulomb friction
+        along the pipe if known (the off-bottom rotating torque, less the drive's, over the pipe's length)."""
         polar = math.pi * (g.Rp**4 - g.rp**4) / 2.0
         c = math.sqrt(g.G / g.rho)
         z = polar * math.sqrt(g.G * g.rho)
         per_metre = 120.0 * g.eta * g.Rh**2 * g.Rp**2 / (g.Rh**2 - g.Rp**2)  # the Appendix's Cp / Lp
         jc = 0.5 * g.rho * math.pi * (g.Rc**4 - g.rc**4) * g.Lc
         cc = 120.0 * g.eta * g.Rh**2 * g.Rc**2 / (g.Rh**2 - g.Rc**2) * g.Lc
-        return WaveString(z, g.Lp / c, per_metre * c / (2.0 * z), g.Jm, g.Cm, jc, cc)
+        return WaveString(z, g.Lp / c, per_metre * c / (2.0 * z), g.Jm, g.Cm, jc, cc, wall_friction * g.Lp)
 
 
 @dataclass
@@ -86,12 +94,13 @@ def estimate(
     sn = tn = math.nan
     if width is None:
         width, sn, tn = smoothing_width(string, dt, speed, drive_torque)
+    wall = string.wall_torque
     w, dw = gaussian(width)
     om = convolve(speed, w)
     top_torque = convolve(drive_torque, w) - string.drive_inertia * convolve(speed, dw) / dt - string.drive_damping * om
     bit, bottom = march(t, om, top_torque, string.impedance, string.travel_time, string.beta)
     accel = convolve(bit, dw) / dt
-    tob = bottom - string.bha_inertia * accel - string.bha_damping * bit
+    tob = bottom - string.bha_inertia * accel - string.bha_damping * bit - wall * np.sign(np.nanmean(speed))
     return WaveEstimate(bit, tob, width, sn, tn, lag_of(string, width, dt))
 
 
