@@ -137,3 +137,40 @@ def test_a_known_wall_friction_comes_off_the_torque_on_bit():
         errs[told] = np.sqrt(np.mean((est.torque_on_bit[m] - log.tob[m]) ** 2)) / np.mean(log.tob[m])
     assert errs[0.0] > 0.5  # f'·L = 6 kN·m against ~6.6 kN·m on the bit
     assert errs[2.0] < 0.1
+
+
+@pytest.mark.parametrize("variant", ["torque", "current"])
+def test_wave_smoother_hook_replaces_the_lumped_bit_columns(variant):
+    """``make_wave_smoother`` around the analysis's RTS smoother, fed in chunks as the analyzer feeds it: every row
+    comes out once, in order, with the wave relation's bit speed where it exists (the lumped one within τ of the
+    start), and the lumped smoother's other columns untouched."""
+    from drillstring_observer.core.analysis.analyzer import make_smoother
+    from drillstring_observer.core.estimation import ObserverOptions, Variant, design_observer
+    from drillstring_observer.core.wave import make_wave_smoother
+    from drillstring_sim.core.params import from_geometry
+
+    scn = string_preset("string-3km-dc").replace(duration=40.0, elements=30)
+    log = simulate_string(scn)
+    params = from_geometry(scn.geometry)
+    design = design_observer(params, "kalman", "paper", Variant(variant))
+    names = design.system.state_names
+    inner = make_smoother("rts", design, params, ObserverOptions(sample_period=0.01))
+    sm, choice = make_wave_smoother(inner, scn.geometry, names, variant, params.K, 0.01)
+    assert choice.kind == "wave" and "τ" in choice.why
+    t_ns = np.round(log.t * 1e9).astype(np.int64)
+    if variant == "current":
+        u, y = log.command, np.column_stack([log.surface_speed_measured, log.current_measured])
+    else:
+        u, y = log.drive_torque_measured, log.surface_speed_measured[:, None]
+    zs = [sm.feed(t_ns[lo : lo + 1000], u[lo : lo + 1000], y[lo : lo + 1000]) for lo in range(0, t_ns.size, 1000)]
+    zs.append(sm.finish())
+    z = np.concatenate(zs)
+    assert z.shape[0] == t_ns.size
+    ws = WaveString.from_geometry(scn.geometry)
+    off = estimate(ws, log.t, log.surface_speed_measured, log.drive_torque_measured, width=sm.width)
+    ok = np.isfinite(off.bit_speed)
+    assert sm.lag >= ws.travel_time
+    assert np.allclose(z[ok, names.index("bit_speed")], off.bit_speed[ok], atol=1e-3)
+    m = ok & (log.t > 5)
+    assert np.sqrt(np.mean((z[m, names.index("bit_speed")] - log.bit_speed[m]) ** 2)) < 0.05 * np.mean(log.top_speed)
+    assert np.isfinite(z[:, names.index("bit_speed")]).all()

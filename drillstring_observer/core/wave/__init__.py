@@ -5,15 +5,18 @@ from __future__ import annotations
 
 from drillstring_observer.core.wave.choice import LUMPED_SHARE, EstimatorChoice, choose_estimator, first_period
 from drillstring_observer.core.wave.estimator import LiveWaveEstimator, WaveEstimate, WaveString, estimate, lag_of
+from drillstring_observer.core.wave.smoother import WaveSmoother, make_wave_smoother
 
 __all__ = [
     "LUMPED_SHARE",
     "EstimatorChoice",
     "LiveWaveEstimator",
     "WaveEstimate",
+    "WaveSmoother",
     "WaveString",
     "choose_estimator",
     "estimate",
     "first_period",
     "lag_of",
+    "make_wave_smoother",
 ]

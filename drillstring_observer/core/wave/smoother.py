@@ -1,0 +1,102 @@
+"""The hook for the whole-log analysis: a lumped smoother whose bit speed and torque on bit come from the wave relation.
+
+``WaveSmoother`` wraps any smoother fed like ``RtsSmoother`` (``feed(t_ns, u, y)`` → the rows now final, oldest
+first; ``finish()`` → the rest; ``last_reason``; ``filter``): the lumped smoother still runs (its other states,
+its skip reasons, the credibility check and the counters stay what they were), and the rows it hands out are held
+until the wave relation's estimate for them is final too (``lag`` s of later samples: τ plus the smoothing), then
+handed out with the ``bit_speed`` and ``torque_on_bit`` columns replaced where the wave estimate exists (not within
+τ of the log's start: there the lumped values stay). ``make_wave_smoother`` builds it when ``choose_estimator``
+says the string needs it, and returns the lumped smoother unchanged otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drillstring_observer.core.wave.choice import EstimatorChoice, choose_estimator
+from drillstring_observer.core.wave.estimator import WaveString, estimate, lag_of, smoothing_width
+from drillstring_sim.core.params import Geometry
+
+
+class WaveSmoother:
+    """``inner`` a smoother (module docstring) of a design with ``state_names``; ``variant`` "torque" (u is the
+    drive torque at the string) or "current" (y = (Ωt, i), the drive torque K·i with ``K`` [N·m/A]); ``dt`` the
+    nominal sample interval [s]."""
+
+    def __init__(self, string: WaveString, inner, state_names, variant: str, K: float, dt: float) -> None:
+        self.string, self.inner, self.variant, self.K, self.dt = string, inner, variant, float(K), float(dt)
+        self.filter = inner.filter
+        self.cols = (state_names.index("bit_speed"), state_names.index("torque_on_bit"))
+        self.width: float | None = None
+        self.t = np.zeros(0)  # inputs from the oldest one still needed [s]
+        self.speed = np.zeros(0)
+        self.torque = np.zeros(0)
+        self.rows: np.ndarray | None = None  # the inner smoother's rows not yet handed out
+        self.why = np.zeros(0, dtype=np.int8)
+        self.row_t = np.zeros(0)  # their times [s]
+        self.fed_t = np.zeros(0)  # times of the inputs the inner smoother has not handed rows for yet
+        self.last_reason: np.ndarray | None = None
+
+    @property
+    def lag(self) -> float:
+        """The delay [s] the wave estimate adds before a row is final (NaN before the first feed)."""
+        return lag_of(self.string, self.width, self.dt) if self.width is not None else math.nan
+
+    def _inputs(self, t_ns, u, y) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        y = np.asarray(y, dtype=float).reshape(len(t_ns), -1)
+        torque = self.K * y[:, 1] if self.variant == "current" else np.asarray(u, dtype=float).reshape(-1)
+        return np.asarray(t_ns, dtype=np.int64) * 1e-9, y[:, 0], torque
+
+    def _queue(self, z: np.ndarray) -> None:
+        k = z.shape[0]
+        reason = self.inner.last_reason
+        self.rows = z if self.rows is None else np.concatenate([self.rows, z])
+        self.why = np.concatenate([self.why, np.zeros(k, np.int8) if reason is None else reason])
+        self.row_t = np.concatenate([self.row_t, self.fed_t[:k]])
+        self.fed_t = self.fed_t[k:]
+
+    def feed(self, t_ns, u, y) -> np.ndarray:
+        t, speed, torque = self._inputs(t_ns, u, y)
+        self.t, self.speed, self.torque = (
+            np.concatenate(p) for p in ((self.t, t), (self.speed, speed), (self.torque, torque))
+        )
+        if self.width is None:
+            self.width = smoothing_width(self.string, self.dt, self.speed, self.torque)[0]
+        self.fed_t = np.concatenate([self.fed_t, t])
+        self._queue(self.inner.feed(t_ns, u, y))
+        return self._hand_out(self.t[-1] - self.lag - 2 * self.dt if self.t.size else -math.inf)
+
+    def finish(self) -> np.ndarray:
+        self._queue(self.inner.finish())
+        return self._hand_out(math.inf)
+
+    def _hand_out(self, until: float) -> np.ndarray:
+        """The held rows up to time ``until``, their wave columns filled in; the inputs still needed kept."""
+        k = int(np.searchsorted(self.row_t, until, side="right"))
+        z, self.rows = self.rows[:k].copy(), self.rows[k:]
+        self.last_reason, self.why = self.why[:k], self.why[k:]
+        times, self.row_t = self.row_t[:k], self.row_t[k:]
+        if k and self.t.size > 2:
+            est = estimate(self.string, self.t, self.speed, self.torque, self.width)
+            idx = np.clip(np.searchsorted(self.t, times), 0, self.t.size - 1)
+            for col, values in zip(self.cols, (est.bit_speed, est.torque_on_bit), strict=True):
+                v = values[idx]
+                z[:, col] = np.where(np.isfinite(v), v, z[:, col])
+        if self.t.size:
+            pending = self.row_t if self.row_t.size else (self.fed_t if self.fed_t.size else self.t[-1:])
+            keep = self.t >= pending[0] - 3 * self.lag
+            self.t, self.speed, self.torque = self.t[keep], self.speed[keep], self.torque[keep]
+        return z
+
+
+def make_wave_smoother(
+    inner, geometry: Geometry | None, state_names, variant: str, K: float, dt: float, wall_friction: float = 0.0
+) -> tuple[object, EstimatorChoice]:
+    """(the smoother to use, the choice): ``WaveSmoother`` around ``inner`` when ``choose_estimator`` says "wave"
+    for this geometry at the rate 1/dt, else ``inner`` itself. ``choice.why`` is for the summary and the report."""
+    choice = choose_estimator(geometry, None, 1.0 / dt)
+    if choice.kind != "wave":
+        return inner, choice
+    return WaveSmoother(WaveString.from_geometry(geometry, wall_friction), inner, state_names, variant, K, dt), choice
