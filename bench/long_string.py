@@ -65,6 +65,12 @@ def cases(quick: bool) -> dict:
     at["3 km, estimator told Jm -20 %"] = (base, WaveString.from_geometry(dataclasses.replace(g3, Jm=0.8 * g3.Jm)))
     walled = at["3 km, stiff PI, 80 elements, wall friction 2 N·m/m"]
     at["the same, estimator told the wall friction"] = (walled, WaveString.from_geometry(g3, wall_friction=2.0))
+    tp = string_preset("string-tapered")
+    at['2.5 km tapered (5⅞" pipe, heavy-weight, 8" collars), Stribeck bit, 40 rpm'] = (
+        tp,
+        WaveString.from_geometry(tp.geometry, sections=tp.sections),
+    )
+    at["the same, estimator not told the heavy-weight pipe"] = (tp, WaveString.from_geometry(tp.geometry))
     if quick:
         keep = ("1 km, stiff PI 2 rad/s", "3 km, DC motor 60 V", "5 km, stiff PI 3 rad/s")
         at = {k: v.replace(duration=60.0) for k, v in at.items() if k in keep}

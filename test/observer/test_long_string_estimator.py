@@ -174,3 +174,18 @@ def test_wave_smoother_hook_replaces_the_lumped_bit_columns(variant):
     m = ok & (log.t > 5)
     assert np.sqrt(np.mean((z[m, names.index("bit_speed")] - log.bit_speed[m]) ** 2)) < 0.05 * np.mean(log.top_speed)
     assert np.isfinite(z[:, names.index("bit_speed")]).all()
+
+
+def test_tapered_string_marched_section_by_section():
+    """The heavy-weight pipe told: within target; not told (the drill pipe taken to the collars): worse."""
+    scn = string_preset("string-tapered").replace(duration=60.0)
+    log = simulate_string(scn)
+    out = {}
+    for told in ((), scn.sections):
+        ws = WaveString.from_geometry(scn.geometry, sections=told)
+        est = estimate(ws, log.t, log.surface_speed_measured, log.drive_torque_measured)
+        out[len(told)] = scores(log.t, log.bit_speed, log.stuck, log.surface_speed_measured, est.bit_speed)
+        assert est.lag >= ws.total_travel_time
+    s = out[1]
+    assert s["rms_pct"] <= 5.0 and s["recall"] >= 0.95 and s["false_share"] <= 0.05 and s["ssi_err_pct"] <= 10.0, s
+    assert out[0]["rms_pct"] > 2 * s["rms_pct"]

@@ -134,3 +134,23 @@ def test_mixed_mode_preset_stops_twice_a_cycle():
     first = 2 * np.pi / scn.model().natural_frequencies(1)[0]
     assert gaps.size >= 4
     assert gaps.min() < 0.6 * first < gaps.max()
+
+
+def test_sections_below_the_pipe():
+    """Heavy-weight pipe between the drill pipe and the collars: its inertia is in the string, its stiffness in
+    series; none given, the arrays are the uniform string's."""
+    from drillstring_sim.core.distributed import Section
+
+    g = rig_geometry(2000.0)
+    plain = build_string(g, 40)
+    same = build_string(g, 40, sections=())
+    assert np.array_equal(plain.J, same.J) and np.array_equal(plain.k, same.k)
+    hw = Section(0.0635, 0.0381, 200.0)
+    tapered = build_string(g, 40, sections=(hw,))
+    extra = g.rho * np.pi * (hw.R**4 - hw.r**4) / 2 * hw.L
+    assert tapered.J.sum() == pytest.approx(plain.J.sum() + extra)
+    assert tapered.elements == 44
+    # the added inertia lowers the first mode
+    assert tapered.natural_frequencies(1)[0] < plain.natural_frequencies(1)[0]
+    log = simulate_string(string_preset("string-tapered").replace(duration=30.0))
+    assert log.stuck[log.t > 10].any() and log.energy["work_in"] > 0

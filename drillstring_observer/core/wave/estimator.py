@@ -1,5 +1,6 @@
 """The bit's speed and torque from the top's speed and torque through the wave relation (``relation``), offline
-over a whole log and live as a fixed-lag output.
+over a whole log and live as a fixed-lag output; a tapered string (heavy-weight pipe between the drill pipe and the
+collars) is marched section by section.
 
 Every constant comes from the string's geometry (``WaveString.from_geometry``: the Appendix's formulas and the
 pipe's Z, τ, β) and from the log itself (the noise of the two signals, hence the smoothing width): nothing is
@@ -40,18 +41,33 @@ class WaveString:
     bha_inertia: float
     bha_damping: float
     wall_torque: float = 0.0  # N·m: a known Coulomb wall friction over the whole pipe, f'·Lp
+    below: tuple[tuple[float, float, float], ...] = ()  # (Z, τ, β) of sections below the drill pipe, top down
+
+    @property
+    def total_travel_time(self) -> float:
+        """τ from the top to the collars, through every section [s]."""
+        return self.travel_time + sum(tau for _, tau, _ in self.below)
 
     @staticmethod
-    def from_geometry(g: Geometry, wall_friction: float = 0.0) -> WaveString:
+    def from_geometry(g: Geometry, wall_friction: float = 0.0, sections=()) -> WaveString:
         """From the geometry (the Appendix's formulas); ``wall_friction`` [N·m per m of pipe]: a Coulomb friction
-        along the pipe if known (the off-bottom rotating torque, less the drive's, over the pipe's length)."""
-        polar = math.pi * (g.Rp**4 - g.rp**4) / 2.0
-        c = math.sqrt(g.G / g.rho)
-        z = polar * math.sqrt(g.G * g.rho)
-        per_metre = 120.0 * g.eta * g.Rh**2 * g.Rp**2 / (g.Rh**2 - g.Rp**2)  # the Appendix's Cp / Lp
+        along the pipe if known (the off-bottom rotating torque, less the drive's, over the pipe's length);
+        ``sections``: tubulars between the pipe and the collars, top down, each with R, r, L [m] (``Section``)."""
+        below = tuple(segment(g, s.R, s.r, s.L) for s in sections)
+        length = g.Lp + sum(s.L for s in sections)
+        z, tau, beta = segment(g, g.Rp, g.rp, g.Lp)
         jc = 0.5 * g.rho * math.pi * (g.Rc**4 - g.rc**4) * g.Lc
         cc = 120.0 * g.eta * g.Rh**2 * g.Rc**2 / (g.Rh**2 - g.Rc**2) * g.Lc
-        return WaveString(z, g.Lp / c, per_metre * c / (2.0 * z), g.Jm, g.Cm, jc, cc, wall_friction * g.Lp)
+        return WaveString(z, tau, beta, g.Jm, g.Cm, jc, cc, wall_friction * length, below)
+
+
+def segment(g: Geometry, R: float, r: float, L: float) -> tuple[float, float, float]:
+    """(Z, τ, β) of a tubular of outer and inner radius R, r and length L [m] in ``g``'s hole, steel and mud."""
+    polar = math.pi * (R**4 - r**4) / 2.0
+    c = math.sqrt(g.G / g.rho)
+    z = polar * math.sqrt(g.G * g.rho)
+    per_metre = 120.0 * g.eta * g.Rh**2 * R**2 / (g.Rh**2 - R**2)  # the Appendix's Cp / Lp
+    return z, L / c, per_metre * c / (2.0 * z)
 
 
 @dataclass
@@ -79,7 +95,7 @@ def smoothing_width(string: WaveString, dt: float, speed: np.ndarray, torque: np
 def lag_of(string: WaveString, width: float, dt: float) -> float:
     """The delay [s] of an exact estimate: τ plus the two kernels' half-lengths (the top's torque, Tob's Ω̇b)."""
     half = max(1, int(math.ceil(4.0 * width)))
-    return string.travel_time + 2 * half * dt
+    return string.total_travel_time + 2 * half * dt
 
 
 def estimate(
@@ -99,6 +115,8 @@ def estimate(
     om = convolve(speed, w)
     top_torque = convolve(drive_torque, w) - string.drive_inertia * convolve(speed, dw) / dt - string.drive_damping * om
     bit, bottom = march(t, om, top_torque, string.impedance, string.travel_time, string.beta)
+    for z, tau, beta in string.below:  # Ω and T are continuous at a joint: the next section starts from them
+        bit, bottom = march(t, bit, bottom, z, tau, beta)
     accel = convolve(bit, dw) / dt
     tob = bottom - string.bha_inertia * accel - string.bha_damping * bit - wall * np.sign(np.nanmean(speed))
     return WaveEstimate(bit, tob, width, sn, tn, lag_of(string, width, dt))

@@ -9,7 +9,9 @@ Measured with 40 elements over 120 s (the first mode with a held top in brackets
 * ``string-3km-dc``: the paper's DC motor at 60 V on the 3 km string: every ~13.6 s, stuck ~68 %;
 * ``string-3km-soft``: the impedance-matched PI at 2 rad/s: no stick-slip after the start (the soft drive cures it);
 * ``string-3km-mixed``: 60 m of collars, thin mud, Stribeck bit, stiff PI at 4 rad/s (5.4 s; second mode 1.6 s):
-  two stops a cycle, 2.6 s and 4.2 s apart.
+  two stops a cycle, 2.6 s and 4.2 s apart;
+* ``string-tapered``: 2200 m of 5⅞" pipe, 150 m of heavy-weight pipe, 150 m of 8" collars (4.3 s; second mode
+  1.25 s), Stribeck bit, stiff PI at 40 rpm: stops 4.8-5 s apart with one 2-3 s later in every few cycles.
 
 Not reproduced: stick-slip wholly in a higher mode (the bit stopping once per second-mode period); a soft drive
 with the paper's law or a Stribeck bit cured the stick-slip or gave a slow drive mode instead, in every set-up
@@ -20,9 +22,11 @@ Stick-slip periods are longer than the held-top first mode: the bit's stuck phas
 
 from __future__ import annotations
 
+import math
+
 from drillstring_sim.core.distributed.drive import DcMotor, soft_control, stiff_control
 from drillstring_sim.core.distributed.run import StringScenario
-from drillstring_sim.core.distributed.string import build_string
+from drillstring_sim.core.distributed.string import Section, build_string
 from drillstring_sim.core.params import Geometry
 from drillstring_sim.core.scenarios import SensorNoise
 from drillstring_sim.errors import ParameterError
@@ -58,7 +62,24 @@ def string_presets() -> dict[str, StringScenario]:
         ),
         "string-3km-soft": _pi(3000.0, 2.0, soft=True, name="string-3km-soft"),
         "string-3km-mixed": mixed_mode(),
+        "string-tapered": tapered(),
     }
+
+
+TAPER = (Section(0.0746, 0.0508, 150.0),)  # 150 m of 5⅞" heavy-weight pipe (4" bore)
+
+
+def tapered() -> StringScenario:
+    """A string like the issue's third-party one: 2200 m of 5⅞" drill pipe, 150 m of 5⅞" heavy-weight pipe, 150 m
+    of 8" collars in a 12¼" hole (modes 4.3 s and 1.25 s with a held top), WOB 30 t, Stribeck bit (4 rad/s),
+    stiff PI at 40 rpm."""
+    g = Geometry(
+        Rp=0.0746, rp=0.0641, Lp=2200.0, Rc=0.1016, rc=0.0357, Lc=150.0, Rh=0.1556, eta=0.02, Jm=500.0, Cm=10.0
+    )
+    drive = stiff_control(build_string(g, 40, sections=TAPER), ((0.0, 40 * 2 * math.pi / 60),))
+    return StringScenario(
+        "string-tapered", g, drive, weight_on_bit=((0.0, 30000.0),), stribeck=4.0, sections=TAPER, noise=BENCH_NOISE
+    )
 
 
 def mixed_mode() -> StringScenario:

@@ -109,29 +109,57 @@ def mud_damping(g: Geometry, radius: float, length: float) -> float:
     return 120.0 * g.eta * g.Rh**2 * radius**2 / (g.Rh**2 - radius**2) * length
 
 
-def build_string(geometry: Geometry, elements: int = 40, wall_friction: float = 0.0) -> StringModel:
-    """The n-element lumped string of ``geometry`` (module docstring); ``wall_friction`` in N·m per m of pipe."""
+@dataclass(frozen=True)
+class Section:
+    """A length of tubular between the drill pipe and the collars (heavy-weight pipe, a tapered string): outer and
+    inner radius R, r [m] and length L [m], of the geometry's steel and in its hole."""
+
+    R: float
+    r: float
+    L: float
+
+    def __post_init__(self) -> None:
+        if not (0 <= self.r < self.R and self.L > 0):
+            raise ParameterError(f"a section needs 0 <= r < R and L > 0, got {self!r}")
+
+
+def build_string(
+    geometry: Geometry, elements: int = 40, wall_friction: float = 0.0, sections: tuple[Section, ...] = ()
+) -> StringModel:
+    """The n-element lumped string of ``geometry`` (module docstring); ``wall_friction`` in N·m per m of pipe;
+    ``sections`` below the drill pipe, top down, each in elements of about the pipe's travel time per element
+    (at least 2)."""
     if not (isinstance(elements, int) and elements >= 1):
         raise ParameterError(f"elements must be an integer >= 1, got {elements!r}")
     if not (math.isfinite(wall_friction) and wall_friction >= 0):
         raise ParameterError(f"wall_friction must be >= 0 N·m/m, got {wall_friction!r}")
     g = geometry
-    n = elements
-    dx = g.Lp / n
-    je = pipe_inertia(g) / n
-    ke = g.G * pipe_polar(g) / dx
-    ce = mud_damping(g, g.Rp, g.Lp) / n
-    J = np.full(n + 1, je)
-    J[0] = J[-1] = 0.5 * je
-    c = np.full(n + 1, ce)
-    c[0] = c[-1] = 0.5 * ce
+    pieces = [(g.Rp, g.rp, g.Lp, elements)]
+    for sec in sections:
+        if g.Rh <= sec.R:
+            raise ParameterError(f"a section's outer radius must be below the hole's, got {sec.R!r}")
+        pieces.append((sec.R, sec.r, sec.L, max(2, round(elements * sec.L / g.Lp))))
+    J, k, c, f = [np.zeros(1)], [], [np.zeros(1)], [np.zeros(1)]
+    for R, r, L, n in pieces:
+        polar, dx = math.pi * (R**4 - r**4) / 2.0, L / n
+        je, ce = g.rho * polar * dx, mud_damping(g, R, L) / n
+        J[-1][-1] += 0.5 * je
+        c[-1][-1] += 0.5 * ce
+        f[-1][-1] += 0.5 * wall_friction * dx
+        J.append(np.full(n, je))
+        c.append(np.full(n, ce))
+        f.append(np.full(n, wall_friction * dx))
+        J[-1][-1] = 0.5 * je
+        c[-1][-1] = 0.5 * ce
+        f[-1][-1] = 0.5 * wall_friction * dx
+        k.append(np.full(n, g.G * polar / dx))
+    J, c, f, k = (np.concatenate(a) for a in (J, c, f, k))
     J[0] += g.Jm
     c[0] += g.Cm
     J[-1] += collar_inertia(g)
     c[-1] += mud_damping(g, g.Rc, g.Lc)
-    f = np.zeros(n + 1)
-    f[1:-1] = wall_friction * dx
-    return StringModel(g, J, np.full(n, ke), c, f)
+    f[0] = f[-1] = 0.0
+    return StringModel(g, J, k, c, f)
 
 
 def analytic_frequencies(geometry: Geometry, count: int = 3) -> np.ndarray:
