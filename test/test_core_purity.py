@@ -115,6 +115,7 @@ SUBPACKAGE_DEPS = {
         "advice": set(),
         "analysis": {"estimation", "smoothing", "detection"},
         "live": {"estimation", "smoothing", "detection"},
+        "wave": {"detection"},
     },
     "drillstring_observer.io": {
         "logs": {"units"},

@@ -30,9 +30,7 @@ class WaveSmoother:
         self.filter = inner.filter
         self.cols = (state_names.index("bit_speed"), state_names.index("torque_on_bit"))
         self.width: float | None = None
-        self.t = np.zeros(0)  # inputs from the oldest one still needed [s]
-        self.speed = np.zeros(0)
-        self.torque = np.zeros(0)
+        self.inputs = np.zeros((3, 0))  # (time s, surface speed, drive torque) from the oldest one still needed
         self.rows: np.ndarray | None = None  # the inner smoother's rows not yet handed out
         self.why = np.zeros(0, dtype=np.int8)
         self.row_t = np.zeros(0)  # their times [s]
@@ -59,14 +57,12 @@ class WaveSmoother:
 
     def feed(self, t_ns, u, y) -> np.ndarray:
         t, speed, torque = self._inputs(t_ns, u, y)
-        self.t, self.speed, self.torque = (
-            np.concatenate(p) for p in ((self.t, t), (self.speed, speed), (self.torque, torque))
-        )
+        self.inputs = np.concatenate([self.inputs, np.vstack([t, speed, torque])], axis=1)
         if self.width is None:
-            self.width = smoothing_width(self.string, self.dt, self.speed, self.torque)[0]
+            self.width = smoothing_width(self.string, self.dt, self.inputs[1], self.inputs[2])[0]
         self.fed_t = np.concatenate([self.fed_t, t])
         self._queue(self.inner.feed(t_ns, u, y))
-        return self._hand_out(self.t[-1] - self.lag - 2 * self.dt if self.t.size else -math.inf)
+        return self._hand_out(self.inputs[0, -1] - self.lag - 2 * self.dt if self.inputs.shape[1] else -math.inf)
 
     def finish(self) -> np.ndarray:
         self._queue(self.inner.finish())
@@ -78,16 +74,16 @@ class WaveSmoother:
         z, self.rows = self.rows[:k].copy(), self.rows[k:]
         self.last_reason, self.why = self.why[:k], self.why[k:]
         times, self.row_t = self.row_t[:k], self.row_t[k:]
-        if k and self.t.size > 2:
-            est = estimate(self.string, self.t, self.speed, self.torque, self.width)
-            idx = np.clip(np.searchsorted(self.t, times), 0, self.t.size - 1)
+        t = self.inputs[0]
+        if k and t.size > 2:
+            est = estimate(self.string, t, self.inputs[1], self.inputs[2], self.width)
+            idx = np.clip(np.searchsorted(t, times), 0, t.size - 1)
             for col, values in zip(self.cols, (est.bit_speed, est.torque_on_bit), strict=True):
                 v = values[idx]
                 z[:, col] = np.where(np.isfinite(v), v, z[:, col])
-        if self.t.size:
-            pending = self.row_t if self.row_t.size else (self.fed_t if self.fed_t.size else self.t[-1:])
-            keep = self.t >= pending[0] - 3 * self.lag
-            self.t, self.speed, self.torque = self.t[keep], self.speed[keep], self.torque[keep]
+        if t.size:
+            pending = self.row_t if self.row_t.size else (self.fed_t if self.fed_t.size else t[-1:])
+            self.inputs = self.inputs[:, t >= pending[0] - 3 * self.lag]
         return z
 
 

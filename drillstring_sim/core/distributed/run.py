@@ -118,9 +118,9 @@ def simulate_string(scn: StringScenario, rate: float = 100.0, step: float | None
         _record(st, out, j, wob, command)
     speed_m, current_m = add_noise(scn.noise, noise_streams(scn.seed), out["top_speed"], out["current"])
     energy = {
-        "work_in": st.work_in,
-        "viscous": st.viscous,
-        "friction": st.friction,
+        "work_in": st.flows.work_in,
+        "viscous": st.flows.viscous,
+        "friction": st.flows.friction,
         "stored": st.energy() - e0,
         "step": h,
     }

@@ -25,6 +25,7 @@ Stable for h below the travel time of one element Δx/c (the chain's highest fre
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -40,11 +41,20 @@ def max_step(model: StringModel, limit: float = 1e-3) -> float:
     return min(limit, 0.5 * (g.Lp / model.elements) / math.sqrt(g.G / g.rho))
 
 
+@dataclass
+class EnergyFlows:
+    """Energy since the start [J]: the drive's work on the string, and what the viscous damping and the friction
+    (bit and wall) took."""
+
+    work_in: float = 0.0
+    viscous: float = 0.0
+    friction: float = 0.0
+
+
 class StringStepper:
     """The string's state and one step of it. ``theta``, ``omega`` (n+1,) node angles [rad] and speeds
     [rad/s], ``current`` [A] (DC motor), ``integral`` [rad] (PI), ``stuck`` the bit's state; after a step
-    ``drive_torque`` [N·m] (at the string), ``tob`` [N·m] and the energy flows of the step [J] in
-    ``work_in``, ``viscous``, ``friction`` (accumulated since the start)."""
+    ``drive_torque`` [N·m] (at the string), ``tob`` [N·m]; ``flows`` the ``EnergyFlows`` since the start."""
 
     def __init__(
         self,
@@ -59,13 +69,11 @@ class StringStepper:
         n = model.elements
         self.theta = np.zeros(n + 1)
         self.omega = np.zeros(n + 1)
-        self.force = np.zeros(n + 1)
         self.current = self.integral = 0.0
         self.stuck = True
         self.drive_torque = self.tob = 0.0
-        self.work_in = self.viscous = self.friction = 0.0
+        self.flows = EnergyFlows()
         self._a = model.J + self.h * model.c
-        self._imp = self.h * model.f
 
     def spring_torques(self) -> np.ndarray:
         """The torque carried down each element k·(θj − θj+1) [N·m], (n,)."""
@@ -75,18 +83,19 @@ class StringStepper:
         """One step with the drive's command (volts, or the speed setpoint in rad/s) and the WOB [kg]."""
         m, h = self.model, self.h
         ts = self.spring_torques()
-        F = self.force
+        F = np.empty(ts.size + 1)
         F[0] = -ts[0]
         F[1:-1] = ts[:-1] - ts[1:]
         F[-1] = ts[-1]
         p = m.J * self.omega + h * F
-        imp = self._imp
+        imp = h * m.f
         w = np.where(np.abs(p) <= imp, 0.0, (p - imp * np.sign(p)) / self._a)
         w[0] = self._top(float(p[0]), command)
         w[-1] = self._bit(float(p[-1]), float(F[-1]), wob_kg)
-        self.work_in += h * self.drive_torque * w[0]
-        self.viscous += h * float(np.dot(m.c, w * w))
-        self.friction += float(np.dot(p[1:-1] - self._a[1:-1] * w[1:-1], w[1:-1])) + h * self.tob * w[-1]
+        e = self.flows
+        e.work_in += h * self.drive_torque * w[0]
+        e.viscous += h * float(np.dot(m.c, w * w))
+        e.friction += float(np.dot(p[1:-1] - self._a[1:-1] * w[1:-1], w[1:-1])) + h * self.tob * w[-1]
         self.omega = w
         self.theta += h * w
 
