@@ -108,9 +108,9 @@ def row(name: str, scn, told) -> dict:
     choice = choose_estimator(scn.geometry, rate=log.rate)
     return {
         "case": name,
-        "tau": scn.geometry.Lp / np.sqrt(scn.geometry.G / scn.geometry.rho),
+        "tau": WaveString.from_geometry(scn.geometry, sections=scn.sections).total_travel_time,
         "choice": choice.kind,
-        "variant": variant,
+        "variant": getattr(variant, "value", variant),
         "lag": est.lag,
         "sim_s": sim_s,
         "wave": {**scores(*args, est.bit_speed), "tob_pct": tob_pct(log, est.torque_on_bit)},
