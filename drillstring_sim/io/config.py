@@ -93,6 +93,25 @@ def load_params(path: str | os.PathLike | None) -> DrillStringParams:
     return params_from_mapping(str(path), data)
 
 
+def load_geometry(path: str | os.PathLike | None) -> Geometry | None:
+    """The ``geometry:`` block of a parameters file (what the wave relation needs: the pipe's Z and τ), None when
+    the file gives the lumped fields only or there is no file. Validated as ``load_params`` validates it."""
+    if path is None or path == "":
+        return None
+    data = load_yaml(path)
+    if data is None:
+        return None
+    data = mapping(str(path), data)
+    if set(data) == {"parameters"}:
+        data = data["parameters"]
+    if "geometry" not in data:
+        return None
+    try:
+        return _geometry(f"{path}: geometry", data["geometry"])
+    except ParameterError as err:
+        raise ConfigError(f"{path}: {err}") from None
+
+
 NOISE_SPEC = (
     Key("surface_speed", number, "rad/s", "white-noise std of the measured surface speed"),
     Key("motor_current", number, "A", "white-noise std of the measured motor current"),

@@ -154,3 +154,16 @@ def test_sections_below_the_pipe():
     assert tapered.natural_frequencies(1)[0] < plain.natural_frequencies(1)[0]
     log = simulate_string(string_preset("string-tapered").replace(duration=30.0))
     assert log.stuck[log.t > 10].any() and log.energy["work_in"] > 0
+
+
+def test_load_geometry_from_a_params_file(tmp_path):
+    """The analysis needs the geometry itself (not only the lumped fields it gives) to choose the wave relation."""
+    from pathlib import Path
+
+    from drillstring_sim.io.config import load_geometry
+
+    root = Path(__file__).resolve().parents[2]
+    g = load_geometry(root / "config" / "rig_geometry.yaml")
+    assert g.Lp == 1000.0 and g.Jm == 500.0
+    assert load_geometry(root / "config" / "deep_well.yaml") is None
+    assert load_geometry(None) is None
