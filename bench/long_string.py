@@ -64,7 +64,7 @@ def cases(quick: bool) -> dict:
     at["3 km, estimator told Lp +5 %"] = (base, WaveString.from_geometry(dataclasses.replace(g3, Lp=1.05 * g3.Lp)))
     at["3 km, estimator told Jm -20 %"] = (base, WaveString.from_geometry(dataclasses.replace(g3, Jm=0.8 * g3.Jm)))
     walled = at["3 km, stiff PI, 80 elements, wall friction 2 N·m/m"]
-    at["the same, estimator told the wall friction"] = (walled, WaveString.from_geometry(g3, wall_friction=2.0))
+    at["3 km, wall friction 2 N·m/m, estimator told it"] = (walled, WaveString.from_geometry(g3, wall_friction=2.0))
     tp = string_preset("string-tapered")
     at['2.5 km tapered (5⅞" pipe, heavy-weight, 8" collars), Stribeck bit, 40 rpm'] = (
         tp,

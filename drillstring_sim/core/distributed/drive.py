@@ -10,7 +10,8 @@ systems, Kyllingstad & Nessjøen):
 * ``stiff_control``: kp = 20·Z, ki = kp·ω1 (ω1 the string's lowest natural frequency with a held top): the
   top is nearly a speed source and reflects torsional waves almost wholly (reflection (kp−Z)/(kp+Z) ≈ 0.9);
 * ``soft_control``: kp = Z (the pipe's impedance: a wave reaching the top is absorbed, not reflected) and
-  ki = Jm·ω1², which puts the drive's own resonance (inertia Jm on the integral "spring") at ω1.
+  ki = J0·ω1² (J0 the top node's inertia, Jm and half an element), which puts the drive's own resonance (J0 on the
+  integral "spring") at ω1.
 """
 
 from __future__ import annotations
