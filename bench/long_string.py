@@ -15,7 +15,7 @@ Figures (drillstring_observer.core.wave.scores): bit-speed RMS error after 5 s i
 the detector on the true bit speed, the mean classified-window SSI's error (≤ 10 %), and the torque-on-bit RMS
 error in % of the mean torque on bit. The last rows give the wave estimator a geometry that is off, or tell it
 the wall friction (from the off-bottom torque, ``WaveString.from_geometry(..., wall_friction=)``). ``--quick``: 3 cases, 60 s.
-``--output FILE``: the markdown table there too.
+``--output FILE``: the markdown table there too; ``--rate R``: logs at R Hz; ``--cases "a;b"``: only the cases whose name holds a or b.
 """
 
 from __future__ import annotations
@@ -98,9 +98,9 @@ def tob_pct(log, tob: np.ndarray) -> float:
     return 100.0 * float(np.sqrt(np.mean((tob[m] - log.tob[m]) ** 2)) / np.mean(log.tob[m]))
 
 
-def row(name: str, scn, told) -> dict:
+def row(name: str, scn, told, rate: float = 100.0) -> dict:
     t0 = time.perf_counter()
-    log = simulate_string(scn)
+    log = simulate_string(scn, rate=rate)
     sim_s = time.perf_counter() - t0
     args = (log.t, log.bit_speed, log.stuck, log.surface_speed_measured)
     est = estimate(told, log.t, log.surface_speed_measured, log.drive_torque_measured)
@@ -141,11 +141,16 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--output", type=Path)
+    ap.add_argument("--rate", type=float, default=100.0, help="sample rate of the logs [Hz]")
+    ap.add_argument("--cases", default="", help="only the cases whose name contains one of these, separated by ;")
     a = ap.parse_args(argv)
     lines = [HEADER]
     print(HEADER, flush=True)
+    wanted = [w for w in a.cases.split(";") if w]
     for name, (scn, told) in cases(a.quick).items():
-        line = fmt(row(name, scn, told))
+        if wanted and not any(w in name for w in wanted):
+            continue
+        line = fmt(row(name, scn, told, a.rate))
         lines.append(line)
         print(line, flush=True)
     if a.output:

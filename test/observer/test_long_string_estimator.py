@@ -123,7 +123,8 @@ def test_choice_from_the_string():
     assert c.travel_time / c.period > LUMPED_SHARE
     # against a long stick-slip period a 1 km string is lumped enough
     assert choose_estimator(rig_geometry(1000.0), period=30.0).kind == "lumped"
-    assert "samples per travel time" in choose_estimator(rig_geometry(1000.0), rate=10.0).why
+    assert "samples per travel time" in choose_estimator(rig_geometry(1000.0), rate=5.0).why
+    assert "samples per travel time" not in choose_estimator(rig_geometry(1000.0), rate=10.0).why
 
 
 def test_a_known_wall_friction_comes_off_the_torque_on_bit():

@@ -9,8 +9,9 @@ credibility check) need no lag. Beyond it the wave relation is used; it needs th
 geometry (Z, τ): without one, the lumped model is all there is, and the choice says so. Live, the wave
 estimate is a fixed-lag output, its lag τ plus the smoothing's half-widths (``lag_of``), stated.
 
-Honest limits: a log sampled at less than 4 samples per travel time cannot place a wave front (τ < 4/rate is
-fine only because then the lumped model holds); modes above the smoothing's cut-off are not resolved.
+Honest limits: with fewer than 2 samples per travel time the fronts are placed by interpolation between samples
+(measured: 1 and 3 km strings hold their figures at 10 Hz, a tapered 2.5 km string falls to 11 % at 10 Hz, its
+150 m of heavy-weight pipe a twentieth of a sample); modes above the smoothing's cut-off are not resolved.
 """
 
 from __future__ import annotations
@@ -57,6 +58,6 @@ def choose_estimator(geometry: Geometry | None, period: float | None = None, rat
     if share <= LUMPED_SHARE:
         return EstimatorChoice("lumped", tau, judged, 0.0, f"τ {tau:.3g} s is {share:.1%} of the period {judged:.3g} s")
     why = f"τ {tau:.3g} s is {share:.1%} of the period {judged:.3g} s (> {LUMPED_SHARE:.0%})"
-    if rate is not None and rate * tau < 4:
-        why += f"; only {rate * tau:.1f} samples per travel time: wave fronts not placed"
+    if rate is not None and rate * tau < 2:
+        why += f"; only {rate * tau:.1f} samples per travel time: wave fronts placed by interpolation"
     return EstimatorChoice("wave", tau, judged, tau, why)

@@ -20,12 +20,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import brentq
 
 from drillstring_observer.core.wave.relation import choose_width, convolve, gaussian, march, noise_level
 from drillstring_sim.core.params import Geometry
 
 NOISE_TARGET = 0.02  # the bit-speed noise the smoothing is chosen for, as a share of the mean surface speed
 MIN_TARGET = 0.02  # rad/s: the same, floor (a string at rest)
+MAX_BLUR = 0.02  # the widest smoothing kernel (its standard deviation), as a share of the first natural period
 
 
 @dataclass(frozen=True)
@@ -47,6 +49,15 @@ class WaveString:
     def total_travel_time(self) -> float:
         """τ from the top to the collars, through every section [s]."""
         return self.travel_time + sum(tau for _, tau, _ in self.below)
+
+    @property
+    def first_period(self) -> float:
+        """The string's first natural period with a held top [s]: x·tan x = Jpipe/Jc, x = ω·τ (the sections' inertia
+        Z·τ added to the pipe's, as if uniform)."""
+        pipe = self.impedance * self.travel_time + sum(z * tau for z, tau, _ in self.below)
+        ratio = pipe / self.bha_inertia
+        x = brentq(lambda v: v * math.tan(v) - ratio, 1e-12, math.pi / 2 - 1e-12)
+        return 2.0 * math.pi * self.total_travel_time / x
 
     @staticmethod
     def from_geometry(g: Geometry, wall_friction: float = 0.0, sections=()) -> WaveString:
@@ -85,11 +96,14 @@ class WaveEstimate:
 
 def smoothing_width(string: WaveString, dt: float, speed: np.ndarray, torque: np.ndarray) -> tuple[float, float, float]:
     """(kernel width in samples, speed noise rad/s, torque noise N·m) for a log: the narrowest Gaussian that holds
-    the bit-speed noise to ``NOISE_TARGET`` of the mean surface speed."""
+    the bit-speed noise to ``NOISE_TARGET`` of the mean surface speed, and never wider than ``MAX_BLUR`` of the
+    string's first period (the noise is read from second differences, which a drive's own fast mode near the
+    Nyquist rate inflates: at 10 Hz the DC motor's 3 Hz electromechanical mode reads as noise)."""
     sn, tn = noise_level(speed), noise_level(torque)
     mean = float(np.nanmean(np.abs(speed))) if np.isfinite(speed).any() else 0.0
     target = max(NOISE_TARGET * mean, MIN_TARGET)
-    return choose_width(target, sn, tn, string.drive_inertia, string.impedance, dt), sn, tn
+    widest = max(1.0, MAX_BLUR * string.first_period / dt)
+    return min(widest, choose_width(target, sn, tn, string.drive_inertia, string.impedance, dt)), sn, tn
 
 
 def lag_of(string: WaveString, width: float, dt: float) -> float:
