@@ -14,8 +14,9 @@ Figures (drillstring_observer.core.wave.scores): bit-speed RMS error after 5 s i
 (target ≤ 10), stick-phase recall (≥ 0.95) and false share (≤ 0.05) of the detector run on the estimate against
 the detector on the true bit speed, the mean classified-window SSI's error (≤ 10 %), and the torque-on-bit RMS
 error in % of the mean torque on bit. The last rows give the wave estimator a geometry that is off, or tell it
-the wall friction (from the off-bottom torque, ``WaveString.from_geometry(..., wall_friction=)``). ``--quick``: 3 cases, 60 s.
-``--output FILE``: the markdown table there too; ``--rate R``: logs at R Hz; ``--cases "a;b"``: only the cases whose name holds a or b.
+the wall friction (from the off-bottom torque, ``WaveString.from_geometry(..., wall_friction=)``).
+``--quick``: 3 cases, 60 s. ``--output FILE``: the markdown table there too; ``--rate R``: logs at R Hz;
+``--cases "a;b"``: only the cases whose name holds a or b.
 """
 
 from __future__ import annotations
@@ -120,7 +121,8 @@ def row(name: str, scn, told, rate: float = 100.0) -> dict:
 
 def fmt(r: dict) -> str:
     def cell(s: dict) -> str:
-        return f"{s['rms_pct']:.1f} | {s['recall']:.2f} | {s['false_share']:.2f} | {s['ssi_err_pct']:.1f} | {s['tob_pct']:.0f}"
+        head = f"{s['rms_pct']:.1f} | {s['recall']:.2f} | {s['false_share']:.2f}"
+        return f"{head} | {s['ssi_err_pct']:.1f} | {s['tob_pct']:.0f}"
 
     w = r["wave"]
     period = f"{w['period']:.1f}" if np.isfinite(w.get("period", np.nan)) else "-"
