@@ -190,3 +190,24 @@ def test_tapered_string_marched_section_by_section():
     s = out[1]
     assert s["rms_pct"] <= 5.0 and s["recall"] >= 0.95 and s["false_share"] <= 0.05 and s["ssi_err_pct"] <= 10.0, s
     assert out[0]["rms_pct"] > 2 * s["rms_pct"]
+
+
+@pytest.mark.parametrize("name", ["string-3km", "string-tapered"])
+def test_credibility_catches_a_pipe_told_off(name):
+    """Right: credible. Told 10 % too long (always caught) or too short (caught on these two strings; not on
+    1 and 5 km, ``check``'s docstring): the estimate turns backwards around the stops."""
+    import dataclasses
+
+    from drillstring_observer.core.wave import credibility
+
+    scn = string_preset(name).replace(duration=50.0)
+    log = simulate_string(scn)
+    mean = float(np.mean(log.surface_speed_measured))
+    verdict = {}
+    for f in (0.9, 1.0, 1.1):
+        ws = WaveString.from_geometry(dataclasses.replace(scn.geometry, Lp=f * scn.geometry.Lp), sections=scn.sections)
+        est = estimate(ws, log.t, log.surface_speed_measured, log.drive_torque_measured)
+        verdict[f] = credibility(ws, est, 0.01, mean)
+    assert verdict[1.0].credible, verdict[1.0]
+    assert not verdict[1.1].credible and "length" in verdict[1.1].why
+    assert not verdict[0.9].credible

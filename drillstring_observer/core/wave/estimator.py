@@ -121,9 +121,8 @@ def estimate(
     speed = np.asarray(speed, dtype=float)
     drive_torque = np.asarray(drive_torque, dtype=float)
     dt = float(np.median(np.diff(t)))
-    sn = tn = math.nan
-    if width is None:
-        width, sn, tn = smoothing_width(string, dt, speed, drive_torque)
+    chosen, sn, tn = smoothing_width(string, dt, speed, drive_torque)
+    width = chosen if width is None else width
     wall = string.wall_torque
     w, dw = gaussian(width)
     om = convolve(speed, w)
