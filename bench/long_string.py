@@ -69,9 +69,10 @@ def cases(quick: bool) -> dict:
     tp = string_preset("string-tapered")
     at['2.5 km tapered (5⅞" pipe, heavy-weight, 8" collars), Stribeck bit, 40 rpm'] = (
         tp,
-        WaveString.from_geometry(tp.geometry, sections=tp.sections),
+        WaveString.from_geometry(tp.geometry),
     )
-    at["the same, estimator not told the heavy-weight pipe"] = (tp, WaveString.from_geometry(tp.geometry))
+    untold = dataclasses.replace(tp.geometry, sections=())
+    at["the same, estimator not told the heavy-weight pipe"] = (tp, WaveString.from_geometry(untold))
     if quick:
         keep = ("1 km, stiff PI 2 rad/s", "3 km, DC motor 60 V", "5 km, stiff PI 3 rad/s")
         at = {k: v.replace(duration=60.0) for k, v in at.items() if k in keep}
@@ -109,7 +110,7 @@ def row(name: str, scn, told, rate: float = 100.0) -> dict:
     choice = choose_estimator(scn.geometry, rate=log.rate)
     return {
         "case": name,
-        "tau": WaveString.from_geometry(scn.geometry, sections=scn.sections).total_travel_time,
+        "tau": WaveString.from_geometry(scn.geometry).total_travel_time,
         "choice": choice.kind,
         "variant": getattr(variant, "value", variant),
         "lag": est.lag,

@@ -1,7 +1,8 @@
 # Rig parameters from the drill string's geometry (the paper's Appendix formulas):
 #   drillstring_analyze LOG --params config/rig_geometry.yaml
 # `geometry:` gives Jt, Jb, Ct, Cb and k: Jp = ½ρπ(Rp⁴−rp⁴)Lp, Jc = ½ρπ(Rc⁴−rc⁴)Lc, k = G·π(Rp⁴−rp⁴)/(2·Lp),
-# Cp(c) = 120·η·Rh²·Rp(c)²/(Rh²−Rp(c)²)·Lp(c), Jt = Jm + Jp/3, Jb = Jc + Jp/3, Ct = Cm + Cp/2, Cb = Cc + Cp/2.
+# Cp(c) = 120·η·Rh²·Rp(c)²/(Rh²−Rp(c)²)·Lp(c), Jt = Jm + Jp/3, Jb = Jc + Jp/3, Ct = Cm + Cp/2, Cb = Cc + Cp/2
+# (sections, if any, in series with the pipe: their inertia and damping join Jp and Cp, their compliance 1/k).
 # The other fields (drive, bit-rock law) are given beside it, as in config/rig_parameters.yaml (units, ranges
 # there); Jt, Jb, Ct, Cb or k given beside `geometry:` would override what the geometry gives.
 # SI units; an unknown key is refused with a did-you-mean. Rp, rp, Lp, Rc, rc, Lc, Rh and eta are required.
@@ -18,6 +19,7 @@ geometry:
   Cm: 10.0          # N·m·s/rad, >= 0: motor viscous damping (default 0)
   rho: 7850.0       # kg/m³, > 0: steel density (default 7850)
   G: 7.93e+10       # Pa, > 0: steel shear modulus (default 79.3e9)
+  sections: []      # tubulars between pipe and collars, top down, each {R, r, L} in m (config/tapered_string.yaml)
 r: 0.01             # Ω: armature resistance
 l: 0.005            # H: armature inductance
 Km: 6.0             # N·m/A: motor constant

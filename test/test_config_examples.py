@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config"
 FILES = sorted(p.name for p in CONFIG.iterdir() if p.is_file())
 
-PARAMS = ("rig_parameters.yaml", "rig_geometry.yaml", "lab_rig.yaml", "deep_well.yaml")
+PARAMS = ("rig_parameters.yaml", "rig_geometry.yaml", "lab_rig.yaml", "deep_well.yaml", "tapered_string.yaml")
 MAPS = {
     "map_bag.yaml": "bags/field_hf.bag",
     "map_csv.yaml": "bags/rig_export.csv",

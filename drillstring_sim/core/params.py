@@ -136,13 +136,27 @@ def field_names() -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
+class Section:
+    """A length of tubular between the drill pipe and the collars (heavy-weight pipe, a tapered string): outer and
+    inner radius R, r [m] and length L [m], of the geometry's steel and in its hole."""
+
+    R: float
+    r: float
+    L: float
+
+    def __post_init__(self) -> None:
+        if not (0 <= self.r < self.R and self.L > 0):
+            raise ParameterError(f"a section needs 0 <= r < R and L > 0, got {self!r}")
+
+
+@dataclass(frozen=True)
 class Geometry:
     """Drill-string geometry for the Appendix formulas (SI units).
 
     Pipe (p) and collar (c) outer/inner radii R/r [m] and lengths L [m]; borehole
     radius Rh [m]; mud dynamic viscosity eta [Pa·s]; motor (and gearbox) inertia Jm
     [kg·m²] and damping Cm [N·m·s/rad] seen at the string; steel density rho [kg/m³]
-    and shear modulus G [Pa].
+    and shear modulus G [Pa]; ``sections``: tubulars between the pipe and the collars, top down.
     """
 
     Rp: float
@@ -157,6 +171,7 @@ class Geometry:
     Cm: float = 0.0
     rho: float = STEEL_DENSITY
     G: float = STEEL_SHEAR_MODULUS
+    sections: tuple[Section, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("Rp", "Lp", "Rc", "Lc", "Rh", "rho", "G"):
@@ -169,8 +184,8 @@ class Geometry:
             raise ParameterError(f"rp must be < Rp, got rp={self.rp!r} >= Rp={self.Rp!r}")
         if self.rc >= self.Rc:
             raise ParameterError(f"rc must be < Rc, got rc={self.rc!r} >= Rc={self.Rc!r}")
-        if self.Rh <= max(self.Rp, self.Rc):
-            raise ParameterError(f"Rh must exceed the pipe and collar radii, got Rh={self.Rh!r}")
+        if self.Rh <= max(self.Rp, self.Rc, *(sec.R for sec in self.sections)):
+            raise ParameterError(f"Rh must exceed the pipe, section and collar radii, got Rh={self.Rh!r}")
 
 
 def from_geometry(geometry: Geometry, **overrides: float) -> DrillStringParams:
@@ -179,14 +194,16 @@ def from_geometry(geometry: Geometry, **overrides: float) -> DrillStringParams:
     Jp = ½ρπ(Rp⁴−rp⁴)Lp, Jc = ½ρπ(Rc⁴−rc⁴)Lc, k = G·I/Lp with I = π(Rp⁴−rp⁴)/2,
     Cp(c) = 120·η·Rh²·Rp(c)²/(Rh²−Rp(c)²)·Lp(c) (the Appendix formula as printed),
     Jt = Jm + Jp/3, Jb = Jc + Jp/3, Ct = Cm + Cp/2, Cb = Cc + Cp/2.
+    With ``sections`` (where the paper is silent) each is pipe in series: their inertia and damping join Jp and
+    Cp, their compliance L/(G·I) the pipe's (k = 1 / Σ L/(G·I)).
     The electrical and bit-rock fields keep Table 1-2 values unless overridden.
     """
     g = geometry
-    jp = 0.5 * g.rho * math.pi * (g.Rp**4 - g.rp**4) * g.Lp
+    tubes = ((g.Rp, g.rp, g.Lp), *((sec.R, sec.r, sec.L) for sec in g.sections))
+    jp = sum(0.5 * g.rho * math.pi * (R**4 - r**4) * L for R, r, L in tubes)
     jc = 0.5 * g.rho * math.pi * (g.Rc**4 - g.rc**4) * g.Lc
-    polar = math.pi * (g.Rp**4 - g.rp**4) / 2.0
-    k = g.G * polar / g.Lp
-    cp = 120.0 * g.eta * g.Rh**2 * g.Rp**2 / (g.Rh**2 - g.Rp**2) * g.Lp
+    k = 1.0 / sum(L / (g.G * math.pi * (R**4 - r**4) / 2.0) for R, r, L in tubes)
+    cp = sum(120.0 * g.eta * g.Rh**2 * R**2 / (g.Rh**2 - R**2) * L for R, r, L in tubes)
     cc = 120.0 * g.eta * g.Rh**2 * g.Rc**2 / (g.Rh**2 - g.Rc**2) * g.Lc
     values = dict(
         Jt=g.Jm + jp / 3.0,

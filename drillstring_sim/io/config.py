@@ -13,7 +13,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from drillstring_sim.core.params import PARAM_UNITS, DrillStringParams, Geometry, field_names, from_geometry
+from drillstring_sim.core.params import PARAM_UNITS, DrillStringParams, Geometry, Section, field_names, from_geometry
 from drillstring_sim.core.samples import Harmonic
 from drillstring_sim.core.scenarios import Scenario, SensorNoise, preset, presets
 from drillstring_sim.errors import ConfigError, ParameterError
@@ -48,6 +48,21 @@ GEOMETRY_SPEC = tuple(
     )
 )
 GEOMETRY_REQUIRED = ("Rp", "rp", "Lp", "Rc", "rc", "Lc", "Rh", "eta")
+SECTION_SPEC = (
+    Key("R", number, "m", "outer radius", required=True),
+    Key("r", number, "m", "inner radius", required=True),
+    Key("L", number, "m", "length", required=True),
+)
+
+
+def _section(where: str, value: Any) -> Section:
+    return Section(**read_mapping(where, value, SECTION_SPEC, sep="."))
+
+
+GEOMETRY_SPEC = (
+    *GEOMETRY_SPEC,
+    Key("sections", list_of(_section, "{R, r, L}"), "", "tubulars between the drill pipe and the collars, top down"),
+)
 
 
 def _geometry(where: str, value: Any) -> Geometry:

@@ -182,8 +182,10 @@ def test_tapered_string_marched_section_by_section():
     scn = string_preset("string-tapered").replace(duration=60.0)
     log = simulate_string(scn)
     out = {}
-    for told in ((), scn.sections):
-        ws = WaveString.from_geometry(scn.geometry, sections=told)
+    import dataclasses
+
+    for told in ((), scn.geometry.sections):
+        ws = WaveString.from_geometry(dataclasses.replace(scn.geometry, sections=told))
         est = estimate(ws, log.t, log.surface_speed_measured, log.drive_torque_measured)
         out[len(told)] = scores(log.t, log.bit_speed, log.stuck, log.surface_speed_measured, est.bit_speed)
         assert est.lag >= ws.total_travel_time
@@ -205,7 +207,7 @@ def test_credibility_catches_a_pipe_told_off(name):
     mean = float(np.mean(log.surface_speed_measured))
     verdict = {}
     for f in (0.9, 1.0, 1.1):
-        ws = WaveString.from_geometry(dataclasses.replace(scn.geometry, Lp=f * scn.geometry.Lp), sections=scn.sections)
+        ws = WaveString.from_geometry(dataclasses.replace(scn.geometry, Lp=f * scn.geometry.Lp))
         est = estimate(ws, log.t, log.surface_speed_measured, log.drive_torque_measured)
         verdict[f] = credibility(ws, est, 0.01, mean)
     assert verdict[1.0].credible, verdict[1.0]

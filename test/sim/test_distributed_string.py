@@ -139,14 +139,14 @@ def test_mixed_mode_preset_stops_twice_a_cycle():
 def test_sections_below_the_pipe():
     """Heavy-weight pipe between the drill pipe and the collars: its inertia is in the string, its stiffness in
     series; none given, the arrays are the uniform string's."""
-    from drillstring_sim.core.distributed import Section
+    import dataclasses
+
+    from drillstring_sim.core.params import Section
 
     g = rig_geometry(2000.0)
     plain = build_string(g, 40)
-    same = build_string(g, 40, sections=())
-    assert np.array_equal(plain.J, same.J) and np.array_equal(plain.k, same.k)
     hw = Section(0.0635, 0.0381, 200.0)
-    tapered = build_string(g, 40, sections=(hw,))
+    tapered = build_string(dataclasses.replace(g, sections=(hw,)), 40)
     extra = g.rho * np.pi * (hw.R**4 - hw.r**4) / 2 * hw.L
     assert tapered.J.sum() == pytest.approx(plain.J.sum() + extra)
     assert tapered.elements == 44
@@ -154,6 +154,11 @@ def test_sections_below_the_pipe():
     assert tapered.natural_frequencies(1)[0] < plain.natural_frequencies(1)[0]
     log = simulate_string(string_preset("string-tapered").replace(duration=30.0))
     assert log.stuck[log.t > 10].any() and log.energy["work_in"] > 0
+    # the lumped equivalents: the sections in series with the pipe, their inertia with the pipe's
+    lumped = from_geometry(dataclasses.replace(g, sections=(hw,)))
+    polar = lambda R, r: np.pi * (R**4 - r**4) / 2
+    k = 1 / (g.Lp / (g.G * polar(g.Rp, g.rp)) + hw.L / (g.G * polar(hw.R, hw.r)))
+    assert lumped.k == pytest.approx(k) and lumped.Jb == pytest.approx(from_geometry(g).Jb + extra / 3)
 
 
 def test_load_geometry_from_a_params_file(tmp_path):
@@ -167,3 +172,15 @@ def test_load_geometry_from_a_params_file(tmp_path):
     assert g.Lp == 1000.0 and g.Jm == 500.0
     assert load_geometry(root / "config" / "deep_well.yaml") is None
     assert load_geometry(None) is None
+
+
+def test_tapered_config_is_the_tapered_preset():
+    from pathlib import Path
+
+    from drillstring_sim.core.params import from_geometry as lumped
+    from drillstring_sim.io.config import load_geometry, load_params
+
+    path = Path(__file__).resolve().parents[2] / "config" / "tapered_string.yaml"
+    g = load_geometry(path)
+    assert g == string_preset("string-tapered").geometry
+    assert load_params(path) == lumped(g)

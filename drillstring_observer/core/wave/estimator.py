@@ -60,12 +60,12 @@ class WaveString:
         return 2.0 * math.pi * self.total_travel_time / x
 
     @staticmethod
-    def from_geometry(g: Geometry, wall_friction: float = 0.0, sections=()) -> WaveString:
+    def from_geometry(g: Geometry, wall_friction: float = 0.0) -> WaveString:
         """From the geometry (the Appendix's formulas); ``wall_friction`` [N·m per m of pipe]: a Coulomb friction
-        along the pipe if known (the off-bottom rotating torque, less the drive's, over the pipe's length);
-        ``sections``: tubulars between the pipe and the collars, top down, each with R, r, L [m] (``Section``)."""
-        below = tuple(segment(g, s.R, s.r, s.L) for s in sections)
-        length = g.Lp + sum(s.L for s in sections)
+        along the pipe if known (the off-bottom rotating torque, less the drive's, over the pipe's length); the
+        geometry's ``sections`` (between the pipe and the collars) are marched after the pipe."""
+        below = tuple(segment(g, s.R, s.r, s.L) for s in g.sections)
+        length = g.Lp + sum(s.L for s in g.sections)
         z, tau, beta = segment(g, g.Rp, g.rp, g.Lp)
         jc = 0.5 * g.rho * math.pi * (g.Rc**4 - g.rc**4) * g.Lc
         cc = 120.0 * g.eta * g.Rh**2 * g.Rc**2 / (g.Rh**2 - g.Rc**2) * g.Lc

@@ -8,7 +8,6 @@ from drillstring_sim.core.distributed.presets import BENCH_NOISE, rig_geometry, 
 from drillstring_sim.core.distributed.run import StringLog, StringScenario, simulate_string
 from drillstring_sim.core.distributed.stepper import StringStepper, max_step
 from drillstring_sim.core.distributed.string import (
-    Section,
     StringModel,
     analytic_frequencies,
     build_string,
@@ -22,7 +21,6 @@ from drillstring_sim.core.distributed.string import (
 __all__ = [
     "BENCH_NOISE",
     "DcMotor",
-    "Section",
     "SpeedControl",
     "StringLog",
     "StringModel",

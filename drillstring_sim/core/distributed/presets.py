@@ -22,12 +22,13 @@ Stick-slip periods are longer than the held-top first mode: the bit's stuck phas
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from drillstring_sim.core.distributed.drive import DcMotor, soft_control, stiff_control
 from drillstring_sim.core.distributed.run import StringScenario
-from drillstring_sim.core.distributed.string import Section, build_string
-from drillstring_sim.core.params import Geometry
+from drillstring_sim.core.distributed.string import build_string
+from drillstring_sim.core.params import Geometry, Section
 from drillstring_sim.core.scenarios import SensorNoise
 from drillstring_sim.errors import ParameterError
 
@@ -76,10 +77,9 @@ def tapered() -> StringScenario:
     g = Geometry(
         Rp=0.0746, rp=0.0641, Lp=2200.0, Rc=0.1016, rc=0.0357, Lc=150.0, Rh=0.1556, eta=0.02, Jm=500.0, Cm=10.0
     )
-    drive = stiff_control(build_string(g, 40, sections=TAPER), ((0.0, 40 * 2 * math.pi / 60),))
-    return StringScenario(
-        "string-tapered", g, drive, weight_on_bit=((0.0, 30000.0),), stribeck=4.0, sections=TAPER, noise=BENCH_NOISE
-    )
+    g = dataclasses.replace(g, sections=TAPER)
+    drive = stiff_control(build_string(g, 40), ((0.0, 40 * 2 * math.pi / 60),))
+    return StringScenario("string-tapered", g, drive, weight_on_bit=((0.0, 30000.0),), stribeck=4.0, noise=BENCH_NOISE)
 
 
 def mixed_mode() -> StringScenario:

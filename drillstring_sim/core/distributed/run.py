@@ -16,7 +16,7 @@ import numpy as np
 
 from drillstring_sim.core.distributed.drive import DcMotor, SpeedControl
 from drillstring_sim.core.distributed.stepper import StringStepper, max_step
-from drillstring_sim.core.distributed.string import Section, StringModel, build_string
+from drillstring_sim.core.distributed.string import StringModel, build_string
 from drillstring_sim.core.params import DrillStringParams, Geometry
 from drillstring_sim.core.scenarios import Schedule, SensorNoise, add_noise, noise_streams, value_at
 from drillstring_sim.errors import ParameterError
@@ -37,7 +37,6 @@ class StringScenario:
     elements: int = 40
     wall_friction: float = 0.0  # N·m per m of pipe
     stribeck: float = 0.0  # rad/s: the bit's velocity weakening (``StringStepper``); 0 = the paper's law
-    sections: tuple[Section, ...] = ()  # below the drill pipe, top down (heavy-weight pipe, a taper)
     noise: SensorNoise = field(default_factory=SensorNoise)
     seed: int = 1
 
@@ -46,7 +45,7 @@ class StringScenario:
             raise ParameterError(f"duration must be > 0 s, got {self.duration!r}")
 
     def model(self) -> StringModel:
-        return build_string(self.geometry, self.elements, self.wall_friction, self.sections)
+        return build_string(self.geometry, self.elements, self.wall_friction)
 
     def replace(self, **changes) -> StringScenario:
         return dataclasses.replace(self, **changes)

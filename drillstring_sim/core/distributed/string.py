@@ -109,35 +109,17 @@ def mud_damping(g: Geometry, radius: float, length: float) -> float:
     return 120.0 * g.eta * g.Rh**2 * radius**2 / (g.Rh**2 - radius**2) * length
 
 
-@dataclass(frozen=True)
-class Section:
-    """A length of tubular between the drill pipe and the collars (heavy-weight pipe, a tapered string): outer and
-    inner radius R, r [m] and length L [m], of the geometry's steel and in its hole."""
-
-    R: float
-    r: float
-    L: float
-
-    def __post_init__(self) -> None:
-        if not (0 <= self.r < self.R and self.L > 0):
-            raise ParameterError(f"a section needs 0 <= r < R and L > 0, got {self!r}")
-
-
-def build_string(
-    geometry: Geometry, elements: int = 40, wall_friction: float = 0.0, sections: tuple[Section, ...] = ()
-) -> StringModel:
+def build_string(geometry: Geometry, elements: int = 40, wall_friction: float = 0.0) -> StringModel:
     """The n-element lumped string of ``geometry`` (module docstring); ``wall_friction`` in N·m per m of pipe;
-    ``sections`` below the drill pipe, top down, each in elements of about the pipe's travel time per element
-    (at least 2)."""
+    the geometry's ``sections`` below the drill pipe, top down, each in elements of about the pipe's element
+    length (at least 2)."""
     if not (isinstance(elements, int) and elements >= 1):
         raise ParameterError(f"elements must be an integer >= 1, got {elements!r}")
     if not (math.isfinite(wall_friction) and wall_friction >= 0):
         raise ParameterError(f"wall_friction must be >= 0 N·m/m, got {wall_friction!r}")
     g = geometry
     pieces = [(g.Rp, g.rp, g.Lp, elements)]
-    for sec in sections:
-        if g.Rh <= sec.R:
-            raise ParameterError(f"a section's outer radius must be below the hole's, got {sec.R!r}")
+    for sec in g.sections:
         pieces.append((sec.R, sec.r, sec.L, max(2, round(elements * sec.L / g.Lp))))
     J, k, c, f = [np.zeros(1)], [], [np.zeros(1)], [np.zeros(1)]
     for R, r, L, n in pieces:
