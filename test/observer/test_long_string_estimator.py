@@ -175,6 +175,7 @@ def test_wave_smoother_hook_replaces_the_lumped_bit_columns(variant):
     m = ok & (log.t > 5)
     assert np.sqrt(np.mean((z[m, names.index("bit_speed")] - log.bit_speed[m]) ** 2)) < 0.05 * np.mean(log.top_speed)
     assert np.isfinite(z[:, names.index("bit_speed")]).all()
+    assert sm.credibility().credible
 
 
 def test_tapered_string_marched_section_by_section():

@@ -44,13 +44,14 @@ class WaveCredibility:
     why: str
 
 
-def credibility(string: WaveString, est: WaveEstimate, dt: float, mean_surface_speed: float) -> WaveCredibility:
-    """The check (module docstring) of an estimate made with ``string`` from a log sampled every ``dt`` s whose
-    mean surface speed is ``mean_surface_speed`` [rad/s]."""
-    sigma = bit_noise(est.width, est.speed_noise, est.torque_noise, string.drive_inertia, string.impedance, dt)
-    limit = max(BACKWARD_SIGMAS * sigma, BACKWARD_FLOOR * abs(mean_surface_speed))
-    bit = est.bit_speed[np.isfinite(est.bit_speed)]
-    share = float(np.mean(bit < -limit)) if bit.size else float("nan")
+def backward_limit(string: WaveString, est_width: float, speed_noise: float, torque_noise: float, dt: float, mean):
+    """(σ, the limit below −which a sample turns backwards) [rad/s]: σ the relation's predicted noise."""
+    sigma = bit_noise(est_width, speed_noise, torque_noise, string.drive_inertia, string.impedance, dt)
+    return sigma, max(BACKWARD_SIGMAS * sigma, BACKWARD_FLOOR * abs(mean))
+
+
+def verdict(share: float, sigma: float, limit: float) -> WaveCredibility:
+    """The ``WaveCredibility`` of an estimate with ``share`` of its samples below −``limit``."""
     if not share <= BACKWARD_LIMIT:
         why = (
             f"the bit speed estimate turns backwards on {share:.1%} of the samples (> {BACKWARD_LIMIT:.0%} below "
@@ -58,3 +59,12 @@ def credibility(string: WaveString, est: WaveEstimate, dt: float, mean_surface_s
         )
         return WaveCredibility(False, share, sigma, why)
     return WaveCredibility(True, share, sigma, f"backward share {share:.2%} <= {BACKWARD_LIMIT:.0%}")
+
+
+def credibility(string: WaveString, est: WaveEstimate, dt: float, mean_surface_speed: float) -> WaveCredibility:
+    """The check (module docstring) of an estimate made with ``string`` from a log sampled every ``dt`` s whose
+    mean surface speed is ``mean_surface_speed`` [rad/s]."""
+    sigma, limit = backward_limit(string, est.width, est.speed_noise, est.torque_noise, dt, mean_surface_speed)
+    bit = est.bit_speed[np.isfinite(est.bit_speed)]
+    share = float(np.mean(bit < -limit)) if bit.size else float("nan")
+    return verdict(share, sigma, limit)

@@ -5,8 +5,9 @@ first; ``finish()`` → the rest; ``last_reason``; ``filter``): the lumped smoot
 its skip reasons, the credibility check and the counters stay what they were), and the rows it hands out are held
 until the wave relation's estimate for them is final too (``lag`` s of later samples: τ plus the smoothing), then
 handed out with the ``bit_speed`` and ``torque_on_bit`` columns replaced where the wave estimate exists (not within
-τ of the log's start: there the lumped values stay). ``make_wave_smoother`` builds it when ``choose_estimator``
-says the string needs it, and returns the lumped smoother unchanged otherwise.
+τ of the log's start: there the lumped values stay). ``credibility()`` says whether the bit estimate handed out
+turns backwards (``check``). ``make_wave_smoother`` builds it when ``choose_estimator`` says the string needs it,
+and returns the lumped smoother unchanged otherwise.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import math
 
 import numpy as np
 
+from drillstring_observer.core.wave.check import WaveCredibility, backward_limit, verdict
 from drillstring_observer.core.wave.choice import EstimatorChoice, choose_estimator
 from drillstring_observer.core.wave.estimator import WaveString, estimate, lag_of, smoothing_width
 from drillstring_sim.core.params import Geometry
@@ -36,6 +38,12 @@ class WaveSmoother:
         self.row_t = np.zeros(0)  # their times [s]
         self.fed_t = np.zeros(0)  # times of the inputs the inner smoother has not handed rows for yet
         self.last_reason: np.ndarray | None = None
+        self.check = np.zeros(4)  # σ, backward limit [rad/s]; wave values handed out, of them backwards
+
+    def credibility(self) -> WaveCredibility:
+        """Over the rows handed out so far: does the bit estimate turn backwards (``check.credibility``)?"""
+        sigma, limit, total, back = self.check
+        return verdict(back / total if total else float("nan"), sigma, limit)
 
     @property
     def lag(self) -> float:
@@ -59,7 +67,9 @@ class WaveSmoother:
         t, speed, torque = self._inputs(t_ns, u, y)
         self.inputs = np.concatenate([self.inputs, np.vstack([t, speed, torque])], axis=1)
         if self.width is None:
-            self.width = smoothing_width(self.string, self.dt, self.inputs[1], self.inputs[2])[0]
+            self.width, sn, tn = smoothing_width(self.string, self.dt, self.inputs[1], self.inputs[2])
+            mean = float(np.nanmean(np.abs(self.inputs[1]))) if np.isfinite(self.inputs[1]).any() else 0.0
+            self.check[:2] = backward_limit(self.string, self.width, sn, tn, self.dt, mean)
         self.fed_t = np.concatenate([self.fed_t, t])
         self._queue(self.inner.feed(t_ns, u, y))
         return self._hand_out(self.inputs[0, -1] - self.lag - 2 * self.dt if self.inputs.shape[1] else -math.inf)
@@ -81,6 +91,8 @@ class WaveSmoother:
             for col, values in zip(self.cols, (est.bit_speed, est.torque_on_bit), strict=True):
                 v = values[idx]
                 z[:, col] = np.where(np.isfinite(v), v, z[:, col])
+            bit = est.bit_speed[idx][np.isfinite(est.bit_speed[idx])]
+            self.check[2:] += (bit.size, np.count_nonzero(bit < -self.check[1]))
         if t.size:
             pending = self.row_t if self.row_t.size else (self.fed_t if self.fed_t.size else t[-1:])
             self.inputs = self.inputs[:, t >= pending[0] - 3 * self.lag]
