@@ -33,7 +33,7 @@ class WaveSmoother:
         self.cols = (state_names.index("bit_speed"), state_names.index("torque_on_bit"))
         self.width: float | None = None
         self.inputs = np.zeros((3, 0))  # (time s, surface speed, drive torque) from the oldest one still needed
-        self.rows: np.ndarray | None = None  # the inner smoother's rows not yet handed out
+        self.rows = np.zeros((0, len(state_names)))  # the inner smoother's rows not yet handed out
         self.why = np.zeros(0, dtype=np.int8)
         self.row_t = np.zeros(0)  # their times [s]
         self.fed_t = np.zeros(0)  # times of the inputs the inner smoother has not handed rows for yet
@@ -58,7 +58,7 @@ class WaveSmoother:
     def _queue(self, z: np.ndarray) -> None:
         k = z.shape[0]
         reason = self.inner.last_reason
-        self.rows = z if self.rows is None else np.concatenate([self.rows, z])
+        self.rows = np.concatenate([self.rows, z])
         self.why = np.concatenate([self.why, np.zeros(k, np.int8) if reason is None else reason])
         self.row_t = np.concatenate([self.row_t, self.fed_t[:k]])
         self.fed_t = self.fed_t[k:]
@@ -105,6 +105,6 @@ def make_wave_smoother(
     """(the smoother to use, the choice): ``WaveSmoother`` around ``inner`` when ``choose_estimator`` says "wave"
     for this geometry at the rate 1/dt, else ``inner`` itself. ``choice.why`` is for the summary and the report."""
     choice = choose_estimator(geometry, None, 1.0 / dt)
-    if choice.kind != "wave":
+    if choice.kind != "wave" or geometry is None:
         return inner, choice
     return WaveSmoother(WaveString.from_geometry(geometry, wall_friction), inner, state_names, variant, K, dt), choice

@@ -121,21 +121,18 @@ def build_string(geometry: Geometry, elements: int = 40, wall_friction: float = 
     pieces = [(g.Rp, g.rp, g.Lp, elements)]
     for sec in g.sections:
         pieces.append((sec.R, sec.r, sec.L, max(2, round(elements * sec.L / g.Lp))))
-    J, k, c, f = [np.zeros(1)], [], [np.zeros(1)], [np.zeros(1)]
+    # per node: inertia, damping, wall friction (each element gives half of its own to either end); per element k
+    parts: list[list[np.ndarray]] = [[np.zeros(1)], [np.zeros(1)], [np.zeros(1)]]
+    ks: list[np.ndarray] = []
     for R, r, L, n in pieces:
         polar, dx = math.pi * (R**4 - r**4) / 2.0, L / n
-        je, ce = g.rho * polar * dx, mud_damping(g, R, L) / n
-        J[-1][-1] += 0.5 * je
-        c[-1][-1] += 0.5 * ce
-        f[-1][-1] += 0.5 * wall_friction * dx
-        J.append(np.full(n, je))
-        c.append(np.full(n, ce))
-        f.append(np.full(n, wall_friction * dx))
-        J[-1][-1] = 0.5 * je
-        c[-1][-1] = 0.5 * ce
-        f[-1][-1] = 0.5 * wall_friction * dx
-        k.append(np.full(n, g.G * polar / dx))
-    J, c, f, k = (np.concatenate(a) for a in (J, c, f, k))
+        for part, each in zip(parts, (g.rho * polar * dx, mud_damping(g, R, L) / n, wall_friction * dx), strict=True):
+            part[-1][-1] += 0.5 * each
+            part.append(np.full(n, each))
+            part[-1][-1] = 0.5 * each
+        ks.append(np.full(n, g.G * polar / dx))
+    J, c, f = (np.concatenate(part) for part in parts)
+    k = np.concatenate(ks)
     J[0] += g.Jm
     c[0] += g.Cm
     J[-1] += collar_inertia(g)
