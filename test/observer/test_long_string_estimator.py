@@ -143,8 +143,8 @@ def test_a_known_wall_friction_comes_off_the_torque_on_bit():
 @pytest.mark.parametrize("variant", ["torque", "current"])
 def test_wave_smoother_hook_replaces_the_lumped_bit_columns(variant):
     """``make_wave_smoother`` around the analysis's RTS smoother, fed in chunks as the analyzer feeds it: every row
-    comes out once, in order, with the wave relation's bit speed where it exists (the lumped one within τ of the
-    start), and the lumped smoother's other columns untouched."""
+    comes out once, in order, with the wave relation's bit speed (NaN within τ of the ends, where it cannot be had),
+    and the lumped smoother's other columns untouched."""
     from drillstring_observer.core.analysis.analyzer import make_smoother
     from drillstring_observer.core.estimation import ObserverOptions, Variant, design_observer
     from drillstring_observer.core.wave import make_wave_smoother
@@ -174,7 +174,9 @@ def test_wave_smoother_hook_replaces_the_lumped_bit_columns(variant):
     assert np.allclose(z[ok, names.index("bit_speed")], off.bit_speed[ok], atol=1e-3)
     m = ok & (log.t > 5)
     assert np.sqrt(np.mean((z[m, names.index("bit_speed")] - log.bit_speed[m]) ** 2)) < 0.05 * np.mean(log.top_speed)
-    assert np.isfinite(z[:, names.index("bit_speed")]).all()
+    # NaN where the offline estimate is NaN (but a sample at the edge: the fine grid starts where the buffer does)
+    assert np.count_nonzero(np.isfinite(z[:, names.index("bit_speed")]) != ok) <= 2
+    assert np.isfinite(z[:, names.index("twist")]).all()
     assert sm.credibility().credible
 
 

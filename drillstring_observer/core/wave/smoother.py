@@ -4,8 +4,9 @@
 first; ``finish()`` → the rest; ``last_reason``; ``filter``): the lumped smoother still runs (its other states,
 its skip reasons, the credibility check and the counters stay what they were), and the rows it hands out are held
 until the wave relation's estimate for them is final too (``lag`` s of later samples: τ plus the smoothing), then
-handed out with the ``bit_speed`` and ``torque_on_bit`` columns replaced where the wave estimate exists (not within
-τ of the log's start: there the lumped values stay). ``credibility()`` says whether the bit estimate handed out
+handed out with the ``bit_speed`` and ``torque_on_bit`` columns replaced by the wave estimate: NaN within τ (and
+the smoothing) of the log's ends, where the surface cannot tell the bit's speed (at t it needs the top's signals
+from t − τ to t + τ; the lumped values there are the lumped model's error, 1-2 rad/s on a 3 km string). ``credibility()`` says whether the bit estimate handed out
 turns backwards (``check``). ``make_wave_smoother`` builds it when ``choose_estimator`` says the string needs it,
 and returns the lumped smoother unchanged otherwise.
 """
@@ -13,6 +14,7 @@ and returns the lumped smoother unchanged otherwise.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +35,7 @@ class WaveSmoother:
         self.cols = (state_names.index("bit_speed"), state_names.index("torque_on_bit"))
         self.width: float | None = None
         self.inputs = np.zeros((3, 0))  # (time s, surface speed, drive torque) from the oldest one still needed
-        self.rows = np.zeros((0, len(state_names)))  # the inner smoother's rows not yet handed out
+        self.pending = np.zeros((0, len(state_names)))  # the inner smoother's rows not yet handed out
         self.why = np.zeros(0, dtype=np.int8)
         self.row_t = np.zeros(0)  # their times [s]
         self.fed_t = np.zeros(0)  # times of the inputs the inner smoother has not handed rows for yet
@@ -44,6 +46,11 @@ class WaveSmoother:
         """Over the rows handed out so far: does the bit estimate turn backwards (``check.credibility``)?"""
         sigma, limit, total, back = self.check
         return verdict(back / total if total else float("nan"), sigma, limit)
+
+    @property
+    def rows(self):
+        """The inner smoother's ``rows`` (the stick/slip-aware one counts its rows there: ``stick_share``)."""
+        return getattr(self.inner, "rows", None)
 
     @property
     def lag(self) -> float:
@@ -58,7 +65,7 @@ class WaveSmoother:
     def _queue(self, z: np.ndarray) -> None:
         k = z.shape[0]
         reason = self.inner.last_reason
-        self.rows = np.concatenate([self.rows, z])
+        self.pending = np.concatenate([self.pending, z])
         self.why = np.concatenate([self.why, np.zeros(k, np.int8) if reason is None else reason])
         self.row_t = np.concatenate([self.row_t, self.fed_t[:k]])
         self.fed_t = self.fed_t[k:]
@@ -81,7 +88,7 @@ class WaveSmoother:
     def _hand_out(self, until: float) -> np.ndarray:
         """The held rows up to time ``until``, their wave columns filled in; the inputs still needed kept."""
         k = int(np.searchsorted(self.row_t, until, side="right"))
-        z, self.rows = self.rows[:k].copy(), self.rows[k:]
+        z, self.pending = self.pending[:k].copy(), self.pending[k:]
         self.last_reason, self.why = self.why[:k], self.why[k:]
         times, self.row_t = self.row_t[:k], self.row_t[k:]
         t = self.inputs[0]
@@ -89,8 +96,7 @@ class WaveSmoother:
             est = estimate(self.string, t, self.inputs[1], self.inputs[2], self.width)
             idx = np.clip(np.searchsorted(t, times), 0, t.size - 1)
             for col, values in zip(self.cols, (est.bit_speed, est.torque_on_bit), strict=True):
-                v = values[idx]
-                z[:, col] = np.where(np.isfinite(v), v, z[:, col])
+                z[:, col] = values[idx]
             bit = est.bit_speed[idx][np.isfinite(est.bit_speed[idx])]
             self.check[2:] += (bit.size, np.count_nonzero(bit < -self.check[1]))
         if t.size:
@@ -101,7 +107,7 @@ class WaveSmoother:
 
 def make_wave_smoother(
     inner, geometry: Geometry | None, state_names, variant: str, K: float, dt: float, wall_friction: float = 0.0
-) -> tuple[object, EstimatorChoice]:
+) -> tuple[Any, EstimatorChoice]:
     """(the smoother to use, the choice): ``WaveSmoother`` around ``inner`` when ``choose_estimator`` says "wave"
     for this geometry at the rate 1/dt, else ``inner`` itself. ``choice.why`` is for the summary and the report."""
     choice = choose_estimator(geometry, None, 1.0 / dt)
