@@ -184,3 +184,14 @@ def test_tapered_config_is_the_tapered_preset():
     g = load_geometry(path)
     assert g == string_preset("string-tapered").geometry
     assert load_params(path) == lumped(g)
+
+
+def test_stick_slip_resolved_by_the_step():
+    """The Moreau step places stick entries and breakaways to within the step: 1 ms against 0.25 ms, the bit speed
+    differs by 0.3 % of the mean surface speed and the stuck share by < 0.1 %."""
+    scn = string_preset("string-1km").replace(duration=30.0)
+    fine, coarse = simulate_string(scn, step=2.5e-4), simulate_string(scn, step=1e-3)
+    assert fine.energy["step"] == 2.5e-4 and coarse.energy["step"] == 1e-3
+    rms = np.sqrt(np.mean((coarse.bit_speed - fine.bit_speed) ** 2)) / np.mean(fine.top_speed)
+    assert rms < 0.005
+    assert abs(coarse.stuck.mean() - fine.stuck.mean()) < 0.002
