@@ -105,6 +105,7 @@ def test_soft_drive_cures_the_stick_slip_the_stiff_one_has():
     assert not log.stuck[log.t > 30.0].any()
 
 
+@pytest.mark.slow
 def test_five_km_at_100_hz_for_120_s_is_fast():
     t0 = time.process_time()
     log = simulate_string(string_preset("string-5km"))
@@ -186,6 +187,7 @@ def test_tapered_config_is_the_tapered_preset():
     assert load_params(path) == lumped(g)
 
 
+@pytest.mark.slow
 def test_stick_slip_resolved_by_the_step():
     """The Moreau step places stick entries and breakaways to within the step: 1 ms against 0.25 ms, the bit speed
     differs by 0.3 % of the mean surface speed and the stuck share by < 0.1 %."""
