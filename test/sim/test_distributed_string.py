@@ -61,10 +61,10 @@ def test_short_stiff_string_recovers_the_two_inertia_model():
     assert abs(np.mean(log.stuck[1:][m]) - np.mean(ref.stuck[m])) < 0.03
 
 
-@pytest.mark.parametrize("wall", [0.0, 2.0])
-def test_energy_balance(wall):
-    """Drive work = stored + viscous + friction (bit and wall), over a stick-slip run."""
-    scn = string_preset("string-1km").replace(duration=30.0, wall_friction=wall)
+@pytest.mark.parametrize("wall, weakening", [(0.0, 0.0), (2.0, 0.0), (2.0, 1.0)])
+def test_energy_balance(wall, weakening):
+    """Drive work = stored + viscous + friction (bit and wall, Coulomb or velocity-weakening), over stick-slip."""
+    scn = string_preset("string-1km").replace(duration=30.0, wall_friction=wall, wall_weakening=(weakening, 1.0))
     e = simulate_string(scn).energy
     assert e["friction"] > 0.5 * e["work_in"]  # mostly the bit's
     assert e["work_in"] == pytest.approx(e["stored"] + e["viscous"] + e["friction"], rel=2e-3)

@@ -37,6 +37,7 @@ class StringScenario:
     elements: int = 40
     wall_friction: float = 0.0  # N·m per m of pipe
     stribeck: float = 0.0  # rad/s: the bit's velocity weakening (``StringStepper``); 0 = the paper's law
+    wall_weakening: tuple[float, float] = (0.0, 1.0)  # the wall friction's static excess and Stribeck speed [rad/s]
     noise: SensorNoise = field(default_factory=SensorNoise)
     seed: int = 1
 
@@ -102,7 +103,7 @@ def simulate_string(scn: StringScenario, rate: float = 100.0, step: float | None
         raise ParameterError(f"rate must be > 0 Hz, got {rate!r}")
     sub = max(1, math.ceil(1.0 / (rate * (step or max_step(model)))))
     h = 1.0 / (rate * sub)
-    st = StringStepper(model, scn.params, scn.drive, h, scn.stribeck)
+    st = StringStepper(model, scn.params, scn.drive, h, scn.stribeck, scn.wall_weakening)
     n = int(math.floor(scn.duration * rate + 1e-9)) + 1
     t = np.arange(n) / rate
     out = {name: np.zeros(n, dtype=bool if name == "stuck" else float) for name in FIELDS}

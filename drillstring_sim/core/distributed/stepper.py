@@ -16,6 +16,8 @@ coefficient (hold = slide).
 Where the paper is silent: ``stribeck`` > 0 [rad/s] spreads the bit's drop from hold to slide over the
 speed, Tslide(Ω) = Tc + Td + (Ts − Td)·exp(−|Ω|/stribeck) (a Stribeck-type velocity weakening, which is
 what lets a higher mode take the stick-slip over); 0 is the paper's law, the drop at zero speed.
+``wall_weakening`` (excess, speed) does the same for the wall friction along the pipe: hold f·(1 + excess), slide
+f·(1 + excess·exp(−|Ω|/speed)); (0, ·) is Coulomb's, hold = slide.
 
 Stable for h below the travel time of one element Δx/c (the chain's highest frequency is 2c/Δx);
 ``max_step`` keeps h ≤ ½·Δx/c and ≤ 1 ms. The DC motor's (Ω0, i) pair and the PI speed controller's
@@ -63,9 +65,11 @@ class StringStepper:
         drive: DcMotor | SpeedControl,
         h: float,
         stribeck: float = 0.0,
+        wall_weakening: tuple[float, float] = (0.0, 1.0),
     ) -> None:
         self.model, self.params, self.drive, self.h = model, params, drive, float(h)
         self.stribeck = float(stribeck)
+        self.wall_weakening = (float(wall_weakening[0]), float(wall_weakening[1]))
         n = model.elements
         self.theta = np.zeros(n + 1)
         self.omega = np.zeros(n + 1)
@@ -88,8 +92,7 @@ class StringStepper:
         F[1:-1] = ts[:-1] - ts[1:]
         F[-1] = ts[-1]
         p = m.J * self.omega + h * F
-        imp = h * m.f
-        w = np.where(np.abs(p) <= imp, 0.0, (p - imp * np.sign(p)) / self._a)
+        w = self._wall(p)
         w[0] = self._top(float(p[0]), command)
         w[-1] = self._bit(float(p[-1]), float(F[-1]), wob_kg)
         e = self.flows
@@ -98,6 +101,21 @@ class StringStepper:
         e.friction += float(np.dot(p[1:-1] - self._a[1:-1] * w[1:-1], w[1:-1])) + h * self.tob * w[-1]
         self.omega = w
         self.theta += h * w
+
+    def _wall(self, p: np.ndarray) -> np.ndarray:
+        """The nodes' new speeds under the wall friction (Moreau, vectorised): a node at rest holds while |p| ≤ h·hold,
+        a moving one feels h·slide against its motion and stops in the step its speed would cross zero."""
+        h, a, om = self.h, self._a, self.omega
+        excess, speed = self.wall_weakening
+        hold = h * self.model.f * (1.0 + excess)
+        slide = h * self.model.f * (1.0 + excess * np.exp(-np.abs(om) / speed)) if excess > 0 else hold
+        moving = om != 0.0
+        sign = np.where(moving, np.sign(om), np.sign(p))
+        w = (p - slide * sign) / a
+        cross = moving & (w * sign <= 0.0)
+        held = (~moving | cross) & (np.abs(p) <= hold)
+        w = np.where(cross, (p - slide * np.sign(p)) / a, w)
+        return np.where(held, 0.0, w)
 
     def _top(self, p0: float, command: float) -> float:
         h, a0 = self.h, float(self._a[0])
