@@ -53,6 +53,10 @@ def cases(quick: bool) -> dict:
     at["1 km, DC motor 60 V"] = base.replace(geometry=rig_geometry(1000.0), drive=DcMotor(((0.0, 60.0),)))
     at["3 km, DC motor 60 V"] = string_preset("string-3km-dc")
     at["3 km, stiff PI, 80 elements, wall friction 2 N·m/m"] = base.replace(elements=80, wall_friction=2.0)
+    for excess in (0.25, 1.0):
+        at[f"3 km, wall friction 2 N·m/m, static +{excess:.0%} (Stribeck 1 rad/s), not told"] = base.replace(
+            wall_friction=2.0, wall_weakening=(excess, 1.0)
+        )
     at["1 km, stiff PI, 20 elements, Stribeck bit (1 rad/s)"] = string_preset("string-1km").replace(
         elements=20, stribeck=1.0
     )

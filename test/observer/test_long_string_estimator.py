@@ -216,3 +216,19 @@ def test_credibility_catches_a_pipe_told_off(name):
     assert verdict[1.0].credible, verdict[1.0]
     assert not verdict[1.1].credible and "length" in verdict[1.1].why
     assert not verdict[0.9].credible
+
+
+def test_velocity_weakening_wall_friction_is_beyond_the_relation_and_flagged():
+    """Friction along the pipe whose static value exceeds the sliding one (a deviated well): sections of the pipe
+    stop on the wall, which the wave relation has no term for. The estimate is then far off (20-60 %), and the
+    credibility check says so: the tool does not hand it out as good."""
+    from drillstring_observer.core.wave import credibility
+
+    scn = string_preset("string-3km").replace(duration=50.0, wall_friction=2.0, wall_weakening=(0.5, 1.0))
+    log = simulate_string(scn)
+    ws = WaveString.from_geometry(scn.geometry, wall_friction=2.0)
+    est = estimate(ws, log.t, log.surface_speed_measured, log.drive_torque_measured)
+    s = scores(log.t, log.bit_speed, log.stuck, log.surface_speed_measured, est.bit_speed)
+    assert s["rms_pct"] > 10.0
+    verdict = credibility(ws, est, 0.01, float(np.mean(log.surface_speed_measured)))
+    assert not verdict.credible and "backwards" in verdict.why
