@@ -113,7 +113,7 @@ SUBPACKAGE_DEPS = {
         "detection": set(),
         "rig": set(),
         "advice": set(),
-        "analysis": {"estimation", "smoothing", "detection"},
+        "analysis": {"estimation", "smoothing", "detection", "wave"},
         "live": {"estimation", "smoothing", "detection"},
         "wave": {"detection"},
     },

@@ -9,6 +9,7 @@ from drillstring_observer.core.detection import SETTABLE, DetectorConfig
 from drillstring_observer.core.estimation import POLE_PRESETS, Variant, design_names
 from drillstring_observer.core.smoothing import ESTIMATORS
 from drillstring_sim.cli.run import run_cli  # noqa: F401  (re-exported: the tools' error wrapper)
+from drillstring_sim.io.config import load_geometry
 
 
 def add_observer_args(ap: argparse.ArgumentParser) -> None:
@@ -77,4 +78,5 @@ def analysis_config(args: argparse.Namespace) -> AnalysisConfig:
         estimator=estimator,
         detector=detector_config(args),
         fine_grid=getattr(args, "fine_grid", 1),
+        geometry=load_geometry(getattr(args, "params", None)),  # the string itself: the wave relation where τ is long
     )

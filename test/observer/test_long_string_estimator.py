@@ -232,3 +232,26 @@ def test_velocity_weakening_wall_friction_is_beyond_the_relation_and_flagged():
     assert s["rms_pct"] > 10.0
     verdict = credibility(ws, est, 0.01, float(np.mean(log.surface_speed_measured)))
     assert not verdict.credible and "backwards" in verdict.why
+
+
+def test_the_analysis_takes_the_wave_relation_when_told_the_string():
+    """``AnalysisConfig(geometry=...)`` (``drillstring_analyze --params`` with a ``geometry:`` block): the analysis's
+    bit speed is the wave relation's, and the summary says which model and why; without it, the lumped one."""
+    from drillstring_observer.core.analysis import AnalysisConfig, Signals, analyze
+    from drillstring_sim.core.params import from_geometry
+
+    scn = string_preset("string-3km").replace(duration=40.0, elements=30)
+    log = simulate_string(scn)
+    sig = Signals(
+        t_ns=np.round(log.t * 1e9).astype(np.int64),
+        surface_speed=log.surface_speed_measured,
+        surface_torque=log.drive_torque_measured,
+        bit_speed_true=log.bit_speed,
+        torque_on_bit_true=log.tob,
+    )
+    errs = {}
+    for geo in (None, scn.geometry):
+        res = analyze(sig, from_geometry(scn.geometry), AnalysisConfig(geometry=geo))
+        errs[geo is None] = res.summary.estimation_error.bit_speed_rms / np.mean(log.top_speed)
+        assert ("τ" in res.summary.observer.string_model) == (geo is not None)
+    assert errs[False] < 0.05 < 0.5 < errs[True]

@@ -20,6 +20,7 @@ from drillstring_observer.core.estimation import (
     design_observer,
 )
 from drillstring_observer.core.smoothing import Estimator, make_smoother, stick_share
+from drillstring_observer.core.wave import choose_estimator, make_wave_smoother
 from drillstring_sim.core.params import DrillStringParams
 
 # a log sampled slower than this cannot resolve a stick-slip cycle (periods of seconds)
@@ -112,6 +113,10 @@ class Analyzer:
                 self.observer = BatchObserver(self.design, self.params, opts)
             else:
                 self.smoother = make_smoother(self.estimator, self.design, self.params, opts, cfg.fine_grid)
+                names = self.design.system.state_names
+                self.smoother, _ = make_wave_smoother(
+                    self.smoother, cfg.geometry, names, variant, self.params.K, period
+                )
                 self.observer = self.smoother.filter
             self.variant = variant
         self.names = self.design.system.state_names if self.design else ()
@@ -240,6 +245,7 @@ class Analyzer:
             samples_skipped=dict(+ob.skipped),
             resets=dict(+ob.resets),
             stick_share=stick_share(self.smoother),
+            string_model=choose_estimator(self.cfg.geometry, None, 1.0 / self.period).why if self.cfg.geometry else "",
         )
 
     def _summary(self, det: DetectorResult) -> Summary:

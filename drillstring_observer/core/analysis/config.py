@@ -9,6 +9,7 @@ from drillstring_observer.core.detection import DetectorConfig
 from drillstring_observer.core.estimation import KalmanTuning
 from drillstring_observer.core.smoothing import ESTIMATORS, Estimator
 from drillstring_observer.errors import ObserverDesignError
+from drillstring_sim.core.params import Geometry
 
 
 class DetectorInput(str, Enum):
@@ -35,6 +36,7 @@ class AnalysisConfig:
     timeout: float = 1.0
     estimator: Estimator = Estimator.AUTO
     fine_grid: int = 1  # the stick/slip pass's fine rows per sample interval at low rates (1: off; ``stick/fine``)
+    geometry: Geometry | None = None  # the string (``load_geometry``): the wave relation where its τ is long
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:

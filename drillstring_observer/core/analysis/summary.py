@@ -32,6 +32,7 @@ class ObserverSummary:
     samples_skipped: dict[str, int] = field(default_factory=dict)
     resets: dict[str, int] = field(default_factory=dict)
     stick_share: float | None = None  # the stick/slip-aware estimators' share of the rows
+    string_model: str = ""  # lumped two-inertia or wave relation, and why (``wave.choose_estimator``)
 
 
 @dataclass(frozen=True)
