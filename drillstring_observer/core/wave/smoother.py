@@ -36,16 +36,19 @@ class WaveSmoother:
         self.width: float | None = None
         self.inputs = np.zeros((3, 0))  # (time s, surface speed, drive torque) from the oldest one still needed
         self.pending = np.zeros((0, len(state_names)))  # the inner smoother's rows not yet handed out
-        self.why = np.zeros(0, dtype=np.int8)
         self.row_t = np.zeros(0)  # their times [s]
         self.fed_t = np.zeros(0)  # times of the inputs the inner smoother has not handed rows for yet
-        self.last_reason: np.ndarray | None = None
         self.check = np.zeros(4)  # σ, backward limit [rad/s]; wave values handed out, of them backwards
 
     def credibility(self) -> WaveCredibility:
         """Over the rows handed out so far: does the bit estimate turn backwards (``check.credibility``)?"""
         sigma, limit, total, back = self.check
         return verdict(back / total if total else float("nan"), sigma, limit)
+
+    @property
+    def last_reason(self) -> np.ndarray | None:
+        """Why each sample of the last ``feed`` got no estimate: the inner smoother's (per sample fed, as its)."""
+        return self.inner.last_reason
 
     @property
     def rows(self):
@@ -64,9 +67,7 @@ class WaveSmoother:
 
     def _queue(self, z: np.ndarray) -> None:
         k = z.shape[0]
-        reason = self.inner.last_reason
         self.pending = np.concatenate([self.pending, z])
-        self.why = np.concatenate([self.why, np.zeros(k, np.int8) if reason is None else reason])
         self.row_t = np.concatenate([self.row_t, self.fed_t[:k]])
         self.fed_t = self.fed_t[k:]
 
@@ -89,7 +90,6 @@ class WaveSmoother:
         """The held rows up to time ``until``, their wave columns filled in; the inputs still needed kept."""
         k = int(np.searchsorted(self.row_t, until, side="right"))
         z, self.pending = self.pending[:k].copy(), self.pending[k:]
-        self.last_reason, self.why = self.why[:k], self.why[k:]
         times, self.row_t = self.row_t[:k], self.row_t[k:]
         t = self.inputs[0]
         if k and t.size > 2:
