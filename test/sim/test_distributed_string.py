@@ -197,3 +197,15 @@ def test_stick_slip_resolved_by_the_step():
     rms = np.sqrt(np.mean((coarse.bit_speed - fine.bit_speed) ** 2)) / np.mean(fine.top_speed)
     assert rms < 0.005
     assert abs(coarse.stuck.mean() - fine.stuck.mean()) < 0.002
+
+
+def test_sections_in_a_params_file_are_checked(tmp_path):
+    from drillstring_sim.errors import ConfigError
+    from drillstring_sim.io.config import load_params
+
+    head = "geometry: {Rp: 0.0635, rp: 0.0543, Lp: 1000, Rc: 0.1143, rc: 0.0286, Lc: 200, Rh: 0.155, eta: 0.02, "
+    for bad, says in (("sections: [{R: 0.07, r: 0.05}]}", "needs L"), ("sections: [{R: 0.2, r: 0.05, L: 9}]}", "Rh")):
+        p = tmp_path / "bad.yaml"
+        p.write_text(head + bad + "\n")
+        with pytest.raises(ConfigError, match=says):
+            load_params(p)
