@@ -64,6 +64,9 @@ def cases(quick: bool) -> dict:
         geometry=rig_geometry(5000.0), elements=60, drive=DcMotor(((0.0, 90.0),))
     )
     at["3 km, 60 m collars, thin mud, Stribeck bit: two stops a cycle"] = string_preset("string-3km-mixed")
+    at["3 km, 20 m collars, thin mud, Stribeck bit: higher modes, a stop a second (160 elements)"] = string_preset(
+        "string-3km-higher"
+    )
     at["3 km, noise x10 (0.1 rad/s, 1 A)"] = base.replace(noise=SensorNoise(0.1, 1.0))
     g3 = base.geometry
     at["3 km, estimator told Lp +5 %"] = (base, WaveString.from_geometry(dataclasses.replace(g3, Lp=1.05 * g3.Lp)))

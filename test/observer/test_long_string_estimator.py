@@ -255,3 +255,11 @@ def test_the_analysis_takes_the_wave_relation_when_told_the_string():
         errs[geo is None] = res.summary.estimation_error.bit_speed_rms / np.mean(log.top_speed)
         assert ("τ" in res.summary.observer.string_model) == (geo is not None)
     assert errs[False] < 0.05 < 0.5 < errs[True]
+
+
+def test_higher_mode_stick_slip():
+    """Stops about once a second, the higher modes dominating (a light BHA): the relation does not care which
+    mode moves the bit."""
+    log, est, s = run(string_preset("string-3km-higher"), duration=60.0, seed=5)
+    assert s["phases"] >= 10
+    assert s["rms_pct"] <= 10.0 and s["recall"] >= 0.95 and s["false_share"] <= 0.05 and s["ssi_err_pct"] <= 10.0, s

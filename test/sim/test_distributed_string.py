@@ -209,3 +209,15 @@ def test_sections_in_a_params_file_are_checked(tmp_path):
         p.write_text(head + bad + "\n")
         with pytest.raises(ConfigError, match=says):
             load_params(p)
+
+
+def test_higher_mode_preset_stops_about_once_a_second():
+    """A light BHA (20 m of collars): the stops come ~1 s apart against a 4.3 s first mode (held top); the second
+    and third modes are 1.43 s and 0.84 s."""
+    scn = string_preset("string-3km-higher")
+    log = simulate_string(scn.replace(duration=60.0))
+    late = log.t > 30.0
+    stuck, t = log.stuck[late], log.t[late]
+    gaps = np.diff(t[1:][stuck[1:] & ~stuck[:-1]])
+    first = 2 * np.pi / scn.model().natural_frequencies(1)[0]
+    assert gaps.size >= 15 and np.median(gaps) < 0.4 * first

@@ -1,7 +1,7 @@
 """Presets of the distributed string: 1, 3 and 5 km of 5" drill pipe over 200 m of 9" collars in a 12¼" hole
 (``config/rig_geometry.yaml``'s string at other lengths), WOB 20 t, the paper's bit-rock law (Table 2).
 
-Measured with 40 elements over 120 s (the first mode with a held top in brackets):
+Measured with 40 elements (160 for the higher modes) over 120 s (the first mode with a held top in brackets):
 
 * ``string-1km``: stiff PI at 2 rad/s (4.3 s): stick-slip every ~5.0 s, the bit stuck ~35 %;
 * ``string-3km``: stiff PI at 2 rad/s (8.1 s): every ~10.7 s, stuck ~54 %;
@@ -13,9 +13,12 @@ Measured with 40 elements over 120 s (the first mode with a held top in brackets
 * ``string-tapered``: 2200 m of 5⅞" pipe, 150 m of heavy-weight pipe, 150 m of 8" collars (4.3 s; second mode
   1.25 s), Stribeck bit, stiff PI at 40 rpm: stops 4.8-5 s apart with one 2-3 s later in every few cycles.
 
-Not reproduced: stick-slip wholly in a higher mode (the bit stopping once per second-mode period); a soft drive
-with the paper's law or a Stribeck bit cured the stick-slip or gave a slow drive mode instead, in every set-up
-tried (1-5 km, 2-8 rad/s, 20-30 t, Stribeck speeds 1-8 rad/s, 40-200 m of collars).
+* ``string-3km-higher``: 20 m of collars (a light BHA), thin mud, Stribeck bit, stiff PI at 4 rad/s (4.33 s;
+  1.43 s, 0.84 s): stops about once a second, the higher modes dominating; irregular, not one clean mode.
+
+A clean stick-slip in one higher mode (the bit stopping once per second-mode period, regularly) was not found: with
+the collars of a usual BHA (40-200 m) the first mode took the stick-slip (1-5 km, 2-8 rad/s, 20-40 t, Stribeck bit
+1-8 rad/s, stiff or soft drive, Coulomb or velocity-weakening wall friction); only a light BHA lets the higher modes in.
 
 Stick-slip periods are longer than the held-top first mode: the bit's stuck phase adds to the cycle.
 """
@@ -64,7 +67,21 @@ def string_presets() -> dict[str, StringScenario]:
         "string-3km-soft": _pi(3000.0, 2.0, soft=True, name="string-3km-soft"),
         "string-3km-mixed": mixed_mode(),
         "string-tapered": tapered(),
+        "string-3km-higher": higher_mode(),
     }
+
+
+def higher_mode() -> StringScenario:
+    """3 km over only 20 m of collars (a light BHA: the bit end nearly free, every mode moves the bit) in thin mud
+    (η 0.005 Pa·s), WOB 20 t, a Stribeck bit (3 rad/s), stiff PI at 4 rad/s: after the start the bit stops about
+    once a second, the second and third modes (1.43 s, 0.84 s; the first 4.33 s) dominating most windows. 160
+    elements (19 m, 5.9 ms of travel each): at 40 the chain's dispersion smears the fronts these fast stops send
+    (the bit speed 14 % off the 160-element one)."""
+    g = rig_geometry(3000.0, collars=20.0, eta=0.005)
+    drive = stiff_control(build_string(g, 40), ((0.0, 4.0),))
+    return StringScenario(
+        "string-3km-higher", g, drive, weight_on_bit=((0.0, 20000.0),), stribeck=3.0, elements=160, noise=BENCH_NOISE
+    )
 
 
 TAPER = (Section(0.0746, 0.0508, 150.0),)  # 150 m of 5⅞" heavy-weight pipe (4" bore)
