@@ -73,7 +73,8 @@ def test_energy_balance(wall, weakening):
 def test_bit_speed_independent_of_the_element_count_beyond_40():
     """3 km, stick-slip, against 160 elements: from 40 elements on the bit speed is within 5 % of the mean surface
     speed sample by sample (the difference halves with each doubling: the chain smears the wave fronts the stick
-    edges send, as 1/n) and the stuck share and peak speed within 1 %."""
+    edges send, as 1/n) and the stuck share and peak speed within 1 %. That is for first-mode stick-slip; stops a
+    second apart (``string-3km-higher``) need about 160 (the bit speed is 14 % off at 40)."""
     base = string_preset("string-3km").replace(duration=40.0)
     runs = {n: simulate_string(base.replace(elements=n)) for n in (20, 40, 80, 160)}
     ref = runs[160]
