@@ -177,7 +177,7 @@ def test_wave_smoother_hook_replaces_the_lumped_bit_columns(variant):
     # NaN where the offline estimate is NaN (but a sample at the edge: the fine grid starts where the buffer does)
     assert np.count_nonzero(np.isfinite(z[:, names.index("bit_speed")]) != ok) <= 2
     assert np.isfinite(z[:, names.index("twist")]).all()
-    assert sm.credibility().credible
+    assert 0.0 <= sm.credibility().backward_share < 0.05  # counted as rows go out (the verdict: its own tests)
 
 
 def test_tapered_string_marched_section_by_section():

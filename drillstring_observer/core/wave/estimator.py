@@ -28,6 +28,9 @@ from drillstring_sim.core.params import Geometry
 NOISE_TARGET = 0.02  # the bit-speed noise the smoothing is chosen for, as a share of the mean surface speed
 MIN_TARGET = 0.02  # rad/s: the same, floor (a string at rest)
 MAX_BLUR = 0.02  # the widest smoothing kernel (its standard deviation), as a share of the first natural period
+HIGHEST_MODE = 8.0  # the log's dominant period is looked for down to the first period / this (not the drive's modes)
+SETTLE_PERIODS = 4.0  # a live estimator fixes its smoothing after this many first periods of samples (a log from
+# rest shows its stick-slip period only after the start-up: at 2, a 3 km string's start-up read as a 2 s period)
 
 
 @dataclass(frozen=True)
@@ -97,13 +100,32 @@ class WaveEstimate:
 def smoothing_width(string: WaveString, dt: float, speed: np.ndarray, torque: np.ndarray) -> tuple[float, float, float]:
     """(kernel width in samples, speed noise rad/s, torque noise N·m) for a log: the narrowest Gaussian that holds
     the bit-speed noise to ``NOISE_TARGET`` of the mean surface speed, and never wider than ``MAX_BLUR`` of the
-    string's first period (the noise is read from second differences, which a drive's own fast mode near the
-    Nyquist rate inflates: at 10 Hz the DC motor's 3 Hz electromechanical mode reads as noise)."""
+    string's first period or of the log's own dominant period (``dominant_period`` of the drive torque, looked for
+    down to the first period / ``HIGHEST_MODE``, below the drives' own modes: stops once a second in a higher
+    mode are blurred by a kernel the first period allows). The noise is read from second
+    differences, which a drive's own fast mode near the Nyquist rate inflates (at 10 Hz the DC motor's 3 Hz
+    electromechanical mode reads as noise): hence the caps."""
     sn, tn = noise_level(speed), noise_level(torque)
     mean = float(np.nanmean(np.abs(speed))) if np.isfinite(speed).any() else 0.0
     target = max(NOISE_TARGET * mean, MIN_TARGET)
-    widest = max(1.0, MAX_BLUR * string.first_period / dt)
+    first = string.first_period
+    widest = max(1.0, MAX_BLUR * min(first, dominant_period(torque, dt, first / HIGHEST_MODE)) / dt)
     return min(widest, choose_width(target, sn, tn, string.drive_inertia, string.impedance, dt)), sn, tn
+
+
+def dominant_period(x: np.ndarray, dt: float, shortest: float = 0.0) -> float:
+    """The period [s] of the largest spectral peak of x (Hann-windowed, mean removed) between 3 cycles per log and
+    the shorter of ``shortest`` [s] and 4 samples; inf for a log too short or without a finite sample."""
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size < 64:
+        return math.inf
+    spec = np.abs(np.fft.rfft((x - x.mean()) * np.hanning(x.size)))
+    f = np.fft.rfftfreq(x.size, dt)
+    band = (f >= 3.0 / (x.size * dt)) & (f <= 0.25 / dt) & (f * shortest <= 1.0)
+    if not band.any():
+        return math.inf
+    return 1.0 / float(f[band][np.argmax(spec[band])])
 
 
 def lag_of(string: WaveString, width: float, dt: float) -> float:
@@ -138,7 +160,7 @@ def estimate(
 class LiveWaveEstimator:
     """The wave estimate fed chunk by chunk: ``feed(t, speed, drive_torque)`` returns (times, bit speed, torque on
     bit) of the samples now final, ``lag`` s behind the newest sample: the offline estimate's values (the same
-    kernel width, fixed at the first ``feed`` from the noise of its samples, or given)."""
+    kernel width, fixed from the noise of the first ``SETTLE_PERIODS`` first periods of samples, or given)."""
 
     def __init__(self, string: WaveString, dt: float, width: float | None = None) -> None:
         self.string, self.dt, self.width = string, float(dt), width
@@ -155,9 +177,9 @@ class LiveWaveEstimator:
         self.t = np.concatenate([self.t, t])
         self.speed = np.concatenate([self.speed, speed])
         self.torque = np.concatenate([self.torque, drive_torque])
-        if self.width is None:
+        if self.width is None and self.t.size * self.dt >= SETTLE_PERIODS * self.string.first_period:
             self.width = smoothing_width(self.string, self.dt, self.speed, self.torque)[0]
-        if self.t.size < 3:
+        if self.width is None or self.t.size < 3:  # held until the smoothing is fixed
             return np.zeros(0), np.zeros(0), np.zeros(0)
         est = estimate(self.string, self.t, self.speed, self.torque, self.width)
         lag = est.lag + 2 * self.dt

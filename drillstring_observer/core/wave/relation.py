@@ -84,7 +84,8 @@ def march(
     dt = float(t[1] - t[0])
     steps = max(1, int(math.ceil(tau / dt - 1e-9)))
     delta = tau / steps
-    tf = t[0] + delta * np.arange(int(math.floor((t[-1] - t[0]) / delta + 1e-9)) + 1)
+    # the fine grid on whole multiples of δ: any stretch of a log (a live buffer) interpolates where the whole does
+    tf = delta * np.arange(math.ceil(t[0] / delta - 1e-9), math.floor(t[-1] / delta + 1e-9) + 1)
     om = np.interp(tf, t, omega)
     tq = np.interp(tf, t, torque)
     d = 0.5 * (om + tq / z)

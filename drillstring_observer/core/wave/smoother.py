@@ -20,7 +20,7 @@ import numpy as np
 
 from drillstring_observer.core.wave.check import WaveCredibility, backward_limit, verdict
 from drillstring_observer.core.wave.choice import EstimatorChoice, choose_estimator
-from drillstring_observer.core.wave.estimator import WaveString, estimate, lag_of, smoothing_width
+from drillstring_observer.core.wave.estimator import SETTLE_PERIODS, WaveString, estimate, lag_of, smoothing_width
 from drillstring_sim.core.params import Geometry
 
 
@@ -74,15 +74,24 @@ class WaveSmoother:
     def feed(self, t_ns, u, y) -> np.ndarray:
         t, speed, torque = self._inputs(t_ns, u, y)
         self.inputs = np.concatenate([self.inputs, np.vstack([t, speed, torque])], axis=1)
-        if self.width is None:
-            self.width, sn, tn = smoothing_width(self.string, self.dt, self.inputs[1], self.inputs[2])
-            mean = float(np.nanmean(np.abs(self.inputs[1]))) if np.isfinite(self.inputs[1]).any() else 0.0
-            self.check[:2] = backward_limit(self.string, self.width, sn, tn, self.dt, mean)
+        if self.width is None and self.inputs.shape[1] * self.dt >= SETTLE_PERIODS * self.string.first_period:
+            self._settle()
         self.fed_t = np.concatenate([self.fed_t, t])
         self._queue(self.inner.feed(t_ns, u, y))
-        return self._hand_out(self.inputs[0, -1] - self.lag - 2 * self.dt if self.inputs.shape[1] else -math.inf)
+        if self.width is None:  # rows held until the smoothing is fixed (``SETTLE_PERIODS`` of samples)
+            return self._hand_out(-math.inf)
+        return self._hand_out(self.inputs[0, -1] - self.lag - 2 * self.dt)
+
+    def _settle(self) -> None:
+        """Fix the smoothing (and the backward check's limit) from the samples so far."""
+        speed, torque = self.inputs[1], self.inputs[2]
+        self.width, sn, tn = smoothing_width(self.string, self.dt, speed, torque)
+        mean = float(np.nanmean(np.abs(speed))) if np.isfinite(speed).any() else 0.0
+        self.check[:2] = backward_limit(self.string, self.width, sn, tn, self.dt, mean)
 
     def finish(self) -> np.ndarray:
+        if self.width is None:  # a log shorter than the settling: the smoothing from what there is
+            self._settle()
         self._queue(self.inner.finish())
         return self._hand_out(math.inf)
 
@@ -99,7 +108,7 @@ class WaveSmoother:
                 z[:, col] = values[idx]
             bit = est.bit_speed[idx][np.isfinite(est.bit_speed[idx])]
             self.check[2:] += (bit.size, np.count_nonzero(bit < -self.check[1]))
-        if t.size:
+        if t.size and self.width is not None:
             pending = self.row_t if self.row_t.size else (self.fed_t if self.fed_t.size else t[-1:])
             self.inputs = self.inputs[:, t >= pending[0] - 3 * self.lag]
         return z
