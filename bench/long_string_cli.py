@@ -70,7 +70,8 @@ def main(argv=None) -> int:
             bit, summary = run_tool(work, work / f"{name}.yaml", name)
             m = np.isfinite(bit) & (log.t >= 5.0)
             rms = float(np.sqrt(np.mean((bit[m] - log.bit_speed[m]) ** 2)))
-            model = summary["observer"].get("string_model", "lumped (no geometry given)")
+            sm = summary["observer"].get("string_model")
+            model = f"{sm['kind']}: {sm['why']}" if sm else "lumped (no geometry given)"
             pct = 100 * rms / np.mean(log.top_speed)
             print(f"  --params with {name:8s}: bit speed RMS {rms:.3f} rad/s ({pct:.1f} %), {model}")
     return 0

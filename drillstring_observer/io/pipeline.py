@@ -10,7 +10,7 @@ chunk at any log length. A read that fails part-way is run again on a salvaged c
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from drillstring_observer.core.analysis import AnalysisResult, Analyzer, SourceSummary
@@ -105,6 +105,16 @@ def _consume(
         raise
 
 
+def _verdict(cred: LogCredibility, an: Analyzer):
+    """The credibility verdict: the lumped filter's innovations, or the wave relation's own check where it made
+    the bit's estimate (its figures beside; the innovations judge the lumped model, which is not the estimate)."""
+    verdict = cred.verdict()
+    wave = an.wave_credibility()
+    if verdict is None or wave is None:
+        return verdict
+    return replace(verdict, credible=wave.credible, reason=f"wave relation: {wave.why}")
+
+
 def _figure_name(log) -> str:
     if isinstance(log, (str, Path)):
         return Path(log).name
@@ -122,7 +132,9 @@ def _title(name: str, res: AnalysisResult) -> str:
         if share is not None and obs.estimator is Estimator.AUTO
         else ""
     )
-    return f"{name} — {obs.design} {obs.estimator.label}{kept}"
+    sm = obs.string_model
+    wave = f", bit from the wave relation (τ {sm.travel_time_s:.2g} s)" if sm is not None and sm.kind == "wave" else ""
+    return f"{name} — {obs.design} {obs.estimator.label}{kept}{wave}"
 
 
 def _log_name(log) -> str:
@@ -166,7 +178,7 @@ def run_analysis(
         cred = LogCredibility(an)
         outputs, t_start = _consume(chunks, an, out, csv, figure, timing, units, cred, tap)
         res = an.finish()
-        res.summary.credibility = cred.verdict()
+        res.summary.credibility = _verdict(cred, an)
         t0 = time.perf_counter()
         n_results = outputs.close(res) if outputs is not None else 0
         write_events_csv(res, out / "events.csv", units)

@@ -253,7 +253,8 @@ def test_the_analysis_takes_the_wave_relation_when_told_the_string():
     for geo in (None, scn.geometry):
         res = analyze(sig, from_geometry(scn.geometry), AnalysisConfig(geometry=geo))
         errs[geo is None] = res.summary.estimation_error.bit_speed_rms / np.mean(log.top_speed)
-        assert ("τ" in res.summary.observer.string_model) == (geo is not None)
+        model = res.summary.observer.string_model
+        assert (model is not None and model.kind == "wave" and "τ" in model.why) == (geo is not None)
     assert errs[False] < 0.05 < 0.5 < errs[True]
 
 

@@ -3,6 +3,7 @@ batch face of the core objects the observer node runs live, for ``drillstring_an
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -10,7 +11,7 @@ import numpy as np
 
 from drillstring_observer.core.analysis.config import AnalysisConfig, DetectorInput
 from drillstring_observer.core.analysis.signals import Signals, choose_variant
-from drillstring_observer.core.analysis.summary import ObserverSummary, Summary, Tally
+from drillstring_observer.core.analysis.summary import ObserverSummary, StringModel, Summary, Tally
 from drillstring_observer.core.detection import BatchDetector, DetectorResult, WindowStats
 from drillstring_observer.core.estimation import (
     BatchObserver,
@@ -20,7 +21,7 @@ from drillstring_observer.core.estimation import (
     design_observer,
 )
 from drillstring_observer.core.smoothing import Estimator, make_smoother, stick_share
-from drillstring_observer.core.wave import choose_estimator, make_wave_smoother
+from drillstring_observer.core.wave import WaveCredibility, WaveSmoother, choose_estimator, make_wave_smoother
 from drillstring_sim.core.params import DrillStringParams
 
 # a log sampled slower than this cannot resolve a stick-slip cycle (periods of seconds)
@@ -245,8 +246,21 @@ class Analyzer:
             samples_skipped=dict(+ob.skipped),
             resets=dict(+ob.resets),
             stick_share=stick_share(self.smoother),
-            string_model=choose_estimator(self.cfg.geometry, None, 1.0 / self.period).why if self.cfg.geometry else "",
+            string_model=self._string_model(),
         )
+
+    def _string_model(self) -> StringModel | None:
+        """The string model used, with a geometry (``wave.make_wave_smoother`` chose the same)."""
+        if self.cfg.geometry is None or self.smoother is None:
+            return None
+        c = choose_estimator(self.cfg.geometry, None, 1.0 / self.period)
+        tau = c.travel_time if math.isfinite(c.travel_time) else None
+        return StringModel(c.kind, tau, c.why)
+
+    def wave_credibility(self) -> WaveCredibility | None:
+        """The wave relation's own check of its estimate (a bit that turns backwards), None without it: the
+        lumped model's innovations judge the lumped model, not the wave relation's estimate."""
+        return self.smoother.credibility() if isinstance(self.smoother, WaveSmoother) else None
 
     def _summary(self, det: DetectorResult) -> Summary:
         period, tally = self.period, self.tally

@@ -20,6 +20,16 @@ ERROR_SETTLE = 5.0  # s: estimation errors are reported after this much of the l
 
 
 @dataclass(frozen=True)
+class StringModel:
+    """The string model the estimate used (``wave.choose_estimator``): ``lumped`` (the two-inertia model) or
+    ``wave`` (the wave relation for bit speed and torque-on-bit), the torsional travel time τ [s] and why."""
+
+    kind: str
+    travel_time_s: float | None
+    why: str
+
+
+@dataclass(frozen=True)
 class ObserverSummary:
     """Whether the log was estimated; if so by what and how many samples it used, else why not."""
 
@@ -32,7 +42,7 @@ class ObserverSummary:
     samples_skipped: dict[str, int] = field(default_factory=dict)
     resets: dict[str, int] = field(default_factory=dict)
     stick_share: float | None = None  # the stick/slip-aware estimators' share of the rows
-    string_model: str = ""  # lumped two-inertia or wave relation, and why (``wave.choose_estimator``)
+    string_model: StringModel | None = None  # with a string geometry: lumped or wave relation, and why
 
 
 @dataclass(frozen=True)

@@ -101,12 +101,19 @@ def too_short_line(s: Summary) -> str | None:
     )
 
 
+def _string(sm) -> str:
+    """How the string was modelled, when a geometry was given: the wave relation with its travel time."""
+    if sm is None:
+        return ""
+    return f", wave relation (τ {sm.travel_time_s:.2g} s)" if sm.kind == "wave" else ", lumped string"
+
+
 def headline(res, log, units: OutputUnits = SI) -> str:
     """The first line of the console report."""
     s = res.summary
     obs = s.observer
     how = (
-        f"observer {obs.design}, {obs.estimator.value} ({obs.variant.value})"
+        f"observer {obs.design}, {obs.estimator.value} ({obs.variant.value}){_string(obs.string_model)}"
         if obs.estimated
         else f"no observer estimate: {obs.reason}"
     )

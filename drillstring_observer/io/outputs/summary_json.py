@@ -58,8 +58,8 @@ def observer_dict(obs: ObserverSummary) -> dict:
     }
     if obs.estimator is not None and obs.estimator.stick_aware:
         out["stick_share"] = obs.stick_share
-    if obs.string_model:
-        out["string_model"] = obs.string_model
+    if obs.string_model is not None:
+        out["string_model"] = asdict(obs.string_model)
     return out
 
 
