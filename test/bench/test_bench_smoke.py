@@ -33,8 +33,9 @@ def test_quick_bench_runs_every_benchmark(tmp_path):
     )
     assert r.returncode == 0, r.stderr[-3000:]
     res = json.loads(out.with_suffix(".json").read_text())
-    assert set(res) == {"simulator", "observer", "analyze", "latency", "recorder", "memory", "measured_at"}
-    assert set(res["measured_at"]) == set(res) - {"measured_at"}
+    assert set(res) == {"simulator", "observer", "analyze", "latency", "recorder", "memory", "measured_at", "written"}
+    assert set(res["measured_at"]) == set(res) - {"measured_at", "written"}
+    assert res["written"]["quick"] and out.read_text().count("Reproduce: `python bench/run.py --only ") == 6
     sim = res["simulator"]["metrics"]
     assert abs(sim["hybrid"][0] - sim["solve_ivp"][0]) < 0.1 * sim["hybrid"][0]  # the peers compute the same stick-slip
     obs = res["observer"]
