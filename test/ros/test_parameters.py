@@ -1,4 +1,4 @@
-"""The nodes' parameter tables: the README shows them exactly; they declare the
+"""The nodes' parameter tables: docs/nodes.md shows them exactly; they declare the
 descriptors, refuse bad values at start (ConfigError: one line, exit 2) and on set
 (a reason); the command line's ROS arguments are split by rcl."""
 
@@ -24,11 +24,11 @@ TABLES = {"simulator": SIMULATOR_PARAMS, "observer": OBSERVER_PARAMS}
 
 
 @pytest.mark.parametrize("table", TABLES.values(), ids=TABLES.keys())
-def test_readme_shows_the_table_exactly(table):
+def test_docs_show_the_table_exactly(table):
     text = table.markdown()
     assert text.startswith(f"<!-- params:{table.node_name} -->") and text.endswith("<!-- /params -->")
-    assert text in (ROOT / "README.md").read_text(), (
-        f"README.md's table of {table.node_name} differs from the code: paste\n{text}"
+    assert text in (ROOT / "docs" / "nodes.md").read_text(), (
+        f"docs/nodes.md's table of {table.node_name} differs from the code: run `python bench/docs.py`"
     )
 
 
