@@ -1,4 +1,4 @@
-"""Model and observer figures quoted in the README: `python bench/accuracy.py`.
+"""Model and observer figures quoted in docs/analysis.md: `python bench/accuracy.py`.
 
 Prints the stick-slip metrics of the paper's scenarios (steady state), where
 stick-slip disappears as the voltage rises, and the observer accuracy table.

@@ -1,4 +1,4 @@
-"""Stick-slip detection figures of the README (issue 12), with the detector's defaults:
+"""Stick-slip detection figures of docs/analysis.md (issue 12), with the detector's defaults:
 
     python bench/detection.py
 

@@ -8,7 +8,7 @@ import pytest
 
 @pytest.fixture
 def noisy_trajectory():
-    """A cached simulated run with the README's sensor noise: ``noisy_trajectory(name, rate=100)``."""
+    """A cached simulated run with the sensor noise of docs/analysis.md: ``noisy_trajectory(name, rate=100)``."""
     from helpers import trajectory
 
     return lambda name="voltage-step", rate=100.0, duration=None: trajectory(name, rate, noise=True, duration=duration)

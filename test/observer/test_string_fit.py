@@ -56,7 +56,7 @@ def test_k_and_jb_within_5_percent_from_a_noisy_measured_bit_speed(rig):
     fit = fit_string(tr.t, bit, top, tr.truth.wob, det.phases, law, base)
     err = {n: getattr(fit, n) / getattr(true, n) - 1 for n in ("k", "Jb", "Cb")}
     assert abs(err["k"]) < 0.05 and abs(err["Jb"]) < 0.05, (err, fit)
-    for n in ("k", "Jb", "Cb"):  # the truth lies in each 95 % interval (Cb's is the widest: see the README)
+    for n in ("k", "Jb", "Cb"):  # the truth lies in each 95 % interval (Cb's is the widest: see docs/calibration.md)
         assert abs(getattr(fit, n) - getattr(true, n)) <= fit.ci[n], (n, err, fit.ci_rel)
     assert fit.slips >= 20 and fit.ci_rel["k"] < 0.05 and fit.ci_rel["Cb"] > fit.ci_rel["k"]
 

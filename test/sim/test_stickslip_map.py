@@ -21,7 +21,7 @@ def test_voltage_for_speed_inverts_steady_rotation():
 
 
 def test_the_boundary_from_rest_lies_within_one_cell_of_the_model_figure():
-    """At Table 1-2 and 15 t, from rest, stick-slip ends between 205.47 and 205.66 V (README)."""
+    """At Table 1-2 and 15 t, from rest, stick-slip ends between 205.47 and 205.66 V (docs/analysis.md)."""
     p = DrillStringParams()
     points = [simulate_point(p, v, 15000.0, 60.0) for v in (204.0, 205.0, 206.0, 207.0)]
     lo, hi = boundary(points, 15000.0)
@@ -120,7 +120,7 @@ def test_both_starts_report_both_boundaries(tmp_path):
     rows = list(csv.DictReader((out / "map.csv").read_text().splitlines()))
     assert sorted({row["start"] for row in rows}) == ["rest", "stick-slip"] and len(rows) == 8
     line = next(ln for ln in r.stdout.splitlines() if "WOB 15.0 t" in ln)
-    assert "from rest between 205.00 V and 210.00 V" in line, line  # the README's 205.47-205.66 V
+    assert "from rest between 205.00 V and 210.00 V" in line, line  # docs/analysis.md: 205.47-205.66 V
     rest, stick = (
         next(r for r in rows if r["start"] == st and float(r["voltage_V"]) == 205.0) for st in ("rest", "stick-slip")
     )
