@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -62,3 +63,12 @@ def test_the_journal_is_dated_and_keeps_its_entries():
         assert line.startswith("*Entered 2"), f"entry {entry.splitlines()[0]!r} has no date line"
         dates.append(line.split()[1:3])
     assert dates == sorted(dates), "bench/JOURNAL.md's entries are not in date order"
+
+
+def test_no_command_writes_the_journal():
+    writers = []
+    for path in [*sorted(BENCH.glob("*.py")), ROOT / "Makefile"]:
+        for line in path.read_text().splitlines():
+            if "JOURNAL" in line and re.search(r"write|open\(|>", line) and not line.lstrip().startswith("#"):
+                writers.append(f"{path.name}: {line.strip()}")
+    assert not writers, f"bench/JOURNAL.md is hand-written, yet {writers}"
