@@ -30,14 +30,21 @@ def _simulator(res: dict) -> list[str]:
         "## Simulator (voltage-step, 1 ms step, 100 Hz output)\n",
         "| implementation | simulated | wall (min of runs) | real-time factor | SSI | period |",
         "|---|---|---|---|---|---|",
-        f"| hybrid exact (ours) | {s['long_duration_s']:.0f} s | {s['ours_long_s']:.2f} s | {s['rt_factor_long']:.0f}x | | |",
-        f"| hybrid exact (ours) | {s['peer_duration_s']:.0f} s | {s['ours_s']:.3f} s | {s['peer_duration_s'] / s['ours_s']:.0f}x | {m['hybrid'][0]:.3f} | {m['hybrid'][1]:.2f} s |",
-        f"| solve_ivp RK45, max_step 1 ms | {s['peer_duration_s']:.0f} s | {s['ivp_s']:.1f} s | {s['peer_duration_s'] / s['ivp_s']:.1f}x | {m['solve_ivp'][0]:.3f} | {m['solve_ivp'][1]:.2f} s |",
-        f"| fixed-step RK4 loop, 1 ms | {s['peer_duration_s']:.0f} s | {s['rk4_s']:.1f} s | {s['peer_duration_s'] / s['rk4_s']:.1f}x | {m['rk4'][0]:.3f} | {m['rk4'][1]:.2f} s |",
+        f"| hybrid exact (ours) | {s['long_duration_s']:.0f} s | {s['ours_long_s']:.2f} s | "
+        f"{s['rt_factor_long']:.0f}x | | |",
+        f"| hybrid exact (ours) | {s['peer_duration_s']:.0f} s | {s['ours_s']:.3f} s | "
+        f"{s['peer_duration_s'] / s['ours_s']:.0f}x | {m['hybrid'][0]:.3f} | {m['hybrid'][1]:.2f} s |",
+        f"| solve_ivp RK45, max_step 1 ms | {s['peer_duration_s']:.0f} s | {s['ivp_s']:.1f} s | "
+        f"{s['peer_duration_s'] / s['ivp_s']:.1f}x | {m['solve_ivp'][0]:.3f} | {m['solve_ivp'][1]:.2f} s |",
+        f"| fixed-step RK4 loop, 1 ms | {s['peer_duration_s']:.0f} s | {s['rk4_s']:.1f} s | "
+        f"{s['peer_duration_s'] / s['rk4_s']:.1f}x | {m['rk4'][0]:.3f} | {m['rk4'][1]:.2f} s |",
         "",
-        f"Ours is **{s['speedup_vs_ivp']:.0f}x** faster than solve_ivp (target ≥ 20x) and {s['speedup_vs_rk4']:.0f}x faster than RK4 on the same "
-        f"{s['peer_duration_s']:.0f} s; {s['rt_factor_long']:.0f}x real time over {s['long_duration_s']:.0f} s (target ≥ 500x). The peers run on "
-        f"{s['peer_duration_s']:.0f} s, not 1 h: at their speed 1 h would take {3600 / s['peer_duration_s'] * s['ivp_s'] / 60:.0f} min (solve_ivp). "
+        f"Ours is **{s['speedup_vs_ivp']:.0f}x** faster than solve_ivp (target ≥ 20x) and {s['speedup_vs_rk4']:.0f}x "
+        "faster than RK4 on the same "
+        f"{s['peer_duration_s']:.0f} s; {s['rt_factor_long']:.0f}x real time over {s['long_duration_s']:.0f} s "
+        "(target ≥ 500x). The peers run on "
+        f"{s['peer_duration_s']:.0f} s, not 1 h: at their speed 1 h would take "
+        f"{3600 / s['peer_duration_s'] * s['ivp_s'] / 60:.0f} min (solve_ivp). "
         "All three use Dv = 0.02 rad/s so a fixed 1 ms step can stick.\n",
     ]
     return L
@@ -50,12 +57,16 @@ def _observer(res: dict) -> list[str]:
         "## Batch observer (kalman, 100 Hz samples)\n",
         "| implementation | samples | wall | samples/s | max difference vs ours |",
         "|---|---|---|---|---|",
-        f"| ours: modal form + lfilter (min of 3; median {o.get('ours_median_s', o['ours_s']):.2f} s) | {o['samples']:,} | {o['ours_s']:.2f} s | {o['ours_rate'] / 1e6:.1f} M/s | - |",
-        f"| scipy.signal.dlsim, same discrete system | {o['samples']:,} | {o['dlsim_s']:.1f} s | {o['dlsim_rate'] / 1e6:.2f} M/s | {o['max_rel_diff_dlsim']:.1e} |",
-        f"| streaming `step` loop | {o['stream_samples']:,} | {o['stream_s']:.1f} s | {o['stream_rate'] / 1e3:.0f} k/s | {o['max_rel_diff_stream']:.1e} |",
+        f"| ours: modal form + lfilter (min of 3; median {o.get('ours_median_s', o['ours_s']):.2f} s) | "
+        f"{o['samples']:,} | {o['ours_s']:.2f} s | {o['ours_rate'] / 1e6:.1f} M/s | - |",
+        f"| scipy.signal.dlsim, same discrete system | {o['samples']:,} | {o['dlsim_s']:.1f} s | "
+        f"{o['dlsim_rate'] / 1e6:.2f} M/s | {o['max_rel_diff_dlsim']:.1e} |",
+        f"| streaming `step` loop | {o['stream_samples']:,} | {o['stream_s']:.1f} s | {o['stream_rate'] / 1e3:.0f} "
+        f"k/s | {o['max_rel_diff_stream']:.1e} |",
         "",
         f"Differences are the largest over the run of |Δz| / max|z| per state (target ≤ 1e-9). Target ≥ 5 M samples/s: "
-        f"**{o['ours_rate'] / 1e6:.1f} M/s**, {o['ours_rate'] / o['dlsim_rate']:.0f}x dlsim. The first of the 3 runs in a fresh process is the slowest: on this VM, "
+        f"**{o['ours_rate'] / 1e6:.1f} M/s**, {o['ours_rate'] / o['dlsim_rate']:.0f}x dlsim. The first of the 3 runs "
+        "in a fresh process is the slowest: on this VM, "
         "first-touching the 400 MB output costs up to ~1 s (page faults), which the later runs reuse.\n",
     ]
     return L
@@ -70,13 +81,16 @@ def _analyze(res: dict) -> list[str]:
         "| what | wall |",
         "|---|---|",
         f"| drillstring_analyze, whole process (min of runs) | **{a['ours_s']:.2f} s** (target ≤ 10 s) |",
-        f"| plain loop: rosbags AnyReader + deserialize of the same 3 topics (no analysis) | {a['plain_loop_s']:.2f} s |",
+        f"| plain loop: rosbags AnyReader + deserialize of the same 3 topics (no analysis) | {a['plain_loop_s']:.2f} "
+        "s |",
         "",
         "Where the time goes (inside the process, from summary.json `timing_s`): "
         + ", ".join(f"{k} {v:.2f} s" for k, v in b.items())
         + f"; process start-up, imports and exit {a['ours_s'] - b.get('total', 0.0):.2f} s. "
-        "`read` is reading the bag (indexed MCAP: chunks read, CRC-checked, decompressed and walked; rosbags for other logs), `decode` our CDR-to-array extraction, `align` putting "
-        "the signals on the surface speed's stamps; `write` is results.mcap (two messages per sample), events.csv and stick_phases.csv; "
+        "`read` is reading the bag (indexed MCAP: chunks read, CRC-checked, decompressed and walked; rosbags for "
+        "other logs), `decode` our CDR-to-array extraction, `align` putting "
+        "the signals on the surface speed's stamps; `write` is results.mcap (two messages per sample), events.csv "
+        "and stick_phases.csv; "
         "`figure` is report.png. The log goes through in chunks of 2^17 samples, so these phases interleave.\n",
     ]
     return L
@@ -88,7 +102,8 @@ def _memory(res: dict) -> list[str]:
     L += ["## Scale and memory\n", "| log | samples per signal | bag | wall | peak RSS |", "|---|---|---|---|---|"]
     for k, v in mm.items():
         L.append(
-            f"| {k} ({v['duration_s']:.0f} s) | {v['samples']:,} | {v['bag_mb']:.0f} MB | {v['wall_s']:.1f} s | {v['peak_rss_mb']:.0f} MB |"
+            f"| {k} ({v['duration_s']:.0f} s) | {v['samples']:,} | {v['bag_mb']:.0f} MB | {v['wall_s']:.1f} s | "
+            f"{v['peak_rss_mb']:.0f} MB |"
         )
     ks = list(mm)
     if len(ks) == 2:
@@ -99,12 +114,18 @@ def _memory(res: dict) -> list[str]:
 
         L += [
             "",
-            f"Time grows {b['wall_s'] / a['wall_s']:.1f}x for {b['samples'] / a['samples']:.1f}x the samples: linear in the "
-            f"samples ({per_sample(b):.2f} vs {per_sample(a):.2f} µs per sample without start-up and figure) plus a fixed "
-            f"{a['wall_s'] - a['timing']['total'] + a['timing'].get('figure', 0.0):.1f} s (process start-up and exit, report.png). "
-            f"Peak RSS grows {b['peak_rss_mb'] / a['peak_rss_mb']:.2f}x: memory is bounded by the chunk (2^17 samples read, "
-            "observed, detected and written at a time), not by the log. What does grow with the log is the result itself: events, stick "
-            "phases and cycles (one each per stick-slip cycle, ~25 000 a day of continuous stick-slip) and one 8-byte SSI per 0.5 s "
+            f"Time grows {b['wall_s'] / a['wall_s']:.1f}x for {b['samples'] / a['samples']:.1f}x the samples: linear "
+            "in the "
+            f"samples ({per_sample(b):.2f} vs {per_sample(a):.2f} µs per sample without start-up and figure) plus a "
+            "fixed "
+            f"{a['wall_s'] - a['timing']['total'] + a['timing'].get('figure', 0.0):.1f} s (process start-up and exit, "
+            "report.png). "
+            f"Peak RSS grows {b['peak_rss_mb'] / a['peak_rss_mb']:.2f}x: memory is bounded by the chunk (2^17 samples "
+            "read, "
+            "observed, detected and written at a time), not by the log. What does grow with the log is the result "
+            "itself: events, stick "
+            "phases and cycles (one each per stick-slip cycle, ~25 000 a day of continuous stick-slip) and one "
+            "8-byte SSI per 0.5 s "
             "block for the percentile: a few MB a day. 24 h split: "
             + ", ".join(f"{k} {v:.0f} s" for k, v in b["timing"].items())
             + ".\n",
@@ -124,7 +145,8 @@ def _latency(res: dict) -> list[str]:
             continue
         o, e = v["observer"], v["echo"]
         L.append(
-            f"| {k} | {o['p50_ms']:.3f} ms | {o['p99_ms']:.3f} ms | {e['p50_ms']:.3f} ms | {e['p99_ms']:.3f} ms | {o['p99_ms'] / e['p99_ms']:.1f}x |"
+            f"| {k} | {o['p50_ms']:.3f} ms | {o['p99_ms']:.3f} ms | {e['p50_ms']:.3f} ms | {e['p99_ms']:.3f} ms | "
+            f"{o['p99_ms'] / e['p99_ms']:.1f}x |"
         )
     verdicts = []
     for k, v in res["latency"].items():
@@ -138,18 +160,24 @@ def _latency(res: dict) -> list[str]:
     L.append(
         "\n"
         + "; ".join(verdicts)
-        + ". The 1 kHz p99 varies between runs on this VM, the echo's too: one run is not the verdict (docs/analysis.md gives the spread of a day's runs)."
+        + ". The 1 kHz p99 varies between runs on this VM, the echo's too: one run is not the verdict "
+        "(docs/analysis.md gives the spread of a day's runs)."
     )
     L.append(
-        "\nTargets: p99 ≤ 2 ms and ≤ 3x the echo. The echo node relays the joint state unchanged; the observer pairs it with the "
-        "power message, runs the streaming observer and detector and publishes the estimate (the full state only when subscribed).\n"
+        "\nTargets: p99 ≤ 2 ms and ≤ 3x the echo. The echo node relays the joint state unchanged; the observer pairs "
+        "it with the "
+        "power message, runs the streaming observer and detector and publishes the estimate (the full state only "
+        "when subscribed).\n"
     )
     w = res["latency"].get("node_work")
     if w:
         L.append(
-            f"The node's own work per sample (both callbacks, pairing, observer, detector, publish; called in-process, no executor, "
-            f"no network): p50 {w['p50_ms']:.3f} ms, p99 {w['p99_ms']:.3f} ms. The rest of the latency is the rclpy executor waking "
-            "for two messages per sample and loopback DDS, shared with the probe on 2 cores; the echo's own p99 is the floor.\n"
+            "The node's own work per sample (both callbacks, pairing, observer, detector, publish; called "
+            "in-process, no executor, "
+            f"no network): p50 {w['p50_ms']:.3f} ms, p99 {w['p99_ms']:.3f} ms. The rest of the latency is the rclpy "
+            "executor waking "
+            "for two messages per sample and loopback DDS, shared with the probe on 2 cores; the echo's own p99 is "
+            "the floor.\n"
         )
     return L
 
@@ -184,8 +212,10 @@ def _header(res: dict) -> list[str]:
         "# Benchmark results\n",
         INTRO,
         f"{'QUICK SMOKE RUN (tiny sizes, not the figures)' if quick else 'Written'}: "
-        f"{written.get('at', 'at an unknown time')} on {written.get('machine', 'an unknown machine')}. Measured: {when}.",
-        "Reproduce: `make bench` (or `python bench/run.py`). Every ratio is against a peer measured in the same run on the same data.\n",
+        f"{written.get('at', 'at an unknown time')} on {written.get('machine', 'an unknown machine')}. Measured: "
+        f"{when}.",
+        "Reproduce: `make bench` (or `python bench/run.py`). Every ratio is against a peer measured in the same run "
+        "on the same data.\n",
     ]
 
 

@@ -306,10 +306,13 @@ pp = node.create_publisher(BatteryState, "/drillstring/motor/power", qos)
 lat = []
 t_start = time.monotonic()
 def cb(m):
-    lat.append((time.monotonic() - t_start, (time.time_ns() - (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)) / 1e6))
+    sent = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+    lat.append((time.monotonic() - t_start, (time.time_ns() - sent) / 1e6))
 node.create_subscription(JointState, out_topic, cb, qos)
 end = time.monotonic() + 30
-while time.monotonic() < end and (node.count_subscribers("/drillstring/surface/joint_states") == 0 or node.count_publishers(out_topic) == 0):
+def matched():
+    return node.count_subscribers("/drillstring/surface/joint_states") > 0 and node.count_publishers(out_topic) > 0
+while time.monotonic() < end and not matched():
     rclpy.spin_once(node, timeout_sec=0.05)
 time.sleep(1.0)
 n = int(rate * seconds)
@@ -318,7 +321,8 @@ t0 = time.perf_counter()
 for k in range(n):
     ns = time.time_ns()
     h = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="drillstring")
-    pj.publish(JointState(header=h, name=["top_drive"], position=[0.0], velocity=[2.9 + 0.01 * np.sin(k / 50)], effort=[5600.0]))
+    speed = 2.9 + 0.01 * np.sin(k / 50)
+    pj.publish(JointState(header=h, name=["top_drive"], position=[0.0], velocity=[speed], effort=[5600.0]))
     pp.publish(BatteryState(header=h, voltage=125.0, current=130.0))
     deadline = t0 + (k + 1) / rate
     while True:  # take replies until the next sample is due, sleeping in rcl_wait (no busy loop:
@@ -425,7 +429,8 @@ from drillstring_observer.ros.observer_node import ObserverNode
 n = int(sys.argv[1])
 rclpy.init()
 node = ObserverNode()
-sub = node.create_subscription(JointState, "/drillstring/estimate/bit", lambda m: None, 10)  # a reader: publish really sends
+# a reader: publish really sends
+sub = node.create_subscription(JointState, "/drillstring/estimate/bit", lambda m: None, 10)
 time.sleep(1.0)  # the background design of the off-nominal intervals is done
 durs = np.empty(n)
 t0 = time.time_ns()
@@ -471,7 +476,8 @@ n = int(rate * seconds)
 t0 = time.perf_counter()
 for k in range(n):
     ns = k * int(1e9 / rate)
-    m = JointState(header=Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9)), name=["top_drive"], position=[float(k)], velocity=[0.0], effort=[0.0])
+    h = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9))
+    m = JointState(header=h, name=["top_drive"], position=[float(k)], velocity=[0.0], effort=[0.0])
     for p in pubs:
         p.publish(m)
     d = t0 + (k + 1) / rate - time.perf_counter()
@@ -541,7 +547,8 @@ def machine() -> str:
         )
     except (OSError, StopIteration):
         pass
-    return f"{platform.node() or 'host'}: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}"
+    host = platform.node() or "host"
+    return f"{host}: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}"
 
 
 def main(argv=None) -> int:
