@@ -31,9 +31,10 @@ CONTENT = {
     "**transient-local** (depth 20: a late joiner gets the last events)",
     T.STICK_SLIP_STATUS: "at 1 Hz of wall time, the last window: `name[]` = `"
     + ", ".join(T.STATUS_FIELDS)
-    + "` and `position[]` their values (SI; severity_level 0 none, 1 mild, 2 severe; the advice [V, kg] while "
-    "stick-slip lasts with `advice:=true`; NaN while unknown); stamp = the data time of the window; "
-    "transient-local, depth 1",
+    + "` and `position[]` their values (SI; severity_level the judged class, 0 none, 1 mild, 2 severe; the advice "
+    "[V, kg] while stick-slip lasts with `advice:=true`; cycle_severity_level the last one-period window's own "
+    "class; rig_state_level 0 not rotating, 1 stalled, 2 rotating, 3 off bottom, 4 on bottom, see "
+    "[alarms.md](alarms.md); NaN while unknown); stamp = the data time of the window; transient-local, depth 1",
     T.DIAGNOSTICS: "health at 1 Hz: input rate, last sample age (STALE after `sensor_timeout`), samples skipped by "
     'reason, design, credibility of the estimate (see "Observer diagnostics")',
 }
