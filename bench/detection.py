@@ -265,7 +265,10 @@ def onsets() -> None:
         first, period = t[on[0]], float(np.median(np.diff(t[on])))
         e = detect(stamps(traj), bit, traj.surface_speed).events[0]
         what = "measured" if lab else "current variant, live filter"
-        row = f"| {name} | {what} | {first:.1f} s | {e.kind} {e.severity} at {e.time:.1f} s | {(e.time - first) / period:.1f} |"
+        row = (
+            f"| {name} | {what} | {first:.1f} s | {e.kind} {e.severity} at {e.time:.1f} s | "
+            f"{(e.time - first) / period:.1f} |"
+        )
         print(row, flush=True)
 
 

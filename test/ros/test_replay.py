@@ -49,7 +49,8 @@ def bag(tmp_path_factory, request):
     if request.param == "voltage-step":
         scen = d / "noisy.yaml"
         scen.write_text(
-            f"duration: {DURATION:g}\nvoltage: [[0, 125], [12, 200]]\nnoise: {{surface_speed: 0.01, motor_current: 0.1}}\n"
+            f"duration: {DURATION:g}\nvoltage: [[0, 125], [12, 200]]\nnoise: "
+            f"{{surface_speed: 0.01, motor_current: 0.1}}\n"
         )
         args, duration = ["--scenario", str(scen)], DURATION
     else:  # a rig-like varying log (its own sensor noise)

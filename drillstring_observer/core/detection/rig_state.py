@@ -8,7 +8,8 @@ stuck. From the signals a log has, per sample:
 * ``stalled``: not rotating while the top drive pushes (the motor current, or the surface torque,
   at least half the largest seen so far while rotating): a stalled top drive, where the data shows it;
 * ``on bottom`` / ``off bottom``: rotating, with WOB mapped: on bottom from ``on_bottom`` (25 %) of the
-  largest WOB seen so far (held two samples in a row: a single-sample spike does not raise it), off bottom below ``off_bottom`` (15 %) of it; the threshold thus follows the
+  largest WOB seen so far (held two samples in a row: a single-sample spike does not raise it), off bottom below
+  ``off_bottom`` (15 %) of it; the threshold thus follows the
   rig's own scale (a lab rig's 60 kg, a field string's 15 t), not a constant;
 * ``rotating``: rotating, without a WOB to tell on from off bottom.
 

@@ -144,7 +144,10 @@ class Row:
         unit = f" {UNITS[self.name]}" if UNITS[self.name] else ""
         limit = f" (limit ±{100 * self.limit:.0f} %)" if math.isfinite(self.limit) else ""
         flag = "" if self.ok else "  OUTSIDE"
-        return f"{self.name.replace('_', ' ')}: log {self.log:.4g}{unit}, fitted rig {self.sim:.4g}{unit}, {100 * self.rel:+.1f} %{limit}{flag}"
+        return (
+            f"{self.name.replace('_', ' ')}: log {self.log:.4g}{unit}, fitted rig {self.sim:.4g}{unit}, "
+            f"{100 * self.rel:+.1f} %{limit}{flag}"
+        )
 
 
 def compare(log: Figures, sim: Figures) -> list[Row]:

@@ -6,7 +6,8 @@ its skip reasons, the credibility check and the counters stay what they were), a
 until the wave relation's estimate for them is final too (``lag`` s of later samples: τ plus the smoothing), then
 handed out with the ``bit_speed`` and ``torque_on_bit`` columns replaced by the wave estimate: NaN within τ (and
 the smoothing) of the log's ends, where the surface cannot tell the bit's speed (at t it needs the top's signals
-from t − τ to t + τ; the lumped values there are the lumped model's error, 1-2 rad/s on a 3 km string). ``credibility()`` says whether the bit estimate handed out
+from t − τ to t + τ; the lumped values there are the lumped model's error, 1-2 rad/s on a 3 km string).
+``credibility()`` says whether the bit estimate handed out
 turns backwards (``check``). ``make_wave_smoother`` builds it when ``choose_estimator`` says the string needs it,
 and returns the lumped smoother unchanged otherwise.
 """

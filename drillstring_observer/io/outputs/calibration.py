@@ -44,7 +44,8 @@ def law_lines(cal: Calibration, g_r: float) -> list[str]:
         ),
         f"the law at the log's mean WOB {cal.mean_wob:.5g} kg: slip torque {cal.slip_torque(g_r):.5g} N·m, "
         f"breakaway torque {cal.breakaway_torque(g_r):.5g} N·m",
-        f"residual RMS: sliding {cal.residual_rms['sliding']:.3g} N·m, breakaways {cal.residual_rms['breakaway']:.3g} N·m",
+        f"residual RMS: sliding {cal.residual_rms['sliding']:.3g} N·m, breakaways {cal.residual_rms['breakaway']:.3g} "
+        "N·m",
     ]
     lines += [f"correlated: {a} and {b} (ρ {r:+.2f})" for a, b, r in cal.correlated]
     return lines + [f"note: {n}" for n in cal.notes]
