@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime
+import importlib.util
 import json
 import os
 import platform
@@ -353,9 +354,18 @@ except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
 """
 
 
-def _ros_env(domain: int) -> dict:
+def _free_domain() -> int:
+    """A ROS domain no other run on this host holds: the tests' lock files (``test/ros/ros_helpers.py``), held
+    until this process ends, so a benchmark beside a test run (or another benchmark) never shares a graph."""
+    spec = importlib.util.spec_from_file_location("ros_helpers", ROOT / "test" / "ros" / "ros_helpers.py")
+    helpers = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(helpers)
+    return helpers.next_domain()
+
+
+def _ros_env(domain: int | None = None) -> dict:
     e = dict(os.environ)
-    e["ROS_DOMAIN_ID"] = str(domain)
+    e["ROS_DOMAIN_ID"] = str(_free_domain() if domain is None else domain)
     e["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     return e
 
@@ -363,26 +373,24 @@ def _ros_env(domain: int) -> dict:
 def bench_latency(quick: bool) -> dict:
     seconds = 3.0 if quick else 20.0
     out = {}
-    for i, rate in enumerate((100.0, 1000.0)):
+    for rate in (100.0, 1000.0):
         row = {}
-        for j, (label, cmd, topic) in enumerate(
+        for label, cmd, topic in (
             (
-                (
-                    "observer",
-                    [
-                        str(BIN / "drillstring_observer"),
-                        "--ros-args",
-                        "-p",
-                        "reliable_input:=true",
-                        "-p",
-                        "sample_period:=" + str(1 / rate),
-                    ],
-                    "/drillstring/estimate/bit",
-                ),
-                ("echo", [sys.executable, "-c", ECHO], "/echo/joint_states"),
-            )
+                "observer",
+                [
+                    str(BIN / "drillstring_observer"),
+                    "--ros-args",
+                    "-p",
+                    "reliable_input:=true",
+                    "-p",
+                    "sample_period:=" + str(1 / rate),
+                ],
+                "/drillstring/estimate/bit",
+            ),
+            ("echo", [sys.executable, "-c", ECHO], "/echo/joint_states"),
         ):
-            env = _ros_env(150 + 2 * i + j)
+            env = _ros_env()
             server = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             with tempfile.TemporaryDirectory() as tmp:
                 try:
@@ -399,6 +407,8 @@ def bench_latency(quick: bool) -> dict:
                 if r.returncode != 0 or len(r.stdout.split()) != 2:
                     raise RuntimeError(f"latency probe failed for {label} at {rate} Hz: {r.stdout} {r.stderr[-2000:]}")
                 lat = np.load(f"{tmp}/lat.npy")[:, 1][int(rate) :]  # the first second warms up
+            if not lat.size:
+                raise RuntimeError(f"latency probe for {label} at {rate:g} Hz: no estimate after its first second")
             row[label] = {
                 "n": int(lat.size),
                 "p50_ms": float(np.percentile(lat, 50)),
@@ -408,7 +418,7 @@ def bench_latency(quick: bool) -> dict:
         out[f"{int(rate)} Hz"] = row
     r = subprocess.run(
         [sys.executable, "-c", NODE_WORK, str(2000 if quick else 20000)],
-        env=_ros_env(149),
+        env=_ros_env(),
         capture_output=True,
         text=True,
         timeout=300,
@@ -499,7 +509,7 @@ def _cpu_seconds(pid: int) -> float:
 
 def bench_recorder(quick: bool, workdir: Path) -> dict:
     seconds = 5.0 if quick else 60.0
-    env = _ros_env(160)
+    env = _ros_env()
     bag = workdir / "rec_bag"
     rec = subprocess.Popen(
         [str(BIN / "drillstring_record"), "--output", str(bag), "--force"],
