@@ -24,6 +24,9 @@ CONTENT = {
     "published `lag` s late; stamp = the measurement it is an estimate for (within 1.3x of the whole-log smoother "
     "from 0.5 s lag for the current variant, 1 s for torque at 100 Hz; ~20 µs per sample; `bench/JOURNAL.md`, "
     '"Fixed-lag smoother")',
+    T.ESTIMATE_BIT_WAVE: "with a `params_file` whose `geometry:` is a long string (τ over 2 % of its period) only: "
+    'the wave relation\'s estimate, `["bit"]` velocity Ω̂b, effort T̂ob (position NaN), published its lag (τ plus '
+    "the smoothing, logged at start) late; stamp = the measurement it is an estimate for (`bench/long_string.md`)",
     T.ESTIMATE_STATE: "names `twist, top_speed, bit_speed, current, torque_on_bit` (torque variant: no `current`); "
     "values in `position` [rad, rad/s, rad/s, A, N·m]",
     T.STICK_SLIP: "one status per event: OK = cleared, WARN = mild, ERROR = severe; values `kind, severity, ssi, "

@@ -214,6 +214,9 @@ def observer_status(node, h: ObserverHealth, name: str) -> DiagnosticStatus:
             **credibility_values(cred),
         }
     )
+    if node.wave is not None:  # a long string: the wave relation's estimate, this late (NaN until its smoothing is set)
+        values["wave_lag_s"] = f"{node.wave.lag:.3f}"
+        values["wave_estimates"] = str(node.wave.published)
     for reason, n in sorted(skipped.items()):
         values[f"skipped_{reason}"] = str(n)
     for reason, n in sorted(resets.items()):

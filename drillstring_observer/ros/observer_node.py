@@ -24,14 +24,16 @@ from std_msgs.msg import Header
 from drillstring_observer.core.advice import Advice
 from drillstring_observer.core.detection import SEVERITIES, Event
 from drillstring_observer.core.live import LiveChain, LiveConfig, LiveSample, StampPairer
+from drillstring_observer.core.wave import WaveString, choose_estimator
 from drillstring_observer.io.outputs import event_message, event_values
 from drillstring_observer.ros.advisor import Advisor
 from drillstring_observer.ros.lagged_output import LaggedOutput
 from drillstring_observer.ros.observer_health import ObserverHealth, observer_status
 from drillstring_observer.ros.observer_params import NODE_NAME, OBSERVER_PARAMS
+from drillstring_observer.ros.wave_output import WaveOutput
 from drillstring_sim.errors import DrillstringError
 from drillstring_sim.io import topics as T
-from drillstring_sim.io.config import load_params
+from drillstring_sim.io.config import load_geometry, load_params
 from drillstring_sim.ros import messages as M
 from drillstring_sim.ros.qos import LATCHED, LATCHED_LAST, RELIABLE, sensor_qos
 
@@ -58,6 +60,7 @@ class Publishers:
     def __init__(self, node: Node) -> None:
         self.bit = node.create_publisher(JointState, T.ESTIMATE_BIT, RELIABLE)
         self.smoothed = node.create_publisher(JointState, T.ESTIMATE_BIT_SMOOTHED, RELIABLE)  # used when lag > 0
+        self.wave = node.create_publisher(JointState, T.ESTIMATE_BIT_WAVE, RELIABLE)  # used on a long string
         self.state = node.create_publisher(JointState, T.ESTIMATE_STATE, RELIABLE)
         self.events = node.create_publisher(DiagnosticArray, T.STICK_SLIP, LATCHED)
         self.status = node.create_publisher(JointState, T.STICK_SLIP_STATUS, LATCHED_LAST)
@@ -155,7 +158,21 @@ class ObserverNode(Node):
     def _build(self, v: dict) -> None:
         self.chain = self._make(v)
         self.lagged = LaggedOutput(self.pubs.smoothed, self.chain.observer, self.chain.cfg.lag, self.get_logger())
+        self.wave = self._wave(v["params_file"] or None)
         self.health.new_estimator()
+
+    def _wave(self, params_file: str | None) -> WaveOutput | None:
+        """The wave relation's output when the parameters file's string is long (``wave.choose_estimator``)."""
+        geometry = load_geometry(params_file)
+        choice = choose_estimator(geometry)
+        if choice.kind != "wave" or geometry is None:
+            return None
+        self.get_logger().info(f"long string: {choice.why}; the wave relation's estimate on {T.ESTIMATE_BIT_WAVE}")
+        string = WaveString.from_geometry(geometry)
+        cfg = self.chain.cfg
+        return WaveOutput(
+            self.pubs.wave, string, cfg.variant.value, self.params.K, cfg.sensor_timeout, self.get_logger()
+        )
 
     def _tolerance_ns(self) -> int:
         return int(self.get_parameter("pair_tolerance").value * 1e9)
@@ -242,6 +259,8 @@ class ObserverNode(Node):
         wb, tob, twist = float(z[self.chain.bit]), float(z[-1]), float(z[0])
         self.pubs.bit.publish(M.bit_joint_state(hdr, s.top_angle - twist, wb, tob))
         self.lagged.push(s.t_ns, s.u, z, s.top_angle)
+        if self.wave is not None:
+            self.wave.push(s)
         if self.pubs.state.get_subscription_count():  # the full state is for debugging: skip it unheard
             self.pubs.state.publish(JointState(header=hdr, name=list(names), position=[float(v) for v in z]))
         self.published += 1

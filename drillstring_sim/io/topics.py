@@ -13,6 +13,9 @@ ESTIMATE_BIT = "/drillstring/estimate/bit"  # sensor_msgs/JointState ["bit"]
 # sensor_msgs/JointState ["bit"], the fixed-lag smoothed estimate (observer `lag` > 0 s): published `lag` s
 # late, stamped with the time it is an estimate for
 ESTIMATE_BIT_SMOOTHED = "/drillstring/estimate/bit_smoothed"
+# sensor_msgs/JointState ["bit"], the wave relation's estimate (a long string, its geometry in `params_file`):
+# published its lag (τ plus the smoothing) late, stamped with the time it is an estimate for, position[0] NaN
+ESTIMATE_BIT_WAVE = "/drillstring/estimate/bit_wave"
 ESTIMATE_STATE = "/drillstring/estimate/state"  # sensor_msgs/JointState, full estimated state
 STICK_SLIP = "/drillstring/stick_slip"  # diagnostic_msgs/DiagnosticArray, events
 # sensor_msgs/JointState, position[] = ssi, stuck_share, period_s, min_bit_speed, max_bit_speed,
@@ -38,6 +41,7 @@ MEASURED_TOPICS = {DOWNHOLE_BIT: JOINT_STATE}
 OBSERVER_TOPICS = {
     ESTIMATE_BIT: JOINT_STATE,
     ESTIMATE_BIT_SMOOTHED: JOINT_STATE,
+    ESTIMATE_BIT_WAVE: JOINT_STATE,
     ESTIMATE_STATE: JOINT_STATE,
     STICK_SLIP: DIAGNOSTIC_ARRAY,
     STICK_SLIP_STATUS: JOINT_STATE,

@@ -1,0 +1,98 @@
+"""The observer node on a long string, on a real DDS graph: with the string's geometry in ``params_file`` the
+node publishes the wave relation's bit estimate on /drillstring/estimate/bit_wave, its stated lag (≥ τ) behind,
+stamped with the sample's time and within the offline figures of bench/long_string.md; with the lumped fields
+only (or a short string) it publishes nothing there."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from ros_helpers import spin_until
+
+pytestmark = pytest.mark.ros
+
+WAVE = "/drillstring/estimate/bit_wave"
+
+
+def geometry_file(tmp_path, g) -> str:
+    keys = ("Rp", "rp", "Lp", "Rc", "rc", "Lc", "Rh", "eta", "Jm", "Cm", "rho", "G")
+    path = tmp_path / "string.yaml"
+    path.write_text("geometry:\n" + "".join(f"  {k}: {getattr(g, k)!r}\n" for k in keys))
+    return str(path)
+
+
+def run_node(ctx, params_file: str, log):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+
+    from drillstring_observer.core.live import LiveSample
+    from drillstring_observer.ros.observer_health import observer_status
+    from drillstring_observer.ros.observer_node import ObserverNode
+
+    overrides = [Parameter("variant", value="torque"), Parameter("params_file", value=params_file)]
+    obs = ObserverNode(context=ctx, parameter_overrides=overrides)
+    probe = rclpy.create_node("probe", context=ctx)
+    got: list[tuple[int, float, float]] = []
+    probe.create_subscription(
+        JointState,
+        WAVE,
+        lambda m: got.append((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m.velocity[0], m.effort[0])),
+        1000,
+    )
+    ex = SingleThreadedExecutor(context=ctx)
+    for n in (obs, probe):
+        ex.add_node(n)
+    try:
+        assert spin_until(ex, lambda: obs.pubs.wave.get_subscription_count() >= 1, 20.0)
+        speed, torque = log.surface_speed_measured, log.drive_torque_measured
+        for k in range(log.t.size):
+            t_ns = int(round(log.t[k] * 1e9))
+            obs._process(LiveSample(t_ns, float(torque[k]), (float(speed[k]),), math.nan, float(speed[k])))
+            if k % 50 == 0:
+                ex.spin_once(timeout_sec=0.0)
+        done = obs.wave.published if obs.wave is not None else 0
+        spin_until(ex, lambda: len(got) >= done, 20.0)
+        health = {kv.key: kv.value for kv in observer_status(obs, obs.health, "observer").values}
+        assert ("wave_lag_s" in health) == (obs.wave is not None)
+        return obs.wave, got
+    finally:
+        obs.close()
+        ex.shutdown()
+        for n in (obs, probe):
+            n.destroy_node()
+
+
+def test_a_long_string_gets_the_wave_estimate_live(ctx, tmp_path):
+    from drillstring_observer.core.wave import WaveString
+    from drillstring_sim.core.distributed import simulate_string, string_preset
+
+    scn = string_preset("string-3km").replace(duration=60.0, elements=30)
+    log = simulate_string(scn)
+    wave, got = run_node(ctx, geometry_file(tmp_path, scn.geometry), log)
+    assert wave is not None and got, "no wave estimate published"
+    tau = WaveString.from_geometry(scn.geometry).total_travel_time
+    assert wave.lag >= tau  # an exact estimate is at least τ late
+    stamps = np.array([g[0] for g in got])
+    assert np.all(np.diff(stamps) > 0) and stamps[-1] * 1e-9 <= log.t[-1] - tau
+    t = stamps * 1e-9
+    true = np.interp(t, log.t, log.bit_speed)
+    settled = t >= 10.0
+    rms = float(np.sqrt(np.mean((np.array([g[1] for g in got])[settled] - true[settled]) ** 2)))
+    print(f"live wave estimate: lag {wave.lag:.2f} s (τ {tau:.2f} s), bit-speed RMS {rms:.3f} rad/s")
+    assert rms <= 0.10 * float(np.mean(log.top_speed)), rms  # the issue's target: 10 % of the mean surface speed
+
+
+def test_without_the_geometry_no_wave_estimate(ctx, tmp_path):
+    from drillstring_sim.core.distributed import simulate_string, string_preset
+    from drillstring_sim.core.params import from_geometry
+
+    scn = string_preset("string-3km").replace(duration=8.0, elements=20)
+    log = simulate_string(scn)
+    lumped = tmp_path / "lumped.yaml"
+    lumped.write_text("".join(f"{k}: {v!r}\n" for k, v in from_geometry(scn.geometry).as_dict().items()))
+    wave, got = run_node(ctx, str(lumped), log)
+    assert wave is None and not got
