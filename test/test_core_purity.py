@@ -113,9 +113,10 @@ SUBPACKAGE_DEPS = {
         "detection": set(),
         "rig": set(),
         "advice": set(),
-        "analysis": {"estimation", "smoothing", "detection", "wave"},
+        "analysis": {"estimation", "smoothing", "detection", "wave", "lowrate"},
         "live": {"estimation", "smoothing", "detection"},
         "wave": {"detection"},
+        "lowrate": {"detection"},
     },
     "drillstring_observer.io": {
         "logs": {"units"},

@@ -13,6 +13,7 @@ from drillstring_observer.io.outputs import (
     credibility_warning,
     estimation_line,
     headline,
+    indicator_lines,
     print_events,
     rig_line,
     staged_output,
@@ -102,11 +103,14 @@ def _report(args, done: LogAnalysis, units: OutputUnits, t0: float) -> None:
     rig = rig_line(res.summary)
     if rig:
         print(rig)
+    for ind in indicator_lines(res.summary):
+        print(ind)
     if done.stats.salvaged is not None:
         print(f"  the log was damaged or cut short; read what was readable: {done.stats.salvaged}")
     print(
         f"  results in {Path(args.output)}/ (summary.json, events.csv, "
-        f"stick_phases.csv{', results.mcap' if done.results_mcap_messages else ''}"
+        f"stick_phases.csv{', indicators.csv' if res.indicators is not None else ''}"
+        f"{', results.mcap' if done.results_mcap_messages else ''}"
         f"{', estimates.csv' if args.csv else ''}"
         f"{', report.png' if not args.no_figure else ''}) in {time.perf_counter() - t0:.2f} s"
     )

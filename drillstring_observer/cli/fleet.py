@@ -169,7 +169,8 @@ def _main(argv) -> int:
         watch.close()
         close(client)
     rows = [r["row"] for r in records]
-    write_tables(rows, [e for r in records for e in r["events"]], out)
+    depths = [d for r in records for d in r.get("depths", [])]  # a record of an older run has none
+    write_tables(rows, [e for r in records for e in r["events"]], out, depths)
     draw_fleet(rows, out / "fleet.png")
     bad = failed(records)
     print(

@@ -55,6 +55,13 @@ def _main(argv: list[str]) -> int:
     rep = import_log(args.files if len(args.files) > 1 else args.files[0], fmap, args.output, args.force)
     for w in rep.stats.warnings:
         print(f"{PROG}: warning: {w}", file=sys.stderr)
+    averaged = [f"{name} ({s.average:g} s)" for name, s in fmap.signals.items() if s.average > 0]
+    if averaged:  # the bag holds the values, not what they are averages of: say so where the user looks
+        print(
+            f"{PROG}: warning: the map's averaged channels {', '.join(averaged)} are written as they are; the bag "
+            "does not carry the averaging interval: analyse it with a map that states average: again",
+            file=sys.stderr,
+        )
     if not args.quiet:
         skipped = rep.stats.skipped_rows
         topics = ", ".join(f"{name} ({n})" for name, n in rep.topics.items())

@@ -11,7 +11,12 @@ index time:
 - ``/drillstring/motor/power`` (BatteryState): voltage [V], current [A] (when either is mapped);
 - ``/drillstring/surface/weight_on_bit`` (WrenchStamped): force.z = WOB [N] (when mapped);
 - ``/drillstring/downhole/bit`` (JointState ``bit``): velocity = measured bit speed [rad/s],
-  effort = measured torque on bit [N·m] (when either is mapped).
+  effort = measured torque on bit [N·m] (when either is mapped);
+- a recorder's channels (when mapped): ``/drillstring/surface/interval`` (JointState ``min``, ``max``:
+  velocity = the interval's surface speed extremes, effort = its torque extremes), ``/drillstring/surface/depth``
+  (``bit``, ``hole``: position = depths [m]) and ``/drillstring/downhole/bit_interval`` (``min``, ``max``,
+  ``peak_to_peak``: velocity = a downhole tool's speed figures [rad/s]). The averaging interval a map states
+  (``average:``) is not in the bag: the tool warns, and a map must state it again to analyse the bag.
 
 The bag is written in a hidden folder next to the output and renamed into place when whole:
 the output appears complete or not at all.
@@ -55,6 +60,32 @@ TOPIC_FIELDS: dict[str, tuple[str, dict[tuple, str], tuple[str, ...]]] = {
         {("velocity", 0): "bit_speed_measured", ("effort", 0): "torque_on_bit"},
         ("bit_speed_measured", "torque_on_bit"),
     ),
+    T.SURFACE_INTERVAL: (
+        T.JOINT_STATE,
+        {
+            ("velocity", 0): "surface_speed_min",
+            ("velocity", 1): "surface_speed_max",
+            ("effort", 0): "surface_torque_min",
+            ("effort", 1): "surface_torque_max",
+        },
+        ("surface_speed_min", "surface_speed_max", "surface_torque_min", "surface_torque_max"),
+    ),
+    T.DEPTH: (
+        T.JOINT_STATE,
+        {("position", 0): "bit_depth", ("position", 1): "hole_depth"},
+        ("bit_depth", "hole_depth"),
+    ),
+    T.DOWNHOLE_BIT_INTERVAL: (
+        T.JOINT_STATE,
+        {("velocity", 0): "bit_speed_min", ("velocity", 1): "bit_speed_max", ("velocity", 2): "bit_speed_pp"},
+        ("bit_speed_min", "bit_speed_max", "bit_speed_pp"),
+    ),
+}
+# the joints of the recorder topics' JointState (their arrays one value per joint)
+JOINTS = {
+    T.SURFACE_INTERVAL: ["min", "max"],
+    T.DEPTH: ["bit", "hole"],
+    T.DOWNHOLE_BIT_INTERVAL: ["min", "max", "peak_to_peak"],
 }
 
 
@@ -67,6 +98,11 @@ def _template(topic: str):
     if topic in (T.SURFACE_JOINT_STATES, T.DOWNHOLE_BIT):
         joint = T.TOP_JOINT if topic == T.SURFACE_JOINT_STATES else T.BIT_JOINT
         return ty[T.JOINT_STATE](header=header, name=[joint], position=nan1, velocity=nan1, effort=nan1)
+    if topic in JOINTS:
+        nan = np.full(len(JOINTS[topic]), math.nan)
+        return ty[T.JOINT_STATE](
+            header=header, name=JOINTS[topic], position=nan, velocity=nan.copy(), effort=nan.copy()
+        )
     if topic == T.MOTOR_POWER:
         nan = math.nan
         return ty[T.BATTERY_STATE](

@@ -24,6 +24,7 @@ from drillstring_observer.io.outputs import (
     ResultsMcap,
     draw_report,
     write_events_csv,
+    write_indicators_csv,
     write_phases_csv,
     write_summary,
 )
@@ -35,7 +36,8 @@ class _Outputs:
 
     def __init__(self, out: Path, an: Analyzer, csv: bool, figure: bool, total: int, units: OutputUnits, tap) -> None:
         self.tap = tap
-        self.mc = ResultsMcap(out / "results.mcap", an.names) if an.estimated else None
+        wanted = an.estimated or an.tally.indicators is not None  # the estimates, or the surface indicators
+        self.mc = ResultsMcap(out / "results.mcap", an.names) if wanted else None
         self.est = EstimatesCsv(out / "estimates.csv", units) if csv else None
         self.plot = Plot(total) if figure else None
 
@@ -55,7 +57,7 @@ class _Outputs:
                 w.abort()
 
     def close(self, res: AnalysisResult) -> int:
-        n_results = self.mc.close(res.detection.events) if self.mc is not None else 0
+        n_results = self.mc.close(res.detection.events, res.indicators) if self.mc is not None else 0
         if self.est is not None:
             self.est.close()
         return n_results
@@ -172,6 +174,14 @@ def run_analysis(
     ``units``) but summary.json (``analyze_log`` adds the source's counts to it); ``tap(part,
     state names)``, when given, sees every part as the writers do (the demo's interval figures)."""
 
+    if fmap is not None:  # what the map says of its channels: a recorder's interval averages
+        ind = replace(
+            cfg.indicators,
+            torque_average_s=fmap.average("surface_torque"),
+            speed_average_s=fmap.average("surface_speed"),
+        )
+        cfg = replace(cfg, indicators=ind)
+
     def consume(chunks: ChunkRead):
         an = Analyzer(params, cfg)
         timing = {"read": 0.0, "write": 0.0}
@@ -183,6 +193,7 @@ def run_analysis(
         n_results = outputs.close(res) if outputs is not None else 0
         write_events_csv(res, out / "events.csv", units)
         write_phases_csv(res, out / "stick_phases.csv", units)
+        write_indicators_csv(res, out, units)
         timing["write"] += time.perf_counter() - t0
         t0 = time.perf_counter()
         if outputs is not None and outputs.plot is not None:

@@ -45,8 +45,17 @@ UNITS: dict[str, dict[str, float]] = {
     "voltage": {"v": 1.0, "kv": 1e3},
     "force": {"n": 1.0, "kn": 1e3, "kg": G, "kgf": G, "t": 1e3 * G, "tonne": 1e3 * G, "lbf": LBF, "klbf": 1e3 * LBF},
     "time": {"s": 1.0, "ms": 1e-3},
+    "length": {"m": 1.0, "ft": 0.3048, "km": 1e3},
 }
-SI_UNIT = {"rotation": "rad/s", "torque": "N·m", "current": "A", "voltage": "V", "force": "N", "time": "s"}
+SI_UNIT = {
+    "rotation": "rad/s",
+    "torque": "N·m",
+    "current": "A",
+    "voltage": "V",
+    "force": "N",
+    "time": "s",
+    "length": "m",
+}
 QUANTITY = {
     "surface_speed": "rotation",
     "bit_speed": "rotation",
@@ -55,6 +64,15 @@ QUANTITY = {
     "motor_current": "current",
     "motor_voltage": "voltage",
     "weight_on_bit": "force",
+    "surface_torque_min": "torque",
+    "surface_torque_max": "torque",
+    "surface_speed_min": "rotation",
+    "surface_speed_max": "rotation",
+    "bit_speed_min": "rotation",
+    "bit_speed_max": "rotation",
+    "bit_speed_pp": "rotation",
+    "bit_depth": "length",
+    "hole_depth": "length",
 }
 _ALIASES = {
     "nm": "n.m",
@@ -86,6 +104,11 @@ _ALIASES = {
     "kips": "klbf",
     "sec": "s",
     "msec": "ms",
+    "feet": "ft",
+    "f": "ft",
+    "meter": "m",
+    "metre": "m",
+    "meters": "m",
 }
 
 

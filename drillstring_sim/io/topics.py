@@ -9,6 +9,13 @@ TRUTH_BIT = "/drillstring/truth/bit"  # sensor_msgs/JointState ["bit"], simulato
 # sensor_msgs/JointState ["bit"], measured downhole (MWD, a rig export's bit speed and torque on bit, imported by
 # drillstring_import): velocity[0] = bit speed [rad/s], effort[0] = torque on bit [N·m], position[0] NaN
 DOWNHOLE_BIT = "/drillstring/downhole/bit"
+# a rig recorder's channels, imported by drillstring_import (issue 25), sensor_msgs/JointState each:
+# ["min", "max"]: velocity = the interval's least and largest surface speed [rad/s], effort = torque [N·m]
+SURFACE_INTERVAL = "/drillstring/surface/interval"
+# ["bit", "hole"]: position = the bit's and the hole's measured depth [m]
+DEPTH = "/drillstring/surface/depth"
+# ["min", "max", "peak_to_peak"]: velocity = a downhole tool's interval least, largest and peak-to-peak speed [rad/s]
+DOWNHOLE_BIT_INTERVAL = "/drillstring/downhole/bit_interval"
 ESTIMATE_BIT = "/drillstring/estimate/bit"  # sensor_msgs/JointState ["bit"]
 # sensor_msgs/JointState ["bit"], the fixed-lag smoothed estimate (observer `lag` > 0 s): published `lag` s
 # late, stamped with the time it is an estimate for
@@ -18,6 +25,9 @@ ESTIMATE_BIT_SMOOTHED = "/drillstring/estimate/bit_smoothed"
 ESTIMATE_BIT_WAVE = "/drillstring/estimate/bit_wave"
 ESTIMATE_STATE = "/drillstring/estimate/state"  # sensor_msgs/JointState, full estimated state
 STICK_SLIP = "/drillstring/stick_slip"  # diagnostic_msgs/DiagnosticArray, events
+# sensor_msgs/JointState, one per surface-indicator window (results.mcap; stamped at the window's end):
+# position[] = INDICATOR_FIELDS (its name[] says the same)
+SURFACE_INDICATORS = "/drillstring/surface_indicators"
 # sensor_msgs/JointState, position[] = ssi, stuck_share, period_s, min_bit_speed, max_bit_speed,
 # severity_level (0 none, 1 mild, 2 severe: the judged class), advice_motor_voltage, advice_weight_on_bit,
 # cycle_severity_level (the last one-period window's own class), rig_state_level (STATUS_FIELDS)
@@ -37,7 +47,12 @@ SIMULATOR_TOPICS = {
     TRUTH_BIT: JOINT_STATE,
 }
 # what drillstring_import writes besides the simulator's surface topics
-MEASURED_TOPICS = {DOWNHOLE_BIT: JOINT_STATE}
+MEASURED_TOPICS = {
+    DOWNHOLE_BIT: JOINT_STATE,
+    SURFACE_INTERVAL: JOINT_STATE,
+    DEPTH: JOINT_STATE,
+    DOWNHOLE_BIT_INTERVAL: JOINT_STATE,
+}
 OBSERVER_TOPICS = {
     ESTIMATE_BIT: JOINT_STATE,
     ESTIMATE_BIT_SMOOTHED: JOINT_STATE,
@@ -66,3 +81,16 @@ STATUS_FIELDS = (
 FRAME_ID = "drillstring"
 TOP_JOINT = "top_drive"
 BIT_JOINT = "bit"
+# the layout of SURFACE_INDICATORS's position[]: class_level 0 none, 1 mild, 2 severe (the bit stopping), -1 not
+# classified; on_bottom 1 where the window counted; NaN where a figure is not known
+INDICATOR_FIELDS = (
+    "torque_spread_index",
+    "rpm_spread",
+    "bit_ssi_est",
+    "bit_ssi_lower_bound",
+    "class_level",
+    "on_bottom",
+    "bit_depth_m",
+    "bit_ssi_measured",
+    "string_period_s",
+)

@@ -84,9 +84,16 @@ def test_slow_edr_log_says_why_there_is_no_estimate(logs, tmp_path):
     )
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
-    assert not s["observer"]["estimated"] and "too slow to resolve stick-slip" in s["observer"]["reason"]
+    # the rig's own torsional period sets the rate (Table 1: 3.04 s, 8 samples a period: 2.63 Hz), not a fixed 5 Hz
+    reason = s["observer"]["reason"]
+    assert not s["observer"]["estimated"] and "too slow to resolve stick-slip" in reason and "2.63 Hz" in reason
     assert s["detector_input"] == "measured"
     assert (out / "report.png").exists()
+    # the surface indicators instead: the spreads, but no bit SSI without the string's geometry, and why
+    ind = s["surface_indicators"]
+    assert ind["windows"] >= 2 and ind["tsi_median"] > 0.1 and ind["bit_ssi_median"] is None
+    assert any("no string geometry" in why for why in ind["cannot"])
+    assert (out / "indicators.csv").exists() and "surface indicators" in r.stdout
 
 
 @pytest.mark.parametrize(

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from drillstring_observer.core.analysis.alignment import FIELD_OF, SIGNAL_FIELDS, Aligner, align, concat_signals
 from drillstring_observer.core.analysis.analyzer import (
-    MAX_OBSERVER_PERIOD,
     AnalysisResult,
     Analyzer,
     Part,
@@ -24,7 +23,6 @@ from drillstring_observer.core.analysis.summary import (
 
 __all__ = [
     "FIELD_OF",
-    "MAX_OBSERVER_PERIOD",
     "SIGNAL_FIELDS",
     "Aligner",
     "AnalysisConfig",

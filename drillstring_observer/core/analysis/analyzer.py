@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -19,14 +19,40 @@ from drillstring_observer.core.estimation import (
     ObserverOptions,
     Variant,
     design_observer,
+    fastest_mode_period,
 )
+from drillstring_observer.core.lowrate import COLUMNS, IndicatorRows, IndicatorStream, IndicatorSummary
 from drillstring_observer.core.smoothing import Estimator, make_smoother, stick_share
 from drillstring_observer.core.wave import WaveCredibility, WaveSmoother, choose_estimator, make_wave_smoother
 from drillstring_sim.core.params import DrillStringParams
 
-# a log sampled slower than this cannot resolve a stick-slip cycle (periods of seconds)
-MAX_OBSERVER_PERIOD = 0.2  # s (5 Hz)
+MODE_SAMPLES = 8  # samples per torsional period the estimate needs (bench/lowrate.py: 16 → 7-9 %, 8 → 9-15 %)
+GAP_SAMPLES = 2.5  # a stamp gap starts a new stream from the timeout, or this many nominal intervals if longer
 CHUNK = 1 << 17  # samples per chunk of a whole-array analysis (as the log reader hands them out)
+
+
+def torsional_period(p: DrillStringParams) -> float:
+    """The period [s] of the two-inertia model's torsional mode, 2π/√(k·(1/Jt + 1/Jb)): the string's shortest."""
+    return 2.0 * math.pi / math.sqrt(p.k * (1.0 / p.Jt + 1.0 / p.Jb))
+
+
+def resolution(period: float, fastest: float, torsional: float) -> list[str]:
+    """Why samples every ``period`` s cannot carry an estimate (none when they can): the model's fastest mode
+    (string or drive) aliased, or fewer than MODE_SAMPLES samples a torsional period (a stick-slip cycle's slip is
+    shorter than the period: at 4-6 samples a period the bit-speed error on 1-3 km strings is 20-38 % of the mean
+    surface speed, at 8-12 it is 9-15 %, bench/lowrate.py ``--rates``)."""
+    if not period < fastest:
+        return [
+            f"the log is sampled every {period:.3g} s, too slow to resolve the rig model's fastest oscillation "
+            f"(a period of {fastest:.3g} s, string or drive: it needs more than {1 / fastest:.3g} Hz)"
+        ]
+    if not period <= torsional / MODE_SAMPLES:
+        return [
+            f"the log is sampled every {period:.3g} s, too slow to resolve stick-slip on this string (its torsional "
+            f"period {torsional:.3g} s needs {MODE_SAMPLES} samples a period: {MODE_SAMPLES / torsional:.3g} Hz "
+            "or more)"
+        ]
+    return []
 
 
 @dataclass
@@ -40,6 +66,7 @@ class AnalysisResult:
     summary: Summary
     state_names: tuple[str, ...] = ()
     reason: np.ndarray | None = None  # (N,) int8 why a sample got no estimate (estimation.SKIP_REASONS)
+    indicators: IndicatorRows | None = None  # the surface indicators' windows (``core.lowrate``)
 
     @property
     def bit_speed_est(self) -> np.ndarray | None:
@@ -97,19 +124,17 @@ class Analyzer:
                 cfg.variant, "motor current and voltage, or surface torque"
             )
             reasons.append(f"the log has no {need}")
-        if not (period <= MAX_OBSERVER_PERIOD):
-            reasons.append(
-                f"the log is sampled every {period:.3g} s, too slow to resolve stick-slip "
-                f"(periods of a few seconds need at least {1 / MAX_OBSERVER_PERIOD:g} Hz)"
-            )
         self.design = self.observer = self.smoother = None
         self.variant = None
-        self.reason = "; ".join(reasons)
         self.estimator = Estimator(cfg.estimator) if cfg.design == "kalman" else Estimator.FILTER
         self.held: _Held | None = None
-        if variant is not None and not reasons:
-            self.design = design_observer(self.params, cfg.design, cfg.poles, variant, cfg.tuning)
-            opts = ObserverOptions(sample_period=period, timeout=cfg.timeout)
+        design = None if variant is None else design_observer(self.params, cfg.design, cfg.poles, variant, cfg.tuning)
+        if design is not None:
+            reasons += resolution(period, fastest_mode_period(design), torsional_period(self.params))
+        self.reason = "; ".join(reasons)
+        if design is not None and not reasons:
+            self.design = design
+            opts = ObserverOptions(sample_period=period, timeout=max(cfg.timeout, GAP_SAMPLES * period))
             if self.estimator is Estimator.FILTER:
                 self.observer = BatchObserver(self.design, self.params, opts)
             else:
@@ -125,13 +150,24 @@ class Analyzer:
             self.source = DetectorInput.ESTIMATE
         else:
             self.source = DetectorInput.MEASURED if sig.bit_speed_measured is not None else DetectorInput.NONE
-        self.detector = BatchDetector(cfg.detector)
+        gap = max(cfg.detector.timeout, GAP_SAMPLES * period)  # a log every 3 s is not a gap at every sample
+        self.detector = BatchDetector(replace(cfg.detector, timeout=gap) if math.isfinite(gap) else cfg.detector)
         self.tally = Tally(
             int(sig.t_ns[0]) if sig.t_ns.size else 0,
             sig.bit_speed_true is not None and self.estimated,
-            cfg.detector.timeout,
+            self.detector.cfg.timeout,
             cfg.detector.min_surface_speed,
         )
+        self.tally.indicators = self._indicators(sig, period)
+
+    def _indicators(self, sig: Signals, period: float) -> IndicatorStream | None:
+        """The surface indicators' stream, for a log at ``min_rate_hz`` or faster (the bands the detector's)."""
+        cfg = self.cfg
+        ind = replace(cfg.indicators, mild_ssi=cfg.detector.mild_ssi, severe_ssi=cfg.detector.severe_ssi)
+        if not (period <= 1.0 / ind.min_rate_hz):
+            return None
+        has = {name for name in ("weight_on_bit", *COLUMNS) if getattr(sig, name) is not None}
+        return IndicatorStream(ind, cfg.geometry, period, has)
 
     def _drain(self) -> list[WindowStats]:
         """The window statistics completed since the last call, folded into the summary's
@@ -204,6 +240,8 @@ class Analyzer:
         t0 = time.perf_counter()
         effort = sig.motor_current if sig.motor_current is not None else sig.surface_torque
         states = self.tally.states.feed(sig.t_ns, sig.surface_speed, sig.weight_on_bit, effort)
+        if self.tally.indicators is not None:
+            self.tally.indicators.feed({name: getattr(sig, name) for name in ("t_ns", *COLUMNS)}, states)
         stuck = (
             self.detector.feed(sig.t_ns, bit, sig.surface_speed) if bit is not None else np.zeros(sig.t_ns.size, bool)
         )
@@ -229,9 +267,26 @@ class Analyzer:
         self.tally.states.annotate(events)
         detection.events = list(events)
         self.timing["detect"] += time.perf_counter() - t0
+        ind = self.tally.indicators
+        if ind is not None:
+            ind.finish()
         summary = self._summary(detection)
         summary.timing_s = {k: round(v, 3) for k, v in self.timing.items()}
-        return AnalysisResult(None, self.design, self.variant, None, detection, self.source, summary, self.names)
+        res = AnalysisResult(None, self.design, self.variant, None, detection, self.source, summary, self.names)
+        res.indicators = ind.all_rows() if ind is not None else None
+        return res
+
+    def _indicator_summary(self) -> IndicatorSummary | None:
+        ind = self.tally.indicators
+        if ind is not None:
+            return ind.summary()
+        if not math.isfinite(self.period):
+            return None
+        why = (
+            f"the log is sampled every {self.period:.3g} s, slower than {self.cfg.indicators.min_rate_hz:g} Hz: "
+            "no surface indicators (a field period's swing falls between the samples)"
+        )
+        return IndicatorSummary(0.0, "", "", 0, 0, 0.0, {}, {}, *(None,) * 7, 0, None, cannot=[why])
 
     def _observer_summary(self) -> ObserverSummary:
         if self.observer is None or self.design is None:
@@ -277,6 +332,7 @@ class Analyzer:
             ssi=tally.ssi_summary(),
             estimation_error=tally.estimation_error(),
             rig_states=tally.rig_states(det),
+            indicators=self._indicator_summary(),
         )
 
 

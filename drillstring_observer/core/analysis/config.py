@@ -7,6 +7,7 @@ from enum import Enum
 
 from drillstring_observer.core.detection import DetectorConfig
 from drillstring_observer.core.estimation import KalmanTuning
+from drillstring_observer.core.lowrate import IndicatorConfig
 from drillstring_observer.core.smoothing import ESTIMATORS, Estimator
 from drillstring_observer.errors import ObserverDesignError
 from drillstring_sim.core.params import Geometry
@@ -37,6 +38,7 @@ class AnalysisConfig:
     estimator: Estimator = Estimator.AUTO
     fine_grid: int = 1  # the stick/slip pass's fine rows per sample interval at low rates (1: off; ``stick/fine``)
     geometry: Geometry | None = None  # the string (``load_geometry``): the wave relation where its τ is long
+    indicators: IndicatorConfig = field(default_factory=IndicatorConfig)  # the surface indicators (``core.lowrate``)
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:

@@ -25,6 +25,16 @@ class Signals:
     torque_on_bit_true: np.ndarray | None = None
     weight_on_bit: np.ndarray | None = None  # N, measured (a rig's hook-load-derived WOB)
     torque_on_bit: np.ndarray | None = None  # N·m, measured downhole
+    # a rig recorder's channels (issue 25): per-interval extremes, depths, a downhole tool's stick-slip figures
+    surface_torque_min: np.ndarray | None = None  # N·m, the interval's least (``surface_torque`` its average)
+    surface_torque_max: np.ndarray | None = None
+    surface_speed_min: np.ndarray | None = None  # rad/s
+    surface_speed_max: np.ndarray | None = None
+    bit_depth: np.ndarray | None = None  # m, measured depth
+    hole_depth: np.ndarray | None = None  # m
+    bit_speed_min: np.ndarray | None = None  # rad/s, the downhole tool's interval least (``bit_speed_measured``: mean)
+    bit_speed_max: np.ndarray | None = None
+    bit_speed_pp: np.ndarray | None = None  # rad/s, the downhole tool's peak-to-peak speed
 
     @property
     def t(self) -> np.ndarray:

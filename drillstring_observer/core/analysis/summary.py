@@ -14,6 +14,7 @@ from drillstring_observer.core.analysis.config import DetectorInput
 from drillstring_observer.core.analysis.rig_tally import StateTally, cycle_figures
 from drillstring_observer.core.detection import SEVERITIES, DetectorResult, WindowStats
 from drillstring_observer.core.estimation import Credibility, Variant
+from drillstring_observer.core.lowrate import IndicatorStream, IndicatorSummary
 from drillstring_observer.core.smoothing import Estimator
 
 ERROR_SETTLE = 5.0  # s: estimation errors are reported after this much of the log
@@ -123,6 +124,7 @@ class Summary:
     source: SourceSummary | None = None
     warnings: list[str] | None = None
     rig_states: RigStateSummary | None = None
+    indicators: IndicatorSummary | None = None  # the surface indicators (``core.lowrate``), None: not computed
 
 
 class Tally:
@@ -138,6 +140,7 @@ class Tally:
         self.sev_time: defaultdict[str, float] = defaultdict(float)
         self.ssi = array("d")
         self.stuck_samples = self.detected_samples = 0
+        self.indicators: IndicatorStream | None = None  # the surface indicators' windows (a log at >= 0.2 Hz)
 
     def windows(self, stats: list[WindowStats]) -> None:
         for st in stats:

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 from drillstring_observer.core.estimation.augmented import POLE_PRESETS, Variant, parse_poles
 from drillstring_observer.core.estimation.batch import SKIP_REASONS, BatchObserver
-from drillstring_observer.core.estimation.credibility import Credibility, InnovationMonitor, LogCredibility
+from drillstring_observer.core.estimation.credibility import (
+    Credibility,
+    InnovationMonitor,
+    LogCredibility,
+    fastest_mode_period,
+)
 from drillstring_observer.core.estimation.design import ObserverDesign, design_observer
 from drillstring_observer.core.estimation.discretise import DiscreteObserver, van_loan
 from drillstring_observer.core.estimation.gains import (
@@ -37,6 +42,7 @@ __all__ = [
     "Variant",
     "design_names",
     "design_observer",
+    "fastest_mode_period",
     "kalman_model",
     "kalman_steady",
     "off_nominal_array",

@@ -13,6 +13,7 @@ import os
 from pathlib import Path
 
 import pyarrow as pa
+import pyarrow.compute
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
@@ -52,6 +53,20 @@ COLUMNS: tuple[tuple[str, pa.DataType, str], ...] = (
     ("severe_share_drilling", pa.float64(), "severe stick-slip / time drilling (the basis)"),
     ("mild_share_drilling", pa.float64(), "mild stick-slip / time drilling (the basis)"),
     ("stick_phases", pa.int64(), "confirmed stick phases"),
+    ("surface_window_s", pa.float64(), "surface indicators' window [s] (logs at 0.2 Hz or faster)"),
+    ("surface_counted_s", pa.float64(), "time the surface indicators counted (rotating on bottom) [s]"),
+    ("surface_time_none_s", pa.float64(), "counted time whose bit SSI from the surface torque is below mild [s]"),
+    ("surface_time_mild_s", pa.float64(), "counted time of bit SSI from the surface torque 0.5-1 [s]"),
+    (
+        "surface_time_severe_s",
+        pa.float64(),
+        "counted time of bit SSI from the surface torque >= 1 (bit stopping) [s]",
+    ),
+    ("surface_severe_share", pa.float64(), "severe / classified counted time (surface indicators)"),
+    ("surface_tsi_median", pa.float64(), "torque spread index (Tmax - Tmin)/Tavg, median over counted windows"),
+    ("surface_bit_ssi_p90", pa.float64(), "bit SSI from the surface torque, 90th percentile over counted windows"),
+    ("depth_from_m", pa.float64(), "shallowest bit depth of the counted windows [m]"),
+    ("depth_to_m", pa.float64(), "deepest bit depth of the counted windows [m]"),
     ("bit_speed_rms_error", pa.float64(), "estimate vs the log's truth [rad/s] (logs with truth)"),
     ("torque_on_bit_rms_error", pa.float64(), "estimate vs the log's truth [N·m] (logs with truth)"),
     ("log_bytes", pa.int64(), "size of the log's files"),
@@ -76,6 +91,21 @@ EVENT_COLUMNS: tuple[tuple[str, pa.DataType, str], ...] = (
     ("rig_state", pa.string(), "the rig's state then: not rotating | stalled | rotating | off bottom | on bottom"),
 )
 EVENT_SCHEMA = pa.schema([(name, typ) for name, typ, _ in EVENT_COLUMNS])
+
+DEPTH_COLUMNS: tuple[tuple[str, pa.DataType, str], ...] = (
+    ("log", pa.string(), "the log's path as named"),
+    ("rig", pa.string(), "rig"),
+    ("well", pa.string(), "well"),
+    ("depth_from_m", pa.float64(), "bit depth range start [m] (empty: no depth in the log)"),
+    ("depth_to_m", pa.float64(), "bit depth range end [m]"),
+    ("period_s", pa.float64(), "the string's first-mode period used over the range [s]"),
+    ("stiffness", pa.float64(), "the string's lumped stiffness k used [N·m/rad]"),
+    ("windows", pa.int64(), "counted windows in the range"),
+    ("time_none_s", pa.float64(), "counted time below mild [s]"),
+    ("time_mild_s", pa.float64(), "counted time mild [s]"),
+    ("time_severe_s", pa.float64(), "counted time severe (the bit stopping) [s]"),
+)
+DEPTH_SCHEMA = pa.schema([(name, typ) for name, typ, _ in DEPTH_COLUMNS])
 
 
 def _observer(doc: dict) -> str:
@@ -104,6 +134,50 @@ def _states(rs: dict | None) -> dict:
         "severe_share_drilling": share.get("severe"),
         "mild_share_drilling": share.get("mild"),
     }
+
+
+def _surface(ind: dict | None) -> dict:
+    """The surface-indicator columns of a summary's ``surface_indicators`` (None: not computed)."""
+    if not ind or not ind.get("windows"):
+        return {}
+    t = ind.get("time_by_class_s") or {}
+    ranges = [r for r in ind.get("depth_ranges") or [] if r.get("from_m") is not None]
+    return {
+        "surface_window_s": ind.get("window_s"),
+        "surface_counted_s": ind.get("counted_time_s"),
+        "surface_time_none_s": t.get("none"),
+        "surface_time_mild_s": t.get("mild"),
+        "surface_time_severe_s": t.get("severe"),
+        "surface_severe_share": (ind.get("share_by_class") or {}).get("severe"),
+        "surface_tsi_median": ind.get("tsi_median"),
+        "surface_bit_ssi_p90": ind.get("bit_ssi_p90"),
+        "depth_from_m": min((r["from_m"] for r in ranges), default=None),
+        "depth_to_m": max((r["to_m"] for r in ranges), default=None),
+    }
+
+
+def depth_rows(log: FleetLog, doc: dict) -> list[dict]:
+    """The surface indicators' depth ranges of one log (summary.json's) as table rows."""
+    ind = doc.get("surface_indicators") or {}
+    out = []
+    for r in ind.get("depth_ranges") or []:
+        t = r.get("time_by_class_s") or {}
+        out.append(
+            {
+                "log": log.path,
+                "rig": log.rig,
+                "well": log.well,
+                "depth_from_m": r.get("from_m"),
+                "depth_to_m": r.get("to_m"),
+                "period_s": r.get("period_s"),
+                "stiffness": r.get("stiffness"),
+                "windows": r.get("windows"),
+                "time_none_s": t.get("none"),
+                "time_mild_s": t.get("mild"),
+                "time_severe_s": t.get("severe"),
+            }
+        )
+    return out
 
 
 def base_row(log: FleetLog, status: str, reason: str | None, log_bytes: int | None = None) -> dict:
@@ -141,6 +215,7 @@ def ok_row(log: FleetLog, doc: dict, output: str, log_bytes: int, elapsed: float
         median_period_s=ss.get("median_period_s"),
         long_stops=ss.get("long_stops"),
         **_states(doc.get("rig_states")),
+        **_surface(doc.get("surface_indicators")),
         stick_phases=ss.get("stick_phases"),
         bit_speed_rms_error=err.get("bit_speed_rms"),
         torque_on_bit_rms_error=err.get("torque_on_bit_rms"),
@@ -183,10 +258,36 @@ def _publish(path: Path, write) -> None:
         raise cannot_write(path, err) from None
 
 
-def write_tables(rows: list[dict], events: list[dict], out: Path) -> None:
-    """fleet.parquet, fleet.csv and fleet_events.parquet in ``out``."""
+WELL_SUMS = ("duration_s", "surface_counted_s", "surface_time_none_s", "surface_time_mild_s", "surface_time_severe_s")
+
+
+def well_table(table: pa.Table) -> pa.Table:
+    """Per rig and well: the logs, their time and the surface indicators' counted time per class, with the shares
+    of the classified counted time (pyarrow's group_by)."""
+    ok = table.filter(pa.compute.equal(table["status"], OK))
+    g = ok.group_by(["rig", "well"]).aggregate([("log", "count"), *((c, "sum") for c in WELL_SUMS)])
+    g = g.rename_columns(["logs" if n == "log_count" else n.removesuffix("_sum") for n in g.column_names])
+    classified = pa.compute.add(
+        pa.compute.add(g["surface_time_none_s"], g["surface_time_mild_s"]), g["surface_time_severe_s"]
+    )
+    for c in ("none", "mild", "severe"):
+        share = pa.compute.divide(
+            g[f"surface_time_{c}_s"], pa.compute.if_else(pa.compute.greater(classified, 0), classified, None)
+        )
+        g = g.append_column(f"surface_{c}_share", share)
+    return g.sort_by([("rig", "ascending"), ("well", "ascending")])
+
+
+def write_tables(rows: list[dict], events: list[dict], out: Path, depths: list[dict] | None = None) -> None:
+    """fleet.parquet, fleet.csv, fleet_events.parquet, the per-well table fleet_wells.csv and the per-depth-range
+    table fleet_depths.parquet/.csv in ``out``."""
     table = pa.Table.from_pylist(rows, schema=SCHEMA)
     _publish(out / "fleet.parquet", lambda p: pq.write_table(table, p))
     _publish(out / "fleet.csv", lambda p: pacsv.write_csv(table, p))
     ev = pa.Table.from_pylist(events, schema=EVENT_SCHEMA)
     _publish(out / "fleet_events.parquet", lambda p: pq.write_table(ev, p))
+    wells = well_table(table)
+    _publish(out / "fleet_wells.csv", lambda p: pacsv.write_csv(wells, p))
+    dt = pa.Table.from_pylist(depths or [], schema=DEPTH_SCHEMA)
+    _publish(out / "fleet_depths.parquet", lambda p: pq.write_table(dt, p))
+    _publish(out / "fleet_depths.csv", lambda p: pacsv.write_csv(dt, p))

@@ -134,7 +134,7 @@ def run_fleet(
         try:
             rec = fut.result()
         except Exception as err:  # a log that cannot be analysed is a row, the rest go on
-            rec = {"row": failed_row(logs[i], _reason(err), sizes[i] or None), "events": []}
+            rec = {"row": failed_row(logs[i], _reason(err), sizes[i] or None), "events": [], "depths": []}
         fut.release()
         done[i], n, left = rec, n + 1, left - sizes[i]
         pace = (sum(sizes.values()) - left) / max(time.perf_counter() - t0, 1e-9)

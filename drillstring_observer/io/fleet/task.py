@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from drillstring_observer.io.fleet.inputs import FleetLog
-from drillstring_observer.io.fleet.rows import event_rows, failed_row, ok_row
+from drillstring_observer.io.fleet.rows import depth_rows, event_rows, failed_row, ok_row
 from drillstring_observer.io.outputs import rounded
 from drillstring_observer.io.pipeline import analyze_log
 from drillstring_sim.errors import DrillstringError
@@ -104,7 +104,7 @@ def analyze_one(log: FleetLog, root: Path, settings: Settings) -> dict:
         doc = json.loads((tmp / "summary.json").read_text())
     except DrillstringError as err:
         shutil.rmtree(tmp, ignore_errors=True)
-        return {"row": failed_row(log, str(err), size or None), "events": []}
+        return {"row": failed_row(log, str(err), size or None), "events": [], "depths": []}
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
@@ -114,6 +114,7 @@ def analyze_one(log: FleetLog, root: Path, settings: Settings) -> dict:
         "inputs": stamp,
         "row": row,
         "events": rounded(event_rows(log, done.result.detection.events, done.t_start)),
+        "depths": rounded(depth_rows(log, doc)),
     }
     (tmp / RECORD).write_text(json.dumps(rec, indent=1, allow_nan=False) + "\n")
     _publish(tmp, final)

@@ -26,8 +26,17 @@ SIGNALS = (
     "bit_speed",
     "weight_on_bit",
     "torque_on_bit",
+    "surface_torque_min",
+    "surface_torque_max",
+    "surface_speed_min",
+    "surface_speed_max",
+    "bit_depth",
+    "hole_depth",
+    "bit_speed_min",
+    "bit_speed_max",
+    "bit_speed_pp",
 )
-SIGNAL_KEYS = ("topic", "field", "column", "unit", "scale", "offset", "null")
+SIGNAL_KEYS = ("topic", "field", "column", "unit", "scale", "offset", "null", "average")
 TIME_KEYS = ("column", "date", "unit")
 FLEET_KEYS = ("path_pattern",)  # the map's `fleet:` section (drillstring_fleet)
 TIME_UNITS = ("s", "ms", "iso8601")
@@ -49,6 +58,7 @@ class SignalSpec:
     column: str | int | None = None  # a table's column: its name, or its 0-based index
     unit: str | None = None  # as the map states it (None: the file's own, or SI)
     scaled: bool = False  # scale or offset given in the map: they override any unit
+    average: float = 0.0  # s: the channel is an average over this interval (a recorder's 1 s or 3 s mean); 0: raw
 
     def where(self) -> str:
         """What names the signal's place in errors: ``column SURF_RPM`` or ``topic /x field data``."""
@@ -93,6 +103,11 @@ class FieldMap:
     index: TimeIndex | None = None
     path_pattern: str | None = None  # fleet.path_pattern: where a log's rig and well are in its path
 
+    def average(self, name: str) -> float:
+        """The averaging interval [s] the map states for a signal (0: raw samples, or not mapped)."""
+        spec = self.signals.get(name)
+        return spec.average if spec is not None else 0.0
+
     @property
     def tabular(self) -> bool:
         """The map names columns of a table (CSV, WITSML, LAS), not topics of a bag."""
@@ -111,6 +126,15 @@ def default_map() -> FieldMap:
         "torque_on_bit": "N.m",
         "bit_speed_true": "rad/s",
         "torque_on_bit_true": "N.m",
+        "surface_speed_min": "rad/s",
+        "surface_speed_max": "rad/s",
+        "surface_torque_min": "N.m",
+        "surface_torque_max": "N.m",
+        "bit_depth": "m",
+        "hole_depth": "m",
+        "bit_speed_min": "rad/s",
+        "bit_speed_max": "rad/s",
+        "bit_speed_pp": "rad/s",
     }
     where = {
         "surface_speed": (T.SURFACE_JOINT_STATES, "velocity[0]"),
@@ -122,6 +146,15 @@ def default_map() -> FieldMap:
         "weight_on_bit": (T.WEIGHT_ON_BIT, "wrench.force.z"),  # N
         "bit_speed": (T.DOWNHOLE_BIT, "velocity[0]"),  # measured downhole (an imported rig export's MWD)
         "torque_on_bit": (T.DOWNHOLE_BIT, "effort[0]"),
+        "surface_speed_min": (T.SURFACE_INTERVAL, "velocity[0]"),
+        "surface_speed_max": (T.SURFACE_INTERVAL, "velocity[1]"),
+        "surface_torque_min": (T.SURFACE_INTERVAL, "effort[0]"),
+        "surface_torque_max": (T.SURFACE_INTERVAL, "effort[1]"),
+        "bit_depth": (T.DEPTH, "position[0]"),
+        "hole_depth": (T.DEPTH, "position[1]"),
+        "bit_speed_min": (T.DOWNHOLE_BIT_INTERVAL, "velocity[0]"),
+        "bit_speed_max": (T.DOWNHOLE_BIT_INTERVAL, "velocity[1]"),
+        "bit_speed_pp": (T.DOWNHOLE_BIT_INTERVAL, "velocity[2]"),
     }
     # our topics are SI by definition: the units are stated
     s = {name: SignalSpec(name, topic, field, unit=si[name]) for name, (topic, field) in where.items()}
@@ -220,8 +253,24 @@ def _parse_signal(name: str, spec, w: str) -> SignalSpec:
     if topic is not None and not topic.startswith("/"):
         topic = "/" + topic
     scaled = "scale" in spec or "offset" in spec
+    average = spec.get("average", 0.0)
+    if (
+        isinstance(average, bool)
+        or not isinstance(average, (int, float))
+        or not (math.isfinite(average) and average >= 0)
+    ):
+        raise ConfigError(f"{w}: average must be the averaging interval in seconds (>= 0), got {average!r}")
     out = SignalSpec(
-        name, topic, field, nums["scale"], nums["offset"], tuple(float(v) for v in null), column, unit, scaled
+        name,
+        topic,
+        field,
+        nums["scale"],
+        nums["offset"],
+        tuple(float(v) for v in null),
+        column,
+        unit,
+        scaled,
+        float(average),
     )
     return out.resolved(None, w.split(": signals.")[0]) if column is None else out
 

@@ -7,6 +7,7 @@ from drillstring_observer.io.outputs.console import (
     credibility_warning,
     estimation_line,
     headline,
+    indicator_lines,
     plural,
     print_events,
     rig_line,
@@ -17,6 +18,7 @@ from drillstring_observer.io.outputs.events_csv import write_events_csv, write_p
 from drillstring_observer.io.outputs.figure import draw_report
 from drillstring_observer.io.outputs.files import cannot_write
 from drillstring_observer.io.outputs.folder import ensure_folder, prepare_output, staged_output
+from drillstring_observer.io.outputs.indicators_csv import write_indicators_csv
 from drillstring_observer.io.outputs.plot_data import Plot
 from drillstring_observer.io.outputs.report import write_estimates_csv, write_report_png, write_results_mcap
 from drillstring_observer.io.outputs.results_mcap import ResultsMcap
@@ -35,6 +37,7 @@ __all__ = [
     "event_message",
     "event_values",
     "headline",
+    "indicator_lines",
     "plural",
     "prepare_output",
     "print_events",
@@ -45,6 +48,7 @@ __all__ = [
     "summary_dict",
     "write_estimates_csv",
     "write_events_csv",
+    "write_indicators_csv",
     "write_params_yaml",
     "write_phases_csv",
     "write_report_png",

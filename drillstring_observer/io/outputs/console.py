@@ -148,3 +148,32 @@ def credibility_warning(s: Summary) -> str | None:
         "figures from it are not to be trusted (a design that amplifies the sensor noise, or a log that does not fit "
         "the rig parameters)"
     )
+
+
+def indicator_lines(s: Summary) -> list[str]:
+    """The surface indicators in a few lines: the window and what counted, the class shares and figures, and one
+    line for each figure that could not be computed (none without indicators)."""
+    ind = s.indicators
+    if ind is None:
+        return []
+    out = []
+    if ind.windows:
+        basis = {"wob": "on bottom (WOB)", "depth": "on bottom (bit at hole depth)", "rotating": "rotating"}
+        sh = ind.share_by_class
+        classes = (
+            f"; bit stopping {100 * sh['severe']:.0f} %, mild {100 * sh['mild']:.0f} %, none {100 * sh['none']:.0f} %"
+            if sh.get("severe") is not None and sh.get("mild") is not None and sh.get("none") is not None
+            else ""
+        )
+        figures = f"; torque spread median {number(ind.tsi_median, '.2f')}"
+        if ind.bit_ssi_p90 is not None:
+            figures += f", bit SSI from the surface torque p90 {ind.bit_ssi_p90:.2f}"
+        low = f" ({ind.lower_bound_windows} windows a lower bound)" if ind.lower_bound_windows else ""
+        out.append(
+            f"  surface indicators: window {ind.window_s:.3g} s, {ind.counted_time_s:.0f} s "
+            f"{basis.get(ind.on_bottom_from, ind.on_bottom_from)}{classes}{figures}{low}"
+        )
+        if ind.episodes:
+            out.append(f"  surface indicators: {plural(len(ind.episodes), 'episode')} (indicator_events.csv)")
+    out += [f"  surface indicators: {why}" for why in ind.cannot]
+    return out

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from drillstring_observer.core.analysis import AnalysisResult
-from drillstring_observer.io.outputs.figure_parts import legend, state_band, wob_axis
+from drillstring_observer.io.outputs.figure_indicators import draw_indicator_overview, draw_worst_hour
+from drillstring_observer.io.outputs.figure_parts import headline_text, legend, state_band, wob_axis
 from drillstring_observer.io.outputs.files import cannot_write
 from drillstring_observer.io.outputs.plot_data import Plot, spans
 from drillstring_observer.io.units import SI, OutputUnits, is_wall_clock, time_of_day
@@ -144,7 +145,7 @@ def _overview(ax, tx: TimeAxis, plot: Plot, res: AnalysisResult) -> None:
         ax2.set_ylim(0, 105)
         ax2.set_ylabel("stuck share [%]", color="tab:red")
         ax.plot([], [], color="tab:red", lw=1.0, label="stuck share [%] (right)")
-    else:
+    elif not draw_indicator_overview(ax, tx, res, top):
         ax.text(0.5, 0.5, "no detector windows (log too short, or no bit speed)", transform=ax.transAxes, ha="center")
     a, b = plot.zoom.span
     if math.isfinite(a):
@@ -300,20 +301,6 @@ def _zoom(axs, tx: TimeAxis, plot: Plot, res: AnalysisResult, units: OutputUnits
     legend(ax_t, loc="upper right", fontsize=7)
 
 
-def _headline(res: AnalysisResult, title: str) -> str:
-    obs = res.summary.observer
-    share = f", stick/slip-aware on {100 * obs.stick_share:.0f} %" if obs.stick_share is not None else ""
-    how = (
-        f"estimator: {obs.design} {obs.estimator.value}{share} ({obs.variant.value} variant)"
-        if obs.estimated
-        else f"no observer estimate: {obs.reason}"
-    )
-    on = {"estimate": "the estimated bit speed", "measured": "the measured bit speed"}.get(
-        res.detector_input.value, "no bit speed"
-    )
-    return f"{title or 'stick-slip analysis'}    {how}    detector on {on}"
-
-
 def _panels(fig):
     """The report's panels: overview, speeds, inputs, and the zoom's speeds and torque-on-bit."""
     gs = fig.add_gridspec(
@@ -355,6 +342,7 @@ def draw_report(
     _speeds(ax_s, tx, plot, units, res.detector_input.value)
     _inputs(ax_i, tx, plot, units)
     _zoom((ax_w, ax_t), tx, plot, res, units)
+    _ = res.summary.observer.estimated or draw_worst_hour(ax_w, tx, res)  # a slow log: the indicators' worst hour
     if plot.t0 is not None and plot.t1 > plot.t0:
         ax_o.set_xlim(tx.x(plot.t0), tx.x(plot.t1))
     duration = plot.t1 - plot.t0 if plot.t0 is not None else 0.0
@@ -386,7 +374,7 @@ def draw_report(
             wrap=True,
         )
     _event_table(fig, tx, res, (0.80, 0.95))
-    fig.suptitle(_headline(res, title), fontsize=11, x=0.06, ha="left")
+    fig.suptitle(headline_text(res, title), fontsize=11, x=0.06, ha="left")
     limits = {"speeds": ax_s.get_ylim(), "zoom_speeds": ax_w.get_ylim(), "zoom_torque": ax_t.get_ylim()}
     try:
         fig.savefig(path, dpi=90)

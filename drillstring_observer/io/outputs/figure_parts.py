@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from drillstring_observer.core.analysis import AnalysisResult
 from drillstring_observer.core.detection.rig_state import STATES
 
 STATE_COLORS = {
@@ -53,3 +54,17 @@ def wob_axis(ax, tx, plot, curve) -> None:
         hi = float(np.percentile(values, 99.5))
         ax3.set_ylim(0.0, 1.1 * hi if math.isfinite(hi) and hi > 0 else 1.0)
     ax3.set_ylabel("weight on bit [kN]", color="tab:olive")
+
+
+def headline_text(res: AnalysisResult, title: str) -> str:
+    obs = res.summary.observer
+    share = f", stick/slip-aware on {100 * obs.stick_share:.0f} %" if obs.stick_share is not None else ""
+    how = (
+        f"estimator: {obs.design} {obs.estimator.value}{share} ({obs.variant.value} variant)"
+        if obs.estimated
+        else f"no observer estimate: {obs.reason}"
+    )
+    on = {"estimate": "the estimated bit speed", "measured": "the measured bit speed"}.get(
+        res.detector_input.value, "no bit speed"
+    )
+    return f"{title or 'stick-slip analysis'}    {how}    detector on {on}"

@@ -21,7 +21,16 @@ from drillstring_sim.errors import ConfigError
 
 # the files an analysis writes: a folder of these only is an earlier result that --force may replace
 RESULT_FILES = frozenset(
-    {"summary.json", "events.csv", "stick_phases.csv", "estimates.csv", "report.png", "results.mcap"}
+    {
+        "summary.json",
+        "events.csv",
+        "stick_phases.csv",
+        "estimates.csv",
+        "report.png",
+        "results.mcap",
+        "indicators.csv",
+        "indicator_events.csv",
+    }
 )
 
 

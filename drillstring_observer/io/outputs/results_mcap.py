@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from drillstring_observer.core.analysis import Part
+from drillstring_observer.core.lowrate import IndicatorRows
 from drillstring_observer.io.outputs.files import open_output
 from drillstring_sim.errors import BagError
 
@@ -44,6 +45,7 @@ class ResultsMcap:
             self.c_bit = w.register_channel(T.ESTIMATE_BIT, "cdr", js, meta)
             self.c_state = w.register_channel(T.ESTIMATE_STATE, "cdr", js, meta)
             self.c_ev = w.register_channel(T.STICK_SLIP, "cdr", da, meta)
+            self.c_ind = w.register_channel(T.SURFACE_INDICATORS, "cdr", js, meta)
         except OSError as err:
             raise BagError(f"{path}: cannot write: {err.strerror or err}") from None
         self.n = 0
@@ -54,6 +56,8 @@ class ResultsMcap:
         from drillstring_sim.io import topics as T
         from drillstring_sim.io.cdr import encode_joint_states_array
 
+        if part.z is None:  # no observer estimate (a slow log): the surface indicators only, at the end
+            return
         ok = np.all(np.isfinite(part.z), axis=1)
         t_ns, z = part.signals.t_ns[ok], part.z[ok]
         if not t_ns.size:
@@ -82,10 +86,12 @@ class ResultsMcap:
             raise BagError(f"{self.path}: cannot write: {err.strerror or err}") from None
         self.n += 2 * t_ns.size + len(due)
 
-    def close(self, events: list) -> int:
+    def close(self, events: list, indicators: IndicatorRows | None = None) -> int:
         from drillstring_observer.io.outputs.event_messages import event_array_cdr
 
         try:
+            if indicators is not None and len(indicators):
+                self._indicators(indicators)
             for e in events[self.ei :]:
                 t = int(round(e.time * 1e9))
                 self.w.add_message(self.c_ev, t, event_array_cdr(e, t))
@@ -96,6 +102,28 @@ class ResultsMcap:
         except OSError as err:
             raise BagError(f"{self.path}: cannot write: {err.strerror or err}") from None
         return self.n
+
+    def _indicators(self, rows: IndicatorRows) -> None:
+        """One JointState a window on /drillstring/surface_indicators, stamped at its end (INDICATOR_FIELDS)."""
+        from drillstring_sim.io import topics as T
+        from drillstring_sim.io.cdr import encode_joint_states_array
+
+        values = {
+            "torque_spread_index": rows.tsi,
+            "rpm_spread": rows.rpm_spread,
+            "bit_ssi_est": rows.bit_ssi,
+            "bit_ssi_lower_bound": rows.lower_bound.astype(float),
+            "class_level": rows.cls.astype(float),
+            "on_bottom": rows.on_bottom.astype(float),
+            "bit_depth_m": rows.depth_m,
+            "bit_ssi_measured": rows.measured_ssi,
+            "string_period_s": rows.period_s,
+        }
+        names = list(T.INDICATOR_FIELDS)
+        t = rows.end_ns.astype(np.int64)
+        msgs = encode_joint_states_array(t, T.FRAME_ID, names, [values[k] for k in names], None, None)
+        self.w.add_block(t, [(self.c_ind, msgs)])
+        self.n += t.size
 
     def abort(self) -> None:
         """A pass abandoned part-way: let go of the file without finishing it."""

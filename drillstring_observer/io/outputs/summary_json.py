@@ -14,6 +14,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from drillstring_observer.core.analysis import AnalysisResult, ObserverSummary, Summary
+from drillstring_observer.core.lowrate import IndicatorSummary
 from drillstring_observer.io.outputs.files import cannot_write
 from drillstring_observer.io.units import is_wall_clock, iso_utc
 
@@ -63,6 +64,22 @@ def observer_dict(obs: ObserverSummary) -> dict:
     return out
 
 
+def indicators_dict(ind: IndicatorSummary, t0: float) -> dict:
+    """The surface indicators (``core.lowrate``); episode times in seconds from the log's start."""
+    out = asdict(ind)
+    out["episodes"] = [
+        {
+            "start_s": e.start_ns * 1e-9 - t0,
+            "end_s": e.end_ns * 1e-9 - t0,
+            "severity": e.severity,
+            "max_bit_ssi": e.max_bit_ssi,
+            "depth_m": e.depth_m,
+        }
+        for e in ind.episodes
+    ]
+    return out
+
+
 def summary_dict(s: Summary) -> dict:
     """The summary in summary.json's shape (not yet rounded): the one place it is laid out."""
     out: dict = {
@@ -83,6 +100,8 @@ def summary_dict(s: Summary) -> dict:
         out["rig_states"] = asdict(s.rig_states)
     if s.estimation_error is not None:
         out["estimation_error"] = asdict(s.estimation_error)
+    if s.indicators is not None:
+        out["surface_indicators"] = indicators_dict(s.indicators, s.start_time_s)
     out["timing_s"] = dict(s.timing_s)
     if s.source is not None:
         src = s.source
