@@ -26,7 +26,8 @@ CONTENT = {
     '"Fixed-lag smoother")',
     T.ESTIMATE_BIT_WAVE: "with a `params_file` whose `geometry:` is a long string (τ over 2 % of its period) only: "
     'the wave relation\'s estimate, `["bit"]` velocity Ω̂b, effort T̂ob (position NaN), published its lag (τ plus '
-    "the smoothing, logged at start) late; stamp = the measurement it is an estimate for (`bench/long_string.md`)",
+    "the smoothing, logged at start) late; stamp = the measurement it is an estimate for; the stick-slip detector, "
+    "status and events run on it (`bench/long_string.md`)",
     T.ESTIMATE_STATE: "names `twist, top_speed, bit_speed, current, torque_on_bit` (torque variant: no `current`); "
     "values in `position` [rad, rad/s, rad/s, A, N·m]",
     T.STICK_SLIP: "one status per event: OK = cleared, WARN = mild, ERROR = severe; values `kind, severity, ssi, "
@@ -37,9 +38,12 @@ CONTENT = {
     + "` and `position[]` their values (SI; severity_level the judged class, 0 none, 1 mild, 2 severe; the advice "
     "[V, kg] while stick-slip lasts with `advice:=true`; cycle_severity_level the last one-period window's own "
     "class; rig_state_level 0 not rotating, 1 stalled, 2 rotating, 3 off bottom, 4 on bottom, see "
-    "[alarms.md](alarms.md); NaN while unknown); stamp = the data time of the window; transient-local, depth 1",
+    "[alarms.md](alarms.md); detector_input_level what the detector runs on, 0 the lumped estimate, 1 the wave "
+    "relation's on a long string, detector_lag_s its lag, 0 lumped; NaN while unknown); stamp = the data time of "
+    "the window (on a long string the wave estimate's, its lag late); transient-local, depth 1",
     T.DIAGNOSTICS: "health at 1 Hz: input rate, last sample age (STALE after `sensor_timeout`), samples skipped by "
-    'reason, design, credibility of the estimate (see "Observer diagnostics")',
+    "reason, design, the detector's input (`detector_input` lumped or wave, `detector_lag_s`), credibility of the "
+    'estimate (see "Observer diagnostics")',
 }
 
 

@@ -114,7 +114,7 @@ SUBPACKAGE_DEPS = {
         "rig": set(),
         "advice": set(),
         "analysis": {"estimation", "smoothing", "detection", "wave"},
-        "live": {"estimation", "smoothing", "detection"},
+        "live": {"estimation", "smoothing", "detection", "wave"},
         "wave": {"detection"},
     },
     "drillstring_observer.io": {

@@ -195,6 +195,9 @@ def _status_line(s: Seen | None) -> str:
             parts.append(fmt.format(v).replace("%", " %"))
     if vals.get("cycle_severity_level", float("nan")) >= 0:  # the last window alone: the per-cycle SSI's class
         parts.append("last cycle " + {0: "none", 1: "mild", 2: "severe"}.get(int(vals["cycle_severity_level"]), "?"))
+    if vals.get("detector_input_level", float("nan")) == 1.0:  # a long string: on the wave relation's estimate
+        lag = vals.get("detector_lag_s", float("nan"))
+        parts.append("on the wave estimate" + (f" ({lag:.2f} s late)" if math.isfinite(lag) else ""))
     return "stick-slip status: " + ", ".join(parts)
 
 

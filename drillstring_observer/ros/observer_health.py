@@ -8,7 +8,9 @@
 * a ``current`` observer given joint states with a surface torque but no motor power says
   how to fix it (``-p variant:=torque``);
 * the credibility of the estimate from its innovations over the last ``CREDIBILITY_WINDOW``
-  s (``core.credibility``): WARN with the reason when they are far above the noise model.
+  s (``core.credibility``): WARN with the reason when they are far above the noise model;
+* what the stick-slip detector runs on (``detector_input``: ``lumped`` or, on a long string, ``wave``), its
+  ``detector_lag_s`` and why (``detector_input_why``).
 """
 
 from __future__ import annotations
@@ -113,6 +115,13 @@ def credibility_values(c: Credibility | None) -> dict[str, str]:
     return out
 
 
+def detector_input_values(source) -> dict[str, str]:
+    """What the stick-slip detector (its status and events) runs on (a ``core.live.DetectorFeed``): ``lumped`` (the
+    two-inertia estimate, at once) or ``wave`` (the wave relation's, ``detector_lag_s`` late: NaN until its
+    smoothing is fixed), and why (``wave.choose_estimator``)."""
+    return {"detector_input": source.kind, "detector_lag_s": f"{source.lag:.3f}", "detector_input_why": source.why}
+
+
 def input_type_problems(node) -> list[str]:
     """Publishers of another type on a configured input topic (they never connect)."""
     problems = []
@@ -211,6 +220,7 @@ def observer_status(node, h: ObserverHealth, name: str) -> DiagnosticStatus:
             "design": node.design.label,
             "variant": node.variant,
             "stick_slip": node.detector.severity,
+            **detector_input_values(node.chain.input),
             **credibility_values(cred),
         }
     )

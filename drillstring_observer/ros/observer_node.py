@@ -24,7 +24,6 @@ from std_msgs.msg import Header
 from drillstring_observer.core.advice import Advice
 from drillstring_observer.core.detection import SEVERITIES, Event
 from drillstring_observer.core.live import LiveChain, LiveConfig, LiveSample, StampPairer
-from drillstring_observer.core.wave import WaveString, choose_estimator
 from drillstring_observer.io.outputs import event_message, event_values
 from drillstring_observer.ros.advisor import Advisor
 from drillstring_observer.ros.lagged_output import LaggedOutput
@@ -153,26 +152,26 @@ class ObserverNode(Node):
     def _make(self, v: dict) -> LiveChain:
         """The chain of parameter values; raises DrillstringError with the reason."""
         cfg = LiveConfig.from_values(v)
-        return LiveChain(load_params(v["params_file"] or None), cfg)
+        path = v["params_file"] or None
+        return LiveChain(load_params(path), cfg, load_geometry(path))
 
     def _build(self, v: dict) -> None:
         self.chain = self._make(v)
         self.lagged = LaggedOutput(self.pubs.smoothed, self.chain.observer, self.chain.cfg.lag, self.get_logger())
-        self.wave = self._wave(v["params_file"] or None)
+        self.wave = self._wave()
         self.health.new_estimator()
 
-    def _wave(self, params_file: str | None) -> WaveOutput | None:
-        """The wave relation's output when the parameters file's string is long (``wave.choose_estimator``)."""
-        geometry = load_geometry(params_file)
-        choice = choose_estimator(geometry)
-        if choice.kind != "wave" or geometry is None:
+    def _wave(self) -> WaveOutput | None:
+        """The wave relation's output when the parameters file's string is long (``wave.chosen_string``, the
+        analysis's rule): the chain's detector then runs on it too."""
+        feed = self.chain.input.wave
+        if feed is None:
             return None
-        self.get_logger().info(f"long string: {choice.why}; the wave relation's estimate on {T.ESTIMATE_BIT_WAVE}")
-        string = WaveString.from_geometry(geometry)
-        cfg = self.chain.cfg
-        return WaveOutput(
-            self.pubs.wave, string, cfg.variant.value, self.params.K, cfg.sensor_timeout, self.get_logger()
+        self.get_logger().info(
+            f"long string: {self.chain.input.why}; the wave relation's estimate on {T.ESTIMATE_BIT_WAVE}, "
+            "and the stick-slip detector, status and events on it (its lag late)"
         )
+        return WaveOutput(self.pubs.wave, feed, self.get_logger())
 
     def _tolerance_ns(self) -> int:
         return int(self.get_parameter("pair_tolerance").value * 1e9)
@@ -249,6 +248,8 @@ class ObserverNode(Node):
     # ------------------------------------------------------------------ core
     def _process(self, s: LiveSample) -> None:
         z = self.chain.step(s)
+        if self.wave is not None:
+            self.wave.publish(self.chain.input.rows)
         if z is None:
             if self.chain.error is not None:
                 self.get_logger().error(self.chain.error, throttle_duration_sec=5.0)
@@ -259,8 +260,6 @@ class ObserverNode(Node):
         wb, tob, twist = float(z[self.chain.bit]), float(z[-1]), float(z[0])
         self.pubs.bit.publish(M.bit_joint_state(hdr, s.top_angle - twist, wb, tob))
         self.lagged.push(s.t_ns, s.u, z, s.top_angle)
-        if self.wave is not None:
-            self.wave.push(s)
         if self.pubs.state.get_subscription_count():  # the full state is for debugging: skip it unheard
             self.pubs.state.publish(JointState(header=hdr, name=list(names), position=[float(v) for v in z]))
         self.published += 1
@@ -298,7 +297,8 @@ class ObserverNode(Node):
         adv = self.advisor.current()
         extra = (nan, nan) if adv is None or det.severity == "none" else (adv.motor_voltage, adv.weight_on_bit)
         cycle = nan if st is None else float(SEVERITIES.index(st.cycle_severity))
-        extra = (*extra, cycle, float(self.chain.rig.current))
+        source = self.chain.input  # what the detector runs on: 0 lumped, 1 wave (its lag late)
+        extra = (*extra, cycle, float(self.chain.rig.current), float(source.kind == "wave"), source.lag)
         self.pubs.status.publish(
             JointState(header=M.header(t_ns), name=list(T.STATUS_FIELDS), position=[*map(float, values), level, *extra])
         )

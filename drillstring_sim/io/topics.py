@@ -20,7 +20,8 @@ ESTIMATE_STATE = "/drillstring/estimate/state"  # sensor_msgs/JointState, full e
 STICK_SLIP = "/drillstring/stick_slip"  # diagnostic_msgs/DiagnosticArray, events
 # sensor_msgs/JointState, position[] = ssi, stuck_share, period_s, min_bit_speed, max_bit_speed,
 # severity_level (0 none, 1 mild, 2 severe: the judged class), advice_motor_voltage, advice_weight_on_bit,
-# cycle_severity_level (the last one-period window's own class), rig_state_level (STATUS_FIELDS)
+# cycle_severity_level (the last one-period window's own class), rig_state_level, detector_input_level,
+# detector_lag_s (STATUS_FIELDS)
 STICK_SLIP_STATUS = "/drillstring/stick_slip/status"
 DIAGNOSTICS = "/diagnostics"
 CLOCK = "/clock"
@@ -61,8 +62,11 @@ STATUS_FIELDS = (
     "advice_weight_on_bit",
     "cycle_severity_level",
     "rig_state_level",
+    "detector_input_level",
+    "detector_lag_s",
 )  # the advice (V, kg) while stick-slip lasts, else NaN; the class of the last window alone (one period, the SSI's);
-# the rig's state (0 not rotating, 1 stalled, 2 rotating, 3 off bottom, 4 on bottom)
+# the rig's state (0 not rotating, 1 stalled, 2 rotating, 3 off bottom, 4 on bottom); what the detector runs on
+# (0 the lumped estimate, 1 the wave relation's on a long string) and how late [s] (0 lumped; NaN until known)
 FRAME_ID = "drillstring"
 TOP_JOINT = "top_drive"
 BIT_JOINT = "bit"

@@ -6,5 +6,6 @@ from __future__ import annotations
 from drillstring_observer.core.live.chain import LiveChain, Skip
 from drillstring_observer.core.live.config import LiveConfig
 from drillstring_observer.core.live.pairing import LiveSample, StampPairer
+from drillstring_observer.core.live.wave_feed import DetectorFeed, WaveFeed, WaveRow
 
-__all__ = ["LiveChain", "LiveConfig", "LiveSample", "Skip", "StampPairer"]
+__all__ = ["DetectorFeed", "LiveChain", "LiveConfig", "LiveSample", "Skip", "StampPairer", "WaveFeed", "WaveRow"]

@@ -1,5 +1,10 @@
 """The live chain: the streaming observer and detector of one configuration, fed ``LiveSample``s;
-what it estimates, skips and detects (the node publishes it)."""
+what it estimates, skips and detects (the node publishes it).
+
+The detector runs on the estimate the analysis would choose for the rig's string (``wave.chosen_string`` of its
+geometry, as ``analysis`` does offline): the lumped (two-inertia) estimate of each sample as it comes (a short
+string, or no geometry), or the wave relation's (``wave_feed``), its stated lag (≥ τ) late and stamped with the
+samples' own stamps: on a long string the lumped bit speed is wrong by 100-400 % of the mean speed."""
 
 from __future__ import annotations
 
@@ -16,7 +21,8 @@ from drillstring_observer.core.detection.rig_state import RigState, state_name
 from drillstring_observer.core.estimation import StreamingObserver, design_observer
 from drillstring_observer.core.live.config import LiveConfig
 from drillstring_observer.core.live.pairing import LiveSample
-from drillstring_sim.core.params import DrillStringParams
+from drillstring_observer.core.live.wave_feed import DetectorFeed
+from drillstring_sim.core.params import DrillStringParams, Geometry
 from drillstring_sim.errors import DrillstringError
 
 
@@ -32,13 +38,15 @@ class LiveChain:
     on the rig ``params``. ``step`` gives the estimate of a sample (None while the observer
     settles or skips it, with ``skipped`` counting why); ``new_events`` the events not yet handed out, with
     the rig's state at their time (``rig``: the analysis's rig states, fed every sample; ``wob`` the
-    latest weight on bit the node has heard, NaN before any)."""
+    latest weight on bit the node has heard, NaN before any); ``input`` what the detector runs on (module
+    docstring; ``geometry`` the rig's string, None: the lumped estimate)."""
 
-    def __init__(self, params: DrillStringParams, cfg: LiveConfig) -> None:
+    def __init__(self, params: DrillStringParams, cfg: LiveConfig, geometry: Geometry | None = None) -> None:
         self.params, self.cfg = params, cfg
         self.design = design_observer(params, cfg.design, cfg.poles, cfg.variant, cfg.tuning)
         self.observer = StreamingObserver(self.design, params, cfg.options, warm=True)
         self.detector = StreamingDetector(cfg.detector)
+        self.input = DetectorFeed.of(geometry, cfg.variant.value, params.K, cfg.sensor_timeout)
         self.bit = self.design.system.state_names.index("bit_speed")
         self.skipped: Counter[str] = Counter()
         self.last_stamp: int | None = None  # of the newest sample the observer took
@@ -55,6 +63,8 @@ class LiveChain:
         code = self.rig.step(s.speed, self.wob, effort)
         if not self._changes or self._changes[-1][1] != code:
             self._changes.append((s.t_ns, code))
+        for row in self.input.push(s):  # a long string: the wave estimate of the samples now final
+            self.detector.step(row.t_ns, row.bit_speed, row.surface_speed)
         try:
             z = self.observer.step(s.t_ns, s.u, s.y)
         except (DrillstringError, ValueError, np.linalg.LinAlgError) as err:
@@ -68,7 +78,8 @@ class LiveChain:
             self.skipped[Skip.NONFINITE.value] += 1
             self.observer.reset()
             return None
-        self.detector.step(s.t_ns, float(z[self.bit]), s.speed)
+        if self.input.wave is None:
+            self.detector.step(s.t_ns, float(z[self.bit]), s.speed)
         return z
 
     def new_events(self) -> list[Event]:

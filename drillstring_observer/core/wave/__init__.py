@@ -13,7 +13,13 @@ The drive torque is at the string: K·i (motor current) or the surface torque; t
 from __future__ import annotations
 
 from drillstring_observer.core.wave.check import WaveCredibility, credibility
-from drillstring_observer.core.wave.choice import LUMPED_SHARE, EstimatorChoice, choose_estimator, first_period
+from drillstring_observer.core.wave.choice import (
+    LUMPED_SHARE,
+    EstimatorChoice,
+    choose_estimator,
+    chosen_string,
+    first_period,
+)
 from drillstring_observer.core.wave.estimator import LiveWaveEstimator, WaveEstimate, WaveString, estimate, lag_of
 from drillstring_observer.core.wave.smoother import WaveSmoother, make_wave_smoother
 
@@ -26,6 +32,7 @@ __all__ = [
     "WaveSmoother",
     "WaveString",
     "choose_estimator",
+    "chosen_string",
     "credibility",
     "estimate",
     "first_period",

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 from scipy.optimize import brentq
 
+from drillstring_observer.core.wave.estimator import WaveString
 from drillstring_sim.core.params import Geometry
 
 LUMPED_SHARE = 0.02  # τ / period up to which the lumped two-inertia model is kept
@@ -61,3 +62,15 @@ def choose_estimator(geometry: Geometry | None, period: float | None = None, rat
     if rate is not None and rate * tau < 2:
         why += f"; only {rate * tau:.1f} samples per travel time: wave fronts placed by interpolation"
     return EstimatorChoice("wave", tau, judged, tau, why)
+
+
+def chosen_string(
+    geometry: Geometry | None, rate: float | None = None, wall_friction: float = 0.0
+) -> tuple[WaveString | None, EstimatorChoice]:
+    """(the string the wave relation runs on, the choice): ``WaveString.from_geometry`` when ``choose_estimator``
+    says "wave", None when the lumped model is kept. The one rule of the analysis (``make_wave_smoother``) and of
+    the live chain (``core.live``)."""
+    choice = choose_estimator(geometry, None, rate)
+    if choice.kind != "wave" or geometry is None:
+        return None, choice
+    return WaveString.from_geometry(geometry, wall_friction), choice

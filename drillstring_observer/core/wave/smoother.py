@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from drillstring_observer.core.wave.check import WaveCredibility, backward_limit, verdict
-from drillstring_observer.core.wave.choice import EstimatorChoice, choose_estimator
+from drillstring_observer.core.wave.choice import EstimatorChoice, chosen_string
 from drillstring_observer.core.wave.estimator import SETTLE_PERIODS, WaveString, estimate, lag_of, smoothing_width
 from drillstring_sim.core.params import Geometry
 
@@ -120,7 +120,7 @@ def make_wave_smoother(
 ) -> tuple[Any, EstimatorChoice]:
     """(the smoother to use, the choice): ``WaveSmoother`` around ``inner`` when ``choose_estimator`` says "wave"
     for this geometry at the rate 1/dt, else ``inner`` itself. ``choice.why`` is for the summary and the report."""
-    choice = choose_estimator(geometry, None, 1.0 / dt)
-    if choice.kind != "wave" or geometry is None:
+    string, choice = chosen_string(geometry, 1.0 / dt, wall_friction)
+    if string is None:
         return inner, choice
-    return WaveSmoother(WaveString.from_geometry(geometry, wall_friction), inner, state_names, variant, K, dt), choice
+    return WaveSmoother(string, inner, state_names, variant, K, dt), choice

@@ -1,0 +1,110 @@
+"""The observer node's stick-slip detector on a long string, on a real DDS graph (an in-process executor): with the
+string's geometry in ``params_file`` the status (/drillstring/stick_slip/status) and /diagnostics say the detector
+runs on the wave estimate, its lag (≥ τ) late, and the events it publishes are at the wave estimate's times; with
+the lumped fields only, they say the lumped one (lag 0)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from rclpy.parameter import Parameter
+from ros_helpers import spin_until
+
+pytestmark = pytest.mark.ros
+
+STATUS = "/drillstring/stick_slip/status"
+EVENTS = "/drillstring/stick_slip"
+DIAGNOSTICS = "/diagnostics"
+
+
+def params_file(tmp_path, scn, geometry: bool) -> str:
+    from drillstring_sim.core.params import from_geometry
+
+    path = tmp_path / ("string.yaml" if geometry else "lumped.yaml")
+    if geometry:
+        keys = ("Rp", "rp", "Lp", "Rc", "rc", "Lc", "Rh", "eta", "Jm", "Cm", "rho", "G")
+        path.write_text("geometry:\n" + "".join(f"  {k}: {getattr(scn.geometry, k)!r}\n" for k in keys))
+    else:
+        path.write_text("".join(f"{k}: {v!r}\n" for k, v in from_geometry(scn.geometry).as_dict().items()))
+    return str(path)
+
+
+def run_node(ctx, path: str, log) -> dict:
+    """The log through an observer node on ``path`` (torque variant); what the probe heard: the last status
+    (name → value), the observer's last diagnostics (key → value), and the events' times."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+
+    from drillstring_observer.core.live import LiveSample
+    from drillstring_observer.ros.observer_node import ObserverNode
+
+    overrides = [Parameter("variant", value="torque"), Parameter("params_file", value=path)]
+    obs = ObserverNode(context=ctx, parameter_overrides=overrides)
+    probe = rclpy.create_node("probe", context=ctx)
+    heard: dict = {"status": [], "diag": [], "events": []}
+    probe.create_subscription(JointState, STATUS, lambda m: heard["status"].append(dict(zip(m.name, m.position))), 10)
+    probe.create_subscription(
+        DiagnosticArray,
+        DIAGNOSTICS,
+        lambda m: heard["diag"].extend({v.key: v.value for v in s.values} for s in m.status if "observer" in s.name),
+        10,
+    )
+    probe.create_subscription(
+        DiagnosticArray,
+        EVENTS,
+        lambda m: heard["events"].extend(float({v.key: v.value for v in s.values}["time"]) for s in m.status),
+        100,
+    )
+    ex = SingleThreadedExecutor(context=ctx)
+    for n in (obs, probe):
+        ex.add_node(n)
+    try:
+        assert spin_until(ex, lambda: obs.pubs.status.get_subscription_count() >= 1, 20.0)
+        assert spin_until(ex, lambda: obs.pubs.diag.get_subscription_count() >= 1, 20.0)
+        speed, torque = log.surface_speed_measured, log.drive_torque_measured
+        for k in range(log.t.size):
+            v = float(speed[k])
+            obs._process(LiveSample(int(round(log.t[k] * 1e9)), float(torque[k]), (v,), math.nan, v))
+            if k % 50 == 0:
+                ex.spin_once(timeout_sec=0.0)
+        n_status, n_diag = len(heard["status"]), len(heard["diag"])
+        obs._status()
+        obs._diagnostics()
+        assert spin_until(ex, lambda: len(heard["status"]) > n_status and len(heard["diag"]) > n_diag, 20.0)
+        return {"status": heard["status"][-1], "diag": heard["diag"][-1], "events": heard["events"]}
+    finally:
+        obs.close()
+        ex.shutdown()
+        for n in (obs, probe):
+            n.destroy_node()
+
+
+def test_on_a_long_string_the_status_says_the_wave_input(ctx, tmp_path):
+    from drillstring_observer.core.wave import WaveString
+    from drillstring_sim.core.distributed import simulate_string, string_preset
+
+    scn = string_preset("string-3km").replace(duration=60.0, elements=30)
+    log = simulate_string(scn)
+    got = run_node(ctx, params_file(tmp_path, scn, True), log)
+    tau = WaveString.from_geometry(scn.geometry).total_travel_time
+    status, diag = got["status"], got["diag"]
+    lag = float(diag["detector_lag_s"])
+    print(f"status {status}; detector input {diag['detector_input']} {lag} s; events at {got['events']}")
+    assert status["detector_input_level"] == 1.0 and status["detector_lag_s"] == pytest.approx(lag, abs=1e-3)
+    assert diag["detector_input"] == "wave" and lag >= tau and "τ" in diag["detector_input_why"]
+    assert (
+        status["severity_level"] == 2.0 and status["stuck_share"] > 0.3
+    )  # the string stick-slips, the bit stuck ~half
+    assert got["events"] and max(got["events"]) <= log.t[-1] - lag  # the events are at the wave estimate's times
+
+
+def test_without_the_geometry_the_status_says_the_lumped_input(ctx, tmp_path):
+    from drillstring_sim.core.distributed import simulate_string, string_preset
+
+    scn = string_preset("string-3km").replace(duration=8.0, elements=20)
+    got = run_node(ctx, params_file(tmp_path, scn, False), simulate_string(scn))
+    assert got["status"]["detector_input_level"] == 0.0 and got["status"]["detector_lag_s"] == 0.0
+    assert got["diag"]["detector_input"] == "lumped" and float(got["diag"]["detector_lag_s"]) == 0.0
