@@ -114,7 +114,7 @@ SUBPACKAGE_DEPS = {
         "rig": set(),
         "advice": set(),
         "analysis": {"estimation", "smoothing", "detection", "wave", "lowrate"},
-        "live": {"estimation", "smoothing", "detection"},
+        "live": {"estimation", "smoothing", "detection", "wave"},
         "wave": {"detection"},
         "lowrate": {"detection"},
     },
