@@ -71,11 +71,13 @@ class Well:
 def wells() -> list[Well]:
     """The validation wells: stick-slip at the low set point, smooth drilling (a decaying oscillation) at the high."""
     return [
+        Well("0.5km", 500.0, ((0.0, 1.5), (200.0, 5.0), (400.0, 2.5)), collars=120.0),
         Well("1km", 1000.0, ((0.0, 2.0), (200.0, 6.0), (400.0, 3.0))),
         Well("2km", 2000.0, ((0.0, 2.0), (200.0, 7.0), (400.0, 2.5))),
         Well("3km", 3000.0, ((0.0, 2.0), (200.0, 6.0), (400.0, 3.0))),
         Well("5km", 5000.0, ((0.0, 3.0), (200.0, 8.0), (400.0, 4.0))),
         Well("7km", 7000.0, ((0.0, 3.0), (250.0, 9.0), (450.0, 4.0)), duration=700.0),
+        Well("8km", 8000.0, ((0.0, 3.0), (300.0, 10.0), (500.0, 4.0)), duration=800.0, wob=25000.0, collars=300.0),
         Well("3km-dc", 3000.0, ((0.0, 60.0), (200.0, 160.0), (400.0, 90.0)), dc=True),
     ]
 

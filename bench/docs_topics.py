@@ -18,6 +18,14 @@ CONTENT = {
     T.TRUTH_BIT: "ground truth (frame `drillstring_truth`): φb, Ωb, Tob",
     T.DOWNHOLE_BIT: '`["bit"]`, measured downhole (a rig export\'s MWD columns): velocity = bit speed [rad/s], '
     "effort = torque on bit [N·m] (NaN where not mapped), position NaN",
+    T.SURFACE_INTERVAL: '`["min", "max"]`, a rig recorder\'s per-interval extremes: velocity = surface speed '
+    "[rad/s], effort = surface torque [N·m] (NaN where not mapped)",
+    T.DEPTH: '`["bit", "hole"]`: position = the bit\'s and the hole\'s measured depth [m] (NaN where not mapped)',
+    T.DOWNHOLE_BIT_INTERVAL: '`["min", "max", "peak_to_peak"]`, a downhole tool\'s stick-slip channels: velocity '
+    "[rad/s] (NaN where not mapped)",
+    T.SURFACE_INDICATORS: "results.mcap only (`drillstring_analyze`): one a surface-indicator window, stamped at its "
+    "end: `name[]` = `" + ", ".join(T.INDICATOR_FIELDS) + "` and `position[]` their values (class_level 0 none, 1 "
+    "mild, 2 severe: the bit stopping, -1 not classified; NaN where not known; [logs.md](logs.md))",
     T.CLOCK: "simulated time (consumers use `use_sim_time:=true`)",
     T.ESTIMATE_BIT: '`["bit"]`: position φt − ϕ̂, velocity Ω̂b, effort T̂ob; stamp = the measurement\'s',
     T.ESTIMATE_BIT_SMOOTHED: "with `lag` > 0 only: the fixed-lag smoothed estimate, as `/drillstring/estimate/bit`, "
@@ -58,6 +66,7 @@ def topic_rows() -> list[tuple[str, str, str, str]]:
     publishers.append((T.CLOCK, CLOCK_TYPE, "simulator, drillstring_replay"))
     publishers += [(t, k, "observer") for t, k in T.OBSERVER_TOPICS.items()]
     publishers.append((T.DIAGNOSTICS, T.DIAGNOSTIC_ARRAY, "observer, recorder"))
+    publishers.append((T.SURFACE_INDICATORS, T.JOINT_STATE, "drillstring_analyze (results.mcap)"))
     names = {v for k, v in vars(T).items() if k.isupper() and isinstance(v, str) and v.startswith("/")}
     missing = names - set(CONTENT) | {t for t, _, _ in publishers} - set(CONTENT)
     if missing or names != {t for t, _, _ in publishers}:

@@ -14,6 +14,10 @@ MIN/MAX), the stopping windows found ``severe`` (recall), and where the bit does
 ≥ 0.1) the share of windows whose estimated SSI is within ±25 % (and the median relative error). A last row
 concatenates three depths of one well (1.5, 2.5, 3.5 km) into one log whose bit depth grows.
 ``--quick``: 3 wells, 300 s. ``--output FILE``: the markdown table there too. ``--cache DIR``: keep the simulations.
+``--rates``: instead, the bit-speed estimate's RMS error (in % of the mean surface speed) of the analysis' default
+estimator on raw samples of the first three wells (300 s) at 20 Hz to one every 3 s, beside the samples a
+torsional period each rate gives: the measurement behind the analysis' 8 samples a period
+(``analyzer.MODE_SAMPLES``).
 """
 
 from __future__ import annotations
@@ -104,7 +108,7 @@ def growing(cache: Path | None, quick: bool) -> tuple[Well, list[Edr], list]:
 
 def run(quick: bool, cache: Path | None) -> list[tuple[str, str, dict]]:
     out = []
-    chosen = wells()[:3] if quick else wells()
+    chosen = wells()[1:4] if quick else wells()
     for w in chosen:
         t0 = time.perf_counter()
         log = simulate(w, cache, 300.0 if quick else None)
@@ -121,6 +125,42 @@ def run(quick: bool, cache: Path | None) -> list[tuple[str, str, dict]]:
     return out
 
 
+RATES = (0.05, 0.1, 0.2, 0.5, 1.0, 3.0)  # s between samples
+
+
+def rates(cache: Path | None) -> str:
+    """The estimate's error per sample interval, the observer forced to run (``resolution`` would refuse the
+    slow ones): what the rule is measured from."""
+    from drillstring_observer.core.analysis import analyzer
+
+    lines = ["| well | torsional period [s] | " + " | ".join(f"{dt:g} s" for dt in RATES) + " |"]
+    lines.append("|---" * (len(RATES) + 2) + "|")
+    keep = analyzer.MODE_SAMPLES
+    analyzer.MODE_SAMPLES = 1  # measure below the rule too
+    try:
+        for w in wells()[1:4]:
+            log = simulate(w, cache, 300.0)
+            p = analyzer.torsional_period(from_geometry(w.geometry))
+            cells = []
+            for dt in RATES:
+                i = np.arange(int(round(dt * log.rate)), log.t.size, int(round(dt * log.rate)))
+                sig = Signals(
+                    t_ns=np.round(log.t[i] * 1e9).astype(np.int64),
+                    surface_speed=log.surface_speed_measured[i],
+                    surface_torque=log.drive_torque_measured[i],
+                    weight_on_bit=log.wob[i] * 9.80665,
+                    bit_speed_true=log.bit_speed[i],
+                )
+                s = analyze(sig, from_geometry(w.geometry), AnalysisConfig(geometry=w.geometry)).summary
+                err = s.estimation_error.bit_speed_rms if s.estimation_error else None
+                mean = float(np.mean(log.surface_speed_measured))
+                cells.append("-" if err is None else f"{100 * err / mean:.0f} % ({p / dt:.0f})")
+            lines.append(f"| {w.name} | {p:.3g} | " + " | ".join(cells) + " |")
+    finally:
+        analyzer.MODE_SAMPLES = keep
+    return "\n".join(lines) + "\n\n(in brackets: samples a torsional period)\n"
+
+
 def table(rows: list[tuple[str, str, dict]]) -> str:
     lines = [
         "| well | log kept | window [s] | windows | class right | stops found | SSI within ±25 % (oscillating) | "
@@ -135,9 +175,6 @@ def table(rows: list[tuple[str, str, dict]]) -> str:
             f"{100 * r['stop_recall']:.0f} % | {100 * r['within25']:.0f} % of {r['osc_windows']} | "
             f"{100 * r['median_rel']:.0f} % | {shares} |"
         )
-    by_kind: dict[str, list[float]] = {}
-    for _, kind, r in rows:
-        by_kind.setdefault(kind, []).append(r["class_right"] * r["windows"])
     return "\n".join(lines)
 
 
@@ -156,8 +193,15 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--output", type=Path)
     ap.add_argument("--cache", type=Path)
+    ap.add_argument("--rates", action="store_true")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
+    if args.rates:
+        text = rates(args.cache)
+        print(text)
+        if args.output:
+            args.output.write_text(text)
+        return 0
     rows = run(args.quick, args.cache)
     text = table(rows) + "\n\nClass right over all wells: " + totals(rows) + "\n"
     print(text)

@@ -26,7 +26,7 @@ from drillstring_observer.core.smoothing import Estimator, make_smoother, stick_
 from drillstring_observer.core.wave import WaveCredibility, WaveSmoother, choose_estimator, make_wave_smoother
 from drillstring_sim.core.params import DrillStringParams
 
-MODE_SAMPLES = 8  # samples per torsional period the estimate needs (bench/lowrate.py: 16 → 7-9 %, 8 → 9-15 %)
+MODE_SAMPLES = 8  # samples a torsional period the estimate needs (bench/lowrate.py --rates: 9-16 → 7-11 %)
 GAP_SAMPLES = 2.5  # a stamp gap starts a new stream from the timeout, or this many nominal intervals if longer
 CHUNK = 1 << 17  # samples per chunk of a whole-array analysis (as the log reader hands them out)
 
@@ -39,8 +39,8 @@ def torsional_period(p: DrillStringParams) -> float:
 def resolution(period: float, fastest: float, torsional: float) -> list[str]:
     """Why samples every ``period`` s cannot carry an estimate (none when they can): the model's fastest mode
     (string or drive) aliased, or fewer than MODE_SAMPLES samples a torsional period (a stick-slip cycle's slip is
-    shorter than the period: at 4-6 samples a period the bit-speed error on 1-3 km strings is 20-38 % of the mean
-    surface speed, at 8-12 it is 9-15 %, bench/lowrate.py ``--rates``)."""
+    shorter than the period: at 3-6 samples a period the bit-speed error on 1-3 km strings is 15-38 % of the mean
+    surface speed, at 9-16 it is 7-11 %, ``bench/lowrate.py --rates``)."""
     if not period < fastest:
         return [
             f"the log is sampled every {period:.3g} s, too slow to resolve the rig model's fastest oscillation "
