@@ -164,8 +164,8 @@ def rates(cache: Path | None) -> str:
 def table(rows: list[tuple[str, str, dict]]) -> str:
     lines = [
         "| well | log kept | window [s] | windows | class right | stops found | SSI within ±25 % (oscillating) | "
-        "median error | true none/mild/severe |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "median error | true none/mild/severe | flagged lower bound |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, kind, r in rows:
         sh = r["true_shares"]
@@ -173,7 +173,7 @@ def table(rows: list[tuple[str, str, dict]]) -> str:
         lines.append(
             f"| {name} | {kind} | {r['window_s']:.3g} | {r['windows']} | {100 * r['class_right']:.0f} % | "
             f"{100 * r['stop_recall']:.0f} % | {100 * r['within25']:.0f} % of {r['osc_windows']} | "
-            f"{100 * r['median_rel']:.0f} % | {shares} |"
+            f"{100 * r['median_rel']:.0f} % | {shares} | {r['lower_bound']} |"
         )
     return "\n".join(lines)
 

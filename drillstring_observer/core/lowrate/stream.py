@@ -71,13 +71,18 @@ class IndicatorStream:
             return IndicatorRows.concat([])
         held, self.held = self.held, {}
         idx = (held["t_ns"] - self.t0) // self.window_ns
-        return self._rows(held, idx, self.held_states)
+        rows = self._rows(held, idx, self.held_states)
+        if len(rows):  # the log ends inside its last window: the window ends with it (its time is what was logged)
+            last = int(held["t_ns"][-1]) + int(round(self.sample_period * 1e9))
+            rows.end_ns[-1] = min(int(rows.end_ns[-1]), last)
+        return rows
 
     def _rows(self, cols: dict, idx: np.ndarray, states: np.ndarray) -> IndicatorRows:
         if idx.size == 0:
             return IndicatorRows.concat([])
         assert self.t0 is not None
-        rows = window_rows(cols, idx, states, (self.t0, self.window_ns), self.geometry, self.cfg, self.source)
+        frame = (self.t0, self.window_ns)
+        rows = window_rows(cols, idx, states, frame, self.geometry, self.cfg, self.source, self.sample_period)
         keep = rows.samples >= FULL * self.expected
         out = IndicatorRows(**{k: v[keep] for k, v in vars(rows).items()})
         self.rows.append(out)
@@ -103,6 +108,13 @@ class IndicatorStream:
             out.append(
                 "no WOB and no bit and hole depths: on and off bottom not told apart, every rotating window counted"
             )
+        if self.geometry is not None and "surface_torque_max" not in has:
+            p = min(string_at(self.geometry, r).period_s for r in (None, *self._depths()))
+            if self.sample_period > 0.5 * p:
+                out.append(
+                    f"samples every {self.sample_period:.3g} s without MIN/MAX channels do not resolve the string's "
+                    f"{p:.3g} s period: the swing is aliased, the spreads and the bit SSI are lower bounds there"
+                )
         if "surface_torque_max" not in has and self.cfg.torque_average_s > 0:
             out.append(
                 f"the torque is a {self.cfg.torque_average_s:g} s average without MIN/MAX channels: its swing "
@@ -110,6 +122,12 @@ class IndicatorStream:
                 f"{100 * self.cfg.min_attenuation:.0f} %"
             )
         return out
+
+    def _depths(self) -> list[float]:
+        """The counted windows' shallowest depth (the string's shortest period), if any is known."""
+        rows = self.all_rows()
+        d = rows.depth_m[rows.on_bottom & np.isfinite(rows.depth_m)] if len(rows) else np.zeros(0)
+        return [float(d.min())] if d.size else []
 
     def summary(self) -> IndicatorSummary:
         bands = (self.cfg.mild_ssi, self.cfg.severe_ssi)

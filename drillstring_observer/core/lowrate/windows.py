@@ -107,13 +107,18 @@ def _extremes(cols: dict, name: str, starts: np.ndarray) -> tuple[np.ndarray, np
         return _reduce(np.fmax, hi, starts), _reduce(np.fmin, lo, starts), cols.get(f"{name}_max") is not None
 
 
-def _swing(pp: np.ndarray, extremes: bool, average_s: float, period: np.ndarray, cfg: IndicatorConfig):
-    """The swing corrected for an averaging channel, and where it is only a lower bound."""
-    if extremes or average_s <= 0:
+def _swing(pp: np.ndarray, extremes: bool, average_s: float, period: np.ndarray, cfg: IndicatorConfig, dt: float):
+    """The swing corrected for an averaging channel, and where it is only a lower bound: an average that keeps
+    less than ``min_attenuation``, or raw samples further apart than half the period (the swing aliased)."""
+    if extremes:
         return pp, np.zeros(pp.size, bool)
+    with np.errstate(invalid="ignore"):
+        aliased = dt > 0.5 * period
+    if average_s <= 0:
+        return pp, aliased
     keep = np.array([attenuation(average_s, p) for p in period]) if pp.size else np.zeros(0)
     ok = keep >= cfg.min_attenuation
-    return np.where(ok, pp / np.where(ok, keep, 1.0), pp), ~ok
+    return np.where(ok, pp / np.where(ok, keep, 1.0), pp), ~ok | aliased
 
 
 def _bottom(cols: dict, states: np.ndarray, starts: np.ndarray, cfg: IndicatorConfig, source: str) -> np.ndarray:
@@ -153,19 +158,16 @@ def _crossing_period(t: np.ndarray, v: np.ndarray, per_period: float) -> float:
     band = 0.125 * (v.max() - v.min())
     if band <= 0:
         return math.nan
-    state, ups = v[0] > 0, []
-    for ti, vi in zip(t, v, strict=True):
-        if not state and vi > band:
-            state = True
-            ups.append(ti)
-        elif state and vi < -band:
-            state = False
-    return (ups[-1] - ups[0]) / (len(ups) - 1) * 1e-9 if len(ups) >= 2 else math.nan
+    side = np.where(v > band, 1, np.where(v < -band, -1, 0))  # the band's hysteresis: the last side left
+    side[0] = side[0] or (1 if v[0] > 0 else -1)
+    last = np.maximum.accumulate(np.where(side != 0, np.arange(side.size), 0))
+    held = side[last]
+    ups = t[1:][(held[1:] == 1) & (held[:-1] == -1)]
+    return float(ups[-1] - ups[0]) / (ups.size - 1) * 1e-9 if ups.size >= 2 else math.nan
 
 
-def _periods(cols: dict, starts: np.ndarray, ends: np.ndarray, period: np.ndarray) -> np.ndarray:
+def _periods(cols: dict, starts: np.ndarray, ends: np.ndarray, period: np.ndarray, dt: float) -> np.ndarray:
     t, torque = cols["t_ns"], cols.get("surface_torque")
-    dt = float(np.median(np.diff(t))) * 1e-9 if t.size > 1 else math.nan
     if torque is None or not dt > 0:
         return np.full(starts.size, np.nan)
     return np.array(
@@ -192,9 +194,11 @@ def window_rows(
     geometry: Geometry | None,
     cfg: IndicatorConfig,
     source: str,
+    sample_period: float = math.nan,
 ) -> IndicatorRows:
     """The rows of the windows the samples fall in (``idx``: each sample's window number, non-decreasing; ``frame``
-    the first window's start and the window's length, ns; ``source`` as ``bottom_source``)."""
+    the first window's start and the window's length, ns; ``source`` as ``bottom_source``; ``sample_period`` the
+    log's nominal interval [s])."""
     starts = np.flatnonzero(np.r_[True, np.diff(idx) > 0])
     ends = np.append(starts[1:], idx.size)
     nan = np.full(idx.size, np.nan)
@@ -204,8 +208,9 @@ def window_rows(
     smax, smin, s_ext = _extremes(cols, "surface_speed", starts)
     tq = cols.get("surface_torque")
     tavg, savg = _mean(nan if tq is None else tq, starts), _mean(cols["surface_speed"], starts)
-    dT, low = _swing(tmax - tmin, t_ext, cfg.torque_average_s, period, cfg)
-    dS, _ = _swing(smax - smin, s_ext, cfg.speed_average_s, period, cfg)
+    dt = sample_period
+    dT, low = _swing(tmax - tmin, t_ext, cfg.torque_average_s, period, cfg, dt)
+    dS, _ = _swing(smax - smin, s_ext, cfg.speed_average_s, period, cfg, dt)
     with np.errstate(invalid="ignore", divide="ignore"):
         tsi = (tmax - tmin) / np.abs(tavg)
         rpm = (smax - smin) / np.abs(savg)
@@ -229,7 +234,7 @@ def window_rows(
         cls=cls,
         measured_ssi=_measured(cols, starts),
         mean_speed=savg,
-        resolved_period_s=_periods(cols, starts, ends, period),
+        resolved_period_s=_periods(cols, starts, ends, period, sample_period),
     )
 
 
