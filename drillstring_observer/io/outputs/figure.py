@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from drillstring_observer.core.analysis import AnalysisResult
-from drillstring_observer.io.outputs.figure_indicators import draw_indicator_overview, draw_worst_hour
+from drillstring_observer.io.outputs.figure_indicators import draw_indicator_overview, draw_worst_hour, indicator_top
 from drillstring_observer.io.outputs.figure_parts import headline_text, legend, state_band, wob_axis
 from drillstring_observer.io.outputs.files import cannot_write
 from drillstring_observer.io.outputs.plot_data import Plot, spans
@@ -123,7 +123,7 @@ def _stats(plot: Plot) -> dict[str, np.ndarray]:
 def _overview(ax, tx: TimeAxis, plot: Plot, res: AnalysisResult) -> None:
     s = _stats(plot)
     finite = s["ssi"][np.isfinite(s["ssi"])]
-    top = max(1.4, 1.2 * float(np.percentile(finite, 95))) if finite.size else 1.4  # the wind-up's SSI is off the scale
+    top = max(1.4, 1.2 * float(np.percentile(finite, 95))) if finite.size else indicator_top(res)  # wind-up off scale
     for a, b, name in SSI_BANDS:
         ax.axhspan(a, min(b, top), color=SEVERITY_COLORS[name], alpha=0.10, lw=0)
         ax.text(

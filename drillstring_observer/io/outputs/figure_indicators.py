@@ -20,6 +20,17 @@ def _steps(ax, tx, rows, sel, y, **style) -> None:
     ax.hlines(y[sel], x0, x1, **style)
 
 
+def indicator_top(res: AnalysisResult, least: float = 1.4) -> float:
+    """The overview's SSI scale for the indicators: 1.2 × the 95th percentile of their counted windows' bit SSI and
+    torque spread, at least ``least``."""
+    rows = res.indicators
+    if rows is None or not len(rows):
+        return least
+    v = np.concatenate([rows.bit_ssi[rows.on_bottom], rows.tsi[rows.on_bottom]])
+    v = v[np.isfinite(v)]
+    return max(least, 1.2 * float(np.percentile(v, 95))) if v.size else least
+
+
 def draw_indicator_overview(ax, tx, res: AnalysisResult, top: float) -> bool:
     """The indicators over the whole log on the overview axis; False when there are none to draw."""
     rows = res.indicators
