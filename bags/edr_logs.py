@@ -114,6 +114,9 @@ class Edr:
     torque_max: np.ndarray | None = None
     rpm_min: np.ndarray | None = None
     rpm_max: np.ndarray | None = None
+    bit: np.ndarray | None = None  # a downhole tool's speed [rad/s]: its sample, or the interval's mean
+    bit_min: np.ndarray | None = None
+    bit_max: np.ndarray | None = None
     average: float = 0.0
 
 
@@ -122,8 +125,21 @@ def _blocks(v: np.ndarray, n: int) -> np.ndarray:
     return v[: m * n].reshape(m, n)
 
 
-def to_edr(log: StringLog, kind: str, depth: float | np.ndarray) -> Edr:
-    """What a recorder of ``kind`` keeps of the 100 Hz log (the interval's channels stamped at its end)."""
+def to_edr(log: StringLog, kind: str, depth: float | np.ndarray, downhole: bool = False) -> Edr:
+    """What a recorder of ``kind`` keeps of the 100 Hz log (the interval's channels stamped at its end); with
+    ``downhole`` a downhole tool's bit speed too (its samples, or the interval's mean, least and largest)."""
+    out = _surface(log, kind, depth)
+    if downhole:
+        n = int(round(INTERVAL[kind] * log.rate))
+        if kind.startswith("raw"):
+            out.bit = log.bit_speed[np.arange(n, log.t.size, n)]
+        else:
+            b = _blocks(log.bit_speed[1:], n)
+            out.bit, out.bit_min, out.bit_max = b.mean(axis=1), b.min(axis=1), b.max(axis=1)
+    return out
+
+
+def _surface(log: StringLog, kind: str, depth: float | np.ndarray) -> Edr:
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
     n = int(round(INTERVAL[kind] * log.rate))
@@ -203,4 +219,57 @@ def write_csv(path: str | Path, edr: Edr, null_every: int = 0) -> Path:
         fh.write(",".join(CSV_HEADER) + "\n" + ",".join(CSV_UNITS) + "\n")
         np.savetxt(fh, body, delimiter=",", fmt="%.6g")
     path.with_suffix(".yaml").write_text(field_map(edr))
+    return path
+
+
+WITSML_CURVES = (
+    ("TIME", "s", "date time"),
+    ("SURF_RPM", "rpm", "double"),
+    ("TORQUE_AVG", "kN.m", "double"),
+    ("TORQUE_MIN", "kN.m", "double"),
+    ("TORQUE_MAX", "kN.m", "double"),
+    ("WOB_AVG", "klbf", "double"),
+    ("BITDEP", "m", "double"),
+    ("DEPTH", "m", "double"),
+)
+WITSML_MAP = """\
+# a WITSML 1.4.1.1 time log of a recorder's 3 s intervals (made by bags.edr_logs): units from logCurveInfo
+time: {column: TIME}
+signals:
+  surface_speed: {column: SURF_RPM, average: %(avg)g}
+  surface_torque: {column: TORQUE_AVG, average: %(avg)g}
+  surface_torque_min: {column: TORQUE_MIN}
+  surface_torque_max: {column: TORQUE_MAX}
+  weight_on_bit: {column: WOB_AVG}
+  bit_depth: {column: BITDEP}
+  hole_depth: {column: DEPTH}
+"""
+
+
+def write_witsml(folder: str | Path, edr: Edr) -> Path:
+    """The log as one WITSML 1.4.1.1 file ``log_0001.xml`` (wall-clock index, -999.25 nulls) with its field map
+    ``map.yaml`` beside it; a log without MIN/MAX channels gets NULL columns for them."""
+    from bags.rig_exports import witsml_header
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    stamps = (np.datetime64(EPOCH_S, "s") + np.round(edr.t * 1e3).astype("timedelta64[ms]")).astype(str)
+    nan = np.full(edr.t.size, np.nan)
+    body = np.column_stack(
+        [
+            edr.rpm / RPM,
+            edr.torque / 1e3,
+            *(nan if v is None else v / 1e3 for v in (edr.torque_min, edr.torque_max)),
+            edr.wob / KLBF,
+            edr.bit_depth,
+            edr.hole_depth,
+        ]
+    )
+    body[~np.isfinite(body)] = NULL
+    num = [",".join(r) for r in np.char.mod("%.6g", body)]
+    rows = "".join(f"<data>{s}Z,{v}</data>" for s, v in zip(stamps, num, strict=True))
+    path = folder / "log_0001.xml"
+    head = witsml_header(edr.t.size, stamps[0] + "Z", stamps[-1] + "Z", WITSML_CURVES)
+    path.write_text(head + rows + "</logData></log></logs>\n", encoding="utf8")
+    (folder / "map.yaml").write_text(WITSML_MAP % {"avg": edr.average})
     return path

@@ -93,15 +93,18 @@ def write_csv(
     return path
 
 
-def _witsml_header(n_rows: int, first: str, last: str) -> str:
-    curves = [
-        ("TIME", "s", "date time"),
-        ("RPM_SURF", "c/s", "double"),
-        ("TQ_SURF", "N.m", "double"),
-        ("MTR_I", "A", "double"),
-        ("MTR_V", "V", "double"),
-        ("WOB", "kN", "double"),
-    ]
+SIM_CURVES = (
+    ("TIME", "s", "date time"),
+    ("RPM_SURF", "c/s", "double"),
+    ("TQ_SURF", "N.m", "double"),
+    ("MTR_I", "A", "double"),
+    ("MTR_V", "V", "double"),
+    ("WOB", "kN", "double"),
+)
+
+
+def witsml_header(n_rows: int, first: str, last: str, curves=SIM_CURVES) -> str:
+    """A WITSML 1.4.1.1 ``<logs>`` document up to its ``<data>`` rows: (mnemonic, unit, type) per curve."""
     info = "".join(
         f'<logCurveInfo uid="{m}"><mnemonic>{m}</mnemonic><unit>{u}</unit><typeLogData>{d}</typeLogData></logCurveInfo>'
         for m, u, d in curves
@@ -145,7 +148,7 @@ def write_witsml(
         p = folder / f"log_{k:04d}.xml"
         rows = "".join(f"<data>{s}Z,{v}</data>" for s, v in zip(stamps[a:b], num[a:b]))
         p.write_text(
-            _witsml_header(b - a, stamps[a] + "Z", stamps[b - 1] + "Z") + rows + "</logData></log></logs>\n",
+            witsml_header(b - a, stamps[a] + "Z", stamps[b - 1] + "Z") + rows + "</logData></log></logs>\n",
             encoding="utf8",
         )
         out.append(p)

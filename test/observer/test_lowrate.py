@@ -168,3 +168,23 @@ def test_tripping_and_a_stopped_rig_are_not_counted(well):
     assert not rows.on_bottom[stopped].any()
     by = res.summary.rig_states.time_by_state_s
     assert by["not rotating"] + by["stalled"] > 10  # the torque held with the rpm at 0: stalled
+
+
+def test_a_downhole_tools_ssi_beside_the_estimate(well):
+    w, log = well
+    edr = to_edr(log, "mma-3s", w.depth, downhole=True)
+    sig = Signals(
+        t_ns=np.round(edr.t * 1e9).astype(np.int64),
+        surface_speed=edr.rpm,
+        surface_torque=edr.torque,
+        surface_torque_min=edr.torque_min,
+        surface_torque_max=edr.torque_max,
+        weight_on_bit=edr.wob,
+        bit_speed_measured=edr.bit,
+        bit_speed_min=edr.bit_min,
+        bit_speed_max=edr.bit_max,
+    )
+    res = analyze(sig, from_geometry(w.geometry), AnalysisConfig(geometry=w.geometry))
+    m = res.summary.indicators.measured
+    assert m is not None and m["windows"] >= 5 and m["class_agreement"] >= 0.8
+    assert np.isfinite(res.indicators.measured_ssi[res.indicators.on_bottom]).all()

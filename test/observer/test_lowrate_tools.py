@@ -13,7 +13,7 @@ from helpers import env, tool
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from bags.edr_logs import Well, simulate, to_edr, write_csv
+from bags.edr_logs import Well, simulate, to_edr, write_csv, write_witsml
 
 GEOMETRY = """\
 geometry: {Rp: 0.0635, rp: 0.0543, Lp: 3000.0, Rc: 0.1143, rc: 0.0286, Lc: 200.0, Rh: 0.155, eta: 0.02,
@@ -30,6 +30,7 @@ def edr(tmp_path_factory):
     return {
         "raw": write_csv(d / "raw.csv", to_edr(log, "raw-1hz", w.depth), null_every=23),
         "mma": write_csv(d / "mma.csv", to_edr(log, "mma-3s", w.depth)),
+        "witsml": write_witsml(d / "witsml", to_edr(log, "mma-3s", w.depth)),
         "params": d / "rig.yaml",
     }
 
@@ -91,3 +92,19 @@ def test_imported_edr_logs_run_as_a_fleet(edr, tmp_path):
     )
     depths = pacsv.read_csv(out / "fleet_depths.csv").to_pylist()
     assert len(depths) == 2 and all(d["depth_from_m"] == 3200.0 and d["time_severe_s"] > 0 for d in depths)
+
+
+def test_a_witsml_log_of_3_s_intervals(edr, tmp_path):
+    """A WITSML 1.4.1.1 time log every 3 s with TORQUE_AVG/MIN/MAX (the shape of an offshore field's logs)."""
+    log = edr["witsml"]
+    out = tmp_path / "res"
+    r = _run(*tool("drillstring_analyze"), str(log), "--map", str(log.parent / "map.yaml"), "--params",
+             str(edr["params"]), "--output", str(out))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "every 3 s" in r.stdout and "at 0 Hz" not in r.stdout
+    s = json.loads((out / "summary.json").read_text())
+    ind = s["surface_indicators"]
+    assert s["start_time_utc"].startswith("2026") and ind["window_s"] == 24.0 and ind["lower_bound_windows"] == 0
+    assert ind["share_by_class"]["severe"] > 0.3 and ind["episodes"][0]["severity"] == "severe"
+    rows = list(csv.DictReader((out / "indicators.csv").open()))
+    assert rows[0]["start_utc"].startswith("2026") and len(rows) == ind["windows"]
