@@ -71,7 +71,7 @@ def truth(rows, t: np.ndarray, bit: np.ndarray, stuck: np.ndarray) -> tuple[np.n
 
 def score(edr: Edr, well: Well, t: np.ndarray, bit: np.ndarray, stuck: np.ndarray) -> dict:
     g = well.geometry
-    cfg = AnalysisConfig(geometry=g, estimator="filter")
+    cfg = AnalysisConfig(geometry=g)
     cfg = dataclasses.replace(
         cfg, indicators=dataclasses.replace(cfg.indicators, torque_average_s=edr.average, speed_average_s=edr.average)
     )

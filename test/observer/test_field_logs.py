@@ -25,6 +25,7 @@ def logs(tmp_path_factory):
         "ros1": write_field_log(d / "hf.bag", traj, rate=50.0, null_every=97),
         "ros2": write_field_log(d / "hf_ros2", traj, rate=100.0, null_every=97),
         "edr": write_field_log(d / "edr.bag", traj, rate=1.0),
+        "edr4s": write_field_log(d / "edr4s.bag", traj, rate=0.25),
         "map": d / "map.yaml",
         "traj": traj,
     }
@@ -74,26 +75,31 @@ def test_analyze_field_log_with_torque_variant(logs, kind, tmp_path):
     assert sum(s["stick_slip"]["episodes_by_severity"].values()) >= 1 and s["stick_slip"]["stick_phases"] >= 10
 
 
-def test_slow_edr_log_says_why_there_is_no_estimate(logs, tmp_path):
-    out = tmp_path / "res"
+def _analyze_edr(logs, name, out):
     r = subprocess.run(
-        [*tool("drillstring_analyze"), str(logs["edr"]), "--map", str(logs["map"]), "--output", str(out)],
+        [*tool("drillstring_analyze"), str(logs[name]), "--map", str(logs["map"]), "--output", str(out)],
         capture_output=True,
         text=True,
         env=env(),
     )
     assert r.returncode == 0, r.stderr
-    s = json.loads((out / "summary.json").read_text())
-    # the rig's own torsional period sets the rate (Table 1: 3.04 s, 8 samples a period: 2.63 Hz), not a fixed 5 Hz
-    reason = s["observer"]["reason"]
-    assert not s["observer"]["estimated"] and "too slow to resolve stick-slip" in reason and "2.63 Hz" in reason
-    assert s["detector_input"] == "measured"
-    assert (out / "report.png").exists()
-    # the surface indicators instead: the spreads, but no bit SSI without the string's geometry, and why
+    return r, json.loads((out / "summary.json").read_text())
+
+
+def test_slow_edr_logs_estimated_where_the_rig_allows(logs, tmp_path):
+    # the rig model's fastest mode sets the rate (Table 1's torque variant: 3.05 s), not a fixed 5 Hz: 1 Hz runs
+    r, s = _analyze_edr(logs, "edr", tmp_path / "res")
+    assert s["observer"]["estimated"] and s["observer"]["variant"] == "torque"
+    # the surface indicators beside it: the spreads, but no bit SSI without the string's geometry, and why
     ind = s["surface_indicators"]
     assert ind["windows"] >= 2 and ind["tsi_median"] > 0.1 and ind["bit_ssi_median"] is None
-    assert any("no string geometry" in why for why in ind["cannot"])
-    assert (out / "indicators.csv").exists() and "surface indicators" in r.stdout
+    assert any("no string geometry" in why for why in ind["cannot"]) and "surface indicators" in r.stdout
+    # every 4 s is slower than that period: refused, naming the period and the rate it needs
+    r, s = _analyze_edr(logs, "edr4s", tmp_path / "res4")
+    reason = s["observer"]["reason"]
+    assert not s["observer"]["estimated"] and "every 4 s" in reason and "3.05 s" in reason and "0.328 Hz" in reason
+    assert s["detector_input"] == "measured" and s["surface_indicators"]["windows"] >= 1
+    assert (tmp_path / "res4" / "report.png").exists() and (tmp_path / "res4" / "indicators.csv").exists()
 
 
 @pytest.mark.parametrize(

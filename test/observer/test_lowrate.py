@@ -90,7 +90,7 @@ def well():
 
 
 def _analyze(edr, w, **ind):
-    cfg = AnalysisConfig(geometry=w.geometry, estimator="filter")
+    cfg = AnalysisConfig(geometry=w.geometry)
     indicators = dataclasses.replace(cfg.indicators, torque_average_s=edr.average, speed_average_s=edr.average, **ind)
     cfg = dataclasses.replace(cfg, indicators=indicators)
     sig = Signals(
@@ -113,7 +113,7 @@ def test_a_field_well_at_1_hz_and_every_3_s(well, kind):
     w, log = well
     res = _analyze(to_edr(log, kind, w.depth), w)
     s = res.summary
-    assert not s.observer.estimated and "too slow to resolve stick-slip" in s.observer.reason  # 8 samples a period
+    assert not s.observer.estimated and "too slow for the wave relation" in s.observer.reason  # 8 samples a period
     rows, ind = res.indicators, s.indicators
     t_mid = 0.5 * (rows.start_ns + rows.end_ns) * 1e-9
     stick = rows.on_bottom & (t_mid > 20) & (rows.end_ns * 1e-9 < 90)  # the bit stops every cycle here

@@ -26,7 +26,7 @@ from drillstring_observer.core.smoothing import Estimator, make_smoother, stick_
 from drillstring_observer.core.wave import WaveCredibility, WaveSmoother, choose_estimator, make_wave_smoother
 from drillstring_sim.core.params import DrillStringParams
 
-MODE_SAMPLES = 8  # samples a torsional period the estimate needs (bench/lowrate.py --rates: 9-16 → 7-11 %)
+MODE_SAMPLES = 8  # samples a torsional period the wave relation needs (bench/lowrate.py --rates: 9-16 → 7-11 %)
 GAP_SAMPLES = 2.5  # a stamp gap starts a new stream from the timeout, or this many nominal intervals if longer
 CHUNK = 1 << 17  # samples per chunk of a whole-array analysis (as the log reader hands them out)
 
@@ -36,21 +36,23 @@ def torsional_period(p: DrillStringParams) -> float:
     return 2.0 * math.pi / math.sqrt(p.k * (1.0 / p.Jt + 1.0 / p.Jb))
 
 
-def resolution(period: float, fastest: float, torsional: float) -> list[str]:
+def resolution(period: float, fastest: float, torsional: float, wave: bool) -> list[str]:
     """Why samples every ``period`` s cannot carry an estimate (none when they can): the model's fastest mode
-    (string or drive) aliased, or fewer than MODE_SAMPLES samples a torsional period (a stick-slip cycle's slip is
-    shorter than the period: at 3-6 samples a period the bit-speed error on 1-3 km strings is 15-38 % of the mean
-    surface speed, at 9-16 it is 7-11 %, ``bench/lowrate.py --rates``)."""
+    (string or drive) aliased (the credibility rule), or, where the wave relation makes the estimate (a long string,
+    ``wave``), fewer than MODE_SAMPLES samples a torsional period: its fronts are placed between samples, and at
+    3-6 samples a period the bit-speed error on 1-3 km strings is 15-38 % of the mean surface speed, at 9-16 it is
+    7-11 % (``bench/lowrate.py --rates``). The two-inertia model of a short string is estimated from fewer (a lab
+    rig at 3.3 samples a period: 2 % of its mean speed, ``test_stiff_motor``)."""
     if not period < fastest:
         return [
             f"the log is sampled every {period:.3g} s, too slow to resolve the rig model's fastest oscillation "
             f"(a period of {fastest:.3g} s, string or drive: it needs more than {1 / fastest:.3g} Hz)"
         ]
-    if not period <= torsional / MODE_SAMPLES:
+    if wave and not period <= torsional / MODE_SAMPLES:
         return [
-            f"the log is sampled every {period:.3g} s, too slow to resolve stick-slip on this string (its torsional "
-            f"period {torsional:.3g} s needs {MODE_SAMPLES} samples a period: {MODE_SAMPLES / torsional:.3g} Hz "
-            "or more)"
+            f"the log is sampled every {period:.3g} s, too slow for the wave relation on this long string (its "
+            f"torsional period {torsional:.3g} s needs {MODE_SAMPLES} samples a period: {MODE_SAMPLES / torsional:.3g}"
+            " Hz or more)"
         ]
     return []
 
@@ -130,7 +132,11 @@ class Analyzer:
         self.held: _Held | None = None
         design = None if variant is None else design_observer(self.params, cfg.design, cfg.poles, variant, cfg.tuning)
         if design is not None:
-            reasons += resolution(period, fastest_mode_period(design), torsional_period(self.params))
+            wave = (
+                self.estimator is not Estimator.FILTER
+                and choose_estimator(cfg.geometry, None, 1 / period).kind == "wave"
+            )
+            reasons += resolution(period, fastest_mode_period(design), torsional_period(self.params), wave)
         self.reason = "; ".join(reasons)
         if design is not None and not reasons:
             self.design = design
