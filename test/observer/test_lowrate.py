@@ -163,7 +163,8 @@ def test_tripping_and_a_stopped_rig_are_not_counted(well):
     res = _analyze(dataclasses.replace(edr, bit_depth=bit, hole_depth=np.full(n, w.depth), rpm=rpm), w)
     rows = res.indicators
     mid = 0.5 * (rows.start_ns + rows.end_ns) * 1e-9
-    assert not rows.on_bottom[mid > 130].any()  # the bit went up
+    assert not rows.on_bottom[mid > 130].any() and rows.tripping[mid > 130].all()  # the bit went up
+    assert res.summary.indicators.tripping_windows == int(rows.tripping.sum()) > 0
     stopped = (rows.start_ns * 1e-9 >= 40) & (rows.end_ns * 1e-9 <= 60)
     assert not rows.on_bottom[stopped].any()
     by = res.summary.rig_states.time_by_state_s
@@ -188,3 +189,16 @@ def test_a_downhole_tools_ssi_beside_the_estimate(well):
     m = res.summary.indicators.measured
     assert m is not None and m["windows"] >= 5 and m["class_agreement"] >= 0.8
     assert np.isfinite(res.indicators.measured_ssi[res.indicators.on_bottom]).all()
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 3, 50])
+def test_a_log_of_a_few_samples_on_a_long_string(n):
+    """A few samples (a log cut short) give an answer, not a traceback: the wave relation's kernel is longer than
+    the log (it was numpy's "same" length before), and the indicators have no whole window."""
+    g = rig_geometry(3000.0)
+    t = np.arange(n) * 10_000_000
+    sig = Signals(t_ns=t, surface_speed=np.full(n, 2.0), surface_torque=np.full(n, 8000.0))
+    res = analyze(sig, from_geometry(g), AnalysisConfig(geometry=g))
+    assert res.summary.samples == n
+    ind = res.summary.indicators
+    assert ind is None or ind.windows == 0

@@ -63,6 +63,7 @@ class IndicatorSummary:
     episodes: list[Episode] = field(default_factory=list)
     measured: dict[str, float | int | None] | None = None  # the downhole tool's SSI beside the estimate
     cannot: list[str] = field(default_factory=list)  # what could not be computed, and why
+    tripping_windows: int = 0  # windows the bit rose in (tripping): not counted
 
 
 def _q(v: np.ndarray, q: float) -> float | None:
@@ -177,4 +178,5 @@ def summarize(
         episodes=episodes(rows),
         measured=_measured(rows, *bands),
         cannot=list(cannot),
+        tripping_windows=int(rows.tripping.sum()),
     )

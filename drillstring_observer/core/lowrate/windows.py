@@ -69,12 +69,15 @@ class IndicatorRows:
     measured_ssi: np.ndarray  # the downhole tool's SSI over the window
     mean_speed: np.ndarray  # rad/s, surface
     resolved_period_s: np.ndarray  # from the torque's crossings, where the samples resolve it
+    tripping: np.ndarray  # bool: the bit rose more than TRIP in the window (not counted)
 
     @classmethod
     def concat(cls, parts: list[IndicatorRows]) -> IndicatorRows:
         names = cls.__dataclass_fields__
         if not parts:
-            return cls(**{k: np.zeros(0) for k in names})
+            kinds = {"start_ns": np.int64, "end_ns": np.int64, "samples": np.int64, "cls": np.int8}
+            kinds |= dict.fromkeys(("on_bottom", "lower_bound", "tripping"), bool)
+            return cls(**{k: np.zeros(0, kinds.get(k, float)) for k in names})
         return cls(**{k: np.concatenate([getattr(p, k) for p in parts]) for k in names})
 
     def select(self, rows) -> IndicatorRows:
@@ -121,7 +124,9 @@ def _swing(pp: np.ndarray, extremes: bool, average_s: float, period: np.ndarray,
     return np.where(ok, pp / np.where(ok, keep, 1.0), pp), ~ok | aliased
 
 
-def _bottom(cols: dict, states: np.ndarray, starts: np.ndarray, cfg: IndicatorConfig, source: str) -> np.ndarray:
+def _bottom(
+    cols: dict, states: np.ndarray, starts: np.ndarray, cfg: IndicatorConfig, source: str
+) -> tuple[np.ndarray, np.ndarray]:
     """Windows counted: ``on_bottom_share`` of their samples rotating on bottom (``source`` says how the log tells
     it: ``wob``, ``depth`` (the bit within ON_BOTTOM_GAP of the hole's depth) or ``rotating`` (neither: every
     rotating sample counts; the summary says so)), and the bit not rising (tripping)."""
@@ -135,12 +140,13 @@ def _bottom(cols: dict, states: np.ndarray, starts: np.ndarray, cfg: IndicatorCo
         on = np.isin(states, ROTATING_STATES)
     count = np.diff(np.append(starts, states.size))
     counted = _reduce(np.add, on.astype(float), starts) / np.maximum(count, 1) >= cfg.on_bottom_share
+    tripping = np.zeros(starts.size, bool)
     if bit is not None:
         with np.errstate(invalid="ignore"):
             rise = _reduce(np.fmax, bit, starts) - _reduce(np.fmin, bit, starts)
             last, first = bit[np.append(starts[1:], bit.size) - 1], bit[starts]
-        counted &= ~((rise > TRIP) & (last < first))  # the bit went up: tripping
-    return counted
+            tripping = (rise > TRIP) & (last < first)  # the bit went up
+    return counted & ~tripping, tripping
 
 
 def bottom_source(has_wob: bool, has_depths: bool) -> str:
@@ -215,7 +221,7 @@ def window_rows(
         tsi = (tmax - tmin) / np.abs(tavg)
         rpm = (smax - smin) / np.abs(savg)
         bit = np.maximum(gain * dT - ct * np.nan_to_num(dS), 0.0) / (2.0 * np.abs(savg))
-    counted = _bottom(cols, states, starts, cfg, source)
+    counted, tripping = _bottom(cols, states, starts, cfg, source)
     cls = np.where(bit >= cfg.severe_ssi, SEVERE, np.where(bit >= cfg.mild_ssi, MILD, NONE)).astype(np.int8)
     cls[~counted | ~np.isfinite(bit)] = UNCLASSIFIED
     t0, window_ns = frame
@@ -235,6 +241,7 @@ def window_rows(
         measured_ssi=_measured(cols, starts),
         mean_speed=savg,
         resolved_period_s=_periods(cols, starts, ends, period, sample_period),
+        tripping=tripping,
     )
 
 

@@ -41,7 +41,10 @@ def gaussian(width: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def convolve(x: np.ndarray, kernel: np.ndarray) -> np.ndarray:
-    """Σj kernel[j]·x[i + j − half] (a centred correlation); NaN where the kernel reaches past the ends."""
+    """Σj kernel[j]·x[i + j − half] (a centred correlation); NaN where the kernel reaches past the ends (all of a
+    signal shorter than the kernel: numpy's "same" would give the kernel's length)."""
+    if x.size < kernel.size:
+        return np.full(x.size, np.nan)
     out = np.convolve(x, kernel[::-1], mode="same")
     half = kernel.size // 2
     out[:half] = np.nan

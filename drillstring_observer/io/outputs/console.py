@@ -169,6 +169,7 @@ def indicator_lines(s: Summary) -> list[str]:
         if ind.bit_ssi_p90 is not None:
             figures += f", bit SSI from the surface torque p90 {ind.bit_ssi_p90:.2f}"
         low = f" ({ind.lower_bound_windows} windows a lower bound)" if ind.lower_bound_windows else ""
+        low += f"; {plural(ind.tripping_windows, 'window')} tripping, not counted" if ind.tripping_windows else ""
         out.append(
             f"  surface indicators: window {ind.window_s:.3g} s, {ind.counted_time_s:.0f} s "
             f"{basis.get(ind.on_bottom_from, ind.on_bottom_from)}{classes}{figures}{low}"
