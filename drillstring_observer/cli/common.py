@@ -7,6 +7,7 @@ import argparse
 from drillstring_observer.core.analysis import AnalysisConfig
 from drillstring_observer.core.detection import SETTABLE, DetectorConfig
 from drillstring_observer.core.estimation import POLE_PRESETS, Variant, design_names
+from drillstring_observer.core.lowrate import OPERATOR_WINDOW, IndicatorConfig
 from drillstring_observer.core.smoothing import ESTIMATORS
 from drillstring_sim.cli.run import run_cli  # noqa: F401  (re-exported: the tools' error wrapper)
 from drillstring_sim.io.config import load_geometry
@@ -49,6 +50,14 @@ def add_observer_args(ap: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--params", default=None, help="rig parameters YAML (DrillStringParams fields or geometry); default Table 1-2"
     )
+    g.add_argument(
+        "--indicator-window",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="the surface indicators' window [s] (default 0: two first-mode periods of the string at its depth; "
+        f"{OPERATOR_WINDOW:g} for an operator's 3 s surface index)",
+    )
 
 
 def add_detector_args(ap: argparse.ArgumentParser) -> None:
@@ -79,4 +88,5 @@ def analysis_config(args: argparse.Namespace) -> AnalysisConfig:
         detector=detector_config(args),
         fine_grid=getattr(args, "fine_grid", 1),
         geometry=load_geometry(getattr(args, "params", None)),  # the string itself: the wave relation where τ is long
+        indicators=IndicatorConfig(window_s=getattr(args, "indicator_window", 0.0)),
     )

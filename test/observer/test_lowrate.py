@@ -202,3 +202,11 @@ def test_a_log_of_a_few_samples_on_a_long_string(n):
     assert res.summary.samples == n
     ind = res.summary.indicators
     assert ind is None or ind.windows == 0
+
+
+def test_the_operators_3_s_window_is_available_and_said_to_be_a_lower_bound(well):
+    w, log = well
+    res = _analyze(to_edr(log, "raw-1hz", w.depth), w, window_s=3.0)
+    ind, rows = res.summary.indicators, res.indicators
+    assert ind.window_s == 3.0 and rows.lower_bound[np.isfinite(rows.bit_ssi)].all()
+    assert any("shorter than the string's first-mode period" in why for why in ind.cannot)

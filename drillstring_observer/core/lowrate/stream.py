@@ -21,7 +21,10 @@ def window_length(cfg: IndicatorConfig, geometry: Geometry | None, sample_period
     file gives it (the deepest the log is likely to reach), at least ``min_samples`` samples."""
     least = cfg.min_samples * sample_period if math.isfinite(sample_period) else 0.0
     if cfg.window_s > 0:
-        return cfg.window_s, "given"
+        short = ""
+        if geometry is not None and cfg.window_s < (p := string_at(geometry).period_s):
+            short = f": shorter than the string's first-mode period {p:.3g} s, a window may miss the swing"
+        return cfg.window_s, f"{cfg.window_s:.3g} s (given{short})"
     if geometry is None:
         w = max(cfg.fallback_window_s, least)
         return w, f"{w:.3g} s (no string geometry to take the period from)"
@@ -108,6 +111,8 @@ class IndicatorStream:
             out.append(
                 "no WOB and no bit and hole depths: on and off bottom not told apart, every rotating window counted"
             )
+        if self.window_why.startswith(f"{self.window_s:.3g} s (given:"):
+            out.append(f"the window {self.window_why}: those windows are lower bounds")
         if self.geometry is not None and "surface_torque_max" not in has:
             p = min(string_at(self.geometry, r).period_s for r in (None, *self._depths()))
             if self.sample_period > 0.5 * p:

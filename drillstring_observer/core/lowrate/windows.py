@@ -216,6 +216,8 @@ def window_rows(
     tavg, savg = _mean(nan if tq is None else tq, starts), _mean(cols["surface_speed"], starts)
     dt = sample_period
     dT, low = _swing(tmax - tmin, t_ext, cfg.torque_average_s, period, cfg, dt)
+    with np.errstate(invalid="ignore"):
+        low |= frame[1] * 1e-9 < period  # a window shorter than a period may miss the swing
     dS, _ = _swing(smax - smin, s_ext, cfg.speed_average_s, period, cfg, dt)
     with np.errstate(invalid="ignore", divide="ignore"):
         tsi = (tmax - tmin) / np.abs(tavg)
