@@ -210,3 +210,17 @@ def test_the_operators_3_s_window_is_available_and_said_to_be_a_lower_bound(well
     ind, rows = res.summary.indicators, res.indicators
     assert ind.window_s == 3.0 and rows.lower_bound[np.isfinite(rows.bit_ssi)].all()
     assert any("shorter than the string's first-mode period" in why for why in ind.cannot)
+
+
+def test_a_log_slower_than_0_2_hz_gets_no_indicators_and_says_why(well):
+    w, log = well
+    i = np.arange(0, log.t.size, 1000)  # one sample every 10 s
+    sig = Signals(
+        t_ns=np.round(log.t[i] * 1e9).astype(np.int64),
+        surface_speed=log.surface_speed_measured[i],
+        surface_torque=log.drive_torque_measured[i],
+    )
+    res = analyze(sig, from_geometry(w.geometry), AnalysisConfig(geometry=w.geometry))
+    ind = res.summary.indicators
+    assert res.indicators is None and ind.windows == 0 and ind.lower_bound_windows == 0 and ind.depth_ranges == []
+    assert "slower than 0.2 Hz" in ind.cannot[0] and not res.summary.observer.estimated

@@ -138,7 +138,7 @@ class Analyzer:
             )
             reasons += resolution(period, fastest_mode_period(design), torsional_period(self.params), wave)
         self.reason = "; ".join(reasons)
-        if design is not None and not reasons:
+        if design is not None and variant is not None and not reasons:
             self.design = design
             opts = ObserverOptions(sample_period=period, timeout=max(cfg.timeout, GAP_SAMPLES * period))
             if self.estimator is Estimator.FILTER:
@@ -292,7 +292,7 @@ class Analyzer:
             f"the log is sampled every {self.period:.3g} s, slower than {self.cfg.indicators.min_rate_hz:g} Hz: "
             "no surface indicators (a field period's swing falls between the samples)"
         )
-        return IndicatorSummary(0.0, "", "", 0, 0, 0.0, {}, {}, *(None,) * 7, 0, None, cannot=[why])
+        return IndicatorSummary.nothing(why)
 
     def _observer_summary(self) -> ObserverSummary:
         if self.observer is None or self.design is None:

@@ -54,7 +54,7 @@ class IndicatorStream:
     def feed(self, cols: dict[str, np.ndarray | None], states: np.ndarray) -> IndicatorRows:
         """The windows this chunk completes; ``cols`` has ``t_ns`` and any of ``COLUMNS`` (None: not in the log)."""
         t = cols["t_ns"]
-        if t.size == 0:
+        if t is None or t.size == 0:
             return IndicatorRows.concat([])
         if self.t0 is None:
             self.t0 = int(t[0])

@@ -65,6 +65,13 @@ class IndicatorSummary:
     cannot: list[str] = field(default_factory=list)  # what could not be computed, and why
     tripping_windows: int = 0  # windows the bit rose in (tripping): not counted
 
+    @classmethod
+    def nothing(cls, why: str) -> IndicatorSummary:
+        """No indicators at all (a log too slow for them), and why."""
+        none: dict = dict.fromkeys(("tsi_median", "tsi_p90", "rpm_spread_median", "bit_ssi_median", "bit_ssi_p90"))
+        return cls(0.0, "", "", 0, 0, 0.0, {}, {}, **none, bit_ssi_max=None, lower_bound_windows=0,
+                   resolved_period_s=None, cannot=[why])  # fmt: skip
+
 
 def _q(v: np.ndarray, q: float) -> float | None:
     v = v[np.isfinite(v)]

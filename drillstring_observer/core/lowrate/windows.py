@@ -134,6 +134,7 @@ def _bottom(
     if source == "wob":
         on = states == ON_BOTTOM
     elif source == "depth":
+        assert bit is not None and hole is not None
         with np.errstate(invalid="ignore"):
             on = np.isin(states, ROTATING_STATES) & (hole - bit <= ON_BOTTOM_GAP)
     else:
