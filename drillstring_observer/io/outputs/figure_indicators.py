@@ -45,8 +45,10 @@ def _draw(ax, tx, res: AnalysisResult, sel: np.ndarray, top: float) -> None:
     rows = res.indicators
     assert rows is not None
     on = sel & rows.on_bottom
-    x0, x1 = tx.x(rows.start_ns[on] * 1e-9), tx.x(rows.end_ns[on] * 1e-9)
-    for a, b in zip(x0, x1, strict=True):
+    # consecutive counted windows as one stretch (a day of 1 Hz log has 10 000 windows: one patch a stretch)
+    edge = np.diff(np.r_[0, on.astype(np.int8), 0])
+    first, last = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1) - 1
+    for a, b in zip(tx.x(rows.start_ns[first] * 1e-9), tx.x(rows.end_ns[last] * 1e-9), strict=True):
         ax.axvspan(a, b, ymin=0.05, ymax=1.0, color="tab:blue", alpha=0.05, lw=0)
     for k, name in enumerate(CLASSES):
         m = sel & (rows.cls == k)
