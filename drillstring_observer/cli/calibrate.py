@@ -4,6 +4,7 @@ and the string's k, Jb, Cb when the log has a measured bit speed."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -93,6 +94,43 @@ def _fit_string(sig, cal, params, force):
     return fit, "", phases
 
 
+def _long_string(args):
+    """The geometry of a long string (the wave relation makes its estimates: ``wave.choose_estimator``), else None."""
+    from drillstring_observer.core.wave import choose_estimator
+    from drillstring_sim.io.config import load_geometry
+
+    g = load_geometry(args.params)
+    return g if g is not None and choose_estimator(g).kind == "wave" else None
+
+
+def _check_string(sig, geometry, fitted, bit, tob, wob, phases):
+    """``_check`` on the distributed string of a long string's geometry (issue 23)."""
+    from drillstring_observer.core.detection import detect
+    from drillstring_observer.core.rig import check
+    from drillstring_sim.errors import ParameterError
+
+    logf = check.figures(sig.t, bit, tob, wob, sig.surface_speed, phases)
+    if not np.isfinite(logf.period):
+        return None, "the log has fewer than 3 stick phases"
+    dc = sig.motor_voltage is not None and np.isfinite(sig.motor_voltage).any()
+    volts = float(np.nanmedian(sig.motor_voltage)) if dc else math.nan
+    op = check.OperatingPoint(volts, float(np.nanmean(wob)), float(np.nanmean(sig.surface_speed)), "")
+    try:
+        t, b, q, w, tp = check.simulate_string_at(geometry, fitted, op, logf.period, dc)
+    except (ParameterError, ValueError) as err:
+        return None, f"the fitted law on the string cannot be simulated at the log's operating point: {err}"
+    simf = check.figures(t, b, q, w, tp, detect(np.round(t * 1e9).astype(np.int64), b, tp).phases)
+    if not np.isfinite(simf.period):
+        return (
+            None,
+            f"the fitted law on the string does not stick-slip at the log's operating point (WOB {op.wob:.4g} kg)",
+        )
+    how = (
+        f"the DC motor at {volts:.4g} V, the log's" if dc else f"a stiff speed control at {op.surface_speed:.4g} rad/s"
+    )
+    return check.compare(logf, simf), f"the distributed string of the geometry, {how}; WOB {op.wob:.4g} kg, its mean"
+
+
 def _check(sig, fitted, bit, tob, wob, phases):
     """(rows or None, the operating point or why not): the fitted rig simulated at the log's operating point."""
     from drillstring_observer.core.detection import detect
@@ -171,9 +209,17 @@ def _main(argv: list[str]) -> int:
     bit, tob, source = _law_inputs(args, sig, res)
     period = float(np.median([c.period for c in res.detection.cycles])) if res.detection.cycles else float("nan")
     cal = fit_bit_rock(sig.t, bit, tob, wob, sig.surface_speed, res.detection.phases, period, params, force=force)
-    fit, why, phases = _fit_string(sig, cal, params, force)
+    geometry = _long_string(args)
+    if geometry is None:
+        fit, why, phases = _fit_string(sig, cal, params, force)
+    else:  # the string is its geometry: the two-inertia k, Jb, Cb are not what estimates or checks it
+        fit, why, phases = None, "a long string (the wave relation): the string is the params file's geometry", None
     fitted = cal.params(params) if fit is None else fit.params(cal.params(params))
-    rows, how = _check(sig, fitted, bit, tob, wob, phases if phases is not None else res.detection.phases)
+    at = phases if phases is not None else res.detection.phases
+    if geometry is None:
+        rows, how = _check(sig, fitted, bit, tob, wob, at)
+    else:
+        rows, how = _check_string(sig, geometry, fitted, bit, tob, wob, at)
     g_r = 0.5 * params.g * params.Rbit
     lines = [
         f"drillstring_calibrate {args.log}: fitted from {source}, base rig {named or 'the default (Table 1-2)'}",

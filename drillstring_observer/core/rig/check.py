@@ -25,7 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from drillstring_observer.core.rig.calibration import CalibrationConfig, breakaway_points, sliding_points
-from drillstring_sim.core.params import DrillStringParams
+from drillstring_sim.core.distributed import DcMotor, StringScenario, simulate_string, stiff_control
+from drillstring_sim.core.params import DrillStringParams, Geometry
 from drillstring_sim.core.scenarios import Scenario, simulate
 
 LIMITS = {
@@ -117,6 +118,25 @@ def simulate_at(params: DrillStringParams, op: OperatingPoint, period: float, ra
     keep = tr.t >= SETTLE_PERIODS * period
     s = tr.truth
     return tr.t[keep], s.bit_speed[keep], s.tob[keep], s.wob[keep], s.top_speed[keep]
+
+
+STRING_RUN_PERIODS = 15  # periods compared on a distributed string (its simulation runs at ~15x real time)
+
+
+def simulate_string_at(
+    geometry: Geometry, params: DrillStringParams, op: OperatingPoint, period: float, dc: bool
+) -> tuple[np.ndarray, ...]:
+    """``simulate_at`` on the distributed string of ``geometry`` (a long string, issue 23) with the fitted law:
+    the paper's DC motor at the log's voltage (``dc``), else a stiff speed control at the log's mean surface speed
+    (a rig's top drive holds its set point); 100 samples a period at most 100 Hz."""
+    duration = (SETTLE_PERIODS + STRING_RUN_PERIODS) * period
+    model_drive = DcMotor(((0.0, op.voltage),)) if dc else None
+    scn = StringScenario("check", geometry, model_drive or DcMotor(), params=params, weight_on_bit=((0.0, op.wob),))
+    if model_drive is None:
+        scn = scn.replace(drive=stiff_control(scn.model(), ((0.0, op.surface_speed),)))
+    log = simulate_string(scn.replace(duration=duration), rate=min(100.0, 100.0 / period))
+    keep = log.t >= SETTLE_PERIODS * period
+    return log.t[keep], log.bit_speed[keep], log.tob[keep], log.wob[keep], log.top_speed[keep]
 
 
 def corrected_voltage(params: DrillStringParams, op: OperatingPoint, simulated_surface: float) -> float:
