@@ -30,13 +30,16 @@ def test_scaled_rigs_give_the_same_bit_speed_error():
 
 def test_a_log_sampled_slower_than_the_rigs_fastest_oscillation_is_not_credible():
     """The stiff lab string (torsional mode 66 rad/s, a 0.095 s period) at 10 Hz: the samples alias
-    the mode and the estimate is several rad/s off, which its innovations cannot show (the noise
-    model's one-step prediction is as loose); at 20 Hz (3.3 samples a period) it is good and credible."""
+    the mode and the estimate was several rad/s off, which its innovations cannot show (the noise
+    model's one-step prediction is as loose): since issue 25 the analysis refuses it up front, naming the
+    period and the rate it needs; at 20 Hz (3.3 samples a period) it is estimated, good and credible."""
     rig = robustness.rig_sets()["stiff-lab"]
     verdicts = {}
     for rate in (10.0, 20.0):
         tr = robustness.make_log(rig, rate, 1.0, 30.0)
         row = robustness.one_row("stiff-lab", rig, (rate, 1.0, 30.0), "current", tr)
         verdicts[rate] = row["auto"]
-    assert verdicts[10.0]["credible"] is False and "alias" in verdicts[10.0]["reason"]
+    slow = verdicts[10.0]
+    assert not slow["estimated"] and slow["credible"] is None
+    assert "fastest oscillation (a period of 0.0947 s" in slow["reason"] and "more than 10.6 Hz" in slow["reason"]
     assert verdicts[20.0]["credible"] is True
