@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 BLOCK = 2048  # grid points per scanned block
+COARSE = 32  # grid intervals per stretch that a bound may clear at once (divides BLOCK)
 _EPS = 2.220446049250313e-16
 _RTOL = 4 * _EPS  # scipy's default rtol
 
@@ -41,12 +42,30 @@ class Flow:
             raise ValueError("mode matrix is not safely diagonalisable")
         self.G = G  # switching functions g = G·ξ + g0, rows
         self.GV = G @ V
-        self._gv2 = np.ascontiguousarray(
+        self.gv2 = np.ascontiguousarray(
             np.concatenate([self.GV, self.GV * lam]), dtype=complex
         )  # eig is real when λ are
         self.wt_row = wt_row
         self.decays = not bool(np.any(lam.real > 0.0))
+        self._abslam = np.abs(lam)
+        self._lams = lam.astype(complex).tolist()
         self._grids: dict[float, np.ndarray] = {}
+        self._coarse: dict[float, np.ndarray] = {}
+        self._sampling: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def sampling(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What ``states`` and ``top_angle_increment`` are made of, with each conjugate pair of λ taken once
+        (twice the real part): the indices ``keep`` of the λ kept and B such that, with e = e^{λτ} ∘ c over
+        those, Re(e @ B) = (ξ − ξeq, ∫₀^τ (Ωt − Ωt,eq) ds + Re(c·V[Ωt]/λ))."""
+        if self._sampling is None:
+            lam, V = self.lam, self.V
+            keep = np.flatnonzero(lam.imag >= 0.0)
+            if np.sum(lam.imag > 0.0) != np.sum(lam.imag < 0.0):
+                raise ValueError("complex eigenvalues not in conjugate pairs")
+            weight = np.where(lam.imag[keep] > 0.0, 2.0, 1.0)[:, None]
+            basis = np.concatenate([V.T[keep], (V[self.wt_row, keep] / lam[keep])[:, None]], axis=1) * weight
+            self._sampling = (lam[keep], basis, keep)
+        return self._sampling
 
     def anchor(self, xi0: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         xeq = -self.Minv @ beta
@@ -79,19 +98,42 @@ class Flow:
         self, start: float, h: float, n: int, geq: np.ndarray, c: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """``switching`` at τ = start + h·j, j = 0..n (n <= BLOCK): two (m, n + 1) arrays."""
-        table = self._grids.get(h)
-        if table is None:  # rows Re, −Im of each e^{λh·j}: Re(w·e^{λh·j}) = (w as float pairs)·table, a real product
-            ex = np.exp(np.multiply.outer(self.lam, h * np.arange(BLOCK + 1)))
-            table = self._grids[h] = np.stack([ex.real, -ex.imag], axis=1).reshape(2 * self.lam.size, BLOCK + 1)
-        w = self._gv2 * (c * np.exp(self.lam * start))  # rows: the switching functions, then their derivatives
-        both = w.view(np.float64) @ table[:, : n + 1]
+        w = self.gv2 * (c * np.exp(self.lam * start))  # rows: the switching functions, then their derivatives
+        both = w.view(np.float64) @ self.grid_table(h)[:, : n + 1]
         m = self.G.shape[0]
         return geq[:, None] + both[:m], both[m:]
+
+    def grid_table(self, h: float) -> np.ndarray:
+        """Rows Re, −Im of each e^{λh·j}, j = 0..BLOCK: Re(w·e^{λh·j}) = (w as float pairs)·table, a real product."""
+        table = self._grids.get(h)
+        if table is None:
+            ex = np.exp(np.multiply.outer(self.lam, h * np.arange(BLOCK + 1)))
+            table = self._grids[h] = np.stack([ex.real, -ex.imag], axis=1).reshape(2 * self.lam.size, BLOCK + 1)
+        return table
+
+    def coarse_tables(self, h: float) -> np.ndarray:
+        """What ``block_event`` bounds a block with, as one matrix K: for the row of a switching function
+        x = (w as float pairs, |w|, off) with w = GV·c·e^{λ·start} and off = 2·g0 + 2e-9·|g0|, (x·K)[q] =
+        g(a) + g(b) + (b − a)·Σ |w·λ|·max e^{Re λ·(τ − start)} + 2e-9·(|g0| + Σ |w|) over the q-th stretch
+        [a, b] of COARSE grid intervals (the exponential is largest at an end), and the last column Σ |w|."""
+        K = self._coarse.get(h)
+        if K is None:
+            n = self.lam.size
+            idx = np.arange(0, BLOCK + 1, COARSE)
+            grow = np.exp(np.multiply.outer(self.lam.real, h * idx))
+            table = self.grid_table(h)[:, idx]
+            K = np.zeros((3 * n + 1, idx.size))
+            K[: 2 * n, :-1] = table[:, :-1] + table[:, 1:]
+            K[2 * n : 3 * n, :-1] = (COARSE * h) * self._abslam[:, None] * np.maximum(grow[:, :-1], grow[:, 1:]) + 2e-9
+            K[2 * n : 3 * n, -1] = 1.0
+            K[3 * n, :-1] = 1.0
+            self._coarse[h] = K
+        return K
 
     def scalar_switching(self, row: int, geq: np.ndarray, c: np.ndarray):
         """Switching function ``row`` and its derivative as scalar functions of τ."""
         g0 = float(geq[row])
-        terms = [(complex(a), complex(lam)) for a, lam in zip(self.GV[row] * c, self.lam)]
+        terms = list(zip((self.GV[row] * c).tolist(), self._lams))
         dterms = [(a * lam, lam) for a, lam in terms]
         exp = cmath.exp
 
@@ -117,27 +159,75 @@ class Flow:
 def first_event(flow: Flow, geq: np.ndarray, c: np.ndarray, span: float, h: float) -> float | None:
     """The first τ in (0, span] at which a switching function reaches 0 (crossing or graze)."""
     start = 0.0
+    off = None
     while start < span:
-        if start > 0.0 and flow.never_switches_after(start, geq, c):
-            return None  # proven: no switching function reaches 0 in the rest of the span
         left = max(1, math.ceil((span - start) / h - 1e-9))
         n = min(BLOCK, left)
         if n == left or start + h * n >= span:  # the last block ends at span
+            if start > 0.0 and flow.never_switches_after(start, geq, c):
+                return None  # proven: no switching function reaches 0 in the rest of the span
             taus = start + h * np.arange(n + 1)
             taus = np.append(taus[taus < span], span)
             g, dg = flow.grid_switching(start, h, taus.size - 2, geq, c)
             ge, dge = flow.switching(taus[-1:], geq, c)
-            g, dg = np.concatenate([g, ge], axis=1), np.concatenate([dg, dge], axis=1)
-            end = span
-        else:
-            taus = None  # the grid start + h·j, made only if a root is searched
-            g, dg = flow.grid_switching(start, h, n, geq, c)
-            end = start + h * n
-        best = _scan(flow, geq, c, (start, h) if taus is None else taus, g, dg)
+            return _scan(flow, geq, c, taus, np.concatenate([g, ge], axis=1), np.concatenate([dg, dge], axis=1))
+        if off is None:
+            off = 2.0 * geq + 2e-9 * np.abs(geq)
+        best = block_event(flow, geq, c, start, h, off)
+        if best is not None:
+            return None if best < 0.0 else best
+        start = float(start + h * n)
+    return None
+
+
+def block_event(flow: Flow, geq: np.ndarray, c: np.ndarray, start: float, h: float, off: np.ndarray) -> float | None:
+    """The first root in the full block of grid points τ = start + h·j, j = 0..BLOCK, as ``_scan`` of the
+    whole block finds it, or −1.0 when (start > 0) no switching function can reach 0 after ``start``.
+
+    Only stretches of COARSE grid intervals that a bound cannot clear are evaluated point by point and
+    scanned: on a stretch [a, b] with |g'| <= D, g <= (g(a) + g(b))/2 + D·(b − a)/2, and
+    |g'| <= Σ |a·λ|·e^{Re λ·τ} (largest at an end of the stretch), so a stretch where that is < 0 (with
+    a margin far above rounding) holds no crossing and no graze that reaches 0 (``coarse_tables``)."""
+    m = geq.size
+    w = flow.gv2 * (c if start == 0.0 else c * np.exp(flow.lam * start))
+    wf = w.view(np.float64)
+    r = np.concatenate([wf[:m], np.abs(w[:m]), off[:, None]], axis=1) @ flow.coarse_tables(h)
+    if start > 0.0 and flow.decays and bool(np.all(geq + r[:, -1] < -1e-9 * (np.abs(geq) + 1.0))):
+        return -1.0  # the bound of ``never_switches_after``, at the block's start
+    table = flow.grid_table(h)
+    for q in np.flatnonzero((r[:, :-1] >= 0.0).any(axis=0)).tolist():
+        lo = q * COARSE
+        both = wf @ table[:, lo : lo + COARSE + 1]
+        best = scan_window(flow, geq, c, (start, h, lo), (geq[:, None] + both[:m]).tolist(), both[m:].tolist())
         if best is not None:
             return best
-        start = float(end)
     return None
+
+
+def scan_window(
+    flow: Flow, geq: np.ndarray, c: np.ndarray, grid: tuple[float, float, int], g: list, dg: list
+) -> float | None:
+    """``_scan`` of the grid points τ = start + h·(lo + j) of a block, given (start, h, lo) and the switching
+    functions and their derivatives there as lists of rows: the same intervals flagged, in the same order."""
+    start, h, lo = grid
+    best = None
+    for row, (gr, dr) in enumerate(zip(g, dg)):
+        fun = None
+        for j in range(len(gr) - 1):
+            if not gr[j] < 0.0:
+                continue
+            crossing = not gr[j + 1] < 0.0
+            if not (crossing or (dr[j] > 0.0 and dr[j + 1] < 0.0)):
+                continue
+            ta = start + h * (lo + j)
+            if best is not None and ta >= best:
+                break
+            fun = fun or flow.scalar_switching(row, geq, c)
+            root = _refine(fun[0], fun[1], ta, start + h * (lo + j + 1), crossing)
+            if root is not None:
+                best = root if best is None else min(best, root)
+                break
+    return best
 
 
 def _scan(

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -243,54 +244,84 @@ class HybridSimulator:
     def advance(self, t_stop: float, sample_times: np.ndarray | None = None) -> Samples:
         """Integrate to ``t_stop``; return the states at ``sample_times`` (in (t, t_stop])."""
         ts = np.zeros(0) if sample_times is None else np.asarray(sample_times, dtype=float)
-        parts: list[Samples] = []
+        segments: list[Segment] = []  # the closed-form pieces that hold samples, sampled at the end in one go
         pos = 0
         guard = 0
+        xi = self.xi
         while self.t < t_stop:
             flow, act, xeq, geq = self._equilibrium(self.mode, self.armed)
-            c = flow.Vinv @ (self.xi[act] - xeq)  # as Flow.anchor
+            c = flow.Vinv @ (xi[act] - xeq)  # as Flow.anchor
             span = t_stop - self.t
             found = first_event(flow, geq, c, span, self.step)
             hit = found is not None
             tau = span if found is None else found
             t_end = self.t + tau if hit else t_stop
-            end = pos + int(np.searchsorted(ts[pos:], t_end, side="right"))
-            if end > pos:
-                parts.append(self._samples(ts[pos:end], flow, act, xeq, c))
+            if pos < ts.size and ts[pos] <= t_end:
+                end = pos + int(np.searchsorted(ts[pos:], t_end, side="right"))
+                segments.append(Segment(pos, end, self.t, self.top_angle, flow, act, xeq, c, self.mode))
                 pos = end
             state, inc = flow.end_state(tau, xeq, c)
             self.top_angle += inc
-            self.xi[act] = state
+            xi[act] = state
             if self.mode is Mode.STICK:
-                self.xi[WB] = 0.0
+                xi[WB] = 0.0
             self.t = t_end
             if hit:
                 self._switch()
                 guard += 1
                 if guard > 1_000_000:
                     raise RuntimeError("switching does not terminate (Zeno behaviour)")
-        return Samples.concat(parts)
+        return self._samples(ts[:pos], segments)
 
-    def _samples(self, times: np.ndarray, flow: Flow, act: np.ndarray, xeq: np.ndarray, c: np.ndarray) -> Samples:
+    def _samples(self, times: np.ndarray, segments: list[Segment]) -> Samples:
+        """The states at ``times`` from the closed form of the segments that hold them, one flow at a time."""
         p = self.params
-        taus = times - self.t
-        st = flow.states(taus, xeq, c)
-        full = np.zeros((times.size, self.xi.size))
-        full[:, act] = st
+        counts = np.array([s.end - s.start for s in segments], dtype=np.intp)
+        flows = {id(s.flow): s.flow for s in segments}
+        which = np.repeat(np.array([list(flows).index(id(s.flow)) for s in segments], dtype=np.intp), counts)
+        taus = times - np.repeat(np.array([s.t0 for s in segments]), counts)
+        cols = np.zeros((self.xi.size + 1, times.size))  # the states, then the top angle
+        for f, flow in enumerate(flows.values()):
+            mine = [s for s in segments if s.flow is flow]
+            n = np.array([s.end - s.start for s in mine], dtype=np.intp)
+            mask = which == f
+            lam, basis, keep = flow.sampling()
+            ck = np.array([s.c[keep] for s in mine])
+            e = np.multiply.outer(taus[mask], lam)
+            st = ((np.exp(e, out=e) * np.repeat(ck, n, axis=0)) @ basis).real
+            xeq = np.repeat(np.array([s.xeq for s in mine]), n, axis=0)
+            for i, a in enumerate(mine[0].act.tolist()):
+                cols[a, mask] = xeq[:, i] + st[:, i]
+            base = np.array([s.top_angle for s in mine]) - (ck @ basis[:, -1]).real
+            cols[-1, mask] = np.repeat(base, n) + xeq[:, flow.wt_row] * taus[mask] + st[:, -1]
+        sign = np.repeat(np.array([float(s.mode) for s in segments]), counts)  # of the sliding bit's torque
+        stuck = sign == float(Mode.STICK)
+        full = cols[:-1].T
         wob = self.wob + full @ self._wob_terms() if self.harmonics else np.full(times.size, self.wob)
-        if self.mode is Mode.STICK:
-            tob = p.k * full[:, PHI]
-        else:
-            tob = float(self.mode) * (p.cutting_torque + p.dynamic_friction_torque(wob))
+        tob = np.where(stuck, p.k * full[:, PHI], sign * (p.cutting_torque + p.dynamic_friction_torque(wob)))
         return Samples(
             t=times.copy(),
             twist=full[:, PHI],
             top_speed=full[:, WT],
             bit_speed=full[:, WB],
             current=full[:, CUR],
-            top_angle=self.top_angle + flow.top_angle_increment(taus, xeq, c),
+            top_angle=cols[-1],
             voltage=np.full(times.size, self.voltage),
             wob=wob,
-            tob=np.broadcast_to(tob, times.shape).astype(float),
-            stuck=np.full(times.size, self.mode is Mode.STICK),
+            tob=tob,
+            stuck=stuck,
         )
+
+
+class Segment(NamedTuple):
+    """A closed-form piece of the run: samples start..end − 1 lie on it, from time t0 and its anchor."""
+
+    start: int
+    end: int
+    t0: float
+    top_angle: float
+    flow: Flow
+    act: np.ndarray
+    xeq: np.ndarray
+    c: np.ndarray
+    mode: Mode
