@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 BLOCK = 2048  # grid points per scanned block
-COARSE = 32  # grid intervals per stretch that a bound may clear at once (divides BLOCK)
+COARSE = 16  # grid intervals per stretch that a bound may clear at once (divides BLOCK)
 _EPS = 2.220446049250313e-16
 _RTOL = 4 * _EPS  # scipy's default rtol
 
@@ -48,10 +48,13 @@ class Flow:
         self.wt_row = wt_row
         self.decays = not bool(np.any(lam.real > 0.0))
         self._abslam = np.abs(lam)
+        self._wt_over_lam = V[wt_row] / lam
         self._lams = lam.astype(complex).tolist()
         self._grids: dict[float, np.ndarray] = {}
         self._coarse: dict[float, np.ndarray] = {}
         self._sampling: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._offsets: tuple[np.ndarray, np.ndarray] | None = None  # (g0, 2·g0 + 2e-9·|g0|) of the last scan
+        self.early = False  # set when the first event is expected in the first grid interval: looked at first
 
     def sampling(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What ``states`` and ``top_angle_increment`` are made of, with each conjugate pair of λ taken once
@@ -82,11 +85,11 @@ class Flow:
         return xeq[self.wt_row] * taus + ((ex * c) @ self.V[self.wt_row]).real
 
     def end_state(self, tau: float, xeq: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, float]:
-        """ξ at τ and ∫₀^τ Ωt ds: ``states`` and ``top_angle_increment`` at one time."""
-        lt = self.lam * tau
-        state = xeq + ((np.exp(lt) * c) @ self.V.T).real
-        inc = xeq[self.wt_row] * tau + ((np.expm1(lt) / self.lam * c) @ self.V[self.wt_row]).real
-        return state, float(inc)
+        """ξ at τ and ∫₀^τ Ωt ds: ``states`` and ``top_angle_increment`` at one time (the integral as
+        Re((e^{λτ} − 1)·c·V[Ωt]/λ), the same to rounding)."""
+        ec = np.exp(self.lam * tau) * c
+        state = xeq + (ec @ self.V.T).real
+        return state, float(xeq[self.wt_row] * tau + ((ec - c) @ self._wt_over_lam).real)
 
     def switching(self, taus: np.ndarray, geq: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Switching functions and their time derivatives at τ: two (m, N) arrays."""
@@ -110,6 +113,12 @@ class Flow:
             ex = np.exp(np.multiply.outer(self.lam, h * np.arange(BLOCK + 1)))
             table = self._grids[h] = np.stack([ex.real, -ex.imag], axis=1).reshape(2 * self.lam.size, BLOCK + 1)
         return table
+
+    def offsets(self, geq: np.ndarray) -> np.ndarray:
+        """2·g0 + 2e-9·|g0|, the last column of ``coarse_tables``' input (kept for the last g0 seen)."""
+        if self._offsets is None or self._offsets[0] is not geq:
+            self._offsets = (geq, 2.0 * geq + 2e-9 * np.abs(geq))
+        return self._offsets[1]
 
     def coarse_tables(self, h: float) -> np.ndarray:
         """What ``block_event`` bounds a block with, as one matrix K: for the row of a switching function
@@ -172,7 +181,7 @@ def first_event(flow: Flow, geq: np.ndarray, c: np.ndarray, span: float, h: floa
             ge, dge = flow.switching(taus[-1:], geq, c)
             return _scan(flow, geq, c, taus, np.concatenate([g, ge], axis=1), np.concatenate([dg, dge], axis=1))
         if off is None:
-            off = 2.0 * geq + 2e-9 * np.abs(geq)
+            off = flow.offsets(geq)
         best = block_event(flow, geq, c, start, h, off)
         if best is not None:
             return None if best < 0.0 else best
@@ -191,10 +200,15 @@ def block_event(flow: Flow, geq: np.ndarray, c: np.ndarray, start: float, h: flo
     m = geq.size
     w = flow.gv2 * (c if start == 0.0 else c * np.exp(flow.lam * start))
     wf = w.view(np.float64)
+    table = flow.grid_table(h)
+    if start == 0.0 and flow.early:  # the first grid interval alone, before any bound
+        both = wf @ table[:, :2]
+        best = scan_window(flow, geq, c, (start, h, 0), (geq[:, None] + both[:m]).tolist(), both[m:].tolist())
+        if best is not None:
+            return best
     r = np.concatenate([wf[:m], np.abs(w[:m]), off[:, None]], axis=1) @ flow.coarse_tables(h)
     if start > 0.0 and flow.decays and bool(np.all(geq + r[:, -1] < -1e-9 * (np.abs(geq) + 1.0))):
         return -1.0  # the bound of ``never_switches_after``, at the block's start
-    table = flow.grid_table(h)
     for q in np.flatnonzero((r[:, :-1] >= 0.0).any(axis=0)).tolist():
         lo = q * COARSE
         both = wf @ table[:, lo : lo + COARSE + 1]

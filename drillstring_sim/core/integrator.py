@@ -159,6 +159,7 @@ class HybridSimulator:
                 r[WB] = -float(mode) if armed else float(mode)
                 G = r[act][None, :]
             flow = Flow(M, G, int(np.flatnonzero(act == WT)[0]))
+            flow.early = mode is not Mode.STICK and not armed  # the bit leaves the stick band at once
             self._flows[key] = flow
         return flow
 
