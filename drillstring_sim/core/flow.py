@@ -47,28 +47,25 @@ class Flow:
         )  # eig is real when λ are
         self.wt_row = wt_row
         self.decays = not bool(np.any(lam.real > 0.0))
-        self._abslam = np.abs(lam)
         self._wt_over_lam = V[wt_row] / lam
         self._lams = lam.astype(complex).tolist()
         self._grids: dict[float, np.ndarray] = {}
-        self._coarse: dict[float, np.ndarray] = {}
-        self._sampling: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._offsets: tuple[np.ndarray, np.ndarray] | None = None  # (g0, 2·g0 + 2e-9·|g0|) of the last scan
+        self._cache: dict = {}  # ``sampling``, ``offsets`` and ``coarse_tables``, made when first asked for
         self.early = False  # set when the first event is expected in the first grid interval: looked at first
 
     def sampling(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What ``states`` and ``top_angle_increment`` are made of, with each conjugate pair of λ taken once
         (twice the real part): the indices ``keep`` of the λ kept and B such that, with e = e^{λτ} ∘ c over
         those, Re(e @ B) = (ξ − ξeq, ∫₀^τ (Ωt − Ωt,eq) ds + Re(c·V[Ωt]/λ))."""
-        if self._sampling is None:
+        if "sampling" not in self._cache:
             lam, V = self.lam, self.V
             keep = np.flatnonzero(lam.imag >= 0.0)
             if np.sum(lam.imag > 0.0) != np.sum(lam.imag < 0.0):
                 raise ValueError("complex eigenvalues not in conjugate pairs")
             weight = np.where(lam.imag[keep] > 0.0, 2.0, 1.0)[:, None]
             basis = np.concatenate([V.T[keep], (V[self.wt_row, keep] / lam[keep])[:, None]], axis=1) * weight
-            self._sampling = (lam[keep], basis, keep)
-        return self._sampling
+            self._cache["sampling"] = (lam[keep], basis, keep)
+        return self._cache["sampling"]
 
     def anchor(self, xi0: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         xeq = -self.Minv @ beta
@@ -116,16 +113,17 @@ class Flow:
 
     def offsets(self, geq: np.ndarray) -> np.ndarray:
         """2·g0 + 2e-9·|g0|, the last column of ``coarse_tables``' input (kept for the last g0 seen)."""
-        if self._offsets is None or self._offsets[0] is not geq:
-            self._offsets = (geq, 2.0 * geq + 2e-9 * np.abs(geq))
-        return self._offsets[1]
+        last = self._cache.get("offsets")
+        if last is None or last[0] is not geq:
+            last = self._cache["offsets"] = (geq, 2.0 * geq + 2e-9 * np.abs(geq))
+        return last[1]
 
     def coarse_tables(self, h: float) -> np.ndarray:
         """What ``block_event`` bounds a block with, as one matrix K: for the row of a switching function
         x = (w as float pairs, |w|, off) with w = GV·c·e^{λ·start} and off = 2·g0 + 2e-9·|g0|, (x·K)[q] =
         g(a) + g(b) + (b − a)·Σ |w·λ|·max e^{Re λ·(τ − start)} + 2e-9·(|g0| + Σ |w|) over the q-th stretch
         [a, b] of COARSE grid intervals (the exponential is largest at an end), and the last column Σ |w|."""
-        K = self._coarse.get(h)
+        K = self._cache.get(("coarse", h))
         if K is None:
             n = self.lam.size
             idx = np.arange(0, BLOCK + 1, COARSE)
@@ -133,10 +131,12 @@ class Flow:
             table = self.grid_table(h)[:, idx]
             K = np.zeros((3 * n + 1, idx.size))
             K[: 2 * n, :-1] = table[:, :-1] + table[:, 1:]
-            K[2 * n : 3 * n, :-1] = (COARSE * h) * self._abslam[:, None] * np.maximum(grow[:, :-1], grow[:, 1:]) + 2e-9
+            K[2 * n : 3 * n, :-1] = (COARSE * h) * np.abs(self.lam)[:, None] * np.maximum(
+                grow[:, :-1], grow[:, 1:]
+            ) + 2e-9
             K[2 * n : 3 * n, -1] = 1.0
             K[3 * n, :-1] = 1.0
-            self._coarse[h] = K
+            self._cache["coarse", h] = K
         return K
 
     def scalar_switching(self, row: int, geq: np.ndarray, c: np.ndarray):

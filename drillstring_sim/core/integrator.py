@@ -272,7 +272,7 @@ class HybridSimulator:
                 guard += 1
                 if guard > 1_000_000:
                     raise RuntimeError("switching does not terminate (Zeno behaviour)")
-        return self._samples(ts[:pos], segments)
+        return self._samples(ts[:pos], segments) if segments else Samples.concat([])
 
     def _samples(self, times: np.ndarray, segments: list[Segment]) -> Samples:
         """The states at ``times`` from the closed form of the segments that hold them, one flow at a time."""

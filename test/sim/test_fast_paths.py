@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from drillstring_sim.core.flow import BLOCK, brentq
+from drillstring_sim.core.flow import BLOCK, _scan, block_event, brentq
 from drillstring_sim.core.integrator import HybridSimulator, Mode
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.samples import Harmonic
@@ -63,6 +63,28 @@ def test_grid_table_equals_the_exponentials(harmonics, mode, armed):
         ref_g, ref_dg = flow.switching(np.array([tau]), geq, c)
         assert gs(tau) == pytest.approx(ref_g[0, 0], rel=1e-13, abs=1e-13 * scale)
         assert dgs(tau) == pytest.approx(ref_dg[0, 0], rel=1e-12, abs=1e-12 * scale)
+
+
+@pytest.mark.parametrize("harmonics", [(), (Harmonic(1500.0, 1.5, 0.0), Harmonic(750.0, 4.1, 1.0))])
+def test_bounded_block_scan_finds_what_the_full_scan_finds(harmonics):
+    """``block_event`` (stretches cleared by a bound, the rest scanned point by point) returns the root that
+    scanning every grid point of the block returns, from states all over the stick-slip cycle, in every mode."""
+    sim = HybridSimulator(DrillStringParams(), 125.0, 15000.0, harmonics)
+    h, roots = 1e-3, 0
+    modes = ((Mode.STICK, False), (Mode.SLIP_FORWARD, False), (Mode.SLIP_FORWARD, True), (Mode.SLIP_BACKWARD, True))
+    for t in np.arange(0.5, 12.0, 0.37):
+        sim.advance(t)
+        now = sim.mode, sim.armed
+        for mode, armed in modes:
+            flow, _xeq, geq, c = _anchored(sim, mode, armed)
+            for start in (0.0, 0.8765):
+                g, dg = flow.grid_switching(start, h, BLOCK, geq, c)
+                ref = _scan(flow, geq, c, (start, h), g, dg)
+                got = block_event(flow, geq, c, start, h, flow.offsets(geq))
+                assert got == ref or (got == -1.0 and start > 0.0 and ref is None)
+                roots += ref is not None
+        sim.mode, sim.armed = now
+    assert roots > 100
 
 
 def test_no_switching_bound_holds_and_ends_a_steady_scan():
