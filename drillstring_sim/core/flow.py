@@ -209,7 +209,8 @@ def block_event(flow: Flow, geq: np.ndarray, c: np.ndarray, start: float, h: flo
     r = np.concatenate([wf[:m], np.abs(w[:m]), off[:, None]], axis=1) @ flow.coarse_tables(h)
     if start > 0.0 and flow.decays and bool(np.all(geq + r[:, -1] < -1e-9 * (np.abs(geq) + 1.0))):
         return -1.0  # the bound of ``never_switches_after``, at the block's start
-    for q in np.flatnonzero((r[:, :-1] >= 0.0).any(axis=0)).tolist():
+    reach = r[0, :-1] >= 0.0 if m == 1 else (r[:, :-1] >= 0.0).any(axis=0)  # the stretches not cleared
+    for q in reach.nonzero()[0].tolist():
         lo = q * COARSE
         both = wf @ table[:, lo : lo + COARSE + 1]
         best = scan_window(flow, geq, c, (start, h, lo), (geq[:, None] + both[:m]).tolist(), both[m:].tolist())
