@@ -111,11 +111,12 @@ class Flow:
             table = self._grids[h] = np.stack([ex.real, -ex.imag], axis=1).reshape(2 * self.lam.size, BLOCK + 1)
         return table
 
-    def offsets(self, geq: np.ndarray) -> np.ndarray:
-        """2·g0 + 2e-9·|g0|, the last column of ``coarse_tables``' input (kept for the last g0 seen)."""
+    def offsets(self, geq: np.ndarray) -> tuple[np.ndarray, list[float]]:
+        """2·g0 + 2e-9·|g0|, the last column of ``coarse_tables``' input, and g0 as floats (kept for the
+        last g0 seen)."""
         last = self._cache.get("offsets")
         if last is None or last[0] is not geq:
-            last = self._cache["offsets"] = (geq, 2.0 * geq + 2e-9 * np.abs(geq))
+            last = self._cache["offsets"] = (geq, (2.0 * geq + 2e-9 * np.abs(geq), geq.tolist()))
         return last[1]
 
     def coarse_tables(self, h: float) -> np.ndarray:
@@ -189,49 +190,56 @@ def first_event(flow: Flow, geq: np.ndarray, c: np.ndarray, span: float, h: floa
     return None
 
 
-def block_event(flow: Flow, geq: np.ndarray, c: np.ndarray, start: float, h: float, off: np.ndarray) -> float | None:
+def block_event(
+    flow: Flow, geq: np.ndarray, c: np.ndarray, start: float, h: float, off: tuple[np.ndarray, list[float]]
+) -> float | None:
     """The first root in the full block of grid points τ = start + h·j, j = 0..BLOCK, as ``_scan`` of the
     whole block finds it, or −1.0 when (start > 0) no switching function can reach 0 after ``start``.
 
     Only stretches of COARSE grid intervals that a bound cannot clear are evaluated point by point and
     scanned: on a stretch [a, b] with |g'| <= D, g <= (g(a) + g(b))/2 + D·(b − a)/2, and
     |g'| <= Σ |a·λ|·e^{Re λ·τ} (largest at an end of the stretch), so a stretch where that is < 0 (with
-    a margin far above rounding) holds no crossing and no graze that reaches 0 (``coarse_tables``)."""
+    a margin far above rounding) holds no crossing and no graze that reaches 0 (``coarse_tables``).
+    ``off`` is ``flow.offsets(geq)``."""
     m = geq.size
+    off_col, g0 = off
     w = flow.gv2 * (c if start == 0.0 else c * np.exp(flow.lam * start))
     wf = w.view(np.float64)
     table = flow.grid_table(h)
     if start == 0.0 and flow.early:  # the first grid interval alone, before any bound
-        both = wf @ table[:, :2]
-        best = scan_window(flow, geq, c, (start, h, 0), (geq[:, None] + both[:m]).tolist(), both[m:].tolist())
+        best = scan_window(flow, geq, c, (start, h, 0), g0, (wf @ table[:, :2]).tolist())
         if best is not None:
             return best
-    r = np.concatenate([wf[:m], np.abs(w[:m]), off[:, None]], axis=1) @ flow.coarse_tables(h)
+    r = np.concatenate([wf[:m], np.abs(w[:m]), off_col[:, None]], axis=1) @ flow.coarse_tables(h)
     if start > 0.0 and flow.decays and bool(np.all(geq + r[:, -1] < -1e-9 * (np.abs(geq) + 1.0))):
         return -1.0  # the bound of ``never_switches_after``, at the block's start
     reach = r[0, :-1] >= 0.0 if m == 1 else (r[:, :-1] >= 0.0).any(axis=0)  # the stretches not cleared
     for q in reach.nonzero()[0].tolist():
         lo = q * COARSE
-        both = wf @ table[:, lo : lo + COARSE + 1]
-        best = scan_window(flow, geq, c, (start, h, lo), (geq[:, None] + both[:m]).tolist(), both[m:].tolist())
+        best = scan_window(flow, geq, c, (start, h, lo), g0, (wf @ table[:, lo : lo + COARSE + 1]).tolist())
         if best is not None:
             return best
     return None
 
 
 def scan_window(
-    flow: Flow, geq: np.ndarray, c: np.ndarray, grid: tuple[float, float, int], g: list, dg: list
+    flow: Flow, geq: np.ndarray, c: np.ndarray, grid: tuple[float, float, int], g0: list[float], rows: list
 ) -> float | None:
-    """``_scan`` of the grid points τ = start + h·(lo + j) of a block, given (start, h, lo) and the switching
-    functions and their derivatives there as lists of rows: the same intervals flagged, in the same order."""
+    """``_scan`` of the grid points τ = start + h·(lo + j) of a block, given (start, h, lo), g0 as floats and
+    the rows of ``grid_switching``'s product there as lists (the switching functions less g0, then their
+    derivatives): the same values, the same intervals flagged, in the same order."""
     start, h, lo = grid
+    m = len(g0)
     best = None
-    for row, (gr, dr) in enumerate(zip(g, dg)):
+    for row in range(m):
+        base, gr, dr = g0[row], rows[row], rows[m + row]
         fun = None
+        right = base + gr[0]
         for j in range(len(gr) - 1):
-            if not gr[j] < 0.0:
+            left, right = right, base + gr[j + 1]
+            if not left < 0.0:
                 continue
-            crossing = not gr[j + 1] < 0.0
+            crossing = not right < 0.0
             if not (crossing or (dr[j] > 0.0 and dr[j + 1] < 0.0)):
                 continue
             ta = start + h * (lo + j)
