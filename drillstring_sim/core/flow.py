@@ -55,8 +55,8 @@ class Flow:
 
     def sampling(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What ``states`` and ``top_angle_increment`` are made of, with each conjugate pair of λ taken once
-        (twice the real part): the indices ``keep`` of the λ kept and B such that, with e = e^{λτ} ∘ c over
-        those, Re(e @ B) = (ξ − ξeq, ∫₀^τ (Ωt − Ωt,eq) ds + Re(c·V[Ωt]/λ))."""
+        (twice the real part): λ over the indices ``keep`` and B such that, with e = e^{λτ} ∘ c over those as
+        float pairs, e @ B = (ξ − ξeq, ∫₀^τ (Ωt − Ωt,eq) ds + Re(c·V[Ωt]/λ))."""
         if "sampling" not in self._cache:
             lam, V = self.lam, self.V
             keep = np.flatnonzero(lam.imag >= 0.0)
@@ -64,7 +64,8 @@ class Flow:
                 raise ValueError("complex eigenvalues not in conjugate pairs")
             weight = np.where(lam.imag[keep] > 0.0, 2.0, 1.0)[:, None]
             basis = np.concatenate([V.T[keep], (V[self.wt_row, keep] / lam[keep])[:, None]], axis=1) * weight
-            self._cache["sampling"] = (lam[keep], basis, keep)
+            basis = np.stack([basis.real, -basis.imag], axis=1).reshape(2 * keep.size, -1)  # Re(z·b), z as pairs
+            self._cache["sampling"] = (lam[keep].astype(complex), basis, keep)
         return self._cache["sampling"]
 
     def anchor(self, xi0: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -293,19 +294,24 @@ def _refine(g, dg, ta: float, tb: float, crossing: bool) -> float | None:
         if g(peak) < 0.0:
             return None
         tb = peak
-    if g(tb) <= 0.0:
+    gb = g(tb)
+    if gb <= 0.0:
         return tb
-    if g(ta) >= 0.0:
+    ga = g(ta)
+    if ga >= 0.0:
         return ta
-    return brentq(g, ta, tb, 1e-13, 4 * _EPS)
+    return brentq(g, ta, tb, 1e-13, 4 * _EPS, ends=(ga, gb))
 
 
-def brentq(f, xa: float, xb: float, xtol: float, rtol: float, maxiter: int = 100) -> float:
+def brentq(
+    f, xa: float, xb: float, xtol: float, rtol: float, maxiter: int = 100, ends: tuple[float, float] | None = None
+) -> float:
     """A root of f in [xa, xb] (f(xa), f(xb) of opposite signs) by Brent's method: the iterates of
-    scipy.optimize.brentq (scipy/optimize/Zeros/brentq.c), so the same function gives the same root."""
+    scipy.optimize.brentq (scipy/optimize/Zeros/brentq.c), so the same function gives the same root.
+    ``ends``: f(xa), f(xb) when the caller has them already."""
     xpre, xcur = xa, xb
     xblk = fblk = spre = scur = 0.0
-    fpre, fcur = f(xpre), f(xcur)
+    fpre, fcur = (f(xpre), f(xcur)) if ends is None else ends
     if fpre == 0.0:
         return xpre
     if fcur == 0.0:

@@ -285,16 +285,19 @@ class HybridSimulator:
         for f, flow in enumerate(flows.values()):
             mine = [s for s in segments if s.flow is flow]
             n = np.array([s.end - s.start for s in mine], dtype=np.intp)
-            mask = which == f
+            rows = np.flatnonzero(which == f)
             lam, basis, keep = flow.sampling()
-            ck = np.array([s.c[keep] for s in mine])
-            e = np.multiply.outer(taus[mask], lam)
-            st = ((np.exp(e, out=e) * np.repeat(ck, n, axis=0)) @ basis).real
-            xeq = np.repeat(np.array([s.xeq for s in mine]), n, axis=0)
+            ck = np.array([s.c[keep] for s in mine], dtype=complex)
+            e = np.exp(taus[rows, None] * lam)
+            e *= np.repeat(ck, n, axis=0)
+            st = e.view(np.float64) @ basis
+            xeq = mine[0].xeq  # one equilibrium a mode while the inputs hold, as they do within a call
+            if any(s.xeq is not xeq for s in mine):
+                xeq = np.repeat(np.array([s.xeq for s in mine]), n, axis=0)
             for i, a in enumerate(mine[0].act.tolist()):
-                cols[a, mask] = xeq[:, i] + st[:, i]
-            base = np.array([s.top_angle for s in mine]) - (ck @ basis[:, -1]).real
-            cols[-1, mask] = np.repeat(base, n) + xeq[:, flow.wt_row] * taus[mask] + st[:, -1]
+                cols[a, rows] = xeq[..., i] + st[:, i]
+            base = np.array([s.top_angle for s in mine]) - ck.view(np.float64) @ basis[:, -1]
+            cols[-1, rows] = np.repeat(base, n) + xeq[..., flow.wt_row] * taus[rows] + st[:, -1]
         sign = np.repeat(np.array([float(s.mode) for s in segments]), counts)  # of the sliding bit's torque
         stuck = sign == float(Mode.STICK)
         full = cols[:-1].T
