@@ -83,11 +83,10 @@ class Flow:
         return xeq[self.wt_row] * taus + ((ex * c) @ self.V[self.wt_row]).real
 
     def end_state(self, tau: float, xeq: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, float]:
-        """ξ at τ and ∫₀^τ Ωt ds: ``states`` and ``top_angle_increment`` at one time (the integral as
-        Re((e^{λτ} − 1)·c·V[Ωt]/λ), the same to rounding)."""
-        ec = np.exp(self.lam * tau) * c
-        state = xeq + (ec @ self.V.T).real
-        return state, float(xeq[self.wt_row] * tau + ((ec - c) @ self._wt_over_lam).real)
+        """ξ at τ and ∫₀^τ Ωt ds: ``states`` and ``top_angle_increment`` at one time."""
+        lt = self.lam * tau
+        state = xeq + ((np.exp(lt) * c) @ self.V.T).real
+        return state, float(xeq[self.wt_row] * tau + ((np.expm1(lt) * c) @ self._wt_over_lam).real)
 
     def switching(self, taus: np.ndarray, geq: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Switching functions and their time derivatives at τ: two (m, N) arrays."""
