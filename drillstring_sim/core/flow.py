@@ -12,7 +12,12 @@ Speed without changing the results beyond rounding:
   algorithm of scipy.optimize.brentq step for step (its C code in Python), which spares the
   simulator the import of scipy.optimize (most of a short run's start-up);
 * once a bound proves that no switching function can reach 0 again (all modes decay and the
-  remaining swing is smaller than the distance of the equilibrium from 0), the scan stops.
+  remaining swing is smaller than the distance of the equilibrium from 0), the scan stops;
+* within a block, stretches of COARSE grid intervals where a bound on g (its values at the stretch's
+  ends and a bound on |g'|) proves g < 0 are not evaluated point by point: only the others are, with
+  the same table and the same flags, so the same grid intervals are refined and the same roots found;
+* the states at the sample times are made in one numpy pass per mode (``sampling``), each conjugate
+  pair of eigenvalues once.
 """
 
 from __future__ import annotations
