@@ -176,5 +176,23 @@ def indicator_lines(s: Summary) -> list[str]:
         )
         if ind.episodes:
             out.append(f"  surface indicators: {plural(len(ind.episodes), 'episode')} (indicator_events.csv)")
+        out += _depth_lines(ind.depth_ranges)
     out += [f"  surface indicators: {why}" for why in ind.cannot]
+    return out
+
+
+def _depth_lines(ranges, most: int = 4) -> list[str]:
+    """The string's parameters used over each depth range (the first ``most``; the rest in summary.json)."""
+    out = []
+    for r in ranges[:most]:
+        where = "no bit depth" if math.isnan(r.from_m) else f"bit at {r.from_m:.0f}-{r.to_m:.0f} m"
+        out.append(
+            f"  string, {where}: k {r.stiffness:.4g} N·m/rad, Jb {r.bha_inertia:.4g} kg·m², first mode "
+            f"{r.period_s:.3g} s, τ {r.travel_time_s:.3g} s, Z {r.impedance:.4g} N·m·s/rad "
+            f"({plural(r.windows, 'window')})"
+        )
+    if len(ranges) > most:
+        out.append(
+            f"  string: {len(ranges) - most} more depth ranges in summary.json (surface_indicators.depth_ranges)"
+        )
     return out
