@@ -10,6 +10,8 @@ from pathlib import Path
 from drillstring_observer.cli.common import add_detector_args, add_observer_args, analysis_config, run_cli
 from drillstring_observer.io.logs import load_map
 from drillstring_observer.io.outputs import (
+    DECIMATED,
+    RESULTS_MODES,
     credibility_warning,
     estimation_line,
     headline,
@@ -18,7 +20,7 @@ from drillstring_observer.io.outputs import (
     rig_line,
     staged_output,
 )
-from drillstring_observer.io.pipeline import LogAnalysis, analyze_log
+from drillstring_observer.io.pipeline import LogAnalysis, PerSample, analyze_log
 from drillstring_observer.io.units import UNIT_SYSTEMS, OutputUnits
 from drillstring_sim.cli.parser import tool_parser
 from drillstring_sim.io.config import load_params
@@ -42,6 +44,16 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--output", required=True, help="directory for the results")
     ap.add_argument("--map", default=None, help="field map YAML: where each signal is in the log")
     ap.add_argument("--csv", action="store_true", help="also write estimates.csv (every sample)")
+    ap.add_argument(
+        "--results-mcap",
+        choices=RESULTS_MODES,
+        default=DECIMATED,
+        help="results.mcap, for Foxglove: decimated, the estimates at 10 Hz (every event and indicator); full, "
+        "every sample (an hour of 100 Hz log: 720 000 messages); none, no file (default: decimated)",
+    )
+    ap.add_argument(
+        "--no-parquet", action="store_true", help="skip estimates.parquet (every sample's estimate, columnar, SI)"
+    )
     ap.add_argument("--no-figure", action="store_true", help="skip report.png")
     ap.add_argument("--force", action="store_true", help="replace an earlier result in the output directory, whole")
     ap.add_argument("--quiet", action="store_true", help="no console report (the files are written all the same)")
@@ -79,8 +91,9 @@ def _main(argv) -> int:
     inputs = tuple(Path(p) for p in (*args.log, args.map, args.params) if p)
     with staged_output(args.output, args.force, keep=inputs) as tmp:  # moved into place only when complete
         progress = None if args.quiet else _progress
+        want = PerSample(args.results_mcap, not args.no_parquet)
         done = analyze_log(
-            log, tmp, params, analysis_config(args), fmap, args.csv, not args.no_figure, progress, units=units
+            log, tmp, params, analysis_config(args), fmap, args.csv, not args.no_figure, progress, units, want=want
         )
     res = done.result
     for w in done.stats.warnings:  # even with --quiet: a unit the analysis assumed is worth a line
@@ -111,6 +124,7 @@ def _report(args, done: LogAnalysis, units: OutputUnits, t0: float) -> None:
         f"  results in {Path(args.output)}/ (summary.json, events.csv, "
         f"stick_phases.csv{', indicators.csv' if res.indicators is not None else ''}"
         f"{', results.mcap' if done.results_mcap_messages else ''}"
+        f"{', estimates.parquet' if (Path(args.output) / 'estimates.parquet').exists() else ''}"
         f"{', estimates.csv' if args.csv else ''}"
         f"{', report.png' if not args.no_figure else ''}) in {time.perf_counter() - t0:.2f} s"
     )

@@ -19,7 +19,11 @@ from drillstring_observer.core.smoothing import Estimator
 from drillstring_observer.io.logs import ChunkRead, ReadStats, with_chunks
 from drillstring_observer.io.logs.plausibility import small_torque
 from drillstring_observer.io.outputs import (
+    DECIMATED_NS,
+    FULL,
+    NONE,
     EstimatesCsv,
+    EstimatesParquet,
     Plot,
     ResultsMcap,
     draw_report,
@@ -31,14 +35,28 @@ from drillstring_observer.io.outputs import (
 from drillstring_observer.io.units import SI, OutputUnits
 
 
+@dataclass(frozen=True)
+class PerSample:
+    """The per-sample outputs asked for beside the CSVs and the figure: results.mcap's mode
+    (``FULL``, ``DECIMATED``, ``NONE``: ``results_mcap.RESULTS_MODES``) and estimates.parquet."""
+
+    results_mcap: str = FULL
+    parquet: bool = False
+
+
 class _Outputs:
     """The per-sample outputs of one pass, opened with its first chunk."""
 
-    def __init__(self, out: Path, an: Analyzer, csv: bool, figure: bool, total: int, units: OutputUnits, tap) -> None:
+    def __init__(
+        self, out: Path, an: Analyzer, csv: bool, figure: bool, total: int, units: OutputUnits, tap, want: PerSample
+    ) -> None:
         self.tap = tap
         wanted = an.estimated or an.tally.indicators is not None  # the estimates, or the surface indicators
-        self.mc = ResultsMcap(out / "results.mcap", an.names) if wanted else None
+        every = 0 if want.results_mcap == FULL else DECIMATED_NS
+        mcap = wanted and want.results_mcap != NONE
+        self.mc = ResultsMcap(out / "results.mcap", an.names, every) if mcap else None
         self.est = EstimatesCsv(out / "estimates.csv", units) if csv else None
+        self.pq = EstimatesParquet(out / "estimates.parquet") if want.parquet and an.estimated else None
         self.plot = Plot(total) if figure else None
 
     def add(self, part, an: Analyzer) -> None:
@@ -46,20 +64,23 @@ class _Outputs:
             self.mc.add(part, an.detector.events)
         if self.est is not None:
             self.est.add(part, an.names)
+        if self.pq is not None:
+            self.pq.add(part, an.names)
         if self.plot is not None:
             self.plot.add(part, an.names)
         if self.tap is not None:
             self.tap(part, an.names)
 
     def abort(self) -> None:
-        for w in (self.mc, self.est):
+        for w in (self.mc, self.est, self.pq):
             if w is not None:
                 w.abort()
 
     def close(self, res: AnalysisResult) -> int:
         n_results = self.mc.close(res.detection.events, res.indicators) if self.mc is not None else 0
-        if self.est is not None:
-            self.est.close()
+        for w in (self.est, self.pq):
+            if w is not None:
+                w.close()
         return n_results
 
 
@@ -73,6 +94,7 @@ def _consume(
     units: OutputUnits = SI,
     cred: LogCredibility | None = None,
     tap=None,
+    want: PerSample = PerSample(),
 ):
     """Feed the chunks through the analyzer, the credibility judge and the writers; (outputs, log start [s])."""
     outputs, t_start = None, None
@@ -95,7 +117,7 @@ def _consume(
             t0 = time.perf_counter()
             if outputs is None:
                 t_start = float(sig.t[0]) if sig.t_ns.size else 0.0
-                outputs = _Outputs(out, an, csv, figure, chunks.base_messages or sig.t_ns.size, units, tap)
+                outputs = _Outputs(out, an, csv, figure, chunks.base_messages or sig.t_ns.size, units, tap, want)
             if part.signals.t_ns.size:  # a smoother holds a chunk's newest samples back
                 outputs.add(part, an)
             timing["write"] += time.perf_counter() - t0
@@ -169,10 +191,12 @@ def run_analysis(
     chunk: int | None = None,
     units: OutputUnits = SI,
     tap=None,
+    want: PerSample = PerSample(),
 ):
     """The log through the analysis, every output written in ``out`` (CSVs and the figure in
     ``units``) but summary.json (``analyze_log`` adds the source's counts to it); ``tap(part,
-    state names)``, when given, sees every part as the writers do (the demo's interval figures)."""
+    state names)``, when given, sees every part as the writers do (the demo's interval figures);
+    ``want``: results.mcap's mode and estimates.parquet."""
 
     if fmap is not None:  # what the map says of its channels: a recorder's interval averages
         ind = replace(
@@ -186,7 +210,7 @@ def run_analysis(
         an = Analyzer(params, cfg)
         timing = {"read": 0.0, "write": 0.0}
         cred = LogCredibility(an)
-        outputs, t_start = _consume(chunks, an, out, csv, figure, timing, units, cred, tap)
+        outputs, t_start = _consume(chunks, an, out, csv, figure, timing, units, cred, tap, want)
         res = an.finish()
         res.summary.credibility = _verdict(cred, an)
         t0 = time.perf_counter()
@@ -219,14 +243,24 @@ def run_analysis(
 
 
 def analyze_log(
-    log, out: Path, params, cfg, fmap, csv: bool, figure: bool, progress=None, units: OutputUnits = SI, tap=None
+    log,
+    out: Path,
+    params,
+    cfg,
+    fmap,
+    csv: bool,
+    figure: bool,
+    progress=None,
+    units: OutputUnits = SI,
+    tap=None,
+    want: PerSample = PerSample(),
 ) -> LogAnalysis:
     """``drillstring_analyze``'s whole job on one log: ``run_analysis``, then summary.json with
     the source's counts and the total time; ``log`` is named in the summary as given. The one
     path every tool that analyses a log takes (the fleet and the demo too)."""
     t0 = time.perf_counter()
     log = Path(log) if isinstance(log, str) else log
-    done = run_analysis(log, out, params, cfg, fmap, csv, figure, progress, units=units, tap=tap)
+    done = run_analysis(log, out, params, cfg, fmap, csv, figure, progress, units=units, tap=tap, want=want)
     stats, summary = done.stats, done.result.summary
     summary.source = SourceSummary(
         log=_log_name(log),

@@ -56,7 +56,15 @@ def test_force_replaces_the_whole_output(tmp_path):
     old = json.loads((out / "summary.json").read_text())
     r = analyze("--output", str(out), "--force", "--no-figure", "--design", "poles")
     assert r.returncode == 0, r.stderr
-    names = ["events.csv", "indicator_events.csv", "indicators.csv", "results.mcap", "stick_phases.csv", "summary.json"]
+    names = [
+        "estimates.parquet",
+        "events.csv",
+        "indicator_events.csv",
+        "indicators.csv",
+        "results.mcap",
+        "stick_phases.csv",
+        "summary.json",
+    ]
     assert sorted(x.name for x in out.iterdir()) == names
     new = json.loads((out / "summary.json").read_text())
     assert old["observer"]["design"] == "kalman" and new["observer"]["design"].startswith("poles")

@@ -13,6 +13,7 @@ from drillstring_observer.io.outputs.console import (
     rig_line,
 )
 from drillstring_observer.io.outputs.estimates_csv import EstimatesCsv
+from drillstring_observer.io.outputs.estimates_parquet import EstimatesParquet
 from drillstring_observer.io.outputs.event_messages import event_message, event_values
 from drillstring_observer.io.outputs.events_csv import write_events_csv, write_phases_csv
 from drillstring_observer.io.outputs.figure import draw_report
@@ -21,11 +22,24 @@ from drillstring_observer.io.outputs.folder import ensure_folder, prepare_output
 from drillstring_observer.io.outputs.indicators_csv import write_indicators_csv
 from drillstring_observer.io.outputs.plot_data import Plot
 from drillstring_observer.io.outputs.report import write_estimates_csv, write_report_png, write_results_mcap
-from drillstring_observer.io.outputs.results_mcap import ResultsMcap
+from drillstring_observer.io.outputs.results_mcap import (
+    DECIMATED,
+    DECIMATED_NS,
+    FULL,
+    NONE,
+    RESULTS_MODES,
+    ResultsMcap,
+)
 from drillstring_observer.io.outputs.summary_json import rounded, summary_dict, write_summary
 
 __all__ = [
+    "DECIMATED",
+    "DECIMATED_NS",
+    "FULL",
+    "NONE",
+    "RESULTS_MODES",
     "EstimatesCsv",
+    "EstimatesParquet",
     "Plot",
     "ResultsMcap",
     "cannot_write",

@@ -26,6 +26,7 @@ RESULT_FILES = frozenset(
         "events.csv",
         "stick_phases.csv",
         "estimates.csv",
+        "estimates.parquet",
         "report.png",
         "results.mcap",
         "indicators.csv",

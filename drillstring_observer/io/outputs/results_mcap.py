@@ -15,15 +15,22 @@ RESULTS_CHUNK = 1 << 20  # uncompressed bytes per MCAP chunk (the mcap library's
 # zstd level of its chunks: level 1 compresses these chunks (repeating JointState records) to
 # the same size as the library's default level 3 in about 0.6x the time (bench/io_speed.py)
 RESULTS_LEVEL = 1
+# results.mcap's modes (``drillstring_analyze --results-mcap``): every sample, the first sample of each
+# DECIMATED_NS (10 Hz: 39 points a stick-slip period of Table 1's rig, what a Foxglove plot needs; the
+# estimates of every sample are in estimates.parquet), or no file
+FULL, DECIMATED, NONE = "full", "decimated", "none"
+RESULTS_MODES = (FULL, DECIMATED, NONE)
+DECIMATED_NS = 100_000_000
 
 
 class ResultsMcap:
     """results.mcap: the live observer's topics (estimate/bit, estimate/state, stick_slip)
     for the whole log, stamped as the input (profile ros2, to open beside the log in
     Foxglove), written chunk by chunk; an event goes in after the first sample at or
-    past its time."""
+    past its time. ``every_ns`` > 0: the estimates of the first sample in each ``every_ns`` of log
+    time only (the events and the surface indicators all the same)."""
 
-    def __init__(self, path: Path, names: tuple[str, ...]) -> None:
+    def __init__(self, path: Path, names: tuple[str, ...], every_ns: int = 0) -> None:
         from drillstring_sim.io import topics as T
         from drillstring_sim.io.bag_writer import SENSOR_QOS_YAML, message_definition
         from drillstring_sim.io.mcap_blocks import BlockWriter
@@ -50,6 +57,8 @@ class ResultsMcap:
             raise BagError(f"{path}: cannot write: {err.strerror or err}") from None
         self.n = 0
         self.ei = 0  # events written
+        self.every_ns = every_ns
+        self.last_bin: int | None = None  # the decimation bin of the last sample kept
 
     def add(self, part: Part, events: list) -> None:
         from drillstring_observer.io.outputs.event_messages import event_array_cdr
@@ -60,6 +69,8 @@ class ResultsMcap:
             return
         ok = np.all(np.isfinite(part.z), axis=1)
         t_ns, z = part.signals.t_ns[ok], part.z[ok]
+        if self.every_ns and t_ns.size:
+            t_ns, z = self._decimate(t_ns, z)
         if not t_ns.size:
             return
         names = self.names
@@ -85,6 +96,15 @@ class ResultsMcap:
         except OSError as err:
             raise BagError(f"{self.path}: cannot write: {err.strerror or err}") from None
         self.n += 2 * t_ns.size + len(due)
+
+    def _decimate(self, t_ns: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The first sample of each ``every_ns`` bin of log time (bins carried from part to part)."""
+        bins = t_ns // self.every_ns
+        first = np.empty(bins.size, bool)
+        first[0] = self.last_bin is None or bins[0] != self.last_bin
+        first[1:] = bins[1:] != bins[:-1]
+        self.last_bin = int(bins[-1])
+        return t_ns[first], z[first]
 
     def close(self, events: list, indicators: IndicatorRows | None = None) -> int:
         from drillstring_observer.io.outputs.event_messages import event_array_cdr
