@@ -197,7 +197,6 @@ def run_analysis(
     ``units``) but summary.json (``analyze_log`` adds the source's counts to it); ``tap(part,
     state names)``, when given, sees every part as the writers do (the demo's interval figures);
     ``want``: results.mcap's mode and estimates.parquet."""
-
     if fmap is not None:  # what the map says of its channels: a recorder's interval averages
         ind = replace(
             cfg.indicators,
