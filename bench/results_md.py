@@ -89,8 +89,8 @@ def _analyze(res: dict) -> list[str]:
         + f"; process start-up, imports and exit {a['ours_s'] - b.get('total', 0.0):.2f} s. "
         "`read` is reading the bag (indexed MCAP: chunks read, CRC-checked, decompressed and walked; rosbags for "
         "other logs), `decode` our CDR-to-array extraction, `align` putting "
-        "the signals on the surface speed's stamps; `write` is results.mcap (two messages per sample), events.csv "
-        "and stick_phases.csv; "
+        "the signals on the surface speed's stamps; `write` is results.mcap (two messages per sample at 10 Hz, "
+        "every sample with `--results-mcap full`), estimates.parquet (every sample), events.csv and stick_phases.csv; "
         "`figure` is report.png. The log goes through in chunks of 2^17 samples, so these phases interleave.\n",
     ]
     return L
