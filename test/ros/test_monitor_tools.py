@@ -30,6 +30,32 @@ def _monitor(args: list[str], domain: int, timeout: float = 300.0) -> subprocess
     )
 
 
+def _monitors(runs: dict[str, list[str]], domain: int, timeout: float = 300.0) -> dict:
+    """{name: the finished ``drillstring_monitor`` run} of several runs at once: each only reads the graph or
+    sets one parameter, and the graph they look at runs (and takes CPU) for as long as the longest, not the sum."""
+    procs = {
+        name: subprocess.Popen(
+            [*tool("drillstring_monitor"), *args],
+            env=_env(domain),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for name, args in runs.items()
+    }
+    done = {}
+    try:
+        for name, p in procs.items():
+            out, err = p.communicate(timeout=timeout)
+            done[name] = subprocess.CompletedProcess(p.args, p.returncode, out, err)
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    return done
+
+
 @pytest.fixture
 def running(ctx, domain, tmp_path):
     """``drillstring_monitor run`` (simulator + observer) as a process, once its estimates flow; a
@@ -77,7 +103,17 @@ def running(ctx, domain, tmp_path):
 
 def test_status_set_and_a_quiet_sigint(running, domain):
     proc, err = running
-    st = _monitor(["status", "--window", "4", "--discovery", "120"], domain)  # it starts once the first topic is seen
+    runs = _monitors(
+        {
+            "status": ["status", "--window", "4", "--discovery", "120"],  # it starts once the first topic is seen
+            "set": ["set", "drillstring_simulator", "motor_voltage", "250", "--timeout", "120"],
+            "refused": ["set", "drillstring_observer", "mild_ssi", "-3", "--timeout", "120"],
+            # waits the whole timeout (the node never comes), and must have discovered the others by then
+            "missing": ["set", "no_such_node", "x", "1", "--timeout", "20"],
+        },
+        domain,
+    )
+    st = runs["status"]
     print(st.stdout)
     assert st.returncode == 0, st.stderr
     lines = st.stdout.splitlines()
@@ -94,18 +130,17 @@ def test_status_set_and_a_quiet_sigint(running, domain):
     assert any("drillstring_observer: observer:" in ln and "input_rate_hz" in ln for ln in lines), st.stdout
 
     # an integer for a double parameter, read back from the node
-    s = _monitor(["set", "drillstring_simulator", "motor_voltage", "250", "--timeout", "120"], domain)
+    s = runs["set"]
     assert s.returncode == 0, s.stderr
     assert s.stdout.strip().endswith("-> 250.0") and "motor_voltage" in s.stdout, s.stdout
 
-    refused = _monitor(["set", "drillstring_observer", "mild_ssi", "-3", "--timeout", "120"], domain)
+    refused = runs["refused"]
     assert refused.returncode == 2 and "Traceback" not in refused.stderr
     assert (
         len(refused.stderr.strip().splitlines()) == 1 and "mild_ssi" in refused.stderr and "refused" in refused.stderr
     ), refused.stderr
 
-    # waits the whole timeout (the node never comes), and must have discovered the others by then
-    missing = _monitor(["set", "no_such_node", "x", "1", "--timeout", "20"], domain)
+    missing = runs["missing"]
     assert missing.returncode == 2 and len(missing.stderr.strip().splitlines()) == 1
     assert "/no_such_node not found" in missing.stderr and "/drillstring_observer" in missing.stderr, missing.stderr
 

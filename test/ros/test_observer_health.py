@@ -213,7 +213,7 @@ def test_the_live_node_keeps_a_bounded_number_of_window_statistics(ctx):
     obs.detector.KEPT_STATS = 16
     traj = trajectory("voltage-step", rate=100.0)
     try:
-        for k in range(20000):  # 20 s at 1 kHz: hundreds of blocks
+        for k in range(8000):  # 8 s at 1 kHz (the log's 6 s cycle and more): ~250 blocks, the list cut ~30 times
             i = k % traj.t.size
             speed = float(traj.surface_speed[i])
             obs._process(LiveSample(k * 1_000_000, 125.0, (speed, float(traj.motor_current[i])), 0.0, speed))
