@@ -6,6 +6,13 @@ REQS   := requirements.txt requirements-dev.txt
 STAMP  := $(VENV)/.installed-$(shell cat $(REQS) setup.py | cksum | cut -d' ' -f1)
 OUT    ?= out
 PYTEST_FLAGS ?=
+# `make test` and `make check` run the tests on this many pytest-xdist workers (2: this project's 2-core
+# machines; `TEST_WORKERS=0` runs them in one process). The ROS tests take a free DDS domain each from the
+# per-host lock files (test/ros/ros_helpers.py), so workers never share a graph. worksteal: a worker that is
+# done takes tests from the other's queue (the slowest tests take a minute; a fixed split ended unbalanced).
+# `make test-slow` stays in one process: its soaks measure losses and rates on an otherwise idle machine
+TEST_WORKERS ?= 2
+XDIST := -n $(TEST_WORKERS) --dist worksteal
 # one BLAS thread per process, as the console scripts do (drillstring_sim/cli/entry.py): OpenBLAS's
 # spinning threads double the CPU time of these few-state matrices on a busy 2-core machine
 export OPENBLAS_NUM_THREADS ?= 1
@@ -27,11 +34,11 @@ demo: venv
 
 # everything a submission must pass: lint, format, types, tests
 check: lint format-check typecheck
-	$(BIN)/python -m pytest -q -m "not slow" $(PYTEST_FLAGS) test
+	$(BIN)/python -m pytest -q -m "not slow" $(XDIST) $(PYTEST_FLAGS) test
 
 # the tests, after lint and the format check (cheap, and what a reviewer reads first)
 test: lint format-check
-	$(BIN)/python -m pytest -q -m "not slow" $(PYTEST_FLAGS) test
+	$(BIN)/python -m pytest -q -m "not slow" $(XDIST) $(PYTEST_FLAGS) test
 
 test-slow: venv
 	$(BIN)/python -m pytest -q -m slow $(PYTEST_FLAGS) test

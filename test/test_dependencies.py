@@ -46,7 +46,7 @@ ROSDEP_KEY = {
     "tqdm": "python3-tqdm",
 }
 # imported by the tests, bench and tools only: requirements-dev.txt
-TOOLS = ("pytest", "hypothesis", "mcap-ros2-support", "ruff", "mypy", "colcon-core", "colcon-ros")
+TOOLS = ("pytest", "pytest-xdist", "hypothesis", "mcap-ros2-support", "ruff", "mypy", "colcon-core", "colcon-ros")
 
 
 def norm(name: str) -> str:

@@ -70,7 +70,9 @@ def test_a_long_string_gets_the_wave_estimate_live(ctx, tmp_path):
     from drillstring_observer.core.wave import WaveString
     from drillstring_sim.core.distributed import simulate_string, string_preset
 
-    scn = string_preset("string-3km").replace(duration=60.0, elements=30)
+    # 40 s: the smoothing is fixed from the first periods and 30 s gave no estimate yet; the RMS after 10 s is
+    # 0.041 rad/s here (0.035 over 60 s) against the 0.197 allowed
+    scn = string_preset("string-3km").replace(duration=40.0, elements=30)
     log = simulate_string(scn)
     wave, got = run_node(ctx, geometry_file(tmp_path, scn.geometry), log)
     assert wave is not None and got, "no wave estimate published"
