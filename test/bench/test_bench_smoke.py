@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.ros
+# exclusive: the latency probe needs estimates back from an observer fed at 1 kHz (test/conftest.py)
+pytestmark = [pytest.mark.ros, pytest.mark.exclusive]
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -187,6 +187,7 @@ def test_live_graph_recorded_and_read_back_by_two_readers(ctx, tmp_path):
     )
 
 
+@pytest.mark.exclusive  # every message at 1 kHz, against the wall clock (test/conftest.py)
 def test_no_loss_at_1khz_reliable_and_clean_sigint(ctx, domain, tmp_path):
     topics = ["/drillstring/load/a", "/drillstring/load/b", "/drillstring/load/c"]
     node, pubs, JS = publisher(ctx, topics)

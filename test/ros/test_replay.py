@@ -72,6 +72,7 @@ def bag(tmp_path_factory, request):
     return d
 
 
+@pytest.mark.exclusive  # a 2x replay into one executor loses samples beside a busy worker (test/conftest.py)
 def test_replay_through_live_observer_matches_analyze(ctx, domain, bag):
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import WrenchStamped
