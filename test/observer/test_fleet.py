@@ -56,7 +56,9 @@ def fleet_dir(tmp_path_factory) -> Path:
     cut = root / "rig1" / "wellA" / "cut"
     shutil.copytree(root / "rig1" / "wellA" / "run1", cut)
     mcap = next(cut.glob("*.mcap"))
-    os.truncate(mcap, mcap.stat().st_size // 2)
+    # a quarter: no whole chunk with the channels survives (at a half it depended on the compressed size: the
+    # simulator's last-digit changes moved the cut past a whole chunk and the log became salvageable)
+    os.truncate(mcap, mcap.stat().st_size // 4)
     (root / "rig2" / "wellB" / "notes.mcap").write_text("field notes, not a log\n")
     return root
 
