@@ -212,7 +212,7 @@ def print_demo_results(done, intervals: DemoIntervals, analysis: Path, bag_dir: 
             print(f"  {label} ({a:g}-{b:g} s): {line}")
     print(
         f"bag: {bag_dir}/   report: {analysis / 'report.png'}   "
-        "(summary.json, events.csv, stick_phases.csv, estimates.csv, results.mcap)"
+        "(summary.json, events.csv, stick_phases.csv, estimates.csv, indicators.csv, results.mcap)"
     )
 
 
