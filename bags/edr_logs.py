@@ -119,6 +119,26 @@ class Edr:
     bit_max: np.ndarray | None = None
     average: float = 0.0
 
+    def signals(self):
+        """The log as the analysis reads it (``Signals``: SI, the map's names), every channel it keeps."""
+        from drillstring_observer.core.analysis import Signals
+
+        return Signals(
+            t_ns=np.round(self.t * 1e9).astype(np.int64),
+            surface_speed=self.rpm,
+            surface_torque=self.torque,
+            weight_on_bit=self.wob,
+            bit_depth=self.bit_depth,
+            hole_depth=self.hole_depth,
+            surface_torque_min=self.torque_min,
+            surface_torque_max=self.torque_max,
+            surface_speed_min=self.rpm_min,
+            surface_speed_max=self.rpm_max,
+            bit_speed_measured=self.bit,
+            bit_speed_min=self.bit_min,
+            bit_speed_max=self.bit_max,
+        )
+
 
 def _blocks(v: np.ndarray, n: int) -> np.ndarray:
     m = v.size // n

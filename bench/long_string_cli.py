@@ -25,17 +25,9 @@ sys.path.insert(0, str(ROOT))
 
 from drillstring_sim.core.distributed import simulate_string, string_preset
 from drillstring_sim.core.params import from_geometry
+from drillstring_sim.io.config import geometry_yaml
 
 MAP = "time: {column: Time, unit: s}\nsignals:\n  surface_speed: {column: SURF}\n  surface_torque: {column: TORQUE}\n"
-
-
-def geometry_yaml(g) -> str:
-    keys = ("Rp", "rp", "Lp", "Rc", "rc", "Lc", "Rh", "eta", "Jm", "Cm", "rho", "G")
-    lines = ["geometry:"] + [f"  {k}: {getattr(g, k)!r}" for k in keys]
-    if g.sections:
-        lines.append("  sections:")
-        lines += [f"    - {{R: {s.R!r}, r: {s.r!r}, L: {s.L!r}}}" for s in g.sections]
-    return "\n".join(lines) + "\n"
 
 
 def run_tool(work: Path, params: Path, name: str) -> tuple[np.ndarray, dict]:

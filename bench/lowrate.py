@@ -41,21 +41,6 @@ SETTLE = 30.0  # s: the start from rest is left out
 OSCILLATING = 0.1  # true SSI from which the ±25 % figure is scored
 
 
-def signals(edr: Edr) -> Signals:
-    return Signals(
-        t_ns=np.round(edr.t * 1e9).astype(np.int64),
-        surface_speed=edr.rpm,
-        surface_torque=edr.torque,
-        weight_on_bit=edr.wob,
-        bit_depth=edr.bit_depth,
-        hole_depth=edr.hole_depth,
-        surface_torque_min=edr.torque_min,
-        surface_torque_max=edr.torque_max,
-        surface_speed_min=edr.rpm_min,
-        surface_speed_max=edr.rpm_max,
-    )
-
-
 def truth(rows, t: np.ndarray, bit: np.ndarray, stuck: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per window the true class (CLASSES index) and SSI from the 100 Hz bit speed."""
     cls, ssi = np.full(len(rows), UNCLASSIFIED, np.int8), np.full(len(rows), np.nan)
@@ -75,7 +60,7 @@ def score(edr: Edr, well: Well, t: np.ndarray, bit: np.ndarray, stuck: np.ndarra
     cfg = dataclasses.replace(
         cfg, indicators=dataclasses.replace(cfg.indicators, torque_average_s=edr.average, speed_average_s=edr.average)
     )
-    res = analyze(signals(edr), from_geometry(g), cfg)
+    res = analyze(edr.signals(), from_geometry(g), cfg)
     rows = res.indicators
     assert rows is not None
     tc, ts = truth(rows, t, bit, stuck)

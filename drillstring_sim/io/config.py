@@ -127,6 +127,18 @@ def load_geometry(path: str | os.PathLike | None) -> Geometry | None:
         raise ConfigError(f"{path}: {err}") from None
 
 
+GEOMETRY_KEYS = ("Rp", "rp", "Lp", "Rc", "rc", "Lc", "Rh", "eta", "Jm", "Cm", "rho", "G")
+
+
+def geometry_yaml(g: Geometry) -> str:
+    """A parameters file's ``geometry:`` block for ``g`` (what ``load_geometry`` reads back the same)."""
+    lines = ["geometry:"] + [f"  {k}: {getattr(g, k)!r}" for k in GEOMETRY_KEYS]
+    if g.sections:
+        lines.append("  sections:")
+        lines += [f"    - {{R: {s.R!r}, r: {s.r!r}, L: {s.L!r}}}" for s in g.sections]
+    return "\n".join(lines) + "\n"
+
+
 NOISE_SPEC = (
     Key("surface_speed", number, "rad/s", "white-noise std of the measured surface speed"),
     Key("motor_current", number, "A", "white-noise std of the measured motor current"),

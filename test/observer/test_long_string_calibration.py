@@ -10,11 +10,10 @@ import numpy as np
 from helpers import env, tool
 
 from bags.edr_logs import Well, simulate
+from drillstring_sim.core.distributed import rig_geometry
+from drillstring_sim.io.config import geometry_yaml
 
-GEOMETRY = """\
-geometry: {Rp: 0.0635, rp: 0.0543, Lp: 3000.0, Rc: 0.1143, rc: 0.0286, Lc: 200.0, Rh: 0.155, eta: 0.02,
-           Jm: 500.0, Cm: 10.0}
-"""
+GEOMETRY = geometry_yaml(rig_geometry(3000.0))  # the 3 km bench well's string
 MAP = "time: {column: Time}\nsignals:\n  surface_speed: {column: RPM}\n  surface_torque: {column: TORQUE}\n"
 
 

@@ -93,19 +93,7 @@ def _analyze(edr, w, **ind):
     cfg = AnalysisConfig(geometry=w.geometry)
     indicators = dataclasses.replace(cfg.indicators, torque_average_s=edr.average, speed_average_s=edr.average, **ind)
     cfg = dataclasses.replace(cfg, indicators=indicators)
-    sig = Signals(
-        t_ns=np.round(edr.t * 1e9).astype(np.int64),
-        surface_speed=edr.rpm,
-        surface_torque=edr.torque,
-        weight_on_bit=edr.wob,
-        bit_depth=edr.bit_depth,
-        hole_depth=edr.hole_depth,
-        surface_torque_min=edr.torque_min,
-        surface_torque_max=edr.torque_max,
-        surface_speed_min=edr.rpm_min,
-        surface_speed_max=edr.rpm_max,
-    )
-    return analyze(sig, from_geometry(w.geometry), cfg)
+    return analyze(edr.signals(), from_geometry(w.geometry), cfg)
 
 
 @pytest.mark.parametrize("kind", ["raw-1hz", "mma-3s"])
@@ -137,14 +125,12 @@ def test_partial_logs_say_what_they_cannot_give(well):
     w, log = well
     edr = to_edr(log, "raw-1hz", w.depth)
     # rpm only: no torque spread, no bit SSI, no class: none invented
-    no_torque = dataclasses.replace(edr, torque=np.full(edr.t.size, np.nan))
     sig = Signals(t_ns=np.round(edr.t * 1e9).astype(np.int64), surface_speed=edr.rpm, weight_on_bit=edr.wob)
     res = analyze(sig, from_geometry(w.geometry), AnalysisConfig(geometry=w.geometry))
     ind = res.summary.indicators
     assert ind.bit_ssi_median is None and ind.tsi_median is None and ind.rpm_spread_median is not None
     assert set(res.indicators.cls) == {UNCLASSIFIED}
     assert any("no surface torque" in why for why in ind.cannot) and any("no bit depth" in why for why in ind.cannot)
-    del no_torque
     # no geometry: the spreads, no bit SSI
     sig = Signals(t_ns=np.round(edr.t * 1e9).astype(np.int64), surface_speed=edr.rpm, surface_torque=edr.torque)
     ind = analyze(sig, from_geometry(w.geometry), AnalysisConfig()).summary.indicators
@@ -174,18 +160,7 @@ def test_tripping_and_a_stopped_rig_are_not_counted(well):
 def test_a_downhole_tools_ssi_beside_the_estimate(well):
     w, log = well
     edr = to_edr(log, "mma-3s", w.depth, downhole=True)
-    sig = Signals(
-        t_ns=np.round(edr.t * 1e9).astype(np.int64),
-        surface_speed=edr.rpm,
-        surface_torque=edr.torque,
-        surface_torque_min=edr.torque_min,
-        surface_torque_max=edr.torque_max,
-        weight_on_bit=edr.wob,
-        bit_speed_measured=edr.bit,
-        bit_speed_min=edr.bit_min,
-        bit_speed_max=edr.bit_max,
-    )
-    res = analyze(sig, from_geometry(w.geometry), AnalysisConfig(geometry=w.geometry))
+    res = analyze(edr.signals(), from_geometry(w.geometry), AnalysisConfig(geometry=w.geometry))
     m = res.summary.indicators.measured
     assert m is not None and m["windows"] >= 5 and m["class_agreement"] >= 0.8
     assert np.isfinite(res.indicators.measured_ssi[res.indicators.on_bottom]).all()

@@ -92,6 +92,21 @@ def spin_until(executor, cond, timeout: float) -> bool:
     return cond()
 
 
+def feed_string_log(node, executor, log, every: int = 50) -> None:
+    """A distributed-string log (``StringLog``) into an observer node sample by sample, torque variant (the drive
+    torque K·i as its input, the measured surface speed), the executor spun every ``every`` samples."""
+    import math
+
+    from drillstring_observer.core.live import LiveSample
+
+    speed, torque = log.surface_speed_measured, log.drive_torque_measured
+    for k in range(log.t.size):
+        v = float(speed[k])
+        node._process(LiveSample(int(round(log.t[k] * 1e9)), float(torque[k]), (v,), math.nan, v))
+        if k % every == 0:
+            executor.spin_once(timeout_sec=0.0)
+
+
 def wait_for(cond, timeout: float, step: float = 0.05) -> bool:
     """``cond()`` polled until it holds or ``timeout`` s pass (no executor to spin)."""
     end = time.monotonic() + timeout

@@ -5,11 +5,9 @@ the lumped fields only, they say the lumped one (lag 0)."""
 
 from __future__ import annotations
 
-import math
-
 import pytest
 from rclpy.parameter import Parameter
-from ros_helpers import spin_until
+from ros_helpers import feed_string_log, spin_until
 
 pytestmark = pytest.mark.ros
 
@@ -20,11 +18,11 @@ DIAGNOSTICS = "/diagnostics"
 
 def params_file(tmp_path, scn, geometry: bool) -> str:
     from drillstring_sim.core.params import from_geometry
+    from drillstring_sim.io.config import geometry_yaml
 
     path = tmp_path / ("string.yaml" if geometry else "lumped.yaml")
     if geometry:
-        keys = ("Rp", "rp", "Lp", "Rc", "rc", "Lc", "Rh", "eta", "Jm", "Cm", "rho", "G")
-        path.write_text("geometry:\n" + "".join(f"  {k}: {getattr(scn.geometry, k)!r}\n" for k in keys))
+        path.write_text(geometry_yaml(scn.geometry))
     else:
         path.write_text("".join(f"{k}: {v!r}\n" for k, v in from_geometry(scn.geometry).as_dict().items()))
     return str(path)
@@ -38,7 +36,6 @@ def run_node(ctx, path: str, log) -> dict:
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
-    from drillstring_observer.core.live import LiveSample
     from drillstring_observer.ros.observer_node import ObserverNode
 
     overrides = [Parameter("variant", value="torque"), Parameter("params_file", value=path)]
@@ -64,12 +61,7 @@ def run_node(ctx, path: str, log) -> dict:
     try:
         assert spin_until(ex, lambda: obs.pubs.status.get_subscription_count() >= 1, 20.0)
         assert spin_until(ex, lambda: obs.pubs.diag.get_subscription_count() >= 1, 20.0)
-        speed, torque = log.surface_speed_measured, log.drive_torque_measured
-        for k in range(log.t.size):
-            v = float(speed[k])
-            obs._process(LiveSample(int(round(log.t[k] * 1e9)), float(torque[k]), (v,), math.nan, v))
-            if k % 50 == 0:
-                ex.spin_once(timeout_sec=0.0)
+        feed_string_log(obs, ex, log)
         n_status, n_diag = len(heard["status"]), len(heard["diag"])
         obs._status()
         obs._diagnostics()

@@ -5,12 +5,10 @@ only (or a short string) it publishes nothing there."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
-from ros_helpers import spin_until
+from ros_helpers import feed_string_log, spin_until
 
 pytestmark = pytest.mark.ros
 
@@ -18,9 +16,10 @@ WAVE = "/drillstring/estimate/bit_wave"
 
 
 def geometry_file(tmp_path, g) -> str:
-    keys = ("Rp", "rp", "Lp", "Rc", "rc", "Lc", "Rh", "eta", "Jm", "Cm", "rho", "G")
+    from drillstring_sim.io.config import geometry_yaml
+
     path = tmp_path / "string.yaml"
-    path.write_text("geometry:\n" + "".join(f"  {k}: {getattr(g, k)!r}\n" for k in keys))
+    path.write_text(geometry_yaml(g))
     return str(path)
 
 
@@ -29,7 +28,6 @@ def run_node(ctx, params_file: str, log):
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
-    from drillstring_observer.core.live import LiveSample
     from drillstring_observer.ros.observer_health import observer_status
     from drillstring_observer.ros.observer_node import ObserverNode
 
@@ -48,12 +46,7 @@ def run_node(ctx, params_file: str, log):
         ex.add_node(n)
     try:
         assert spin_until(ex, lambda: obs.pubs.wave.get_subscription_count() >= 1, 20.0)
-        speed, torque = log.surface_speed_measured, log.drive_torque_measured
-        for k in range(log.t.size):
-            t_ns = int(round(log.t[k] * 1e9))
-            obs._process(LiveSample(t_ns, float(torque[k]), (float(speed[k]),), math.nan, float(speed[k])))
-            if k % 50 == 0:
-                ex.spin_once(timeout_sec=0.0)
+        feed_string_log(obs, ex, log)
         done = obs.wave.published if obs.wave is not None else 0
         spin_until(ex, lambda: len(got) >= done, 20.0)
         health = {kv.key: kv.value for kv in observer_status(obs, obs.health, "observer").values}

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from drillstring_observer.core.analysis.signals import Signals
+from drillstring_observer.core.lowrate import RECORDER_SIGNALS
 from drillstring_sim.errors import BagError
 
 SIGNAL_FIELDS = (
@@ -27,15 +28,7 @@ SIGNAL_FIELDS = (
     "torque_on_bit_true",
     "weight_on_bit",
     "torque_on_bit",
-    "surface_torque_min",
-    "surface_torque_max",
-    "surface_speed_min",
-    "surface_speed_max",
-    "bit_depth",
-    "hole_depth",
-    "bit_speed_min",
-    "bit_speed_max",
-    "bit_speed_pp",
+    *RECORDER_SIGNALS,
 )
 FIELD_OF = {
     "surface_speed": "surface_speed",
@@ -47,15 +40,7 @@ FIELD_OF = {
     "torque_on_bit_true": "torque_on_bit_true",
     "weight_on_bit": "weight_on_bit",
     "torque_on_bit": "torque_on_bit",
-    "surface_torque_min": "surface_torque_min",
-    "surface_torque_max": "surface_torque_max",
-    "surface_speed_min": "surface_speed_min",
-    "surface_speed_max": "surface_speed_max",
-    "bit_depth": "bit_depth",
-    "hole_depth": "hole_depth",
-    "bit_speed_min": "bit_speed_min",
-    "bit_speed_max": "bit_speed_max",
-    "bit_speed_pp": "bit_speed_pp",
+    **{name: name for name in RECORDER_SIGNALS},
 }  # signal name -> Signals field
 BACKLOG = 4  # chunks of base samples held while waiting for a lagging signal, at most
 

@@ -6,12 +6,20 @@ from drillstring_observer.core.lowrate.config import OPERATOR_WINDOW, IndicatorC
 from drillstring_observer.core.lowrate.stream import IndicatorStream, window_length
 from drillstring_observer.core.lowrate.string_depth import StringAt, bha_length, string_at
 from drillstring_observer.core.lowrate.summary import DepthRange, Episode, IndicatorSummary, summarize
-from drillstring_observer.core.lowrate.windows import CLASSES, COLUMNS, UNCLASSIFIED, IndicatorRows, window_rows
+from drillstring_observer.core.lowrate.windows import (
+    CLASSES,
+    COLUMNS,
+    RECORDER_SIGNALS,
+    UNCLASSIFIED,
+    IndicatorRows,
+    window_rows,
+)
 
 __all__ = [
     "CLASSES",
     "COLUMNS",
     "OPERATOR_WINDOW",
+    "RECORDER_SIGNALS",
     "UNCLASSIFIED",
     "DepthRange",
     "Episode",

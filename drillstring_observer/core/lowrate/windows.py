@@ -34,21 +34,20 @@ UNCLASSIFIED, NONE, MILD, SEVERE = -1, 0, 1, 2
 ON_BOTTOM_GAP = 1.0  # m: the bit this close to the hole's depth is on bottom (a log with depths and no WOB)
 TRIP = 1.0  # m: a bit that rises more than this within a window is tripping, not drilling
 
-# the columns the indicators take from a log's signals (``Signals`` field names)
-COLUMNS = (
-    "surface_speed",
-    "surface_torque",
+# a rig recorder's channels (issue 25): one name as a map's signal and as a ``Signals`` field
+RECORDER_SIGNALS = (
     "surface_torque_min",
     "surface_torque_max",
     "surface_speed_min",
     "surface_speed_max",
     "bit_depth",
     "hole_depth",
-    "bit_speed_measured",
     "bit_speed_min",
     "bit_speed_max",
     "bit_speed_pp",
 )
+# the columns the indicators take from a log's signals (``Signals`` field names)
+COLUMNS = ("surface_speed", "surface_torque", "bit_speed_measured", *RECORDER_SIGNALS)
 
 
 @dataclass

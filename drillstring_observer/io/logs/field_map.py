@@ -13,7 +13,8 @@ import math
 import re
 from dataclasses import dataclass
 
-from drillstring_observer.io.units import conversion
+from drillstring_observer.core.lowrate import RECORDER_SIGNALS
+from drillstring_observer.io.units import QUANTITY, SI_UNIT, conversion
 from drillstring_sim.errors import ConfigError
 from drillstring_sim.io import topics as T
 from drillstring_sim.io.config import check_keys, load_yaml
@@ -26,15 +27,7 @@ SIGNALS = (
     "bit_speed",
     "weight_on_bit",
     "torque_on_bit",
-    "surface_torque_min",
-    "surface_torque_max",
-    "surface_speed_min",
-    "surface_speed_max",
-    "bit_depth",
-    "hole_depth",
-    "bit_speed_min",
-    "bit_speed_max",
-    "bit_speed_pp",
+    *RECORDER_SIGNALS,
 )
 SIGNAL_KEYS = ("topic", "field", "column", "unit", "scale", "offset", "null", "average")
 TIME_KEYS = ("column", "date", "unit")
@@ -126,15 +119,7 @@ def default_map() -> FieldMap:
         "torque_on_bit": "N.m",
         "bit_speed_true": "rad/s",
         "torque_on_bit_true": "N.m",
-        "surface_speed_min": "rad/s",
-        "surface_speed_max": "rad/s",
-        "surface_torque_min": "N.m",
-        "surface_torque_max": "N.m",
-        "bit_depth": "m",
-        "hole_depth": "m",
-        "bit_speed_min": "rad/s",
-        "bit_speed_max": "rad/s",
-        "bit_speed_pp": "rad/s",
+        **{name: SI_UNIT[QUANTITY[name]] for name in RECORDER_SIGNALS},
     }
     where = {
         "surface_speed": (T.SURFACE_JOINT_STATES, "velocity[0]"),

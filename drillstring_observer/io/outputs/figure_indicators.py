@@ -14,10 +14,10 @@ CLASS_COLORS = {"none": "tab:green", "mild": "tab:orange", "severe": "tab:red"}
 HOUR = 3600.0
 
 
-def _steps(ax, tx, rows, sel, y, **style) -> None:
-    """``y`` per window as horizontal steps over the windows ``sel``."""
+def _steps(ax, tx, rows, sel, y, top: float, **style) -> None:
+    """``y`` per window as horizontal steps over the windows ``sel``, at most ``top`` (the axis' scale)."""
     x0, x1 = tx.x(rows.start_ns[sel] * 1e-9), tx.x(rows.end_ns[sel] * 1e-9)
-    ax.hlines(y[sel], x0, x1, **style)
+    ax.hlines(np.minimum(y, top)[sel], x0, x1, **style)
 
 
 def indicator_top(res: AnalysisResult, least: float = 1.4) -> float:
@@ -50,44 +50,20 @@ def _draw(ax, tx, res: AnalysisResult, sel: np.ndarray, top: float) -> None:
     first, last = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1) - 1
     for a, b in zip(tx.x(rows.start_ns[first] * 1e-9), tx.x(rows.end_ns[last] * 1e-9), strict=True):
         ax.axvspan(a, b, ymin=0.05, ymax=1.0, color="tab:blue", alpha=0.05, lw=0)
+
+    def steps(which, y, **style) -> None:
+        _steps(ax, tx, rows, which, y, top, **style)
+
     for k, name in enumerate(CLASSES):
         m = sel & (rows.cls == k)
         if m.any():
-            _steps(
-                ax,
-                tx,
-                rows,
-                m,
-                np.minimum(rows.bit_ssi, top),
-                colors=CLASS_COLORS[name],
-                lw=2.0,
-                label=f"bit SSI from the surface torque: {name}",
-            )
+            steps(m, rows.bit_ssi, colors=CLASS_COLORS[name], lw=2.0, label=f"bit SSI from the surface torque: {name}")
     rest = sel & (rows.cls == UNCLASSIFIED) & np.isfinite(rows.bit_ssi)
     if rest.any():
-        _steps(ax, tx, rows, rest, np.minimum(rows.bit_ssi, top), colors="0.6", lw=1.0, label="bit SSI (not counted)")
-    _steps(
-        ax,
-        tx,
-        rows,
-        sel,
-        np.minimum(rows.tsi, top),
-        colors="k",
-        lw=0.8,
-        linestyles="dotted",
-        label="torque spread (Tmax − Tmin)/Tavg",
-    )
+        steps(rest, rows.bit_ssi, colors="0.6", lw=1.0, label="bit SSI (not counted)")
+    steps(sel, rows.tsi, colors="k", lw=0.8, linestyles="dotted", label="torque spread (Tmax − Tmin)/Tavg")
     if np.isfinite(rows.measured_ssi[sel]).any():
-        _steps(
-            ax,
-            tx,
-            rows,
-            sel,
-            np.minimum(rows.measured_ssi, top),
-            colors="tab:purple",
-            lw=1.0,
-            label="SSI measured downhole",
-        )
+        steps(sel, rows.measured_ssi, colors="tab:purple", lw=1.0, label="SSI measured downhole")
     if np.isfinite(rows.depth_m[sel]).any():
         ax2 = ax.twinx()
         mid = 0.5 * (rows.start_ns[sel] + rows.end_ns[sel]) * 1e-9
