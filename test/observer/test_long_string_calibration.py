@@ -1,6 +1,6 @@
 """drillstring_calibrate on a long string (issue 23): the law fitted from the wave relation's estimates and checked
-on the distributed string of the params file's geometry, not on the two-inertia model (whose period on this log
-was 439 % off)."""
+on the distributed string of the params file's geometry, not on the two-inertia model (whose check of the first
+200 s of this well was 439 % off on the period, docs/calibration.md)."""
 
 from __future__ import annotations
 
