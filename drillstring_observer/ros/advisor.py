@@ -33,9 +33,15 @@ from drillstring_observer.core.advice import (
 )
 from drillstring_sim.core.params import DrillStringParams
 
+# the worker's command: the lowest CPU priority (nice 19) before anything is imported, then ``_serve``
+WORKER = (
+    "import os\ntry:\n    os.nice(19)\nexcept OSError:\n    pass\n"
+    "from drillstring_observer.ros.advisor import _serve\n_serve()\n"
+)
+
 
 def _serve(stdin=None, stdout=None) -> None:
-    """The worker process (``python -m drillstring_observer.ros.advisor``): pickled tasks
+    """The worker process (``WORKER``, or ``python -m drillstring_observer.ros.advisor``): pickled tasks
     (gen, i, boundary_row's arguments) in on stdin, pickled (gen, i, row or error line) out on
     stdout, until EOF."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the advisor ends it (or its stdin closes); a Ctrl-C is the node's
@@ -117,10 +123,13 @@ class Advisor:
 
     def _start_worker(self) -> None:
         """A fresh interpreter running ``_serve`` (no fork of a process with DDS threads, and none
-        of the parent's main module run again), on the parent's import path."""
+        of the parent's main module run again), on the parent's import path; it lowers its own CPU
+        priority to nice 19 before it imports anything (``WORKER``): the advice is computed ahead and can wait, the
+        estimates cannot (on two cores at 1 kHz its simulations took the CPU the live chain needed,
+        ``bench/live_chain.py``)."""
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p and os.path.isdir(p))}
         self._worker = subprocess.Popen(
-            [sys.executable, "-m", "drillstring_observer.ros.advisor"],
+            [sys.executable, "-c", WORKER],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             env=env,

@@ -105,6 +105,10 @@ class ObserverNode(Node):
         )
         self.get_logger().info(f"observer {self.design.label} ({self.variant}) ready")
 
+    def hot_subscriptions(self) -> tuple:
+        """The inputs, taken by the process's lean loop (``drillstring_sim/ros/hot_loop.py``)."""
+        return self.subs
+
     # ------------------------------------------------------------------ what the health report reads
     @property
     def variant(self) -> str:

@@ -131,6 +131,10 @@ class RecorderNode(Node):
             )
             self.get_logger().info(f"recording {name} ({types[0]}, {'reliable' if reliable else 'best effort'})")
 
+    def hot_subscriptions(self) -> list:
+        """Every recorded topic, taken by the process's lean loop (``drillstring_sim/ros/hot_loop.py``)."""
+        return [s for s in self.subs.values() if s is not None]
+
     def _on_message(self, topic: str, stamped: bool, data: bytes) -> None:
         if self.error is not None or self.closed:
             return

@@ -84,7 +84,13 @@ def run_node(args: argparse.Namespace, rclpy_args: list[str]) -> int:
     def make():
         return [
             SimulatorNode(
-                args.scenario, args.rate, args.step, args.duration or 0.0, args.real_time_factor, exit_when_done=True
+                args.scenario,
+                args.rate,
+                args.step,
+                args.duration or 0.0,
+                args.real_time_factor,
+                exit_when_done=True,
+                own_process=True,
             )
         ]
 

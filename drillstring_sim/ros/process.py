@@ -96,6 +96,8 @@ def spin_main(prog: str, make_nodes: Callable[[], list], args: list[str] | None,
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
+    from drillstring_sim.ros.hot_loop import HotLoop
+
     def interrupt(signum, frame):  # while the nodes are being made: abandon the construction
         raise KeyboardInterrupt
 
@@ -118,8 +120,7 @@ def spin_main(prog: str, make_nodes: Callable[[], list], args: list[str] | None,
         try:
             for n in nodes:
                 executor.add_node(n)
-            while ctx.ok() and not stop["now"]:
-                executor.spin_once(timeout_sec=0.2)
+            HotLoop(executor, nodes, ctx).run(lambda: stop["now"])
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:

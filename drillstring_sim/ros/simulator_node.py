@@ -7,17 +7,22 @@ run time; an invalid value is refused with a reason and the node keeps running. 
 parameters are the table of ``simulator_params``.
 
 Pacing: the timer ticks once per sample of wall time (the sample period ÷
-``real_time_factor``, between ``MIN_TICK`` and 10 ms) and each tick publishes the samples
-due by the wall clock × ``real_time_factor``, but at most what a tick can carry: ``BURST``
-(one) sample. An executor takes one message per subscription per wait, so a tick that
-publishes a backlog in one go (up to 500 samples × 5 topics before) overflows the queues of
-every subscriber sharing the executor once it falls behind (a loaded machine, the
-in-process graph of simulator, observer and recorder): best-effort ones lose samples, and
-a gap across an input step makes an observer's estimate swing. Capped, a process that
-falls behind slows the simulated clock down instead: the wall-clock schedule starts
-again from the next sample (no sample is skipped; simulated time lags the wall clock ×
-factor). ``real_time_factor`` 0 (as fast as possible) ticks every
-``MIN_TICK``.
+``real_time_factor``), between ``MIN_TICK`` and 10 ms, and each tick publishes the samples due by
+the wall clock × ``real_time_factor``, but at most what a tick can carry: ``burst`` samples. In a
+graph sharing one executor (the demo's simulator, observer and recorder; the in-process tests)
+that is one: an executor takes one message per subscription per wait, so a tick that publishes
+more than one sample fills its subscribers' queues faster than they are taken once the process
+falls behind (a whole backlog in one go, up to 500 samples × 5 topics, did before), and a gap
+across an input step makes an observer's estimate swing. A node in a process of its own
+(``drillstring_sim``, ``own_process``) ticks at most every ``TICK_FLOOR`` and carries twice a
+tick's samples (10 at 1 kHz): a timer tick costs rclpy's executor about 0.5 ms on the 2-core rig
+computer, so one tick a sample at 1 kHz took half a core before a sample was simulated
+(``bench/live_chain.py``), and its subscribers in their processes take what is queued at once
+(``hot_loop.py``). Capped at ``burst``, a process that falls behind slows the simulated clock down instead:
+the wall-clock schedule starts again from the next sample (no sample is skipped; simulated time
+lags the wall clock × factor). ``real_time_factor`` 0 (as fast as possible) ticks every
+``MIN_TICK`` with one sample. ``/clock`` is published once a tick, with the newest sample's
+time (100-200 Hz: what a ``use_sim_time`` consumer needs).
 
 Noise: the measured surface speed and motor current draw from ``noise_streams(seed)``,
 stream 0 and stream 1, one draw per sample: the same seed gives, sample for sample, the
@@ -26,8 +31,10 @@ noise of the offline simulator (``simulate``), which draws the same streams in a
 
 from __future__ import annotations
 
+import math
 import time
 
+import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
@@ -36,6 +43,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, JointState
 
 from drillstring_sim.core.integrator import HybridSimulator
+from drillstring_sim.core.samples import Samples
 from drillstring_sim.core.scenarios import SensorNoise, noise_streams, value_at
 from drillstring_sim.errors import ConfigError, DrillstringError
 from drillstring_sim.io import topics as T
@@ -45,16 +53,17 @@ from drillstring_sim.ros.qos import RELIABLE
 from drillstring_sim.ros.simulator_params import NODE_NAME, SIMULATOR_PARAMS
 
 PARAMS = SIMULATOR_PARAMS
-BURST = 1  # samples published per timer tick at most (see Pacing)
-MIN_TICK = 1e-4  # s, the shortest timer period
+MIN_TICK = 1e-4  # s, the timer period when publishing as fast as possible
+TICK_FLOOR = 0.005  # s, the shortest timer period when paced (see Pacing)
 
 
 class Pacing:
     """The wall-clock schedule: sample ``k0`` was due at ``t0_wall`` (monotonic s), and samples
     follow at the sample period ÷ ``rtf`` (0: as fast as possible)."""
 
-    def __init__(self, rtf: float) -> None:
+    def __init__(self, rtf: float, tick_floor: float = MIN_TICK) -> None:
         self.rtf = rtf
+        self.tick_floor = tick_floor  # the shortest timer period [s] when paced
         self.restart(0)
 
     def restart(self, k: int) -> None:
@@ -64,7 +73,7 @@ class Pacing:
     def due(self, k: int, period_ns: int) -> int:
         """Index of the last sample due now (wall clock × real-time factor); ``k`` the next one."""
         if self.rtf == 0.0:
-            return k + BURST
+            return k + 1
         elapsed = (time.monotonic() - self.t0_wall) * self.rtf
         return self.k0 + int(elapsed * 1e9 // period_ns)
 
@@ -90,6 +99,7 @@ class SimulatorNode(Node):
         real_time_factor: float = PARAMS.default("real_time_factor"),
         exit_when_done: bool = False,
         paused: bool = False,
+        own_process: bool = False,
         **kwargs,
     ) -> None:
         super().__init__(NODE_NAME, **kwargs)
@@ -103,7 +113,7 @@ class SimulatorNode(Node):
         v0, w0 = value_at(sc.voltage, 0.0), value_at(sc.weight_on_bit, 0.0)
         v = self._declare_controls(publish_rate, step, real_time_factor, duration, v0, w0)
         self.rate, self.step_s, self.duration = v["publish_rate"], v["step"], v["duration"]
-        self.pacing = Pacing(v["real_time_factor"])
+        self.pacing = Pacing(v["real_time_factor"], TICK_FLOOR if own_process else MIN_TICK)
         volt, wob = v["motor_voltage"], v["weight_on_bit"]
         # the controls a parameter set (or a start value) holds; the others follow the scenario's schedule
         self.overridden = {name for name, given, sched in (("voltage", volt, v0), ("wob", wob, w0)) if given != sched}
@@ -197,10 +207,18 @@ class SimulatorNode(Node):
 
     # ------------------------------------------------------------------ stepping
     def _tick_period(self) -> float:
-        """The timer's period [s]: one sample of wall time, within [MIN_TICK, 10 ms]."""
+        """The timer's period [s]: one sample of wall time, within [TICK_FLOOR, 10 ms]."""
         if self.rtf == 0.0:
             return MIN_TICK
-        return min(0.01, max(MIN_TICK, 1.0 / (self.rate * self.rtf)))
+        return min(0.01, max(self.pacing.tick_floor, 1.0 / (self.rate * self.rtf)))
+
+    @property
+    def burst(self) -> int:
+        """Samples one tick publishes at most: twice a tick's worth of wall time (one when that is one)."""
+        if self.rtf == 0.0:
+            return 1
+        per_tick = self._tick_period() * self.rate * self.rtf
+        return 1 if per_tick <= 1.0 + 1e-9 else 2 * math.ceil(per_tick - 1e-9)
 
     def resume(self) -> None:
         """Start publishing (a node made with ``paused=True`` waits for its consumers)."""
@@ -210,20 +228,25 @@ class SimulatorNode(Node):
     def _tick(self) -> None:
         if self.finished or self.paused:
             return
-        due = self.pacing.due(self.k, self.period_ns)
-        if due >= self.k + BURST:  # behind, or as fast as possible: what a tick carries; the clock slows down
-            due = self.k + BURST - 1
+        due, burst = self.pacing.due(self.k, self.period_ns), self.burst
+        if due >= self.k + burst:  # behind, or as fast as possible: what a tick carries; the clock slows down
+            due = self.k + burst - 1
             self.pacing.restart(due + 1)
-        while self.k <= due:
-            t_ns = self.k * self.period_ns
-            if self.duration > 0 and t_ns > self.duration * 1e9:
-                self.finished = True
-                self.get_logger().info(f"simulated {self.duration:g} s: done")
-                if self.exit_when_done:
-                    self.context.try_shutdown()
-                return
-            self._advance_to(t_ns)
-            self.k += 1
+        ks = np.arange(self.k, due + 1, dtype=np.int64)
+        t_ns = ks * self.period_ns
+        over = self.duration > 0 and t_ns.size > 0 and t_ns[-1] > self.duration * 1e9
+        t_ns = t_ns[t_ns <= self.duration * 1e9] if over else t_ns
+        if t_ns.size:
+            samples = self._advance_batch(t_ns)
+            for i, t in enumerate(t_ns.tolist()):
+                self._publish(t, samples, i)
+            self.k += t_ns.size
+            self.pubs.clock.publish(ClockMsg(clock=M.header(int(t_ns[-1])).stamp))  # once a tick: the newest time
+        if over:
+            self.finished = True
+            self.get_logger().info(f"simulated {self.duration:g} s: done")
+            if self.exit_when_done:
+                self.context.try_shutdown()
 
     def _schedule(self, t: float) -> None:
         sc = self.scenario
@@ -234,26 +257,39 @@ class SimulatorNode(Node):
             if w != self.sim.wob:
                 self.sim.set_wob(w)
 
-    def _advance_to(self, t_ns: int) -> None:
+    def _advance_batch(self, t_ns: np.ndarray) -> Samples:
+        """The samples at ``t_ns`` (ascending, after the simulator's time) in one integration, the
+        scenario's changes applied on the way; a sample at a change time sees the change, as it did
+        when the node integrated one sample at a time."""
         t = t_ns * 1e-9
+        parts, pos = [], 0
+        if t[0] <= self.sim.t:  # the first sample, at the start: the state as it is
+            self._schedule(float(t[0]))
+            parts.append(self.sim.current())
+            pos = 1
         for tc in self.scenario.change_times():
-            if self.sim.t < tc <= t:
-                self.sim.advance(tc)
-                self._schedule(tc)
-        if self.sim.t < t:
-            self.sim.advance(t)
-        self._schedule(t)
-        self._publish(t_ns, self.sim.current())
+            if not self.sim.t < tc <= t[-1]:
+                continue
+            end = int(np.searchsorted(t, tc, side="left"))
+            parts.append(self.sim.advance(tc, t[pos:end]))
+            pos = end
+            self._schedule(tc)
+            if pos < t.size and t[pos] == tc:
+                parts.append(self.sim.current())
+                pos += 1
+        if pos < t.size:
+            parts.append(self.sim.advance(float(t[-1]), t[pos:]))
+            self._schedule(float(t[-1]))
+        return Samples.concat(parts)
 
-    def _publish(self, t_ns: int, s) -> None:
+    def _publish(self, t_ns: int, s: Samples, i: int) -> None:
         p, noise = self.sim.params, self.noise
-        twist, wt, wb, cur = float(s.twist[0]), float(s.top_speed[0]), float(s.bit_speed[0]), float(s.current[0])
-        top_angle, tob, wob = float(s.top_angle[0]), float(s.tob[0]), float(s.wob[0])
+        twist, wt, wb, cur = float(s.twist[i]), float(s.top_speed[i]), float(s.bit_speed[i]), float(s.current[i])
+        top_angle, tob, wob = float(s.top_angle[i]), float(s.tob[i]), float(s.wob[i])
         speed_m = wt + (self.rngs[0].normal(0.0, noise.surface_speed) if noise.surface_speed > 0 else 0.0)
         cur_m = cur + (self.rngs[1].normal(0.0, noise.motor_current) if noise.motor_current > 0 else 0.0)
         hdr = M.header(t_ns)
-        self.pubs.clock.publish(ClockMsg(clock=hdr.stamp))
         self.pubs.top.publish(M.surface_joint_state(hdr, top_angle, speed_m, p.K * cur_m))
-        self.pubs.power.publish(M.motor_power(hdr, self.sim.voltage, cur_m, location="top_drive"))
+        self.pubs.power.publish(M.motor_power(hdr, float(s.voltage[i]), cur_m, location="top_drive"))
         self.pubs.wob.publish(M.weight_on_bit(hdr, wob * p.g))
         self.pubs.truth.publish(M.bit_joint_state(M.header(t_ns, M.TRUTH_FRAME_ID), top_angle - twist, wb, tob))

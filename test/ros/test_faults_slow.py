@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from helpers import env, tool
 from ros_helpers import spin_until
-from test_recorder import blast, publisher, read_rosbags, recorder_proc, tool_cmd, wait_matched
+from test_recorder import blast, publisher, read_mcap, read_rosbags, recorder_proc, tool_cmd, wait_matched
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -253,8 +253,9 @@ SOAK_SECONDS = float(os.environ.get("DRILLSTRING_SOAK_SECONDS", "600"))
 
 
 def test_soak_observer_1khz(ctx, domain, tmp_path):
-    """10 min at 1 kHz into the observer node (separate process, reliable input): no sample
-    dropped, resident memory flat, p99 latency stable from the first minute to the last."""
+    """10 min at 1 kHz into the observer node (separate process, reliable input), the recorder
+    recording everything beside it: no sample dropped, every estimate in the bag, resident memory
+    flat, p99 latency stable from the first minute to the last."""
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("bench_run", Path(__file__).resolve().parents[2] / "bench" / "run.py")
@@ -265,6 +266,7 @@ def test_soak_observer_1khz(ctx, domain, tmp_path):
         [*tool("drillstring_observer"), "--ros-args", "-p", "reliable_input:=true", "-p", "sample_period:=0.001"],
         domain,
     )
+    rec = recorder_proc(tmp_path / "bag", domain)
     e = env()
     e["ROS_DOMAIN_ID"] = str(domain)
     e["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -285,23 +287,29 @@ def test_soak_observer_1khz(ctx, domain, tmp_path):
     rss = []
     t0 = time.monotonic()
     while probe.poll() is None:
-        rss.append((time.monotonic() - t0, _rss_mb(obs.pid)))
+        rss.append((time.monotonic() - t0, _rss_mb(obs.pid), _rss_mb(rec.pid)))
         time.sleep(5.0)
     out = probe.stdout.read()
     obs.send_signal(signal.SIGINT)
     obs.wait(10)
+    time.sleep(1.0)
+    rec.send_signal(signal.SIGINT)
+    rec.communicate(timeout=60)
     sent, received = (int(x) for x in out.split()[:2])
     assert received == sent, out
+    in_bag = {t: len(v) for t, v in read_mcap(tmp_path / "bag").items()}
+    assert in_bag.get("/drillstring/estimate/bit") == sent, in_bag
     lat = np.load(tmp_path / "lat.npy")
     per_min = [
         np.percentile(lat[(lat[:, 0] >= m * 60) & (lat[:, 0] < (m + 1) * 60), 1], 99)
         for m in range(int(SOAK_SECONDS // 60))
     ]
     r = np.array(rss[2:])
-    slope = np.polyfit(r[:, 0], r[:, 1], 1)[0] * 60.0  # MB per minute
+    slope, rec_slope = (np.polyfit(r[:, 0], r[:, j], 1)[0] * 60.0 for j in (1, 2))  # MB per minute
     print(
         f"soak: {sent} samples, p99 per minute {np.round(per_min, 3).tolist()} ms, RSS {r[0, 1]:.0f} -> "
-        f"{r[-1, 1]:.0f} MB, slope {slope:.3f} MB/min"
+        f"{r[-1, 1]:.0f} MB, slope {slope:.3f} MB/min; recorder RSS {r[0, 2]:.0f} -> {r[-1, 2]:.0f} MB, "
+        f"slope {rec_slope:.3f} MB/min"
     )
     assert per_min[-1] < max(2.0, 2 * per_min[0])
-    assert slope < 0.5
+    assert slope < 0.5 and rec_slope < 0.5

@@ -199,27 +199,33 @@ def test_live_noise_equals_offline(ctx):
     )  # float32 on the wire
 
 
-def test_simulator_behind_publishes_one_sample_a_tick(ctx):
-    """A stalled process does not publish its backlog at once: one sample a tick, and the
-    schedule starts again from there (the simulated clock slows down)."""
-    from drillstring_sim.ros.simulator_node import BURST, SimulatorNode
+@pytest.mark.parametrize("own_process", [False, True])
+def test_simulator_behind_publishes_a_burst_a_tick(ctx, own_process):
+    """A stalled process does not publish its backlog at once: one sample a tick in a shared
+    executor, twice a tick's samples in a process of its own, and the schedule starts again from
+    there (the simulated clock slows down)."""
+    from drillstring_sim.ros.simulator_node import SimulatorNode
 
-    sim = SimulatorNode("voltage-step", real_time_factor=8.0, context=ctx)
+    sim = SimulatorNode("voltage-step", real_time_factor=8.0, own_process=own_process, context=ctx)
     try:
-        assert sim.timer.timer_period_ns == 1_250_000  # one sample of wall time: 10 ms / 8
+        # one sample of wall time is 10 ms / 8; in its own process the timer ticks every 5 ms (TICK_FLOOR) with 4
+        period, burst = (5_000_000, 8) if own_process else (1_250_000, 1)
+        assert sim.timer.timer_period_ns == period and sim.burst == burst
         sim.pacing.t0_wall -= 10.0  # 10 s of wall time lost: 8000 samples due
         import time
 
         for n in range(1, 4):
-            t_tick = time.monotonic()  # before the tick: it restarts the schedule as it begins, then integrates and
-            sim._tick()  # publishes (9 ms once at load 4: 7 samples of 1.25 ms)
-            assert sim.k == n * BURST == n
+            t_tick = time.monotonic()  # before the tick: it restarts the schedule as it begins, then integrates
+            before = sim.k
+            sim._tick()
+            # the first tick is a whole burst; after it the schedule restarted, so a tick carries what came due since
+            assert sim.k - before == burst if n == 1 else 1 <= sim.k - before <= burst
         # the schedule restarted at the last tick: due now is k plus the samples of the wall time since
         # (a loaded machine may stall anywhere here: the clock is read after _due), not the 8000 of the lost 10 s
         due = sim.pacing.due(sim.k, sim.period_ns)
         since = (time.monotonic() - t_tick) * sim.rtf * 1e9 / sim.period_ns
         assert due <= sim.k + 2 + since, (due, sim.k, since)
         sim.set_parameters([Parameter("real_time_factor", value=0.5)])
-        assert sim.timer.timer_period_ns == 10_000_000
+        assert sim.timer.timer_period_ns == 10_000_000 and sim.burst == 1
     finally:
         sim.destroy_node()
