@@ -309,7 +309,18 @@ t_start = time.monotonic()
 def cb(m):
     sent = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
     lat.append((time.monotonic() - t_start, (time.time_ns() - sent) / 1e6))
-node.create_subscription(JointState, out_topic, cb, qos)
+sub = node.create_subscription(JointState, out_topic, cb, qos)
+# replies are taken from a kept wait set holding only their subscription, everything queued at once (the
+# observer's lean loop, drillstring_sim/ros/hot_loop.py): rclpy's executor would spend ~0.5 ms of the 2 cores
+# on every reply, which the node under test then lacks
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+def take(timeout_s):
+    ws.clear_entities()
+    ws.add_subscription(sub.handle)
+    ws.wait(int(timeout_s * 1e9))
+    if ws.get_ready_entities("subscription"):
+        while (m := sub.handle.take_message(sub.msg_type, False)) is not None:
+            cb(m[0])
 end = time.monotonic() + 30
 def matched():
     return node.count_subscribers("/drillstring/surface/joint_states") > 0 and node.count_publishers(out_topic) > 0
@@ -319,21 +330,23 @@ time.sleep(1.0)
 n = int(rate * seconds)
 t_start = time.monotonic()
 t0 = time.perf_counter()
-for k in range(n):
-    ns = time.time_ns()
-    h = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="drillstring")
-    speed = 2.9 + 0.01 * np.sin(k / 50)
-    pj.publish(JointState(header=h, name=["top_drive"], position=[0.0], velocity=[speed], effort=[5600.0]))
-    pp.publish(BatteryState(header=h, voltage=125.0, current=130.0))
-    deadline = t0 + (k + 1) / rate
-    while True:  # take replies until the next sample is due, sleeping in rcl_wait (no busy loop:
-        left = deadline - time.perf_counter()  # on 2 cores it would starve the node under test)
-        if left <= 0:
-            break
-        rclpy.spin_once(node, timeout_sec=left)
-end = time.monotonic() + 5
-while time.monotonic() < end and len(lat) < n:
-    rclpy.spin_once(node, timeout_sec=0.01)
+with sub.handle, node.context.handle:
+    ws = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, node.context.handle)
+    for k in range(n):
+        ns = time.time_ns()
+        h = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="drillstring")
+        speed = 2.9 + 0.01 * np.sin(k / 50)
+        pj.publish(JointState(header=h, name=["top_drive"], position=[0.0], velocity=[speed], effort=[5600.0]))
+        pp.publish(BatteryState(header=h, voltage=125.0, current=130.0))
+        deadline = t0 + (k + 1) / rate
+        while True:  # take replies until the next sample is due, sleeping in rcl_wait (no busy loop:
+            left = deadline - time.perf_counter()  # on 2 cores it would starve the node under test)
+            if left <= 0:
+                break
+            take(left)
+    end = time.monotonic() + 5
+    while time.monotonic() < end and len(lat) < n:
+        take(0.01)
 np.save(out, np.array(lat).reshape(-1, 2))
 print(n, len(lat))
 """

@@ -13,11 +13,13 @@ both starts are offered.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from drillstring_sim.core.distributed import DcMotor, SpeedControl, StringScenario, simulate_string
 from drillstring_sim.core.integrator import HybridSimulator
 from drillstring_sim.core.params import DrillStringParams
 
@@ -34,6 +36,12 @@ class MapPoint:
     stick_fraction: float
     period: float  # s, NaN without stick-slip
     severity: str
+    set_speed: float = math.nan  # rad/s, a speed-controlled drive's set point (then voltage is NaN)
+
+    @property
+    def setting(self) -> float:
+        """The driller's input of this point: the voltage, or a speed drive's set point."""
+        return self.set_speed if math.isnan(self.voltage) else self.voltage
 
 
 def voltage_for_speed(params: DrillStringParams, speed: float, wob_kg: float) -> float:
@@ -88,14 +96,36 @@ def simulate_point(
     t0 = sim.t
     times = t0 + np.arange(1, int(round(duration * rate)) + 1) / rate
     s = sim.advance(times[-1], times)
-    half = s.t >= t0 + duration / 2
-    wb, stuck, t = s.bit_speed[half], s.stuck[half], s.t[half]
+    return _point(s.t >= t0 + duration / 2, s.t, s.bit_speed, s.stuck, s.top_speed, voltage, wob, start)
+
+
+def _point(half, t, bit_speed, stuck_all, top_speed, voltage, wob, start, set_speed=math.nan) -> MapPoint:
+    """The statistics of the samples ``half`` holds (the second half of a run)."""
+    wb, stuck, t = bit_speed[half], stuck_all[half], t[half]
     mean = float(np.mean(wb))
     ssi = float((wb.max() - wb.min()) / (2.0 * max(mean, 1e-3)))
     entries = t[1:][stuck[1:] & ~stuck[:-1]]
     period = float(np.median(np.diff(entries))) if entries.size >= 3 else math.nan
     frac = float(np.mean(stuck))
-    return MapPoint(voltage, wob, start, float(np.mean(s.top_speed[half])), ssi, frac, period, classify(ssi, frac))
+    surface = float(np.mean(top_speed[half]))
+    return MapPoint(voltage, wob, start, surface, ssi, frac, period, classify(ssi, frac), set_speed)
+
+
+def simulate_string_point(
+    scenario: StringScenario, setting: float, wob: float, duration: float, rate: float = 100.0
+) -> MapPoint:
+    """One point of a long string's map (issue 23): the distributed string of ``scenario`` (its geometry, law,
+    wall friction and kind of drive) from rest at ``setting`` (a speed drive's set point [rad/s] with its gains,
+    or the DC motor's voltage [V]) and ``wob`` [kg]; the statistics of the second half, as ``simulate_point``."""
+    drive = scenario.drive
+    if isinstance(drive, SpeedControl):
+        drive, voltage, set_speed = dataclasses.replace(drive, speed=((0.0, setting),)), math.nan, setting
+    else:
+        drive, voltage, set_speed = DcMotor(((0.0, setting),)), setting, math.nan
+    run = scenario.replace(drive=drive, weight_on_bit=((0.0, wob),), duration=duration, seed=scenario.seed)
+    log = simulate_string(run, rate)
+    half = log.t >= duration / 2
+    return _point(half, log.t, log.bit_speed, log.stuck, log.top_speed, voltage, wob, "rest", set_speed)
 
 
 def grid(lo: float, hi: float, n: int) -> np.ndarray:
@@ -103,10 +133,11 @@ def grid(lo: float, hi: float, n: int) -> np.ndarray:
 
 
 def boundary(points: list[MapPoint], wob: float, start: str | None = None) -> tuple[float, float] | None:
-    """The voltages between which stick (stuck share > 0) ends at this WOB (of the runs from
-    ``start``, or all when None): (last with stops, first without), None when the row does not cross."""
-    row = sorted((p for p in points if p.wob == wob and start in (None, p.start)), key=lambda p: p.voltage)
+    """The settings (voltages, or a speed drive's set points) between which stick (stuck share > 0) ends at
+    this WOB (of the runs from ``start``, or all when None): (last with stops, first without), None when the
+    row does not cross."""
+    row = sorted((p for p in points if p.wob == wob and start in (None, p.start)), key=lambda p: p.setting)
     for a, b in zip(row, row[1:]):
         if a.stick_fraction > 0 and b.stick_fraction == 0:
-            return a.voltage, b.voltage
+            return a.setting, b.setting
     return None

@@ -12,7 +12,17 @@ from drillstring_sim.core.stickslip_map import MapPoint
 from drillstring_sim.errors import BagError
 
 RPM = 60.0 / (2.0 * math.pi)  # rpm per rad/s
-COLUMNS = ("voltage_V", "surface_speed_rad_s", "wob_kg", "start", "ssi", "stick_fraction", "period_s", "severity")
+COLUMNS = (
+    "voltage_V",
+    "surface_speed_rad_s",
+    "wob_kg",
+    "start",
+    "ssi",
+    "stick_fraction",
+    "period_s",
+    "severity",
+    "set_speed_rad_s",
+)
 
 
 def write_map_csv(points: list[MapPoint], path: Path) -> None:
@@ -34,6 +44,7 @@ def write_map_csv(points: list[MapPoint], path: Path) -> None:
                         f(p.stick_fraction),
                         f(p.period),
                         p.severity,
+                        f(p.set_speed),
                     ]
                 )
     except OSError as err:
@@ -51,7 +62,7 @@ def draw_map(points: list[MapPoint], path: Path, at: tuple[float, float] | None 
     both = points
     points = [p for p in both if p.start == starts[0]]  # the heat map: the first start's runs
     wobs = sorted({p.wob for p in points})
-    rows = [sorted((p for p in points if p.wob == w), key=lambda p: p.voltage) for w in wobs]  # one row per WOB
+    rows = [sorted((p for p in points if p.wob == w), key=lambda p: p.setting) for w in wobs]  # one row per WOB
     n = min(len(r) for r in rows)
     ssi = np.array([[p.ssi for p in r[:n]] for r in rows])
     stuck = np.array([[p.stick_fraction for p in r[:n]] for r in rows])
@@ -65,7 +76,7 @@ def draw_map(points: list[MapPoint], path: Path, at: tuple[float, float] | None 
         ax.contour(x, wob_t, (stuck > 0).astype(float), levels=[0.5], colors="tab:cyan", linewidths=2)
         for other in starts[1:]:  # the other start's boundary, dashed (bistable: it can lie higher)
             rows2 = [
-                sorted((p for p in both if p.wob == w and p.start == other), key=lambda p: p.voltage)[:n] for w in wobs
+                sorted((p for p in both if p.wob == w and p.start == other), key=lambda p: p.setting)[:n] for w in wobs
             ]
             stuck2 = np.array([[p.stick_fraction for p in r] for r in rows2])
             if stuck2.shape == stuck.shape:

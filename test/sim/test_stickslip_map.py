@@ -63,6 +63,7 @@ def test_the_tool_writes_the_map(tmp_path):
         "stick_fraction",
         "period_s",
         "severity",
+        "set_speed_rad_s",
     ]
     assert len(rows) == 6 and (out / "map.png").stat().st_size > 10_000
     slow = [r for r in rows if float(r["surface_speed_rad_s"]) < 2.5 and float(r["wob_kg"]) == 15000.0]

@@ -22,9 +22,8 @@ from dataclasses import dataclass
 from scipy.optimize import brentq
 
 from drillstring_observer.core.wave.estimator import WaveString
+from drillstring_sim.core.distributed.string import LUMPED_SHARE  # τ / period up to which the lumped model is kept
 from drillstring_sim.core.params import Geometry
-
-LUMPED_SHARE = 0.02  # τ / period up to which the lumped two-inertia model is kept
 
 
 @dataclass(frozen=True)

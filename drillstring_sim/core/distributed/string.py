@@ -31,6 +31,8 @@ from scipy.optimize import brentq
 from drillstring_sim.core.params import Geometry
 from drillstring_sim.errors import ParameterError
 
+LUMPED_SHARE = 0.02  # τ / first period up to which the two-inertia model stands for the string (estimators, map)
+
 
 @dataclass(frozen=True)
 class StringModel:
