@@ -120,7 +120,9 @@ def spin_main(prog: str, make_nodes: Callable[[], list], args: list[str] | None,
         try:
             for n in nodes:
                 executor.add_node(n)
-            HotLoop(executor, nodes, ctx).run(lambda: stop["now"])
+            # the lean loop calls the hot callbacks itself, outside the executor's callback groups: only beside a
+            # single-threaded executor (a multithreaded one would run a node's timers concurrently with them)
+            HotLoop(executor, [] if multithreaded else nodes, ctx).run(lambda: stop["now"])
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
