@@ -205,6 +205,12 @@ def replay(opts: ReplayOptions, rclpy_args: list[str]) -> int:
         if not opts.map and not any(p is not None for p in pubs.values()):
             raise BagError(_nothing_to_replay(opts))
         sent = _play(opts, pubs, clock_pub, stop)
+        late = _unacknowledged([*pubs.values(), clock_pub])
+        if late:
+            print(
+                f"drillstring_replay: warning: not acknowledged within {ACK_WAIT_S:g} s: {', '.join(late)}",
+                file=sys.stderr,
+            )
         if sent == 0 and not stop["now"]:
             raise BagError(
                 f"{_name(opts.log)}: no messages to replay"
@@ -217,6 +223,23 @@ def replay(opts: ReplayOptions, rclpy_args: list[str]) -> int:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+ACK_WAIT_S = 5.0  # s, at the end: how long reliable subscribers get to acknowledge what was sent
+
+
+def _unacknowledged(pubs: list) -> list[str]:
+    """The topics whose reliable subscribers have not all acknowledged every message within ``ACK_WAIT_S``
+    (together). Without this wait the node was destroyed right after the last publish, and a subscriber
+    still taking a burst (``--rate 0``) lost its tail: 67 of 100 received (``test_replay.py``, CI 2026-12-24)."""
+    from rclpy.duration import Duration
+
+    end = time.monotonic() + ACK_WAIT_S
+    late = []
+    for pub in pubs:
+        if pub is not None and not pub.wait_for_all_acked(Duration(seconds=max(0.0, end - time.monotonic()))):
+            late.append(pub.topic_name)
+    return late
 
 
 def _wait_for_subscribers(pubs: dict, n: int, stop: dict) -> None:
