@@ -27,6 +27,13 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SURFACE, ESTIMATE = "/drillstring/surface/joint_states", "/drillstring/estimate/bit"
+STREAMS = (
+    SURFACE,
+    ESTIMATE,
+    "/drillstring/motor/power",
+    "/drillstring/surface/weight_on_bit",
+    "/drillstring/truth/bit",
+)
 
 RUN_ENTRY = r"""
 import re, sys, importlib
@@ -173,7 +180,9 @@ def _run(tree: Path, rate: float, seconds: float, reliable: bool, keep: Path | N
             import shutil
 
             shutil.copytree(d, keep, dirs_exist_ok=True)
-    lost = re.findall(r"(/\S+): (\d+) lost", rec_log)
+    # the recorder's own report of samples lost on the sample streams (event and status topics are stamped
+    # irregularly, by the events' times: their "late" and "lost" judge nothing here)
+    lost = [(t, n) for t, n in re.findall(r"(/\S+): (\d+) lost", rec_log) if int(n) > 0 and t in STREAMS]
     out.update(
         rate_hz=rate,
         seconds=seconds,
