@@ -8,7 +8,6 @@ the paper's DC motor at each ``--voltage``. ``--string lumped`` keeps the two-in
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time
@@ -160,7 +159,7 @@ def _main(argv: list[str]) -> int:
 def _string_scenario(args: argparse.Namespace, params):
     """The distributed string the map runs on, or None for the two-inertia model (``--string``)."""
     from drillstring_sim.core.distributed import DcMotor, StringScenario, build_string, soft_control, stiff_control
-    from drillstring_sim.core.distributed.string import LUMPED_SHARE, analytic_frequencies, travel_time
+    from drillstring_sim.core.distributed.string import LUMPED_SHARE, first_period, travel_time
     from drillstring_sim.io.config import load_geometry
 
     geometry = load_geometry(args.params) if args.params else None
@@ -170,8 +169,7 @@ def _string_scenario(args: argparse.Namespace, params):
         if args.string == "distributed":
             raise ConfigError("--string distributed needs a geometry: block in --params")
         return None
-    period = 2 * math.pi / float(analytic_frequencies(geometry, 1)[0])
-    if args.string == "auto" and travel_time(geometry) <= LUMPED_SHARE * period:
+    if args.string == "auto" and travel_time(geometry) <= LUMPED_SHARE * first_period(geometry):
         return None
     if args.start != "rest":
         raise ConfigError(f"--start {args.start}: the distributed string's map runs from rest only")
@@ -187,12 +185,12 @@ def _string_scenario(args: argparse.Namespace, params):
 
 def _string_map(args: argparse.Namespace, scenario) -> int:
     """The map on the distributed string: one run from rest per (setting, WOB), in parallel."""
-    from drillstring_sim.core.distributed.string import analytic_frequencies, travel_time
+    from drillstring_sim.core.distributed.string import first_period, travel_time
     from drillstring_sim.core.stickslip_map import boundary, grid
     from drillstring_sim.io.map_outputs import draw_map, write_map_csv
 
     g = scenario.geometry
-    period = 2 * math.pi / float(analytic_frequencies(g, 1)[0])
+    period = first_period(g)
     duration = args.duration or max(60.0, 12 * period)
     out = _output_dir(args)
     unit, settings = ("V", grid(*args.voltage)) if args.voltage else ("rad/s", grid(*args.surface_speed))

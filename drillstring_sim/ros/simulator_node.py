@@ -207,7 +207,7 @@ class SimulatorNode(Node):
 
     # ------------------------------------------------------------------ stepping
     def _tick_period(self) -> float:
-        """The timer's period [s]: one sample of wall time, within [TICK_FLOOR, 10 ms]."""
+        """The timer's period [s]: one sample of wall time, within [the pacing's tick floor, 10 ms]."""
         if self.rtf == 0.0:
             return MIN_TICK
         return min(0.01, max(self.pacing.tick_floor, 1.0 / (self.rate * self.rtf)))

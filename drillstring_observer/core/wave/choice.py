@@ -19,10 +19,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
-
 from drillstring_observer.core.wave.estimator import WaveString
-from drillstring_sim.core.distributed.string import LUMPED_SHARE  # τ / period up to which the lumped model is kept
+from drillstring_sim.core.distributed.string import LUMPED_SHARE, first_period  # τ/period: lumped up to it
 from drillstring_sim.core.params import Geometry
 
 
@@ -36,13 +34,6 @@ class EstimatorChoice:
     period: float
     lag: float
     why: str
-
-
-def first_period(g: Geometry) -> float:
-    """The first natural period [s] of the pipe held at the top with the collars at its end: x·tan x = Jp/Jc."""
-    ratio = (g.Rp**4 - g.rp**4) * g.Lp / ((g.Rc**4 - g.rc**4) * g.Lc)
-    x = brentq(lambda v: v * math.tan(v) - ratio, 1e-12, math.pi / 2 - 1e-12)
-    return 2.0 * math.pi * (g.Lp / math.sqrt(g.G / g.rho)) / x
 
 
 def choose_estimator(geometry: Geometry | None, period: float | None = None, rate: float | None = None):

@@ -143,6 +143,11 @@ def build_string(geometry: Geometry, elements: int = 40, wall_friction: float = 
     return StringModel(g, J, k, c, f)
 
 
+def first_period(geometry: Geometry) -> float:
+    """The first natural period [s] of the pipe held at the top, the collars at its end (``analytic_frequencies``)."""
+    return 2.0 * math.pi / float(analytic_frequencies(geometry, 1)[0])
+
+
 def analytic_frequencies(geometry: Geometry, count: int = 3) -> np.ndarray:
     """The lowest ``count`` natural frequencies [rad/s] of the continuous pipe held at the top with the
     collars' inertia at its end: the roots x = ωτ of x·tan(x) = Jp/Jc, one in each (mπ, mπ + π/2)."""
