@@ -1,8 +1,9 @@
 """The observer node's advisor: the advice map computed ahead, in the background (ROS-side helper).
 
-``update(params, voltage, wob)`` gives the operating point in force. When there is no map for these
-parameters, or the WOB has left its range, a new map (``core.advice_map``: the stick-slip boundary
-over a WOB range around the WOB in force) is started; its rows are computed one at a time by a
+``update(plant, voltage, wob)`` gives the operating point in force (``plant``: ``core.advice.plant``, the
+two-inertia model of the rig's parameters or a long string's distributed one; ``DrillStringParams`` are the
+former). When there is no map for this plant, or the WOB has left its range, a new map (``core.advice_map``:
+the stick-slip boundary over a WOB range around the WOB in force) is started; its rows are computed one at a time by a
 worker process (the simulations then share no GIL with the node's estimation), driven by a daemon
 thread. ``current()`` reads the advice for the point in force off the latest map, interpolated with
 the margin, without simulating; None while the rows it needs are not in. Nothing waits on a
@@ -31,6 +32,7 @@ from drillstring_observer.core.advice import (
     hint_for,
     row_order,
 )
+from drillstring_observer.core.advice.plant import Plant, as_plant
 from drillstring_sim.core.params import DrillStringParams
 
 # the worker's command: the lowest CPU priority (nice 19) before anything is imported, then ``_serve``
@@ -67,9 +69,9 @@ class Advisor:
         self._lock = threading.Lock()
         self._wake = threading.Event()
         self._gen = 0  # the map being computed; a newer one abandons it
-        self._want: tuple | None = None  # (gen, params, voltage, wob) of the map to compute
+        self._want: tuple | None = None  # (gen, plant, voltage, wob) of the map to compute
         self.map: AdviceMap | None = None
-        self.point: tuple[DrillStringParams, float, float] | None = None
+        self.point: tuple[Plant, float, float] | None = None
         self.error: str | None = None
         self.maps_started = 0
         self._closed = False
@@ -79,35 +81,36 @@ class Advisor:
         self._thread = threading.Thread(target=self._work, name="advisor", daemon=True)
         self._thread.start()
 
-    def update(self, params: DrillStringParams, voltage: float, wob: float) -> None:
-        """The operating point in force; a new map is started when the parameters changed or the WOB
+    def update(self, plant: Plant | DrillStringParams, voltage: float, wob: float) -> None:
+        """The operating point in force; a new map is started when the plant changed or the WOB
         left the map's range."""
         if not (math.isfinite(voltage) and math.isfinite(wob) and wob > 0 and voltage > 0):
             return
-        self.point = (params, voltage, wob)
+        plant = as_plant(plant)
+        self.point = (plant, voltage, wob)
         if time.monotonic() < self._retry_at:
             return
         with self._lock:
             m = self.map
-            if m is not None and m.params == params and m.covers(wob):
+            if m is not None and m.plant == plant and m.covers(wob):
                 return
             want = self._want
             if (
                 want is not None
-                and want[1] == params
+                and want[1] == plant
                 and want[3] * self.map_cfg.low <= wob <= want[3] * self.map_cfg.high
             ):
                 return  # being computed
             self._gen += 1
-            self.map = AdviceMap.empty(params, wob, self.map_cfg, self.cfg)
-            self._want = (self._gen, params, voltage, wob, self.map.wobs)
+            self.map = AdviceMap.empty(plant, wob, self.map_cfg, self.cfg)
+            self._want = (self._gen, plant, voltage, wob, self.map.wobs)
             self.maps_started += 1
         self._wake.set()
 
     def current(self) -> Advice | None:
         """The advice for the operating point in force, read off the map (None while not in)."""
         m, point = self.map, self.point
-        if m is None or point is None or m.params != point[0]:
+        if m is None or point is None or m.plant != point[0]:
             return None
         return m.advice(point[1], point[2])
 
@@ -155,9 +158,7 @@ class Advisor:
             raise RuntimeError(f"the advisor's worker answered row {j} of map {g} for row {i} of map {gen}")
         return row
 
-    def _compute(
-        self, gen: int, params: DrillStringParams, voltage: float, wob: float, wobs: tuple[float, ...]
-    ) -> None:
+    def _compute(self, gen: int, plant: Plant, voltage: float, wob: float, wobs: tuple[float, ...]) -> None:
         """The rows of map ``gen``, in ``row_order``; stops when a newer map is wanted."""
         done: dict[int, float] = {}
         for i in row_order(np.asarray(wobs), wob):
@@ -165,7 +166,7 @@ class Advisor:
                 return
             hint = hint_for(wobs, done, i)
             try:
-                row = self._row(gen, i, (params, wobs[i], voltage, self.cfg, hint, self.map_cfg.start_tries))
+                row = self._row(gen, i, (plant, wobs[i], voltage, self.cfg, hint, self.map_cfg.start_tries))
             except Exception as err:
                 self.error = f"advice map at {wobs[i]:.0f} kg, {voltage:.1f} V failed: {err}"
                 with self._lock:  # a later update starts it again, 10 s on

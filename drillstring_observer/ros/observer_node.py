@@ -22,6 +22,7 @@ from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import Header
 
 from drillstring_observer.core.advice import Advice
+from drillstring_observer.core.advice.plant import plant_for
 from drillstring_observer.core.detection import SEVERITIES, Event
 from drillstring_observer.core.live import LiveChain, LiveConfig, LiveSample, StampPairer
 from drillstring_observer.io.outputs import event_message, event_values
@@ -287,7 +288,8 @@ class ObserverNode(Node):
         det = self.detector
         det.flush()  # the detector gathers a few samples before it looks at them
         if self.variant == "current" and self.get_parameter("advice").value:
-            self.advisor.update(self.params, *self.point)  # computed ahead, in the background
+            # computed ahead, in the background, on a long string's distributed model (``core.advice.plant``)
+            self.advisor.update(plant_for(self.params, self.chain.geometry), *self.point)
         self._publish_events()
         st = det.latest
         nan = math.nan

@@ -47,7 +47,7 @@ def test_the_advisor_reads_a_map_made_ahead_in_another_process():
         adv.update(P, 125.0, 20000.0)  # the WOB leaves the range
         assert adv.maps_started == 2 and adv.current() is None and adv.map.covers(20000.0)
         adv.update(P.replace(Cb=P.Cb * 2), 125.0, 20000.0)  # new parameters
-        assert adv.maps_started == 3 and adv.map.params != P
+        assert adv.maps_started == 3 and adv.map.plant.params != P
         adv.update(P.replace(Cb=P.Cb * 2), 125.0, 19500.0)  # within the range being computed
         assert adv.maps_started == 3
     finally:

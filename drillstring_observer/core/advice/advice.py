@@ -19,8 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drillstring_sim.core.integrator import HybridSimulator
-from drillstring_sim.core.model import steady_slip_speed
+from drillstring_observer.core.advice.plant import Plant, as_plant
 from drillstring_sim.core.params import DrillStringParams
 
 RPM = 60.0 / (2.0 * math.pi)
@@ -64,13 +63,13 @@ class Advice:
         }
 
 
-def states_in_cycle(params: DrillStringParams, voltage: float, wob: float, cfg: AdviceConfig) -> list[HybridSimulator]:
-    """Simulators in developed stick-slip at (voltage, wob), at ``phases`` points spread over one
-    stick-slip cycle (a change of input acts differently in a stop and in a slip): one run of
-    ``pre`` seconds, copied at each point as it goes on through the next cycle."""
+def states_in_cycle(plant: Plant | DrillStringParams, voltage: float, wob: float, cfg: AdviceConfig) -> list:
+    """Simulators of ``plant`` (``core.advice.plant``) in developed stick-slip at (voltage, wob), at ``phases``
+    points spread over one stick-slip cycle (a change of input acts differently in a stop and in a slip): one run
+    of ``pre`` seconds, copied at each point as it goes on through the next cycle."""
     import copy
 
-    probe = HybridSimulator(params, voltage, wob, step=cfg.step)
+    probe = as_plant(plant).simulator(voltage, wob, cfg.step)
     times = np.arange(1, int(cfg.pre * 100) + 1) / 100.0
     s = probe.advance(times[-1], times)
     entries = s.t[1:][s.stuck[1:] & ~s.stuck[:-1]]
@@ -83,7 +82,7 @@ def states_in_cycle(params: DrillStringParams, voltage: float, wob: float, cfg: 
     return out
 
 
-def sticks_after(starts: list[HybridSimulator], to_voltage: float, to_wob: float, cfg: AdviceConfig) -> bool:
+def sticks_after(starts: list, to_voltage: float, to_wob: float, cfg: AdviceConfig) -> bool:
     """From each developed stick-slip state, the input changed to (to_voltage, to_wob): does the bit
     still stop in the second half of any of the runs after the change? (A run that stops ends
     there, so an answer yes costs less than a no.)"""
@@ -110,10 +109,12 @@ def bisect_boundary(stops, lo: float, hi: float, tol: float) -> float:
     return hi
 
 
-def advise(params: DrillStringParams, voltage: float, wob: float, cfg: AdviceConfig | None = None) -> Advice:
-    """The smallest voltage rise and the smallest WOB cut that leave stick-slip, with the margin."""
-    cfg = cfg or AdviceConfig()
-    starts = states_in_cycle(params, voltage, wob, cfg)
+def advise(plant: Plant | DrillStringParams, voltage: float, wob: float, cfg: AdviceConfig | None = None) -> Advice:
+    """The smallest voltage rise and the smallest WOB cut that leave stick-slip, with the margin, on ``plant``
+    (``core.advice.plant``: the two-inertia model of a ``DrillStringParams``, or a long string's)."""
+    plant = as_plant(plant)
+    cfg = plant.timing(cfg or AdviceConfig())
+    starts = states_in_cycle(plant, voltage, wob, cfg)
     v_need = math.nan
     hi = voltage
     while hi < cfg.max_voltage:
@@ -131,5 +132,5 @@ def advise(params: DrillStringParams, voltage: float, wob: float, cfg: AdviceCon
         w_need = lo
     v_adv = min(cfg.max_voltage, v_need * (1 + cfg.margin)) if math.isfinite(v_need) else math.nan
     w_adv = w_need * (1 - cfg.margin) if math.isfinite(w_need) else math.nan
-    speed = steady_slip_speed(params, v_adv, wob) if math.isfinite(v_adv) else math.nan
+    speed = plant.steady_speed(v_adv, wob) if math.isfinite(v_adv) else math.nan
     return Advice(voltage, wob, v_adv, speed, w_adv)

@@ -23,7 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from drillstring_observer.core.advice.advice import Advice, AdviceConfig, bisect_boundary, states_in_cycle, sticks_after
-from drillstring_sim.core.model import steady_slip_speed
+from drillstring_observer.core.advice.plant import Plant, as_plant
 from drillstring_sim.core.params import DrillStringParams
 
 
@@ -66,20 +66,20 @@ def row_order(wobs: np.ndarray, wob: float) -> list[int]:
     return [i0, *range(i0 - 1, -1, -1), *range(i0 + 1, wobs.size)]
 
 
-def _start(params: DrillStringParams, voltage: float, wob: float, cfg: AdviceConfig, tries: int, hint: float | None):
+def _start(plant: Plant, voltage: float, wob: float, cfg: AdviceConfig, tries: int, hint: float | None):
     """The developed stick-slip states for a row, and the voltage they were developed at: the
     voltage in force, or 0.85 times a hint below it (where the bit stops), then 0.8 times less each."""
     first = voltage if hint is None or not 0 < hint < voltage / 0.9 else min(voltage, 0.85 * hint)
     for k in range(tries):
         v = first * 0.8**k
-        starts = states_in_cycle(params, v, wob, cfg)
+        starts = states_in_cycle(plant, v, wob, cfg)
         if len(starts) > 1:  # a stick-slip period was found: the bit stops there
             return v, starts
     return math.nan, []
 
 
 def boundary_row(
-    params: DrillStringParams,
+    plant: Plant | DrillStringParams,
     wob: float,
     voltage: float,
     cfg: AdviceConfig | None = None,
@@ -87,9 +87,11 @@ def boundary_row(
     tries: int = 5,
 ) -> BoundaryRow:
     """The smallest voltage [V] leaving stick-slip at ``wob`` [kg] from a stick-slip start developed
-    at ``voltage`` (or lower, see the module); ``hint`` is a guess of it (a neighbour row's)."""
-    cfg = cfg or AdviceConfig()
-    v0, starts = _start(params, voltage, wob, cfg, tries, hint)
+    at ``voltage`` (or lower, see the module); ``hint`` is a guess of it (a neighbour row's); on ``plant``
+    (``core.advice.plant``; a ``DrillStringParams`` is the two-inertia model), with its run lengths."""
+    plant = as_plant(plant)
+    cfg = plant.timing(cfg or AdviceConfig())
+    v0, starts = _start(plant, voltage, wob, cfg, tries, hint)
     if not starts:
         return BoundaryRow(wob, math.nan, 0.0)
 
@@ -138,18 +140,18 @@ def hint_for(wobs, done: dict[int, float], i: int) -> float | None:
 
 @dataclass(frozen=True)
 class AdviceMap:
-    """The boundary over a WOB range for one set of parameters; rows are None until computed."""
+    """The boundary over a WOB range for one plant (``core.advice.plant``); rows are None until computed."""
 
-    params: DrillStringParams
+    plant: Plant
     wobs: tuple[float, ...]  # kg, ascending
     rows: tuple[BoundaryRow | None, ...]
     margin: float = 0.03
     max_voltage: float = 1000.0
 
     @classmethod
-    def empty(cls, params: DrillStringParams, wob: float, mcfg: MapConfig, cfg: AdviceConfig) -> AdviceMap:
+    def empty(cls, plant: Plant | DrillStringParams, wob: float, mcfg: MapConfig, cfg: AdviceConfig) -> AdviceMap:
         wobs = tuple(float(w) for w in wob_grid(wob, mcfg))
-        return cls(params, wobs, (None,) * len(wobs), cfg.margin, cfg.max_voltage)
+        return cls(as_plant(plant), wobs, (None,) * len(wobs), cfg.margin, cfg.max_voltage)
 
     def with_row(self, i: int, row: BoundaryRow) -> AdviceMap:
         return replace(self, rows=self.rows[:i] + (row,) + self.rows[i + 1 :])
@@ -205,5 +207,5 @@ class AdviceMap:
         # V* 0: no stick-slip start was found at this WOB, so the map has no voltage to give
         v_adv = min(self.max_voltage, v_need * (1 + self.margin)) if math.isfinite(v_need) and v_need > 0 else math.nan
         w_adv = w_need * (1 - self.margin) if math.isfinite(w_need) else math.nan
-        speed = steady_slip_speed(self.params, v_adv, wob) if math.isfinite(v_adv) else math.nan
+        speed = self.plant.steady_speed(v_adv, wob) if math.isfinite(v_adv) else math.nan
         return Advice(voltage, wob, v_adv, speed, w_adv)

@@ -39,7 +39,7 @@ class LiveChain:
     settles or skips it, with ``skipped`` counting why); ``new_events`` the events not yet handed out, with
     the rig's state at their time (``rig``: the analysis's rig states, fed every sample; ``wob`` the
     latest weight on bit the node has heard, NaN before any); ``input`` what the detector runs on (module
-    docstring; ``geometry`` the rig's string, None: the lumped estimate)."""
+    docstring; ``geometry`` the rig's string, None: the lumped estimate); ``geometry`` kept for the advice's plant)."""
 
     def __init__(self, params: DrillStringParams, cfg: LiveConfig, geometry: Geometry | None = None) -> None:
         self.params, self.cfg = params, cfg
@@ -47,6 +47,7 @@ class LiveChain:
         self.observer = StreamingObserver(self.design, params, cfg.options, warm=True)
         self.detector = StreamingDetector(cfg.detector)
         self.input = DetectorFeed.of(geometry, cfg.variant.value, params.K, cfg.sensor_timeout)
+        self.geometry = geometry
         self.bit = self.design.system.state_names.index("bit_speed")
         self.skipped: Counter[str] = Counter()
         self.last_stamp: int | None = None  # of the newest sample the observer took

@@ -1,0 +1,98 @@
+"""The advice on a long string (issue 23): the distributed string as the advice's plant, chosen from the geometry
+as the estimators choose, and a boundary that ends the stick-slip on the string it was computed for."""
+
+from __future__ import annotations
+
+import copy
+import pickle
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from drillstring_observer.core.advice import AdviceConfig, AdviceMap, MapConfig, boundary_row
+from drillstring_observer.core.advice.advice import states_in_cycle, sticks_after
+from drillstring_observer.core.advice.plant import LumpedPlant, StringPlant, plant_for
+from drillstring_sim.core.distributed.drive import DcMotor
+from drillstring_sim.core.distributed.presets import rig_geometry
+from drillstring_sim.core.distributed.run import StringScenario, simulate_string
+from drillstring_sim.core.distributed.string import first_period
+from drillstring_sim.core.params import DrillStringParams, from_geometry
+
+P = DrillStringParams()
+KM1 = rig_geometry(1000.0)  # config/rig_geometry.yaml's string: τ 0.31 s, first period 4.35 s
+
+
+def test_a_long_string_is_advised_on_its_distributed_model_a_short_one_on_the_two_inertia_model():
+    assert isinstance(plant_for(P, KM1), StringPlant)
+    assert isinstance(plant_for(P, None), LumpedPlant)
+    short = replace(KM1, Lp=30.0)  # τ 0.01 s against a period of ~1 s: lumped
+    assert isinstance(plant_for(P, short), LumpedPlant)
+    # the run lengths follow the string's period, never below the config's
+    cfg = StringPlant(P, rig_geometry(3000.0)).timing(AdviceConfig())
+    assert cfg.pre == pytest.approx(8 * first_period(rig_geometry(3000.0))) and cfg.duration > 90.0
+    assert StringPlant(P, KM1).timing(AdviceConfig(pre=60.0, duration=80.0)).duration == 80.0
+
+
+def test_the_string_simulator_is_the_distributed_string_and_a_copy_goes_on_alone():
+    plant = StringPlant(P, KM1, elements=10)
+    sim = plant.simulator(60.0, 20000.0, 1e-3)
+    times = np.arange(1, 1001) / 100.0
+    s = sim.advance(times[-1], times)
+    ref = simulate_string(
+        StringScenario("ref", KM1, DcMotor(((0.0, 60.0),)), P, ((0.0, 20000.0),), duration=10.0, elements=10)
+    )
+    np.testing.assert_allclose(s.bit_speed, ref.bit_speed[1:], atol=1e-9)
+    np.testing.assert_array_equal(s.stuck, ref.stuck[1:])
+    assert s.stuck.any() and not s.stuck.all()  # 60 V at 20 t: stick-slip
+    twin = copy.deepcopy(sim)
+    twin.set_voltage(400.0)
+    more = times[-1] + times
+    a, b = sim.advance(more[-1], more), twin.advance(more[-1], more)
+    assert sim.t == twin.t == pytest.approx(20.0)
+    assert not np.allclose(a.top_speed, b.top_speed)  # the copy's change did not reach the original
+
+
+def test_steady_speed_is_the_strings_steady_rotation():
+    plant = StringPlant(P, KM1, elements=10)
+    sim = plant.simulator(400.0, 5000.0, 1e-3)
+    times = 20.0 + np.arange(1, 871) / 100.0  # two first-mode periods: the torsional swing is slow to die out
+    s = sim.advance(times[-1], times)
+    assert not s.stuck.any()
+    assert float(np.mean(s.bit_speed)) == pytest.approx(plant.steady_speed(400.0, 5000.0), rel=0.01)
+
+
+def test_the_map_reads_its_speeds_off_the_plant():
+    plant = StringPlant(P, KM1)
+    m = AdviceMap.empty(plant, 20000.0, MapConfig(rows=3, low=0.5, high=1.0), AdviceConfig())
+    assert m.plant == StringPlant(P, KM1) and m.plant != LumpedPlant(from_geometry(KM1))
+    back = pickle.loads(pickle.dumps(m.plant))  # as the advisor's worker process gets it
+    assert back == m.plant and np.array_equal(back.model.J, m.plant.model.J)
+
+
+def test_on_the_string_a_stop_is_seen_below_the_boundary_and_none_far_above():
+    """The mechanics on the string, cheaply: a 500 m string (first period 2.9 s) in 6 elements, one phase, the
+    runs as long as the string's period asks (the boundary itself: the slow test below)."""
+    plant = StringPlant(P, rig_geometry(500.0), elements=6)
+    cfg = plant.timing(AdviceConfig(phases=1, pre=1.0, duration=1.0))
+    assert 20.0 < cfg.pre < 30.0
+    starts = states_in_cycle(plant, 40.0, 20000.0, cfg)
+    assert len(starts) == 1 and starts[0].t == pytest.approx(cfg.pre, abs=0.01)
+    assert sticks_after(starts, 60.0, 20000.0, cfg)
+    assert not sticks_after(starts, 400.0, 20000.0, cfg)
+
+
+@pytest.mark.slow
+def test_the_strings_boundary_ends_its_stick_slip_where_the_two_inertia_models_is_far_off():
+    """At 20 t on the 1 km string: the boundary of the 10-element plant within 3 % of a 40-element one's, applying
+    it (with the margin) from stick-slip on the 40-element string ends the stops and 10 % less does not; the
+    two-inertia model of the same geometry asks for over 25 % more."""
+    row = boundary_row(StringPlant(P, KM1, elements=10), 20000.0, 40.0)
+    fine = boundary_row(StringPlant(P, KM1, elements=40), 20000.0, 40.0, hint=row.voltage)
+    assert fine.voltage == pytest.approx(row.voltage, rel=0.03)
+    lumped = boundary_row(LumpedPlant(from_geometry(KM1, r=P.r, l=P.l, Km=P.Km, n=P.n)), 20000.0, 40.0)
+    assert lumped.voltage > 1.25 * row.voltage
+    for to, stops in ((1.03 * row.voltage, False), (0.9 * row.voltage, True)):
+        run = StringScenario("check", KM1, DcMotor(((0.0, 40.0), (40.0, to))), P, ((0.0, 20000.0),), 100.0, 40)
+        log = simulate_string(run)
+        assert bool(log.stuck[log.t > 70.0].any()) is stops, to
