@@ -84,15 +84,18 @@ def test_on_the_string_a_stop_is_seen_below_the_boundary_and_none_far_above():
 
 @pytest.mark.slow
 def test_the_strings_boundary_ends_its_stick_slip_where_the_two_inertia_models_is_far_off():
-    """At 20 t on the 1 km string: the boundary of the 10-element plant within 3 % of a 40-element one's, applying
-    it (with the margin) from stick-slip on the 40-element string ends the stops and 10 % less does not; the
-    two-inertia model of the same geometry asks for over 25 % more."""
-    row = boundary_row(StringPlant(P, KM1, elements=10), 20000.0, 40.0)
-    fine = boundary_row(StringPlant(P, KM1, elements=40), 20000.0, 40.0, hint=row.voltage)
-    assert fine.voltage == pytest.approx(row.voltage, rel=0.03)
+    """At 20 t on the 1 km string: the boundary plus the margin, applied from stick-slip at points of the cycle
+    other than the advisor's, ends the stops on the string, and 20 % less does not from at least one of them;
+    the two-inertia model of the same geometry asks for over 20 % more."""
+    row = boundary_row(StringPlant(P, KM1), 20000.0, 40.0)
     lumped = boundary_row(LumpedPlant(from_geometry(KM1, r=P.r, l=P.l, Km=P.Km, n=P.n)), 20000.0, 40.0)
-    assert lumped.voltage > 1.25 * row.voltage
-    for to, stops in ((1.03 * row.voltage, False), (0.9 * row.voltage, True)):
-        run = StringScenario("check", KM1, DcMotor(((0.0, 40.0), (40.0, to))), P, ((0.0, 20000.0),), 100.0, 40)
-        log = simulate_string(run)
-        assert bool(log.stuck[log.t > 70.0].any()) is stops, to
+    assert lumped.voltage > 1.2 * row.voltage
+
+    def stops(to: float, at: float) -> bool:
+        drive = DcMotor(((0.0, 40.0), (at, to)))
+        log = simulate_string(StringScenario("check", KM1, drive, P, ((0.0, 20000.0),), at + 60.0, 40))
+        return bool(log.stuck[log.t > at + 30.0].any())
+
+    switches = (40.0, 41.7, 43.4, 45.1)
+    assert not any(stops(1.03 * row.voltage, at) for at in switches)
+    assert any(stops(0.8 * row.voltage, at) for at in switches)

@@ -23,6 +23,7 @@ from drillstring_observer.core.advice.plant import Plant, as_plant
 from drillstring_sim.core.params import DrillStringParams
 
 RPM = 60.0 / (2.0 * math.pi)
+EXTEND = 3  # further runs of ``pre`` seconds that ``states_in_cycle`` makes to see 3 stops
 
 
 @dataclass(frozen=True)
@@ -66,18 +67,30 @@ class Advice:
 def states_in_cycle(plant: Plant | DrillStringParams, voltage: float, wob: float, cfg: AdviceConfig) -> list:
     """Simulators of ``plant`` (``core.advice.plant``) in developed stick-slip at (voltage, wob), at ``phases``
     points spread over one stick-slip cycle (a change of input acts differently in a stop and in a slip): one run
-    of ``pre`` seconds, copied at each point as it goes on through the next cycle."""
+    of ``pre`` seconds, copied at each point as it goes on through the next cycle. Where the bit stopped in that
+    run but fewer than 3 times (a stick-slip cycle longer than a third of ``pre``: a long string at low speed),
+    the run goes on, ``pre`` seconds at a time, up to ``EXTEND`` times, until 3 stops give the period."""
     import copy
 
     probe = as_plant(plant).simulator(voltage, wob, cfg.step)
-    times = np.arange(1, int(cfg.pre * 100) + 1) / 100.0
-    s = probe.advance(times[-1], times)
-    entries = s.t[1:][s.stuck[1:] & ~s.stuck[:-1]]
+    ts: list[np.ndarray] = []
+    stuck: list[np.ndarray] = []
+    t_end = 0.0
+    for _ in range(1 + EXTEND):
+        times = t_end + np.arange(1, int(cfg.pre * 100) + 1) / 100.0
+        s = probe.advance(times[-1], times)
+        ts.append(s.t)
+        stuck.append(s.stuck)
+        t_end = float(times[-1])
+        t, st = np.concatenate(ts), np.concatenate(stuck)
+        entries = t[1:][st[1:] & ~st[:-1]]
+        if entries.size >= 3 or entries.size == 0:
+            break
     period = float(np.median(np.diff(entries[-4:]))) if entries.size >= 3 else 0.0
     out = []
     for k in range(cfg.phases if period > 0 else 1):
         if k:
-            probe.advance(times[-1] + k * period / cfg.phases)
+            probe.advance(t_end + k * period / cfg.phases)
         out.append(copy.deepcopy(probe))
     return out
 

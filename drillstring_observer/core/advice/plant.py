@@ -9,8 +9,9 @@ model otherwise or without a geometry.
 On the distributed string the runs scale with the string's first natural period P1 (a 3 km string's is 8 s, the
 paper's rig's stick-slip 3.4 s): stick-slip developed for 8·P1, the run after a change 12·P1 (at least the
 config's), so every string gets as many cycles as the paper's rig does in its 30 s and 40 s; the string has
-``elements`` elements (10 by default: the boundary within 1 % of 40 elements', ``test_advice_string``), which
-keeps a row of the map within minutes on one core.
+``elements`` elements, 40 by default: the count beyond which the simulator's bit speed no longer changes
+(``test_distributed_string``). Fewer move the boundary: at 1 km and 20 t 190 V with 10 elements, 194 V with 20,
+203 V with 40, more than the advice's 3 % margin. A row of the map takes about a minute of one core at 1 km.
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ class StringPlant:
 
     params: DrillStringParams
     geometry: Geometry
-    elements: int = 10
+    elements: int = 40
     wall_friction: float = 0.0
     name: str = "distributed string"
     model: StringModel = field(init=False, repr=False, compare=False)
