@@ -11,19 +11,20 @@ from functools import partial
 
 from drillstring_sim.cli.entry import NODE, TOOL, launch
 
-# every observer tool imports scipy.stats (the credibility check's χ²): imported first, at the bottom of the
-# stack (``launch``'s ``preload`` says why)
+# the observer's tools import scipy.stats (the credibility check's χ²; scipy.signal imports it too): imported
+# first, at the bottom of the stack (``launch``'s ``preload`` says why). The recorder and the replay import
+# neither: preloading it there cost each start ~0.4 s (``bench/JOURNAL.md``, 2026-12-24)
 PRELOAD = ("scipy.stats",)
 
 
-def _tool(target: str, interrupted: int):
-    return partial(launch, target, interrupted, PRELOAD)
+def _tool(target: str, interrupted: int, preload: tuple[str, ...] = PRELOAD):
+    return partial(launch, target, interrupted, preload)
 
 
 analyze = _tool("drillstring_observer.cli.analyze:main", TOOL)
 observer = _tool("drillstring_observer.cli.observer:main", NODE)
-record = _tool("drillstring_observer.cli.record:main", NODE)
-replay = _tool("drillstring_observer.cli.replay:main", NODE)
+record = _tool("drillstring_observer.cli.record:main", NODE, ())
+replay = _tool("drillstring_observer.cli.replay:main", NODE, ())
 monitor = _tool("drillstring_observer.cli.monitor:main", NODE)
 calibrate = _tool("drillstring_observer.cli.calibrate:main", TOOL)
 fleet = _tool("drillstring_observer.cli.fleet:main", TOOL)

@@ -20,7 +20,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
 
-from drillstring_observer.core.estimation import StreamGaps
+from drillstring_sim.core.stream_gaps import StreamGaps
 from drillstring_sim.errors import BagError, ConfigError
 from drillstring_sim.io import topics as T
 from drillstring_sim.io.bag_writer import BagWriter

@@ -1,6 +1,6 @@
 from __future__ import annotations
 
-from drillstring_observer.core.estimation.stream_gaps import StreamGaps
+from drillstring_sim.core.stream_gaps import StreamGaps
 
 
 def feed(stamps):

@@ -22,7 +22,7 @@ from drillstring_observer.core.estimation.gains import (
 )
 from drillstring_observer.core.estimation.linear_run import run_real
 from drillstring_observer.core.estimation.observer import ObserverOptions, StreamingObserver, off_nominal_array
-from drillstring_observer.core.estimation.stream_gaps import StreamGaps
+from drillstring_sim.core.stream_gaps import StreamGaps
 
 __all__ = [
     "POLE_PRESETS",
