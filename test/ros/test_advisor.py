@@ -4,6 +4,7 @@ without waiting, recomputed only when the WOB leaves its range or the parameters
 from __future__ import annotations
 
 import os
+import signal
 import time
 
 from drillstring_observer.core.advice.advice import AdviceConfig
@@ -53,3 +54,25 @@ def test_the_advisor_reads_a_map_made_ahead_in_another_process():
     finally:
         adv.close()
     assert wait_for(lambda: worker.poll() is not None, 60.0)
+
+
+def test_the_worker_takes_a_long_strings_plant():
+    """The worker's protocol with a ``StringPlant`` (what the node hands over with a long string's geometry): the
+    plant pickled in, the row out; at 400 V the 500 m string turns steadily, so the row says no stick-slip."""
+    import io
+    import pickle
+
+    from drillstring_observer.core.advice.plant import StringPlant
+    from drillstring_observer.ros.advisor import _serve
+    from drillstring_sim.core.distributed.presets import rig_geometry
+
+    plant = StringPlant(P, rig_geometry(500.0), elements=6)
+    task = io.BytesIO(pickle.dumps((1, 0, (plant, 15000.0, 400.0, FAST, None, 1))))
+    out = io.BytesIO()
+    handler = signal.getsignal(signal.SIGINT)
+    try:
+        _serve(task, out)
+    finally:
+        signal.signal(signal.SIGINT, handler)  # _serve ignores Ctrl-C (its parent ends it)
+    gen, i, row = pickle.loads(out.getvalue())
+    assert (gen, i) == (1, 0) and row.wob == 15000.0 and row.voltage == 0.0, row
