@@ -91,9 +91,16 @@ def _analyze(res: dict) -> list[str]:
         "other logs), `decode` our CDR-to-array extraction, `align` putting "
         "the signals on the surface speed's stamps; `write` is results.mcap (two messages per sample at 10 Hz, "
         "every sample with `--results-mcap full`), estimates.parquet (every sample), events.csv and stick_phases.csv; "
-        "`figure` is report.png. The log goes through in chunks of 2^17 samples, so these phases interleave.\n",
+        f"`figure` is report.png. The log goes through in chunks of {_chunk({'analyze': a})} samples, so these "
+        "phases interleave.\n",
     ]
     return L
+
+
+def _chunk(mm: dict) -> str:
+    """The log reader's chunk of the memory measurement, as 2^k (2^17 before it was recorded, 2026-12-24)."""
+    sizes = {int(v.get("chunk", 1 << 17)) for v in mm.values()} or {1 << 17}
+    return "/".join(f"2^{size.bit_length() - 1}" for size in sorted(sizes))
 
 
 def _memory(res: dict) -> list[str]:
@@ -120,8 +127,8 @@ def _memory(res: dict) -> list[str]:
             "fixed "
             f"{a['wall_s'] - a['timing']['total'] + a['timing'].get('figure', 0.0):.1f} s (process start-up and exit, "
             "report.png). "
-            f"Peak RSS grows {b['peak_rss_mb'] / a['peak_rss_mb']:.2f}x: memory is bounded by the chunk (2^17 samples "
-            "read, "
+            f"Peak RSS grows {b['peak_rss_mb'] / a['peak_rss_mb']:.2f}x: memory is bounded by the chunk "
+            f"({_chunk(mm)} samples read, "
             "observed, detected and written at a time), not by the log. What does grow with the log is the result "
             "itself: events, stick "
             "phases and cycles (one each per stick-slip cycle, ~25 000 a day of continuous stick-slip) and one "

@@ -33,6 +33,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 from results_md import render  # bench/results_md.py: RESULTS.md from the figures
 
+from drillstring_observer.io.logs.reader import OUT_CHUNK
 from drillstring_sim.core.model import rhs
 from drillstring_sim.core.params import DrillStringParams
 from drillstring_sim.core.scenarios import preset, simulate
@@ -248,7 +249,14 @@ def bench_analyze(quick: bool, workdir: Path) -> dict:
         wall, _, stdout = _child([sys.executable, "-c", PLAIN_LOOP, str(log)])
         plain.append(wall)
     best = min(runs, key=lambda r: r[0])
-    return {"duration_s": dur, "ours_s": best[0], "breakdown": best[1], "plain_loop_s": min(plain), "log": str(log)}
+    return {
+        "duration_s": dur,
+        "ours_s": best[0],
+        "breakdown": best[1],
+        "plain_loop_s": min(plain),
+        "log": str(log),
+        "chunk": OUT_CHUNK,
+    }
 
 
 def bench_memory(quick: bool, workdir: Path) -> dict:
@@ -285,6 +293,7 @@ def bench_memory(quick: bool, workdir: Path) -> dict:
             "peak_rss_mb": rss,
             "bag_mb": sum(f.stat().st_size for f in log.iterdir()) / 1e6,
             "timing": summary["timing_s"],
+            "chunk": OUT_CHUNK,
         }
     return out
 

@@ -28,7 +28,7 @@ from drillstring_sim.core.params import DrillStringParams
 
 MODE_SAMPLES = 8  # samples a torsional period the wave relation needs (bench/lowrate.py --rates: 9-16 → 7-11 %)
 GAP_SAMPLES = 2.5  # a stamp gap starts a new stream from the timeout, or this many nominal intervals if longer
-CHUNK = 1 << 17  # samples per chunk of a whole-array analysis (as the log reader hands them out)
+CHUNK = 1 << 15  # samples per chunk of a whole-array analysis (as the log reader hands them out: OUT_CHUNK)
 
 
 def torsional_period(p: DrillStringParams) -> float:

@@ -51,7 +51,7 @@ __all__ = [
     "with_chunks",
 ]
 
-OUT_CHUNK = 1 << 17  # base samples per aligned chunk
+OUT_CHUNK = 1 << 15  # base samples per aligned chunk (2^17 peaked 23 % higher on a day, no faster: bench/JOURNAL.md)
 
 LogPath = str | Path | Sequence[str | Path]  # one log: a file or folder, or several files that continue one another
 
