@@ -1,6 +1,6 @@
 """The distributed string as a simulator that stops, is copied and goes on: the advice's plant on a long string.
 
-The advice (``drillstring_observer.core.advice``) develops stick-slip at the operating point, copies the state
+The advice to the driller (in the observer's package) develops stick-slip at the operating point, copies the state
 at points of one cycle and runs each copy on with the drive's voltage or the WOB changed; ``HybridSimulator``
 does that for the two-inertia model. ``StringSimulator`` is the same interface on the distributed string
 (``StringStepper``) under the paper's DC motor: ``t``, ``set_voltage``, ``set_wob``, ``advance(t_stop, times)``
