@@ -215,6 +215,8 @@ def test_simulator_behind_publishes_a_burst_a_tick(ctx, own_process):
         import time
 
         for n in range(1, 4):
+            if n > 1:  # wall time for a sample or more to come due (a fast tick takes less than a sample, 1.25 ms)
+                time.sleep(0.003)
             t_tick = time.monotonic()  # before the tick: it restarts the schedule as it begins, then integrates
             before = sim.k
             sim._tick()
