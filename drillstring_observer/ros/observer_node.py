@@ -23,6 +23,7 @@ from std_msgs.msg import Header
 
 from drillstring_observer.core.advice import Advice
 from drillstring_observer.core.advice.plant import plant_for
+from drillstring_observer.core.advice.point import OperatingPoint
 from drillstring_observer.core.detection import SEVERITIES, Event
 from drillstring_observer.core.live import LiveChain, LiveConfig, LiveSample, StampPairer
 from drillstring_observer.io.outputs import event_message, event_values
@@ -96,7 +97,7 @@ class ObserverNode(Node):
             self.create_subscription(WrenchStamped, T.WEIGHT_ON_BIT, self._on_wob, qos),
         )
         self.advisor = Advisor()
-        self.point = [math.nan, math.nan]  # the operating point the advice is for (V, kg)
+        self.point = OperatingPoint.for_string(self.chain.geometry)  # what the advice is for (core.advice.point)
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -219,6 +220,7 @@ class ObserverNode(Node):
             self.msg_skipped["bad_joint_state"] += 1
             return
         if torque_variant:
+            self.point.top_speed(t, speed)  # a speed-controlled drive's set point, for the advice
             self._process(LiveSample(t, torque, (speed,), top_angle, speed))
             return
         sample = self.pairer.top(t, speed, top_angle)
@@ -230,8 +232,8 @@ class ObserverNode(Node):
         self.advisor.close()
 
     def _on_wob(self, msg: WrenchStamped) -> None:
-        self.point[1] = float(msg.wrench.force.z) / self.params.g
-        self.chain.wob = self.point[1]
+        self.point.wob = float(msg.wrench.force.z) / self.params.g
+        self.chain.wob = self.point.wob
 
     def _on_power(self, msg: BatteryState) -> None:
         if self.variant == "torque":
@@ -239,7 +241,7 @@ class ObserverNode(Node):
         t = M.stamp_ns(msg.header.stamp)
         self._received("power", t)
         self.rx.last_power = self.rx.last_rx
-        self.point[0] = float(msg.voltage)
+        self.point.voltage = float(msg.voltage)
         sample = self.pairer.power(t, float(msg.voltage), float(msg.current))
         if sample is not None:
             self._process(sample)
@@ -283,13 +285,22 @@ class ObserverNode(Node):
             tail = f"; advice: {advice.text()}" if advice is not None and e.severity != "none" else ""
             self.get_logger().info(event_message(e)[1] + f" at {e.time:.1f} s{tail}")
 
+    def _advise(self) -> None:
+        """The operating point to the advisor, which computes ahead, in the background, on the plant
+        (``core.advice.plant``): the DC motor's voltage (current variant), or with the torque variant the stiff
+        speed control's set point (the mean top speed) on a long string's distributed model; the torque variant
+        without a long string's geometry has no plant, so no advice."""
+        drive = "dc-motor" if self.variant == "current" else "stiff"
+        plant = plant_for(self.params, self.chain.geometry, drive=drive)
+        if plant is not None:
+            self.advisor.update(plant, self.point.setting(plant.unit), self.point.wob)
+
     def _status(self) -> None:
         """The stick-slip status at 1 Hz of wall time (numbers Foxglove can plot; NaN while unknown)."""
         det = self.detector
         det.flush()  # the detector gathers a few samples before it looks at them
-        if self.variant == "current" and self.get_parameter("advice").value:
-            # computed ahead, in the background, on a long string's distributed model (``core.advice.plant``)
-            self.advisor.update(plant_for(self.params, self.chain.geometry), *self.point)
+        if self.get_parameter("advice").value:
+            self._advise()
         self._publish_events()
         st = det.latest
         nan = math.nan
@@ -301,10 +312,12 @@ class ObserverNode(Node):
         level = float(SEVERITIES.index(det.severity))
         t_ns = int(round(st.time * 1e9)) if st is not None else (self.chain.last_stamp or 0)
         adv = self.advisor.current()
-        extra = (nan, nan) if adv is None or det.severity == "none" else (adv.motor_voltage, adv.weight_on_bit)
+        shown = adv is not None and det.severity != "none"
+        extra = (adv.motor_voltage, adv.weight_on_bit) if shown else (nan, nan)
         cycle = nan if st is None else float(SEVERITIES.index(st.cycle_severity))
         source = self.chain.input  # what the detector runs on: 0 lumped, 1 wave (its lag late)
         extra = (*extra, cycle, float(self.chain.rig.current), float(source.kind == "wave"), source.lag)
+        extra = (*extra, adv.surface_speed if shown else nan)
         self.pubs.status.publish(
             JointState(header=M.header(t_ns), name=list(T.STATUS_FIELDS), position=[*map(float, values), level, *extra])
         )

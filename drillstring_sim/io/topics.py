@@ -79,9 +79,11 @@ STATUS_FIELDS = (
     "rig_state_level",
     "detector_input_level",
     "detector_lag_s",
+    "advice_surface_speed",
 )  # the advice (V, kg) while stick-slip lasts, else NaN; the class of the last window alone (one period, the SSI's);
 # the rig's state (0 not rotating, 1 stalled, 2 rotating, 3 off bottom, 4 on bottom); what the detector runs on
-# (0 the lumped estimate, 1 the wave relation's on a long string) and how late [s] (0 lumped; NaN until known)
+# (0 the lumped estimate, 1 the wave relation's on a long string) and how late [s] (0 lumped; NaN until known);
+# the advised surface speed [rad/s] (a speed-controlled drive's only setting: its voltage is NaN), appended last
 FRAME_ID = "drillstring"
 TOP_JOINT = "top_drive"
 BIT_JOINT = "bit"

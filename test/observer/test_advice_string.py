@@ -4,6 +4,7 @@ as the estimators choose, and a boundary that ends the stick-slip on the string 
 from __future__ import annotations
 
 import copy
+import math
 import pickle
 from dataclasses import replace
 
@@ -11,9 +12,10 @@ import numpy as np
 import pytest
 
 from drillstring_observer.core.advice import AdviceConfig, AdviceMap, MapConfig, boundary_row
-from drillstring_observer.core.advice.advice import states_in_cycle, sticks_after
+from drillstring_observer.core.advice.advice import advice_of, advise, states_in_cycle, sticks_after
 from drillstring_observer.core.advice.plant import LumpedPlant, StringPlant, plant_for
-from drillstring_sim.core.distributed.drive import DcMotor
+from drillstring_observer.core.advice.point import OperatingPoint
+from drillstring_sim.core.distributed.drive import DcMotor, stiff_control
 from drillstring_sim.core.distributed.presets import rig_geometry
 from drillstring_sim.core.distributed.run import StringScenario, simulate_string
 from drillstring_sim.core.distributed.string import first_period
@@ -99,3 +101,61 @@ def test_the_strings_boundary_ends_its_stick_slip_where_the_two_inertia_models_i
     switches = (40.0, 41.7, 43.4, 45.1)
     assert not any(stops(1.03 * row.voltage, at) for at in switches)
     assert any(stops(0.8 * row.voltage, at) for at in switches)
+
+
+# ---------------------------------------------------------------------- a speed-controlled top drive
+
+
+def test_a_speed_controlled_drive_is_advised_in_surface_speed():
+    plant = plant_for(P, KM1, drive="stiff")
+    assert isinstance(plant, StringPlant) and plant.unit == "rad/s" and plant.control is not None
+    assert plant_for(P, None, drive="stiff") is None  # the two-inertia model has the DC motor only
+    assert plant.steady_speed(4.0, 20000.0) == 4.0  # a PI holds its set point
+    cfg = plant.timing(AdviceConfig())
+    assert cfg.max_voltage == AdviceConfig().max_speed  # the setting's ceiling is the drive's top speed
+    a = advice_of(plant, 2.0, 20000.0, 4.5, 15000.0)
+    assert math.isnan(a.motor_voltage) and a.surface_speed == 4.5
+    assert a.text() == "raise surface speed to 43 rpm or lower WOB to 15.0 t"
+    with pytest.raises(ValueError, match="drive"):
+        StringPlant(P, KM1, drive="vfd")
+
+
+def test_the_set_point_is_the_mean_top_speed_over_two_first_periods():
+    point = OperatingPoint.for_string(KM1)
+    assert point.window == pytest.approx(2 * first_period(KM1))
+    t = np.arange(0, 60.0, 0.01)
+    swing = 3.0 + 2.5 * np.sin(2 * np.pi * t / 4.4)  # stick-slip-like swing about a set point of 3 rad/s
+    early = t < point.window
+    for tk, v in zip(t[early], swing[early]):
+        point.top_speed(int(round(tk * 1e9)), float(v))
+    assert math.isnan(point.setting("rad/s"))  # not a window's worth yet
+    for tk, v in zip(t[~early], swing[~early]):
+        point.top_speed(int(round(tk * 1e9)), float(v))
+    assert point.setting("rad/s") == pytest.approx(3.0, rel=0.1)
+    point.voltage = 120.0
+    assert point.setting("V") == 120.0
+    point.top_speed(int(30e9), 9.0)  # out of order: passed over
+    assert point.setting("rad/s") == pytest.approx(3.0, rel=0.1)
+
+
+def test_under_speed_control_a_slow_set_point_sticks_and_a_fast_one_does_not():
+    plant = StringPlant(P, rig_geometry(500.0), elements=6, drive="stiff")
+    cfg = plant.timing(AdviceConfig(phases=1, pre=1.0, duration=1.0))
+    starts = states_in_cycle(plant, 1.0, 20000.0, cfg)
+    assert len(starts) == 1
+    assert sticks_after(starts, 1.0, 20000.0, cfg)
+    assert not sticks_after(starts, 15.0, 20000.0, cfg)
+
+
+@pytest.mark.slow
+def test_under_speed_control_the_advised_speed_ends_the_stick_slip():
+    """1 km, stiff PI, 20 t, stick-slip developed at 2 rad/s: the boundary lies where the map from rest puts it or
+    above (bistable: 3-5 rad/s from rest, test_stickslip_map_string); the advice applied from four points of the
+    cycle other than the advisor's ends the stops."""
+    plant = StringPlant(P, KM1, drive="stiff")
+    a = advise(plant, 2.0, 20000.0)
+    assert 3.0 < a.surface_speed < 8.0 and math.isnan(a.motor_voltage)
+    for at in (40.0, 41.1, 42.2, 43.3):
+        drive = stiff_control(plant.model, ((0.0, 2.0), (at, a.surface_speed)))
+        log = simulate_string(StringScenario("check", KM1, drive, P, ((0.0, 20000.0),), at + 60.0, 40))
+        assert not log.stuck[log.t > at + 30.0].any(), at

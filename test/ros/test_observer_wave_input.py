@@ -100,3 +100,61 @@ def test_without_the_geometry_the_status_says_the_lumped_input(ctx, tmp_path):
     got = run_node(ctx, params_file(tmp_path, scn, False), simulate_string(scn))
     assert got["status"]["detector_input_level"] == 0.0 and got["status"]["detector_lag_s"] == 0.0
     assert got["diag"]["detector_input"] == "lumped" and float(got["diag"]["detector_lag_s"]) == 0.0
+
+
+def test_torque_variant_on_a_long_string_advises_the_set_speed(ctx, tmp_path):
+    """With the torque variant, a long string's geometry and ``advice:=true``, the advisor is handed the distributed
+    string under a stiff speed control and, as the setting, the mean top speed heard on the surface topic (the set
+    point, 2 rad/s) with the WOB heard on its topic; the map's rows are then computed in the background."""
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    from drillstring_observer.core.advice.plant import StringPlant
+    from drillstring_observer.ros.observer_node import ObserverNode
+    from drillstring_sim.core.distributed import simulate_string, string_preset
+    from drillstring_sim.io import topics as T
+    from drillstring_sim.ros import messages as M
+
+    # the setting is known once the mean has seen 3 of its windows (2 first periods each, 8.7 s here)
+    scn = string_preset("string-1km").replace(duration=30.0, elements=20)
+    log = simulate_string(scn)
+    overrides = [
+        Parameter("variant", value="torque"),
+        Parameter("params_file", value=params_file(tmp_path, scn, True)),
+        Parameter("advice", value=True),
+        Parameter("reliable_input", value=True),
+    ]
+    obs = ObserverNode(context=ctx, parameter_overrides=overrides)
+    feed = rclpy.create_node("feed", context=ctx)
+    qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+    top, wob = (
+        feed.create_publisher(JointState, T.SURFACE_JOINT_STATES, qos),
+        feed.create_publisher(WrenchStamped, T.WEIGHT_ON_BIT, qos),
+    )
+    ex = SingleThreadedExecutor(context=ctx)
+    for n in (obs, feed):
+        ex.add_node(n)
+    try:
+        assert spin_until(ex, lambda: top.get_subscription_count() >= 1 and wob.get_subscription_count() >= 1, 20.0)
+        wob.publish(M.weight_on_bit(M.header(0), 20000.0 * obs.params.g))
+        speed, torque = log.surface_speed_measured, log.drive_torque_measured
+        for k in range(log.t.size):
+            t_ns = int(round(log.t[k] * 1e9))
+            had = obs.rx.received
+            top.publish(M.surface_joint_state(M.header(t_ns), 0.0, float(speed[k]), float(torque[k])))
+            # each taken before the next: the executor takes one callback a wait, its timers' among them
+            spin_until(ex, lambda had=had: obs.rx.received > had, 1.0)
+        assert obs.rx.received >= log.t.size - 5, obs.rx.received  # the first few may precede the match
+        obs._status()
+        plant, setting, w = obs.advisor.point
+        assert isinstance(plant, StringPlant) and plant.drive == "stiff" and plant.geometry == scn.geometry
+        assert setting == pytest.approx(2.0, rel=0.1) and w == pytest.approx(20000.0)
+        assert obs.advisor.maps_started == 1 and obs.advisor.map.plant == plant
+    finally:
+        obs.close()
+        ex.shutdown()
+        for n in (obs, feed):
+            n.destroy_node()

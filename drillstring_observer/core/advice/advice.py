@@ -33,6 +33,7 @@ class AdviceConfig:
     margin: float = 0.03  # beyond the boundary (fraction)
     tolerance: float = 0.005  # of the boundary (fraction)
     max_voltage: float = 1000.0  # V
+    max_speed: float = 25.0  # rad/s (240 rpm): a speed-controlled top drive's highest set point (plant.timing)
     step: float = 1e-3  # s, the simulator's event-search step
     phases: int = 4  # switch points over one stick-slip cycle
 
@@ -50,6 +51,8 @@ class Advice:
         parts = []
         if math.isfinite(self.motor_voltage):
             parts.append(f"raise surface speed to {self.surface_speed * RPM:.0f} rpm ({self.motor_voltage:.0f} V)")
+        elif math.isfinite(self.surface_speed):  # a speed-controlled drive: the set point is the advice
+            parts.append(f"raise surface speed to {self.surface_speed * RPM:.0f} rpm")
         if math.isfinite(self.weight_on_bit):
             parts.append(f"lower WOB to {self.weight_on_bit / 1000:.1f} t")
         return " or ".join(parts) if parts else "no change of surface speed or WOB within range ends the stick-slip"
@@ -145,5 +148,13 @@ def advise(plant: Plant | DrillStringParams, voltage: float, wob: float, cfg: Ad
         w_need = lo
     v_adv = min(cfg.max_voltage, v_need * (1 + cfg.margin)) if math.isfinite(v_need) else math.nan
     w_adv = w_need * (1 - cfg.margin) if math.isfinite(w_need) else math.nan
-    speed = plant.steady_speed(v_adv, wob) if math.isfinite(v_adv) else math.nan
-    return Advice(voltage, wob, v_adv, speed, w_adv)
+    return advice_of(plant, voltage, wob, v_adv, w_adv)
+
+
+def advice_of(plant: Plant, setting: float, wob: float, to_setting: float, to_wob: float) -> Advice:
+    """The ``Advice`` at (``setting``, ``wob``) to go to ``to_setting`` (NaN: none) or ``to_wob`` on ``plant``: a
+    DC motor's settings are its voltages; a speed control's are surface speeds (the voltages then NaN)."""
+    speed = plant.steady_speed(to_setting, wob) if math.isfinite(to_setting) else math.nan
+    if plant.unit == "V":
+        return Advice(setting, wob, to_setting, speed, to_wob)
+    return Advice(math.nan, wob, math.nan, speed, to_wob)

@@ -22,7 +22,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from drillstring_observer.core.advice.advice import Advice, AdviceConfig, bisect_boundary, states_in_cycle, sticks_after
+from drillstring_observer.core.advice.advice import (
+    Advice,
+    AdviceConfig,
+    advice_of,
+    bisect_boundary,
+    states_in_cycle,
+    sticks_after,
+)
 from drillstring_observer.core.advice.plant import Plant, as_plant
 from drillstring_sim.core.params import DrillStringParams
 
@@ -151,7 +158,8 @@ class AdviceMap:
     @classmethod
     def empty(cls, plant: Plant | DrillStringParams, wob: float, mcfg: MapConfig, cfg: AdviceConfig) -> AdviceMap:
         wobs = tuple(float(w) for w in wob_grid(wob, mcfg))
-        return cls(as_plant(plant), wobs, (None,) * len(wobs), cfg.margin, cfg.max_voltage)
+        plant = as_plant(plant)
+        return cls(plant, wobs, (None,) * len(wobs), cfg.margin, plant.timing(cfg).max_voltage)
 
     def with_row(self, i: int, row: BoundaryRow) -> AdviceMap:
         return replace(self, rows=self.rows[:i] + (row,) + self.rows[i + 1 :])
@@ -207,5 +215,4 @@ class AdviceMap:
         # V* 0: no stick-slip start was found at this WOB, so the map has no voltage to give
         v_adv = min(self.max_voltage, v_need * (1 + self.margin)) if math.isfinite(v_need) and v_need > 0 else math.nan
         w_adv = w_need * (1 - self.margin) if math.isfinite(w_need) else math.nan
-        speed = self.plant.steady_speed(v_adv, wob) if math.isfinite(v_adv) else math.nan
-        return Advice(voltage, wob, v_adv, speed, w_adv)
+        return advice_of(self.plant, voltage, wob, v_adv, w_adv)

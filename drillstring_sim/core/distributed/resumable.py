@@ -3,8 +3,9 @@
 The advice to the driller (in the observer's package) develops stick-slip at the operating point, copies the state
 at points of one cycle and runs each copy on with the drive's voltage or the WOB changed; ``HybridSimulator``
 does that for the two-inertia model. ``StringSimulator`` is the same interface on the distributed string
-(``StringStepper``) under the paper's DC motor: ``t``, ``set_voltage``, ``set_wob``, ``advance(t_stop, times)``
-giving the bit's samples at ``times``; ``copy.deepcopy`` of one goes on on its own.
+(``StringStepper``) under the paper's DC motor or a PI speed control: ``t``, ``set_voltage`` (the drive's
+command: volts, or the speed control's set point in rad/s, as ``StringStepper.step`` takes it), ``set_wob``,
+``advance(t_stop, times)`` giving the bit's samples at ``times``; ``copy.deepcopy`` of one goes on on its own.
 
 The step is the stepper's (``max_step``: ½ of an element's travel time, at most ``limit``); a sample time is
 read at the first step at or after it. ``steady_speed`` is the speed of steady rotation of the whole string at a
@@ -19,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from drillstring_sim.core.bit_rock import slip_torque
-from drillstring_sim.core.distributed.drive import DcMotor
+from drillstring_sim.core.distributed.drive import DcMotor, SpeedControl
 from drillstring_sim.core.distributed.stepper import StringStepper, max_step
 from drillstring_sim.core.distributed.string import StringModel
 from drillstring_sim.core.params import DrillStringParams
@@ -33,12 +34,20 @@ class StringSamples(NamedTuple):
 
 
 class StringSimulator:
-    """The string of ``model`` from rest under the DC motor at ``voltage`` [V] and ``wob`` [kg]."""
+    """The string of ``model`` from rest at ``wob`` [kg] under ``drive`` (its gains; the DC motor by default) with
+    the command ``voltage`` (volts, or a speed control's set point in rad/s; the drive's own schedule unused)."""
 
     def __init__(
-        self, model: StringModel, params: DrillStringParams, voltage: float, wob: float, limit: float = 1e-3
+        self,
+        model: StringModel,
+        params: DrillStringParams,
+        voltage: float,
+        wob: float,
+        limit: float = 1e-3,
+        drive: DcMotor | SpeedControl | None = None,
     ) -> None:
-        self.stepper = StringStepper(model, params, DcMotor(((0.0, float(voltage)),)), max_step(model, limit))
+        drive = drive or DcMotor(((0.0, float(voltage)),))
+        self.stepper = StringStepper(model, params, drive, max_step(model, limit))
         self.voltage, self.wob = float(voltage), float(wob)
         self.steps = 0
 
