@@ -40,7 +40,6 @@ class LumpedPlant:
     """The paper's two-inertia model with ``params``."""
 
     params: DrillStringParams
-    name: str = "two-inertia"
 
     @property
     def unit(self) -> str:
@@ -68,7 +67,6 @@ class StringPlant:
     elements: int = 40
     wall_friction: float = 0.0
     drive: str = "dc-motor"
-    name: str = "distributed string"
     model: StringModel = field(init=False, repr=False, compare=False)
     control: SpeedControl | None = field(init=False, repr=False, compare=False)
 
