@@ -19,6 +19,8 @@ geometry:
   Cm: 10.0          # N·m·s/rad, >= 0: motor viscous damping (default 0)
   rho: 7850.0       # kg/m³, > 0: steel density (default 7850)
   G: 7.93e+10       # Pa, > 0: steel shear modulus (default 79.3e9)
+  wall_friction: 0.0  # N·m/m, >= 0: Coulomb friction on the wall per m of pipe (deviated well; default 0):
+                     # the distributed models only (wave relation, simulator, advice)
   sections: []      # tubulars between pipe and collars, top down, each {R, r, L} in m (config/tapered_string.yaml)
 r: 0.01             # Ω: armature resistance
 l: 0.005            # H: armature inductance

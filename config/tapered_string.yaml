@@ -14,5 +14,6 @@ geometry:
   eta: 0.02         # Pa·s, >= 0: mud dynamic viscosity
   Jm: 500.0         # kg·m², >= 0: motor and gearbox inertia seen at the string
   Cm: 10.0          # N·m·s/rad, >= 0: motor viscous damping
+  wall_friction: 0.0  # N·m/m, >= 0: Coulomb friction on the wall per m of pipe (deviated well; default 0)
   sections:         # between the drill pipe and the collars, top down
     - {R: 0.0746, r: 0.0508, L: 150.0}  # m: 150 m of 5⅞ in heavy-weight pipe, 4 in bore

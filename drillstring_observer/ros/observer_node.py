@@ -22,7 +22,7 @@ from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import Header
 
 from drillstring_observer.core.advice import Advice
-from drillstring_observer.core.advice.plant import plant_for
+from drillstring_observer.core.advice.plant import SPEED_DRIVES, plant_for
 from drillstring_observer.core.advice.point import OperatingPoint
 from drillstring_observer.core.detection import SEVERITIES, Event
 from drillstring_observer.core.live import LiveChain, LiveConfig, LiveSample, StampPairer
@@ -158,6 +158,8 @@ class ObserverNode(Node):
     def _make(self, v: dict) -> LiveChain:
         """The chain of parameter values; raises DrillstringError with the reason."""
         cfg = LiveConfig.from_values(v)
+        if v["advice_drive"] not in SPEED_DRIVES:
+            raise DrillstringError(f"advice_drive must be one of {', '.join(SPEED_DRIVES)}, got {v['advice_drive']!r}")
         path = v["params_file"] or None
         return LiveChain(load_params(path), cfg, load_geometry(path))
 
@@ -287,10 +289,10 @@ class ObserverNode(Node):
 
     def _advise(self) -> None:
         """The operating point to the advisor, which computes ahead, in the background, on the plant
-        (``core.advice.plant``): the DC motor's voltage (current variant), or with the torque variant the stiff
-        speed control's set point (the mean top speed) on a long string's distributed model; the torque variant
-        without a long string's geometry has no plant, so no advice."""
-        drive = "dc-motor" if self.variant == "current" else "stiff"
+        (``core.advice.plant``): the DC motor's voltage (current variant), or with the torque variant the
+        ``advice_drive`` speed control's set point (the mean top speed) on a long string's distributed model; the
+        torque variant without a long string's geometry has no plant, so no advice."""
+        drive = "dc-motor" if self.variant == "current" else self.get_parameter("advice_drive").value
         plant = plant_for(self.params, self.chain.geometry, drive=drive)
         if plant is not None:
             self.advisor.update(plant, self.point.setting(plant.unit), self.point.wob)

@@ -5,6 +5,7 @@ the core's default for the rig (``KalmanTuning.for_rig``: Table 1's values on Ta
 
 from __future__ import annotations
 
+from drillstring_observer.core.advice.plant import SPEED_DRIVES
 from drillstring_observer.core.detection import SETTABLE, DetectorConfig
 from drillstring_observer.core.estimation import POLE_PRESETS, TABLE1_TUNING, TUNING_SCALING, Variant, design_names
 from drillstring_sim.io import topics as T
@@ -64,6 +65,15 @@ OBSERVER_PARAMS = ParamTable(
             False,
             "compute the advice that ends stick-slip (exact simulations in a worker process: "
             "CPU the estimation shares on a small machine)",
+            read_only=True,
+        ),
+        ParamSpec(
+            "advice_drive",
+            str,
+            "stiff",
+            "with `variant` `torque` on a long string: the speed control the advice simulates, `stiff` (the top a "
+            "near speed source) or `soft` (its gain matched to the pipe's impedance, a SoftSpeed-type system)",
+            range_doc=_choices(SPEED_DRIVES),
             read_only=True,
         ),
         ParamSpec(

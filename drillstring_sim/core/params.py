@@ -156,7 +156,9 @@ class Geometry:
     Pipe (p) and collar (c) outer/inner radii R/r [m] and lengths L [m]; borehole
     radius Rh [m]; mud dynamic viscosity eta [Pa·s]; motor (and gearbox) inertia Jm
     [kg·m²] and damping Cm [N·m·s/rad] seen at the string; steel density rho [kg/m³]
-    and shear modulus G [Pa]; ``sections``: tubulars between the pipe and the collars, top down.
+    and shear modulus G [Pa]; ``sections``: tubulars between the pipe and the collars, top down;
+    ``wall_friction`` [N·m per m of pipe]: a Coulomb friction of the string on the borehole wall (a deviated
+    well's; the off-bottom rotating torque less the drive's, over the pipe's length), 0 in a vertical hole.
     """
 
     Rp: float
@@ -172,12 +174,13 @@ class Geometry:
     rho: float = STEEL_DENSITY
     G: float = STEEL_SHEAR_MODULUS
     sections: tuple[Section, ...] = ()
+    wall_friction: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("Rp", "Lp", "Rc", "Lc", "Rh", "rho", "G"):
             if not getattr(self, name) > 0:
                 raise ParameterError(f"{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("rp", "rc", "eta", "Jm", "Cm"):
+        for name in ("rp", "rc", "eta", "Jm", "Cm", "wall_friction"):
             if not getattr(self, name) >= 0:
                 raise ParameterError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if self.rp >= self.Rp:

@@ -45,6 +45,7 @@ GEOMETRY_SPEC = tuple(
         ("Cm", "N·m·s/rad", "motor viscous damping"),
         ("rho", "kg/m³", "steel density"),
         ("G", "Pa", "steel shear modulus"),
+        ("wall_friction", "N·m/m", "Coulomb friction of the string on the wall per m of pipe (0: a vertical hole)"),
     )
 )
 GEOMETRY_REQUIRED = ("Rp", "rp", "Lp", "Rc", "rc", "Lc", "Rh", "eta")
@@ -127,7 +128,7 @@ def load_geometry(path: str | os.PathLike | None) -> Geometry | None:
         raise ConfigError(f"{path}: {err}") from None
 
 
-GEOMETRY_KEYS = ("Rp", "rp", "Lp", "Rc", "rc", "Lc", "Rh", "eta", "Jm", "Cm", "rho", "G")
+GEOMETRY_KEYS = ("Rp", "rp", "Lp", "Rc", "rc", "Lc", "Rh", "eta", "Jm", "Cm", "rho", "G", "wall_friction")
 
 
 def geometry_yaml(g: Geometry) -> str:

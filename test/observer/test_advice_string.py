@@ -34,6 +34,10 @@ def test_a_long_string_is_advised_on_its_distributed_model_a_short_one_on_the_tw
     cfg = StringPlant(P, rig_geometry(3000.0)).timing(AdviceConfig())
     assert cfg.pre == pytest.approx(8 * first_period(rig_geometry(3000.0))) and cfg.duration > 90.0
     assert StringPlant(P, KM1).timing(AdviceConfig(pre=60.0, duration=80.0)).duration == 80.0
+    # the geometry's wall friction [N·m/m] is the plant's, over the pipe's length
+    walled = plant_for(P, replace(KM1, wall_friction=1.5), drive="soft")
+    assert walled.drive == "soft" and walled.model.f.sum() == pytest.approx(1.5 * KM1.Lp * 39 / 40)
+    assert plant_for(P, KM1).model.f.sum() == 0.0
 
 
 def test_the_string_simulator_is_the_distributed_string_and_a_copy_goes_on_alone():

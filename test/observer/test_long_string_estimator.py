@@ -128,16 +128,26 @@ def test_choice_from_the_string():
 
 
 def test_a_known_wall_friction_comes_off_the_torque_on_bit():
-    scn = string_preset("string-3km").replace(duration=50.0, elements=40, wall_friction=2.0)
+    """The params file's ``geometry: wall_friction`` reaches the simulator and the wave relation (told 0 here
+    explicitly: the torque on bit then carries the whole f'·L), and the analysis's choice says it was used."""
+    from dataclasses import replace
+
+    from drillstring_observer.core.wave.choice import chosen_string
+
+    base = string_preset("string-3km")
+    scn = base.replace(duration=50.0, elements=40, geometry=replace(base.geometry, wall_friction=2.0))
     log = simulate_string(scn)
     errs = {}
-    for told in (0.0, 2.0):
+    for told in (0.0, None):  # None: the geometry's 2 N·m/m
         ws = WaveString.from_geometry(scn.geometry, wall_friction=told)
         est = estimate(ws, log.t, log.surface_speed_measured, log.drive_torque_measured)
         m = np.isfinite(est.torque_on_bit) & (log.t > 5)
         errs[told] = np.sqrt(np.mean((est.torque_on_bit[m] - log.tob[m]) ** 2)) / np.mean(log.tob[m])
     assert errs[0.0] > 0.5  # f'·L = 6 kN·m against ~6.6 kN·m on the bit
-    assert errs[2.0] < 0.1
+    assert errs[None] < 0.1
+    string, choice = chosen_string(scn.geometry, 100.0)
+    assert string.wall_torque == pytest.approx(2.0 * scn.geometry.Lp) and "wall friction 2 N·m/m" in choice.why
+    assert "wall friction" not in chosen_string(base.geometry, 100.0)[1].why
 
 
 @pytest.mark.parametrize("variant", ["torque", "current"])

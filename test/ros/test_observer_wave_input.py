@@ -104,8 +104,9 @@ def test_without_the_geometry_the_status_says_the_lumped_input(ctx, tmp_path):
 
 def test_torque_variant_on_a_long_string_advises_the_set_speed(ctx, tmp_path):
     """With the torque variant, a long string's geometry and ``advice:=true``, the advisor is handed the distributed
-    string under a stiff speed control and, as the setting, the mean top speed heard on the surface topic (the set
-    point, 2 rad/s) with the WOB heard on its topic; the map's rows are then computed in the background."""
+    string under the speed control ``advice_drive`` names (``soft`` here; ``stiff`` by default) and, as the
+    setting, the mean top speed heard on the surface topic (the set point, 2 rad/s) with the WOB heard on its
+    topic; the map's rows are then computed in the background."""
     import rclpy
     from geometry_msgs.msg import WrenchStamped
     from rclpy.executors import SingleThreadedExecutor
@@ -125,6 +126,7 @@ def test_torque_variant_on_a_long_string_advises_the_set_speed(ctx, tmp_path):
         Parameter("variant", value="torque"),
         Parameter("params_file", value=params_file(tmp_path, scn, True)),
         Parameter("advice", value=True),
+        Parameter("advice_drive", value="soft"),
         Parameter("reliable_input", value=True),
     ]
     obs = ObserverNode(context=ctx, parameter_overrides=overrides)
@@ -150,7 +152,7 @@ def test_torque_variant_on_a_long_string_advises_the_set_speed(ctx, tmp_path):
         assert obs.rx.received >= log.t.size - 5, obs.rx.received  # the first few may precede the match
         obs._status()
         plant, setting, w = obs.advisor.point
-        assert isinstance(plant, StringPlant) and plant.drive == "stiff" and plant.geometry == scn.geometry
+        assert isinstance(plant, StringPlant) and plant.drive == "soft" and plant.geometry == scn.geometry
         assert setting == pytest.approx(2.0, rel=0.1) and w == pytest.approx(20000.0)
         assert obs.advisor.maps_started == 1 and obs.advisor.map.plant == plant
     finally:
@@ -158,3 +160,15 @@ def test_torque_variant_on_a_long_string_advises_the_set_speed(ctx, tmp_path):
         ex.shutdown()
         for n in (obs, feed):
             n.destroy_node()
+
+
+def test_an_unknown_advice_drive_is_refused_with_its_name(ctx):
+    """``advice_drive`` is read-only: a value the advice has no model for stops the node at its start, naming it
+    (the entry point prints the line and exits 2); the default is the stiff control."""
+    from drillstring_observer.ros.observer_node import ObserverNode
+    from drillstring_observer.ros.observer_params import OBSERVER_PARAMS
+    from drillstring_sim.errors import DrillstringError
+
+    assert OBSERVER_PARAMS.default("advice_drive") == "stiff"
+    with pytest.raises(DrillstringError, match="advice_drive must be one of stiff, soft, got 'softspeed'"):
+        ObserverNode(context=ctx, parameter_overrides=[Parameter("advice_drive", value="softspeed")])

@@ -176,6 +176,26 @@ def test_load_geometry_from_a_params_file(tmp_path):
     assert load_geometry(None) is None
 
 
+def test_wall_friction_in_a_params_file_is_read_checked_and_written_back(tmp_path):
+    """``geometry: wall_friction`` [N·m/m]: read, refused below 0 with its name, written back by ``geometry_yaml``."""
+    from dataclasses import replace
+
+    from drillstring_sim.core.distributed.string import build_string
+    from drillstring_sim.errors import ConfigError
+    from drillstring_sim.io.config import geometry_yaml, load_geometry
+
+    g = replace(string_preset("string-1km").geometry, wall_friction=2.5)
+    path = tmp_path / "walled.yaml"
+    path.write_text(geometry_yaml(g))
+    assert load_geometry(path) == g
+    # the geometry's, unless told otherwise (on the pipe nodes 1..n-1: Lp less one element)
+    assert build_string(g, 10).f.sum() == pytest.approx(2.5 * g.Lp * 9 / 10)
+    assert build_string(g, 10, 0.0).f.sum() == 0.0
+    path.write_text(geometry_yaml(g).replace("wall_friction: 2.5", "wall_friction: -1.0"))
+    with pytest.raises(ConfigError, match="wall_friction must be >= 0"):
+        load_geometry(path)
+
+
 def test_tapered_config_is_the_tapered_preset():
     from pathlib import Path
 

@@ -32,7 +32,8 @@ from drillstring_sim.core.model import steady_slip_speed
 from drillstring_sim.core.params import DrillStringParams, Geometry
 
 PRE_PERIODS, RUN_PERIODS = 8.0, 12.0  # first periods of stick-slip before a change, and of the run after it
-DRIVES = ("dc-motor", "stiff", "soft")  # a StringPlant's top drive
+SPEED_DRIVES = ("stiff", "soft")  # a speed-controlled top drive's tunings (module docstring)
+DRIVES = ("dc-motor", *SPEED_DRIVES)  # a StringPlant's top drive
 
 
 @dataclass(frozen=True)
@@ -58,14 +59,15 @@ class LumpedPlant:
 
 @dataclass(frozen=True)
 class StringPlant:
-    """The distributed string of ``geometry`` (``elements`` elements, ``wall_friction`` N·m per m of pipe) with
+    """The distributed string of ``geometry`` (``elements`` elements, ``wall_friction`` N·m per m of pipe, None:
+    the geometry's) with
     ``params``' bit-rock law under ``drive``: the paper's DC motor (``params``' r, l, Km, n), or a speed control,
     ``stiff`` or ``soft`` (module docstring)."""
 
     params: DrillStringParams
     geometry: Geometry
     elements: int = 40
-    wall_friction: float = 0.0
+    wall_friction: float | None = None
     drive: str = "dc-motor"
     model: StringModel = field(init=False, repr=False, compare=False)
     control: SpeedControl | None = field(init=False, repr=False, compare=False)
@@ -106,7 +108,7 @@ def as_plant(plant: Plant | DrillStringParams) -> Plant:
 
 
 def plant_for(
-    params: DrillStringParams, geometry: Geometry | None, wall_friction: float = 0.0, drive: str = "dc-motor"
+    params: DrillStringParams, geometry: Geometry | None, wall_friction: float | None = None, drive: str = "dc-motor"
 ) -> Plant | None:
     """The distributed string where τ is over ``LUMPED_SHARE`` of the first period, else the two-inertia model
     (the DC motor only: None for a speed-controlled ``drive`` there)."""

@@ -17,7 +17,7 @@ Honest limits: with fewer than 2 samples per travel time the fronts are placed b
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from drillstring_observer.core.wave.estimator import WaveString
 from drillstring_sim.core.distributed.string import LUMPED_SHARE, first_period  # τ/period: lumped up to it
@@ -55,12 +55,17 @@ def choose_estimator(geometry: Geometry | None, period: float | None = None, rat
 
 
 def chosen_string(
-    geometry: Geometry | None, rate: float | None = None, wall_friction: float = 0.0
+    geometry: Geometry | None, rate: float | None = None, wall_friction: float | None = None
 ) -> tuple[WaveString | None, EstimatorChoice]:
     """(the string the wave relation runs on, the choice): ``WaveString.from_geometry`` when ``choose_estimator``
     says "wave", None when the lumped model is kept. The one rule of the analysis (``make_wave_smoother``) and of
-    the live chain (``core.live``)."""
+    the live chain (``core.live``). ``wall_friction`` [N·m/m]: None, the geometry's; where it is not 0 the choice's
+    ``why`` says so (it moves the torque on bit by its whole f'·L)."""
     choice = choose_estimator(geometry, None, rate)
     if choice.kind != "wave" or geometry is None:
         return None, choice
-    return WaveString.from_geometry(geometry, wall_friction), choice
+    string = WaveString.from_geometry(geometry, wall_friction)
+    if string.wall_torque > 0:
+        wall = string.wall_torque / (geometry.Lp + sum(s.L for s in geometry.sections))
+        choice = replace(choice, why=f"{choice.why}; wall friction {wall:.3g} N·m/m ({string.wall_torque:.4g} N·m)")
+    return string, choice

@@ -63,16 +63,18 @@ class WaveString:
         return 2.0 * math.pi * self.total_travel_time / x
 
     @staticmethod
-    def from_geometry(g: Geometry, wall_friction: float = 0.0) -> WaveString:
+    def from_geometry(g: Geometry, wall_friction: float | None = None) -> WaveString:
         """From the geometry (the Appendix's formulas); ``wall_friction`` [N·m per m of pipe]: a Coulomb friction
-        along the pipe if known (the off-bottom rotating torque, less the drive's, over the pipe's length); the
+        along the pipe if known (the off-bottom rotating torque, less the drive's, over the pipe's length; None:
+        the geometry's ``wall_friction``); the
         geometry's ``sections`` (between the pipe and the collars) are marched after the pipe."""
         below = tuple(segment(g, s.R, s.r, s.L) for s in g.sections)
         length = g.Lp + sum(s.L for s in g.sections)
         z, tau, beta = segment(g, g.Rp, g.rp, g.Lp)
         jc = 0.5 * g.rho * math.pi * (g.Rc**4 - g.rc**4) * g.Lc
         cc = 120.0 * g.eta * g.Rh**2 * g.Rc**2 / (g.Rh**2 - g.Rc**2) * g.Lc
-        return WaveString(z, tau, beta, g.Jm, g.Cm, jc, cc, wall_friction * length, below)
+        wall = g.wall_friction if wall_friction is None else wall_friction
+        return WaveString(z, tau, beta, g.Jm, g.Cm, jc, cc, wall * length, below)
 
 
 def segment(g: Geometry, R: float, r: float, L: float) -> tuple[float, float, float]:

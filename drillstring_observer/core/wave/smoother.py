@@ -116,7 +116,13 @@ class WaveSmoother:
 
 
 def make_wave_smoother(
-    inner, geometry: Geometry | None, state_names, variant: str, K: float, dt: float, wall_friction: float = 0.0
+    inner,
+    geometry: Geometry | None,
+    state_names,
+    variant: str,
+    K: float,
+    dt: float,
+    wall_friction: float | None = None,
 ) -> tuple[Any, EstimatorChoice]:
     """(the smoother to use, the choice): ``WaveSmoother`` around ``inner`` when ``choose_estimator`` says "wave"
     for this geometry at the rate 1/dt, else ``inner`` itself. ``choice.why`` is for the summary and the report."""

@@ -26,7 +26,8 @@ from drillstring_sim.errors import ParameterError
 class StringScenario:
     """A set-up of the distributed string. ``params`` gives the bit-rock law (eq. 7-10) and the motor's
     r, l, Km, n; its Jt, Jb, Ct, Cb, k are not used (the geometry gives the string). ``drive`` a
-    ``DcMotor`` or a ``SpeedControl``; WOB schedule in kg; ``wall_friction`` in N·m per m of pipe."""
+    ``DcMotor`` or a ``SpeedControl``; WOB schedule in kg; ``wall_friction`` in N·m per m of pipe (None: the
+    geometry's own)."""
 
     name: str
     geometry: Geometry
@@ -35,7 +36,7 @@ class StringScenario:
     weight_on_bit: Schedule = ((0.0, 15000.0),)
     duration: float = 120.0
     elements: int = 40
-    wall_friction: float = 0.0  # N·m per m of pipe
+    wall_friction: float | None = None  # N·m per m of pipe; None: the geometry's
     stribeck: float = 0.0  # rad/s: the bit's velocity weakening (``StringStepper``); 0 = the paper's law
     wall_weakening: tuple[float, float] = (0.0, 1.0)  # the wall friction's static excess and Stribeck speed [rad/s]
     noise: SensorNoise = field(default_factory=SensorNoise)

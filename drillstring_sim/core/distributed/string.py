@@ -111,12 +111,15 @@ def mud_damping(g: Geometry, radius: float, length: float) -> float:
     return 120.0 * g.eta * g.Rh**2 * radius**2 / (g.Rh**2 - radius**2) * length
 
 
-def build_string(geometry: Geometry, elements: int = 40, wall_friction: float = 0.0) -> StringModel:
-    """The n-element lumped string of ``geometry`` (module docstring); ``wall_friction`` in N·m per m of pipe;
+def build_string(geometry: Geometry, elements: int = 40, wall_friction: float | None = None) -> StringModel:
+    """The n-element lumped string of ``geometry`` (module docstring); ``wall_friction`` in N·m per m of pipe
+    (None: the geometry's own);
     the geometry's ``sections`` below the drill pipe, top down, each in elements of about the pipe's element
     length (at least 2)."""
     if not (isinstance(elements, int) and elements >= 1):
         raise ParameterError(f"elements must be an integer >= 1, got {elements!r}")
+    if wall_friction is None:
+        wall_friction = geometry.wall_friction
     if not (math.isfinite(wall_friction) and wall_friction >= 0):
         raise ParameterError(f"wall_friction must be >= 0 N·m/m, got {wall_friction!r}")
     g = geometry
