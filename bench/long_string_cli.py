@@ -56,7 +56,8 @@ def main(argv=None) -> int:
         lumped = from_geometry(scn.geometry).as_dict()
         (work / "lumped.yaml").write_text("".join(f"{k}: {v!r}\n" for k, v in lumped.items()))
         print(
-            f"{a.preset}: {log.t[-1]:.0f} s at {log.rate:g} Hz, mean surface speed {np.mean(log.top_speed):.2f} rad/s"
+            f"{a.preset}: {log.t[-1]:.0f} s at {log.rate:g} Hz, mean surface speed {np.mean(log.top_speed):.2f} rad/s",
+            flush=True,
         )
         for name in ("geometry", "lumped"):
             bit, summary = run_tool(work, work / f"{name}.yaml", name)
@@ -66,6 +67,8 @@ def main(argv=None) -> int:
             model = f"{sm['kind']}: {sm['why']}" if sm else "lumped (no geometry given)"
             pct = 100 * rms / np.mean(log.top_speed)
             print(f"  --params with {name:8s}: bit speed RMS {rms:.3f} rad/s ({pct:.1f} %), {model}")
+            cred = summary.get("credibility", {}).get("reason", "")
+            print(f"    credible: {summary.get('estimate_credible')} ({cred})", flush=True)
     return 0
 
 

@@ -3,7 +3,9 @@ come from `make bench`; this only keeps the harness working and its checks hones
 
 Two runs: the offline benchmarks beside the other tests, the live ones (latency, recorder) alone
 (``exclusive``: the latency probe needs estimates back from an observer fed at 1 kHz, the recorder
-every message; test/conftest.py). One run of all six held both workers for ~60 s, ~35 s of it offline."""
+every message; test/conftest.py). One run of all six held both workers for ~60 s, ~35 s of it offline. Both are
+in ``make test-slow`` (65 s of the 9 min ``make test`` was theirs, 39 s of it with the other worker held; issue 27's
+≤ 5 min): ``make bench`` runs the same harness at full size."""
 
 from __future__ import annotations
 
@@ -31,6 +33,7 @@ def quick_bench(tmp_path: Path, names: tuple[str, ...]) -> tuple[dict, str]:
     return res, text
 
 
+@pytest.mark.slow
 def test_quick_bench_runs_every_offline_benchmark(tmp_path):
     res, text = quick_bench(tmp_path, ("simulator", "observer", "analyze", "memory"))
     sim = res["simulator"]["metrics"]
@@ -41,6 +44,7 @@ def test_quick_bench_runs_every_offline_benchmark(tmp_path):
         assert section in text
 
 
+@pytest.mark.slow
 @pytest.mark.ros
 @pytest.mark.exclusive
 def test_quick_bench_runs_every_live_benchmark(tmp_path):

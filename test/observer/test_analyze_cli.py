@@ -240,6 +240,7 @@ def test_chunked_analysis_does_not_depend_on_the_chunk(bag, tmp_path):
     assert whole.detection.phases == rb.detection.phases
 
 
+@pytest.mark.slow  # a soak of the memory bound (two long runs): make test-slow
 def test_memory_does_not_grow_with_the_log(tmp_path, monkeypatch):
     """Bounded memory, the cheap way: with 1 000-sample chunks decoded 3 000 messages at a
     time and 64 kB results.mcap chunks, a 5x longer log (30 chunks instead of 6) peaks at about the same traced

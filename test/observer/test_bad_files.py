@@ -37,6 +37,7 @@ def one(path):
     return outcome
 
 
+@pytest.mark.slow  # a fault sweep (100 truncations, a tool run each): make test-slow
 def test_truncated_at_100_random_offsets(small_bag, tmp_path):
     src = next(small_bag.glob("*.mcap"))
     data = src.read_bytes()

@@ -185,6 +185,7 @@ def _processing_on(client, address: str, deadline: float) -> bool:
     return False
 
 
+@pytest.mark.slow  # a fault test (a worker and the scheduler killed): make test-slow
 def test_scheduler_and_workers_one_killed_mid_run(fleet_dir, tmp_path):
     from dask.distributed import Client
 

@@ -231,6 +231,7 @@ def test_split_by_duration_and_sigterm(ctx, domain, tmp_path):
     assert len(read_rosbags(tmp_path / "bag")["/drillstring/load/a"]) == n
 
 
+@pytest.mark.slow  # a fault test (the recorder killed): make test-slow
 def test_sigkill_then_repair_loses_at_most_the_last_second(ctx, domain, tmp_path):
     node, pubs, JS = publisher(ctx, ["/drillstring/load/a"])
     proc = recorder_proc(tmp_path / "bag", domain)
