@@ -265,6 +265,8 @@ def test_the_analysis_takes_the_wave_relation_when_told_the_string():
         errs[geo is None] = res.summary.estimation_error.bit_speed_rms / np.mean(log.top_speed)
         model = res.summary.observer.string_model
         assert (model is not None and model.kind == "wave" and "τ" in model.why) == (geo is not None)
+        if geo is None:  # the summary says what the two-inertia model assumes, and what to give
+            assert model.kind == "lumped" and model.travel_time_s is None and "geometry: in --params" in model.why
     assert errs[False] < 0.05 < 0.5 < errs[True]
 
 

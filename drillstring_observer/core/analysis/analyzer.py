@@ -24,6 +24,7 @@ from drillstring_observer.core.estimation import (
 from drillstring_observer.core.lowrate import COLUMNS, IndicatorRows, IndicatorStream, IndicatorSummary
 from drillstring_observer.core.smoothing import Estimator, make_smoother, stick_share
 from drillstring_observer.core.wave import WaveCredibility, WaveSmoother, choose_estimator, make_wave_smoother
+from drillstring_sim.core.distributed.string import LUMPED_SHARE
 from drillstring_sim.core.params import DrillStringParams
 
 MODE_SAMPLES = 8  # samples a torsional period the wave relation needs (bench/lowrate.py --rates: 9-16 → 7-11 %)
@@ -55,6 +56,13 @@ def resolution(period: float, fastest: float, torsional: float, wave: bool) -> l
             " Hz or more)"
         ]
     return []
+
+
+NO_GEOMETRY = (
+    "no string geometry: the two-inertia model, right while the torque's travel time down the pipe is under "
+    f"{LUMPED_SHARE:.0%} of the period (a short string, a lab rig); on a longer string it is off by up to several "
+    "times the mean speed, and the surface signals cannot tell: give the string's geometry: in --params"
+)
 
 
 @dataclass
@@ -311,9 +319,12 @@ class Analyzer:
         )
 
     def _string_model(self) -> StringModel | None:
-        """The string model used, with a geometry (``wave.make_wave_smoother`` chose the same)."""
-        if self.cfg.geometry is None or self.smoother is None:
+        """The string model used (``wave.make_wave_smoother`` chose the same); without a geometry the two-inertia
+        model, and the summary says what that assumes (nothing in a log of surface signals tells a long string)."""
+        if self.smoother is None:
             return None
+        if self.cfg.geometry is None:
+            return StringModel("lumped", None, NO_GEOMETRY)
         c = choose_estimator(self.cfg.geometry, None, 1.0 / self.period)
         tau = c.travel_time if math.isfinite(c.travel_time) else None
         return StringModel(c.kind, tau, c.why)

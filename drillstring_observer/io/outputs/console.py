@@ -102,8 +102,9 @@ def too_short_line(s: Summary) -> str | None:
 
 
 def _string(sm) -> str:
-    """How the string was modelled, when a geometry was given: the wave relation with its travel time."""
-    if sm is None:
+    """How the string was modelled, when a geometry was given: the wave relation with its travel time (without
+    a geometry nothing: the summary's ``string_model`` says what the two-inertia model assumes)."""
+    if sm is None or sm.travel_time_s is None:
         return ""
     return f", wave relation (τ {sm.travel_time_s:.2g} s)" if sm.kind == "wave" else ", lumped string"
 
