@@ -11,10 +11,11 @@ from functools import partial
 
 from drillstring_sim.cli.entry import NODE, TOOL, launch
 
-# the observer's tools import scipy.stats (the credibility check's χ²; scipy.signal imports it too): imported
-# first, at the bottom of the stack (``launch``'s ``preload`` says why). The recorder and the replay import
-# neither: preloading it there cost each start ~0.4 s (``bench/JOURNAL.md``, 2026-12-24)
-PRELOAD = ("scipy.stats",)
+# nothing preloaded: ``launch``'s ``preload`` was for scipy.stats, imported deep in the observer's tools (the
+# credibility check's χ², and scipy.signal's lfilter and place_poles); since 2026-12-24 they use scipy.special's
+# quantiles, a BLAS band solve and, for the poles design only, place_poles imported where it is used, so the
+# default tools import neither (``test/test_start_up.py``; 0.5 s of each start, ``bench/JOURNAL.md``)
+PRELOAD: tuple[str, ...] = ()
 
 
 def _tool(target: str, interrupted: int, preload: tuple[str, ...] = PRELOAD):

@@ -31,7 +31,7 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import chi2
+from scipy.special import chdtri  # χ² quantiles; scipy.stats's import is 0.4 s of a tool's start
 
 from drillstring_observer.core.estimation.batch import BatchObserver
 from drillstring_observer.core.estimation.design import ObserverDesign
@@ -200,7 +200,8 @@ def judge(st: NisStats, model: NoiseModel) -> Credibility:
     n_eff = st.effective_samples()
     dof = len(names) * n_eff
     q = st.s1 / m
-    bound = float(chi2.ppf(1.0 - FALSE_ALARM, dof) / dof)
+    level = 1.0 - FALSE_ALARM
+    bound = float(chdtri(dof, 1.0 - level) / dof)  # chi2.ppf(level, dof) as scipy.stats computes it, bit for bit
     worst = max(names, key=lambda k: rms[k] / std[k])
     fig = (
         f"innovation RMS of the {worst.replace('_', ' ')} {rms[worst]:.3g} is {rms[worst] / std[worst]:.1f}x "

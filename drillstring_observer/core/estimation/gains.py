@@ -23,7 +23,6 @@ from typing import ClassVar, Protocol, cast
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
-from scipy.signal import place_poles
 
 from drillstring_observer.core.estimation.augmented import AugmentedSystem, rig_scales
 from drillstring_observer.core.estimation.discretise import DiscreteObserver, filter_form, scaled_discrete, van_loan
@@ -219,6 +218,8 @@ def kalman_steady(design: ObserverDesign, dt: float):
 
 def place_observer_poles(system: AugmentedSystem, poles: tuple[float, ...]) -> np.ndarray:
     """Continuous PIO gain Kz (n × ny) with eig(Az − Kz·Cz) = poles, designed scaled."""
+    from scipy.signal import place_poles  # the poles design only: scipy.signal's import is 0.5 s of a start
+
     S = np.diag(system.state_scale)
     A = np.linalg.solve(S, system.Az @ S)
     C = (system.Cz @ S) / system.output_scale[:, None]
@@ -262,6 +263,8 @@ class PolesDesign(GainDesign):
         ~1e9 and amplify the hold error); placing the mapped poles on the exact
         discretisation gives the same error decay rates, exactly at the samples.
         """
+        from scipy.signal import place_poles  # as in place_observer_poles
+
         S, Phi, Gam, Phis, Cs = scaled_discrete(design.system, dt)
         zp = np.exp(np.array(design.poles) * dt)
         with _WARNINGS_LOCK, warnings.catch_warnings():  # catch_warnings is process-wide: one thread at a time

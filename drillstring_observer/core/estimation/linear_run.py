@@ -1,7 +1,7 @@
 """The observer recursion z_k = F·z_{k−1} + G1·w_{k−1} + G0·w_k over arrays (the batch path).
 
-Solved with ``scipy.signal.lfilter`` on the modal form of F (eigenvectors of the scaled,
-balanced F; one first-order complex recursion per conjugate pair), in cache-sized blocks,
+Solved with one first-order recursion per mode (``first_order``) on the modal form of F (eigenvectors of the
+scaled, balanced F; one first-order complex recursion per conjugate pair), in cache-sized blocks,
 without full-length temporaries beyond the output: ~7 M samples/s on one core, equal to
 ``StreamingObserver.step`` to ~1e-13. When the eigenvectors are ill-conditioned
 (cond > 1e6) it falls back to the Schur (unitary, triangular) form, back substituted
@@ -11,6 +11,11 @@ mode by mode.
 ((Re; Im) stacked per mode) in blocks of 8192 samples: 2-8x faster, equal to ~1e-15, not bit
 for bit; the RTS smoother's backward pass uses it, the batch filter keeps ``run_linear`` (its
 estimates stay those of the live node, bit for bit).
+
+``first_order`` is y_n = λ·y_{n−1} + x_n as the unit lower-bidiagonal solve it is (BLAS ``ztbsv``, band 1): the
+arithmetic of ``scipy.signal.lfilter([1], [1, −λ], x, zi=[λ·y_{−1}])`` bit for bit (``test_linear_run``), 20 %
+faster on these complex modes, and without importing scipy.signal, whose import (with the scipy.stats it pulls
+in) was 0.5 s of every tool's and node's 2.4 s start (``bench/JOURNAL.md``, 2026-12-24).
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from weakref import WeakKeyDictionary
 
 import numpy as np
 from scipy.linalg import matrix_balance, schur
-from scipy.signal import lfilter
+from scipy.linalg.blas import ztbsv
 
 from drillstring_observer.core.estimation.discretise import DiscreteObserver
 
@@ -48,9 +53,20 @@ def _schur_form(obs: DiscreteObserver, scale: np.ndarray):
 _SCHUR: WeakKeyDictionary[DiscreteObserver, tuple] = WeakKeyDictionary()
 
 
+def first_order(lam: complex, x: np.ndarray, y0: complex) -> np.ndarray:
+    """y_n = lam·y_{n−1} + x_n for n = 0..N−1 with y_{−1} = y0 (complex, a new array; module docstring)."""
+    b = np.array(x, dtype=complex)
+    if b.size == 0:
+        return b
+    b[0] += lam * y0
+    band = np.empty((2, b.size), complex, order="F")  # lower band storage: the unit diagonal is not read
+    band[1] = -lam
+    return ztbsv(1, band, b, lower=1, diag=1, overwrite_x=1)
+
+
 class _Modal:
     """Eigen-decomposition of the scaled, balanced F with conjugate pairs kept once:
-    z_k = S·(Vr·q_r + 2·Re(Vc·q_c)), each mode a first-order recursion (lfilter)."""
+    z_k = S·(Vr·q_r + 2·Re(Vc·q_c)), each mode a first-order recursion (``first_order``)."""
 
     def __init__(self, obs: DiscreteObserver, scale: np.ndarray) -> None:
         Fs = obs.F * (1.0 / scale)[:, None] * scale[None, :]
@@ -84,7 +100,7 @@ def run_linear(
     u (N,), y (N, ny); written into ``out`` (N−1, nz) when given.
 
     Modal form (conjugate pairs once) in blocks that stay in cache: per block one complex
-    product for the modal drive, one first-order ``lfilter`` per mode, one product back;
+    product for the modal drive, one ``first_order`` recursion per mode, one product back;
     the Schur form when F's eigenvectors are ill-conditioned."""
     mod = _per_observer(_MODAL, obs, lambda o: _Modal(o, scale))
     n = u.shape[0] - 1
@@ -114,7 +130,7 @@ def run_linear(
             c += M0u[:, None] * u[lo + 1 : hi + 1][None, :]
         q = np.empty_like(c)
         for j in range(lam.size):
-            q[j], _ = lfilter([1.0], [1.0, -lam[j]], c[j], zi=np.array([lam[j] * q0[j]]))
+            q[j] = first_order(lam[j], c[j], q0[j])
         out[lo:hi] = (q.T @ outT).real
         q0 = q[:, -1].copy()
     return out
@@ -175,7 +191,7 @@ def run_real(
         cb = c[:, : hi - lo]
         cb.real, cb.imag = d[:m], d[m:]
         for j in range(m):
-            q, _ = lfilter([1.0], [1.0, -lam[j]], cb[j], zi=np.array([lam[j] * q0[j]]))
+            q = first_order(lam[j], cb[j], q0[j])
             qq[j, : hi - lo], qq[m + j, : hi - lo] = q.real, q.imag
             q0[j] = q[-1]
         np.matmul(qq[:, : hi - lo].T, rm.out, out=out[lo:hi])
@@ -185,7 +201,7 @@ def run_real(
 def _run_linear_schur(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, w: np.ndarray) -> np.ndarray:
     """z_k for k = 1..N−1 of z_k = F z_{k−1} + G1 w_{k−1} + G0 w_k, z_0 = z0; w (N, nw).
 
-    Solved in scaled coordinates (z / scale) on the Schur form, mode by mode with lfilter.
+    Solved in scaled coordinates (z / scale) on the Schur form, mode by mode (``first_order``).
     """
     T, Q, scale = _per_observer(_SCHUR, obs, lambda o: _schur_form(o, scale))
     n = T.shape[0]
@@ -202,5 +218,5 @@ def _run_linear_schur(obs: DiscreteObserver, scale: np.ndarray, z0: np.ndarray, 
             if T[j, m] != 0:
                 x[0] += T[j, m] * q0[m]
                 x[1:] += T[j, m] * q[:-1, m]
-        q[:, j], _ = lfilter([1.0], [1.0, -T[j, j]], x, zi=np.array([T[j, j] * q0[j]]))
+        q[:, j] = first_order(T[j, j], x, q0[j])
     return (q @ Q.T).real * scale

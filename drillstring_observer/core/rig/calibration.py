@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import lsq_linear
-from scipy.stats import t as student_t
+from scipy.special import stdtrit  # Student's t quantiles, without scipy.stats's import
 
 from drillstring_observer.core.rig.identify import Verdict, correlated_pairs, judge
 from drillstring_sim.core.params import DrillStringParams
@@ -165,7 +165,7 @@ def _covariance(
     if p:
         Xf = X[:, free]
         cov[np.ix_(free, free)] = np.linalg.pinv((Xf * (n_eff / var)[:, None]).T @ Xf)
-    return cov, float(student_t.ppf(0.975, max(n_break + cycles - p, 1)))
+    return cov, float(stdtrit(max(n_break + cycles - p, 1), 0.975))
 
 
 def _law_verdicts(theta, cov, q, g_r, mean_wob, n_break, spread) -> tuple[np.ndarray, list[Verdict], np.ndarray]:

@@ -17,7 +17,7 @@ filter), from x̂s_N−1 = x̂_N−1|N−1:
 
 with h_k the interval that ends at sample k. On a run where h_k = h_k+1 the gain is
 constant and the recursion is linear and time-invariant: x̂s_k = A·x̂s_k+1 + b_k, run
-backwards with ``lfilter`` on the modal form of A (``linear_run.run_real``: the drive and
+backwards with a first-order recursion per mode on the modal form of A (``linear_run.run_real``: the drive and
 the output as real matrix products in cache-sized blocks, 2-8x cheaper than the filter's
 complex products, equal to them to ~1e-15 of each state's range), as the filter runs
 forwards; a segment of uniform intervals goes straight to one run, without gathering rows.
