@@ -1,7 +1,8 @@
 """What a tool imports before it does anything (issue 27: start-up is most of a short run and of the test suite's
-~150 tool processes). The tools, the nodes and the analysis on the default design import neither scipy.signal
-nor scipy.stats (with them, 0.5 s of a 2.4 s start: ``bench/JOURNAL.md``, 2026-12-24); the poles design imports
-scipy.signal's place_poles when it is used. A real process each: an import made by another test cannot hide one."""
+~150 tool processes). The tools, the nodes and the analysis on the default design import none of scipy.signal,
+scipy.stats and scipy.optimize (with them, 0.5 + 0.2 s of a 2.4 s start: ``bench/JOURNAL.md``, 2026-12-24); the
+poles design imports scipy.signal's place_poles where it is used, a long string's period and the calibration's
+fits scipy.optimize's brentq and lsq_linear. A real process each: an import made by another test cannot hide one."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-HEAVY = ("scipy.signal", "scipy.stats")
+HEAVY = ("scipy.signal", "scipy.stats", "scipy.optimize")
 MODULES = (
     "drillstring_observer.cli.analyze",
     "drillstring_observer.cli.calibrate",
@@ -33,11 +34,11 @@ def loaded(code: str) -> list[str]:
     return out.stdout.split()
 
 
-def test_no_tool_imports_scipy_signal_or_stats():
+def test_no_tool_imports_scipy_signal_stats_or_optimize():
     assert loaded("; ".join(f"import {m}" for m in MODULES)) == []
 
 
-def test_an_analysis_on_the_default_design_imports_neither(tmp_path):
+def test_an_analysis_on_the_default_design_imports_none_of_them(tmp_path):
     """``drillstring_analyze`` of a sample bag, every output: the Kalman design, the auto smoother, the
     credibility check's χ², the report."""
     bag = ROOT / "bags" / "voltage-step"

@@ -27,7 +27,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import lsq_linear
 from scipy.special import stdtrit  # Student's t quantiles, without scipy.stats's import
 
 from drillstring_observer.core.rig.identify import Verdict, correlated_pairs, judge
@@ -141,6 +140,8 @@ def _bounded(X: np.ndarray, y: np.ndarray, wt: np.ndarray, free: np.ndarray, the
     A = X[:, free] * sw[:, None]
     scale = np.sqrt(np.mean(A**2, axis=0))
     scale[scale == 0] = 1.0
+    from scipy.optimize import lsq_linear  # here: scipy.optimize is 0.2 s of every tool's start
+
     sol = lsq_linear(A / scale, yy * sw, bounds=(0.0, np.inf), method="bvls")
     theta[free] = sol.x / scale
     return theta

@@ -32,7 +32,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
 from drillstring_observer.core.rig.identify import LIMIT, Verdict, correlated_pairs, judge
 from drillstring_sim.core.params import DrillStringParams
@@ -163,6 +162,8 @@ def _solve(
         A = X[:, free]
         scale = np.sqrt(np.mean(A**2, axis=0))
         scale[scale == 0] = 1.0
+        from scipy.optimize import lsq_linear  # here: scipy.optimize is 0.2 s of every tool's start
+
         coef[free] = lsq_linear(A / scale, yy, bounds=(0.0, np.inf), method="bvls").x / scale
     rel = float(np.sqrt(np.mean((y - X @ coef) ** 2)) / max(np.sqrt(np.mean(y**2)), 1e-300))
     return coef, rel

@@ -20,7 +20,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from drillstring_observer.core.wave.relation import choose_width, convolve, gaussian, march, noise_level
 from drillstring_sim.core.params import Geometry
@@ -59,6 +58,8 @@ class WaveString:
         Z·τ added to the pipe's, as if uniform)."""
         pipe = self.impedance * self.travel_time + sum(z * tau for z, tau, _ in self.below)
         ratio = pipe / self.bha_inertia
+        from scipy.optimize import brentq  # here: scipy.optimize is 0.2 s of every tool's start
+
         x = brentq(lambda v: v * math.tan(v) - ratio, 1e-12, math.pi / 2 - 1e-12)
         return 2.0 * math.pi * self.total_travel_time / x
 

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import eigh
-from scipy.optimize import brentq
 
 from drillstring_sim.core.params import Geometry
 from drillstring_sim.errors import ParameterError
@@ -154,6 +153,8 @@ def first_period(geometry: Geometry) -> float:
 def analytic_frequencies(geometry: Geometry, count: int = 3) -> np.ndarray:
     """The lowest ``count`` natural frequencies [rad/s] of the continuous pipe held at the top with the
     collars' inertia at its end: the roots x = ωτ of x·tan(x) = Jp/Jc, one in each (mπ, mπ + π/2)."""
+    from scipy.optimize import brentq  # here: scipy.optimize is 0.2 s of every tool's start, used by few
+
     ratio = pipe_inertia(geometry) / collar_inertia(geometry)
     roots = []
     for m in range(count):
