@@ -109,7 +109,7 @@ def test_status_set_and_a_quiet_sigint(running, domain):
             "set": ["set", "drillstring_simulator", "motor_voltage", "250", "--timeout", "120"],
             "refused": ["set", "drillstring_observer", "mild_ssi", "-3", "--timeout", "120"],
             # waits the whole timeout (the node never comes), and must have discovered the others by then
-            "missing": ["set", "no_such_node", "x", "1", "--timeout", "20"],
+            "missing": ["set", "no_such_node", "x", "1", "--timeout", "10"],
         },
         domain,
     )
