@@ -39,7 +39,7 @@ def run_node(ctx, params_file: str, log):
         JointState,
         WAVE,
         lambda m: got.append((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m.velocity[0], m.effort[0])),
-        1000,
+        10000,  # every estimate of the log: the executor takes one message a spin, the feed spins every 50 samples
     )
     ex = SingleThreadedExecutor(context=ctx)
     for n in (obs, probe):
@@ -48,7 +48,8 @@ def run_node(ctx, params_file: str, log):
         assert spin_until(ex, lambda: obs.pubs.wave.get_subscription_count() >= 1, 20.0)
         feed_string_log(obs, ex, log)
         done = obs.wave.published if obs.wave is not None else 0
-        spin_until(ex, lambda: len(got) >= done, 20.0)
+        # all of them arrive (a depth of 1000 dropped the rest, and this waited out its whole 20 s)
+        assert spin_until(ex, lambda: len(got) >= done, 20.0), (len(got), done)
         health = {kv.key: kv.value for kv in observer_status(obs, obs.health, "observer").values}
         assert ("wave_lag_s" in health) == (obs.wave is not None)
         return obs.wave, got
