@@ -11,21 +11,18 @@ from functools import partial
 
 from drillstring_sim.cli.entry import NODE, TOOL, launch
 
-# nothing preloaded: ``launch``'s ``preload`` was for scipy.stats, imported deep in the observer's tools (the
-# credibility check's χ², and scipy.signal's lfilter and place_poles); since 2026-12-24 they use scipy.special's
-# quantiles, a BLAS band solve and, for the poles design only, place_poles imported where it is used, so the
-# default tools import neither (``test/test_start_up.py``; 0.5 s of each start, ``bench/JOURNAL.md``)
-PRELOAD: tuple[str, ...] = ()
+# nothing preloaded (``launch``'s ``preload``): the tools no longer import scipy.stats, the module it was for
+# (``test/test_start_up.py``; ``bench/JOURNAL.md``, 2026-12-24)
 
 
-def _tool(target: str, interrupted: int, preload: tuple[str, ...] = PRELOAD):
-    return partial(launch, target, interrupted, preload)
+def _tool(target: str, interrupted: int):
+    return partial(launch, target, interrupted)
 
 
 analyze = _tool("drillstring_observer.cli.analyze:main", TOOL)
 observer = _tool("drillstring_observer.cli.observer:main", NODE)
-record = _tool("drillstring_observer.cli.record:main", NODE, ())
-replay = _tool("drillstring_observer.cli.replay:main", NODE, ())
+record = _tool("drillstring_observer.cli.record:main", NODE)
+replay = _tool("drillstring_observer.cli.replay:main", NODE)
 monitor = _tool("drillstring_observer.cli.monitor:main", NODE)
 calibrate = _tool("drillstring_observer.cli.calibrate:main", TOOL)
 fleet = _tool("drillstring_observer.cli.fleet:main", TOOL)

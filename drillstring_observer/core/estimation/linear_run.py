@@ -13,7 +13,7 @@ for bit; the RTS smoother's backward pass uses it, the batch filter keeps ``run_
 estimates stay those of the live node, bit for bit).
 
 ``first_order`` is y_n = λ·y_{n−1} + x_n as the unit lower-bidiagonal solve it is (BLAS ``ztbsv``, band 1): the
-arithmetic of ``scipy.signal.lfilter([1], [1, −λ], x, zi=[λ·y_{−1}])`` bit for bit (``test_linear_run``), 20 %
+arithmetic of ``scipy.signal.lfilter([1], [1, −λ], x, zi=[λ·y_{−1}])`` bit for bit (``test/test_start_up.py``), 20 %
 faster on these complex modes, and without importing scipy.signal, whose import (with the scipy.stats it pulls
 in) was 0.5 s of every tool's and node's 2.4 s start (``bench/JOURNAL.md``, 2026-12-24).
 """

@@ -64,8 +64,8 @@ def chosen_string(
     choice = choose_estimator(geometry, None, rate)
     if choice.kind != "wave" or geometry is None:
         return None, choice
-    string = WaveString.from_geometry(geometry, wall_friction)
-    if string.wall_torque > 0:
-        wall = string.wall_torque / (geometry.Lp + sum(s.L for s in geometry.sections))
+    wall = geometry.wall_friction if wall_friction is None else wall_friction
+    string = WaveString.from_geometry(geometry, wall)
+    if wall > 0:
         choice = replace(choice, why=f"{choice.why}; wall friction {wall:.3g} N·m/m ({string.wall_torque:.4g} N·m)")
     return string, choice
